@@ -1,0 +1,64 @@
+// The Agent interface: what the runner asks of every learning method, built in or external.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "categories/properties.h"
+#include "common/status.h"
+#include "suites/environment.h"
+
+namespace eh::agents {
+
+/// Explore = training behaviour (may be stochastic, may learn); eval = deterministic policy.
+enum class Mode { kExplore, kEval };
+
+/// Everything an agent is told once, before its first episode.
+struct AgentContext {
+  suites::EnvSpec env;                          ///< observation and action specs
+  categories::Augmentation augmentation;        ///< the cell's augmentation, applied by the agent
+  uint64_t seed = 0;                            ///< the run's seed
+  int64_t budget_steps = 0;                     ///< training budget in environment steps
+  int threads = 1;                              ///< compute threads the agent may use
+  std::string device = "cpu";                   ///< compute device (libtorch agents)
+  nlohmann::json config = nlohmann::json::object();  ///< agent-specific settings
+};
+
+/// One training transition; references are valid only during the Observe call.
+struct Transition {
+  const suites::Observation& observation;
+  const suites::Action& action;
+  double reward;
+  double discount;  ///< 0 on termination, 1 otherwise (including time-limit truncation)
+  bool last;        ///< the episode ended here (termination or truncation)
+  const suites::Observation& next_observation;
+};
+
+/// A learning method. One instance per run; never shared between threads.
+class Agent {
+ public:
+  virtual ~Agent() = default;
+
+  /// Called at every episode start. `episode_seed` is derived from the run seed and the
+  /// episode's phase and index, so any per-episode randomness is reproducible.
+  virtual Status BeginEpisode(uint64_t episode_seed, Mode mode) = 0;
+
+  /// Chooses an action for `observation`, writing it into `action`.
+  virtual Status Act(const suites::Observation& observation, Mode mode,
+                     suites::Action* action) = 0;
+
+  /// Learns from one training transition (explore mode only).
+  virtual Status Observe(const Transition& transition) = 0;
+
+  /// Called at every episode end.
+  virtual Status EndEpisode() = 0;
+
+  /// True if the agent's behaviour from episode k on depends only on the run seed and k (no
+  /// learned state), so an interrupted run can continue after its last stored episode.
+  /// Otherwise an interrupted run restarts from its first episode.
+  virtual bool ResumableAtEpisodeBoundary() const = 0;
+};
+
+}  // namespace eh::agents

@@ -1,0 +1,35 @@
+// The explicit table of built-in agents and their metadata.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/agent.h"
+
+namespace eh::agents {
+
+/// Registry entry: metadata shown by `list agents` and stored with every run, plus a factory.
+struct AgentInfo {
+  std::string name;
+  std::string family;   ///< the paper's method family ("Baseline-v0", "Baseline", "none", ...)
+  std::string version;  ///< bumped whenever behaviour changes, so old results stay separable
+  std::string description;
+  std::vector<categories::ActionType> action_types;  ///< action types it can act in
+  std::function<Result<std::unique_ptr<Agent>>(const AgentContext&)> make;
+
+  /// Whether the agent can act in a task with this action type.
+  bool Supports(categories::ActionType t) const;
+};
+
+/// Every built-in agent, in a fixed order.
+const std::vector<AgentInfo>& AllAgents();
+
+/// Agent names, for suggestions.
+std::vector<std::string> AgentNames();
+
+/// The agent called `name`, or kInvalidArgument with a "did you mean" suggestion.
+Result<const AgentInfo*> LookupAgent(const std::string& name);
+
+}  // namespace eh::agents

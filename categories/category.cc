@@ -1,0 +1,240 @@
+#include "categories/category.h"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "categories/tasks.h"
+#include "common/names.h"
+
+namespace eh::embedded {
+extern const char kCategoriesJson[];
+}
+
+namespace eh::categories {
+namespace {
+
+template <class T>
+bool Allows(const std::vector<T>& allowed, const T& v) {
+  return allowed.empty() || std::find(allowed.begin(), allowed.end(), v) != allowed.end();
+}
+
+// Reads a predicate that may be a single string or a list of strings.
+Result<std::vector<std::string>> StringList(const nlohmann::json& where, const char* key,
+                                            const std::string& where_am_i) {
+  std::vector<std::string> out;
+  if (!where.contains(key)) return out;
+  const auto& v = where.at(key);
+  if (v.is_string()) {
+    out.push_back(v.get<std::string>());
+  } else if (v.is_array()) {
+    for (const auto& e : v) {
+      if (!e.is_string()) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("{}: '{}' must hold strings", where_am_i, key));
+      }
+      out.push_back(e.get<std::string>());
+    }
+  } else {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: '{}' must be a string or a list of strings", where_am_i, key));
+  }
+  return out;
+}
+
+template <class E, class ParseFn>
+Result<std::vector<E>> EnumList(const nlohmann::json& where, const char* key,
+                                const std::string& where_am_i, ParseFn parse) {
+  auto names = StringList(where, key, where_am_i);
+  if (!names) return tl::unexpected(names.error());
+  std::vector<E> out;
+  for (const auto& n : *names) {
+    auto v = parse(n);
+    if (!v) return tl::unexpected(WithContext(v.error(), where_am_i + ": '" + key + "'"));
+    out.push_back(*v);
+  }
+  return out;
+}
+
+Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, size_t index) {
+  std::string here = fmt::format("{}: categories[{}]", origin, index);
+  if (!j.is_object() || !j.contains("id") || !j.at("id").is_string()) {
+    return Fail(ErrorCode::kInvalidArgument, here + ": each category needs a string 'id'");
+  }
+  Category c;
+  c.id = j.at("id").get<std::string>();
+  c.origin = origin;
+  here += " (" + c.id + ")";
+  if (j.contains("description") && j.at("description").is_string()) {
+    c.description = j.at("description").get<std::string>();
+  }
+  static const std::vector<std::string> kKeys = {
+      "suite", "action_type", "reward_density", "group", "tasks", "distractor", "centring",
+      "augmentation"};
+  const nlohmann::json where = j.value("where", nlohmann::json::object());
+  if (!where.is_object()) return Fail(ErrorCode::kInvalidArgument, here + ": 'where' must be an object");
+  for (const auto& [key, value] : where.items()) {
+    if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  here + ": " + UnknownNameMessage("predicate", key, kKeys));
+    }
+  }
+  auto suites = StringList(where, "suite", here);
+  if (!suites) return tl::unexpected(suites.error());
+  c.suites = *suites;
+  auto groups = StringList(where, "group", here);
+  if (!groups) return tl::unexpected(groups.error());
+  c.groups = *groups;
+  auto tasks = StringList(where, "tasks", here);
+  if (!tasks) return tl::unexpected(tasks.error());
+  for (const auto& t : *tasks) {
+    auto found = LookupTask(t);
+    if (!found) return tl::unexpected(WithContext(found.error(), here));
+  }
+  c.tasks = *tasks;
+  auto at = EnumList<ActionType>(where, "action_type", here, ParseActionType);
+  if (!at) return tl::unexpected(at.error());
+  c.action_types = *at;
+  auto rd = EnumList<RewardDensity>(where, "reward_density", here, ParseRewardDensity);
+  if (!rd) return tl::unexpected(rd.error());
+  c.reward_densities = *rd;
+  auto di = EnumList<Distractor>(where, "distractor", here, ParseDistractor);
+  if (!di) return tl::unexpected(di.error());
+  c.distractors = *di;
+  auto ce = EnumList<Centring>(where, "centring", here, ParseCentring);
+  if (!ce) return tl::unexpected(ce.error());
+  c.centrings = *ce;
+  auto au = EnumList<Augmentation>(where, "augmentation", here, ParseAugmentation);
+  if (!au) return tl::unexpected(au.error());
+  c.augmentations = *au;
+  return c;
+}
+
+}  // namespace
+
+bool Category::SelectsTask(const TaskInfo& task) const {
+  if (!Allows(suites, task.suite) || !Allows(action_types, task.action_type) ||
+      !Allows(reward_densities, task.reward_density) || !Allows(tasks, task.name)) {
+    return false;
+  }
+  if (groups.empty()) return true;
+  return std::any_of(task.groups.begin(), task.groups.end(),
+                     [&](const std::string& g) { return Allows(groups, g); });
+}
+
+bool Category::Contains(const RunProperties& run) const {
+  return run.task != nullptr && SelectsTask(*run.task) &&
+         Allows(distractors, run.pipeline.distractor) &&
+         Allows(centrings, run.pipeline.centring) &&
+         Allows(augmentations, run.pipeline.augmentation);
+}
+
+Result<Pipeline> Category::RunPipeline() const {
+  Pipeline p;
+  auto ambiguous = [&](const char* what) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("category {} allows several {} values, so it can be reported on but "
+                            "not run; define a cell with one value to run it",
+                            id, what));
+  };
+  if (distractors.size() > 1) return ambiguous("distractor");
+  if (centrings.size() > 1) return ambiguous("centring");
+  if (augmentations.size() > 1) return ambiguous("augmentation");
+  if (!distractors.empty()) p.distractor = distractors[0];
+  if (!centrings.empty()) p.centring = centrings[0];
+  if (!augmentations.empty()) p.augmentation = augmentations[0];
+  return p;
+}
+
+std::vector<const TaskInfo*> Category::Tasks() const {
+  std::vector<const TaskInfo*> out;
+  for (const auto& t : AllTasks()) {
+    if (SelectsTask(t)) out.push_back(&t);
+  }
+  return out;
+}
+
+Result<CategorySet> CategorySet::Builtin() { return Parse(embedded::kCategoriesJson, "builtin"); }
+
+Result<CategorySet> CategorySet::Parse(const std::string& json_text, const std::string& origin) {
+  nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded()) {
+    return Fail(ErrorCode::kInvalidArgument, origin + ": not valid JSON");
+  }
+  if (!doc.is_object() || !doc.contains("categories") || !doc.at("categories").is_array()) {
+    return Fail(ErrorCode::kInvalidArgument,
+                origin + ": expected an object with a 'categories' list");
+  }
+  CategorySet set;
+  const auto& cells = doc.at("categories");
+  for (size_t i = 0; i < cells.size(); ++i) {
+    auto c = ParseCell(cells[i], origin, i);
+    if (!c) return tl::unexpected(c.error());
+    for (const auto& existing : set.cells_) {
+      if (existing.id == c->id) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("{}: category id '{}' defined twice", origin, c->id));
+      }
+    }
+    set.cells_.push_back(std::move(*c));
+  }
+  return set;
+}
+
+Result<CategorySet> CategorySet::FromFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Fail(ErrorCode::kNotFound, "cannot read categories file '" + path + "'");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return Parse(buffer.str(), path);
+}
+
+Status CategorySet::Merge(const CategorySet& other) {
+  for (const auto& c : other.cells_) {
+    for (const auto& existing : cells_) {
+      if (existing.id == c.id) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("{}: category id '{}' is already defined ({})", c.origin, c.id,
+                                existing.origin));
+      }
+    }
+  }
+  cells_.insert(cells_.end(), other.cells_.begin(), other.cells_.end());
+  return {};
+}
+
+Result<const Category*> CategorySet::Find(const std::string& id) const {
+  for (const auto& c : cells_) {
+    if (c.id == id) return &c;
+  }
+  return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("category", id, Ids()));
+}
+
+std::vector<std::string> CategorySet::Ids() const {
+  std::vector<std::string> ids;
+  for (const auto& c : cells_) ids.push_back(c.id);
+  return ids;
+}
+
+std::vector<const Category*> CategorySet::CellsOf(const RunProperties& run) const {
+  std::vector<const Category*> out;
+  for (const auto& c : cells_) {
+    if (c.Contains(run)) out.push_back(&c);
+  }
+  return out;
+}
+
+Result<CategorySet> LoadCategories(const std::string& categories_file) {
+  auto set = CategorySet::Builtin();
+  if (!set) return set;
+  if (categories_file.empty()) return set;
+  auto user = CategorySet::FromFile(categories_file);
+  if (!user) return user;
+  if (auto st = set->Merge(*user); !st) return tl::unexpected(st.error());
+  return set;
+}
+
+}  // namespace eh::categories

@@ -1,0 +1,76 @@
+// Category cells (C1–C8 and user-defined): predicates over a run's task tags and pipeline.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "categories/properties.h"
+
+namespace eh::categories {
+
+/// One cell. Every list is a set of allowed values; an empty list allows anything. A run belongs
+/// to the cell iff its task and pipeline satisfy every list.
+struct Category {
+  std::string id;
+  std::string description;
+  std::string origin;  ///< "builtin" or the file it was read from
+  std::vector<std::string> suites;
+  std::vector<ActionType> action_types;
+  std::vector<RewardDensity> reward_densities;
+  std::vector<std::string> groups;  ///< task must carry one of these group labels
+  std::vector<std::string> tasks;   ///< explicit task names
+  std::vector<Distractor> distractors;
+  std::vector<Centring> centrings;
+  std::vector<Augmentation> augmentations;
+
+  /// Whether `task` passes the task-level predicates (suite, action type, density, group, names).
+  bool SelectsTask(const TaskInfo& task) const;
+
+  /// Whether a run with these properties belongs to the cell (membership is decided here only).
+  bool Contains(const RunProperties& run) const;
+
+  /// The pipeline `run --category` applies: each pipeline property must be fixed to one value
+  /// (or left open, meaning the default: none / centred / none); otherwise the cell is
+  /// report-only and this is kInvalidArgument saying which property is ambiguous.
+  Result<Pipeline> RunPipeline() const;
+
+  /// Every registered task the cell selects, in registry order.
+  std::vector<const TaskInfo*> Tasks() const;
+};
+
+/// The built-in cells plus any user-defined ones, looked up by id.
+class CategorySet {
+ public:
+  /// The cells C1–C8 shipped in categories/data/categories.json (embedded in the binary).
+  static Result<CategorySet> Builtin();
+
+  /// Parses a categories JSON document (see docs/categories.md); `origin` names it in errors.
+  static Result<CategorySet> Parse(const std::string& json_text, const std::string& origin);
+
+  /// Reads and parses a user categories file.
+  static Result<CategorySet> FromFile(const std::string& path);
+
+  /// Adds `other`'s cells; an id defined twice is kInvalidArgument.
+  Status Merge(const CategorySet& other);
+
+  /// The cell with this id, or kInvalidArgument with a "did you mean" suggestion.
+  Result<const Category*> Find(const std::string& id) const;
+
+  /// All cells in definition order.
+  const std::vector<Category>& all() const { return cells_; }
+
+  /// The ids of all cells.
+  std::vector<std::string> Ids() const;
+
+  /// The cells a run belongs to (a run may sit in several user-defined cells).
+  std::vector<const Category*> CellsOf(const RunProperties& run) const;
+
+ private:
+  std::vector<Category> cells_;
+};
+
+/// Builtin cells merged with the file, if one is given ("" = builtin only).
+Result<CategorySet> LoadCategories(const std::string& categories_file);
+
+}  // namespace eh::categories

@@ -1,0 +1,101 @@
+#include "categories/tasks.h"
+
+#include <sstream>
+
+#include "common/names.h"
+
+namespace eh::embedded {
+extern const char kAtariNormalisationCsv[];
+}
+
+namespace eh::categories {
+namespace {
+
+// Atari 100k game groups from the paper's taxonomy (Bellemare et al. 2016). Gopher is one of the
+// 26 games but the paper lists it in no group, so it belongs to no built-in cell.
+const char* AtariGroup(const std::string& game) {
+  static const std::vector<std::pair<const char*, std::vector<std::string>>> kGroups = {
+      {"dense", {"Alien", "Amidar", "BankHeist", "Frostbite", "Hero", "MsPacman", "Qbert"}},
+      {"human-optimal",
+       {"Assault", "Asterix", "BattleZone", "Boxing", "Breakout", "ChopperCommand", "CrazyClimber",
+        "DemonAttack", "Jamesbond", "Pong"}},
+      {"score-exploit", {"Kangaroo", "Krull", "KungFuMaster", "RoadRunner", "Seaquest", "UpNDown"}},
+      {"sparse", {"Freeway", "PrivateEye"}},
+  };
+  for (const auto& [group, games] : kGroups) {
+    for (const auto& g : games) {
+      if (g == game) return group;
+    }
+  }
+  return "unclassified";
+}
+
+RewardDensity DensityOfGroup(const std::string& group) {
+  if (group == "dense") return RewardDensity::kDense;
+  if (group == "sparse") return RewardDensity::kSparse;
+  return RewardDensity::kDensePlus;
+}
+
+TaskInfo Dmc(const std::string& name, RewardDensity density) {
+  TaskInfo t;
+  t.name = "dmc/" + name;
+  t.suite = "dmc";
+  t.action_type = ActionType::kContinuous;
+  t.reward_density = density;
+  t.normalisation = {0.0, 1000.0, "DMC: return / 1000 (1000 steps, per-step reward in [0, 1])"};
+  return t;
+}
+
+std::vector<TaskInfo> BuildTable() {
+  std::vector<TaskInfo> tasks = {
+      Dmc("cartpole-swingup", RewardDensity::kDense), Dmc("cheetah-run", RewardDensity::kDense),
+      Dmc("hopper-hop", RewardDensity::kDense),       Dmc("walker-walk", RewardDensity::kDense),
+      Dmc("reacher-easy", RewardDensity::kDense),     Dmc("finger-spin", RewardDensity::kDense),
+      Dmc("ball_in_cup-catch", RewardDensity::kSparse),
+  };
+  std::istringstream csv(embedded::kAtariNormalisationCsv);
+  std::string line;
+  std::getline(csv, line);  // header: game,random,human
+  while (std::getline(csv, line)) {
+    if (line.empty()) continue;
+    std::istringstream row(line);
+    std::string game, random, human;
+    std::getline(row, game, ',');
+    std::getline(row, random, ',');
+    std::getline(row, human, ',');
+    TaskInfo t;
+    t.name = "ale/" + game;
+    t.suite = "ale";
+    t.action_type = ActionType::kDiscrete;
+    const std::string group = AtariGroup(game);
+    t.groups = {group};
+    t.reward_density = DensityOfGroup(group);
+    t.normalisation = {std::stod(random), std::stod(human),
+                       "Atari 100k human-normalised: (score - random) / (human - random), "
+                       "atari100k_random_human.csv"};
+    tasks.push_back(std::move(t));
+  }
+  return tasks;
+}
+
+}  // namespace
+
+const std::vector<TaskInfo>& AllTasks() {
+  static const std::vector<TaskInfo> kTasks = BuildTable();
+  return kTasks;
+}
+
+std::vector<std::string> TaskNames() {
+  std::vector<std::string> names;
+  for (const auto& t : AllTasks()) names.push_back(t.name);
+  return names;
+}
+
+Result<const TaskInfo*> LookupTask(const std::string& name) {
+  for (const auto& t : AllTasks()) {
+    if (t.name == name) return &t;
+  }
+  return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("task", name, TaskNames()));
+}
+
+}  // namespace eh::categories

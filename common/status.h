@@ -1,0 +1,47 @@
+// Errors as values at module boundaries: every fallible cross-module call returns Result<T>.
+#pragma once
+
+#include <string>
+#include <tl/expected.hpp>
+#include <utility>
+
+namespace eh {
+
+/// What kind of failure an Error reports; the CLI maps each to a documented exit code.
+enum class ErrorCode {
+  kInvalidArgument,  ///< bad user input (unknown name, malformed file or flag value)
+  kNotFound,         ///< a named thing (run, file) does not exist
+  kUnavailable,      ///< known but not runnable here (task not implemented, pipeline unsupported)
+  kBusy,             ///< another process owns the resource (run claimed elsewhere)
+  kDatabase,         ///< SQLite failed
+  kSimulation,       ///< MuJoCo rejected a model or the simulation diverged
+  kRender,           ///< the offscreen GL context failed
+  kAgent,            ///< the agent failed (bad action, internal error)
+  kInternal,         ///< a bug in evalharness
+};
+
+/// A failure: its kind plus a message meant for the user.
+struct Error {
+  ErrorCode code = ErrorCode::kInternal;
+  std::string message;
+};
+
+/// A value or the reason there is none.
+template <class T>
+using Result = tl::expected<T, Error>;
+
+/// Success or the reason for failure.
+using Status = tl::expected<void, Error>;
+
+/// Builds the error side of a Result in one expression: `return Fail(ErrorCode::kX, "...")`.
+inline tl::unexpected<Error> Fail(ErrorCode code, std::string message) {
+  return tl::unexpected<Error>(Error{code, std::move(message)});
+}
+
+/// Returns a copy of `e` with `context` prefixed, for adding where-it-happened on the way up.
+Error WithContext(Error e, const std::string& context);
+
+/// Short stable name of an error code ("invalid-argument", ...), used in stored error texts.
+const char* ErrorCodeName(ErrorCode code);
+
+}  // namespace eh

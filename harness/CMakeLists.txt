@@ -1,0 +1,26 @@
+# The runner, the worker pool and the CLI commands; `evalharness` is main.cc over eh_harness.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE EVALHARNESS_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT EVALHARNESS_GIT_COMMIT)
+  set(EVALHARNESS_GIT_COMMIT "unknown")
+endif()
+
+add_library(eh_harness STATIC
+  exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc table.cc versions.cc
+  commands/list.cc commands/validate.cc commands/run.cc commands/run_cell.cc
+  commands/report.cc commands/query.cc)
+target_compile_definitions(eh_harness PRIVATE
+  EVALHARNESS_VERSION="${PROJECT_VERSION}"
+  EVALHARNESS_GIT_COMMIT="${EVALHARNESS_GIT_COMMIT}"
+  EVALHARNESS_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_link_libraries(eh_harness PUBLIC eh_agents eh_suites eh_categories eh_reports eh_results_db
+                                        eh_common CLI11::CLI11 fmt::fmt
+                                 PRIVATE mujoco::mujoco PkgConfig::SQLITE3 Threads::Threads)
+evalharness_warnings(eh_harness)
+
+add_executable(evalharness main.cc)
+target_compile_definitions(evalharness PRIVATE EVALHARNESS_VERSION="${PROJECT_VERSION}")
+target_link_libraries(evalharness PRIVATE eh_harness)
+evalharness_warnings(evalharness)

@@ -1,0 +1,49 @@
+// One function per CLI subcommand: each adds its options to the app and returns the action
+// to run after parsing (parse, then execute).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace eh::harness {
+
+/// Options several subcommands share.
+struct CommonOptions {
+  std::string db_path;          ///< --db, default $EVALHARNESS_DB or ./evalharness.db
+  std::string categories_file;  ///< --categories-file
+};
+
+/// A subcommand: its constructor adds its options to the app, Execute runs it after parsing.
+class Command {
+ public:
+  virtual ~Command() = default;
+
+  /// Runs the parsed command and returns the process exit code.
+  virtual int Execute() = 0;
+
+  /// The CLI11 subcommand, to ask whether it was the one given.
+  CLI::App* app() const { return app_; }
+
+ protected:
+  CLI::App* app_ = nullptr;
+};
+
+/// The default database path: $EVALHARNESS_DB if set, else ./evalharness.db.
+std::string DefaultDbPath();
+
+/// `list tasks|categories|agents [--where k=v] [--format table|json|csv]`.
+std::unique_ptr<Command> MakeListCommand(CLI::App& app, const CommonOptions& common);
+/// `validate [--category C]`.
+std::unique_ptr<Command> MakeValidateCommand(CLI::App& app, const CommonOptions& common);
+/// `run --category C ...`.
+std::unique_ptr<Command> MakeRunCommand(CLI::App& app, const CommonOptions& common);
+/// `run-cell --run-id N | --plan FILE --index I`.
+std::unique_ptr<Command> MakeRunCellCommand(CLI::App& app, const CommonOptions& common);
+/// `report [--category C] [--format md|json|csv]`.
+std::unique_ptr<Command> MakeReportCommand(CLI::App& app, const CommonOptions& common);
+/// `query "SQL"` on a read-only connection.
+std::unique_ptr<Command> MakeQueryCommand(CLI::App& app, const CommonOptions& common);
+
+}  // namespace eh::harness

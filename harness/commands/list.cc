@@ -1,0 +1,155 @@
+// `evalharness list tasks|categories|agents`: what is registered, with tags and runnability.
+#include <cstdlib>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "agents/registry.h"
+#include "categories/category.h"
+#include "categories/tasks.h"
+#include "common/names.h"
+#include "harness/commands/commands.h"
+#include "harness/exit_codes.h"
+#include "harness/table.h"
+#include "suites/registry.h"
+
+namespace eh::harness {
+namespace {
+
+struct ListOptions {
+  std::string what;
+  std::vector<std::string> where;
+  std::string format = "table";
+};
+
+std::string Join(const std::vector<std::string>& v, const char* sep = ",") {
+  return fmt::format("{}", fmt::join(v, sep));
+}
+
+template <class E>
+std::vector<std::string> Names(const std::vector<E>& v) {
+  std::vector<std::string> out;
+  for (const auto& e : v) out.push_back(categories::ToString(e));
+  return out;
+}
+
+std::string RunnableText(const std::string& task) {
+  suites::EnvOptions env;
+  env.state = false;
+  auto ok = suites::CheckRunnable(task, env);
+  return ok ? "yes" : "no: " + ok.error().message;
+}
+
+Result<TextTable> BuildTable(const ListOptions& o, const categories::CategorySet& cells) {
+  TextTable t;
+  if (o.what == "tasks") {
+    t.header = {"name", "suite", "action_type", "reward_density", "group", "categories",
+                "normalisation", "runnable"};
+    for (const auto& task : categories::AllTasks()) {
+      std::vector<std::string> in;
+      for (const auto& c : cells.all()) {
+        if (c.SelectsTask(task)) in.push_back(c.id);
+      }
+      t.rows.push_back({task.name, task.suite, categories::ToString(task.action_type),
+                        categories::ToString(task.reward_density), Join(task.groups),
+                        Join(in), fmt::format("random {:g}, reference {:g}",
+                                              task.normalisation.random,
+                                              task.normalisation.reference),
+                        RunnableText(task.name)});
+    }
+  } else if (o.what == "categories") {
+    t.header = {"id", "suite", "reward_density", "distractor", "centring", "augmentation",
+                "tasks", "runnable_tasks", "origin", "description"};
+    for (const auto& c : cells.all()) {
+      int runnable = 0;
+      const auto tasks = c.Tasks();
+      for (const auto* task : tasks) runnable += RunnableText(task->name) == "yes";
+      t.rows.push_back({c.id, Join(c.suites), Join(Names(c.reward_densities)),
+                        Join(Names(c.distractors)), Join(Names(c.centrings)),
+                        Join(Names(c.augmentations)), std::to_string(tasks.size()),
+                        std::to_string(runnable), c.origin, c.description});
+    }
+  } else {
+    t.header = {"name", "family", "version", "action_types", "description"};
+    for (const auto& a : agents::AllAgents()) {
+      t.rows.push_back({a.name, a.family, a.version, Join(Names(a.action_types)),
+                        a.description});
+    }
+  }
+  // --where key=value keeps rows whose column `key` equals value or lists it (comma-separated);
+  // "runnable=yes" matches the "yes" rows and "runnable=no" the rest.
+  for (const auto& w : o.where) {
+    const auto eq = w.find('=');
+    if (eq == std::string::npos) {
+      return Fail(ErrorCode::kInvalidArgument, "--where expects key=value, got '" + w + "'");
+    }
+    const std::string key = w.substr(0, eq), value = w.substr(eq + 1);
+    size_t col = t.header.size();
+    for (size_t i = 0; i < t.header.size(); ++i) {
+      if (t.header[i] == key) col = i;
+    }
+    if (col == t.header.size()) {
+      return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("--where key", key, t.header));
+    }
+    std::vector<std::vector<std::string>> kept;
+    for (auto& row : t.rows) {
+      const std::string& cell = row[col];
+      bool match = cell == value || cell.rfind(value + ":", 0) == 0;
+      size_t start = 0;
+      while (!match && start <= cell.size()) {
+        const size_t end = cell.find(',', start);
+        match = cell.substr(start, end == std::string::npos ? end : end - start) == value;
+        if (end == std::string::npos) break;
+        start = end + 1;
+      }
+      if (match) kept.push_back(std::move(row));
+    }
+    t.rows = std::move(kept);
+  }
+  return t;
+}
+
+}  // namespace
+
+std::string DefaultDbPath() {
+  const char* env = std::getenv("EVALHARNESS_DB");
+  return env && *env ? env : "evalharness.db";
+}
+
+class ListCommand final : public Command {
+ public:
+  ListCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
+    app_ = app.add_subcommand("list", "List registered tasks, categories or agents");
+    app_->add_option("what", opts_.what, "tasks | categories | agents")
+        ->required()
+        ->check(CLI::IsMember({"tasks", "categories", "agents"}));
+    app_->add_option("--where", opts_.where, "Keep rows whose column KEY has VALUE (key=value)");
+    app_->add_option("--format", opts_.format, "table | json | csv")
+        ->check(CLI::IsMember({"table", "json", "csv"}));
+  }
+
+  int Execute() override {
+    auto cells = categories::LoadCategories(common_.categories_file);
+    if (!cells) return ReportError(cells.error());
+    auto t = BuildTable(opts_, *cells);
+    if (!t) return ReportError(t.error());
+    if (opts_.format == "json") {
+      fmt::print("{}\n", ToJsonRows(*t).dump(2));
+    } else if (opts_.format == "csv") {
+      fmt::print("{}", FormatCsv(*t));
+    } else {
+      fmt::print("{}", FormatAligned(*t));
+    }
+    return kExitOk;
+  }
+
+ private:
+  const CommonOptions& common_;
+  ListOptions opts_;
+};
+
+std::unique_ptr<Command> MakeListCommand(CLI::App& app, const CommonOptions& common) {
+  return std::make_unique<ListCommand>(app, common);
+}
+
+}  // namespace eh::harness

@@ -1,0 +1,78 @@
+// `evalharness report`: per-category, per-agent normalised scores with bootstrap intervals.
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "categories/category.h"
+#include "harness/commands/commands.h"
+#include "harness/exit_codes.h"
+#include "reports/report.h"
+#include "results_db/database.h"
+
+namespace eh::harness {
+namespace {
+
+class ReportCommand final : public Command {
+ public:
+  ReportCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
+    app_ = app.add_subcommand("report", "Per-category report of normalised final scores");
+    app_->add_option("--category", options_.categories, "Cells to report (repeatable; default: all with runs)")
+        ->delimiter(',');
+    app_->add_option("--agents", options_.agents, "Agents to include (comma-separated)")
+        ->delimiter(',');
+    app_->add_option("--format", format_, "md | json | csv")
+        ->check(CLI::IsMember({"md", "json", "csv"}));
+    app_->add_option("--out", out_, "Write the report here instead of standard output");
+    app_->add_option("--reps", options_.bootstrap.replications, "Bootstrap replications")
+        ->check(CLI::Range(100, 10000000));
+    app_->add_option("--bootstrap-seed", options_.bootstrap.seed, "Bootstrap seed");
+  }
+
+  int Execute() override {
+    auto cells = categories::LoadCategories(common_.categories_file);
+    if (!cells) return ReportError(cells.error());
+    auto db = db::Database::Open(common_.db_path, db::OpenMode::kReadOnly);
+    if (!db) return ReportError(db.error());
+    auto report = reports::BuildReport(*db, *cells, options_);
+    if (!report) return ReportError(report.error());
+    std::string text;
+    if (format_ == "json") {
+      text = reports::ToJson(*report).dump(2) + "\n";
+    } else if (format_ == "csv") {
+      text = reports::ToCsv(*report);
+    } else {
+      text = reports::ToMarkdown(*report);
+    }
+    if (out_.empty()) {
+      fmt::print("{}", text);
+      return kExitOk;
+    }
+    // Write beside the target and rename, so a crash never leaves half a report.
+    const std::string tmp = out_ + ".tmp";
+    {
+      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+      f << text;
+      if (!f) {
+        return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write '" + tmp + "'"});
+      }
+    }
+    if (std::rename(tmp.c_str(), out_.c_str()) != 0) {
+      return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write '" + out_ + "'"});
+    }
+    return kExitOk;
+  }
+
+ private:
+  const CommonOptions& common_;
+  reports::ReportOptions options_;
+  std::string format_ = "md";
+  std::string out_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeReportCommand(CLI::App& app, const CommonOptions& common) {
+  return std::make_unique<ReportCommand>(app, common);
+}
+
+}  // namespace eh::harness

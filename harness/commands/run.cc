@@ -1,0 +1,144 @@
+// `evalharness run --category C`: plans agent × task × seed, runs them in worker processes,
+// stores every episode, and prints the cell's table. Rerunning resumes.
+#include <unistd.h>
+
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "categories/category.h"
+#include "harness/commands/commands.h"
+#include "harness/exit_codes.h"
+#include "harness/plan.h"
+#include "harness/pool.h"
+#include "harness/runner.h"
+#include "harness/table.h"
+#include "reports/report.h"
+#include "results_db/database.h"
+
+namespace eh::harness {
+namespace {
+
+class RunCommand final : public Command {
+ public:
+  RunCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
+    app_ = app.add_subcommand("run", "Train and evaluate agents on a category's tasks");
+    app_->add_option("--category", req_.category, "The cell to run (C1..C8 or user-defined)")
+        ->required();
+    app_->add_option("--agents", req_.agents, "Agents (comma-separated; default: all that fit)")
+        ->delimiter(',');
+    app_->add_option("--tasks", req_.tasks, "Tasks of the cell (comma-separated; default: all)")
+        ->delimiter(',');
+    app_->add_option("--preset", req_.preset, "quick | paper (sets the defaults below)");
+    app_->add_option("--seeds", req_.seeds, "Runs per agent and task (seeds 0..N-1)");
+    app_->add_option("--steps", req_.steps, "Training budget in environment steps");
+    app_->add_option("--eval-every", req_.eval_every, "Env steps between evaluations (0: end only)");
+    app_->add_option("--eval-episodes", req_.eval_episodes, "Episodes per evaluation");
+    app_->add_option("--render", req_.render, "Render setting: dmc | fast");
+    app_->add_option("--size", size_, "Pixel observation size (square)")->check(CLI::Range(16, 1024));
+    app_->add_option("--threads", req_.threads, "Compute threads per run (recorded)");
+    app_->add_option("--workers", workers_, "Worker processes")->check(CLI::Range(1, 256));
+    app_->add_flag("--dry-run", dry_run_, "Print the plan; write nothing");
+    app_->add_option("--format", format_, "Plan format for --dry-run: table | json")
+        ->check(CLI::IsMember({"table", "json"}));
+    app_->add_option("--out", out_, "With --dry-run: write the plan to this file");
+    app_->add_flag("--no-report", no_report_, "Do not print the cell's table at the end");
+  }
+
+  int Execute() override {
+    auto cells = categories::LoadCategories(common_.categories_file);
+    if (!cells) return ReportError(cells.error());
+    req_.width = req_.height = size_;
+    auto plan = MakePlan(*cells, req_);
+    if (!plan) return ReportError(plan.error());
+    for (const auto& s : plan->skipped) {
+      fmt::print(stderr, "evalharness: skipping {}: {}\n", s.task, s.reason);
+    }
+    if (dry_run_) return PrintPlan(*plan);
+
+    auto db = db::Database::Open(common_.db_path);
+    if (!db) return ReportError(db.error());
+    std::vector<int64_t> ids;
+    for (const auto& run : plan->runs) {
+      auto id = RegisterRun(*db, run);
+      if (!id) return ReportError(id.error());
+      ids.push_back(*id);
+    }
+    fmt::print(stderr, "evalharness: category {}: {} run(s) in {} (preset {}, {} worker(s))\n",
+               plan->category, ids.size(), common_.db_path, plan->preset.name, workers_);
+    PoolOptions pool;
+    pool.db_path = common_.db_path;
+    pool.workers = workers_;
+    pool.progress_bar = isatty(STDERR_FILENO) != 0;
+    auto summary = RunPool(ids, pool);
+    if (!summary) return ReportError(summary.error());
+    fmt::print(stderr, "evalharness: {} completed, {} already done, {} failed\n",
+               summary->completed, summary->already_done, summary->failed);
+    for (const auto& f : summary->failures) fmt::print(stderr, "  failed: {}\n", f);
+    if (summary->interrupted) {
+      fmt::print(stderr, "evalharness: interrupted; rerun the same command to resume\n");
+      return kExitInterrupted;
+    }
+    if (!no_report_) {
+      reports::ReportOptions ro;
+      ro.categories = {plan->category};
+      ro.bootstrap.replications = 10000;
+      auto report = reports::BuildReport(*db, *cells, ro);
+      if (!report) return ReportError(report.error());
+      fmt::print("{}", reports::ToMarkdown(*report));
+    }
+    return summary->failed ? kExitRunsFailed : kExitOk;
+  }
+
+ private:
+  int PrintPlan(const Plan& plan) {
+    if (format_ == "json") {
+      nlohmann::json runs = nlohmann::json::array();
+      for (const auto& r : plan.runs) runs.push_back(ToJson(r));
+      nlohmann::json skipped = nlohmann::json::array();
+      for (const auto& s : plan.skipped) skipped.push_back({{"task", s.task}, {"reason", s.reason}});
+      const nlohmann::json doc = {{"category", plan.category},
+                                  {"preset", plan.preset.name},
+                                  {"runs", runs},
+                                  {"skipped", skipped}};
+      if (!out_.empty()) {
+        std::ofstream f(out_);
+        f << doc.dump(2) << "\n";
+        if (!f) return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write " + out_});
+      } else {
+        fmt::print("{}\n", doc.dump(2));
+      }
+      return kExitOk;
+    }
+    TextTable t;
+    t.header = {"index", "agent", "task", "seed", "distractor", "augmentation", "steps",
+                "eval_every", "eval_episodes", "render"};
+    for (size_t i = 0; i < plan.runs.size(); ++i) {
+      const auto& r = plan.runs[i];
+      t.rows.push_back({std::to_string(i), r.agent, r.task, std::to_string(r.seed),
+                        categories::ToString(r.pipeline.distractor),
+                        categories::ToString(r.pipeline.augmentation),
+                        std::to_string(r.budget_steps), std::to_string(r.eval_every),
+                        std::to_string(r.eval_episodes), r.env.render.name});
+    }
+    fmt::print("{}", FormatAligned(t));
+    return kExitOk;
+  }
+
+  const CommonOptions& common_;
+  PlanRequest req_;
+  int size_ = 84;
+  int workers_ = 2;
+  bool dry_run_ = false;
+  bool no_report_ = false;
+  std::string format_ = "table";
+  std::string out_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeRunCommand(CLI::App& app, const CommonOptions& common) {
+  return std::make_unique<RunCommand>(app, common);
+}
+
+}  // namespace eh::harness

@@ -1,0 +1,103 @@
+// `evalharness run-cell`: executes one run in this process. The pool starts one per run; a
+// cluster scheduler can start them directly from an exported plan.
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "categories/tasks.h"
+#include "harness/commands/commands.h"
+#include "harness/exit_codes.h"
+#include "harness/run_config.h"
+#include "harness/runner.h"
+#include "harness/versions.h"
+#include "results_db/database.h"
+
+namespace eh::harness {
+namespace {
+
+class RunCellCommand final : public Command {
+ public:
+  RunCellCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
+    app_ = app.add_subcommand("run-cell", "Execute one planned run (resuming it if interrupted)");
+    auto* id = app_->add_option("--run-id", run_id_, "A run already in the database");
+    auto* plan = app_->add_option("--plan", plan_path_, "A plan from `run --dry-run --format json`");
+    app_->add_option("--index", index_, "Which run of the plan (0-based)")->needs(plan);
+    id->excludes(plan);
+    app_->add_flag("--quiet", quiet_, "Print nothing but errors");
+    app_->add_option("--stale-after", stale_after_s_,
+                     "Seconds without heartbeat after which another owner counts as dead");
+  }
+
+  int Execute() override {
+    if (run_id_ < 0 && plan_path_.empty()) {
+      return ReportError(Error{ErrorCode::kInvalidArgument, "give --run-id or --plan/--index"});
+    }
+    if (!plan_path_.empty()) {
+      auto id = RegisterFromPlan();
+      if (!id) return ReportError(id.error());
+      run_id_ = *id;
+    }
+    WorkerIdentity me{HostName(), static_cast<int64_t>(getpid()), Versions().dump()};
+    std::string failure;
+    auto outcome = ExecuteRun(
+        common_.db_path, run_id_, me, stale_after_s_, &failure,
+        [this](const db::EpisodeRecord& e) {
+          if (!quiet_) {
+            fmt::print("run {} {} episode {}: return {:.3f} over {} steps ({:.2f} s)\n", run_id_,
+                       e.phase, e.index, e.episode_return, e.length, e.wall_s);
+          }
+        });
+    if (!outcome) return ReportError(outcome.error());
+    switch (*outcome) {
+      case RunOutcome::kCompleted:
+      case RunOutcome::kAlreadyDone: return kExitOk;
+      case RunOutcome::kBusy:
+        if (!quiet_) fmt::print(stderr, "run {} is owned by another live process\n", run_id_);
+        return kExitBusy;
+      case RunOutcome::kFailed:
+        fmt::print(stderr, "evalharness: run {} failed: {}\n", run_id_, failure);
+        return kExitRunsFailed;
+    }
+    return kExitInternal;
+  }
+
+ private:
+  Result<int64_t> RegisterFromPlan() {
+    std::ifstream in(plan_path_);
+    if (!in) return Fail(ErrorCode::kNotFound, "cannot read plan '" + plan_path_ + "'");
+    std::stringstream buf;
+    buf << in.rdbuf();
+    auto doc = nlohmann::json::parse(buf.str(), nullptr, false);
+    if (doc.is_discarded() || !doc.contains("runs") || !doc.at("runs").is_array()) {
+      return Fail(ErrorCode::kInvalidArgument, plan_path_ + ": not a plan (no 'runs' list)");
+    }
+    const auto& runs = doc.at("runs");
+    if (index_ < 0 || static_cast<size_t>(index_) >= runs.size()) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("--index {} outside the plan's {} runs", index_, runs.size()));
+    }
+    auto config = RunConfigFromJson(runs[static_cast<size_t>(index_)]);
+    if (!config) return tl::unexpected(config.error());
+    auto db = db::Database::Open(common_.db_path);
+    if (!db) return tl::unexpected(db.error());
+    return RegisterRun(*db, *config);
+  }
+
+  const CommonOptions& common_;
+  int64_t run_id_ = -1;
+  std::string plan_path_;
+  int64_t index_ = -1;
+  bool quiet_ = false;
+  double stale_after_s_ = 30;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeRunCellCommand(CLI::App& app, const CommonOptions& common) {
+  return std::make_unique<RunCellCommand>(app, common);
+}
+
+}  // namespace eh::harness

@@ -1,0 +1,40 @@
+// evalharness: a thin dispatcher over the libraries. All logic lives in the commands.
+#include <memory>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "harness/commands/commands.h"
+#include "harness/exit_codes.h"
+
+int main(int argc, char** argv) {
+  using namespace eh::harness;
+  CLI::App app{"evalharness: per-category evaluation of representation learning for pixel RL"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", EVALHARNESS_VERSION);
+  CommonOptions common;
+  common.db_path = DefaultDbPath();
+  app.add_option("--db", common.db_path, "Results database (default $EVALHARNESS_DB or ./evalharness.db)")
+      ->envname("EVALHARNESS_DB");
+  app.add_option("--categories-file", common.categories_file,
+                 "JSON file with user-defined categories, added to C1..C8");
+  std::vector<std::unique_ptr<Command>> commands;
+  commands.push_back(MakeListCommand(app, common));
+  commands.push_back(MakeValidateCommand(app, common));
+  commands.push_back(MakeRunCommand(app, common));
+  commands.push_back(MakeRunCellCommand(app, common));
+  commands.push_back(MakeReportCommand(app, common));
+  commands.push_back(MakeQueryCommand(app, common));
+  // Global options are accepted after the subcommand too ("run --db x ...").
+  for (auto& c : commands) c->app()->fallthrough();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+  for (auto& c : commands) {
+    if (c->app()->parsed()) return c->Execute();
+  }
+  return kExitUsage;
+}

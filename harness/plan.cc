@@ -1,0 +1,140 @@
+#include "harness/plan.h"
+
+#include <algorithm>
+
+#include <fmt/format.h>
+
+#include "agents/registry.h"
+#include "categories/tasks.h"
+#include "common/names.h"
+#include "suites/registry.h"
+
+namespace eh::harness {
+namespace {
+
+const std::vector<Preset>& Presets() {
+  static const std::vector<Preset> kPresets = {
+      // A few minutes on two cores: enough to see the whole pipeline and a real table.
+      {"quick", 3, 10000, 5000, 5, "fast"},
+      // The paper's protocol: 5 seeds, 500k env steps, 10 eval episodes, the suite's look.
+      {"paper", 5, 500000, 10000, 10, "dmc"},
+  };
+  return kPresets;
+}
+
+}  // namespace
+
+Result<Preset> LookupPreset(const std::string& name) {
+  std::vector<std::string> names;
+  for (const auto& p : Presets()) {
+    if (p.name == name) return p;
+    names.push_back(p.name);
+  }
+  return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("preset", name, names));
+}
+
+Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& req) {
+  auto cell = cells.Find(req.category);
+  if (!cell) return tl::unexpected(cell.error());
+  auto pipeline = (*cell)->RunPipeline();
+  if (!pipeline) return tl::unexpected(pipeline.error());
+  auto preset = LookupPreset(req.preset);
+  if (!preset) return tl::unexpected(preset.error());
+
+  Plan plan;
+  plan.category = req.category;
+  plan.preset = *preset;
+  const int seeds = req.seeds.value_or(preset->seeds);
+  const int64_t steps = req.steps.value_or(preset->steps);
+  const int64_t eval_every = req.eval_every.value_or(preset->eval_every);
+  const int64_t eval_episodes = req.eval_episodes.value_or(preset->eval_episodes);
+  if (seeds < 1) return Fail(ErrorCode::kInvalidArgument, "--seeds must be at least 1");
+  if (steps < 1) return Fail(ErrorCode::kInvalidArgument, "--steps must be at least 1");
+  if (eval_every < 0) return Fail(ErrorCode::kInvalidArgument, "--eval-every must be >= 0");
+  if (eval_episodes < 1) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "--eval-episodes must be at least 1 (the final evaluation is the run's score)");
+  }
+  if (req.threads < 1) return Fail(ErrorCode::kInvalidArgument, "--threads must be at least 1");
+
+  // Tasks: the cell's, or the requested ones, each of which must belong to the cell.
+  std::vector<const categories::TaskInfo*> tasks;
+  const auto cell_tasks = (*cell)->Tasks();
+  if (req.tasks.empty()) {
+    tasks = cell_tasks;
+  } else {
+    for (const auto& name : req.tasks) {
+      auto t = categories::LookupTask(name);
+      if (!t) return tl::unexpected(t.error());
+      if (std::find(cell_tasks.begin(), cell_tasks.end(), *t) == cell_tasks.end()) {
+        std::vector<std::string> names;
+        for (const auto* ct : cell_tasks) names.push_back(ct->name);
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("task '{}' is not in category {} (its tasks: {})", name,
+                                req.category, fmt::join(names, ", ")));
+      }
+      tasks.push_back(*t);
+    }
+  }
+
+  // Agents: the requested ones must fit every task; by default, those that fit.
+  std::vector<const agents::AgentInfo*> agent_list;
+  if (req.agents.empty()) {
+    for (const auto& a : agents::AllAgents()) agent_list.push_back(&a);
+  } else {
+    for (const auto& name : req.agents) {
+      auto a = agents::LookupAgent(name);
+      if (!a) return tl::unexpected(a.error());
+      for (const auto* t : tasks) {
+        if (!(*a)->Supports(t->action_type)) {
+          return Fail(ErrorCode::kInvalidArgument,
+                      fmt::format("agent '{}' cannot act in {} ({} actions)", name, t->name,
+                                  categories::ToString(t->action_type)));
+        }
+      }
+      agent_list.push_back(*a);
+    }
+  }
+
+  for (const auto* t : tasks) {
+    suites::EnvOptions env;
+    env.pixels = true;
+    env.state = false;
+    env.render.name = req.render.value_or(preset->render);
+    env.render.width = req.width;
+    env.render.height = req.height;
+    env.pipeline = *pipeline;
+    if (auto ok = suites::CheckRunnable(t->name, env); !ok) {
+      if (ok.error().code != ErrorCode::kUnavailable) return tl::unexpected(ok.error());
+      plan.skipped.push_back({t->name, ok.error().message});
+      continue;
+    }
+    for (const auto* a : agent_list) {
+      if (!a->Supports(t->action_type)) continue;
+      for (int s = 0; s < seeds; ++s) {
+        RunConfig c;
+        c.agent = a->name;
+        c.agent_version = a->version;
+        c.task = t->name;
+        c.pipeline = *pipeline;
+        c.seed = static_cast<uint64_t>(s);
+        c.budget_steps = steps;
+        c.eval_every = eval_every;
+        c.eval_episodes = eval_episodes;
+        c.env = env;
+        c.threads = req.threads;
+        plan.runs.push_back(std::move(c));
+      }
+    }
+  }
+  if (plan.runs.empty()) {
+    std::string why;
+    for (const auto& s : plan.skipped) why += fmt::format("\n  {}: {}", s.task, s.reason);
+    return Fail(ErrorCode::kUnavailable,
+                fmt::format("nothing to run in category {}:{}", req.category,
+                            why.empty() ? " no agent fits its tasks" : why));
+  }
+  return plan;
+}
+
+}  // namespace eh::harness

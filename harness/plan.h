@@ -1,0 +1,62 @@
+// Planning: from a category, agents, tasks and a budget preset to the list of runs.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "categories/category.h"
+#include "common/status.h"
+#include "harness/run_config.h"
+
+namespace eh::harness {
+
+/// Named budgets: "quick" (minutes on a laptop) and "paper" (the paper's protocol).
+struct Preset {
+  std::string name;
+  int seeds;
+  int64_t steps;
+  int64_t eval_every;
+  int64_t eval_episodes;
+  std::string render;
+};
+
+/// The preset called `name`, or kInvalidArgument with a suggestion.
+Result<Preset> LookupPreset(const std::string& name);
+
+/// What the user asked `run` for; unset optionals come from the preset.
+struct PlanRequest {
+  std::string category;
+  std::vector<std::string> agents;  ///< empty = every agent fitting the cell's action types
+  std::vector<std::string> tasks;   ///< empty = every task of the cell
+  std::string preset = "paper";
+  std::optional<int> seeds;
+  std::optional<int64_t> steps;
+  std::optional<int64_t> eval_every;
+  std::optional<int64_t> eval_episodes;
+  std::optional<std::string> render;
+  int width = 84;
+  int height = 84;
+  int threads = 1;
+};
+
+/// A task of the cell that will not run, and why.
+struct SkippedTask {
+  std::string task;
+  std::string reason;
+};
+
+/// The runs to execute.
+struct Plan {
+  std::string category;
+  Preset preset;
+  std::vector<RunConfig> runs;
+  std::vector<SkippedTask> skipped;
+};
+
+/// Resolves names (with suggestions), checks fit (agents vs action types, tasks vs cell) and
+/// lists every agent × runnable task × seed. Tasks of the cell that cannot run here are listed
+/// in `skipped` with their reason; an empty plan is kUnavailable.
+Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& request);
+
+}  // namespace eh::harness

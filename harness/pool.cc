@@ -1,0 +1,212 @@
+#include "harness/pool.h"
+
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "harness/exit_codes.h"
+#include "results_db/database.h"
+
+namespace eh::harness {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The only process-wide state besides MuJoCo's error trap: set from the signal handler.
+std::atomic<int> g_stop_signal{0};
+
+void OnStopSignal(int sig) { g_stop_signal.store(sig); }
+
+std::string SelfExe() {
+  char buf[PATH_MAX] = {0};
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+  return n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string("evalharness");
+}
+
+Result<pid_t> SpawnCell(const std::string& exe, const std::string& db_path, int64_t run_id) {
+  const std::string id = std::to_string(run_id);
+  const pid_t pid = fork();
+  if (pid < 0) return Fail(ErrorCode::kInternal, "fork failed");
+  if (pid == 0) {
+    // Die with the parent: `kill -9` of the command leaves no orphan writing to the database.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    execl(exe.c_str(), exe.c_str(), "run-cell", "--db", db_path.c_str(), "--run-id", id.c_str(),
+          "--quiet", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+std::string Describe(db::Database& db, int64_t run_id) {
+  auto r = db.GetRun(run_id);
+  if (!r) return fmt::format("run {}", run_id);
+  return fmt::format("run {} ({} {} seed {})", run_id, r->spec.agent, r->spec.task, r->spec.seed);
+}
+
+std::string FormatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "--";
+  const auto t = static_cast<long>(s + 0.5);
+  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t % 3600) / 60);
+  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
+}
+
+// Progress in training env steps, read from the database (children write, the parent reads).
+class Progress {
+ public:
+  Progress(db::Database& db, const std::vector<int64_t>& ids, bool bar)
+      : db_(db), ids_(ids.begin(), ids.end()), bar_(bar), start_(Clock::now()) {
+    for (int64_t id : ids) {
+      if (auto r = db_.GetRun(id)) {
+        budget_[id] = r->spec.budget_steps;
+        total_ += r->spec.budget_steps;
+      }
+    }
+    initial_ = Done();
+  }
+
+  void Update(int runs_finished, int runs_total) {
+    if (!bar_) return;
+    const int64_t done = Done();
+    const double frac = total_ > 0 ? static_cast<double>(done) / static_cast<double>(total_) : 1;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double rate = static_cast<double>(done - initial_) / std::max(elapsed, 1e-9);
+    const double eta = rate > 0 ? static_cast<double>(total_ - done) / rate : NAN;
+    constexpr int kWidth = 30;
+    const int filled = static_cast<int>(frac * kWidth);
+    fmt::print(stderr, "\r[{}{}] {:3.0f}%  runs {}/{}  {:.0f} steps/s  ETA {}   ",
+               std::string(static_cast<size_t>(filled), '#'),
+               std::string(static_cast<size_t>(kWidth - filled), '.'), frac * 100, runs_finished,
+               runs_total, rate, FormatDuration(eta));
+    std::fflush(stderr);
+  }
+
+  void Finish() {
+    if (bar_) fmt::print(stderr, "\n");
+  }
+
+ private:
+  int64_t Done() {
+    int64_t done = 0;
+    if (auto p = db_.TrainProgress()) {
+      for (const auto& [id, steps] : *p) {
+        auto it = budget_.find(id);
+        if (it != budget_.end()) done += std::min(steps, it->second);
+      }
+    }
+    return done;
+  }
+
+  db::Database& db_;
+  std::vector<int64_t> ids_;
+  std::map<int64_t, int64_t> budget_;
+  bool bar_;
+  Clock::time_point start_;
+  int64_t total_ = 0;
+  int64_t initial_ = 0;
+};
+
+}  // namespace
+
+Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptions& options) {
+  auto db = db::Database::Open(options.db_path);
+  if (!db) return tl::unexpected(db.error());
+  const std::string exe = SelfExe();
+  g_stop_signal.store(0);
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int {}, old_term {};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+
+  PoolSummary summary;
+  Progress progress(*db, run_ids, options.progress_bar);
+  std::deque<std::pair<int64_t, Clock::time_point>> queue;
+  for (int64_t id : run_ids) queue.emplace_back(id, Clock::now());
+  std::map<pid_t, int64_t> active;
+  const int total = static_cast<int>(run_ids.size());
+  auto finished = [&] { return summary.completed + summary.already_done + summary.failed; };
+  auto last_draw = Clock::now() - std::chrono::seconds(1);
+
+  while (!queue.empty() || !active.empty()) {
+    if (g_stop_signal.load() != 0 && !summary.interrupted) {
+      summary.interrupted = true;
+      queue.clear();
+      for (const auto& [pid, id] : active) kill(pid, SIGTERM);
+    }
+    // Start children up to the worker limit; runs waiting on another owner wait their turn.
+    while (!summary.interrupted && static_cast<int>(active.size()) < options.workers &&
+           !queue.empty() && queue.front().second <= Clock::now()) {
+      const int64_t id = queue.front().first;
+      queue.pop_front();
+      if (auto r = db->GetRun(id); r && r->status == db::RunStatus::kDone) {
+        ++summary.already_done;
+        continue;
+      }
+      auto pid = SpawnCell(exe, options.db_path, id);
+      if (!pid) return tl::unexpected(pid.error());
+      active[*pid] = id;
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0 && active.count(pid)) {
+      const int64_t id = active[pid];
+      active.erase(pid);
+      const bool exited = WIFEXITED(status);
+      const int code = exited ? WEXITSTATUS(status) : -1;
+      if (exited && code == kExitOk) {
+        ++summary.completed;
+        if (!options.progress_bar) {
+          fmt::print(stderr, "[{}/{}] {} done\n", finished(), total, Describe(*db, id));
+        }
+      } else if (exited && code == kExitBusy) {
+        queue.emplace_back(id, Clock::now() + std::chrono::seconds(2));
+      } else if (summary.interrupted) {
+        // Stopped on request: the run stays 'running' with a dead owner and resumes next time.
+      } else {
+        ++summary.failed;
+        std::string reason;
+        if (auto r = db->GetRun(id); r && r->status == db::RunStatus::kFailed) {
+          reason = r->error;
+        } else {
+          reason = exited ? fmt::format("worker exited with code {}", code)
+                          : fmt::format("worker killed by signal {}", WTERMSIG(status));
+          (void)db->FinishRun(id, db::RunStatus::kFailed, reason);
+        }
+        summary.failures.push_back(fmt::format("{}: {}", Describe(*db, id), reason));
+        if (!options.progress_bar) {
+          fmt::print(stderr, "[{}/{}] {} FAILED: {}\n", finished(), total, Describe(*db, id),
+                     reason);
+        }
+      }
+      continue;
+    }
+    if (Clock::now() - last_draw > std::chrono::milliseconds(500)) {
+      progress.Update(finished(), total);
+      last_draw = Clock::now();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  progress.Update(finished(), total);
+  progress.Finish();
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  return summary;
+}
+
+}  // namespace eh::harness

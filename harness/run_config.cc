@@ -1,0 +1,91 @@
+#include "harness/run_config.h"
+
+#include <fmt/format.h>
+
+namespace eh::harness {
+
+nlohmann::json SettingsJson(const RunConfig& c) {
+  return {
+      {"agent", c.agent},
+      {"agent_version", c.agent_version},
+      {"agent_config", c.agent_config},
+      {"task", c.task},
+      {"pipeline",
+       {{"distractor", categories::ToString(c.pipeline.distractor)},
+        {"centring", categories::ToString(c.pipeline.centring)},
+        {"augmentation", categories::ToString(c.pipeline.augmentation)}}},
+      {"budget_steps", c.budget_steps},
+      {"eval_every", c.eval_every},
+      {"eval_episodes", c.eval_episodes},
+      {"observation",
+       {{"pixels", c.env.pixels},
+        {"state", c.env.state},
+        {"width", c.env.render.width},
+        {"height", c.env.render.height},
+        {"frame_stack", c.env.frame_stack},
+        {"action_repeat", c.env.action_repeat}}},
+      {"render", c.env.render.name},
+      {"threads", c.threads},
+      {"device", c.device},
+  };
+}
+
+nlohmann::json ToJson(const RunConfig& c) {
+  nlohmann::json j = SettingsJson(c);
+  j["seed"] = c.seed;
+  return j;
+}
+
+Result<RunConfig> RunConfigFromJson(const nlohmann::json& j) {
+  try {
+    RunConfig c;
+    c.agent = j.at("agent").get<std::string>();
+    c.agent_version = j.at("agent_version").get<std::string>();
+    c.agent_config = j.at("agent_config");
+    c.task = j.at("task").get<std::string>();
+    const auto& p = j.at("pipeline");
+    auto d = categories::ParseDistractor(p.at("distractor").get<std::string>());
+    if (!d) return tl::unexpected(d.error());
+    auto ce = categories::ParseCentring(p.at("centring").get<std::string>());
+    if (!ce) return tl::unexpected(ce.error());
+    auto a = categories::ParseAugmentation(p.at("augmentation").get<std::string>());
+    if (!a) return tl::unexpected(a.error());
+    c.pipeline = {*d, *ce, *a};
+    c.env.pipeline = c.pipeline;
+    c.seed = j.at("seed").get<uint64_t>();
+    c.budget_steps = j.at("budget_steps").get<int64_t>();
+    c.eval_every = j.at("eval_every").get<int64_t>();
+    c.eval_episodes = j.at("eval_episodes").get<int64_t>();
+    const auto& o = j.at("observation");
+    c.env.pixels = o.at("pixels").get<bool>();
+    c.env.state = o.at("state").get<bool>();
+    c.env.render.width = o.at("width").get<int>();
+    c.env.render.height = o.at("height").get<int>();
+    c.env.frame_stack = o.at("frame_stack").get<int>();
+    c.env.action_repeat = o.at("action_repeat").get<int>();
+    c.env.render.name = j.at("render").get<std::string>();
+    c.threads = j.at("threads").get<int>();
+    c.device = j.at("device").get<std::string>();
+    return c;
+  } catch (const std::exception& e) {
+    return Fail(ErrorCode::kInvalidArgument, fmt::format("malformed run config: {}", e.what()));
+  }
+}
+
+db::RunSpec ToRunSpec(const RunConfig& c) {
+  db::RunSpec s;
+  s.agent = c.agent;
+  s.agent_version = c.agent_version;
+  s.task = c.task;
+  s.distractor = categories::ToString(c.pipeline.distractor);
+  s.centring = categories::ToString(c.pipeline.centring);
+  s.augmentation = categories::ToString(c.pipeline.augmentation);
+  s.seed = static_cast<int64_t>(c.seed);
+  s.budget_steps = c.budget_steps;
+  s.eval_every = c.eval_every;
+  s.eval_episodes = c.eval_episodes;
+  s.config_json = SettingsJson(c).dump();
+  return s;
+}
+
+}  // namespace eh::harness

@@ -1,0 +1,294 @@
+#include "harness/runner.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "categories/tasks.h"
+#include "harness/seeds.h"
+#include "suites/registry.h"
+
+namespace eh::harness {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Status CheckAction(const suites::ActionSpec& spec, const suites::Action& a) {
+  if (spec.type == categories::ActionType::kDiscrete) {
+    if (a.discrete < 0 || a.discrete >= spec.num_actions) {
+      return Fail(ErrorCode::kAgent, fmt::format("discrete action {} outside [0, {})", a.discrete,
+                                                 spec.num_actions));
+    }
+    return {};
+  }
+  if (a.continuous.size() != static_cast<size_t>(spec.dim)) {
+    return Fail(ErrorCode::kAgent, fmt::format("action has {} values, the task takes {}",
+                                               a.continuous.size(), spec.dim));
+  }
+  for (size_t i = 0; i < a.continuous.size(); ++i) {
+    const double x = a.continuous[i];
+    if (!std::isfinite(x)) {
+      return Fail(ErrorCode::kAgent, fmt::format("action[{}] is not finite ({})", i, x));
+    }
+    constexpr double kSlack = 1e-6;
+    if (x < spec.low[i] - kSlack || x > spec.high[i] + kSlack) {
+      return Fail(ErrorCode::kAgent, fmt::format("action[{}] = {} outside [{}, {}]", i, x,
+                                                 spec.low[i], spec.high[i]));
+    }
+  }
+  return {};
+}
+
+// Refreshes the run's heartbeat from its own connection while an episode is in flight, so a
+// long episode does not look like a dead owner to a process on another host.
+class HeartbeatThread {
+ public:
+  HeartbeatThread(const std::string& db_path, int64_t run_id) {
+    thread_ = std::thread([this, db_path, run_id] {
+      auto db = db::Database::Open(db_path);
+      std::unique_lock<std::mutex> lock(mu_);
+      while (!stop_) {
+        if (cv_.wait_for(lock, std::chrono::seconds(5), [this] { return stop_; })) break;
+        if (db) (void)db->Heartbeat(run_id);  // a missed beat only risks an early takeover
+      }
+    });
+  }
+  ~HeartbeatThread() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  HeartbeatThread(const HeartbeatThread&) = delete;
+  HeartbeatThread& operator=(const HeartbeatThread&) = delete;
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace
+
+Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent,
+                                  agents::Mode mode, uint64_t env_seed, uint64_t agent_seed) {
+  const auto start = Clock::now();
+  suites::TimeStep current, next;
+  suites::Action action;
+  if (auto st = env.Reset(env_seed, &current); !st) return tl::unexpected(st.error());
+  if (auto st = agent.BeginEpisode(agent_seed, mode); !st) return tl::unexpected(st.error());
+  EpisodeResult r;
+  while (!current.last()) {
+    if (auto st = agent.Act(current.observation, mode, &action); !st) {
+      return tl::unexpected(st.error());
+    }
+    if (auto st = CheckAction(env.spec().action, action); !st) return tl::unexpected(st.error());
+    if (auto st = env.Step(action, &next); !st) return tl::unexpected(st.error());
+    if (mode == agents::Mode::kExplore) {
+      const agents::Transition t{current.observation, action,     next.reward,
+                                 next.discount,       next.last(), next.observation};
+      if (auto st = agent.Observe(t); !st) return tl::unexpected(st.error());
+    }
+    r.episode_return += next.reward;
+    r.length += next.env_steps;
+    std::swap(current, next);
+  }
+  if (auto st = agent.EndEpisode(); !st) return tl::unexpected(st.error());
+  r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return r;
+}
+
+Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
+                                                    const std::vector<db::EpisodeRecord>& done) {
+  std::map<int64_t, const db::EpisodeRecord*> train, eval;
+  for (const auto& e : done) (e.phase == "train" ? train : eval)[e.index] = &e;
+  auto mismatch = [](const std::string& what) {
+    return Fail(ErrorCode::kInternal, "stored episodes do not match the run's schedule: " + what);
+  };
+  int64_t steps = 0, ti = 0, ei = 0;
+  int64_t next_eval = config.eval_every > 0 ? config.eval_every : INT64_MAX;
+  // Walks the eval block at `at`; returns the first missing episode, if any.
+  auto eval_block = [&](int64_t at) -> Result<std::optional<ScheduledEpisode>> {
+    for (int64_t k = 0; k < config.eval_episodes; ++k, ++ei) {
+      auto it = eval.find(ei);
+      if (it == eval.end()) return ScheduledEpisode{"eval", ei, at};
+      if (it->second->eval_step != at) return mismatch(fmt::format("eval episode {}", ei));
+    }
+    return std::optional<ScheduledEpisode>();
+  };
+  while (steps < config.budget_steps) {
+    auto it = train.find(ti);
+    if (it == train.end()) {
+      if (!eval.empty() && std::prev(eval.end())->first >= ei) {
+        return mismatch("eval episodes stored ahead of training");
+      }
+      return ScheduledEpisode{"train", ti, -1};
+    }
+    steps += it->second->length;
+    ++ti;
+    if (steps >= next_eval && steps < config.budget_steps) {
+      auto missing = eval_block(steps);
+      if (!missing || *missing) return missing;
+      next_eval = (steps / config.eval_every + 1) * config.eval_every;
+    }
+  }
+  auto missing = eval_block(steps);
+  if (!missing || *missing) return missing;
+  if (static_cast<int64_t>(train.size()) != ti || static_cast<int64_t>(eval.size()) != ei) {
+    return mismatch("more episodes stored than the schedule has");
+  }
+  return std::optional<ScheduledEpisode>();
+}
+
+Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config) {
+  auto task = categories::LookupTask(config.task);
+  if (!task) return tl::unexpected(task.error());
+  const auto& t = **task;
+  db::TaskRecord tr{t.name,
+                    t.suite,
+                    categories::ToString(t.action_type),
+                    categories::ToString(t.reward_density),
+                    t.groups,
+                    t.normalisation.random,
+                    t.normalisation.reference,
+                    t.normalisation.source};
+  if (auto st = db.UpsertTask(tr); !st) return tl::unexpected(st.error());
+  auto agent = agents::LookupAgent(config.agent);
+  if (!agent) return tl::unexpected(agent.error());
+  db::AgentRecord ar{config.agent, config.agent_version, (*agent)->family,
+                     config.agent_config.dump()};
+  if (auto st = db.UpsertAgent(ar); !st) return tl::unexpected(st.error());
+  return db.EnsureRun(ToRunSpec(config));
+}
+
+Result<RunConfig> ConfigOfRun(const db::RunRecord& run) {
+  nlohmann::json j = nlohmann::json::parse(run.spec.config_json, nullptr, false);
+  if (j.is_discarded()) {
+    return Fail(ErrorCode::kDatabase, fmt::format("run {}: stored settings are not JSON", run.id));
+  }
+  j["seed"] = static_cast<uint64_t>(run.spec.seed);
+  return RunConfigFromJson(j);
+}
+
+bool OwnerAlive(const std::string& host, int64_t pid) {
+  if (host != HostName()) return true;
+  if (pid <= 0) return false;
+  return kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+}
+
+std::string HostName() {
+  char buf[256] = {0};
+  if (gethostname(buf, sizeof(buf) - 1) != 0) return "unknown";
+  return buf;
+}
+
+Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id,
+                              const WorkerIdentity& me, double stale_after_s,
+                              std::string* failure,
+                              const std::function<void(const db::EpisodeRecord&)>& on_episode) {
+  auto db = db::Database::Open(db_path);
+  if (!db) return tl::unexpected(db.error());
+  auto run = db->GetRun(run_id);
+  if (!run) return tl::unexpected(run.error());
+  auto config = ConfigOfRun(*run);
+  if (!config) return tl::unexpected(config.error());
+  auto claim = db->ClaimRun(run_id, me.host, me.pid, stale_after_s, OwnerAlive, me.versions_json,
+                            config->threads);
+  if (!claim) return tl::unexpected(claim.error());
+  if (*claim == db::ClaimOutcome::kDone) return RunOutcome::kAlreadyDone;
+  if (*claim == db::ClaimOutcome::kBusy) return RunOutcome::kBusy;
+
+  HeartbeatThread heartbeat(db_path, run_id);
+  // Everything below runs user-facing code (environment, agent): its failures fail the run,
+  // not the process, and are stored with the run.
+  auto fail_run = [&](const Error& e) -> Result<RunOutcome> {
+    *failure = fmt::format("{}: {}", ErrorCodeName(e.code), e.message);
+    if (auto st = db->FinishRun(run_id, db::RunStatus::kFailed, *failure); !st) {
+      return tl::unexpected(st.error());
+    }
+    return RunOutcome::kFailed;
+  };
+  try {
+    auto info = agents::LookupAgent(config->agent);
+    if (!info) return fail_run(info.error());
+    if ((*info)->version != config->agent_version) {
+      return fail_run(Error{ErrorCode::kUnavailable,
+                            fmt::format("run was planned with {} version {}, this build has {}",
+                                        config->agent, config->agent_version, (*info)->version)});
+    }
+    config->env.pipeline = config->pipeline;
+    auto env = suites::MakeEnvironment(config->task, config->env);
+    if (!env) return fail_run(env.error());
+    agents::AgentContext ctx;
+    ctx.env = (*env)->spec();
+    ctx.augmentation = config->pipeline.augmentation;
+    ctx.seed = DeriveSeed(config->seed, SeedStream::kAgentInit, 0);
+    ctx.budget_steps = config->budget_steps;
+    ctx.threads = config->threads;
+    ctx.device = config->device;
+    ctx.config = config->agent_config;
+    auto agent = (*info)->make(ctx);
+    if (!agent) return fail_run(agent.error());
+
+    auto stored = db->Episodes(run_id);
+    if (!stored) return tl::unexpected(stored.error());
+    if (!stored->empty() && !(*agent)->ResumableAtEpisodeBoundary()) {
+      // The agent's learned state died with the last process: start the run over.
+      if (auto st = db->DiscardEpisodes(run_id); !st) return tl::unexpected(st.error());
+      stored->clear();
+    }
+    int64_t train_steps = 0;
+    for (const auto& e : *stored) {
+      if (e.phase == "train") train_steps = std::max(train_steps, e.env_steps);
+    }
+    for (;;) {
+      auto next = NextEpisode(*config, *stored);
+      if (!next) return fail_run(next.error());
+      if (!*next) break;
+      const ScheduledEpisode& ep = **next;
+      const bool train = ep.phase == "train";
+      const auto idx = static_cast<uint64_t>(ep.index);
+      const uint64_t env_seed = DeriveSeed(
+          config->seed, train ? SeedStream::kTrainEnv : SeedStream::kEvalEnv, idx);
+      const uint64_t agent_seed = DeriveSeed(
+          config->seed, train ? SeedStream::kTrainAgent : SeedStream::kEvalAgent, idx);
+      auto result = PlayEpisode(**env, **agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
+                                env_seed, agent_seed);
+      if (!result) return fail_run(result.error());
+      if (train) train_steps += result->length;
+      db::EpisodeRecord rec;
+      rec.run_id = run_id;
+      rec.phase = ep.phase;
+      rec.index = ep.index;
+      rec.eval_step = ep.eval_step;
+      rec.env_steps = train_steps;
+      rec.episode_return = result->episode_return;
+      rec.length = result->length;
+      rec.wall_s = result->wall_s;
+      if (auto st = db->AppendEpisodes(run_id, {rec}); !st) return tl::unexpected(st.error());
+      if (on_episode) on_episode(rec);
+      stored->push_back(rec);
+    }
+  } catch (const std::exception& e) {
+    return fail_run(Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});
+  }
+  if (auto st = db->FinishRun(run_id, db::RunStatus::kDone, ""); !st) {
+    return tl::unexpected(st.error());
+  }
+  return RunOutcome::kCompleted;
+}
+
+}  // namespace eh::harness

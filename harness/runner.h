@@ -1,0 +1,75 @@
+// Executes one run: claims it in the database, trains for the budget, evaluates on schedule,
+// stores every episode as it finishes, and resumes after a crash.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "agents/registry.h"
+#include "common/status.h"
+#include "harness/run_config.h"
+#include "results_db/database.h"
+#include "suites/environment.h"
+
+namespace eh::harness {
+
+/// One finished episode's numbers, before it is stored.
+struct EpisodeResult {
+  double episode_return = 0.0;
+  int64_t length = 0;  ///< env steps
+  double wall_s = 0.0;
+};
+
+/// Plays one episode of `agent` in `env`. Explore mode feeds transitions to the agent.
+/// Actions are checked against the spec (shape, finite, in range): a bad action is kAgent.
+Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent,
+                                  agents::Mode mode, uint64_t env_seed, uint64_t agent_seed);
+
+/// One planned episode in a run's fixed schedule.
+struct ScheduledEpisode {
+  std::string phase;       ///< "train" or "eval"
+  int64_t index = 0;       ///< within its phase
+  int64_t eval_step = -1;  ///< eval only: train env steps at that evaluation
+};
+
+/// The next episode to play given the episodes stored so far (which must be a prefix of the
+/// schedule), or nullopt when the run is complete. The schedule: train episodes until the
+/// budget is reached; after each train episode that crosses a multiple of eval_every, and
+/// after the last one, `eval_episodes` eval episodes.
+Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
+                                                    const std::vector<db::EpisodeRecord>& done);
+
+/// Process facts recorded with a claimed run.
+struct WorkerIdentity {
+  std::string host;
+  int64_t pid = 0;
+  std::string versions_json = "{}";
+};
+
+/// How ExecuteRun ended.
+enum class RunOutcome { kCompleted, kAlreadyDone, kBusy, kFailed };
+
+/// Claims run `run_id` and plays its remaining episodes. Failures inside the run (environment,
+/// agent) mark it failed and return kFailed with the reason in `*failure`; database failures
+/// are returned as errors. `on_episode` (optional) sees every stored episode.
+Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id,
+                              const WorkerIdentity& me, double stale_after_s,
+                              std::string* failure,
+                              const std::function<void(const db::EpisodeRecord&)>& on_episode = {});
+
+/// Stores the run's task and agent rows and the run itself (idempotent); returns the run id.
+Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config);
+
+/// Rebuilds a run's config from its database row (settings JSON + seed).
+Result<RunConfig> ConfigOfRun(const db::RunRecord& run);
+
+/// Whether process `pid` on `host` is alive, seen from this machine (other hosts: assumed
+/// alive, so only their heartbeat can make them stale).
+bool OwnerAlive(const std::string& host, int64_t pid);
+
+/// This machine's host name.
+std::string HostName();
+
+}  // namespace eh::harness

@@ -1,0 +1,57 @@
+#include "harness/table.h"
+
+#include <algorithm>
+
+namespace eh::harness {
+
+std::string FormatAligned(const TextTable& t) {
+  std::vector<size_t> width(t.header.size(), 0);
+  auto measure = [&](const std::vector<std::string>& row) {
+    for (size_t i = 0; i < row.size() && i < width.size(); ++i) {
+      width[i] = std::max(width[i], row[i].size());
+    }
+  };
+  measure(t.header);
+  for (const auto& r : t.rows) measure(r);
+  std::string out;
+  auto emit = [&](const std::vector<std::string>& row) {
+    std::string line;
+    for (size_t i = 0; i < row.size(); ++i) {
+      line += row[i];
+      if (i + 1 < row.size()) line += std::string(width[i] - row[i].size() + 2, ' ');
+    }
+    out += line + "\n";
+  };
+  emit(t.header);
+  for (const auto& r : t.rows) emit(r);
+  return out;
+}
+
+std::string FormatCsv(const TextTable& t) {
+  auto field = [](const std::string& s) {
+    if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+    std::string q = "\"";
+    for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return q + "\"";
+  };
+  std::string out;
+  auto emit = [&](const std::vector<std::string>& row) {
+    for (size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + field(row[i]);
+    out += "\n";
+  };
+  emit(t.header);
+  for (const auto& r : t.rows) emit(r);
+  return out;
+}
+
+nlohmann::json ToJsonRows(const TextTable& t) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& r : t.rows) {
+    nlohmann::json o = nlohmann::json::object();
+    for (size_t i = 0; i < t.header.size() && i < r.size(); ++i) o[t.header[i]] = r[i];
+    rows.push_back(o);
+  }
+  return rows;
+}
+
+}  // namespace eh::harness

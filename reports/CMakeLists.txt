@@ -1,0 +1,5 @@
+# Statistics and report rendering over the results database. Never runs environments.
+add_library(eh_reports STATIC statistics.cc report.cc)
+target_link_libraries(eh_reports PUBLIC eh_results_db eh_categories eh_common fmt::fmt
+                                        nlohmann_json::nlohmann_json)
+evalharness_warnings(eh_reports)

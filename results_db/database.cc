@@ -1,0 +1,479 @@
+#include "results_db/database.h"
+
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cinttypes>
+#include <cstdio>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "results_db/schema.h"
+
+namespace eh::db {
+namespace {
+
+Error DbError(const std::string& what, const std::exception& e) {
+  return Error{ErrorCode::kDatabase, what + ": " + e.what()};
+}
+
+RunStatus ParseStatus(const std::string& s) {
+  if (s == "running") return RunStatus::kRunning;
+  if (s == "done") return RunStatus::kDone;
+  if (s == "failed") return RunStatus::kFailed;
+  return RunStatus::kPending;
+}
+
+constexpr const char* kRunColumns =
+    "id, config_hash, seed, agent, agent_version, task, distractor, centring, augmentation, "
+    "budget_steps, eval_every, eval_episodes, config_json, source, status, error, host, pid, "
+    "heartbeat, started_at, ended_at, attempts, versions_json, threads";
+
+RunRecord ReadRun(SQLite::Statement& q) {
+  RunRecord r;
+  r.id = q.getColumn(0).getInt64();
+  r.config_hash = q.getColumn(1).getString();
+  r.spec.seed = q.getColumn(2).getInt64();
+  r.spec.agent = q.getColumn(3).getString();
+  r.spec.agent_version = q.getColumn(4).getString();
+  r.spec.task = q.getColumn(5).getString();
+  r.spec.distractor = q.getColumn(6).getString();
+  r.spec.centring = q.getColumn(7).getString();
+  r.spec.augmentation = q.getColumn(8).getString();
+  r.spec.budget_steps = q.getColumn(9).getInt64();
+  r.spec.eval_every = q.getColumn(10).getInt64();
+  r.spec.eval_episodes = q.getColumn(11).getInt64();
+  r.spec.config_json = q.getColumn(12).getString();
+  r.spec.source = q.getColumn(13).getString();
+  r.status = ParseStatus(q.getColumn(14).getString());
+  r.error = q.getColumn(15).getString();
+  r.host = q.getColumn(16).getString();
+  r.pid = q.getColumn(17).getInt64();
+  r.heartbeat = q.getColumn(18).getDouble();
+  r.started_at = q.getColumn(19).getDouble();
+  r.ended_at = q.getColumn(20).getDouble();
+  r.attempts = q.getColumn(21).getInt64();
+  r.versions_json = q.getColumn(22).getString();
+  r.threads = q.getColumn(23).getInt64();
+  return r;
+}
+
+// Brings the schema to the current version inside one IMMEDIATE transaction, re-reading the
+// version under the write lock so two processes opening a new file at once migrate it once.
+Status Migrate(SQLite::Database& db) {
+  SQLite::Transaction tx(db, SQLite::TransactionBehavior::IMMEDIATE);
+  const int have = db.execAndGet("PRAGMA user_version").getInt();
+  const int want = CurrentSchemaVersion();
+  if (have > want) {
+    return Fail(ErrorCode::kDatabase,
+                fmt::format("database schema version {} is newer than this evalharness "
+                            "understands ({}); use a newer evalharness",
+                            have, want));
+  }
+  for (const auto& m : Migrations()) {
+    if (m.version <= have) continue;
+    db.exec(m.sql);
+    db.exec(fmt::format("PRAGMA user_version = {}", m.version));
+  }
+  if (have == 0) {
+    SQLite::Statement ins(db, "INSERT OR IGNORE INTO meta (key, value) VALUES ('created_at', ?)");
+    ins.bind(1, fmt::format("{:.3f}", NowSeconds()));
+    ins.exec();
+  }
+  tx.commit();
+  return {};
+}
+
+}  // namespace
+
+const char* ToString(RunStatus s) {
+  switch (s) {
+    case RunStatus::kPending: return "pending";
+    case RunStatus::kRunning: return "running";
+    case RunStatus::kDone: return "done";
+    case RunStatus::kFailed: return "failed";
+  }
+  return "pending";
+}
+
+int CurrentSchemaVersion() { return Migrations().back().version; }
+
+std::string ConfigHash(const std::string& canonical_json) {
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : canonical_json) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return fmt::format("{:016x}", h);
+}
+
+double NowSeconds() {
+  using namespace std::chrono;
+  return duration<double>(system_clock::now().time_since_epoch()).count();
+}
+
+Database::Database(std::unique_ptr<SQLite::Database> db) : db_(std::move(db)) {}
+Database::Database(Database&&) noexcept = default;
+Database& Database::operator=(Database&&) noexcept = default;
+Database::~Database() = default;
+
+Result<Database> Database::Open(const std::string& path, OpenMode mode, int busy_timeout_ms) {
+  try {
+    const bool ro = mode == OpenMode::kReadOnly;
+    const int flags = ro ? SQLite::OPEN_READONLY : (SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    auto db = std::make_unique<SQLite::Database>(path, flags, busy_timeout_ms);
+    if (ro) {
+      // Belt and braces: even a writable file cannot be changed through this connection.
+      db->exec("PRAGMA query_only = ON");
+      const int have = db->execAndGet("PRAGMA user_version").getInt();
+      if (have != CurrentSchemaVersion()) {
+        return Fail(ErrorCode::kDatabase,
+                    fmt::format("'{}' is at schema version {}, this evalharness reads {}; open "
+                                "it once read-write (e.g. with `evalharness run`) to migrate",
+                                path, have, CurrentSchemaVersion()));
+      }
+    } else {
+      if (path != ":memory:") db->exec("PRAGMA journal_mode = WAL");
+      db->exec("PRAGMA synchronous = NORMAL");
+      db->exec("PRAGMA foreign_keys = ON");
+      if (auto st = Migrate(*db); !st) return tl::unexpected(st.error());
+    }
+    return Database(std::move(db));
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("cannot open database '" + path + "'", e));
+  }
+}
+
+Result<int> Database::SchemaVersion() {
+  try {
+    return db_->execAndGet("PRAGMA user_version").getInt();
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading schema version", e));
+  }
+}
+
+Status Database::UpsertTask(const TaskRecord& t) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement q(*db_,
+                        "INSERT INTO tasks (name, suite, action_type, reward_density, groups_json, "
+                        "norm_random, norm_reference, norm_source) VALUES (?,?,?,?,?,?,?,?) "
+                        "ON CONFLICT (name) DO UPDATE SET suite = excluded.suite, action_type = "
+                        "excluded.action_type, reward_density = excluded.reward_density, "
+                        "groups_json = excluded.groups_json, norm_random = excluded.norm_random, "
+                        "norm_reference = excluded.norm_reference, "
+                        "norm_source = excluded.norm_source");
+    q.bind(1, t.name);
+    q.bind(2, t.suite);
+    q.bind(3, t.action_type);
+    q.bind(4, t.reward_density);
+    q.bind(5, nlohmann::json(t.groups).dump());
+    q.bind(6, t.norm_random);
+    q.bind(7, t.norm_reference);
+    q.bind(8, t.norm_source);
+    q.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("storing task " + t.name, e));
+  }
+}
+
+Status Database::UpsertAgent(const AgentRecord& a) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement q(*db_,
+                        "INSERT OR IGNORE INTO agents (name, version, family, config_json) "
+                        "VALUES (?,?,?,?)");
+    q.bind(1, a.name);
+    q.bind(2, a.version);
+    q.bind(3, a.family);
+    q.bind(4, a.config_json);
+    q.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("storing agent " + a.name, e));
+  }
+}
+
+Result<int64_t> Database::EnsureRun(const RunSpec& s) {
+  const std::string hash = ConfigHash(s.config_json);
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement ins(
+        *db_,
+        "INSERT OR IGNORE INTO runs (config_hash, seed, agent, agent_version, task, distractor, "
+        "centring, augmentation, budget_steps, eval_every, eval_episodes, config_json, source, "
+        "created_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    ins.bind(1, hash);
+    ins.bind(2, static_cast<int64_t>(s.seed));
+    ins.bind(3, s.agent);
+    ins.bind(4, s.agent_version);
+    ins.bind(5, s.task);
+    ins.bind(6, s.distractor);
+    ins.bind(7, s.centring);
+    ins.bind(8, s.augmentation);
+    ins.bind(9, static_cast<int64_t>(s.budget_steps));
+    ins.bind(10, static_cast<int64_t>(s.eval_every));
+    ins.bind(11, static_cast<int64_t>(s.eval_episodes));
+    ins.bind(12, s.config_json);
+    ins.bind(13, s.source);
+    ins.bind(14, NowSeconds());
+    ins.exec();
+    SQLite::Statement sel(*db_,
+                          "SELECT id, config_json FROM runs WHERE config_hash = ? AND seed = ?");
+    sel.bind(1, hash);
+    sel.bind(2, static_cast<int64_t>(s.seed));
+    if (!sel.executeStep()) return Fail(ErrorCode::kInternal, "run row vanished after insert");
+    const int64_t id = sel.getColumn(0).getInt64();
+    if (sel.getColumn(1).getString() != s.config_json) {
+      return Fail(ErrorCode::kInternal,
+                  fmt::format("config hash collision on {} (run {}): stored settings differ",
+                              hash, id));
+    }
+    tx.commit();
+    return id;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("planning run", e));
+  }
+}
+
+Result<RunRecord> Database::GetRun(int64_t run_id) {
+  try {
+    SQLite::Statement q(*db_, fmt::format("SELECT {} FROM runs WHERE id = ?", kRunColumns));
+    q.bind(1, static_cast<int64_t>(run_id));
+    if (!q.executeStep()) {
+      return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", run_id));
+    }
+    return ReadRun(q);
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading run", e));
+  }
+}
+
+Result<std::vector<RunRecord>> Database::ListRuns() {
+  try {
+    SQLite::Statement q(*db_, fmt::format("SELECT {} FROM runs ORDER BY id", kRunColumns));
+    std::vector<RunRecord> out;
+    while (q.executeStep()) out.push_back(ReadRun(q));
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("listing runs", e));
+  }
+}
+
+Result<ClaimOutcome> Database::ClaimRun(int64_t run_id, const std::string& host, int64_t pid,
+                                        double stale_after_s, const OwnerAlive& alive,
+                                        const std::string& versions_json, int64_t threads) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement sel(*db_, "SELECT status, host, pid, heartbeat FROM runs WHERE id = ?");
+    sel.bind(1, static_cast<int64_t>(run_id));
+    if (!sel.executeStep()) {
+      return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", run_id));
+    }
+    const RunStatus status = ParseStatus(sel.getColumn(0).getString());
+    const std::string owner_host = sel.getColumn(1).getString();
+    const int64_t owner_pid = sel.getColumn(2).getInt64();
+    const double heartbeat = sel.getColumn(3).getDouble();
+    sel.reset();
+    if (status == RunStatus::kDone) return ClaimOutcome::kDone;
+    const double now = NowSeconds();
+    if (status == RunStatus::kRunning) {
+      const bool stale = now - heartbeat > stale_after_s;
+      const bool is_me = owner_host == host && owner_pid == pid;
+      if (!is_me && !stale && alive(owner_host, owner_pid)) return ClaimOutcome::kBusy;
+    }
+    SQLite::Statement up(*db_,
+                         "UPDATE runs SET status = 'running', error = '', host = ?, pid = ?, "
+                         "heartbeat = ?, started_at = CASE WHEN started_at = 0 THEN ? ELSE "
+                         "started_at END, ended_at = 0, attempts = attempts + 1, "
+                         "versions_json = ?, threads = ? WHERE id = ?");
+    up.bind(1, host);
+    up.bind(2, static_cast<int64_t>(pid));
+    up.bind(3, now);
+    up.bind(4, now);
+    up.bind(5, versions_json);
+    up.bind(6, static_cast<int64_t>(threads));
+    up.bind(7, static_cast<int64_t>(run_id));
+    up.exec();
+    tx.commit();
+    return ClaimOutcome::kClaimed;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("claiming run {}", run_id), e));
+  }
+}
+
+Status Database::DiscardEpisodes(int64_t run_id) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement del(*db_, "DELETE FROM episodes WHERE run_id = ?");
+    del.bind(1, static_cast<int64_t>(run_id));
+    del.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("discarding episodes of run {}", run_id), e));
+  }
+}
+
+Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement ins(*db_,
+                          "INSERT INTO episodes (run_id, phase, idx, eval_step, env_steps, "
+                          "return, length, wall_s) VALUES (?,?,?,?,?,?,?,?) "
+                          "ON CONFLICT (run_id, phase, idx) DO NOTHING");
+    for (const auto& e : episodes) {
+      ins.bind(1, static_cast<int64_t>(run_id));
+      ins.bind(2, e.phase);
+      ins.bind(3, static_cast<int64_t>(e.index));
+      if (e.eval_step >= 0) {
+        ins.bind(4, static_cast<int64_t>(e.eval_step));
+      } else {
+        ins.bind(4);
+      }
+      ins.bind(5, static_cast<int64_t>(e.env_steps));
+      ins.bind(6, e.episode_return);
+      ins.bind(7, static_cast<int64_t>(e.length));
+      ins.bind(8, e.wall_s);
+      ins.exec();
+      ins.reset();
+    }
+    SQLite::Statement hb(*db_, "UPDATE runs SET heartbeat = ? WHERE id = ?");
+    hb.bind(1, NowSeconds());
+    hb.bind(2, static_cast<int64_t>(run_id));
+    hb.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("storing episodes of run {}", run_id), e));
+  }
+}
+
+Status Database::Heartbeat(int64_t run_id) {
+  try {
+    SQLite::Statement hb(*db_, "UPDATE runs SET heartbeat = ? WHERE id = ?");
+    hb.bind(1, NowSeconds());
+    hb.bind(2, static_cast<int64_t>(run_id));
+    hb.exec();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("heartbeat of run {}", run_id), e));
+  }
+}
+
+Status Database::FinishRun(int64_t run_id, RunStatus status, const std::string& error) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement up(*db_,
+                         "UPDATE runs SET status = ?, error = ?, ended_at = ?, heartbeat = ? "
+                         "WHERE id = ?");
+    const double now = NowSeconds();
+    up.bind(1, ToString(status));
+    up.bind(2, error);
+    up.bind(3, now);
+    up.bind(4, now);
+    up.bind(5, static_cast<int64_t>(run_id));
+    up.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("finishing run {}", run_id), e));
+  }
+}
+
+Result<std::vector<EpisodeRecord>> Database::Episodes(int64_t run_id) {
+  try {
+    SQLite::Statement q(*db_,
+                        "SELECT phase, idx, eval_step, env_steps, return, length, wall_s FROM "
+                        "episodes WHERE run_id = ? ORDER BY phase DESC, idx");
+    q.bind(1, static_cast<int64_t>(run_id));
+    std::vector<EpisodeRecord> out;
+    while (q.executeStep()) {
+      EpisodeRecord e;
+      e.run_id = run_id;
+      e.phase = q.getColumn(0).getString();
+      e.index = q.getColumn(1).getInt64();
+      e.eval_step = q.getColumn(2).isNull() ? -1 : q.getColumn(2).getInt64();
+      e.env_steps = q.getColumn(3).getInt64();
+      e.episode_return = q.getColumn(4).getDouble();
+      e.length = q.getColumn(5).getInt64();
+      e.wall_s = q.getColumn(6).getDouble();
+      out.push_back(std::move(e));
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("reading episodes of run {}", run_id), e));
+  }
+}
+
+Result<std::vector<TaskRecord>> Database::Tasks() {
+  try {
+    SQLite::Statement q(*db_,
+                        "SELECT name, suite, action_type, reward_density, groups_json, "
+                        "norm_random, norm_reference, norm_source FROM tasks ORDER BY name");
+    std::vector<TaskRecord> out;
+    while (q.executeStep()) {
+      TaskRecord t;
+      t.name = q.getColumn(0).getString();
+      t.suite = q.getColumn(1).getString();
+      t.action_type = q.getColumn(2).getString();
+      t.reward_density = q.getColumn(3).getString();
+      t.groups = nlohmann::json::parse(q.getColumn(4).getString(), nullptr, false)
+                     .get<std::vector<std::string>>();
+      t.norm_random = q.getColumn(5).getDouble();
+      t.norm_reference = q.getColumn(6).getDouble();
+      t.norm_source = q.getColumn(7).getString();
+      out.push_back(std::move(t));
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading tasks", e));
+  }
+}
+
+Result<std::vector<std::pair<int64_t, int64_t>>> Database::TrainProgress() {
+  try {
+    SQLite::Statement q(*db_,
+                        "SELECT run_id, MAX(env_steps) FROM episodes WHERE phase = 'train' "
+                        "GROUP BY run_id");
+    std::vector<std::pair<int64_t, int64_t>> out;
+    while (q.executeStep()) out.emplace_back(q.getColumn(0).getInt64(), q.getColumn(1).getInt64());
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading progress", e));
+  }
+}
+
+Result<QueryResult> Database::Query(const std::string& sql) {
+  try {
+    SQLite::Statement q(*db_, sql);
+    QueryResult out;
+    for (int i = 0; i < q.getColumnCount(); ++i) out.columns.emplace_back(q.getColumnName(i));
+    while (q.executeStep()) {
+      std::vector<Cell> row;
+      for (int i = 0; i < q.getColumnCount(); ++i) {
+        const auto col = q.getColumn(i);
+        if (col.isNull()) {
+          row.emplace_back(std::monostate{});
+        } else if (col.isInteger()) {
+          row.emplace_back(col.getInt64());
+        } else if (col.isFloat()) {
+          row.emplace_back(col.getDouble());
+        } else {
+          row.emplace_back(col.getString());
+        }
+      }
+      out.rows.push_back(std::move(row));
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("query failed", e));
+  }
+}
+
+}  // namespace eh::db

@@ -1,0 +1,103 @@
+// The results database: one SQLite file (WAL) shared by every worker and command.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "results_db/records.h"
+
+namespace SQLite {
+class Database;
+}
+
+namespace eh::db {
+
+/// Whether a connection may write.
+enum class OpenMode { kReadWrite, kReadOnly };
+
+/// Decides whether the process that last claimed a run is still alive (host, pid).
+using OwnerAlive = std::function<bool(const std::string& host, int64_t pid)>;
+
+/// A connection to the results database. Not shared between threads or processes: each worker
+/// opens its own. Every write is a short IMMEDIATE transaction under a busy timeout, so
+/// concurrent commands wait for each other instead of failing with "database is locked".
+class Database {
+ public:
+  /// Opens (creating if needed) and migrates to the current schema; ":memory:" for tests.
+  /// kReadOnly opens with SQLITE_OPEN_READONLY and never migrates; an old schema is an error.
+  static Result<Database> Open(const std::string& path, OpenMode mode = OpenMode::kReadWrite,
+                               int busy_timeout_ms = 60000);
+
+  Database(Database&&) noexcept;
+  Database& operator=(Database&&) noexcept;
+  ~Database();
+
+  /// The schema version this file is at.
+  Result<int> SchemaVersion();
+
+  /// Inserts or updates a task row (keyed by name).
+  Status UpsertTask(const TaskRecord& task);
+
+  /// Inserts an agent row unless (name, version) is there already.
+  Status UpsertAgent(const AgentRecord& agent);
+
+  /// The run with this natural key (config hash + seed), inserting it as pending if new.
+  /// A hash match with different stored settings is reported as kInternal (hash collision).
+  Result<int64_t> EnsureRun(const RunSpec& spec);
+
+  /// Reads one run.
+  Result<RunRecord> GetRun(int64_t run_id);
+
+  /// All runs, in id order.
+  Result<std::vector<RunRecord>> ListRuns();
+
+  /// Tries to take ownership of a run. A running run is taken over when its owner is dead
+  /// (`alive` says no) or its heartbeat is older than `stale_after_s`; a failed or pending
+  /// run is simply taken. Stored episodes are kept, so the caller may continue after them.
+  Result<ClaimOutcome> ClaimRun(int64_t run_id, const std::string& host, int64_t pid,
+                                double stale_after_s, const OwnerAlive& alive,
+                                const std::string& versions_json, int64_t threads);
+
+  /// Deletes a run's stored episodes, for a restart from scratch (agents that cannot resume).
+  Status DiscardEpisodes(int64_t run_id);
+
+  /// Stores finished episodes and refreshes the owner's heartbeat, in one transaction.
+  /// Idempotent: an episode already stored under (run, phase, index) is left as it is.
+  Status AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes);
+
+  /// Refreshes the heartbeat of a run this process owns.
+  Status Heartbeat(int64_t run_id);
+
+  /// Marks a run done or failed (error text kept for failed runs).
+  Status FinishRun(int64_t run_id, RunStatus status, const std::string& error);
+
+  /// Episodes of one run ordered by phase and index.
+  Result<std::vector<EpisodeRecord>> Episodes(int64_t run_id);
+
+  /// All stored tasks.
+  Result<std::vector<TaskRecord>> Tasks();
+
+  /// Per-run count of stored train env steps (max env_steps of train episodes), for progress.
+  Result<std::vector<std::pair<int64_t, int64_t>>> TrainProgress();
+
+  /// Runs arbitrary SQL and returns its rows. On a read-only connection nothing can change.
+  Result<QueryResult> Query(const std::string& sql);
+
+ private:
+  explicit Database(std::unique_ptr<SQLite::Database> db);
+  std::unique_ptr<SQLite::Database> db_;
+};
+
+/// The schema version this build writes.
+int CurrentSchemaVersion();
+
+/// Stable 16-hex-digit hash (FNV-1a 64) of a settings string, used as a natural key.
+std::string ConfigHash(const std::string& canonical_json);
+
+/// Unix time in seconds with sub-second precision.
+double NowSeconds();
+
+}  // namespace eh::db

@@ -1,0 +1,102 @@
+// Plain rows of the results database, as the rest of the program sees them.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace eh::db {
+
+/// Lifecycle of a run row. done and failed are final for one attempt; a rerun retries failed.
+enum class RunStatus { kPending, kRunning, kDone, kFailed };
+
+/// Text form stored in the runs.status column.
+const char* ToString(RunStatus s);
+
+/// A task row: the tags it was registered with, so a database is self-describing.
+struct TaskRecord {
+  std::string name;
+  std::string suite;
+  std::string action_type;
+  std::string reward_density;
+  std::vector<std::string> groups;
+  double norm_random = 0.0;
+  double norm_reference = 1.0;
+  std::string norm_source;
+};
+
+/// An agent row: name and version identify it; config is its JSON settings.
+struct AgentRecord {
+  std::string name;
+  std::string version;
+  std::string family;
+  std::string config_json = "{}";
+};
+
+/// What identifies a run: everything but its progress. `config_json` holds the full settings
+/// (budget, eval schedule, observation and render settings, agent config) and its hash plus the
+/// seed form the natural key, so planning the same run twice finds the same row.
+struct RunSpec {
+  std::string agent;
+  std::string agent_version;
+  std::string task;
+  std::string distractor = "none";
+  std::string centring = "centred";
+  std::string augmentation = "none";
+  int64_t seed = 0;
+  int64_t budget_steps = 0;
+  int64_t eval_every = 0;
+  int64_t eval_episodes = 0;
+  std::string config_json = "{}";
+  std::string source = "harness";  ///< "harness" (run here) or "import:<origin>"
+};
+
+/// A run row as stored.
+struct RunRecord {
+  int64_t id = 0;
+  RunSpec spec;
+  std::string config_hash;
+  RunStatus status = RunStatus::kPending;
+  std::string error;
+  std::string host;
+  int64_t pid = 0;
+  double heartbeat = 0.0;   ///< unix seconds of the owner's last sign of life
+  double started_at = 0.0;  ///< first claim, unix seconds
+  double ended_at = 0.0;
+  int64_t attempts = 0;
+  std::string versions_json = "{}";
+  int64_t threads = 1;
+};
+
+/// One finished episode. Train episodes are indexed 0.. in order; eval episodes likewise across
+/// all evaluation points, with eval_step the training env steps at which they were run.
+struct EpisodeRecord {
+  int64_t run_id = 0;
+  std::string phase;  ///< "train" or "eval"
+  int64_t index = 0;
+  int64_t eval_step = -1;  ///< eval only; -1 for train
+  int64_t env_steps = 0;   ///< training env steps completed when the episode ended
+  double episode_return = 0.0;
+  int64_t length = 0;  ///< env steps in the episode
+  double wall_s = 0.0;
+};
+
+/// The result of trying to take ownership of a run.
+enum class ClaimOutcome {
+  kClaimed,  ///< this process now owns the run (fresh, failed before, or taken over)
+  kDone,     ///< already finished: nothing to do
+  kBusy,     ///< a live process owns it
+};
+
+/// One cell of a query result, typed as SQLite stored it (monostate = NULL).
+using Cell = std::variant<std::monostate, int64_t, double, std::string>;
+
+/// A query result: column names and typed rows.
+struct QueryResult {
+  std::vector<std::string> columns;
+  std::vector<std::vector<Cell>> rows;
+};
+
+}  // namespace eh::db

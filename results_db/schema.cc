@@ -1,0 +1,76 @@
+#include "results_db/schema.h"
+
+namespace eh::db {
+
+// Never edit a released migration: append a new one. PRAGMA user_version holds the version.
+const std::vector<Migration>& Migrations() {
+  static const std::vector<Migration> kMigrations = {
+      {1, R"sql(
+CREATE TABLE meta (
+  key   TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
+CREATE TABLE tasks (
+  name           TEXT PRIMARY KEY,
+  suite          TEXT NOT NULL,
+  action_type    TEXT NOT NULL,
+  reward_density TEXT NOT NULL,
+  groups_json    TEXT NOT NULL DEFAULT '[]',
+  norm_random    REAL NOT NULL,
+  norm_reference REAL NOT NULL,
+  norm_source    TEXT NOT NULL DEFAULT ''
+);
+CREATE TABLE agents (
+  name        TEXT NOT NULL,
+  version     TEXT NOT NULL,
+  family      TEXT NOT NULL,
+  config_json TEXT NOT NULL DEFAULT '{}',
+  PRIMARY KEY (name, version)
+);
+CREATE TABLE runs (
+  id            INTEGER PRIMARY KEY,
+  config_hash   TEXT NOT NULL,
+  seed          INTEGER NOT NULL,
+  agent         TEXT NOT NULL,
+  agent_version TEXT NOT NULL,
+  task          TEXT NOT NULL,
+  distractor    TEXT NOT NULL,
+  centring      TEXT NOT NULL,
+  augmentation  TEXT NOT NULL,
+  budget_steps  INTEGER NOT NULL,
+  eval_every    INTEGER NOT NULL,
+  eval_episodes INTEGER NOT NULL,
+  config_json   TEXT NOT NULL,
+  source        TEXT NOT NULL DEFAULT 'harness',
+  status        TEXT NOT NULL DEFAULT 'pending'
+                CHECK (status IN ('pending', 'running', 'done', 'failed')),
+  error         TEXT NOT NULL DEFAULT '',
+  host          TEXT NOT NULL DEFAULT '',
+  pid           INTEGER NOT NULL DEFAULT 0,
+  heartbeat     REAL NOT NULL DEFAULT 0,
+  created_at    REAL NOT NULL,
+  started_at    REAL NOT NULL DEFAULT 0,
+  ended_at      REAL NOT NULL DEFAULT 0,
+  attempts      INTEGER NOT NULL DEFAULT 0,
+  versions_json TEXT NOT NULL DEFAULT '{}',
+  threads       INTEGER NOT NULL DEFAULT 1,
+  UNIQUE (config_hash, seed)
+);
+CREATE INDEX runs_by_agent_task ON runs (agent, task);
+CREATE TABLE episodes (
+  run_id    INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+  phase     TEXT NOT NULL CHECK (phase IN ('train', 'eval')),
+  idx       INTEGER NOT NULL,
+  eval_step INTEGER,
+  env_steps INTEGER NOT NULL,
+  return    REAL NOT NULL,
+  length    INTEGER NOT NULL,
+  wall_s    REAL NOT NULL,
+  PRIMARY KEY (run_id, phase, idx)
+) WITHOUT ROWID;
+)sql"},
+  };
+  return kMigrations;
+}
+
+}  // namespace eh::db

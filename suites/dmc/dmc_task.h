@@ -1,0 +1,126 @@
+// The control suite's episode loop (dm_control.rl.control.Environment) over one task definition.
+#pragma once
+
+#include <mujoco/mujoco.h>
+
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "suites/environment.h"
+#include "suites/frame_stack.h"
+#include "suites/mujoco/model.h"
+#include "suites/render/renderer.h"
+
+namespace eh::suites::dmc {
+
+/// What one control-suite task adds to the shared loop: its model, initial state, observation and
+/// reward. Bound to one model instance (it caches ids), so each environment owns its own.
+class DmcTaskDefinition {
+ public:
+  virtual ~DmcTaskDefinition() = default;
+
+  /// Registry name, e.g. "dmc/cartpole-swingup".
+  virtual std::string name() const = 0;
+
+  /// The task's complete MJCF document.
+  virtual std::string ModelXml() const = 0;
+
+  /// Seconds per control step (one agent action is held this long).
+  virtual double control_timestep() const = 0;
+
+  /// Seconds per episode; episode length is time_limit / control_timestep control steps.
+  virtual double time_limit() const = 0;
+
+  /// The pixel benchmarks' action repeat for this task.
+  virtual int default_action_repeat() const = 0;
+
+  /// Length of the low-dimensional state observation.
+  virtual int state_dim() const = 0;
+
+  /// Looks up the joints and bodies the task reads; kSimulation if `model` lacks one.
+  virtual Status Bind(const mjModel& model) = 0;
+
+  /// Sets the initial state (after mj_resetData and a forward pass); randomness from `rng` only.
+  virtual void InitializeEpisode(const mjModel& model, mjData* data, std::mt19937_64* rng) = 0;
+
+  /// Writes state_dim() values describing the current (forward-computed) state.
+  virtual void Observe(const mjModel& model, const mjData& data, double* out) const = 0;
+
+  /// Reward of the current state and control.
+  virtual double Reward(const mjModel& model, const mjData& data) const = 0;
+};
+
+/// A control-suite Environment: owns its model copy (so it may toggle the actuation flag during
+/// reset), its data, renderer and frame stack. Not thread-safe; one per worker.
+class DmcTask final : public Environment {
+ public:
+  /// Compiles the task's model and prepares rendering as `options` ask; options must pass
+  /// ValidateEnvOptions (checked again here).
+  static Result<std::unique_ptr<DmcTask>> Create(std::unique_ptr<DmcTaskDefinition> task,
+                                                 const EnvOptions& options);
+
+  ~DmcTask() override;
+  DmcTask(const DmcTask&) = delete;
+  DmcTask& operator=(const DmcTask&) = delete;
+
+  /// The environment's fixed description.
+  const EnvSpec& spec() const override { return spec_; }
+
+  /// mj_resetData, forward without actuation, task init from `seed`, forward without actuation,
+  /// observe. Writes a kFirst step with reward 0 and discount 1.
+  Status Reset(uint64_t seed, TimeStep* out) override;
+
+  /// Clips the action to [-1, 1] and runs action_repeat control steps (fewer if the episode's
+  /// 1000th control step comes first), summing their rewards; renders once at the end.
+  Status Step(const Action& action, TimeStep* out) override;
+
+  /// Test hook: overwrites qpos/qvel mid-episode (after Reset) and recomputes derived quantities
+  /// with a forward pass without actuation, as a reset does. The episode clock is untouched.
+  Status SetStateForTest(const std::vector<double>& qpos, const std::vector<double>& qvel);
+
+  /// The compiled model (read-only view, for tests and benchmarks).
+  const mjModel& model() const { return *model_; }
+
+  /// The current simulation state (read-only view, for tests).
+  const mjData& data() const { return *data_; }
+
+  /// Physics substeps per control step.
+  int substeps() const { return substeps_; }
+
+ private:
+  DmcTask(std::unique_ptr<DmcTaskDefinition> task, const EnvOptions& options);
+
+  /// mj_forward with the actuation flag temporarily set, as dm_control's reset does.
+  void ForwardWithoutActuation();
+
+  /// Advances one control step: the substeps, then mj_step1 so positions-derived quantities
+  /// (xmat, sensors) match qpos for reward and observation.
+  void ControlStep();
+
+  /// kSimulation if MuJoCo flagged a bad qpos/qvel/qacc (it resets the state when it does).
+  Status CheckPhysics(const char* when) const;
+
+  /// Fills the observation of `out` (state and/or pixels) from the current state; on a first
+  /// step the frame stack is filled with the first frame.
+  Status Observe(bool first, TimeStep* out);
+
+  std::unique_ptr<DmcTaskDefinition> task_;
+  bool pixels_;
+  bool state_;
+  render::GlSettings gl_settings_;
+  EnvSpec spec_;
+  mujoco::ModelPtr model_;
+  mujoco::DataPtr data_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::optional<FrameStack> frames_;
+  std::mt19937_64 rng_;
+  int substeps_ = 1;
+  int env_steps_ = 0;       ///< control steps taken in the current episode
+  bool running_ = false;    ///< an episode is in progress (Reset done, last step not reached)
+};
+
+}  // namespace eh::suites::dmc

@@ -1,0 +1,105 @@
+// The environment interface every suite implements: dm_env-like time steps over pixel frames.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "categories/properties.h"
+#include "common/status.h"
+
+namespace eh::suites {
+
+/// Position of a time step in its episode.
+enum class StepType { kFirst, kMid, kLast };
+
+/// What the agent may output: a box in R^dim, or one of num_actions choices.
+struct ActionSpec {
+  categories::ActionType type = categories::ActionType::kContinuous;
+  int dim = 0;                ///< continuous: action dimension
+  std::vector<double> low;    ///< continuous: per-dimension lower bound
+  std::vector<double> high;   ///< continuous: per-dimension upper bound
+  int num_actions = 0;        ///< discrete: number of actions
+};
+
+/// What an observation holds. Pixels are uint8, channels-first, frames stacked along channels:
+/// shape [frame_stack * 3, height, width], oldest frame first.
+struct ObservationSpec {
+  bool has_pixels = true;
+  int frame_stack = 3;
+  int channels = 9;  ///< frame_stack * 3
+  int height = 84;
+  int width = 84;
+  int state_dim = 0;  ///< low-dimensional state length (0 when not provided)
+};
+
+/// One observation: stacked frames and/or the low-dimensional state.
+struct Observation {
+  std::vector<uint8_t> pixels;  ///< channels*height*width bytes, empty when has_pixels is false
+  std::vector<double> state;    ///< state_dim values, empty when state_dim is 0
+};
+
+/// One agent-level action. Continuous actions are clipped to the spec by the environment.
+struct Action {
+  std::vector<double> continuous;
+  int discrete = 0;
+};
+
+/// dm_env-like time step. `truncated` marks a time-limit end (discount stays 1); a true
+/// termination has discount 0. Rewards are summed over the action repeat.
+struct TimeStep {
+  StepType type = StepType::kFirst;
+  double reward = 0.0;
+  double discount = 1.0;
+  bool truncated = false;
+  int env_steps = 0;  ///< environment (control) steps this time step consumed (0 on reset)
+  Observation observation;
+
+  bool first() const { return type == StepType::kFirst; }
+  bool last() const { return type == StepType::kLast; }
+};
+
+/// Static description of an environment instance.
+struct EnvSpec {
+  std::string task;
+  ObservationSpec observation;
+  ActionSpec action;
+  int action_repeat = 1;
+  int max_env_steps = 1000;  ///< environment steps per episode before truncation
+};
+
+/// Named GL settings: "dmc" (the suite's look: 4x MSAA, shadows, reflection, skybox) or "fast".
+struct RenderSettings {
+  std::string name = "fast";
+  int width = 84;
+  int height = 84;
+};
+
+/// How to build an environment: observation mode, sizes, repeat, pipeline.
+struct EnvOptions {
+  bool pixels = true;            ///< render pixel observations
+  bool state = true;             ///< also provide the low-dimensional state
+  int frame_stack = 3;
+  int action_repeat = 0;         ///< 0 = the task's default (cartpole 8, ...)
+  RenderSettings render;
+  categories::Pipeline pipeline; ///< distractor and centring are the environment's business
+};
+
+/// One environment; not thread-safe, one per worker. Reset/Step write into caller-owned
+/// TimeSteps so the hot loop does not allocate.
+class Environment {
+ public:
+  virtual ~Environment() = default;
+
+  /// The environment's fixed description.
+  virtual const EnvSpec& spec() const = 0;
+
+  /// Starts an episode whose initial state is drawn from `seed` alone.
+  virtual Status Reset(uint64_t seed, TimeStep* out) = 0;
+
+  /// Applies `action` for action_repeat control steps. Stepping after a last step is an error.
+  virtual Status Step(const Action& action, TimeStep* out) = 0;
+};
+
+}  // namespace eh::suites

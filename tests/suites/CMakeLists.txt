@@ -1,0 +1,11 @@
+# Unit and behaviour tests of the environments library (tolerance, loading, rendering, cartpole).
+add_executable(suites_tests
+  tolerance_test.cc
+  frame_stack_test.cc
+  mujoco_test.cc
+  render_test.cc
+  cartpole_test.cc
+  registry_test.cc)
+target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest_main mujoco::mujoco)
+evalharness_warnings(suites_tests)
+gtest_discover_tests(suites_tests)
