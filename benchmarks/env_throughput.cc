@@ -2,7 +2,7 @@
 // (state-only) or the same physics plus one render per agent step (pixels), in one run.
 // Prints items/s (physics steps or frames, wall-clock) and the env/bare ratios at the end.
 //
-//   bench_env --benchmark_repetitions=5      # ratios use the medians
+//   bench_env --benchmark_repetitions=5      # ratios use the medians (repetitions interleaved)
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 
@@ -263,7 +263,16 @@ class RatioReporter : public benchmark::ConsoleReporter {
 }  // namespace eh::bench
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
+  // Repetitions of different benchmarks run in random interleaved order by default, so a change
+  // in machine load (other builds on a shared 2-core box) hits env and bare loops alike rather
+  // than skewing one ratio. A later --benchmark_enable_random_interleaving=false overrides it.
+  std::vector<char*> args(argv, argv + argc);
+  std::string interleave = "--benchmark_enable_random_interleaving=true";
+  args.insert(args.begin() + 1, interleave.data());
+  int args_count = static_cast<int>(args.size());
+  benchmark::Initialize(&args_count, args.data());
+  argc = args_count;
+  argv = args.data();
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   eh::bench::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);

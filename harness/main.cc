@@ -1,4 +1,5 @@
 // evalharness: a thin dispatcher over the libraries. All logic lives in the commands.
+#include <cstdlib>
 #include <memory>
 #include <vector>
 
@@ -6,6 +7,15 @@
 
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+
+namespace eh::harness {
+
+std::string DefaultDbPath() {
+  const char* env = std::getenv("EVALHARNESS_DB");
+  return env && *env ? env : "evalharness.db";
+}
+
+}  // namespace eh::harness
 
 int main(int argc, char** argv) {
   using namespace eh::harness;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cinttypes>
 #include <cstdio>
+#include <unistd.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -122,11 +123,24 @@ Database::~Database() = default;
 Result<Database> Database::Open(const std::string& path, OpenMode mode, int busy_timeout_ms) {
   try {
     const bool ro = mode == OpenMode::kReadOnly;
+    if (ro && path != ":memory:" && access(path.c_str(), F_OK) != 0) {
+      return Fail(ErrorCode::kNotFound,
+                  fmt::format("no results database at '{}' (`evalharness run` creates it; "
+                              "--db or $EVALHARNESS_DB choose another)",
+                              path));
+    }
     const int flags = ro ? SQLite::OPEN_READONLY : (SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
     auto db = std::make_unique<SQLite::Database>(path, flags, busy_timeout_ms);
     if (ro) {
       // Belt and braces: even a writable file cannot be changed through this connection.
       db->exec("PRAGMA query_only = ON");
+      // query_only does not stop ATTACH from creating a new file: refuse ATTACH outright.
+      sqlite3_set_authorizer(
+          db->getHandle(),
+          [](void*, int action, const char*, const char*, const char*, const char*) {
+            return action == SQLITE_ATTACH || action == SQLITE_DETACH ? SQLITE_DENY : SQLITE_OK;
+          },
+          nullptr);
       const int have = db->execAndGet("PRAGMA user_version").getInt();
       if (have != CurrentSchemaVersion()) {
         return Fail(ErrorCode::kDatabase,

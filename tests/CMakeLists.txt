@@ -1,2 +1,10 @@
 include(GoogleTest)
+# One GoogleTest binary per library, plus the end-to-end CLI tests.
+add_subdirectory(categories)
+add_subdirectory(results_db)
+add_subdirectory(reports)
+add_subdirectory(harness)
 add_subdirectory(suites)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/CMakeLists.txt)
+  add_subdirectory(e2e)
+endif()

@@ -33,9 +33,10 @@ std::vector<std::string> Names(const std::vector<E>& v) {
   return out;
 }
 
-std::string RunnableText(const std::string& task) {
+std::string RunnableText(const std::string& task, const categories::Pipeline& pipeline = {}) {
   suites::EnvOptions env;
   env.state = false;
+  env.pipeline = pipeline;
   auto ok = suites::CheckRunnable(task, env);
   return ok ? "yes" : "no: " + ok.error().message;
 }
@@ -58,13 +59,16 @@ Result<TextTable> BuildTable(const ListOptions& o, const categories::CategorySet
                         RunnableText(task.name)});
     }
   } else if (o.what == "categories") {
-    t.header = {"id", "suite", "reward_density", "distractor", "centring", "augmentation",
-                "tasks", "runnable_tasks", "origin", "description"};
+    t.header = {"id", "suite", "reward_density", "group", "distractor", "centring",
+                "augmentation", "tasks", "runnable_tasks", "origin", "description"};
     for (const auto& c : cells.all()) {
       int runnable = 0;
       const auto tasks = c.Tasks();
-      for (const auto* task : tasks) runnable += RunnableText(task->name) == "yes";
-      t.rows.push_back({c.id, Join(c.suites), Join(Names(c.reward_densities)),
+      const auto pipeline = c.RunPipeline();
+      for (const auto* task : tasks) {
+        runnable += pipeline && RunnableText(task->name, *pipeline) == "yes";
+      }
+      t.rows.push_back({c.id, Join(c.suites), Join(Names(c.reward_densities)), Join(c.groups),
                         Join(Names(c.distractors)), Join(Names(c.centrings)),
                         Join(Names(c.augmentations)), std::to_string(tasks.size()),
                         std::to_string(runnable), c.origin, c.description});
@@ -110,11 +114,6 @@ Result<TextTable> BuildTable(const ListOptions& o, const categories::CategorySet
 }
 
 }  // namespace
-
-std::string DefaultDbPath() {
-  const char* env = std::getenv("EVALHARNESS_DB");
-  return env && *env ? env : "evalharness.db";
-}
 
 class ListCommand final : public Command {
  public:

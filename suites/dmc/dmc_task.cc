@@ -89,13 +89,26 @@ void DmcTask::ForwardWithoutActuation() {
 }
 
 void DmcTask::ControlStep() {
-  mjModel* m = model_.get();
+  const mjModel* m = model_.get();
   mjData* d = data_.get();
-  // dm_control's legacy stepping: for RK4 whole steps then mj_step1; for the other integrators
-  // the previous mj_step1 already ran the position/velocity stages, so the first substep is
-  // completed with mj_step2 and the remaining n-1 are whole steps.
+  // dm_control's legacy stepping. RK4: n whole steps, then mj_step1 so that xmat, sensors etc.
+  // match the new qpos/qvel. Other integrators: the previous mj_step1 already ran the position
+  // and velocity stages, so the first substep is completed with mj_step2 and the remaining n-1
+  // are whole steps.
   if (m->opt.integrator == mjINT_RK4) {
-    for (int i = 0; i < substeps_; ++i) mj_step(m, d);
+    if (m->opt.enableflags & mjENBL_FWDINV) {
+      mj_step(m, d);  // keeps mj_step's forward/inverse comparison
+    } else {
+      // mj_step with its position and velocity stages skipped: the previous mj_step1 (or the
+      // reset's forward pass) computed them from this very qpos/qvel, so recomputing them would
+      // give bit-identical values for ~15% of the step's cost. Same checks, same order.
+      mj_checkPos(m, d);
+      mj_checkVel(m, d);
+      mj_forwardSkip(m, d, mjSTAGE_VEL, 0);
+      mj_checkAcc(m, d);
+      mj_RungeKutta(m, d, 4);
+    }
+    for (int i = 1; i < substeps_; ++i) mj_step(m, d);
   } else {
     mj_step2(m, d);
     for (int i = 1; i < substeps_; ++i) mj_step(m, d);

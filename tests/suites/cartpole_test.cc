@@ -6,9 +6,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include "suites/dmc/dmc_task.h"
+#include "suites/mujoco/model.h"
 
 namespace eh::suites::dmc {
 namespace {
@@ -139,6 +141,32 @@ TEST(Cartpole, InitialStateHangsDownWithSmallNoise) {
   }
   // Noise really varies with the seed.
   EXPECT_NE(first_positions[0], first_positions[1]);
+}
+
+TEST(Cartpole, StepsMatchDmControlsCallSequenceBitForBit) {
+  // The reference sequence per control step is ctrl = clip(a); mj_step (substeps = 1); mj_step1.
+  // The environment skips recomputing stages that are already current; results must not move.
+  auto env = Make(StateOnly(1));
+  TimeStep ts;
+  ASSERT_TRUE(env->Reset(11, &ts));
+  const mjModel& m = env->model();
+  auto reference = mujoco::MakeData(m);
+  ASSERT_TRUE(reference);
+  mjData* d = reference->get();
+  mj_copyData(d, &m, &env->data());
+  for (int t = 0; t < 300; ++t) {
+    const double a = 1.5 * ScriptedAction(t);
+    ASSERT_TRUE(env->Step(Act(a), &ts));
+    d->ctrl[0] = std::clamp(a, -1.0, 1.0);
+    mj_step(&m, d);
+    mj_step1(&m, d);
+    const mjData& e = env->data();
+    ASSERT_EQ(std::memcmp(e.qpos, d->qpos, sizeof(mjtNum) * m.nq), 0) << t;
+    ASSERT_EQ(std::memcmp(e.qvel, d->qvel, sizeof(mjtNum) * m.nv), 0) << t;
+    ASSERT_EQ(std::memcmp(e.qacc, d->qacc, sizeof(mjtNum) * m.nv), 0) << t;
+    ASSERT_EQ(std::memcmp(e.xmat, d->xmat, sizeof(mjtNum) * 9 * m.nbody), 0) << t;
+    ASSERT_EQ(e.time, d->time);
+  }
 }
 
 TEST(Cartpole, RewardAtConstructedStates) {

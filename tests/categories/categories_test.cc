@@ -1,0 +1,132 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "categories/category.h"
+#include "categories/tasks.h"
+
+namespace eh::categories {
+namespace {
+
+std::vector<std::string> NamesOf(const std::vector<const TaskInfo*>& tasks) {
+  std::vector<std::string> out;
+  for (const auto* t : tasks) out.push_back(t->name);
+  return out;
+}
+
+TEST(Properties, TextFormsRoundTrip) {
+  for (auto a : {Augmentation::kNone, Augmentation::kCrop, Augmentation::kFlip,
+                 Augmentation::kRotate, Augmentation::kShift, Augmentation::kIntensity,
+                 Augmentation::kShiftIntensity}) {
+    EXPECT_EQ(*ParseAugmentation(ToString(a)), a);
+  }
+  EXPECT_EQ(ToString(Distractor::kNaturalVideo), "natural-video");
+  EXPECT_EQ(ToString(RewardDensity::kDensePlus), "dense+");
+  auto bad = ParseCentring("off-center");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("did you mean 'off-centre'"), std::string::npos);
+}
+
+TEST(Tasks, RegistersControlSuiteAndAtari100k) {
+  const auto& all = AllTasks();
+  EXPECT_EQ(all.size(), 7u + 26u);
+  auto cartpole = LookupTask("dmc/cartpole-swingup");
+  ASSERT_TRUE(cartpole);
+  EXPECT_EQ((*cartpole)->action_type, ActionType::kContinuous);
+  EXPECT_DOUBLE_EQ((*cartpole)->normalisation.Apply(500.0), 0.5);
+  auto ball = LookupTask("dmc/ball_in_cup-catch");
+  ASSERT_TRUE(ball);
+  EXPECT_EQ((*ball)->reward_density, RewardDensity::kSparse);
+  auto pong = LookupTask("ale/Pong");
+  ASSERT_TRUE(pong);
+  EXPECT_EQ((*pong)->action_type, ActionType::kDiscrete);
+  EXPECT_EQ((*pong)->reward_density, RewardDensity::kDensePlus);
+  // Human-normalised: random -20.7, human 14.6 (atari100k_random_human.csv).
+  EXPECT_NEAR((*pong)->normalisation.Apply(14.6), 1.0, 1e-12);
+  EXPECT_NEAR((*pong)->normalisation.Apply(-20.7), 0.0, 1e-12);
+  EXPECT_EQ((*LookupTask("ale/Freeway"))->reward_density, RewardDensity::kSparse);
+  auto typo = LookupTask("dmc/cartpole-swingpu");
+  ASSERT_FALSE(typo);
+  EXPECT_NE(typo.error().message.find("dmc/cartpole-swingup"), std::string::npos);
+}
+
+TEST(Categories, BuiltinCellsSelectThePapersTasks) {
+  auto cells = CategorySet::Builtin();
+  ASSERT_TRUE(cells) << cells.error().message;
+  ASSERT_EQ(cells->Ids(), (std::vector<std::string>{"C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8"}));
+  const std::vector<std::string> six = {"dmc/cartpole-swingup", "dmc/cheetah-run",
+                                        "dmc/hopper-hop",       "dmc/walker-walk",
+                                        "dmc/reacher-easy",     "dmc/finger-spin"};
+  for (const char* id : {"C4", "C5", "C6"}) EXPECT_EQ(NamesOf((*cells->Find(id))->Tasks()), six);
+  EXPECT_EQ(NamesOf((*cells->Find("C7"))->Tasks()),
+            (std::vector<std::string>{"dmc/ball_in_cup-catch"}));
+  auto c8 = NamesOf((*cells->Find("C8"))->Tasks());
+  EXPECT_EQ(c8.size(), 5u);
+  EXPECT_EQ(std::count(c8.begin(), c8.end(), "dmc/hopper-hop"), 0);
+  EXPECT_EQ((*cells->Find("C1"))->Tasks().size(), 7u);
+  EXPECT_EQ((*cells->Find("C2"))->Tasks().size(), 7u);
+  EXPECT_EQ((*cells->Find("C3"))->Tasks().size(), 16u);  // 10 human-optimal + 6 score-exploit
+  EXPECT_EQ((*cells->Find("C5"))->RunPipeline()->augmentation, Augmentation::kCrop);
+  EXPECT_EQ((*cells->Find("C2"))->RunPipeline()->augmentation, Augmentation::kShiftIntensity);
+  EXPECT_EQ((*cells->Find("C4"))->RunPipeline()->distractor, Distractor::kNaturalVideo);
+}
+
+TEST(Categories, MembershipIsDecidedByTheRunsProperties) {
+  auto cells = CategorySet::Builtin();
+  ASSERT_TRUE(cells);
+  const TaskInfo* cartpole = *LookupTask("dmc/cartpole-swingup");
+  auto ids = [&](const Pipeline& p) {
+    std::vector<std::string> out;
+    for (const auto* c : cells->CellsOf({cartpole, p})) out.push_back(c->id);
+    return out;
+  };
+  EXPECT_EQ(ids({}), (std::vector<std::string>{"C8"}));
+  EXPECT_EQ(ids({Distractor::kNaturalVideo, Centring::kCentred, Augmentation::kNone}),
+            (std::vector<std::string>{"C4"}));
+  EXPECT_EQ(ids({Distractor::kNaturalVideo, Centring::kCentred, Augmentation::kCrop}),
+            (std::vector<std::string>{"C5"}));
+  // Off-centre runs are in no built-in cell: the paper's cells are all centred.
+  EXPECT_TRUE(ids({Distractor::kNaturalVideo, Centring::kOffCentre, Augmentation::kCrop}).empty());
+  const TaskInfo* hopper = *LookupTask("dmc/hopper-hop");
+  EXPECT_TRUE(cells->CellsOf({hopper, {}}).empty());  // hopper is excluded from C8
+  const TaskInfo* alien = *LookupTask("ale/Alien");
+  EXPECT_EQ(cells->CellsOf({alien, {Distractor::kNone, Centring::kCentred,
+                                    Augmentation::kShiftIntensity}})[0]->id,
+            "C2");
+}
+
+TEST(Categories, UserFileAddsCellsAndRejectsBadOnes) {
+  auto user = CategorySet::Parse(R"({"categories":[{"id":"crop-any","where":{"suite":"dmc",
+      "augmentation":["crop","flip"]}}]})",
+                                 "inline");
+  ASSERT_TRUE(user) << user.error().message;
+  auto cells = CategorySet::Builtin();
+  ASSERT_TRUE(cells->Merge(*user));
+  auto c = cells->Find("crop-any");
+  ASSERT_TRUE(c);
+  EXPECT_EQ((*c)->Tasks().size(), 7u);
+  auto pipeline = (*c)->RunPipeline();
+  ASSERT_FALSE(pipeline);  // two augmentations: report-only
+  EXPECT_NE(pipeline.error().message.find("augmentation"), std::string::npos);
+
+  auto dup = CategorySet::Parse(R"({"categories":[{"id":"C8"}]})", "inline");
+  ASSERT_TRUE(dup);
+  EXPECT_FALSE(CategorySet::Builtin()->Merge(*dup));
+
+  auto typo = CategorySet::Parse(R"({"categories":[{"id":"x","where":{"sute":"dmc"}}]})", "f");
+  ASSERT_FALSE(typo);
+  EXPECT_NE(typo.error().message.find("did you mean 'suite'"), std::string::npos);
+  EXPECT_FALSE(CategorySet::Parse("not json", "f"));
+  auto bad_task = CategorySet::Parse(R"({"categories":[{"id":"x","where":{"tasks":["dmc/nope"]}}]})",
+                                     "f");
+  EXPECT_FALSE(bad_task);
+  auto bad_value = CategorySet::Parse(
+      R"({"categories":[{"id":"x","where":{"distractor":"video"}}]})", "f");
+  EXPECT_FALSE(bad_value);
+  auto missing = CategorySet::Builtin()->Find("C9");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("did you mean 'C"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace eh::categories

@@ -1,0 +1,742 @@
+// End-to-end tests of the evalharness command line: each case runs the real binary in its own
+// temporary directory with its own database and checks the values it stores and prints.
+#include <gtest/gtest.h>
+
+#include <stdlib.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.h"
+
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+constexpr const char* kBinary = EVALHARNESS_BIN;
+constexpr auto kTimeout = std::chrono::seconds(60);
+constexpr const char* kTask = "dmc/cartpole-swingup";
+constexpr int64_t kEpisodeSteps = 1000;  // DMC: 1000 env steps per episode
+
+// Every stored episode with its run's seed, in a stable order (eval sorts before train).
+constexpr const char* kEpisodesSql =
+    "SELECT r.seed AS seed, e.phase AS phase, e.idx AS idx, e.eval_step AS eval_step, "
+    "e.env_steps AS env_steps, e.return AS ret, e.length AS length, e.wall_s AS wall_s "
+    "FROM episodes e JOIN runs r ON r.id = e.run_id ORDER BY r.seed, e.phase, e.idx";
+
+/// The budget flags of a `run` command.
+struct Budget {
+  int seeds = 1;
+  int64_t steps = 1000;
+  int64_t eval_every = 0;
+  int64_t eval_episodes = 1;
+  int workers = 2;
+};
+
+/// One episode row the schedule calls for (eval_step -1 stands for SQL NULL).
+struct ExpectedEpisode {
+  std::string phase;
+  int64_t idx;
+  int64_t eval_step;
+  int64_t env_steps;
+};
+
+/// Joins arguments with spaces for failure messages.
+std::string Join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& a : v) s += (s.empty() ? "" : " ") + a;
+  return s;
+}
+
+/// Whether `haystack` contains `needle`.
+bool Contains(const std::string& haystack, const std::string& needle) {
+  return haystack.find(needle) != std::string::npos;
+}
+
+/// The bit pattern of a double, so returns are compared bit for bit.
+uint64_t Bits(double d) {
+  uint64_t u = 0;
+  std::memcpy(&u, &d, sizeof(u));
+  return u;
+}
+
+/// Whether a file exists at `path`.
+bool FileExists(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0;
+}
+
+/// Writes `text` to `path`.
+void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  f << text;
+  ASSERT_TRUE(f.good()) << "cannot write " << path;
+}
+
+/// The schedule NextEpisode (harness/runner.cc) documents, for 1000-step episodes: train until
+/// the budget; an eval block after each train episode that crosses a multiple of eval_every
+/// (unless it ends training) and one after the last; ordered like kEpisodesSql.
+std::vector<ExpectedEpisode> ExpectedSchedule(const Budget& b) {
+  std::vector<ExpectedEpisode> train, eval;
+  int64_t steps = 0;
+  int64_t next_eval = b.eval_every > 0 ? b.eval_every : INT64_MAX;
+  auto block = [&](int64_t at) {
+    for (int64_t k = 0; k < b.eval_episodes; ++k) {
+      eval.push_back({"eval", static_cast<int64_t>(eval.size()), at, at});
+    }
+  };
+  while (steps < b.steps) {
+    steps += kEpisodeSteps;
+    train.push_back({"train", static_cast<int64_t>(train.size()), -1, steps});
+    if (steps >= next_eval && steps < b.steps) {
+      block(steps);
+      next_eval = (steps / b.eval_every + 1) * b.eval_every;
+    }
+  }
+  block(steps);
+  eval.insert(eval.end(), train.begin(), train.end());
+  return eval;
+}
+
+/// Parses the "N completed, M already done, K failed" summary line of `run`.
+std::optional<std::tuple<int, int, int>> ParseSummary(const std::string& err) {
+  const auto pos = err.find(" completed, ");
+  if (pos == std::string::npos) return std::nullopt;
+  const auto start = err.rfind(' ', pos - 1);
+  int completed = 0, done = 0, failed = 0;
+  if (std::sscanf(err.c_str() + start + 1, "%d completed, %d already done, %d failed", &completed,
+                  &done, &failed) != 3) {
+    return std::nullopt;
+  }
+  return std::make_tuple(completed, done, failed);
+}
+
+/// Per test: a fresh temporary directory (removed afterwards) holding the database.
+class CliTest : public ::testing::Test {
+ protected:
+  /// Creates the test's directory with mkdtemp.
+  void SetUp() override {
+    const char* base = std::getenv("TMPDIR");
+    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-e2e-XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
+    dir_ = tmpl;
+    db_ = dir_ + "/x.db";
+  }
+
+  /// Removes the test's directory and everything in it.
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  /// Runs evalharness with `args` (cwd: the test's directory) and fails the test on a timeout.
+  e2e::CommandResult Eh(const std::vector<std::string>& args,
+                        std::chrono::milliseconds timeout = kTimeout) {
+    auto r = e2e::RunCommand(kBinary, args, dir_, timeout);
+    EXPECT_FALSE(r.timed_out) << "timed out: evalharness " << Join(args) << "\nstderr:\n" << r.err;
+    return r;
+  }
+
+  /// Runs `query --format json` and returns its rows, or nullopt if the command failed.
+  std::optional<json> TryQuery(const std::string& db, const std::string& sql) {
+    auto r = e2e::RunCommand(kBinary, {"--db", db, "query", "--format", "json", sql}, dir_, kTimeout);
+    if (r.exit_code != 0) return std::nullopt;
+    auto j = json::parse(r.out, nullptr, false);
+    if (!j.is_array()) return std::nullopt;
+    return j;
+  }
+
+  /// Runs `query --format json` and returns its rows, failing the test if it does not work.
+  json Query(const std::string& db, const std::string& sql) {
+    auto r = Eh({"query", "--db", db, "--format", "json", sql});
+    EXPECT_EQ(r.exit_code, 0) << sql << "\n" << r.err;
+    auto j = json::parse(r.out, nullptr, false);
+    EXPECT_TRUE(j.is_array()) << r.out;
+    return j.is_array() ? j : json::array();
+  }
+
+  /// The single integer a `SELECT COUNT(*) AS n ...` query returns.
+  int64_t Count(const std::string& db, const std::string& sql) {
+    auto rows = Query(db, sql);
+    if (rows.size() != 1 || !rows[0].contains("n")) {
+      ADD_FAILURE() << "not a count: " << sql << " -> " << rows.dump();
+      return -1;
+    }
+    return rows[0]["n"].get<int64_t>();
+  }
+
+  /// The `run` command line for this budget on `db` (cartpole in C8 unless told otherwise).
+  static std::vector<std::string> RunArgs(const std::string& db, const Budget& b,
+                                          const std::string& category = "C8") {
+    return {"run",           "--category",
+            category,        "--seeds",
+            std::to_string(b.seeds),   "--steps",
+            std::to_string(b.steps),   "--eval-every",
+            std::to_string(b.eval_every), "--eval-episodes",
+            std::to_string(b.eval_episodes), "--render",
+            "fast",          "--workers",
+            std::to_string(b.workers), "--db",
+            db};
+  }
+
+  /// Checks that `db` holds exactly `b.seeds` done runs of cartpole, each with exactly the
+  /// scheduled episodes (full-length, returns in [0, 1000]), and nothing else.
+  void ExpectCompleteRuns(const std::string& db, const Budget& b) {
+    const auto runs = Query(db, "SELECT seed, status, agent, task FROM runs ORDER BY seed");
+    ASSERT_EQ(runs.size(), static_cast<size_t>(b.seeds)) << runs.dump();
+    for (int s = 0; s < b.seeds; ++s) {
+      const auto& r = runs[static_cast<size_t>(s)];
+      EXPECT_EQ(r["seed"], s);
+      EXPECT_EQ(r["status"], "done") << r.dump();
+      EXPECT_EQ(r["agent"], "random");
+      EXPECT_EQ(r["task"], kTask);
+    }
+    const auto schedule = ExpectedSchedule(b);
+    const auto episodes = Query(db, kEpisodesSql);
+    ASSERT_EQ(episodes.size(), schedule.size() * static_cast<size_t>(b.seeds));
+    EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM (SELECT DISTINCT run_id, phase, idx FROM "
+                        "episodes)"),
+              static_cast<int64_t>(episodes.size()))
+        << "duplicate episodes";
+    for (size_t i = 0; i < episodes.size(); ++i) {
+      const auto& e = episodes[i];
+      const auto& want = schedule[i % schedule.size()];
+      SCOPED_TRACE(e.dump());
+      EXPECT_EQ(e["seed"], static_cast<int64_t>(i / schedule.size()));
+      EXPECT_EQ(e["phase"], want.phase);
+      EXPECT_EQ(e["idx"], want.idx);
+      if (want.eval_step < 0) {
+        EXPECT_TRUE(e["eval_step"].is_null());
+      } else {
+        EXPECT_EQ(e["eval_step"], want.eval_step);
+      }
+      EXPECT_EQ(e["env_steps"], want.env_steps);
+      EXPECT_EQ(e["length"], kEpisodeSteps);
+      const double ret = e["ret"].get<double>();
+      EXPECT_GE(ret, 0.0);
+      EXPECT_LE(ret, 1000.0);
+    }
+  }
+
+  /// (seed, phase, idx) -> bit pattern of the return, for bit-exact comparisons between DBs.
+  std::map<std::tuple<int64_t, std::string, int64_t>, uint64_t> Returns(const std::string& db) {
+    std::map<std::tuple<int64_t, std::string, int64_t>, uint64_t> out;
+    for (const auto& e : Query(db, kEpisodesSql)) {
+      out[{e["seed"].get<int64_t>(), e["phase"].get<std::string>(), e["idx"].get<int64_t>()}] =
+          Bits(e["ret"].get<double>());
+    }
+    return out;
+  }
+
+  std::string dir_;
+  std::string db_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// 1. Listings.
+
+TEST_F(CliTest, ListTasksAgentsCategories) {
+  auto all = Eh({"list", "tasks", "--format", "json"});
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  const auto tasks = json::parse(all.out);
+  ASSERT_EQ(tasks.size(), 33u);
+  std::set<std::string> names;
+  int dmc = 0, ale = 0;
+  for (const auto& t : tasks) {
+    names.insert(t["name"].get<std::string>());
+    dmc += t["suite"] == "dmc";
+    ale += t["suite"] == "ale";
+  }
+  EXPECT_EQ(names.size(), 33u) << "task names must be unique";
+  EXPECT_EQ(dmc, 7);
+  EXPECT_EQ(ale, 26);
+
+  auto suite = Eh({"list", "tasks", "--format", "json", "--where", "suite=dmc"});
+  ASSERT_EQ(suite.exit_code, 0) << suite.err;
+  const auto dmc_rows = json::parse(suite.out);
+  EXPECT_EQ(dmc_rows.size(), 7u);
+  for (const auto& t : dmc_rows) {
+    EXPECT_EQ(t["suite"], "dmc");
+    EXPECT_EQ(t["name"].get<std::string>().rfind("dmc/", 0), 0u) << t.dump();
+  }
+
+  auto runnable = Eh({"list", "tasks", "--format", "json", "--where", "runnable=yes"});
+  ASSERT_EQ(runnable.exit_code, 0) << runnable.err;
+  const auto runnable_rows = json::parse(runnable.out);
+  ASSERT_EQ(runnable_rows.size(), 1u) << runnable_rows.dump(2);
+  EXPECT_EQ(runnable_rows[0]["name"], kTask);
+  EXPECT_EQ(runnable_rows[0]["runnable"], "yes");
+
+  auto bogus = Eh({"list", "tasks", "--where", "bogus=1"});
+  EXPECT_EQ(bogus.exit_code, 2);
+  EXPECT_TRUE(Contains(bogus.err, "bogus")) << bogus.err;
+  EXPECT_TRUE(Contains(bogus.err, "did you mean") ||
+              (Contains(bogus.err, "known:") && Contains(bogus.err, "suite")))
+      << bogus.err;
+  EXPECT_TRUE(bogus.out.empty()) << bogus.out;
+
+  auto agents = Eh({"list", "agents", "--format", "json"});
+  ASSERT_EQ(agents.exit_code, 0) << agents.err;
+  const auto agent_rows = json::parse(agents.out);
+  ASSERT_FALSE(agent_rows.empty());
+  EXPECT_TRUE(std::any_of(agent_rows.begin(), agent_rows.end(),
+                          [](const json& a) { return a["name"] == "random"; }))
+      << agent_rows.dump(2);
+
+  auto cats = Eh({"list", "categories", "--format", "json"});
+  ASSERT_EQ(cats.exit_code, 0) << cats.err;
+  std::map<std::string, json> by_id;
+  for (const auto& c : json::parse(cats.out)) by_id[c["id"].get<std::string>()] = c;
+  EXPECT_EQ(by_id.size(), 8u);
+  for (int i = 1; i <= 8; ++i) {
+    EXPECT_EQ(by_id.count("C" + std::to_string(i)), 1u) << "C" << i << " missing";
+  }
+  ASSERT_EQ(by_id.count("C8"), 1u);
+  EXPECT_EQ(by_id["C8"]["tasks"], "5");
+  EXPECT_EQ(by_id["C8"]["runnable_tasks"], "1");
+  EXPECT_EQ(by_id["C8"]["origin"], "builtin");
+  // C4's tasks need natural-video backgrounds, which this build cannot render.
+  ASSERT_EQ(by_id.count("C4"), 1u);
+  EXPECT_EQ(by_id["C4"]["runnable_tasks"], "0");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Validation and name suggestions.
+
+TEST_F(CliTest, ValidateAndSuggestions) {
+  auto ok = Eh({"validate"});
+  EXPECT_EQ(ok.exit_code, 0) << ok.out << ok.err;
+  EXPECT_TRUE(Contains(ok.out, "C8: ok")) << ok.out;
+
+  auto c9 = Eh({"validate", "--category", "C9"});
+  EXPECT_EQ(c9.exit_code, 2);
+  EXPECT_TRUE(Contains(c9.err, "did you mean 'C")) << c9.err;
+
+  const Budget b{1, 1000, 0, 1, 1};
+  auto agent_args = RunArgs(db_, b);
+  agent_args.insert(agent_args.end(), {"--agents", "randm"});
+  auto agent = Eh(agent_args);
+  EXPECT_EQ(agent.exit_code, 2);
+  EXPECT_TRUE(Contains(agent.err, "did you mean 'random'")) << agent.err;
+
+  auto task_args = RunArgs(db_, b);
+  task_args.insert(task_args.end(), {"--tasks", "cartpole-swingup"});
+  auto task = Eh(task_args);
+  EXPECT_EQ(task.exit_code, 2);
+  EXPECT_TRUE(Contains(task.err, "did you mean 'dmc/cartpole-swingup'")) << task.err;
+
+  auto c4 = Eh(RunArgs(db_, b, "C4"));
+  EXPECT_EQ(c4.exit_code, 3);
+  EXPECT_TRUE(Contains(c4.err, "nothing to run in category C4")) << c4.err;
+  EXPECT_TRUE(Contains(c4.err, "natural-video")) << c4.err;
+  EXPECT_TRUE(Contains(c4.err, "not implemented")) << c4.err;
+
+  // A command refused at planning time must not leave a database behind.
+  EXPECT_FALSE(FileExists(db_));
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. A full run: stored schedule, report, resume of a finished run.
+
+TEST_F(CliTest, FullRunStoresScheduleAndReports) {
+  const Budget b{2, 2000, 1000, 2, 2};
+  auto run = Eh(RunArgs(db_, b));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(Contains(run.err, "2 completed, 0 already done, 0 failed")) << run.err;
+  EXPECT_TRUE(Contains(run.out, "## C8")) << run.out;
+
+  const auto runs = Query(db_, "SELECT seed, status, attempts, versions_json FROM runs ORDER BY seed");
+  ASSERT_EQ(runs.size(), 2u);
+  for (const auto& r : runs) {
+    EXPECT_EQ(r["status"], "done");
+    EXPECT_EQ(r["attempts"], 1);
+    const auto versions = json::parse(r["versions_json"].get<std::string>(), nullptr, false);
+    ASSERT_TRUE(versions.is_object()) << r.dump();
+    ASSERT_TRUE(versions.contains("mujoco")) << r.dump();
+    EXPECT_FALSE(versions["mujoco"].get<std::string>().empty());
+  }
+
+  // The schedule for 2000 steps, eval every 1000, 2 eval episodes, written out by hand: train
+  // 0 (1000 steps) -> eval 0,1 at 1000; train 1 (2000 steps, the budget) -> eval 2,3 at 2000.
+  const std::vector<ExpectedEpisode> want = {{"eval", 0, 1000, 1000},
+                                             {"eval", 1, 1000, 1000},
+                                             {"eval", 2, 2000, 2000},
+                                             {"eval", 3, 2000, 2000},
+                                             {"train", 0, -1, 1000},
+                                             {"train", 1, -1, 2000}};
+  ASSERT_EQ(ExpectedSchedule(b).size(), want.size());
+  const auto episodes = Query(db_, kEpisodesSql);
+  ASSERT_EQ(episodes.size(), 12u);
+  std::map<int64_t, std::vector<double>> last_eval;  // seed -> returns at eval_step 2000
+  for (size_t i = 0; i < episodes.size(); ++i) {
+    const auto& e = episodes[i];
+    const auto& w = want[i % want.size()];
+    SCOPED_TRACE(e.dump());
+    EXPECT_EQ(e["seed"], static_cast<int64_t>(i / want.size()));
+    EXPECT_EQ(e["phase"], w.phase);
+    EXPECT_EQ(e["idx"], w.idx);
+    if (w.eval_step < 0) {
+      EXPECT_TRUE(e["eval_step"].is_null());
+    } else {
+      EXPECT_EQ(e["eval_step"], w.eval_step);
+    }
+    EXPECT_EQ(e["env_steps"], w.env_steps);
+    EXPECT_EQ(e["length"], 1000);
+    const double ret = e["ret"].get<double>();
+    EXPECT_GE(ret, 0.0);
+    EXPECT_LE(ret, 1000.0);
+    if (e["phase"] == "eval" && e["eval_step"] == 2000) {
+      last_eval[e["seed"].get<int64_t>()].push_back(ret);
+    }
+  }
+  ExpectCompleteRuns(db_, b);
+
+  // The report's mean is the mean over runs of (mean of the last evaluation's returns) / 1000.
+  ASSERT_EQ(last_eval.size(), 2u);
+  double expected_mean = 0.0;
+  std::vector<double> expected_scores;
+  for (const auto& [seed, rets] : last_eval) {
+    ASSERT_EQ(rets.size(), 2u);
+    const double score = (rets[0] + rets[1]) / 2.0 / 1000.0;
+    expected_scores.push_back(score);
+    expected_mean += score / 2.0;
+  }
+  auto rep = Eh({"--db", db_, "report", "--format", "json"});
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  const auto report = json::parse(rep.out);
+  ASSERT_EQ(report["categories"].size(), 1u) << report.dump(2);
+  const auto& cat = report["categories"][0];
+  EXPECT_EQ(cat["id"], "C8");
+  ASSERT_EQ(cat["agents"].size(), 1u);
+  const auto& agent = cat["agents"][0];
+  EXPECT_EQ(agent["agent"], "random");
+  EXPECT_EQ(agent["n_runs"], 2);
+  EXPECT_EQ(agent["n_tasks"], 1);
+  EXPECT_EQ(agent["n_failed"], 0);
+  EXPECT_EQ(agent["n_unfinished"], 0);
+  const double point = agent["metrics"]["mean"]["point"].get<double>();
+  const double lo = agent["metrics"]["mean"]["ci"][0].get<double>();
+  const double hi = agent["metrics"]["mean"]["ci"][1].get<double>();
+  EXPECT_GE(point, 0.0);
+  EXPECT_LE(point, 1.0);
+  EXPECT_LE(lo, point);
+  EXPECT_LE(point, hi);
+  EXPECT_NEAR(point, expected_mean, 1e-9);
+  ASSERT_EQ(agent["tasks"].size(), 1u);
+  EXPECT_EQ(agent["tasks"][0]["task"], kTask);
+  auto scores = agent["tasks"][0]["scores"].get<std::vector<double>>();
+  std::sort(scores.begin(), scores.end());
+  std::sort(expected_scores.begin(), expected_scores.end());
+  ASSERT_EQ(scores.size(), 2u);
+  EXPECT_NEAR(scores[0], expected_scores[0], 1e-12);
+  EXPECT_NEAR(scores[1], expected_scores[1], 1e-12);
+
+  auto csv = Eh({"report", "--format", "csv", "--db", db_});
+  EXPECT_EQ(csv.exit_code, 0) << csv.err;
+  EXPECT_TRUE(Contains(csv.out, "\nC8,random,dmc,1,2,0,0,mean,")) << csv.out;
+  auto md = Eh({"report", "--format", "md", "--db", db_});
+  EXPECT_EQ(md.exit_code, 0) << md.err;
+  EXPECT_TRUE(Contains(md.out, "## C8")) << md.out;
+  EXPECT_TRUE(Contains(md.out, "| random |")) << md.out;
+
+  // Rerunning the same command finds everything done and plays nothing.
+  const auto before = Returns(db_);
+  auto again = Eh(RunArgs(db_, b));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_TRUE(Contains(again.err, "0 completed, 2 already done, 0 failed")) << again.err;
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes"), 12);
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs"), 2);
+  EXPECT_EQ(Returns(db_), before);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. Determinism.
+
+TEST_F(CliTest, SameCommandInFreshDatabasesGivesIdenticalReturns) {
+  const Budget b{2, 2000, 1000, 2, 2};
+  const std::string a = dir_ + "/a.db", c = dir_ + "/b.db";
+  auto ra = Eh(RunArgs(a, b));
+  ASSERT_EQ(ra.exit_code, 0) << ra.err;
+  auto rc = Eh(RunArgs(c, b));
+  ASSERT_EQ(rc.exit_code, 0) << rc.err;
+  const auto returns_a = Returns(a);
+  ASSERT_EQ(returns_a.size(), 12u);
+  EXPECT_EQ(returns_a, Returns(c));
+  // The seed matters: the two runs' first training episodes differ.
+  EXPECT_NE(returns_a.at({0, "train", 0}), returns_a.at({1, "train", 0}));
+  // Stored step counts and lengths agree row for row too.
+  const std::string steps_sql =
+      "SELECT r.seed AS seed, e.phase AS phase, e.idx AS idx, e.eval_step AS eval_step, "
+      "e.env_steps AS env_steps, e.length AS length FROM episodes e JOIN runs r ON r.id = "
+      "e.run_id ORDER BY r.seed, e.phase, e.idx";
+  EXPECT_EQ(Query(a, steps_sql), Query(c, steps_sql));
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. Kill -9 in the middle, then resume.
+
+TEST_F(CliTest, KilledRunResumesToIdenticalResults) {
+  const Budget b{2, 8000, 4000, 2, 2};
+  const auto schedule = ExpectedSchedule(b);
+  ASSERT_EQ(schedule.size(), 12u);  // 8 train + eval 0,1 at 4000 + eval 2,3 at 8000
+
+  json before_kill;
+  {
+    e2e::Child bg(kBinary, RunArgs(db_, b), dir_);
+    ASSERT_GT(bg.pid(), 0);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    bool killed = false;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (bg.Exited()) break;
+      if (FileExists(db_)) {
+        auto p = TryQuery(db_,
+                          "SELECT (SELECT COUNT(*) FROM episodes WHERE phase = 'train') AS train, "
+                          "(SELECT COUNT(*) FROM runs WHERE status = 'done') AS done");
+        if (p && p->size() == 1 && (*p)[0]["train"].get<int64_t>() >= 3 &&
+            (*p)[0]["done"].get<int64_t>() < b.seeds) {
+          bg.KillGroup();
+          killed = true;
+          break;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_TRUE(killed) << "the run finished or stalled before it could be killed";
+  }
+  // What the killed command left: some training, not everything, no run finished.
+  const int64_t stored = Count(db_, "SELECT COUNT(*) AS n FROM episodes");
+  EXPECT_GE(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 3);
+  ASSERT_LT(stored, static_cast<int64_t>(schedule.size()) * b.seeds);
+  before_kill = Query(db_, kEpisodesSql);
+  const auto unfinished = Query(db_, "SELECT seed FROM runs WHERE status != 'done' ORDER BY seed");
+  ASSERT_FALSE(unfinished.empty());
+
+  auto resumed = Eh(RunArgs(db_, b), std::chrono::seconds(60));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const auto summary = ParseSummary(resumed.err);
+  ASSERT_TRUE(summary.has_value()) << resumed.err;
+  EXPECT_EQ(std::get<0>(*summary), static_cast<int>(unfinished.size())) << resumed.err;
+  EXPECT_EQ(std::get<0>(*summary) + std::get<1>(*summary), b.seeds) << resumed.err;
+  EXPECT_EQ(std::get<2>(*summary), 0) << resumed.err;
+  ExpectCompleteRuns(db_, b);
+  // The interrupted runs were claimed a second time, not started from scratch: the episodes
+  // stored before the kill are still there with the same wall-clock times.
+  for (const auto& u : unfinished) {
+    EXPECT_EQ(Count(db_, "SELECT attempts AS n FROM runs WHERE seed = " + u["seed"].dump()), 2);
+  }
+  const auto after = Query(db_, kEpisodesSql);
+  for (const auto& e : before_kill) {
+    const auto it = std::find_if(after.begin(), after.end(), [&](const json& x) {
+      return x["seed"] == e["seed"] && x["phase"] == e["phase"] && x["idx"] == e["idx"];
+    });
+    ASSERT_NE(it, after.end()) << e.dump();
+    EXPECT_EQ(*it, e) << "an episode stored before the kill was replayed";
+  }
+
+  // Identical to an uninterrupted run of the same command.
+  const std::string ref = dir_ + "/ref.db";
+  auto clean = Eh(RunArgs(ref, b));
+  ASSERT_EQ(clean.exit_code, 0) << clean.err;
+  const auto want = Returns(ref);
+  ASSERT_EQ(want.size(), schedule.size() * 2);
+  EXPECT_EQ(Returns(db_), want);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. Two identical commands on one database at the same time.
+
+TEST_F(CliTest, ConcurrentIdenticalRunsShareOneDatabase) {
+  const Budget b{3, 2000, 1000, 1, 2};
+  e2e::Child first(kBinary, RunArgs(db_, b), dir_);
+  e2e::Child second(kBinary, RunArgs(db_, b), dir_);
+  const auto r1 = first.Wait(kTimeout);
+  const auto r2 = second.Wait(kTimeout);
+  for (const auto* r : {&r1, &r2}) {
+    EXPECT_FALSE(r->timed_out);
+    EXPECT_EQ(r->exit_code, 0) << r->err;
+    EXPECT_FALSE(Contains(r->err, "database is locked")) << r->err;
+    EXPECT_FALSE(Contains(r->err, "FAILED")) << r->err;
+    const auto summary = ParseSummary(r->err);
+    ASSERT_TRUE(summary.has_value()) << r->err;
+    EXPECT_EQ(std::get<2>(*summary), 0) << r->err;
+  }
+  ExpectCompleteRuns(db_, b);
+  // Each run was claimed once: the second command waited instead of playing it again.
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs WHERE attempts = 1"), 3);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 7. `query` cannot change anything.
+
+TEST_F(CliTest, QueryIsReadOnly) {
+  auto run = Eh(RunArgs(db_, Budget{1, 1000, 0, 1, 1}));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  ASSERT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs"), 1);
+  ASSERT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes"), 2);
+
+  auto del = Eh({"--db", db_, "query", "DELETE FROM runs"});
+  EXPECT_EQ(del.exit_code, 4) << del.err;
+  EXPECT_TRUE(Contains(del.err, "evalharness: error:")) << del.err;
+  auto upd = Eh({"query", "UPDATE runs SET status = 'failed'", "--db", db_});
+  EXPECT_EQ(upd.exit_code, 4) << upd.err;
+  auto drop = Eh({"query", "--db", db_, "DROP TABLE episodes"});
+  EXPECT_EQ(drop.exit_code, 4) << drop.err;
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs"), 1);
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs WHERE status = 'done'"), 1);
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes"), 2);
+
+  const std::string evil = dir_ + "/evil.db";
+  auto attach = Eh({"--db", db_, "query", "ATTACH DATABASE '" + evil + "' AS e"});
+  EXPECT_NE(attach.exit_code, 0);
+  EXPECT_EQ(attach.exit_code, 4) << attach.err;
+  EXPECT_FALSE(FileExists(evil));
+
+  const std::string missing = dir_ + "/missing.db";
+  auto none = Eh({"--db", missing, "query", "SELECT 1"});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_TRUE(Contains(none.err, "evalharness run")) << none.err;
+  EXPECT_TRUE(Contains(none.err, missing)) << none.err;
+  EXPECT_FALSE(FileExists(missing));
+}
+
+// ---------------------------------------------------------------------------------------------
+// 8. Exported plans and run-cell.
+
+TEST_F(CliTest, DryRunPlanAndRunCell) {
+  const Budget b{2, 1000, 0, 1, 1};
+  const std::string plan_path = dir_ + "/plan.json";
+  auto args = RunArgs(db_, b);
+  args.insert(args.end(), {"--dry-run", "--format", "json", "--out", plan_path});
+  auto dry = Eh(args);
+  ASSERT_EQ(dry.exit_code, 0) << dry.err;
+  EXPECT_FALSE(FileExists(db_));
+  EXPECT_FALSE(FileExists(db_ + "-wal"));
+  ASSERT_TRUE(FileExists(plan_path));
+
+  std::ifstream in(plan_path);
+  const auto plan = json::parse(in, nullptr, false);
+  ASSERT_TRUE(plan.is_object());
+  EXPECT_EQ(plan["category"], "C8");
+  ASSERT_EQ(plan["runs"].size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    const auto& r = plan["runs"][i];
+    SCOPED_TRACE(r.dump());
+    EXPECT_EQ(r["agent"], "random");
+    EXPECT_EQ(r["task"], kTask);
+    EXPECT_EQ(r["seed"], i);
+    EXPECT_EQ(r["budget_steps"], 1000);
+    EXPECT_EQ(r["eval_every"], 0);
+    EXPECT_EQ(r["eval_episodes"], 1);
+    EXPECT_EQ(r["render"], "fast");
+    EXPECT_EQ(r["pipeline"]["distractor"], "none");
+    EXPECT_EQ(r["pipeline"]["augmentation"], "none");
+    EXPECT_EQ(r["observation"]["width"], 84);
+    EXPECT_EQ(r["observation"]["pixels"], true);
+  }
+  // C8's other four DMC tasks are registered but not implemented in this build.
+  EXPECT_EQ(plan["skipped"].size(), 4u) << plan["skipped"].dump(2);
+
+  auto cell = Eh({"run-cell", "--db", db_, "--plan", plan_path, "--index", "0"});
+  ASSERT_EQ(cell.exit_code, 0) << cell.err;
+  EXPECT_TRUE(Contains(cell.out, "train episode 0")) << cell.out;
+  EXPECT_TRUE(Contains(cell.out, "eval episode 0")) << cell.out;
+  const auto runs = Query(db_, "SELECT seed, status FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["seed"], 0);
+  EXPECT_EQ(runs[0]["status"], "done");
+  const auto episodes = Query(db_, kEpisodesSql);
+  ASSERT_EQ(episodes.size(), 2u);
+  EXPECT_EQ(episodes[0]["phase"], "eval");
+  EXPECT_EQ(episodes[0]["eval_step"], 1000);
+  EXPECT_EQ(episodes[1]["phase"], "train");
+  EXPECT_EQ(episodes[1]["env_steps"], 1000);
+
+  auto out_of_range = Eh({"run-cell", "--db", db_, "--plan", plan_path, "--index", "99"});
+  EXPECT_EQ(out_of_range.exit_code, 2);
+  EXPECT_TRUE(Contains(out_of_range.err, "99")) << out_of_range.err;
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs"), 1);
+
+  // The plan entry is the same run `run` plans: running the command finds seed 0 done.
+  auto full = Eh(RunArgs(db_, b));
+  ASSERT_EQ(full.exit_code, 0) << full.err;
+  EXPECT_TRUE(Contains(full.err, "1 completed, 1 already done, 0 failed")) << full.err;
+  ExpectCompleteRuns(db_, b);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 9. User-defined categories.
+
+TEST_F(CliTest, UserCategoriesFile) {
+  const std::string mine = dir_ + "/mine.json";
+  WriteFile(mine,
+            R"({"categories":[{"id":"MINE","description":"cartpole only","where":{"suite":"dmc",)"
+            R"("tasks":["dmc/cartpole-swingup"],"distractor":"none","augmentation":"none"}}]})");
+  // The global option after the subcommand.
+  auto args = RunArgs(db_, Budget{1, 1000, 0, 1, 1}, "MINE");
+  args.insert(args.end(), {"--categories-file", mine});
+  auto run = Eh(args);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(Contains(run.out, "## MINE")) << run.out;
+  ExpectCompleteRuns(db_, Budget{1, 1000, 0, 1, 1});
+
+  // A run belongs to every cell its properties satisfy: C8 and MINE.
+  auto rep = Eh({"--categories-file", mine, "--db", db_, "report", "--format", "json"});
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  const auto report = json::parse(rep.out);
+  std::vector<std::string> ids;
+  for (const auto& c : report["categories"]) ids.push_back(c["id"].get<std::string>());
+  EXPECT_EQ(ids, (std::vector<std::string>{"C8", "MINE"}));
+  ASSERT_EQ(report["categories"].size(), 2u);
+  for (const auto& c : report["categories"]) {
+    ASSERT_EQ(c["agents"].size(), 1u);
+    EXPECT_EQ(c["agents"][0]["n_runs"], 1);
+  }
+  EXPECT_EQ(report["categories"][0]["agents"][0]["metrics"]["mean"]["point"],
+            report["categories"][1]["agents"][0]["metrics"]["mean"]["point"]);
+  EXPECT_EQ(report["categories"][1]["description"], "cartpole only");
+  // Without the file, only the built-in cell.
+  auto builtin = Eh({"report", "--db", db_, "--format", "json"});
+  ASSERT_EQ(builtin.exit_code, 0) << builtin.err;
+  const auto builtin_report = json::parse(builtin.out);
+  ASSERT_EQ(builtin_report["categories"].size(), 1u);
+  EXPECT_EQ(builtin_report["categories"][0]["id"], "C8");
+
+  const std::string not_json = dir_ + "/not_json.json";
+  WriteFile(not_json, "{\"categories\": [");
+  auto bad = Eh({"--categories-file", not_json, "validate"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_TRUE(Contains(bad.err, "not valid JSON")) << bad.err;
+
+  const std::string typo = dir_ + "/typo.json";
+  WriteFile(typo, R"({"categories":[{"id":"T","where":{"sute":"dmc"}}]})");
+  auto sute = Eh({"--categories-file", typo, "list", "categories"});
+  EXPECT_EQ(sute.exit_code, 2);
+  EXPECT_TRUE(Contains(sute.err, "did you mean 'suite'")) << sute.err;
+
+  const std::string redefine = dir_ + "/redefine.json";
+  WriteFile(redefine, R"({"categories":[{"id":"C8","where":{"suite":"dmc"}}]})");
+  auto twice = Eh({"--categories-file", redefine, "--db", db_, "report"});
+  EXPECT_EQ(twice.exit_code, 2);
+  EXPECT_TRUE(Contains(twice.err, "'C8'")) << twice.err;
+  EXPECT_TRUE(Contains(twice.err, "already defined")) << twice.err;
+}
+
+}  // namespace

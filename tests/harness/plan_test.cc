@@ -1,0 +1,80 @@
+#include "harness/plan.h"
+
+#include <gtest/gtest.h>
+
+namespace eh::harness {
+namespace {
+
+categories::CategorySet Cells() { return *categories::CategorySet::Builtin(); }
+
+TEST(Plan, QuickC8RunsTheRunnableTaskAndListsTheRest) {
+  PlanRequest r;
+  r.category = "C8";
+  r.preset = "quick";
+  auto plan = MakePlan(Cells(), r);
+  ASSERT_TRUE(plan) << plan.error().message;
+  ASSERT_EQ(plan->runs.size(), 3u);  // random × cartpole × 3 seeds
+  for (size_t i = 0; i < plan->runs.size(); ++i) {
+    EXPECT_EQ(plan->runs[i].task, "dmc/cartpole-swingup");
+    EXPECT_EQ(plan->runs[i].seed, i);
+    EXPECT_EQ(plan->runs[i].budget_steps, 10000);
+    EXPECT_EQ(plan->runs[i].env.render.name, "fast");
+  }
+  EXPECT_EQ(plan->skipped.size(), 4u);
+  for (const auto& s : plan->skipped) EXPECT_NE(s.reason.find("not implemented"), std::string::npos);
+}
+
+TEST(Plan, FlagsOverrideThePreset) {
+  PlanRequest r;
+  r.category = "C8";
+  r.preset = "paper";
+  r.seeds = 2;
+  r.steps = 3000;
+  r.render = "fast";
+  auto plan = MakePlan(Cells(), r);
+  ASSERT_TRUE(plan);
+  ASSERT_EQ(plan->runs.size(), 2u);
+  EXPECT_EQ(plan->runs[0].budget_steps, 3000);
+  EXPECT_EQ(plan->runs[0].eval_episodes, 10);  // from the paper preset
+  EXPECT_EQ(plan->runs[0].env.render.name, "fast");
+}
+
+TEST(Plan, BadRequestsGetClearErrors) {
+  PlanRequest r;
+  r.category = "C4";
+  r.preset = "quick";
+  auto video = MakePlan(Cells(), r);
+  ASSERT_FALSE(video);
+  EXPECT_EQ(video.error().code, ErrorCode::kUnavailable);
+  EXPECT_NE(video.error().message.find("natural-video"), std::string::npos);
+
+  r.category = "C8";
+  r.agents = {"randm"};
+  auto agent = MakePlan(Cells(), r);
+  ASSERT_FALSE(agent);
+  EXPECT_NE(agent.error().message.find("did you mean 'random'"), std::string::npos);
+
+  r.agents = {};
+  r.tasks = {"cartpole-swingup"};
+  auto task = MakePlan(Cells(), r);
+  ASSERT_FALSE(task);
+  EXPECT_NE(task.error().message.find("dmc/cartpole-swingup"), std::string::npos);
+
+  r.tasks = {"dmc/hopper-hop"};
+  auto outside = MakePlan(Cells(), r);
+  ASSERT_FALSE(outside);
+  EXPECT_NE(outside.error().message.find("not in category C8"), std::string::npos);
+
+  r.tasks = {};
+  r.preset = "quik";
+  auto preset = MakePlan(Cells(), r);
+  ASSERT_FALSE(preset);
+  EXPECT_NE(preset.error().message.find("did you mean 'quick'"), std::string::npos);
+
+  r.preset = "quick";
+  r.eval_episodes = 0;
+  EXPECT_FALSE(MakePlan(Cells(), r));
+}
+
+}  // namespace
+}  // namespace eh::harness

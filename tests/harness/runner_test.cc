@@ -1,0 +1,174 @@
+#include "harness/runner.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <random>
+
+#include "agents/registry.h"
+#include "harness/plan.h"
+#include "suites/registry.h"
+
+namespace eh::harness {
+namespace {
+
+suites::EnvOptions PixelOptions() {
+  suites::EnvOptions o;
+  o.state = false;
+  o.render.name = "fast";
+  return o;
+}
+
+std::unique_ptr<agents::Agent> RandomAgent(const suites::EnvSpec& spec) {
+  agents::AgentContext ctx;
+  ctx.env = spec;
+  return std::move(*(*agents::LookupAgent("random"))->make(ctx));
+}
+
+TEST(PlayEpisode, SameSeedsGiveIdenticalReturnsOnRealCartpole) {
+  auto env = suites::MakeEnvironment("dmc/cartpole-swingup", PixelOptions());
+  ASSERT_TRUE(env) << env.error().message;
+  auto agent = RandomAgent((*env)->spec());
+  auto a = PlayEpisode(**env, *agent, agents::Mode::kExplore, 11, 12);
+  auto b = PlayEpisode(**env, *agent, agents::Mode::kExplore, 11, 12);
+  auto c = PlayEpisode(**env, *agent, agents::Mode::kExplore, 11, 13);
+  ASSERT_TRUE(a && b && c);
+  EXPECT_EQ(a->length, 1000);  // DMC episodes: 1000 env steps (125 agent steps × repeat 8)
+  EXPECT_EQ(a->episode_return, b->episode_return);
+  EXPECT_NE(a->episode_return, c->episode_return);
+  EXPECT_GE(a->episode_return, 0.0);
+  EXPECT_LE(a->episode_return, 1000.0);
+}
+
+// An agent that emits a fixed, possibly invalid, action: checks the runner's action guard.
+class FixedActionAgent final : public agents::Agent {
+ public:
+  explicit FixedActionAgent(std::vector<double> a) : action_(std::move(a)) {}
+  Status BeginEpisode(uint64_t, agents::Mode) override { return {}; }
+  Status Act(const suites::Observation&, agents::Mode, suites::Action* out) override {
+    out->continuous = action_;
+    return {};
+  }
+  Status Observe(const agents::Transition&) override { return {}; }
+  Status EndEpisode() override { return {}; }
+  bool ResumableAtEpisodeBoundary() const override { return true; }
+
+ private:
+  std::vector<double> action_;
+};
+
+TEST(PlayEpisode, RejectsMalformedActions) {
+  auto env = suites::MakeEnvironment("dmc/cartpole-swingup", PixelOptions());
+  ASSERT_TRUE(env);
+  for (const auto& bad : std::vector<std::vector<double>>{{NAN}, {2.0}, {0.1, 0.2}, {}}) {
+    FixedActionAgent agent(bad);
+    auto r = PlayEpisode(**env, agent, agents::Mode::kEval, 1, 1);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::kAgent);
+  }
+  FixedActionAgent ok({0.5});
+  EXPECT_TRUE(PlayEpisode(**env, ok, agents::Mode::kEval, 1, 1));
+}
+
+class RunnerOnFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/eh_runner_test_XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override { (void)!system(("rm -rf " + dir_).c_str()); }
+
+  RunConfig Config() {
+    PlanRequest r;
+    r.category = "C8";
+    r.preset = "quick";
+    r.seeds = 1;
+    r.steps = 3000;
+    r.eval_every = 1000;
+    r.eval_episodes = 2;
+    return (*MakePlan(*categories::CategorySet::Builtin(), r)).runs.at(0);
+  }
+
+  std::vector<db::EpisodeRecord> RunToEnd(const std::string& path, int64_t* id_out) {
+    auto db = db::Database::Open(path);
+    EXPECT_TRUE(db);
+    auto id = RegisterRun(*db, Config());
+    EXPECT_TRUE(id);
+    *id_out = *id;
+    std::string failure;
+    WorkerIdentity me{HostName(), getpid(), "{}"};
+    auto out = ExecuteRun(path, *id, me, 30, &failure);
+    EXPECT_TRUE(out) << (out ? "" : out.error().message);
+    EXPECT_EQ(*out, RunOutcome::kCompleted) << failure;
+    return *db->Episodes(*id);
+  }
+
+  std::string dir_;
+};
+
+TEST_F(RunnerOnFile, StoresTheWholeScheduleAndFinishes) {
+  int64_t id = 0;
+  const auto eps = RunToEnd(dir_ + "/a.db", &id);
+  // 3 train episodes, evaluations after each (2 episodes each): 3 + 6 episodes.
+  ASSERT_EQ(eps.size(), 9u);
+  auto db = db::Database::Open(dir_ + "/a.db");
+  auto run = db->GetRun(id);
+  EXPECT_EQ(run->status, db::RunStatus::kDone);
+  EXPECT_EQ(run->attempts, 1);
+  // A second execution finds it done and changes nothing.
+  std::string failure;
+  auto again = ExecuteRun(dir_ + "/a.db", id, {HostName(), getpid(), "{}"}, 30, &failure);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(*again, RunOutcome::kAlreadyDone);
+  EXPECT_EQ(db->Episodes(id)->size(), 9u);
+}
+
+TEST_F(RunnerOnFile, AnInterruptedRunContinuesToTheSameEpisodes) {
+  int64_t id = 0;
+  const auto full = RunToEnd(dir_ + "/full.db", &id);
+  // Simulate a crash after the first 4 stored episodes: a run left 'running' by a dead pid.
+  const std::string path = dir_ + "/crashed.db";
+  auto db = db::Database::Open(path);
+  ASSERT_TRUE(db);
+  const int64_t crashed = *RegisterRun(*db, Config());
+  const auto dead = [](const std::string&, int64_t) { return true; };
+  ASSERT_EQ(*db->ClaimRun(crashed, HostName(), 999999, 30, dead, "{}", 1),
+            db::ClaimOutcome::kClaimed);
+  std::vector<db::EpisodeRecord> prefix;
+  for (const auto& e : full) {
+    if (prefix.size() < 4 && e.index < 2) prefix.push_back(e);
+  }
+  ASSERT_EQ(prefix.size(), 4u);  // train 0, 1 and eval 0, 1 (the evaluation at 1000)
+  ASSERT_TRUE(db->AppendEpisodes(crashed, prefix));
+  std::string failure;
+  auto out = ExecuteRun(path, crashed, {HostName(), getpid(), "{}"}, 30, &failure);
+  ASSERT_TRUE(out) << out.error().message;
+  EXPECT_EQ(*out, RunOutcome::kCompleted) << failure;
+  const auto resumed = *db->Episodes(crashed);
+  ASSERT_EQ(resumed.size(), full.size());
+  for (size_t i = 0; i < full.size(); ++i) {
+    EXPECT_EQ(resumed[i].phase, full[i].phase);
+    EXPECT_EQ(resumed[i].index, full[i].index);
+    EXPECT_EQ(resumed[i].eval_step, full[i].eval_step);
+    EXPECT_EQ(resumed[i].env_steps, full[i].env_steps);
+    EXPECT_EQ(resumed[i].episode_return, full[i].episode_return) << i;
+  }
+}
+
+TEST_F(RunnerOnFile, ALiveOwnerKeepsItsRun) {
+  const std::string path = dir_ + "/busy.db";
+  auto db = db::Database::Open(path);
+  const int64_t id = *RegisterRun(*db, Config());
+  // This test process is alive: as another "owner" pid it must not be taken over.
+  ASSERT_EQ(*db->ClaimRun(id, HostName(), getppid(), 30, OwnerAlive, "{}", 1),
+            db::ClaimOutcome::kClaimed);
+  std::string failure;
+  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, 30, &failure);
+  ASSERT_TRUE(out);
+  EXPECT_EQ(*out, RunOutcome::kBusy);
+}
+
+}  // namespace
+}  // namespace eh::harness

@@ -1,0 +1,4 @@
+add_executable(reports_tests statistics_test.cc report_test.cc)
+target_link_libraries(reports_tests PRIVATE eh_reports GTest::gtest_main)
+evalharness_warnings(reports_tests)
+gtest_discover_tests(reports_tests)

@@ -1,0 +1,208 @@
+#include "results_db/database.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <string>
+#include <thread>
+
+namespace eh::db {
+namespace {
+
+RunSpec Spec(int64_t seed, const std::string& settings = R"({"budget":2000})") {
+  RunSpec s;
+  s.agent = "random";
+  s.agent_version = "1";
+  s.task = "dmc/cartpole-swingup";
+  s.seed = seed;
+  s.budget_steps = 2000;
+  s.eval_every = 1000;
+  s.eval_episodes = 2;
+  s.config_json = settings;
+  return s;
+}
+
+EpisodeRecord Episode(const std::string& phase, int64_t idx, double ret) {
+  EpisodeRecord e;
+  e.phase = phase;
+  e.index = idx;
+  e.eval_step = phase == "eval" ? 1000 : -1;
+  e.env_steps = 1000 * (idx + 1);
+  e.episode_return = ret;
+  e.length = 1000;
+  e.wall_s = 0.25;
+  return e;
+}
+
+const OwnerAlive kAlive = [](const std::string&, int64_t) { return true; };
+const OwnerAlive kDead = [](const std::string&, int64_t) { return false; };
+
+TEST(Database, CreatesTheCurrentSchema) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db) << db.error().message;
+  EXPECT_EQ(*db->SchemaVersion(), CurrentSchemaVersion());
+  auto tables = db->Query("SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name");
+  ASSERT_TRUE(tables);
+  std::vector<std::string> names;
+  for (const auto& r : tables->rows) names.push_back(std::get<std::string>(r[0]));
+  EXPECT_EQ(names, (std::vector<std::string>{"agents", "episodes", "meta", "runs", "tasks"}));
+}
+
+TEST(Database, EnsureRunIsIdempotentOnTheNaturalKey) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  auto a = db->EnsureRun(Spec(0));
+  auto b = db->EnsureRun(Spec(0));
+  auto c = db->EnsureRun(Spec(1));
+  auto d = db->EnsureRun(Spec(0, R"({"budget":4000})"));
+  ASSERT_TRUE(a && b && c && d);
+  EXPECT_EQ(*a, *b);
+  EXPECT_NE(*a, *c);
+  EXPECT_NE(*a, *d);
+  auto runs = db->ListRuns();
+  ASSERT_TRUE(runs);
+  EXPECT_EQ(runs->size(), 3u);
+  EXPECT_EQ((*runs)[0].status, RunStatus::kPending);
+  EXPECT_EQ((*runs)[0].config_hash, ConfigHash(R"({"budget":2000})"));
+}
+
+TEST(Database, EpisodesAreIdempotentAndOrdered) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  const int64_t id = *db->EnsureRun(Spec(0));
+  ASSERT_TRUE(db->AppendEpisodes(id, {Episode("train", 0, 10.0), Episode("eval", 0, 5.0)}));
+  // A retried write of the same episode keeps the first copy: no duplicate, no overwrite.
+  ASSERT_TRUE(db->AppendEpisodes(id, {Episode("train", 0, 99.0), Episode("train", 1, 11.0)}));
+  auto eps = db->Episodes(id);
+  ASSERT_TRUE(eps);
+  ASSERT_EQ(eps->size(), 3u);
+  EXPECT_EQ((*eps)[0].phase, "train");
+  EXPECT_DOUBLE_EQ((*eps)[0].episode_return, 10.0);
+  EXPECT_EQ((*eps)[0].eval_step, -1);
+  EXPECT_EQ((*eps)[1].index, 1);
+  EXPECT_EQ((*eps)[2].phase, "eval");
+  EXPECT_EQ((*eps)[2].eval_step, 1000);
+  ASSERT_TRUE(db->DiscardEpisodes(id));
+  EXPECT_TRUE(db->Episodes(id)->empty());
+}
+
+TEST(Database, ClaimingFollowsOwnershipRules) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  const int64_t id = *db->EnsureRun(Spec(0));
+  EXPECT_EQ(*db->ClaimRun(id, "h", 100, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  // A live owner with a fresh heartbeat keeps the run.
+  EXPECT_EQ(*db->ClaimRun(id, "h", 200, 30, kAlive, "{}", 1), ClaimOutcome::kBusy);
+  // The same process may reclaim its own run.
+  EXPECT_EQ(*db->ClaimRun(id, "h", 100, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  // A dead owner (kill -9) is taken over at once.
+  EXPECT_EQ(*db->ClaimRun(id, "h", 200, 30, kDead, "{}", 1), ClaimOutcome::kClaimed);
+  // A stale heartbeat is taken over even if the owner looks alive (another host).
+  ASSERT_TRUE(db->Query("SELECT 1"));
+  EXPECT_EQ(*db->ClaimRun(id, "other", 300, -1, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  auto run = db->GetRun(id);
+  EXPECT_EQ(run->host, "other");
+  EXPECT_EQ(run->pid, 300);
+  EXPECT_EQ(run->attempts, 4);
+  ASSERT_TRUE(db->FinishRun(id, RunStatus::kDone, ""));
+  EXPECT_EQ(*db->ClaimRun(id, "h", 400, 30, kDead, "{}", 1), ClaimOutcome::kDone);
+  // Failed runs are retried by the next claim, and the error is cleared.
+  const int64_t id2 = *db->EnsureRun(Spec(1));
+  ASSERT_TRUE(db->FinishRun(id2, RunStatus::kFailed, "agent: boom"));
+  EXPECT_EQ(db->GetRun(id2)->error, "agent: boom");
+  EXPECT_EQ(*db->ClaimRun(id2, "h", 1, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  EXPECT_EQ(db->GetRun(id2)->error, "");
+  EXPECT_EQ(db->GetRun(id2)->status, RunStatus::kRunning);
+}
+
+TEST(Database, MissingRunsAreNotFound) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  auto r = db->GetRun(42);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kNotFound);
+  EXPECT_FALSE(db->ClaimRun(42, "h", 1, 30, kAlive, "{}", 1));
+}
+
+class FileDatabase : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/eh_db_test_XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+    path_ = dir_ + "/results.db";
+  }
+  void TearDown() override {
+    for (const char* suffix : {"", "-wal", "-shm"}) unlink((path_ + suffix).c_str());
+    rmdir(dir_.c_str());
+  }
+  std::string dir_, path_;
+};
+
+TEST_F(FileDatabase, ReadOnlyConnectionsCannotWrite) {
+  {
+    auto rw = Database::Open(path_);
+    ASSERT_TRUE(rw);
+    ASSERT_TRUE(rw->EnsureRun(Spec(0)));
+  }
+  auto ro = Database::Open(path_, OpenMode::kReadOnly);
+  ASSERT_TRUE(ro) << ro.error().message;
+  EXPECT_FALSE(ro->Query("DELETE FROM runs"));
+  EXPECT_FALSE(ro->Query("ATTACH DATABASE '" + dir_ + "/evil.db' AS e"));
+  EXPECT_NE(access((dir_ + "/evil.db").c_str(), F_OK), 0);
+  auto n = ro->Query("SELECT COUNT(*) FROM runs");
+  ASSERT_TRUE(n);
+  EXPECT_EQ(std::get<int64_t>(n->rows[0][0]), 1);
+  auto missing = Database::Open(dir_ + "/nope.db", OpenMode::kReadOnly);
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
+}
+
+TEST_F(FileDatabase, RefusesASchemaFromTheFuture) {
+  {
+    auto rw = Database::Open(path_);
+    ASSERT_TRUE(rw);
+    ASSERT_TRUE(rw->Query("PRAGMA user_version = 999"));
+  }
+  auto again = Database::Open(path_);
+  ASSERT_FALSE(again);
+  EXPECT_NE(again.error().message.find("newer"), std::string::npos);
+}
+
+TEST_F(FileDatabase, ConcurrentWritersNeverSeeLockedErrors) {
+  ASSERT_TRUE(Database::Open(path_));
+  // Four connections hammer the same file with planning, claims and episode writes.
+  std::vector<std::thread> threads;
+  std::vector<std::string> errors(4);
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      auto db = Database::Open(path_);
+      if (!db) {
+        errors[static_cast<size_t>(t)] = db.error().message;
+        return;
+      }
+      for (int i = 0; i < 25; ++i) {
+        auto id = db->EnsureRun(Spec(i));
+        if (!id) {
+          errors[static_cast<size_t>(t)] = id.error().message;
+          return;
+        }
+        (void)db->ClaimRun(*id, "h", t, 30, kAlive, "{}", 1);
+        auto st = db->AppendEpisodes(*id, {Episode("train", t, 1.0 * t)});
+        if (!st) {
+          errors[static_cast<size_t>(t)] = st.error().message;
+          return;
+        }
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (const auto& e : errors) EXPECT_EQ(e, "");
+  auto db = Database::Open(path_);
+  EXPECT_EQ(std::get<int64_t>(db->Query("SELECT COUNT(*) FROM runs")->rows[0][0]), 25);
+  EXPECT_EQ(std::get<int64_t>(db->Query("SELECT COUNT(*) FROM episodes")->rows[0][0]), 100);
+}
+
+}  // namespace
+}  // namespace eh::db
