@@ -24,7 +24,7 @@ namespace eh::bench {
 namespace {
 
 constexpr const char* kTask = "dmc/cartpole-swingup";
-constexpr int kActionRepeat = 8;     // cartpole's pixel-benchmark default
+constexpr int kActionRepeat = 8;  // cartpole's pixel-benchmark default
 constexpr int kAgentStepsPerEpisode = 1000 / kActionRepeat;
 constexpr int kSize = 84;
 constexpr double kPi = 3.14159265358979323846;
@@ -90,8 +90,8 @@ struct BareSim {
   suites::mujoco::DataPtr data;
 
   static Result<BareSim> Make() {
-    auto model = suites::mujoco::LoadModelFromString(
-        suites::dmc::MakeCartpoleSwingup()->ModelXml(), "cartpole.xml");
+    auto model = suites::mujoco::LoadModelFromString(suites::dmc::MakeCartpoleSwingup()->ModelXml(),
+                                                     "cartpole.xml");
     if (!model) return tl::unexpected(model.error());
     auto data = suites::mujoco::MakeData(**model);
     if (!data) return tl::unexpected(data.error());
@@ -134,9 +134,7 @@ void RunBarePhysics(benchmark::State& state, bool with_step1) {
 
 void BM_BareMjStep(benchmark::State& state) { RunBarePhysics(state, /*with_step1=*/false); }
 
-void BM_BareMjStepPlusStep1(benchmark::State& state) {
-  RunBarePhysics(state, /*with_step1=*/true);
-}
+void BM_BareMjStepPlusStep1(benchmark::State& state) { RunBarePhysics(state, /*with_step1=*/true); }
 
 // MuJoCo's visualisation and GL state, freed in the right order (GL objects while the context
 // is still alive).
@@ -186,8 +184,8 @@ void BM_BarePixels(benchmark::State& state, const std::string& setting) {
         t = 0;
       }
       sim->AgentStep(t++, /*with_step1=*/false);
-      mjv_updateScene(sim->model.get(), sim->data.get(), &gl.option, nullptr, &gl.camera,
-                      mjCAT_ALL, &gl.scene);
+      mjv_updateScene(sim->model.get(), sim->data.get(), &gl.option, nullptr, &gl.camera, mjCAT_ALL,
+                      &gl.scene);
       mjr_render(viewport, &gl.scene, &gl.context);
       mjr_readPixels(rgb.data(), nullptr, viewport, &gl.context);
       benchmark::DoNotOptimize(rgb.data());

@@ -28,8 +28,7 @@ Status ValidateEnvOptions(const EnvOptions& options) {
       !s) {
     return s;
   }
-  if (auto s = CheckRange("render height", options.render.height, kMinRenderSize,
-                          kMaxRenderSize);
+  if (auto s = CheckRange("render height", options.render.height, kMinRenderSize, kMaxRenderSize);
       !s) {
     return s;
   }

@@ -7,7 +7,9 @@
 namespace eh::suites {
 
 FrameStack::FrameStack(int k, size_t frame_bytes)
-    : k_(std::max(k, 1)), frame_bytes_(frame_bytes), frames_(static_cast<size_t>(k_) * frame_bytes, 0) {
+    : k_(std::max(k, 1)),
+      frame_bytes_(frame_bytes),
+      frames_(static_cast<size_t>(k_) * frame_bytes, 0) {
   assert(k >= 1);
   // Slot k-1 is "newest", so the first NextSlot() returns slot 0.
   newest_ = k_ - 1;

@@ -74,7 +74,8 @@ Status CheckRunnable(const std::string& task, const EnvOptions& options) {
     return Fail(ErrorCode::kUnavailable, "natural-video distractors are not implemented yet");
   }
   if (options.pipeline.centring != categories::Centring::kCentred) {
-    return Fail(ErrorCode::kUnavailable, "centring '" + categories::ToString(options.pipeline.centring) +
+    return Fail(ErrorCode::kUnavailable, "centring '" +
+                                             categories::ToString(options.pipeline.centring) +
                                              "' is not implemented yet (only 'centred' runs)");
   }
   // Augmentation is the agent's business (applied to sampled batches): any value runs here.

@@ -25,7 +25,6 @@ Result<std::unique_ptr<DmcTask>> DmcTask::Create(std::unique_ptr<DmcTaskDefiniti
   std::unique_ptr<DmcTask> env(new DmcTask(std::move(task), options));
   auto settings = render::LookupGlSettings(options.render.name);
   if (!settings) return tl::unexpected(settings.error());
-  env->gl_settings_ = *settings;
 
   auto model = mujoco::LoadModelFromString(env->task_->ModelXml(), name + ".xml");
   if (!model) return tl::unexpected(WithContext(model.error(), name));
@@ -66,8 +65,8 @@ Result<std::unique_ptr<DmcTask>> DmcTask::Create(std::unique_ptr<DmcTaskDefiniti
   obs.state_dim = options.state ? env->task_->state_dim() : 0;
 
   if (options.pixels) {
-    auto renderer = render::Renderer::Create(env->model_.get(), env->gl_settings_,
-                                             options.render.width, options.render.height);
+    auto renderer = render::Renderer::Create(env->model_.get(), *settings, options.render.width,
+                                             options.render.height);
     if (!renderer) return tl::unexpected(WithContext(renderer.error(), name));
     env->renderer_ = std::move(*renderer);
     env->frames_.emplace(options.frame_stack, env->renderer_->frame_bytes());
@@ -120,9 +119,9 @@ Status DmcTask::CheckPhysics(const char* when) const {
   const mjData& d = *data_;
   for (const int w : {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC}) {
     if (d.warning[w].number > 0) {
-      std::string message = spec_.task + ": physics diverged " + when + " (t=" +
-                            std::to_string(d.time) + ", env step " + std::to_string(env_steps_) +
-                            ")";
+      std::string message = spec_.task + ": physics diverged " + when +
+                            " (t=" + std::to_string(d.time) + ", env step " +
+                            std::to_string(env_steps_) + ")";
       if (auto warning = mujoco::TrappedWarning()) message += ": " + *warning;
       return Fail(ErrorCode::kSimulation, message);
     }
@@ -140,8 +139,8 @@ Status DmcTask::Observe(bool first, TimeStep* out) {
     obs.state.clear();
   }
   if (pixels_) {
-    if (auto status = renderer_->Render(*model_, data_.get(), render::ImageLayout::kChw,
-                                        frames_->NextSlot());
+    if (auto status =
+            renderer_->Render(*model_, data_.get(), render::ImageLayout::kChw, frames_->NextSlot());
         !status) {
       return status;
     }
@@ -190,8 +189,8 @@ Status DmcTask::Step(const Action& action, TimeStep* out) {
     const double a = action.continuous[static_cast<size_t>(i)];
     // A NaN would pass through clipping and poison the state; reject it as the agent's fault.
     if (!std::isfinite(a)) {
-      return Fail(ErrorCode::kAgent, spec_.task + ": action value " + std::to_string(i) +
-                                         " is not finite");
+      return Fail(ErrorCode::kAgent,
+                  spec_.task + ": action value " + std::to_string(i) + " is not finite");
     }
     data_->ctrl[i] = std::clamp(a, kActionLow, kActionHigh);
   }

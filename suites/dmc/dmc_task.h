@@ -111,7 +111,6 @@ class DmcTask final : public Environment {
   std::unique_ptr<DmcTaskDefinition> task_;
   bool pixels_;
   bool state_;
-  render::GlSettings gl_settings_;
   EnvSpec spec_;
   mujoco::ModelPtr model_;
   mujoco::DataPtr data_;
@@ -119,8 +118,8 @@ class DmcTask final : public Environment {
   std::optional<FrameStack> frames_;
   std::mt19937_64 rng_;
   int substeps_ = 1;
-  int env_steps_ = 0;       ///< control steps taken in the current episode
-  bool running_ = false;    ///< an episode is in progress (Reset done, last step not reached)
+  int env_steps_ = 0;     ///< control steps taken in the current episode
+  bool running_ = false;  ///< an episode is in progress (Reset done, last step not reached)
 };
 
 }  // namespace eh::suites::dmc

@@ -22,8 +22,8 @@ using VfsPtr = std::unique_ptr<mjVFS, VfsDeleter>;
 Result<ModelPtr> LoadModelFromString(const std::string& mjcf, const std::string& name) {
   if (mjcf.empty()) return Fail(ErrorCode::kSimulation, "model '" + name + "': empty MJCF");
   if (name.empty() || name.size() >= mjMAXVFSNAME) {
-    return Fail(ErrorCode::kInternal, "model file name must have 1.." +
-                                          std::to_string(mjMAXVFSNAME - 1) + " characters");
+    return Fail(ErrorCode::kInternal,
+                "model file name must have 1.." + std::to_string(mjMAXVFSNAME - 1) + " characters");
   }
   ErrorScope scope;
   VfsPtr vfs(new mjVFS);

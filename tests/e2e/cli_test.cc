@@ -1,7 +1,6 @@
 // End-to-end tests of the evalharness command line: each case runs the real binary in its own
 // temporary directory with its own database and checks the values it stores and prints.
 #include <gtest/gtest.h>
-
 #include <stdlib.h>
 #include <sys/stat.h>
 
@@ -15,14 +14,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <thread>
 #include <tuple>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "cli_runner.h"
 
@@ -157,7 +155,8 @@ class CliTest : public ::testing::Test {
 
   /// Runs `query --format json` and returns its rows, or nullopt if the command failed.
   std::optional<json> TryQuery(const std::string& db, const std::string& sql) {
-    auto r = e2e::RunCommand(kBinary, {"--db", db, "query", "--format", "json", sql}, dir_, kTimeout);
+    auto r =
+        e2e::RunCommand(kBinary, {"--db", db, "query", "--format", "json", sql}, dir_, kTimeout);
     if (r.exit_code != 0) return std::nullopt;
     auto j = json::parse(r.out, nullptr, false);
     if (!j.is_array()) return std::nullopt;
@@ -186,14 +185,22 @@ class CliTest : public ::testing::Test {
   /// The `run` command line for this budget on `db` (cartpole in C8 unless told otherwise).
   static std::vector<std::string> RunArgs(const std::string& db, const Budget& b,
                                           const std::string& category = "C8") {
-    return {"run",           "--category",
-            category,        "--seeds",
-            std::to_string(b.seeds),   "--steps",
-            std::to_string(b.steps),   "--eval-every",
-            std::to_string(b.eval_every), "--eval-episodes",
-            std::to_string(b.eval_episodes), "--render",
-            "fast",          "--workers",
-            std::to_string(b.workers), "--db",
+    return {"run",
+            "--category",
+            category,
+            "--seeds",
+            std::to_string(b.seeds),
+            "--steps",
+            std::to_string(b.steps),
+            "--eval-every",
+            std::to_string(b.eval_every),
+            "--eval-episodes",
+            std::to_string(b.eval_episodes),
+            "--render",
+            "fast",
+            "--workers",
+            std::to_string(b.workers),
+            "--db",
             db};
   }
 
@@ -212,8 +219,9 @@ class CliTest : public ::testing::Test {
     const auto schedule = ExpectedSchedule(b);
     const auto episodes = Query(db, kEpisodesSql);
     ASSERT_EQ(episodes.size(), schedule.size() * static_cast<size_t>(b.seeds));
-    EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM (SELECT DISTINCT run_id, phase, idx FROM "
-                        "episodes)"),
+    EXPECT_EQ(Count(db,
+                    "SELECT COUNT(*) AS n FROM (SELECT DISTINCT run_id, phase, idx FROM "
+                    "episodes)"),
               static_cast<int64_t>(episodes.size()))
         << "duplicate episodes";
     for (size_t i = 0; i < episodes.size(); ++i) {
@@ -297,9 +305,9 @@ TEST_F(CliTest, ListTasksAgentsCategories) {
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   const auto agent_rows = json::parse(agents.out);
   ASSERT_FALSE(agent_rows.empty());
-  EXPECT_TRUE(std::any_of(agent_rows.begin(), agent_rows.end(),
-                          [](const json& a) { return a["name"] == "random"; }))
-      << agent_rows.dump(2);
+  EXPECT_TRUE(std::any_of(agent_rows.begin(), agent_rows.end(), [](const json& a) {
+    return a["name"] == "random";
+  })) << agent_rows.dump(2);
 
   auto cats = Eh({"list", "categories", "--format", "json"});
   ASSERT_EQ(cats.exit_code, 0) << cats.err;
@@ -363,7 +371,8 @@ TEST_F(CliTest, FullRunStoresScheduleAndReports) {
   EXPECT_TRUE(Contains(run.err, "2 completed, 0 already done, 0 failed")) << run.err;
   EXPECT_TRUE(Contains(run.out, "## C8")) << run.out;
 
-  const auto runs = Query(db_, "SELECT seed, status, attempts, versions_json FROM runs ORDER BY seed");
+  const auto runs =
+      Query(db_, "SELECT seed, status, attempts, versions_json FROM runs ORDER BY seed");
   ASSERT_EQ(runs.size(), 2u);
   for (const auto& r : runs) {
     EXPECT_EQ(r["status"], "done");
@@ -376,12 +385,9 @@ TEST_F(CliTest, FullRunStoresScheduleAndReports) {
 
   // The schedule for 2000 steps, eval every 1000, 2 eval episodes, written out by hand: train
   // 0 (1000 steps) -> eval 0,1 at 1000; train 1 (2000 steps, the budget) -> eval 2,3 at 2000.
-  const std::vector<ExpectedEpisode> want = {{"eval", 0, 1000, 1000},
-                                             {"eval", 1, 1000, 1000},
-                                             {"eval", 2, 2000, 2000},
-                                             {"eval", 3, 2000, 2000},
-                                             {"train", 0, -1, 1000},
-                                             {"train", 1, -1, 2000}};
+  const std::vector<ExpectedEpisode> want = {{"eval", 0, 1000, 1000}, {"eval", 1, 1000, 1000},
+                                             {"eval", 2, 2000, 2000}, {"eval", 3, 2000, 2000},
+                                             {"train", 0, -1, 1000},  {"train", 1, -1, 2000}};
   ASSERT_EQ(ExpectedSchedule(b).size(), want.size());
   const auto episodes = Query(db_, kEpisodesSql);
   ASSERT_EQ(episodes.size(), 12u);

@@ -8,7 +8,9 @@
 namespace eh::suites {
 namespace {
 
-std::vector<uint8_t> Frame(uint8_t value, size_t bytes) { return std::vector<uint8_t>(bytes, value); }
+std::vector<uint8_t> Frame(uint8_t value, size_t bytes) {
+  return std::vector<uint8_t>(bytes, value);
+}
 
 std::vector<uint8_t> Stacked(const FrameStack& stack) {
   std::vector<uint8_t> out(stack.stacked_bytes());

@@ -1,6 +1,4 @@
 // Offscreen rendering: both GL settings give real images, rows top-down, contexts interleave.
-#include "suites/render/renderer.h"
-
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -10,6 +8,7 @@
 #include "suites/dmc/cartpole.h"
 #include "suites/mujoco/model.h"
 #include "suites/render/gl_settings.h"
+#include "suites/render/renderer.h"
 
 namespace eh::suites::render {
 namespace {

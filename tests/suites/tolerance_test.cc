@@ -56,8 +56,7 @@ TEST(Tolerance, ZeroMarginIsAStep) {
 
 TEST(Tolerance, KnownValues) {
   // Gaussian at half a margin: 0.1^(1/4).
-  EXPECT_NEAR(Tolerance(0.5, {0.0, 0.0, 1.0, Sigmoid::kGaussian, 0.1}), std::pow(0.1, 0.25),
-              1e-12);
+  EXPECT_NEAR(Tolerance(0.5, {0.0, 0.0, 1.0, Sigmoid::kGaussian, 0.1}), std::pow(0.1, 0.25), 1e-12);
   // Quadratic with value 0 at the margin (cartpole's small_control): 1 - d².
   const ToleranceParams quadratic{0.0, 0.0, 1.0, Sigmoid::kQuadratic, 0.0};
   EXPECT_NEAR(Tolerance(0.5, quadratic), 0.75, 1e-12);

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build,
+# then (unless SKIP_SANITIZE=1) the same suite under AddressSanitizer + UBSan.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+bash "$root/scripts/install-deps.sh"
+
+bash "$root/scripts/build.sh" "$root/build" -DEVALHARNESS_BUILD_TESTS=ON
+ctest --test-dir "$root/build" --output-on-failure -j 2 --timeout 300
+
+if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
+  # Mesa's llvmpipe keeps some allocations for the process lifetime; those are suppressed by
+  # name in scripts/lsan.supp, everything else (our code, MuJoCo, SQLite) is checked.
+  export ASAN_OPTIONS="abort_on_error=0:detect_leaks=1"
+  export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
+  export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+  BUILD_TYPE=Debug bash "$root/scripts/build.sh" "$root/build-asan" \
+    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_SANITIZE=ON
+  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 600
+fi
