@@ -2,9 +2,8 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "categories/properties.h"
 #include "common/status.h"
@@ -17,12 +16,12 @@ enum class Mode { kExplore, kEval };
 
 /// Everything an agent is told once, before its first episode.
 struct AgentContext {
-  suites::EnvSpec env;                          ///< observation and action specs
-  categories::Augmentation augmentation;        ///< the cell's augmentation, applied by the agent
-  uint64_t seed = 0;                            ///< the run's seed
-  int64_t budget_steps = 0;                     ///< training budget in environment steps
-  int threads = 1;                              ///< compute threads the agent may use
-  std::string device = "cpu";                   ///< compute device (libtorch agents)
+  suites::EnvSpec env;                    ///< observation and action specs
+  categories::Augmentation augmentation;  ///< the cell's augmentation, applied by the agent
+  uint64_t seed = 0;                      ///< the run's seed
+  int64_t budget_steps = 0;               ///< training budget in environment steps
+  int threads = 1;                        ///< compute threads the agent may use
+  std::string device = "cpu";             ///< compute device (libtorch agents)
   nlohmann::json config = nlohmann::json::object();  ///< agent-specific settings
 };
 
@@ -46,8 +45,7 @@ class Agent {
   virtual Status BeginEpisode(uint64_t episode_seed, Mode mode) = 0;
 
   /// Chooses an action for `observation`, writing it into `action`.
-  virtual Status Act(const suites::Observation& observation, Mode mode,
-                     suites::Action* action) = 0;
+  virtual Status Act(const suites::Observation& observation, Mode mode, suites::Action* action) = 0;
 
   /// Learns from one training transition (explore mode only).
   virtual Status Observe(const Transition& transition) = 0;

@@ -14,8 +14,12 @@ bool AgentInfo::Supports(categories::ActionType t) const {
 const std::vector<AgentInfo>& AllAgents() {
   using categories::ActionType;
   static const std::vector<AgentInfo> kAgents = {
-      {"random", "none", "1", "uniform-random actions; the normalisation floor",
-       {ActionType::kContinuous, ActionType::kDiscrete}, MakeRandomAgent},
+      {"random",
+       "none",
+       "1",
+       "uniform-random actions; the normalisation floor",
+       {ActionType::kContinuous, ActionType::kDiscrete},
+       MakeRandomAgent},
   };
   return kAgents;
 }

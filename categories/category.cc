@@ -1,11 +1,11 @@
 #include "categories/category.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <fstream>
-#include <sstream>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "categories/tasks.h"
 #include "common/names.h"
@@ -71,11 +71,12 @@ Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, s
   if (j.contains("description") && j.at("description").is_string()) {
     c.description = j.at("description").get<std::string>();
   }
-  static const std::vector<std::string> kKeys = {
-      "suite", "action_type", "reward_density", "group", "tasks", "distractor", "centring",
-      "augmentation"};
+  static const std::vector<std::string> kKeys = {"suite",    "action_type", "reward_density",
+                                                 "group",    "tasks",       "distractor",
+                                                 "centring", "augmentation"};
   const nlohmann::json where = j.value("where", nlohmann::json::object());
-  if (!where.is_object()) return Fail(ErrorCode::kInvalidArgument, here + ": 'where' must be an object");
+  if (!where.is_object())
+    return Fail(ErrorCode::kInvalidArgument, here + ": 'where' must be an object");
   for (const auto& [key, value] : where.items()) {
     if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
       return Fail(ErrorCode::kInvalidArgument,
@@ -127,8 +128,7 @@ bool Category::SelectsTask(const TaskInfo& task) const {
 
 bool Category::Contains(const RunProperties& run) const {
   return run.task != nullptr && SelectsTask(*run.task) &&
-         Allows(distractors, run.pipeline.distractor) &&
-         Allows(centrings, run.pipeline.centring) &&
+         Allows(distractors, run.pipeline.distractor) && Allows(centrings, run.pipeline.centring) &&
          Allows(augmentations, run.pipeline.augmentation);
 }
 

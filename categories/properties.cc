@@ -11,23 +11,24 @@ namespace {
 template <class E, size_t N>
 using Table = std::array<std::pair<E, const char*>, N>;
 
-constexpr Table<ActionType, 2> kActionTypes{{{ActionType::kDiscrete, "discrete"},
-                                             {ActionType::kContinuous, "continuous"}}};
+constexpr Table<ActionType, 2> kActionTypes{
+    {{ActionType::kDiscrete, "discrete"}, {ActionType::kContinuous, "continuous"}}};
 constexpr Table<RewardDensity, 3> kDensities{{{RewardDensity::kDense, "dense"},
                                               {RewardDensity::kDensePlus, "dense+"},
                                               {RewardDensity::kSparse, "sparse"}}};
-constexpr Table<Distractor, 2> kDistractors{{{Distractor::kNone, "none"},
-                                             {Distractor::kNaturalVideo, "natural-video"}}};
+constexpr Table<Distractor, 2> kDistractors{
+    {{Distractor::kNone, "none"}, {Distractor::kNaturalVideo, "natural-video"}}};
 constexpr Table<Centring, 3> kCentrings{{{Centring::kCentred, "centred"},
                                          {Centring::kOffCentre, "off-centre"},
                                          {Centring::kZoomedOut, "zoomed-out"}}};
-constexpr Table<Augmentation, 7> kAugmentations{{{Augmentation::kNone, "none"},
-                                                 {Augmentation::kCrop, "crop"},
-                                                 {Augmentation::kFlip, "flip"},
-                                                 {Augmentation::kRotate, "rotate"},
-                                                 {Augmentation::kShift, "shift"},
-                                                 {Augmentation::kIntensity, "intensity"},
-                                                 {Augmentation::kShiftIntensity, "shift+intensity"}}};
+constexpr Table<Augmentation, 7> kAugmentations{
+    {{Augmentation::kNone, "none"},
+     {Augmentation::kCrop, "crop"},
+     {Augmentation::kFlip, "flip"},
+     {Augmentation::kRotate, "rotate"},
+     {Augmentation::kShift, "shift"},
+     {Augmentation::kIntensity, "intensity"},
+     {Augmentation::kShiftIntensity, "shift+intensity"}}};
 
 template <class E, size_t N>
 std::string Name(const Table<E, N>& t, E v) {

@@ -48,9 +48,9 @@ TaskInfo Dmc(const std::string& name, RewardDensity density) {
 
 std::vector<TaskInfo> BuildTable() {
   std::vector<TaskInfo> tasks = {
-      Dmc("cartpole-swingup", RewardDensity::kDense), Dmc("cheetah-run", RewardDensity::kDense),
-      Dmc("hopper-hop", RewardDensity::kDense),       Dmc("walker-walk", RewardDensity::kDense),
-      Dmc("reacher-easy", RewardDensity::kDense),     Dmc("finger-spin", RewardDensity::kDense),
+      Dmc("cartpole-swingup", RewardDensity::kDense),   Dmc("cheetah-run", RewardDensity::kDense),
+      Dmc("hopper-hop", RewardDensity::kDense),         Dmc("walker-walk", RewardDensity::kDense),
+      Dmc("reacher-easy", RewardDensity::kDense),       Dmc("finger-spin", RewardDensity::kDense),
       Dmc("ball_in_cup-catch", RewardDensity::kSparse),
   };
   std::istringstream csv(embedded::kAtariNormalisationCsv);

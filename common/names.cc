@@ -1,9 +1,9 @@
 #include "common/names.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
-
-#include <fmt/format.h>
 
 namespace eh {
 

@@ -9,15 +9,24 @@ Error WithContext(Error e, const std::string& context) {
 
 const char* ErrorCodeName(ErrorCode code) {
   switch (code) {
-    case ErrorCode::kInvalidArgument: return "invalid-argument";
-    case ErrorCode::kNotFound: return "not-found";
-    case ErrorCode::kUnavailable: return "unavailable";
-    case ErrorCode::kBusy: return "busy";
-    case ErrorCode::kDatabase: return "database";
-    case ErrorCode::kSimulation: return "simulation";
-    case ErrorCode::kRender: return "render";
-    case ErrorCode::kAgent: return "agent";
-    case ErrorCode::kInternal: return "internal";
+    case ErrorCode::kInvalidArgument:
+      return "invalid-argument";
+    case ErrorCode::kNotFound:
+      return "not-found";
+    case ErrorCode::kUnavailable:
+      return "unavailable";
+    case ErrorCode::kBusy:
+      return "busy";
+    case ErrorCode::kDatabase:
+      return "database";
+    case ErrorCode::kSimulation:
+      return "simulation";
+    case ErrorCode::kRender:
+      return "render";
+    case ErrorCode::kAgent:
+      return "agent";
+    case ErrorCode::kInternal:
+      return "internal";
   }
   return "internal";
 }

@@ -9,14 +9,20 @@ namespace eh::harness {
 int ExitCodeFor(const Error& e) {
   switch (e.code) {
     case ErrorCode::kInvalidArgument:
-    case ErrorCode::kNotFound: return kExitUsage;
-    case ErrorCode::kUnavailable: return kExitUnavailable;
-    case ErrorCode::kBusy: return kExitBusy;
-    case ErrorCode::kDatabase: return kExitDatabase;
+    case ErrorCode::kNotFound:
+      return kExitUsage;
+    case ErrorCode::kUnavailable:
+      return kExitUnavailable;
+    case ErrorCode::kBusy:
+      return kExitBusy;
+    case ErrorCode::kDatabase:
+      return kExitDatabase;
     case ErrorCode::kSimulation:
     case ErrorCode::kRender:
-    case ErrorCode::kAgent: return kExitRunsFailed;
-    case ErrorCode::kInternal: return kExitInternal;
+    case ErrorCode::kAgent:
+      return kExitRunsFailed;
+    case ErrorCode::kInternal:
+      return kExitInternal;
   }
   return kExitInternal;
 }

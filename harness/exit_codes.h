@@ -7,14 +7,14 @@ namespace eh::harness {
 
 /// Exit codes. Each one means one thing, so scripts and schedulers can act on it.
 enum ExitCode : int {
-  kExitOk = 0,            ///< everything asked for was done
-  kExitRunsFailed = 1,    ///< the command worked but at least one run failed (see `report`)
-  kExitUsage = 2,         ///< bad command line or input file (unknown name, malformed JSON)
-  kExitUnavailable = 3,   ///< nothing runnable: the selection's tasks cannot run in this build
-  kExitDatabase = 4,      ///< the results database could not be opened, read or written
-  kExitBusy = 5,          ///< run-cell: the run is owned by another live process
-  kExitInternal = 70,     ///< a bug in evalharness
-  kExitInterrupted = 130, ///< stopped by SIGINT/SIGTERM; rerun the same command to resume
+  kExitOk = 0,             ///< everything asked for was done
+  kExitRunsFailed = 1,     ///< the command worked but at least one run failed (see `report`)
+  kExitUsage = 2,          ///< bad command line or input file (unknown name, malformed JSON)
+  kExitUnavailable = 3,    ///< nothing runnable: the selection's tasks cannot run in this build
+  kExitDatabase = 4,       ///< the results database could not be opened, read or written
+  kExitBusy = 5,           ///< run-cell: the run is owned by another live process
+  kExitInternal = 70,      ///< a bug in evalharness
+  kExitInterrupted = 130,  ///< stopped by SIGINT/SIGTERM; rerun the same command to resume
 };
 
 /// The exit code for a failure of this kind.

@@ -1,9 +1,8 @@
 // evalharness: a thin dispatcher over the libraries. All logic lives in the commands.
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <memory>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
@@ -24,7 +23,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", EVALHARNESS_VERSION);
   CommonOptions common;
   common.db_path = DefaultDbPath();
-  app.add_option("--db", common.db_path, "Results database (default $EVALHARNESS_DB or ./evalharness.db)")
+  app.add_option("--db", common.db_path,
+                 "Results database (default $EVALHARNESS_DB or ./evalharness.db)")
       ->envname("EVALHARNESS_DB");
   app.add_option("--categories-file", common.categories_file,
                  "JSON file with user-defined categories, added to C1..C8");

@@ -1,8 +1,8 @@
 #include "harness/plan.h"
 
-#include <algorithm>
-
 #include <fmt/format.h>
+
+#include <algorithm>
 
 #include "agents/registry.h"
 #include "categories/tasks.h"

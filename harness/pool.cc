@@ -1,5 +1,6 @@
 #include "harness/pool.h"
 
+#include <fmt/format.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -13,8 +14,6 @@
 #include <deque>
 #include <map>
 #include <thread>
-
-#include <fmt/format.h>
 
 #include "harness/exit_codes.h"
 #include "results_db/database.h"
@@ -130,7 +129,8 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
   struct sigaction sa {};
   sa.sa_handler = OnStopSignal;
   sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
 

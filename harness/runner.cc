@@ -1,5 +1,6 @@
 #include "harness/runner.h"
 
+#include <fmt/format.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -11,8 +12,6 @@
 #include <map>
 #include <mutex>
 #include <thread>
-
-#include <fmt/format.h>
 
 #include "categories/tasks.h"
 #include "harness/seeds.h"
@@ -26,8 +25,8 @@ using Clock = std::chrono::steady_clock;
 Status CheckAction(const suites::ActionSpec& spec, const suites::Action& a) {
   if (spec.type == categories::ActionType::kDiscrete) {
     if (a.discrete < 0 || a.discrete >= spec.num_actions) {
-      return Fail(ErrorCode::kAgent, fmt::format("discrete action {} outside [0, {})", a.discrete,
-                                                 spec.num_actions));
+      return Fail(ErrorCode::kAgent,
+                  fmt::format("discrete action {} outside [0, {})", a.discrete, spec.num_actions));
     }
     return {};
   }
@@ -42,8 +41,8 @@ Status CheckAction(const suites::ActionSpec& spec, const suites::Action& a) {
     }
     constexpr double kSlack = 1e-6;
     if (x < spec.low[i] - kSlack || x > spec.high[i] + kSlack) {
-      return Fail(ErrorCode::kAgent, fmt::format("action[{}] = {} outside [{}, {}]", i, x,
-                                                 spec.low[i], spec.high[i]));
+      return Fail(ErrorCode::kAgent,
+                  fmt::format("action[{}] = {} outside [{}, {}]", i, x, spec.low[i], spec.high[i]));
     }
   }
   return {};
@@ -83,8 +82,8 @@ class HeartbeatThread {
 
 }  // namespace
 
-Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent,
-                                  agents::Mode mode, uint64_t env_seed, uint64_t agent_seed) {
+Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent, agents::Mode mode,
+                                  uint64_t env_seed, uint64_t agent_seed) {
   const auto start = Clock::now();
   suites::TimeStep current, next;
   suites::Action action;
@@ -98,7 +97,7 @@ Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent
     if (auto st = CheckAction(env.spec().action, action); !st) return tl::unexpected(st.error());
     if (auto st = env.Step(action, &next); !st) return tl::unexpected(st.error());
     if (mode == agents::Mode::kExplore) {
-      const agents::Transition t{current.observation, action,     next.reward,
+      const agents::Transition t{current.observation, action,      next.reward,
                                  next.discount,       next.last(), next.observation};
       if (auto st = agent.Observe(t); !st) return tl::unexpected(st.error());
     }
@@ -195,9 +194,8 @@ std::string HostName() {
   return buf;
 }
 
-Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id,
-                              const WorkerIdentity& me, double stale_after_s,
-                              std::string* failure,
+Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const WorkerIdentity& me,
+                              double stale_after_s, std::string* failure,
                               const std::function<void(const db::EpisodeRecord&)>& on_episode) {
   auto db = db::Database::Open(db_path);
   if (!db) return tl::unexpected(db.error());
@@ -261,12 +259,13 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id,
       const ScheduledEpisode& ep = **next;
       const bool train = ep.phase == "train";
       const auto idx = static_cast<uint64_t>(ep.index);
-      const uint64_t env_seed = DeriveSeed(
-          config->seed, train ? SeedStream::kTrainEnv : SeedStream::kEvalEnv, idx);
-      const uint64_t agent_seed = DeriveSeed(
-          config->seed, train ? SeedStream::kTrainAgent : SeedStream::kEvalAgent, idx);
-      auto result = PlayEpisode(**env, **agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
-                                env_seed, agent_seed);
+      const uint64_t env_seed =
+          DeriveSeed(config->seed, train ? SeedStream::kTrainEnv : SeedStream::kEvalEnv, idx);
+      const uint64_t agent_seed =
+          DeriveSeed(config->seed, train ? SeedStream::kTrainAgent : SeedStream::kEvalAgent, idx);
+      auto result =
+          PlayEpisode(**env, **agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
+                      env_seed, agent_seed);
       if (!result) return fail_run(result.error());
       if (train) train_steps += result->length;
       db::EpisodeRecord rec;

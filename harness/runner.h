@@ -24,8 +24,8 @@ struct EpisodeResult {
 
 /// Plays one episode of `agent` in `env`. Explore mode feeds transitions to the agent.
 /// Actions are checked against the spec (shape, finite, in range): a bad action is kAgent.
-Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent,
-                                  agents::Mode mode, uint64_t env_seed, uint64_t agent_seed);
+Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent, agents::Mode mode,
+                                  uint64_t env_seed, uint64_t agent_seed);
 
 /// One planned episode in a run's fixed schedule.
 struct ScheduledEpisode {
@@ -54,9 +54,8 @@ enum class RunOutcome { kCompleted, kAlreadyDone, kBusy, kFailed };
 /// Claims run `run_id` and plays its remaining episodes. Failures inside the run (environment,
 /// agent) mark it failed and return kFailed with the reason in `*failure`; database failures
 /// are returned as errors. `on_episode` (optional) sees every stored episode.
-Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id,
-                              const WorkerIdentity& me, double stale_after_s,
-                              std::string* failure,
+Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const WorkerIdentity& me,
+                              double stale_after_s, std::string* failure,
                               const std::function<void(const db::EpisodeRecord&)>& on_episode = {});
 
 /// Stores the run's task and agent rows and the run itself (idempotent); returns the run id.

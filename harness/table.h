@@ -1,10 +1,9 @@
 // Plain-text tables, CSV and JSON for listings and query results.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace eh::harness {
 

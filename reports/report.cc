@@ -1,10 +1,10 @@
 #include "reports/report.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <map>
 #include <set>
-
-#include <fmt/format.h>
 
 #include "categories/tasks.h"
 
@@ -143,7 +143,8 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
       if (ar.n_tasks > 0 && ar.n_tasks < 3) {
         ar.warnings.push_back(fmt::format("only {} task(s) in this cell", ar.n_tasks));
       }
-      if (ar.n_failed > 0) ar.warnings.push_back(fmt::format("{} failed run(s) excluded", ar.n_failed));
+      if (ar.n_failed > 0)
+        ar.warnings.push_back(fmt::format("{} failed run(s) excluded", ar.n_failed));
       if (ar.n_unfinished > 0) {
         ar.warnings.push_back(fmt::format("{} unfinished run(s) not counted", ar.n_unfinished));
       }
@@ -212,10 +213,10 @@ std::string ToMarkdown(const Report& report) {
     }
     out += "\n\n";
   }
-  out += fmt::format("Scores are normalised final evaluations (DMC: return / 1000); intervals are "
-                     "{:.0f}% stratified-bootstrap percentile intervals, {} replications, seed {}.\n",
-                     report.bootstrap.confidence * 100, report.bootstrap.replications,
-                     report.bootstrap.seed);
+  out += fmt::format(
+      "Scores are normalised final evaluations (DMC: return / 1000); intervals are "
+      "{:.0f}% stratified-bootstrap percentile intervals, {} replications, seed {}.\n",
+      report.bootstrap.confidence * 100, report.bootstrap.replications, report.bootstrap.seed);
   for (const auto& w : report.warnings) out += "\nwarning: " + w + "\n";
   return out;
 }
@@ -232,9 +233,9 @@ std::string ToCsv(const Report& report) {
           {"optimality_gap", &a.metrics.optimality_gap}};
       for (const auto& [name, iv] : metrics) {
         if (a.n_runs == 0) {
-          out += fmt::format("{},{},{},{},{},{},{},{},,,\n", c.id, a.agent,
-                             fmt::join(a.suites, "+"), a.n_tasks, a.n_runs, a.n_failed,
-                             a.n_unfinished, name);
+          out +=
+              fmt::format("{},{},{},{},{},{},{},{},,,\n", c.id, a.agent, fmt::join(a.suites, "+"),
+                          a.n_tasks, a.n_runs, a.n_failed, a.n_unfinished, name);
         } else {
           out += fmt::format("{},{},{},{},{},{},{},{},{:.6g},{:.6g},{:.6g}\n", c.id, a.agent,
                              fmt::join(a.suites, "+"), a.n_tasks, a.n_runs, a.n_failed,

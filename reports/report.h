@@ -1,10 +1,9 @@
 // Turns the results database into per-category, per-agent normalised-score summaries.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "categories/category.h"
 #include "common/status.h"
@@ -24,9 +23,9 @@ struct AgentRow {
   std::string agent;
   std::vector<std::string> suites;  ///< suites its tasks come from (never pooled silently)
   int n_tasks = 0;
-  int n_runs = 0;         ///< done runs that contribute scores
-  int n_failed = 0;       ///< failed runs, excluded from the scores and reported
-  int n_unfinished = 0;   ///< pending or running runs
+  int n_runs = 0;        ///< done runs that contribute scores
+  int n_failed = 0;      ///< failed runs, excluded from the scores and reported
+  int n_unfinished = 0;  ///< pending or running runs
   std::vector<TaskScores> tasks;
   AggregateIntervals metrics;
   std::vector<std::string> warnings;

@@ -39,7 +39,8 @@ double Median(const ScoresByTask& s) {
 
 double TrimMean(std::vector<double> values, double proportion) {
   std::sort(values.begin(), values.end());
-  const size_t cut = static_cast<size_t>(std::floor(proportion * static_cast<double>(values.size())));
+  const size_t cut =
+      static_cast<size_t>(std::floor(proportion * static_cast<double>(values.size())));
   const auto first = values.begin() + static_cast<std::ptrdiff_t>(cut);
   const auto last = values.end() - static_cast<std::ptrdiff_t>(cut);
   return std::accumulate(first, last, 0.0) / static_cast<double>(last - first);

@@ -1,14 +1,13 @@
 #include "results_db/database.h"
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <fmt/format.h>
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cinttypes>
 #include <cstdio>
-#include <unistd.h>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "results_db/schema.h"
@@ -91,10 +90,14 @@ Status Migrate(SQLite::Database& db) {
 
 const char* ToString(RunStatus s) {
   switch (s) {
-    case RunStatus::kPending: return "pending";
-    case RunStatus::kRunning: return "running";
-    case RunStatus::kDone: return "done";
-    case RunStatus::kFailed: return "failed";
+    case RunStatus::kPending:
+      return "pending";
+    case RunStatus::kRunning:
+      return "running";
+    case RunStatus::kDone:
+      return "done";
+    case RunStatus::kFailed:
+      return "failed";
   }
   return "pending";
 }
@@ -244,9 +247,9 @@ Result<int64_t> Database::EnsureRun(const RunSpec& s) {
     if (!sel.executeStep()) return Fail(ErrorCode::kInternal, "run row vanished after insert");
     const int64_t id = sel.getColumn(0).getInt64();
     if (sel.getColumn(1).getString() != s.config_json) {
-      return Fail(ErrorCode::kInternal,
-                  fmt::format("config hash collision on {} (run {}): stored settings differ",
-                              hash, id));
+      return Fail(
+          ErrorCode::kInternal,
+          fmt::format("config hash collision on {} (run {}): stored settings differ", hash, id));
     }
     tx.commit();
     return id;

@@ -2,10 +2,9 @@
 // to run after parsing (parse, then execute).
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <memory>
 #include <string>
-
-#include <CLI/CLI.hpp>
 
 namespace eh::harness {
 

@@ -1,8 +1,8 @@
 // `evalharness list tasks|categories|agents`: what is registered, with tags and runnability.
+#include <fmt/format.h>
+
 #include <cstdlib>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "agents/registry.h"
 #include "categories/category.h"
@@ -44,22 +44,21 @@ std::string RunnableText(const std::string& task, const categories::Pipeline& pi
 Result<TextTable> BuildTable(const ListOptions& o, const categories::CategorySet& cells) {
   TextTable t;
   if (o.what == "tasks") {
-    t.header = {"name", "suite", "action_type", "reward_density", "group", "categories",
-                "normalisation", "runnable"};
+    t.header = {"name",  "suite",      "action_type",   "reward_density",
+                "group", "categories", "normalisation", "runnable"};
     for (const auto& task : categories::AllTasks()) {
       std::vector<std::string> in;
       for (const auto& c : cells.all()) {
         if (c.SelectsTask(task)) in.push_back(c.id);
       }
       t.rows.push_back({task.name, task.suite, categories::ToString(task.action_type),
-                        categories::ToString(task.reward_density), Join(task.groups),
-                        Join(in), fmt::format("random {:g}, reference {:g}",
-                                              task.normalisation.random,
-                                              task.normalisation.reference),
+                        categories::ToString(task.reward_density), Join(task.groups), Join(in),
+                        fmt::format("random {:g}, reference {:g}", task.normalisation.random,
+                                    task.normalisation.reference),
                         RunnableText(task.name)});
     }
   } else if (o.what == "categories") {
-    t.header = {"id", "suite", "reward_density", "group", "distractor", "centring",
+    t.header = {"id",           "suite", "reward_density", "group",  "distractor", "centring",
                 "augmentation", "tasks", "runnable_tasks", "origin", "description"};
     for (const auto& c : cells.all()) {
       int runnable = 0;
@@ -76,8 +75,7 @@ Result<TextTable> BuildTable(const ListOptions& o, const categories::CategorySet
   } else {
     t.header = {"name", "family", "version", "action_types", "description"};
     for (const auto& a : agents::AllAgents()) {
-      t.rows.push_back({a.name, a.family, a.version, Join(Names(a.action_types)),
-                        a.description});
+      t.rows.push_back({a.name, a.family, a.version, Join(Names(a.action_types)), a.description});
     }
   }
   // --where key=value keeps rows whose column `key` equals value or lists it (comma-separated);

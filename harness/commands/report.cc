@@ -1,12 +1,13 @@
 // `evalharness report`: per-category, per-agent normalised scores with bootstrap intervals.
-#include <fstream>
+#include "reports/report.h"
 
 #include <fmt/format.h>
+
+#include <fstream>
 
 #include "categories/category.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
-#include "reports/report.h"
 #include "results_db/database.h"
 
 namespace eh::harness {
@@ -16,7 +17,8 @@ class ReportCommand final : public Command {
  public:
   ReportCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
     app_ = app.add_subcommand("report", "Per-category report of normalised final scores");
-    app_->add_option("--category", options_.categories, "Cells to report (repeatable; default: all with runs)")
+    app_->add_option("--category", options_.categories,
+                     "Cells to report (repeatable; default: all with runs)")
         ->delimiter(',');
     app_->add_option("--agents", options_.agents, "Agents to include (comma-separated)")
         ->delimiter(',');

@@ -1,10 +1,9 @@
 // `evalharness run --category C`: plans agent × task × seed, runs them in worker processes,
 // stores every episode, and prints the cell's table. Rerunning resumes.
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <fstream>
-
-#include <fmt/format.h>
 
 #include "categories/category.h"
 #include "harness/commands/commands.h"
@@ -32,10 +31,12 @@ class RunCommand final : public Command {
     app_->add_option("--preset", req_.preset, "quick | paper (sets the defaults below)");
     app_->add_option("--seeds", req_.seeds, "Runs per agent and task (seeds 0..N-1)");
     app_->add_option("--steps", req_.steps, "Training budget in environment steps");
-    app_->add_option("--eval-every", req_.eval_every, "Env steps between evaluations (0: end only)");
+    app_->add_option("--eval-every", req_.eval_every,
+                     "Env steps between evaluations (0: end only)");
     app_->add_option("--eval-episodes", req_.eval_episodes, "Episodes per evaluation");
     app_->add_option("--render", req_.render, "Render setting: dmc | fast");
-    app_->add_option("--size", size_, "Pixel observation size (square)")->check(CLI::Range(16, 1024));
+    app_->add_option("--size", size_, "Pixel observation size (square)")
+        ->check(CLI::Range(16, 1024));
     app_->add_option("--threads", req_.threads, "Compute threads per run (recorded)");
     app_->add_option("--workers", workers_, "Worker processes")->check(CLI::Range(1, 256));
     app_->add_flag("--dry-run", dry_run_, "Print the plan; write nothing");
@@ -96,7 +97,8 @@ class RunCommand final : public Command {
       nlohmann::json runs = nlohmann::json::array();
       for (const auto& r : plan.runs) runs.push_back(ToJson(r));
       nlohmann::json skipped = nlohmann::json::array();
-      for (const auto& s : plan.skipped) skipped.push_back({{"task", s.task}, {"reason", s.reason}});
+      for (const auto& s : plan.skipped)
+        skipped.push_back({{"task", s.task}, {"reason", s.reason}});
       const nlohmann::json doc = {{"category", plan.category},
                                   {"preset", plan.preset.name},
                                   {"runs", runs},
@@ -111,8 +113,8 @@ class RunCommand final : public Command {
       return kExitOk;
     }
     TextTable t;
-    t.header = {"index", "agent", "task", "seed", "distractor", "augmentation", "steps",
-                "eval_every", "eval_episodes", "render"};
+    t.header = {"index",        "agent", "task",       "seed",          "distractor",
+                "augmentation", "steps", "eval_every", "eval_episodes", "render"};
     for (size_t i = 0; i < plan.runs.size(); ++i) {
       const auto& r = plan.runs[i];
       t.rows.push_back({std::to_string(i), r.agent, r.task, std::to_string(r.seed),

@@ -1,11 +1,10 @@
 // `evalharness run-cell`: executes one run in this process. The pool starts one per run; a
 // cluster scheduler can start them directly from an exported plan.
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <fstream>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "categories/tasks.h"
 #include "harness/commands/commands.h"
@@ -23,7 +22,8 @@ class RunCellCommand final : public Command {
   RunCellCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
     app_ = app.add_subcommand("run-cell", "Execute one planned run (resuming it if interrupted)");
     auto* id = app_->add_option("--run-id", run_id_, "A run already in the database");
-    auto* plan = app_->add_option("--plan", plan_path_, "A plan from `run --dry-run --format json`");
+    auto* plan =
+        app_->add_option("--plan", plan_path_, "A plan from `run --dry-run --format json`");
     app_->add_option("--index", index_, "Which run of the plan (0-based)")->needs(plan);
     id->excludes(plan);
     app_->add_flag("--quiet", quiet_, "Print nothing but errors");
@@ -43,8 +43,7 @@ class RunCellCommand final : public Command {
     WorkerIdentity me{HostName(), static_cast<int64_t>(getpid()), Versions().dump()};
     std::string failure;
     auto outcome = ExecuteRun(
-        common_.db_path, run_id_, me, stale_after_s_, &failure,
-        [this](const db::EpisodeRecord& e) {
+        common_.db_path, run_id_, me, stale_after_s_, &failure, [this](const db::EpisodeRecord& e) {
           if (!quiet_) {
             fmt::print("run {} {} episode {}: return {:.3f} over {} steps ({:.2f} s)\n", run_id_,
                        e.phase, e.index, e.episode_return, e.length, e.wall_s);
@@ -53,7 +52,8 @@ class RunCellCommand final : public Command {
     if (!outcome) return ReportError(outcome.error());
     switch (*outcome) {
       case RunOutcome::kCompleted:
-      case RunOutcome::kAlreadyDone: return kExitOk;
+      case RunOutcome::kAlreadyDone:
+        return kExitOk;
       case RunOutcome::kBusy:
         if (!quiet_) fmt::print(stderr, "run {} is owned by another live process\n", run_id_);
         return kExitBusy;

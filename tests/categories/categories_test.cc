@@ -15,9 +15,9 @@ std::vector<std::string> NamesOf(const std::vector<const TaskInfo*>& tasks) {
 }
 
 TEST(Properties, TextFormsRoundTrip) {
-  for (auto a : {Augmentation::kNone, Augmentation::kCrop, Augmentation::kFlip,
-                 Augmentation::kRotate, Augmentation::kShift, Augmentation::kIntensity,
-                 Augmentation::kShiftIntensity}) {
+  for (auto a :
+       {Augmentation::kNone, Augmentation::kCrop, Augmentation::kFlip, Augmentation::kRotate,
+        Augmentation::kShift, Augmentation::kIntensity, Augmentation::kShiftIntensity}) {
     EXPECT_EQ(*ParseAugmentation(ToString(a)), a);
   }
   EXPECT_EQ(ToString(Distractor::kNaturalVideo), "natural-video");
@@ -53,7 +53,8 @@ TEST(Tasks, RegistersControlSuiteAndAtari100k) {
 TEST(Categories, BuiltinCellsSelectThePapersTasks) {
   auto cells = CategorySet::Builtin();
   ASSERT_TRUE(cells) << cells.error().message;
-  ASSERT_EQ(cells->Ids(), (std::vector<std::string>{"C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8"}));
+  ASSERT_EQ(cells->Ids(),
+            (std::vector<std::string>{"C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8"}));
   const std::vector<std::string> six = {"dmc/cartpole-swingup", "dmc/cheetah-run",
                                         "dmc/hopper-hop",       "dmc/walker-walk",
                                         "dmc/reacher-easy",     "dmc/finger-spin"};
@@ -90,9 +91,12 @@ TEST(Categories, MembershipIsDecidedByTheRunsProperties) {
   const TaskInfo* hopper = *LookupTask("dmc/hopper-hop");
   EXPECT_TRUE(cells->CellsOf({hopper, {}}).empty());  // hopper is excluded from C8
   const TaskInfo* alien = *LookupTask("ale/Alien");
-  EXPECT_EQ(cells->CellsOf({alien, {Distractor::kNone, Centring::kCentred,
-                                    Augmentation::kShiftIntensity}})[0]->id,
-            "C2");
+  EXPECT_EQ(
+      cells
+          ->CellsOf(
+              {alien, {Distractor::kNone, Centring::kCentred, Augmentation::kShiftIntensity}})[0]
+          ->id,
+      "C2");
 }
 
 TEST(Categories, UserFileAddsCellsAndRejectsBadOnes) {
@@ -117,11 +121,11 @@ TEST(Categories, UserFileAddsCellsAndRejectsBadOnes) {
   ASSERT_FALSE(typo);
   EXPECT_NE(typo.error().message.find("did you mean 'suite'"), std::string::npos);
   EXPECT_FALSE(CategorySet::Parse("not json", "f"));
-  auto bad_task = CategorySet::Parse(R"({"categories":[{"id":"x","where":{"tasks":["dmc/nope"]}}]})",
-                                     "f");
+  auto bad_task =
+      CategorySet::Parse(R"({"categories":[{"id":"x","where":{"tasks":["dmc/nope"]}}]})", "f");
   EXPECT_FALSE(bad_task);
-  auto bad_value = CategorySet::Parse(
-      R"({"categories":[{"id":"x","where":{"distractor":"video"}}]})", "f");
+  auto bad_value =
+      CategorySet::Parse(R"({"categories":[{"id":"x","where":{"distractor":"video"}}]})", "f");
   EXPECT_FALSE(bad_value);
   auto missing = CategorySet::Builtin()->Find("C9");
   ASSERT_FALSE(missing);

@@ -21,7 +21,8 @@ TEST(Plan, QuickC8RunsTheRunnableTaskAndListsTheRest) {
     EXPECT_EQ(plan->runs[i].env.render.name, "fast");
   }
   EXPECT_EQ(plan->skipped.size(), 4u);
-  for (const auto& s : plan->skipped) EXPECT_NE(s.reason.find("not implemented"), std::string::npos);
+  for (const auto& s : plan->skipped)
+    EXPECT_NE(s.reason.find("not implemented"), std::string::npos);
 }
 
 TEST(Plan, FlagsOverrideThePreset) {

@@ -19,7 +19,8 @@ int64_t AddRun(db::Database& db, const std::string& agent, const std::string& ta
   s.budget_steps = 2000;
   s.eval_every = 1000;
   s.eval_episodes = static_cast<int64_t>(final_returns.size());
-  s.config_json = "{\"agent\":\"" + agent + "\",\"task\":\"" + task + "\",\"d\":\"" + distractor + "\"}";
+  s.config_json =
+      "{\"agent\":\"" + agent + "\",\"task\":\"" + task + "\",\"d\":\"" + distractor + "\"}";
   const int64_t id = *db.EnsureRun(s);
   std::vector<db::EpisodeRecord> eps;
   for (size_t i = 0; i < final_returns.size(); ++i) {
