@@ -28,6 +28,10 @@ constexpr int kActionRepeat = 8;  // cartpole's pixel-benchmark default
 constexpr int kAgentStepsPerEpisode = 1000 / kActionRepeat;
 constexpr int kSize = 84;
 constexpr double kPi = 3.14159265358979323846;
+// Untimed agent steps before each measurement: llvmpipe JIT-compiles shader variants on a new
+// context's first draws, a one-off cost that would otherwise land in whichever loop made the
+// context.
+constexpr int kWarmupSteps = 5;
 
 // The same state-independent action script in every loop, so they integrate the same motion.
 double ScriptedAction(int t) { return std::sin(0.3 * t) + 0.3; }
@@ -47,9 +51,13 @@ void RunEnvironment(benchmark::State& state, const suites::EnvOptions& options, 
   action.continuous = {0.0};
   uint64_t seed = 0;
   if (auto s = (*env)->Reset(seed++, &ts); !s) return FailBenchmark(state, s.error());
+  int t = 0;
+  for (; t < kWarmupSteps; ++t) {
+    action.continuous[0] = ScriptedAction(t);
+    if (auto s = (*env)->Step(action, &ts); !s) return FailBenchmark(state, s.error());
+  }
   int64_t physics_steps = 0;
   int64_t frames = 0;
-  int t = 0;
   for (auto _ : state) {
     if (ts.last()) {
       if (auto s = (*env)->Reset(seed++, &ts); !s) return FailBenchmark(state, s.error());
@@ -178,7 +186,7 @@ void BM_BarePixels(benchmark::State& state, const std::string& setting) {
     std::vector<unsigned char> rgb(static_cast<size_t>(kSize) * kSize * 3);
     const mjrRect viewport = {0, 0, kSize, kSize};
     int t = 0;
-    for (auto _ : state) {
+    auto agent_step = [&] {
       if (t == kAgentStepsPerEpisode) {
         sim->ResetEpisode();
         t = 0;
@@ -188,6 +196,10 @@ void BM_BarePixels(benchmark::State& state, const std::string& setting) {
                       &gl.scene);
       mjr_render(viewport, &gl.scene, &gl.context);
       mjr_readPixels(rgb.data(), nullptr, viewport, &gl.context);
+    };
+    for (int i = 0; i < kWarmupSteps; ++i) agent_step();
+    for (auto _ : state) {
+      agent_step();
       benchmark::DoNotOptimize(rgb.data());
     }
     state.SetItemsProcessed(state.iterations());

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -185,7 +186,18 @@ Result<RunConfig> ConfigOfRun(const db::RunRecord& run) {
 bool OwnerAlive(const std::string& host, int64_t pid) {
   if (host != HostName()) return true;
   if (pid <= 0) return false;
-  return kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+  if (kill(static_cast<pid_t>(pid), 0) != 0 && errno != EPERM) return false;
+  // A killed worker whose parent died too stays a zombie until init reaps it, and kill(pid, 0)
+  // still succeeds on zombies: read the process state so such a run is taken over at once.
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string content;
+  std::getline(stat, content);
+  const auto paren = content.rfind(')');
+  if (paren != std::string::npos && paren + 2 < content.size()) {
+    const char state = content[paren + 2];
+    if (state == 'Z' || state == 'X') return false;
+  }
+  return true;
 }
 
 std::string HostName() {

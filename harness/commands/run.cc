@@ -123,7 +123,13 @@ class RunCommand final : public Command {
                         std::to_string(r.budget_steps), std::to_string(r.eval_every),
                         std::to_string(r.eval_episodes), r.env.render.name});
     }
-    fmt::print("{}", FormatAligned(t));
+    if (!out_.empty()) {
+      std::ofstream f(out_);
+      f << FormatAligned(t);
+      if (!f) return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write " + out_});
+    } else {
+      fmt::print("{}", FormatAligned(t));
+    }
     return kExitOk;
   }
 

@@ -10,7 +10,7 @@ namespace {
 
 // Fixed-size per-thread buffers: the handlers run inside MuJoCo's C frames, so they must neither
 // allocate (std::bad_alloc would unwind through C) nor touch shared state (environments run one
-// per thread). MuJoCo formats its messages into 1000-char buffers, so 1024 never truncates.
+// per thread). Longer messages are truncated.
 constexpr size_t kMessageCapacity = 1024;
 thread_local char t_error[kMessageCapacity] = {};
 thread_local bool t_has_error = false;

@@ -7,9 +7,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <climits>
-#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -20,9 +19,12 @@
 #include <string>
 #include <thread>
 #include <tuple>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include "cli_runner.h"
+#include "results_db/database.h"
 
 namespace {
 
@@ -80,6 +82,35 @@ uint64_t Bits(double d) {
 bool FileExists(const std::string& path) {
   struct stat st {};
   return stat(path.c_str(), &st) == 0;
+}
+
+/// (train episodes stored, runs done) read through the library's read-only connection, which is
+/// far cheaper than a `query` process per poll; nullopt while the database is not ready yet.
+std::optional<std::pair<int64_t, int64_t>> Progress(const std::string& db) {
+  if (!FileExists(db)) return std::nullopt;
+  auto conn = eh::db::Database::Open(db, eh::db::OpenMode::kReadOnly, 1000);
+  if (!conn) return std::nullopt;
+  auto r = conn->Query(
+      "SELECT (SELECT COUNT(*) FROM episodes WHERE phase = 'train'), "
+      "(SELECT COUNT(*) FROM runs WHERE status = 'done')");
+  if (!r || r->rows.size() != 1 || r->rows[0].size() != 2) return std::nullopt;
+  const std::vector<eh::db::Cell> row = r->rows[0];
+  if (!std::holds_alternative<int64_t>(row[0]) || !std::holds_alternative<int64_t>(row[1])) {
+    return std::nullopt;
+  }
+  return std::make_pair(std::get<int64_t>(row[0]), std::get<int64_t>(row[1]));
+}
+
+/// Polls `db` until `ready(train, done)` holds; false if `child` exits or 60 s pass first.
+template <class Ready>
+bool WaitForProgress(e2e::Child& child, const std::string& db, Ready ready) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (child.Exited()) return false;
+    if (auto p = Progress(db); p && ready(p->first, p->second)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
 }
 
 /// Writes `text` to `path`.
@@ -151,16 +182,6 @@ class CliTest : public ::testing::Test {
     auto r = e2e::RunCommand(kBinary, args, dir_, timeout);
     EXPECT_FALSE(r.timed_out) << "timed out: evalharness " << Join(args) << "\nstderr:\n" << r.err;
     return r;
-  }
-
-  /// Runs `query --format json` and returns its rows, or nullopt if the command failed.
-  std::optional<json> TryQuery(const std::string& db, const std::string& sql) {
-    auto r =
-        e2e::RunCommand(kBinary, {"--db", db, "query", "--format", "json", sql}, dir_, kTimeout);
-    if (r.exit_code != 0) return std::nullopt;
-    auto j = json::parse(r.out, nullptr, false);
-    if (!j.is_array()) return std::nullopt;
-    return j;
   }
 
   /// Runs `query --format json` and returns its rows, failing the test if it does not work.
@@ -257,6 +278,19 @@ class CliTest : public ::testing::Test {
   std::string dir_;
   std::string db_;
 };
+
+// ---------------------------------------------------------------------------------------------
+// 0. The harness itself: a command past its timeout is killed with its workers, not waited on.
+
+TEST_F(CliTest, CommandPastItsTimeoutIsKilledWithItsWorkers) {
+  e2e::Child child(kBinary, RunArgs(db_, Budget{2, 100000, 0, 1, 2}), dir_);
+  const auto r = child.Wait(std::chrono::milliseconds(1500));
+  EXPECT_TRUE(r.timed_out);
+  EXPECT_EQ(r.exit_code, -1);
+  errno = 0;
+  EXPECT_EQ(kill(-child.pid(), 0), -1) << "processes of the killed command are still alive";
+  EXPECT_EQ(errno, ESRCH);
+}
 
 // ---------------------------------------------------------------------------------------------
 // 1. Listings.
@@ -504,36 +538,29 @@ TEST_F(CliTest, KilledRunResumesToIdenticalResults) {
   const auto schedule = ExpectedSchedule(b);
   ASSERT_EQ(schedule.size(), 12u);  // 8 train + eval 0,1 at 4000 + eval 2,3 at 8000
 
-  json before_kill;
   {
     e2e::Child bg(kBinary, RunArgs(db_, b), dir_);
     ASSERT_GT(bg.pid(), 0);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    bool killed = false;
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (bg.Exited()) break;
-      if (FileExists(db_)) {
-        auto p = TryQuery(db_,
-                          "SELECT (SELECT COUNT(*) FROM episodes WHERE phase = 'train') AS train, "
-                          "(SELECT COUNT(*) FROM runs WHERE status = 'done') AS done");
-        if (p && p->size() == 1 && (*p)[0]["train"].get<int64_t>() >= 3 &&
-            (*p)[0]["done"].get<int64_t>() < b.seeds) {
-          bg.KillGroup();
-          killed = true;
-          break;
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    ASSERT_TRUE(killed) << "the run finished or stalled before it could be killed";
+    const bool mid_run = WaitForProgress(
+        bg, db_, [&](int64_t train, int64_t done) { return train >= 3 && done < b.seeds; });
+    ASSERT_TRUE(mid_run) << "the run finished or stalled before it could be killed";
+    bg.KillGroup();  // SIGKILL to the command and its workers, all reaped here
   }
   // What the killed command left: some training, not everything, no run finished.
   const int64_t stored = Count(db_, "SELECT COUNT(*) AS n FROM episodes");
   EXPECT_GE(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 3);
   ASSERT_LT(stored, static_cast<int64_t>(schedule.size()) * b.seeds);
-  before_kill = Query(db_, kEpisodesSql);
-  const auto unfinished = Query(db_, "SELECT seed FROM runs WHERE status != 'done' ORDER BY seed");
+  const auto before_kill = Query(db_, kEpisodesSql);
+  const auto unfinished =
+      Query(db_, "SELECT seed, attempts FROM runs WHERE status != 'done' ORDER BY seed");
   ASSERT_FALSE(unfinished.empty());
+  // The report counts the killed runs as unfinished, not as failed or scored.
+  auto partial = Eh({"report", "--db", db_, "--format", "json"});
+  ASSERT_EQ(partial.exit_code, 0) << partial.err;
+  const auto partial_agent = json::parse(partial.out)["categories"][0]["agents"][0];
+  EXPECT_EQ(partial_agent["n_unfinished"], unfinished.size()) << partial_agent.dump(2);
+  EXPECT_EQ(partial_agent["n_failed"], 0);
+  EXPECT_EQ(partial_agent["n_runs"], b.seeds - static_cast<int>(unfinished.size()));
 
   auto resumed = Eh(RunArgs(db_, b), std::chrono::seconds(60));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
@@ -543,10 +570,12 @@ TEST_F(CliTest, KilledRunResumesToIdenticalResults) {
   EXPECT_EQ(std::get<0>(*summary) + std::get<1>(*summary), b.seeds) << resumed.err;
   EXPECT_EQ(std::get<2>(*summary), 0) << resumed.err;
   ExpectCompleteRuns(db_, b);
-  // The interrupted runs were claimed a second time, not started from scratch: the episodes
-  // stored before the kill are still there with the same wall-clock times.
+  // Each interrupted run was claimed once more and continued, not started from scratch: the
+  // episodes stored before the kill are still there, wall-clock times and all.
   for (const auto& u : unfinished) {
-    EXPECT_EQ(Count(db_, "SELECT attempts AS n FROM runs WHERE seed = " + u["seed"].dump()), 2);
+    EXPECT_EQ(Count(db_, "SELECT attempts AS n FROM runs WHERE seed = " + u["seed"].dump()),
+              u["attempts"].get<int64_t>() + 1)
+        << u.dump();
   }
   const auto after = Query(db_, kEpisodesSql);
   for (const auto& e : before_kill) {
@@ -554,7 +583,7 @@ TEST_F(CliTest, KilledRunResumesToIdenticalResults) {
       return x["seed"] == e["seed"] && x["phase"] == e["phase"] && x["idx"] == e["idx"];
     });
     ASSERT_NE(it, after.end()) << e.dump();
-    EXPECT_EQ(*it, e) << "an episode stored before the kill was replayed";
+    EXPECT_EQ(*it, e) << "an episode stored before the kill was discarded or rewritten";
   }
 
   // Identical to an uninterrupted run of the same command.
@@ -564,6 +593,25 @@ TEST_F(CliTest, KilledRunResumesToIdenticalResults) {
   const auto want = Returns(ref);
   ASSERT_EQ(want.size(), schedule.size() * 2);
   EXPECT_EQ(Returns(db_), want);
+}
+
+TEST_F(CliTest, SigtermStopsWithExit130AndResumes) {
+  const Budget b{2, 4000, 2000, 1, 2};
+  {
+    e2e::Child bg(kBinary, RunArgs(db_, b), dir_);
+    ASSERT_TRUE(WaitForProgress(bg, db_, [](int64_t train, int64_t) { return train >= 1; }))
+        << "no training episode was stored";
+    ASSERT_EQ(kill(bg.pid(), SIGTERM), 0);  // the command only, as `kill PID` would
+    const auto r = bg.Wait(kTimeout);
+    EXPECT_EQ(r.exit_code, 130) << r.err;
+    EXPECT_TRUE(Contains(r.err, "interrupted; rerun the same command to resume")) << r.err;
+    EXPECT_FALSE(Contains(r.err, "FAILED")) << r.err;
+  }
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs WHERE status = 'failed'"), 0);
+  EXPECT_LT(Count(db_, "SELECT COUNT(*) AS n FROM runs WHERE status = 'done'"), b.seeds);
+  auto resumed = Eh(RunArgs(db_, b));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  ExpectCompleteRuns(db_, b);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -685,6 +733,23 @@ TEST_F(CliTest, DryRunPlanAndRunCell) {
   ASSERT_EQ(full.exit_code, 0) << full.err;
   EXPECT_TRUE(Contains(full.err, "1 completed, 1 already done, 0 failed")) << full.err;
   ExpectCompleteRuns(db_, b);
+}
+
+TEST_F(CliTest, DryRunOutIsNotSilentlyIgnoredForTablePlans) {
+  // `--out` is documented as "With --dry-run: write the plan to this file". With the default
+  // table format the file must be written, or the combination refused as a usage error.
+  const std::string out = dir_ + "/plan.txt";
+  auto args = RunArgs(db_, Budget{1, 1000, 0, 1, 1});
+  args.insert(args.end(), {"--dry-run", "--out", out});
+  auto dry = Eh(args);
+  EXPECT_FALSE(FileExists(db_));
+  if (dry.exit_code == 0) {
+    EXPECT_TRUE(FileExists(out)) << "exit 0 but --out " << out << " was not written; stdout:\n"
+                                 << dry.out;
+  } else {
+    EXPECT_EQ(dry.exit_code, 2) << dry.err;
+    EXPECT_TRUE(Contains(dry.err, "--out")) << dry.err;
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
