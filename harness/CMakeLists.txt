@@ -7,17 +7,21 @@ if(NOT EVALHARNESS_GIT_COMMIT)
   set(EVALHARNESS_GIT_COMMIT "unknown")
 endif()
 
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+
 add_library(eh_harness STATIC
-  exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc table.cc versions.cc
+  contact_sheet.cc exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc table.cc versions.cc
   commands/list.cc commands/validate.cc commands/run.cc commands/run_cell.cc
-  commands/report.cc commands/query.cc)
+  commands/report.cc commands/query.cc commands/render.cc)
 target_compile_definitions(eh_harness PRIVATE
   EVALHARNESS_VERSION="${PROJECT_VERSION}"
   EVALHARNESS_GIT_COMMIT="${EVALHARNESS_GIT_COMMIT}"
   EVALHARNESS_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 target_link_libraries(eh_harness PUBLIC eh_agents eh_suites eh_categories eh_reports eh_results_db
                                         eh_common CLI11::CLI11 fmt::fmt
-                                 PRIVATE mujoco::mujoco PkgConfig::SQLITE3 Threads::Threads)
+                                 PRIVATE mujoco::mujoco PkgConfig::SQLITE3 Threads::Threads
+                                         opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(eh_harness SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 evalharness_warnings(eh_harness)
 
 add_executable(evalharness main.cc)

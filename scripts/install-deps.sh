@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake pkg-config git
   libmujoco-dev libqhull-dev          # MuJoCo 2.2.2 (its CMake config needs qhull)
   libosmesa6-dev                      # offscreen GL without a display
-  libopencv-dev                       # video frames and images
+  libopencv-dev opencv-doc            # video frames and images; opencv-doc ships real videos (distractors)
   libeigen3-dev
   libsqlite3-dev sqlite3 libsqlitecpp-dev
   nlohmann-json3-dev libcli11-dev libfmt-dev libexpected-dev

@@ -42,6 +42,8 @@ std::unique_ptr<Command> MakeRunCommand(CLI::App& app, const CommonOptions& comm
 std::unique_ptr<Command> MakeRunCellCommand(CLI::App& app, const CommonOptions& common);
 /// `report [--category C] [--format md|json|csv]`.
 std::unique_ptr<Command> MakeReportCommand(CLI::App& app, const CommonOptions& common);
+/// `render --task T --out sheet.png`: a contact sheet of pixel observations.
+std::unique_ptr<Command> MakeRenderCommand(CLI::App& app, const CommonOptions& common);
 /// `query "SQL"` on a read-only connection.
 std::unique_ptr<Command> MakeQueryCommand(CLI::App& app, const CommonOptions& common);
 

@@ -1,0 +1,60 @@
+// `evalharness render --task T --out sheet.png`: a contact sheet of what the agent sees.
+#include <fmt/format.h>
+
+#include "categories/properties.h"
+#include "harness/commands/commands.h"
+#include "harness/contact_sheet.h"
+#include "harness/exit_codes.h"
+
+namespace eh::harness {
+namespace {
+
+class RenderCommand final : public Command {
+ public:
+  explicit RenderCommand(CLI::App& app) {
+    app_ = app.add_subcommand("render", "Write a contact sheet of a task's pixel observations");
+    app_->add_option("--task", req_.task, "Task to render")->required();
+    app_->add_option("--distractor", distractor_, "none | natural-video");
+    app_->add_option("--centring", centring_, "centred | off-centre | zoomed-out");
+    app_->add_option("--render", req_.env.render.name, "Render setting: dmc | fast");
+    app_->add_option("--size", size_, "Frame size in pixels (square)")->check(CLI::Range(16, 1024));
+    app_->add_option("--steps", req_.steps, "Agent steps to play (default: whole episode)")
+        ->check(CLI::NonNegativeNumber);
+    app_->add_option("--frames", req_.frames, "Frames on the sheet")->check(CLI::Range(1, 256));
+    app_->add_option("--columns", req_.columns, "Frames per row")->check(CLI::Range(1, 64));
+    app_->add_option("--seed", req_.seed, "Episode seed (initial state and random actions)");
+    app_->add_option("--out", out_, "PNG file to write")->required();
+  }
+
+  int Execute() override {
+    auto d = categories::ParseDistractor(distractor_);
+    if (!d) return ReportError(d.error());
+    auto c = categories::ParseCentring(centring_);
+    if (!c) return ReportError(c.error());
+    req_.env.pipeline.distractor = *d;
+    req_.env.pipeline.centring = *c;
+    req_.env.state = false;
+    req_.env.render.width = req_.env.render.height = size_;
+    auto sheet = RenderContactSheet(req_);
+    if (!sheet) return ReportError(sheet.error());
+    if (auto st = WritePng(*sheet, out_); !st) return ReportError(st.error());
+    fmt::print("wrote {} ({}x{}, {} frames of {})\n", out_, sheet->width, sheet->height,
+               req_.frames, req_.task);
+    return kExitOk;
+  }
+
+ private:
+  ContactSheetRequest req_;
+  std::string distractor_ = "none";
+  std::string centring_ = "centred";
+  int size_ = 84;
+  std::string out_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeRenderCommand(CLI::App& app, const CommonOptions&) {
+  return std::make_unique<RenderCommand>(app);
+}
+
+}  // namespace eh::harness
