@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   commands.push_back(MakeReportCommand(app, common));
   commands.push_back(MakeQueryCommand(app, common));
   commands.push_back(MakeRenderCommand(app, common));
+  commands.push_back(MakeTagsCommand(app, common));
   // Global options are accepted after the subcommand too ("run --db x ...").
   for (auto& c : commands) c->app()->fallthrough();
   try {

@@ -466,6 +466,52 @@ Result<std::vector<std::pair<int64_t, int64_t>>> Database::TrainProgress() {
   }
 }
 
+Status Database::StoreMeasuredTags(const std::vector<MeasuredTag>& tags) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement q(*db_,
+                        "INSERT OR REPLACE INTO measured_tags (task, key, value, episodes, seed, "
+                        "settings_json, measured_at) VALUES (?,?,?,?,?,?,?)");
+    for (const auto& t : tags) {
+      q.bind(1, t.task);
+      q.bind(2, t.key);
+      q.bind(3, t.value);
+      q.bind(4, static_cast<int64_t>(t.episodes));
+      q.bind(5, static_cast<int64_t>(t.seed));
+      q.bind(6, t.settings_json);
+      q.bind(7, NowSeconds());
+      q.exec();
+      q.reset();
+    }
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("storing measured tags", e));
+  }
+}
+
+Result<std::vector<MeasuredTag>> Database::MeasuredTags() {
+  try {
+    SQLite::Statement q(*db_,
+                        "SELECT task, key, value, episodes, seed, settings_json FROM measured_tags "
+                        "ORDER BY task, key");
+    std::vector<MeasuredTag> out;
+    while (q.executeStep()) {
+      MeasuredTag t;
+      t.task = q.getColumn(0).getString();
+      t.key = q.getColumn(1).getString();
+      t.value = q.getColumn(2).getDouble();
+      t.episodes = q.getColumn(3).getInt64();
+      t.seed = q.getColumn(4).getInt64();
+      t.settings_json = q.getColumn(5).getString();
+      out.push_back(std::move(t));
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading measured tags", e));
+  }
+}
+
 Result<QueryResult> Database::Query(const std::string& sql) {
   try {
     SQLite::Statement q(*db_, sql);

@@ -83,6 +83,12 @@ class Database {
   /// Per-run count of stored train env steps (max env_steps of train episodes), for progress.
   Result<std::vector<std::pair<int64_t, int64_t>>> TrainProgress();
 
+  /// Stores measured tags, replacing earlier measurements of the same (task, key).
+  Status StoreMeasuredTags(const std::vector<MeasuredTag>& tags);
+
+  /// All measured tags, ordered by task and key.
+  Result<std::vector<MeasuredTag>> MeasuredTags();
+
   /// Runs arbitrary SQL and returns its rows. On a read-only connection nothing can change.
   Result<QueryResult> Query(const std::string& sql);
 

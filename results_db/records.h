@@ -83,6 +83,16 @@ struct EpisodeRecord {
   double wall_s = 0.0;
 };
 
+/// One measured task property (e.g. reward density from random-policy rollouts).
+struct MeasuredTag {
+  std::string task;
+  std::string key;  ///< "nonzero_reward_fraction", "mean_step_reward", ...
+  double value = 0.0;
+  int64_t episodes = 0;
+  int64_t seed = 0;
+  std::string settings_json = "{}";
+};
+
 /// The result of trying to take ownership of a run.
 enum class ClaimOutcome {
   kClaimed,  ///< this process now owns the run (fresh, failed before, or taken over)

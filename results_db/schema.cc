@@ -69,6 +69,18 @@ CREATE TABLE episodes (
   PRIMARY KEY (run_id, phase, idx)
 ) WITHOUT ROWID;
 )sql"},
+      {2, R"sql(
+CREATE TABLE measured_tags (
+  task          TEXT NOT NULL,
+  key           TEXT NOT NULL,
+  value         REAL NOT NULL,
+  episodes      INTEGER NOT NULL,
+  seed          INTEGER NOT NULL,
+  settings_json TEXT NOT NULL DEFAULT '{}',
+  measured_at   REAL NOT NULL,
+  PRIMARY KEY (task, key)
+) WITHOUT ROWID;
+)sql"},
   };
   return kMigrations;
 }

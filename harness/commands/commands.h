@@ -44,6 +44,8 @@ std::unique_ptr<Command> MakeRunCellCommand(CLI::App& app, const CommonOptions& 
 std::unique_ptr<Command> MakeReportCommand(CLI::App& app, const CommonOptions& common);
 /// `render --task T --out sheet.png`: a contact sheet of pixel observations.
 std::unique_ptr<Command> MakeRenderCommand(CLI::App& app, const CommonOptions& common);
+/// `tags [--measure] [--task T] [--episodes N]`: declared vs measured task tags.
+std::unique_ptr<Command> MakeTagsCommand(CLI::App& app, const CommonOptions& common);
 /// `query "SQL"` on a read-only connection.
 std::unique_ptr<Command> MakeQueryCommand(CLI::App& app, const CommonOptions& common);
 

@@ -3,8 +3,11 @@
 
 #include "agents/registry.h"
 #include "categories/category.h"
+#include "categories/tasks.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/tag_measure.h"
+#include "results_db/database.h"
 #include "suites/registry.h"
 
 namespace eh::harness {
@@ -63,6 +66,18 @@ class ValidateCommand final : public Command {
                  runnable, fmt::join(fitting, ", "),
                  pipeline ? "" : " (report-only: " + pipeline.error().message + ")");
       for (const auto& n : notes) fmt::print("{}\n", n);
+    }
+    // Declared tags against measurements stored by `tags --measure`, where there are any.
+    if (auto db = db::Database::Open(common_.db_path, db::OpenMode::kReadOnly)) {
+      if (auto measured = db->MeasuredTags()) {
+        for (const auto& m : *measured) {
+          if (m.key != "nonzero_reward_fraction") continue;
+          auto task = categories::LookupTask(m.task);
+          if (!task) continue;
+          const auto w = DensityDisagreement(m.task, (*task)->reward_density, m.value);
+          if (!w.empty()) fmt::print("warning: {} (measured over {} episodes)\n", w, m.episodes);
+        }
+      }
     }
     return problems ? kExitUsage : kExitOk;
   }

@@ -1,11 +1,15 @@
 #include "results_db/database.h"
 
+#include <SQLiteCpp/SQLiteCpp.h>
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <string>
 #include <thread>
+
+#include "results_db/schema.h"
 
 namespace eh::db {
 namespace {
@@ -46,7 +50,22 @@ TEST(Database, CreatesTheCurrentSchema) {
   ASSERT_TRUE(tables);
   std::vector<std::string> names;
   for (const auto& r : tables->rows) names.push_back(std::get<std::string>(r[0]));
-  EXPECT_EQ(names, (std::vector<std::string>{"agents", "episodes", "meta", "runs", "tasks"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"agents", "episodes", "measured_tags", "meta", "runs",
+                                              "tasks"}));
+}
+
+TEST(Database, MeasuredTagsReplaceEarlierMeasurements) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  ASSERT_TRUE(db->StoreMeasuredTags({{"dmc/cartpole-swingup", "nonzero_reward_fraction", 0.5, 2, 0,
+                                      "{}"}}));
+  ASSERT_TRUE(db->StoreMeasuredTags({{"dmc/cartpole-swingup", "nonzero_reward_fraction", 0.9, 4, 1,
+                                      "{}"}}));
+  auto tags = db->MeasuredTags();
+  ASSERT_TRUE(tags);
+  ASSERT_EQ(tags->size(), 1u);
+  EXPECT_DOUBLE_EQ((*tags)[0].value, 0.9);
+  EXPECT_EQ((*tags)[0].episodes, 4);
 }
 
 TEST(Database, EnsureRunIsIdempotentOnTheNaturalKey) {
@@ -157,6 +176,33 @@ TEST_F(FileDatabase, ReadOnlyConnectionsCannotWrite) {
   auto missing = Database::Open(dir_ + "/nope.db", OpenMode::kReadOnly);
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
+}
+
+TEST_F(FileDatabase, MigratesAnOlderSchemaKeepingItsRows) {
+  {
+    // A database as the first release wrote it: migration 1 only.
+    SQLite::Database raw(path_, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    raw.exec(Migrations().at(0).sql);
+    raw.exec("PRAGMA user_version = 1");
+    raw.exec(
+        "INSERT INTO runs (config_hash, seed, agent, agent_version, task, distractor, centring, "
+        "augmentation, budget_steps, eval_every, eval_episodes, config_json, created_at) VALUES "
+        "('abc', 0, 'random', '1', 'dmc/cartpole-swingup', 'none', 'centred', 'none', 1000, 0, 1, "
+        "'{}', 0)");
+  }
+  auto db = Database::Open(path_);
+  ASSERT_TRUE(db) << db.error().message;
+  EXPECT_EQ(*db->SchemaVersion(), CurrentSchemaVersion());
+  EXPECT_EQ(db->ListRuns()->size(), 1u);
+  EXPECT_TRUE(db->MeasuredTags());
+  // A read-only connection refuses an old file instead of migrating it.
+  {
+    SQLite::Database raw(path_, SQLite::OPEN_READWRITE);
+    raw.exec("PRAGMA user_version = 1");
+  }
+  auto ro = Database::Open(path_, OpenMode::kReadOnly);
+  ASSERT_FALSE(ro);
+  EXPECT_NE(ro.error().message.find("schema version 1"), std::string::npos);
 }
 
 TEST_F(FileDatabase, RefusesASchemaFromTheFuture) {

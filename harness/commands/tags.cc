@@ -1,0 +1,90 @@
+// `evalharness tags [--measure]`: declared task tags beside measured ones.
+#include <fmt/format.h>
+
+#include "categories/tasks.h"
+#include "harness/commands/commands.h"
+#include "harness/exit_codes.h"
+#include "harness/table.h"
+#include "harness/tag_measure.h"
+#include "results_db/database.h"
+#include "suites/registry.h"
+
+namespace eh::harness {
+namespace {
+
+class TagsCommand final : public Command {
+ public:
+  TagsCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
+    app_ = app.add_subcommand("tags", "Show declared task tags and measure them from rollouts");
+    app_->add_flag("--measure", measure_, "Measure with random-policy rollouts and store them");
+    app_->add_option("--task", tasks_, "Only these tasks (comma-separated)")->delimiter(',');
+    app_->add_option("--episodes", episodes_, "Episodes per task when measuring")
+        ->check(CLI::Range(1, 10000));
+    app_->add_option("--seed", seed_, "Seed of the measuring rollouts");
+  }
+
+  int Execute() override {
+    std::vector<const categories::TaskInfo*> tasks;
+    for (const auto& name : tasks_) {
+      auto t = categories::LookupTask(name);
+      if (!t) return ReportError(t.error());
+      tasks.push_back(*t);
+    }
+    if (tasks.empty()) {
+      for (const auto& name : suites::ImplementedTasks())
+        tasks.push_back(*categories::LookupTask(name));
+    }
+    std::vector<db::MeasuredTag> measured;
+    if (measure_) {
+      auto db = db::Database::Open(common_.db_path);
+      if (!db) return ReportError(db.error());
+      for (const auto* t : tasks) {
+        auto m = MeasureRewardDensity(t->name, episodes_, seed_);
+        if (!m) return ReportError(m.error());
+        if (auto st = db->StoreMeasuredTags(*m); !st) return ReportError(st.error());
+        measured.insert(measured.end(), m->begin(), m->end());
+      }
+    } else if (auto db = db::Database::Open(common_.db_path, db::OpenMode::kReadOnly)) {
+      if (auto m = db->MeasuredTags()) measured = *m;
+    }
+    TextTable table;
+    table.header = {"task",
+                    "declared_reward_density",
+                    "nonzero_reward_fraction",
+                    "mean_step_reward",
+                    "episodes",
+                    "check"};
+    for (const auto* t : tasks) {
+      std::string fraction = "-", mean = "-", episodes = "-", check = "not measured";
+      for (const auto& m : measured) {
+        if (m.task != t->name) continue;
+        episodes = std::to_string(m.episodes);
+        if (m.key == "nonzero_reward_fraction") {
+          fraction = fmt::format("{:.4f}", m.value);
+          const auto w = DensityDisagreement(t->name, t->reward_density, m.value);
+          check = w.empty() ? "agrees" : "DISAGREES: " + w;
+        }
+        if (m.key == "mean_step_reward") mean = fmt::format("{:.4f}", m.value);
+      }
+      table.rows.push_back(
+          {t->name, categories::ToString(t->reward_density), fraction, mean, episodes, check});
+    }
+    fmt::print("{}", FormatAligned(table));
+    return kExitOk;
+  }
+
+ private:
+  const CommonOptions& common_;
+  bool measure_ = false;
+  std::vector<std::string> tasks_;
+  int episodes_ = 5;
+  uint64_t seed_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeTagsCommand(CLI::App& app, const CommonOptions& common) {
+  return std::make_unique<TagsCommand>(app, common);
+}
+
+}  // namespace eh::harness

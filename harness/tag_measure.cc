@@ -1,0 +1,71 @@
+#include "harness/tag_measure.h"
+
+#include <fmt/format.h>
+
+#include <random>
+
+#include "harness/seeds.h"
+#include "suites/registry.h"
+
+namespace eh::harness {
+
+Result<std::vector<db::MeasuredTag>> MeasureRewardDensity(const std::string& task, int episodes,
+                                                          uint64_t seed) {
+  if (episodes < 1) return Fail(ErrorCode::kInvalidArgument, "--episodes must be at least 1");
+  suites::EnvOptions options;
+  options.pixels = false;
+  options.state = true;
+  options.action_repeat = 1;  // density is a per-control-step property
+  auto env = suites::MakeEnvironment(task, options);
+  if (!env) return tl::unexpected(env.error());
+  const auto& spec = (*env)->spec();
+  int64_t steps = 0, nonzero = 0;
+  double total = 0.0;
+  suites::TimeStep ts;
+  suites::Action action;
+  for (int e = 0; e < episodes; ++e) {
+    const auto idx = static_cast<uint64_t>(e);
+    if (auto st = (*env)->Reset(DeriveSeed(seed, SeedStream::kTrainEnv, idx), &ts); !st) {
+      return tl::unexpected(st.error());
+    }
+    std::mt19937_64 rng(DeriveSeed(seed, SeedStream::kTrainAgent, idx));
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    while (!ts.last()) {
+      action.continuous.resize(static_cast<size_t>(spec.action.dim));
+      for (size_t i = 0; i < action.continuous.size(); ++i) {
+        std::uniform_real_distribution<double> box(spec.action.low[i], spec.action.high[i]);
+        action.continuous[i] = box(rng);
+      }
+      if (spec.action.num_actions > 0) {
+        action.discrete = std::uniform_int_distribution<int>(0, spec.action.num_actions - 1)(rng);
+      }
+      if (auto st = (*env)->Step(action, &ts); !st) return tl::unexpected(st.error());
+      ++steps;
+      total += ts.reward;
+      nonzero += ts.reward > kNonZeroReward;
+    }
+  }
+  const std::string settings = fmt::format(
+      R"({{"policy":"uniform-random","action_repeat":1,"nonzero_threshold":{}}})", kNonZeroReward);
+  const auto n = static_cast<double>(steps);
+  return std::vector<db::MeasuredTag>{
+      {task, "nonzero_reward_fraction", static_cast<double>(nonzero) / n, episodes,
+       static_cast<int64_t>(seed), settings},
+      {task, "mean_step_reward", total / n, episodes, static_cast<int64_t>(seed), settings}};
+}
+
+std::string DensityDisagreement(const std::string& task, categories::RewardDensity declared,
+                                double nonzero_fraction) {
+  const bool sparse = declared == categories::RewardDensity::kSparse;
+  if (!sparse && nonzero_fraction < 0.1) {
+    return fmt::format("{} is declared {} but a random policy is rewarded on only {:.1f}% of steps",
+                       task, categories::ToString(declared), 100 * nonzero_fraction);
+  }
+  if (sparse && nonzero_fraction > 0.5) {
+    return fmt::format("{} is declared sparse but a random policy is rewarded on {:.1f}% of steps",
+                       task, 100 * nonzero_fraction);
+  }
+  return "";
+}
+
+}  // namespace eh::harness

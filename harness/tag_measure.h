@@ -1,0 +1,28 @@
+// Measured tags: task properties computed from random-policy rollouts, to check declared tags.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "categories/properties.h"
+#include "common/status.h"
+#include "results_db/records.h"
+
+namespace eh::harness {
+
+/// Rewards at or below this count as zero when measuring density (float noise on dense tasks).
+inline constexpr double kNonZeroReward = 1e-6;
+
+/// Reward density of a task under uniform-random actions, per control step (action repeat 1):
+/// "nonzero_reward_fraction" and "mean_step_reward".
+Result<std::vector<db::MeasuredTag>> MeasureRewardDensity(const std::string& task, int episodes,
+                                                          uint64_t seed);
+
+/// A warning when a declared reward density disagrees with its measurement, else empty:
+/// dense or dense+ tasks should reward at least 10% of random-policy steps, sparse ones at most
+/// half.
+std::string DensityDisagreement(const std::string& task, categories::RewardDensity declared,
+                                double nonzero_fraction);
+
+}  // namespace eh::harness

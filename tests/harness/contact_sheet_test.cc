@@ -1,0 +1,59 @@
+#include "harness/contact_sheet.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace eh::harness {
+namespace {
+
+TEST(ContactSheet, TilesFramesWithGaps) {
+  RgbFrame a{2, 1, {1, 1, 1, 2, 2, 2}}, b{2, 1, {3, 3, 3, 4, 4, 4}};
+  const auto t = Tile({a, b, a}, 2);
+  EXPECT_EQ(t.width, 2 * 2 + 2);
+  EXPECT_EQ(t.height, 2 * 1 + 2);
+  EXPECT_EQ(t.rgb[0], 1);
+  EXPECT_EQ(t.rgb[(0 * t.width + 4) * 3], 3);    // second tile starts after the 2-pixel gap
+  EXPECT_EQ(t.rgb[(0 * t.width + 2) * 3], 255);  // the gap is white
+  EXPECT_EQ(t.rgb[(3 * t.width + 1) * 3], 2);    // third tile on the second row
+}
+
+TEST(ContactSheet, RendersARealEpisodeToPng) {
+  ContactSheetRequest req;
+  req.task = "dmc/cartpole-swingup";
+  req.env.render.width = req.env.render.height = 48;
+  req.env.state = false;
+  req.steps = 40;
+  req.frames = 4;
+  req.columns = 4;
+  auto sheet = RenderContactSheet(req);
+  ASSERT_TRUE(sheet) << sheet.error().message;
+  EXPECT_EQ(sheet->width, 4 * 48 + 3 * 2);
+  EXPECT_EQ(sheet->height, 48);
+  // Frames differ over the episode (the pole swings under random actions).
+  int differing = 0;
+  for (int y = 0; y < 48; ++y) {
+    for (int x = 0; x < 48 * 3; ++x) {
+      const size_t first = static_cast<size_t>(y * sheet->width * 3 + x);
+      const size_t last = first + static_cast<size_t>(3 * (48 + 2) * 3);
+      differing += sheet->rgb[first] != sheet->rgb[last];
+    }
+  }
+  EXPECT_GT(differing, 20);
+  char dir[] = "/tmp/eh_sheet_XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string path = std::string(dir) + "/sheet.png";
+  ASSERT_TRUE(WritePng(*sheet, path));
+  const cv::Mat back = cv::imread(path);
+  EXPECT_EQ(back.cols, sheet->width);
+  EXPECT_EQ(back.rows, sheet->height);
+  unlink(path.c_str());
+  rmdir(dir);
+  EXPECT_FALSE(WritePng(*sheet, std::string(dir) + "/missing-dir/sheet.png"));
+  req.task = "dmc/cartpole-swingpu";
+  EXPECT_FALSE(RenderContactSheet(req));
+}
+
+}  // namespace
+}  // namespace eh::harness
