@@ -7,27 +7,31 @@ namespace {
 
 categories::CategorySet Cells() { return *categories::CategorySet::Builtin(); }
 
-TEST(Plan, QuickC8RunsTheRunnableTaskAndListsTheRest) {
+TEST(Plan, QuickC8RunsEveryAgentTaskAndSeed) {
   PlanRequest r;
   r.category = "C8";
   r.preset = "quick";
   auto plan = MakePlan(Cells(), r);
   ASSERT_TRUE(plan) << plan.error().message;
-  ASSERT_EQ(plan->runs.size(), 3u);  // random × cartpole × 3 seeds
+  ASSERT_EQ(plan->runs.size(), 5u * 3u);  // random × the five C8 tasks × 3 seeds
+  EXPECT_TRUE(plan->skipped.empty());
   for (size_t i = 0; i < plan->runs.size(); ++i) {
-    EXPECT_EQ(plan->runs[i].task, "dmc/cartpole-swingup");
-    EXPECT_EQ(plan->runs[i].seed, i);
+    EXPECT_EQ(plan->runs[i].seed, i % 3);
     EXPECT_EQ(plan->runs[i].budget_steps, 10000);
     EXPECT_EQ(plan->runs[i].env.render.name, "fast");
+    EXPECT_NE(plan->runs[i].task, "dmc/hopper-hop");
   }
-  EXPECT_EQ(plan->skipped.size(), 4u);
-  for (const auto& s : plan->skipped)
-    EXPECT_NE(s.reason.find("not implemented"), std::string::npos);
+  r.tasks = {"dmc/cartpole-swingup"};
+  auto one = MakePlan(Cells(), r);
+  ASSERT_TRUE(one);
+  ASSERT_EQ(one->runs.size(), 3u);
+  EXPECT_EQ(one->runs[0].task, "dmc/cartpole-swingup");
 }
 
 TEST(Plan, FlagsOverrideThePreset) {
   PlanRequest r;
   r.category = "C8";
+  r.tasks = {"dmc/cartpole-swingup"};
   r.preset = "paper";
   r.seeds = 2;
   r.steps = 3000;
@@ -42,12 +46,12 @@ TEST(Plan, FlagsOverrideThePreset) {
 
 TEST(Plan, BadRequestsGetClearErrors) {
   PlanRequest r;
-  r.category = "C4";
+  r.category = "C1";
   r.preset = "quick";
-  auto video = MakePlan(Cells(), r);
-  ASSERT_FALSE(video);
-  EXPECT_EQ(video.error().code, ErrorCode::kUnavailable);
-  EXPECT_NE(video.error().message.find("natural-video"), std::string::npos);
+  auto atari = MakePlan(Cells(), r);
+  ASSERT_FALSE(atari);
+  EXPECT_EQ(atari.error().code, ErrorCode::kUnavailable);
+  EXPECT_NE(atari.error().message.find("no emulator"), std::string::npos);
 
   r.category = "C8";
   r.agents = {"randm"};
