@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "suites/distractor/compositing.h"
 #include "suites/dmc/cartpole.h"
 #include "suites/mujoco/model.h"
 #include "suites/registry.h"
@@ -87,6 +88,21 @@ void BM_EnvPixels(benchmark::State& state, const std::string& setting) {
   options.frame_stack = 3;
   options.action_repeat = kActionRepeat;
   options.render = {setting, kSize, kSize};
+  RunEnvironment(state, options, /*count_frames=*/true);
+}
+
+// The fast pipeline with the natural-video distractor: floor hidden, skybox off, depth read back
+// and the current clip frame composited behind the robot. Clips are capped at 200 frames so the
+// one-off decoding stays short; the per-frame cost does not depend on the cap.
+void BM_EnvPixelsVideo(benchmark::State& state, const std::string& setting) {
+  suites::EnvOptions options;
+  options.pixels = true;
+  options.state = true;
+  options.frame_stack = 3;
+  options.action_repeat = kActionRepeat;
+  options.render = {setting, kSize, kSize};
+  options.pipeline.distractor = categories::Distractor::kNaturalVideo;
+  options.distractor.max_frames_per_clip = 200;
   RunEnvironment(state, options, /*count_frames=*/true);
 }
 
@@ -167,11 +183,17 @@ struct BareGl {
 
 // The same physics as the environment's agent step, then mjv_updateScene + mjr_render +
 // mjr_readPixels with the same GL settings and size; items are frames.
-void BM_BarePixels(benchmark::State& state, const std::string& setting) {
+// With `video_scene` the scene is the distractor's (floor hidden, skybox off) but nothing is
+// composited: env-with-video against it isolates the depth read-back and compositing cost.
+void RunBarePixels(benchmark::State& state, const std::string& setting, bool video_scene) {
   auto sim = BareSim::Make();
   if (!sim) return FailBenchmark(state, sim.error());
   auto settings = suites::render::LookupGlSettings(setting);
   if (!settings) return FailBenchmark(state, settings.error());
+  if (video_scene) {
+    suites::distractor::HideFloorPlanes(sim->model.get());
+    *settings = suites::distractor::DistractorGlSettings(*settings);
+  }
   auto osmesa = suites::render::OsmesaContext::Create(kSize, kSize);
   if (!osmesa) return FailBenchmark(state, osmesa.error());
   suites::render::ApplyToModel(*settings, kSize, kSize, sim->model.get());
@@ -207,11 +229,21 @@ void BM_BarePixels(benchmark::State& state, const std::string& setting) {
   }
 }
 
+void BM_BarePixels(benchmark::State& state, const std::string& setting) {
+  RunBarePixels(state, setting, /*video_scene=*/false);
+}
+
+void BM_BarePixelsVideoScene(benchmark::State& state, const std::string& setting) {
+  RunBarePixels(state, setting, /*video_scene=*/true);
+}
+
 BENCHMARK(BM_EnvStatePhysics)->UseRealTime();
 BENCHMARK(BM_BareMjStep)->UseRealTime();
 BENCHMARK(BM_BareMjStepPlusStep1)->UseRealTime();
 BENCHMARK_CAPTURE(BM_EnvPixels, fast, std::string("fast"))->UseRealTime();
 BENCHMARK_CAPTURE(BM_BarePixels, fast, std::string("fast"))->UseRealTime();
+BENCHMARK_CAPTURE(BM_EnvPixelsVideo, fast, std::string("fast"))->UseRealTime();
+BENCHMARK_CAPTURE(BM_BarePixelsVideoScene, fast, std::string("fast"))->UseRealTime();
 BENCHMARK_CAPTURE(BM_EnvPixels, dmc, std::string("dmc"))->UseRealTime();
 BENCHMARK_CAPTURE(BM_BarePixels, dmc, std::string("dmc"))->UseRealTime();
 
@@ -253,16 +285,32 @@ class RatioReporter : public benchmark::ConsoleReporter {
     Row("physics steps/s vs mj_step+mj_step1", "BM_EnvStatePhysics", "BM_BareMjStepPlusStep1");
     Row("frames/s, fast", "BM_EnvPixels/fast", "BM_BarePixels/fast");
     Row("frames/s, dmc", "BM_EnvPixels/dmc", "BM_BarePixels/dmc");
+    Row("frames/s, fast+video vs bare", "BM_EnvPixelsVideo/fast", "BM_BarePixels/fast");
+    Row("frames/s, fast+video vs fast env", "BM_EnvPixelsVideo/fast", "BM_EnvPixels/fast");
+    Row("frames/s, fast+video vs bare video scene", "BM_EnvPixelsVideo/fast",
+        "BM_BarePixelsVideoScene/fast");
+    // Overheads as extra time per frame, the figure the 15 % target is stated in. The first is
+    // the whole pipeline change (which also stops drawing floor and skybox); the second is the
+    // depth read-back plus compositing alone, against a bare loop drawing the same scene.
+    Overhead("natural-video pipeline vs fast env", "BM_EnvPixelsVideo/fast", "BM_EnvPixels/fast");
+    Overhead("depth + compositing vs bare video scene", "BM_EnvPixelsVideo/fast",
+             "BM_BarePixelsVideoScene/fast");
   }
 
  private:
+  void Overhead(const char* label, const std::string& with, const std::string& without) const {
+    const double w = Rate(with), wo = Rate(without);
+    if (w <= 0.0 || wo <= 0.0) return;
+    std::printf("  overhead, %-40s %+.1f %% time per frame\n", label, 100.0 * (wo / w - 1.0));
+  }
+
   void Row(const char* label, const std::string& env, const std::string& bare) const {
     const double e = Rate(env), b = Rate(bare);
     if (e <= 0.0 || b <= 0.0) {
-      std::printf("  %-38s (not run)\n", label);
+      std::printf("  %-42s (not run)\n", label);
       return;
     }
-    std::printf("  %-38s env %12.1f  bare %12.1f  ratio %.3f\n", label, e, b, e / b);
+    std::printf("  %-42s env %12.1f  bare %12.1f  ratio %.3f\n", label, e, b, e / b);
   }
 
   std::map<std::string, double> medians_;

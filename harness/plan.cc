@@ -104,6 +104,15 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
     env.render.width = req.width;
     env.render.height = req.height;
     env.pipeline = *pipeline;
+    env.distractor = req.distractor;
+    if (pipeline->distractor == categories::Distractor::kNaturalVideo &&
+        !req.eval_videos_dir.empty()) {
+      suites::EnvOptions eval = env;
+      eval.distractor.videos_dir = req.eval_videos_dir;
+      if (auto ok = suites::CheckRunnable(t->name, eval); !ok) {
+        return tl::unexpected(WithContext(ok.error(), "--distractor-eval-videos"));
+      }
+    }
     if (auto ok = suites::CheckRunnable(t->name, env); !ok) {
       if (ok.error().code != ErrorCode::kUnavailable) return tl::unexpected(ok.error());
       plan.skipped.push_back({t->name, ok.error().message});
@@ -123,6 +132,7 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
         c.eval_episodes = eval_episodes;
         c.env = env;
         c.threads = req.threads;
+        c.eval_videos_dir = req.eval_videos_dir;
         plan.runs.push_back(std::move(c));
       }
     }

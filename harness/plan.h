@@ -38,6 +38,8 @@ struct PlanRequest {
   int width = 84;
   int height = 84;
   int threads = 1;
+  suites::DistractorOptions distractor;  ///< clips for natural-video cells
+  std::string eval_videos_dir;           ///< separate eval clips ("" = the same)
 };
 
 /// A task of the cell that will not run, and why.

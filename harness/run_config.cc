@@ -2,10 +2,12 @@
 
 #include <fmt/format.h>
 
+#include "suites/distractor/video_library.h"
+
 namespace eh::harness {
 
 nlohmann::json SettingsJson(const RunConfig& c) {
-  return {
+  nlohmann::json j = {
       {"agent", c.agent},
       {"agent_version", c.agent_version},
       {"agent_config", c.agent_config},
@@ -28,6 +30,21 @@ nlohmann::json SettingsJson(const RunConfig& c) {
       {"threads", c.threads},
       {"device", c.device},
   };
+  // Only natural-video runs carry a distractor block, so other runs keep their keys. It lists
+  // the clip files, so a changed video folder is a different run.
+  if (c.pipeline.distractor == categories::Distractor::kNaturalVideo) {
+    suites::EnvOptions train = c.env;
+    train.pipeline = c.pipeline;
+    nlohmann::json d = {
+        {"train", nlohmann::json::parse(suites::distractor::DescribeDistractor(train))}};
+    if (!c.eval_videos_dir.empty()) {
+      suites::EnvOptions eval = train;
+      eval.distractor.videos_dir = c.eval_videos_dir;
+      d["eval"] = nlohmann::json::parse(suites::distractor::DescribeDistractor(eval));
+    }
+    j["distractor"] = d;
+  }
+  return j;
 }
 
 nlohmann::json ToJson(const RunConfig& c) {
@@ -66,6 +83,15 @@ Result<RunConfig> RunConfigFromJson(const nlohmann::json& j) {
     c.env.render.name = j.at("render").get<std::string>();
     c.threads = j.at("threads").get<int>();
     c.device = j.at("device").get<std::string>();
+    if (j.contains("distractor")) {
+      const auto& train = j.at("distractor").at("train");
+      c.env.distractor.videos_dir = train.at("videos_dir").get<std::string>();
+      c.env.distractor.grayscale = train.at("grayscale").get<bool>();
+      c.env.distractor.max_frames_per_clip = train.at("max_frames_per_clip").get<int>();
+      if (j.at("distractor").contains("eval")) {
+        c.eval_videos_dir = j.at("distractor").at("eval").at("videos_dir").get<std::string>();
+      }
+    }
     return c;
   } catch (const std::exception& e) {
     return Fail(ErrorCode::kInvalidArgument, fmt::format("malformed run config: {}", e.what()));

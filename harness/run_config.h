@@ -27,6 +27,9 @@ struct RunConfig {
   suites::EnvOptions env;     ///< observation mode, sizes, action repeat, render setting
   int threads = 1;
   std::string device = "cpu";
+  /// Natural-video runs only: clips for evaluation episodes ("" = the training clips in
+  /// env.distractor.videos_dir), so train and eval backgrounds can be kept apart.
+  std::string eval_videos_dir;
 };
 
 /// Canonical JSON of everything but the seed (keys sorted), hashed into the natural key.

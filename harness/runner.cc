@@ -242,6 +242,16 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
     config->env.pipeline = config->pipeline;
     auto env = suites::MakeEnvironment(config->task, config->env);
     if (!env) return fail_run(env.error());
+    // Evaluation gets its own environment only when it plays other distractor clips.
+    std::unique_ptr<suites::Environment> eval_env;
+    if (config->pipeline.distractor == categories::Distractor::kNaturalVideo &&
+        !config->eval_videos_dir.empty()) {
+      suites::EnvOptions eval_options = config->env;
+      eval_options.distractor.videos_dir = config->eval_videos_dir;
+      auto made = suites::MakeEnvironment(config->task, eval_options);
+      if (!made) return fail_run(made.error());
+      eval_env = std::move(*made);
+    }
     agents::AgentContext ctx;
     ctx.env = (*env)->spec();
     ctx.augmentation = config->pipeline.augmentation;
@@ -275,8 +285,9 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
           DeriveSeed(config->seed, train ? SeedStream::kTrainEnv : SeedStream::kEvalEnv, idx);
       const uint64_t agent_seed =
           DeriveSeed(config->seed, train ? SeedStream::kTrainAgent : SeedStream::kEvalAgent, idx);
+      suites::Environment& play_env = train || !eval_env ? **env : *eval_env;
       auto result =
-          PlayEpisode(**env, **agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
+          PlayEpisode(play_env, **agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
                       env_seed, agent_seed);
       if (!result) return fail_run(result.error());
       if (train) train_steps += result->length;

@@ -11,10 +11,24 @@ add_library(eh_suites STATIC
   render/osmesa_context.cc
   render/gl_settings.cc
   render/renderer.cc
+  distractor/video_library.cc
+  distractor/compositing.cc
+  camera/centring.cc
   dmc/common_look.cc
   dmc/dmc_task.cc
-  dmc/cartpole.cc)
+  dmc/cartpole.cc
+  dmc/cheetah.cc
+  dmc/walker.cc
+  dmc/hopper.cc
+  dmc/reacher.cc
+  dmc/finger.cc
+  dmc/ball_in_cup.cc)
 target_link_libraries(eh_suites
   PUBLIC eh_categories eh_common
   PRIVATE mujoco::mujoco PkgConfig::OSMESA)
+# Natural-video clips: decoding and resizing only. Never highgui (it would bring GUI/GL
+# toolkits); no component here links EGL (checked with ldd on the test binary).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
+target_link_libraries(eh_suites PRIVATE opencv_core opencv_imgproc opencv_videoio
+                                        nlohmann_json::nlohmann_json)
 evalharness_warnings(eh_suites)

@@ -36,6 +36,11 @@ Status ValidateEnvOptions(const EnvOptions& options) {
   if (auto s = CheckRange("action repeat", options.action_repeat, 0, kMaxActionRepeat); !s) {
     return s;
   }
+  if (auto s = CheckRange("distractor max frames per clip", options.distractor.max_frames_per_clip,
+                          1, kMaxFramesPerClip);
+      !s) {
+    return s;
+  }
   if (auto settings = render::LookupGlSettings(options.render.name); !settings) {
     return tl::unexpected(settings.error());
   }

@@ -76,6 +76,15 @@ struct RenderSettings {
   int height = 84;
 };
 
+/// Where the natural-video distractor (categories::Distractor::kNaturalVideo) takes its clips
+/// from; ignored for other distractor settings.
+struct DistractorOptions {
+  /// Folder whose *.avi/*.mp4/*.mkv/*.webm files are the clips (Debian's opencv-doc by default).
+  std::string videos_dir = "/usr/share/doc/opencv-doc/examples/data";
+  bool grayscale = false;          ///< grey frames replicated into R, G and B (as in DBC)
+  int max_frames_per_clip = 1000;  ///< decoded frames kept per clip, bounding memory
+};
+
 /// How to build an environment: observation mode, sizes, repeat, pipeline.
 struct EnvOptions {
   bool pixels = true;            ///< render pixel observations
@@ -84,6 +93,7 @@ struct EnvOptions {
   int action_repeat = 0;         ///< 0 = the task's default (cartpole 8, ...)
   RenderSettings render;
   categories::Pipeline pipeline; ///< distractor and centring are the environment's business
+  DistractorOptions distractor;  ///< video source when pipeline.distractor is natural-video
 };
 
 /// One environment; not thread-safe, one per worker. Reset/Step write into caller-owned

@@ -3,8 +3,14 @@
 #include <functional>
 
 #include "common/names.h"
+#include "suites/dmc/ball_in_cup.h"
 #include "suites/dmc/cartpole.h"
+#include "suites/dmc/cheetah.h"
 #include "suites/dmc/dmc_task.h"
+#include "suites/dmc/finger.h"
+#include "suites/dmc/hopper.h"
+#include "suites/dmc/reacher.h"
+#include "suites/dmc/walker.h"
 #include "suites/env_options.h"
 
 namespace eh::suites {
@@ -21,12 +27,12 @@ struct TaskEntry {
 std::vector<TaskEntry> TaskTable() {
   return {
       {dmc::kCartpoleSwingupName, dmc::MakeCartpoleSwingup},
-      {"dmc/cheetah-run", nullptr},
-      {"dmc/hopper-hop", nullptr},
-      {"dmc/walker-walk", nullptr},
-      {"dmc/reacher-easy", nullptr},
-      {"dmc/finger-spin", nullptr},
-      {"dmc/ball_in_cup-catch", nullptr},
+      {dmc::kCheetahRunName, dmc::MakeCheetahRun},
+      {dmc::kHopperHopName, dmc::MakeHopperHop},
+      {dmc::kWalkerWalkName, dmc::MakeWalkerWalk},
+      {dmc::kReacherEasyName, dmc::MakeReacherEasy},
+      {dmc::kFingerSpinName, dmc::MakeFingerSpin},
+      {dmc::kBallInCupCatchName, dmc::MakeBallInCupCatch},
   };
 }
 
@@ -70,14 +76,12 @@ std::vector<std::string> ImplementedTasks() {
 Status CheckRunnable(const std::string& task, const EnvOptions& options) {
   if (auto entry = FindTask(task); !entry) return tl::unexpected(entry.error());
   if (auto status = ValidateEnvOptions(options); !status) return status;
-  if (options.pipeline.distractor != categories::Distractor::kNone) {
-    return Fail(ErrorCode::kUnavailable, "natural-video distractors are not implemented yet");
+  // The videos folder is checked here (listing plus one decoded frame per clip at most), so a
+  // run with a bad folder fails before it starts rather than when its first worker is built.
+  if (options.pipeline.distractor == categories::Distractor::kNaturalVideo) {
+    if (auto status = distractor::CheckVideosUsable(options.distractor); !status) return status;
   }
-  if (options.pipeline.centring != categories::Centring::kCentred) {
-    return Fail(ErrorCode::kUnavailable, "centring '" +
-                                             categories::ToString(options.pipeline.centring) +
-                                             "' is not implemented yet (only 'centred' runs)");
-  }
+  // Every centring setting is a transform of camera 0 (suites/camera/centring.h).
   // Augmentation is the agent's business (applied to sampled batches): any value runs here.
   return {};
 }

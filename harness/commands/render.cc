@@ -23,6 +23,10 @@ class RenderCommand final : public Command {
     app_->add_option("--frames", req_.frames, "Frames on the sheet")->check(CLI::Range(1, 256));
     app_->add_option("--columns", req_.columns, "Frames per row")->check(CLI::Range(1, 64));
     app_->add_option("--seed", req_.seed, "Episode seed (initial state and random actions)");
+    app_->add_option("--distractor-videos", req_.env.distractor.videos_dir,
+                     "Folder of background clips for --distractor natural-video");
+    app_->add_flag("--distractor-grayscale", req_.env.distractor.grayscale,
+                   "Grey-scale background clips");
     app_->add_option("--out", out_, "PNG file to write")->required();
   }
 

@@ -38,6 +38,12 @@ class RunCommand final : public Command {
     app_->add_option("--size", size_, "Pixel observation size (square)")
         ->check(CLI::Range(16, 1024));
     app_->add_option("--threads", req_.threads, "Compute threads per run (recorded)");
+    app_->add_option("--distractor-videos", req_.distractor.videos_dir,
+                     "Folder of background clips for natural-video cells");
+    app_->add_option("--distractor-eval-videos", req_.eval_videos_dir,
+                     "Separate clips for evaluation episodes (default: the same)");
+    app_->add_flag("--distractor-grayscale", req_.distractor.grayscale,
+                   "Grey-scale background clips");
     app_->add_option("--workers", workers_, "Worker processes")->check(CLI::Range(1, 256));
     app_->add_flag("--dry-run", dry_run_, "Print the plan; write nothing");
     app_->add_option("--format", format_, "Plan format for --dry-run: table | json")

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "suites/camera/centring.h"
+#include "suites/distractor/compositing.h"
 #include "suites/env_options.h"
 #include "suites/mujoco/error_trap.h"
 
@@ -65,6 +67,24 @@ Result<std::unique_ptr<DmcTask>> DmcTask::Create(std::unique_ptr<DmcTaskDefiniti
   obs.state_dim = options.state ? env->task_->state_dim() : 0;
 
   if (options.pixels) {
+    // Camera and floor changes go into this environment's own model copy only.
+    if (auto status = camera::ApplyCentring(options.pipeline.centring, options.render.width,
+                                            options.render.height, env->model_.get());
+        !status) {
+      return tl::unexpected(WithContext(status.error(), name));
+    }
+    const bool video = options.pipeline.distractor == categories::Distractor::kNaturalVideo;
+    if (video) {
+      distractor::HideFloorPlanes(env->model_.get());
+      *settings = distractor::DistractorGlSettings(*settings);
+      auto library = distractor::VideoLibrary::Load(options.distractor, options.render.width,
+                                                    options.render.height);
+      if (!library) return tl::unexpected(WithContext(library.error(), name));
+      env->video_library_ = std::move(*library);
+      env->video_player_.emplace(env->video_library_.get());
+      env->background_mask_.assign(
+          static_cast<size_t>(options.render.width) * options.render.height, 0);
+    }
     auto renderer = render::Renderer::Create(env->model_.get(), *settings, options.render.width,
                                              options.render.height);
     if (!renderer) return tl::unexpected(WithContext(renderer.error(), name));
@@ -139,11 +159,15 @@ Status DmcTask::Observe(bool first, TimeStep* out) {
     obs.state.clear();
   }
   if (pixels_) {
-    if (auto status =
-            renderer_->Render(*model_, data_.get(), render::ImageLayout::kChw, frames_->NextSlot());
-        !status) {
-      return status;
-    }
+    uint8_t* slot = frames_->NextSlot();
+    // The video goes in before the frame joins the stack, so the stack only ever holds
+    // composited frames.
+    const Status status =
+        video_player_ ? renderer_->RenderOverBackground(
+                            *model_, data_.get(), render::ImageLayout::kChw,
+                            video_player_->current(), slot, background_mask_.data())
+                      : renderer_->Render(*model_, data_.get(), render::ImageLayout::kChw, slot);
+    if (!status) return status;
     if (first) frames_->FillWithNewest();
     obs.pixels.resize(frames_->stacked_bytes());
     frames_->CopyTo(obs.pixels.data());
@@ -157,6 +181,7 @@ Status DmcTask::Reset(uint64_t seed, TimeStep* out) {
   running_ = false;
   mujoco::ClearTrappedMessages();
   rng_.seed(seed);
+  if (video_player_) video_player_->Reset(seed);
   mj_resetData(model_.get(), data_.get());
   ForwardWithoutActuation();
   task_->InitializeEpisode(*model_, data_.get(), &rng_);
@@ -201,6 +226,8 @@ Status DmcTask::Step(const Action& action, TimeStep* out) {
     ControlStep();
     ++env_steps_;
     ++consumed;
+    // One video frame per control step, so with action repeat k the agent sees every k-th.
+    if (video_player_) video_player_->Advance();
     if (auto status = CheckPhysics("while stepping"); !status) {
       running_ = false;
       return status;
@@ -233,6 +260,12 @@ Status DmcTask::SetStateForTest(const std::vector<double>& qpos, const std::vect
   std::copy(qvel.begin(), qvel.end(), data_->qvel);
   ForwardWithoutActuation();
   return CheckPhysics("after setting the state");
+}
+
+Status DmcTask::RenderSegmentationForTest(std::vector<int>* geom_ids) {
+  if (!renderer_) return Fail(ErrorCode::kInternal, "RenderSegmentationForTest needs pixels");
+  geom_ids->resize(static_cast<size_t>(renderer_->width()) * renderer_->height());
+  return renderer_->RenderSegmentation(*model_, data_.get(), geom_ids->data());
 }
 
 }  // namespace eh::suites::dmc

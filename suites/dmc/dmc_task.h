@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "suites/distractor/video_library.h"
 #include "suites/environment.h"
 #include "suites/frame_stack.h"
 #include "suites/mujoco/model.h"
@@ -91,6 +92,23 @@ class DmcTask final : public Environment {
   /// Physics substeps per control step.
   int substeps() const { return substeps_; }
 
+  /// The natural-video player (clip order, position, clips shown this episode); null unless the
+  /// distractor is on and pixels are rendered.
+  const distractor::VideoPlayer* video_player() const {
+    return video_player_ ? &*video_player_ : nullptr;
+  }
+
+  /// The decoded clips behind video_player(); null when it is.
+  const distractor::VideoLibrary* video_library() const { return video_library_.get(); }
+
+  /// With the distractor on: width·height bytes, rows top-down, 1 where the newest frame shows
+  /// the video. Empty otherwise.
+  const std::vector<uint8_t>& background_mask() const { return background_mask_; }
+
+  /// Test hook: a segmentation render of the current state through this environment's renderer
+  /// and model (geom id per pixel, -1 nothing drawn; see Renderer::RenderSegmentation).
+  Status RenderSegmentationForTest(std::vector<int>* geom_ids);
+
  private:
   DmcTask(std::unique_ptr<DmcTaskDefinition> task, const EnvOptions& options);
 
@@ -116,6 +134,9 @@ class DmcTask final : public Environment {
   mujoco::DataPtr data_;
   std::unique_ptr<render::Renderer> renderer_;
   std::optional<FrameStack> frames_;
+  std::unique_ptr<const distractor::VideoLibrary> video_library_;  ///< before the player using it
+  std::optional<distractor::VideoPlayer> video_player_;
+  std::vector<uint8_t> background_mask_;
   std::mt19937_64 rng_;
   int substeps_ = 1;
   int env_steps_ = 0;     ///< control steps taken in the current episode

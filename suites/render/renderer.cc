@@ -73,7 +73,87 @@ Status Renderer::Render(const mjModel& model, mjData* data, ImageLayout layout, 
   mjv_updateScene(&model, data, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);
   mjr_render(viewport, &scene_, &context_);
   mjr_readPixels(readback_.data(), nullptr, viewport, &context_);
+  CopyOut(layout, out);
+  return {};
+}
 
+Status Renderer::RenderOverBackground(const mjModel& model, mjData* data, ImageLayout layout,
+                                      const uint8_t* background, uint8_t* out, uint8_t* mask) {
+  if (auto status = gl_->MakeCurrent(); !status) return status;
+  const mjrRect viewport = {0, 0, width_, height_};
+  mjv_updateScene(&model, data, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);
+  mjr_render(viewport, &scene_, &context_);
+  // Colour and depth come back in one call; the depth buffer is cleared to exactly 1.0, and any
+  // drawn fragment inside the frustum is nearer, so `== 1.0f` is the exact "nothing drawn" test.
+  depth_.resize(static_cast<size_t>(width_) * height_);
+  mjr_readPixels(readback_.data(), depth_.data(), viewport, &context_);
+  CopyOut(layout, out);
+
+  const size_t plane = static_cast<size_t>(width_) * height_;
+  for (int y = 0; y < height_; ++y) {
+    const float* depth_row = depth_.data() + static_cast<size_t>(height_ - 1 - y) * width_;
+    const size_t row = static_cast<size_t>(y) * width_;
+    uint8_t* mask_row = mask != nullptr ? mask + row : nullptr;
+    for (int x = 0; x < width_; ++x) {
+      const bool empty = depth_row[x] == 1.0f;
+      if (mask_row != nullptr) mask_row[x] = empty ? 1 : 0;
+      if (!empty) continue;
+      const size_t i = row + static_cast<size_t>(x);
+      if (layout == ImageLayout::kChw) {
+        out[i] = background[i];
+        out[plane + i] = background[plane + i];
+        out[2 * plane + i] = background[2 * plane + i];
+      } else {
+        out[3 * i] = background[3 * i];
+        out[3 * i + 1] = background[3 * i + 1];
+        out[3 * i + 2] = background[3 * i + 2];
+      }
+    }
+  }
+  return {};
+}
+
+Status Renderer::RenderSegmentation(const mjModel& model, mjData* data, int* geom_ids) {
+  if (auto status = gl_->MakeCurrent(); !status) return status;
+  const mjrRect viewport = {0, 0, width_, height_};
+  mjv_updateScene(&model, data, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);
+  // Flat colours, each the scene-geom index + 1 in 24 bits, 0 where nothing is drawn; restored
+  // afterwards so ordinary renders are unaffected.
+  const mjtByte saved_segment = scene_.flags[mjRND_SEGMENT];
+  const mjtByte saved_idcolor = scene_.flags[mjRND_IDCOLOR];
+  scene_.flags[mjRND_SEGMENT] = 1;
+  scene_.flags[mjRND_IDCOLOR] = 1;
+  mjr_render(viewport, &scene_, &context_);
+  scene_.flags[mjRND_SEGMENT] = saved_segment;
+  scene_.flags[mjRND_IDCOLOR] = saved_idcolor;
+  mjr_readPixels(readback_.data(), nullptr, viewport, &context_);
+
+  // The colour encodes mjvGeom::segid + 1; map segids to model geom ids (-2: not a model geom)
+  // rather than assume segid equals the position in scene_.geoms.
+  segid_to_geom_.assign(static_cast<size_t>(scene_.ngeom), -2);
+  for (int i = 0; i < scene_.ngeom; ++i) {
+    const mjvGeom& g = scene_.geoms[i];
+    if (g.segid >= 0 && g.segid < scene_.ngeom && g.objtype == mjOBJ_GEOM) {
+      segid_to_geom_[static_cast<size_t>(g.segid)] = g.objid;
+    }
+  }
+  for (int y = 0; y < height_; ++y) {
+    const uint8_t* src = readback_.data() + static_cast<size_t>(height_ - 1 - y) * width_ * 3;
+    int* dst = geom_ids + static_cast<size_t>(y) * width_;
+    for (int x = 0; x < width_; ++x) {
+      const int segid = src[3 * x] | (src[3 * x + 1] << 8) | (src[3 * x + 2] << 16);
+      if (segid == 0) {
+        dst[x] = -1;
+        continue;
+      }
+      const int index = segid - 1;
+      dst[x] = index < scene_.ngeom ? segid_to_geom_[static_cast<size_t>(index)] : -2;
+    }
+  }
+  return {};
+}
+
+void Renderer::CopyOut(ImageLayout layout, uint8_t* out) const {
   // One pass that flips GL's bottom-up rows and, for kChw, splits the channels into planes.
   const size_t row_bytes = static_cast<size_t>(width_) * 3;
   const size_t plane = static_cast<size_t>(width_) * height_;
@@ -92,7 +172,6 @@ Status Renderer::Render(const mjModel& model, mjData* data, ImageLayout layout, 
       b[x] = src[3 * x + 2];
     }
   }
-  return {};
 }
 
 }  // namespace eh::suites::render

@@ -39,6 +39,20 @@ class Renderer {
   /// mjv_updateScene's signature says so.
   Status Render(const mjModel& model, mjData* data, ImageLayout layout, uint8_t* out);
 
+  /// Renders like Render, then replaces every pixel where nothing was drawn (depth read back at
+  /// the far plane: sky/clear colour) by the same pixel of `background`, a frame in `layout`.
+  /// The mask is exact per pixel (it equals the segmentation render's background without MSAA;
+  /// with MSAA the resolved depth picks one sample, so an edge pixel keeps its blended colour or
+  /// is replaced whole). If `mask` is non-null it receives width·height bytes, rows top-down, 1
+  /// where the background was composited and 0 where a geom was drawn.
+  Status RenderOverBackground(const mjModel& model, mjData* data, ImageLayout layout,
+                              const uint8_t* background, uint8_t* out, uint8_t* mask = nullptr);
+
+  /// Renders a segmentation image (flat id colours, no lighting) into `geom_ids` (width·height
+  /// ints, rows top-down): the model geom id drawn at each pixel, -1 where nothing was drawn,
+  /// -2 for scene elements that are not model geoms. Exact only without MSAA ("fast").
+  Status RenderSegmentation(const mjModel& model, mjData* data, int* geom_ids);
+
   /// Frame width in pixels.
   int width() const { return width_; }
 
@@ -51,6 +65,9 @@ class Renderer {
  private:
   Renderer(std::unique_ptr<OsmesaContext> gl, int width, int height);
 
+  /// Flips the bottom-up readback_ into `out` in `layout`.
+  void CopyOut(ImageLayout layout, uint8_t* out) const;
+
   std::unique_ptr<OsmesaContext> gl_;
   int width_;
   int height_;
@@ -60,7 +77,9 @@ class Renderer {
   mjrContext context_;
   mjvOption option_;
   mjvCamera camera_;
-  std::vector<uint8_t> readback_;  ///< bottom-up HWC pixels as GL returns them
+  std::vector<uint8_t> readback_;   ///< bottom-up HWC pixels as GL returns them
+  std::vector<float> depth_;        ///< bottom-up depth in [0, 1], read only when compositing
+  std::vector<int> segid_to_geom_;  ///< scratch for RenderSegmentation
 };
 
 }  // namespace eh::suites::render

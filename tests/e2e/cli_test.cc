@@ -206,9 +206,10 @@ class CliTest : public ::testing::Test {
   /// The `run` command line for this budget on `db` (cartpole in C8 unless told otherwise).
   static std::vector<std::string> RunArgs(const std::string& db, const Budget& b,
                                           const std::string& category = "C8") {
-    return {"run",
-            "--category",
-            category,
+    std::vector<std::string> args = {"run", "--category", category};
+    // C8's other tasks run too, but cartpole alone keeps these tests fast.
+    if (category == "C8") args.insert(args.end(), {"--tasks", kTask});
+    std::vector<std::string> rest = {
             "--seeds",
             std::to_string(b.seeds),
             "--steps",
@@ -223,6 +224,8 @@ class CliTest : public ::testing::Test {
             std::to_string(b.workers),
             "--db",
             db};
+    args.insert(args.end(), rest.begin(), rest.end());
+    return args;
   }
 
   /// Checks that `db` holds exactly `b.seeds` done runs of cartpole, each with exactly the
@@ -323,9 +326,13 @@ TEST_F(CliTest, ListTasksAgentsCategories) {
   auto runnable = Eh({"list", "tasks", "--format", "json", "--where", "runnable=yes"});
   ASSERT_EQ(runnable.exit_code, 0) << runnable.err;
   const auto runnable_rows = json::parse(runnable.out);
-  ASSERT_EQ(runnable_rows.size(), 1u) << runnable_rows.dump(2);
+  // Every control-suite task runs natively; no Atari game does (no emulator in Debian).
+  ASSERT_EQ(runnable_rows.size(), 7u) << runnable_rows.dump(2);
   EXPECT_EQ(runnable_rows[0]["name"], kTask);
-  EXPECT_EQ(runnable_rows[0]["runnable"], "yes");
+  for (const auto& r : runnable_rows) {
+    EXPECT_EQ(r["suite"], "dmc");
+    EXPECT_EQ(r["runnable"], "yes");
+  }
 
   auto bogus = Eh({"list", "tasks", "--where", "bogus=1"});
   EXPECT_EQ(bogus.exit_code, 2);
@@ -353,11 +360,12 @@ TEST_F(CliTest, ListTasksAgentsCategories) {
   }
   ASSERT_EQ(by_id.count("C8"), 1u);
   EXPECT_EQ(by_id["C8"]["tasks"], "5");
-  EXPECT_EQ(by_id["C8"]["runnable_tasks"], "1");
+  EXPECT_EQ(by_id["C8"]["runnable_tasks"], "5");
   EXPECT_EQ(by_id["C8"]["origin"], "builtin");
-  // C4's tasks need natural-video backgrounds, which this build cannot render.
+  // C4's six tasks run with natural-video backgrounds; the Atari cells cannot run here.
   ASSERT_EQ(by_id.count("C4"), 1u);
-  EXPECT_EQ(by_id["C4"]["runnable_tasks"], "0");
+  EXPECT_EQ(by_id["C4"]["runnable_tasks"], "6");
+  EXPECT_EQ(by_id["C1"]["runnable_tasks"], "0");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -385,11 +393,16 @@ TEST_F(CliTest, ValidateAndSuggestions) {
   EXPECT_EQ(task.exit_code, 2);
   EXPECT_TRUE(Contains(task.err, "did you mean 'dmc/cartpole-swingup'")) << task.err;
 
-  auto c4 = Eh(RunArgs(db_, b, "C4"));
-  EXPECT_EQ(c4.exit_code, 3);
-  EXPECT_TRUE(Contains(c4.err, "nothing to run in category C4")) << c4.err;
-  EXPECT_TRUE(Contains(c4.err, "natural-video")) << c4.err;
-  EXPECT_TRUE(Contains(c4.err, "not implemented")) << c4.err;
+  auto c1 = Eh(RunArgs(db_, b, "C1"));
+  EXPECT_EQ(c1.exit_code, 3);
+  EXPECT_TRUE(Contains(c1.err, "nothing to run in category C1")) << c1.err;
+  EXPECT_TRUE(Contains(c1.err, "no emulator")) << c1.err;
+
+  auto videos_args = RunArgs(db_, b, "C4");
+  videos_args.insert(videos_args.end(), {"--distractor-videos", db_ + ".no-such-folder"});
+  auto videos = Eh(videos_args);
+  EXPECT_EQ(videos.exit_code, 2);
+  EXPECT_TRUE(Contains(videos.err, "no-such-folder")) << videos.err;
 
   // A command refused at planning time must not leave a database behind.
   EXPECT_FALSE(FileExists(db_));
@@ -705,8 +718,8 @@ TEST_F(CliTest, DryRunPlanAndRunCell) {
     EXPECT_EQ(r["observation"]["width"], 84);
     EXPECT_EQ(r["observation"]["pixels"], true);
   }
-  // C8's other four DMC tasks are registered but not implemented in this build.
-  EXPECT_EQ(plan["skipped"].size(), 4u) << plan["skipped"].dump(2);
+  // --tasks picked cartpole: nothing of the selection is skipped.
+  EXPECT_EQ(plan["skipped"].size(), 0u) << plan["skipped"].dump(2);
 
   auto cell = Eh({"run-cell", "--db", db_, "--plan", plan_path, "--index", "0"});
   ASSERT_EQ(cell.exit_code, 0) << cell.err;
@@ -808,6 +821,47 @@ TEST_F(CliTest, UserCategoriesFile) {
   EXPECT_EQ(twice.exit_code, 2);
   EXPECT_TRUE(Contains(twice.err, "'C8'")) << twice.err;
   EXPECT_TRUE(Contains(twice.err, "already defined")) << twice.err;
+}
+
+}  // namespace
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// 10. A natural-video cell end to end, the contact sheet and measured tags.
+
+TEST_F(CliTest, NaturalVideoCellRecordsItsClipsAndRenders) {
+  auto run = Eh({"run", "--category", "C4", "--tasks", kTask, "--seeds", "1", "--steps", "1000",
+                 "--eval-every", "0", "--eval-episodes", "1", "--render", "fast", "--workers",
+                 "1", "--db", db_});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto rows = Query(db_, "SELECT distractor, status, config_json FROM runs");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0]["distractor"], "natural-video");
+  EXPECT_EQ(rows[0]["status"], "done");
+  const auto config = json::parse(rows[0]["config_json"].get<std::string>());
+  ASSERT_TRUE(config.contains("distractor")) << config.dump(2);
+  EXPECT_FALSE(config["distractor"]["train"]["clips"].empty()) << config.dump(2);
+  auto report = Eh({"report", "--format", "json", "--db", db_});
+  ASSERT_EQ(report.exit_code, 0) << report.err;
+  EXPECT_EQ(json::parse(report.out)["categories"][0]["id"], "C4");
+
+  const std::string sheet = dir_ + "/sheet.png";
+  auto render = Eh({"render", "--task", kTask, "--distractor", "natural-video", "--steps", "16",
+                    "--frames", "4", "--out", sheet});
+  ASSERT_EQ(render.exit_code, 0) << render.err;
+  EXPECT_TRUE(FileExists(sheet));
+  auto bad = Eh({"render", "--task", "dmc/cartpol-swingup", "--out", sheet + "2"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_TRUE(Contains(bad.err, "did you mean 'dmc/cartpole-swingup'")) << bad.err;
+
+  auto tags = Eh({"tags", "--measure", "--task", kTask, "--episodes", "1", "--db", db_});
+  ASSERT_EQ(tags.exit_code, 0) << tags.err;
+  EXPECT_TRUE(Contains(tags.out, "agrees")) << tags.out;
+  const auto measured = Query(db_, "SELECT key, value FROM measured_tags ORDER BY key");
+  ASSERT_EQ(measured.size(), 2u);
+  EXPECT_EQ(measured[0]["key"], "mean_step_reward");
+  EXPECT_GT(measured[1]["value"].get<double>(), 0.9);
 }
 
 }  // namespace

@@ -5,7 +5,15 @@ add_executable(suites_tests
   mujoco_test.cc
   render_test.cc
   cartpole_test.cc
-  registry_test.cc)
+  cheetah_test.cc
+  walker_test.cc
+  hopper_test.cc
+  reacher_test.cc
+  finger_test.cc
+  ball_in_cup_test.cc
+  registry_test.cc
+  distractor_test.cc
+  centring_test.cc)
 target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest_main mujoco::mujoco)
 evalharness_warnings(suites_tests)
 gtest_discover_tests(suites_tests)

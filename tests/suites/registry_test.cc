@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,12 @@ void ExpectError(const Status& status, ErrorCode code, const std::string& fragme
 }
 
 TEST(Registry, ImplementedTasks) {
-  EXPECT_EQ(ImplementedTasks(), std::vector<std::string>{"dmc/cartpole-swingup"});
+  EXPECT_EQ(ImplementedTasks().front(), "dmc/cartpole-swingup");
+  const std::vector<std::string> implemented = ImplementedTasks();
+  for (const char* task : {"dmc/reacher-easy", "dmc/finger-spin", "dmc/ball_in_cup-catch"}) {
+    EXPECT_NE(std::find(implemented.begin(), implemented.end(), task), implemented.end()) << task;
+    EXPECT_TRUE(CheckRunnable(task, EnvOptions{})) << task;
+  }
   EXPECT_TRUE(CheckRunnable("dmc/cartpole-swingup", EnvOptions{}));
 }
 
@@ -35,14 +41,11 @@ TEST(Registry, UnknownTaskSuggestsTheNearest) {
               "did you mean 'dmc/walker-walk'");
 }
 
-TEST(Registry, RegisteredButNotImplementedControlSuiteTasks) {
-  ExpectError(CheckRunnable("dmc/cheetah-run", EnvOptions{}), ErrorCode::kUnavailable,
-              "task 'dmc/cheetah-run' is registered but not implemented yet (the control-suite "
-              "issue adds it)");
-  for (const char* task : {"dmc/hopper-hop", "dmc/walker-walk", "dmc/reacher-easy",
-                           "dmc/finger-spin", "dmc/ball_in_cup-catch"}) {
-    ExpectError(CheckRunnable(task, EnvOptions{}), ErrorCode::kUnavailable,
-                std::string("task '") + task + "' is registered but not implemented yet");
+TEST(Registry, LocomotionControlSuiteTasksAreImplemented) {
+  const std::vector<std::string> implemented = ImplementedTasks();
+  for (const char* task : {"dmc/cheetah-run", "dmc/walker-walk", "dmc/hopper-hop"}) {
+    EXPECT_NE(std::find(implemented.begin(), implemented.end(), task), implemented.end()) << task;
+    EXPECT_TRUE(CheckRunnable(task, EnvOptions{})) << task;
   }
 }
 
@@ -54,16 +57,17 @@ TEST(Registry, AtariHasNoEmulator) {
   EXPECT_EQ(env.error().code, ErrorCode::kUnavailable);
 }
 
-TEST(Registry, PipelinePropertiesNotImplementedYet) {
+TEST(Registry, PipelinePropertiesRun) {
   EnvOptions distractor;
   distractor.pipeline.distractor = categories::Distractor::kNaturalVideo;
-  ExpectError(CheckRunnable("dmc/cartpole-swingup", distractor), ErrorCode::kUnavailable,
-              "natural-video distractors are not implemented yet");
+  EXPECT_TRUE(CheckRunnable("dmc/cartpole-swingup", distractor));
+  distractor.distractor.videos_dir = "/nonexistent/videos";
+  ExpectError(CheckRunnable("dmc/cartpole-swingup", distractor), ErrorCode::kInvalidArgument,
+              "videos dir '/nonexistent/videos' does not exist");
   for (auto centring : {categories::Centring::kOffCentre, categories::Centring::kZoomedOut}) {
     EnvOptions o;
     o.pipeline.centring = centring;
-    ExpectError(CheckRunnable("dmc/cartpole-swingup", o), ErrorCode::kUnavailable,
-                "not implemented yet");
+    EXPECT_TRUE(CheckRunnable("dmc/cartpole-swingup", o));
   }
   // Augmentation is applied by the agent, so every value runs.
   EnvOptions augmented;

@@ -1,0 +1,135 @@
+#include "suites/dmc/ball_in_cup.h"
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "suites/dmc/common_look.h"
+
+namespace eh::suites::dmc {
+namespace {
+
+// dm_control's loop resamples without bound; a cap keeps a broken model from hanging a worker
+// (with this model a contact-free draw takes a handful of tries).
+constexpr int kMaxInitAttempts = 1000;
+
+// This project's model of the ball in cup, from the published task facts: 2 ms steps, gravity
+// on. The cup hangs at .6 m on slide joints in x and z (damping 3, stiffness 20, so it springs
+// back to its rest place) driven by gear-5 motors; it is a U of 5 thin capsules with a target
+// box (half-sizes .05 in x and z) inside it and the string's anchor just under its bottom. The
+// ball (radius .025) slides in x and z about a point .2 m above the floor, so its qpos is its
+// offset from there, and a spatial tendon limited to .3 m ties it to the cup. Camera 0 sits at
+// (0, −1, .8) looking down at the scene, the finger task's pose.
+constexpr const char* kBallInCupBody = R"(
+  <option timestep="0.002"/>
+  <default>
+    <motor gear="5" ctrllimited="true" ctrlrange="-1 1"/>
+    <default class="cup">
+      <joint type="slide" damping="3" stiffness="20"/>
+      <geom type="capsule" size=".008" material="self"/>
+    </default>
+  </default>
+  <worldbody>
+    <light name="overhead" pos="0 0 2" dir="0 0 -1" directional="true" diffuse=".6 .6 .6"
+           specular=".3 .3 .3"/>
+    <camera name="front" pos="0 -1 .8" xyaxes="1 0 0 0 .5 1"/>
+    <geom name="floor" type="plane" size=".6 .2 .1" material="grid"/>
+    <body name="cup" pos="0 0 .6" childclass="cup">
+      <joint name="cup_x" axis="1 0 0"/>
+      <joint name="cup_z" axis="0 0 1"/>
+      <geom name="cup_left_wall" fromto="-.05 0 0 -.05 0 -.075"/>
+      <geom name="cup_left_corner" fromto="-.05 0 -.075 -.025 0 -.1"/>
+      <geom name="cup_bottom" fromto="-.025 0 -.1 .025 0 -.1"/>
+      <geom name="cup_right_corner" fromto=".025 0 -.1 .05 0 -.075"/>
+      <geom name="cup_right_wall" fromto=".05 0 -.075 .05 0 0"/>
+      <site name="anchor" pos="0 0 -.108" size=".005"/>
+      <site name="target" type="box" pos="0 0 -.05" size=".05 .006 .05" group="4"/>
+    </body>
+    <body name="ball" pos="0 0 .2">
+      <joint name="ball_x" type="slide" axis="1 0 0"/>
+      <joint name="ball_z" type="slide" axis="0 0 1"/>
+      <geom name="ball" type="sphere" size=".025" material="effector"/>
+      <site name="knot" size=".005"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="x" joint="cup_x"/>
+    <motor name="z" joint="cup_z"/>
+  </actuator>
+  <tendon>
+    <spatial name="string" limited="true" range="0 .3" width=".003" rgba=".3 .3 .3 1">
+      <site site="knot"/>
+      <site site="anchor"/>
+    </spatial>
+  </tendon>
+)";
+
+class BallInCupCatch final : public DmcTaskDefinition {
+ public:
+  std::string name() const override { return kBallInCupCatchName; }
+  std::string ModelXml() const override { return WithCommonLook("ball_in_cup", kBallInCupBody); }
+  double control_timestep() const override { return 0.02; }
+  double time_limit() const override { return 20.0; }
+  int default_action_repeat() const override { return 4; }
+  int state_dim() const override { return 8; }
+
+  Status Bind(const mjModel& m) override {
+    const int ball_x = mj_name2id(&m, mjOBJ_JOINT, "ball_x");
+    const int ball_z = mj_name2id(&m, mjOBJ_JOINT, "ball_z");
+    ball_body_ = mj_name2id(&m, mjOBJ_BODY, "ball");
+    target_site_ = mj_name2id(&m, mjOBJ_SITE, "target");
+    const int ball_geom = mj_name2id(&m, mjOBJ_GEOM, "ball");
+    if (ball_x < 0 || ball_z < 0 || ball_body_ < 0 || target_site_ < 0 || ball_geom < 0 ||
+        m.nq != 4 || m.nv != 4 || m.nu != 2) {
+      return Fail(ErrorCode::kSimulation,
+                  "ball_in_cup model needs slides 'ball_x' and 'ball_z', body and geom 'ball', "
+                  "site 'target', 4 dofs and 2 actuators");
+    }
+    ball_x_qpos_ = m.jnt_qposadr[ball_x];
+    ball_z_qpos_ = m.jnt_qposadr[ball_z];
+    // In the box when the whole ball fits: per axis |offset| < target half-size − ball radius.
+    half_x_ = m.site_size[3 * target_site_ + 0] - m.geom_size[3 * ball_geom];
+    half_z_ = m.site_size[3 * target_site_ + 2] - m.geom_size[3 * ball_geom];
+    return {};
+  }
+
+  void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
+    // The cup stays at rest at 0; the ball is drawn until it does not touch the cup. The
+    // control is still zero after mj_resetData, so actuation plays no part in the check.
+    std::uniform_real_distribution<double> x_dist(-0.2, 0.2);
+    std::uniform_real_distribution<double> z_dist(0.2, 0.5);
+    for (int attempt = 0; attempt < kMaxInitAttempts; ++attempt) {
+      d->qpos[ball_x_qpos_] = x_dist(*rng);
+      d->qpos[ball_z_qpos_] = z_dist(*rng);
+      mj_forward(&m, d);
+      if (d->ncon == 0) return;
+    }
+  }
+
+  void Observe(const mjModel& m, const mjData& d, double* out) const override {
+    for (int i = 0; i < m.nq; ++i) out[i] = d.qpos[i];
+    for (int i = 0; i < m.nv; ++i) out[m.nq + i] = d.qvel[i];
+  }
+
+  double Reward(const mjModel& /*m*/, const mjData& d) const override {
+    const double dx = d.site_xpos[3 * target_site_ + 0] - d.xpos[3 * ball_body_ + 0];
+    const double dz = d.site_xpos[3 * target_site_ + 2] - d.xpos[3 * ball_body_ + 2];
+    return std::abs(dx) < half_x_ && std::abs(dz) < half_z_ ? 1.0 : 0.0;
+  }
+
+ private:
+  int ball_x_qpos_ = -1;
+  int ball_z_qpos_ = -1;
+  int ball_body_ = -1;
+  int target_site_ = -1;
+  double half_x_ = 0.0;
+  double half_z_ = 0.0;
+};
+
+}  // namespace
+
+std::unique_ptr<DmcTaskDefinition> MakeBallInCupCatch() {
+  return std::make_unique<BallInCupCatch>();
+}
+
+}  // namespace eh::suites::dmc
