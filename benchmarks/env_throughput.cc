@@ -1,21 +1,32 @@
 // Environment overhead: Environment::Step against bare MuJoCo loops doing the same physics
-// (state-only) or the same physics plus one render per agent step (pixels), in one run.
-// Prints items/s (physics steps or frames, wall-clock) and the env/bare ratios at the end.
+// (state-only, cartpole) or the same physics plus one render per agent step (pixels, every
+// control-suite task and render setting), in one run. Prints items/s (physics steps or frames,
+// wall-clock) and the env/bare ratios at the end.
 //
-//   bench_env --benchmark_repetitions=5      # ratios use the medians (repetitions interleaved)
+//   bench_env --benchmark_repetitions=3      # ratios use the medians (repetitions interleaved)
+//   bench_env --benchmark_filter=walker      # one task's benchmarks only
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <memory>
+#include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "suites/distractor/compositing.h"
+#include "suites/dmc/ball_in_cup.h"
 #include "suites/dmc/cartpole.h"
+#include "suites/dmc/cheetah.h"
+#include "suites/dmc/finger.h"
+#include "suites/dmc/hopper.h"
+#include "suites/dmc/reacher.h"
+#include "suites/dmc/walker.h"
 #include "suites/mujoco/model.h"
 #include "suites/registry.h"
 #include "suites/render/gl_settings.h"
@@ -24,18 +35,45 @@
 namespace eh::bench {
 namespace {
 
-constexpr const char* kTask = "dmc/cartpole-swingup";
-constexpr int kActionRepeat = 8;  // cartpole's pixel-benchmark default
-constexpr int kAgentStepsPerEpisode = 1000 / kActionRepeat;
 constexpr int kSize = 84;
-constexpr double kPi = 3.14159265358979323846;
 // Untimed agent steps before each measurement: llvmpipe JIT-compiles shader variants on a new
 // context's first draws, a one-off cost that would otherwise land in whichever loop made the
 // context.
 constexpr int kWarmupSteps = 5;
+// Seconds per repetition of each benchmark: 45 benchmarks × 3 repetitions must fit a few
+// minutes on a shared 2-core box, and a few hundred frames per run keep the medians steady.
+constexpr double kMinTime = 0.3;
 
-// The same state-independent action script in every loop, so they integrate the same motion.
-double ScriptedAction(int t) { return std::sin(0.3 * t) + 0.3; }
+// One control-suite task: registry name and a factory for its definition (model, timestep,
+// action repeat, initial state).
+struct TaskEntry {
+  const char* name;
+  std::unique_ptr<suites::dmc::DmcTaskDefinition> (*make)();
+};
+
+const std::vector<TaskEntry>& Tasks() {
+  static const std::vector<TaskEntry> tasks = {
+      {suites::dmc::kCartpoleSwingupName, &suites::dmc::MakeCartpoleSwingup},
+      {suites::dmc::kCheetahRunName, &suites::dmc::MakeCheetahRun},
+      {suites::dmc::kHopperHopName, &suites::dmc::MakeHopperHop},
+      {suites::dmc::kWalkerWalkName, &suites::dmc::MakeWalkerWalk},
+      {suites::dmc::kReacherEasyName, &suites::dmc::MakeReacherEasy},
+      {suites::dmc::kFingerSpinName, &suites::dmc::MakeFingerSpin},
+      {suites::dmc::kBallInCupCatchName, &suites::dmc::MakeBallInCupCatch},
+  };
+  return tasks;
+}
+
+// The render settings every task is measured with; the natural-video pair runs for the first.
+const std::vector<std::string>& Settings() {
+  static const std::vector<std::string> settings = {"fast", "dmc"};
+  return settings;
+}
+constexpr const char* kVideoSetting = "fast";
+
+// The same state-independent action script in every loop, so they integrate the same motion;
+// actuator i is phase-shifted so multi-actuator robots do not move all joints in lockstep.
+double ScriptedAction(int t, int actuator) { return std::sin(0.3 * t + 1.1 * actuator) + 0.3; }
 
 void FailBenchmark(benchmark::State& state, const Error& error) {
   state.SkipWithError(error.message.c_str());
@@ -43,122 +81,135 @@ void FailBenchmark(benchmark::State& state, const Error& error) {
 
 // --- environment loops ------------------------------------------------------------------------
 
-// Agent steps through Environment::Step; items are physics steps (or frames, for pixels).
-void RunEnvironment(benchmark::State& state, const suites::EnvOptions& options, bool count_frames) {
-  auto env = suites::MakeEnvironment(kTask, options);
+// Agent steps through Environment::Step at the task's default action repeat; items are frames
+// (pixels) or physics steps (control steps × `substeps`).
+void RunEnvironment(benchmark::State& state, const std::string& task,
+                    const suites::EnvOptions& options, bool count_frames, int substeps) {
+  auto env = suites::MakeEnvironment(task, options);
   if (!env) return FailBenchmark(state, env.error());
   suites::TimeStep ts;
   suites::Action action;
-  action.continuous = {0.0};
+  const int nu = (*env)->spec().action.dim;
+  action.continuous.assign(static_cast<size_t>(nu), 0.0);
+  auto set_action = [&](int t) {
+    for (int i = 0; i < nu; ++i) action.continuous[static_cast<size_t>(i)] = ScriptedAction(t, i);
+  };
   uint64_t seed = 0;
   if (auto s = (*env)->Reset(seed++, &ts); !s) return FailBenchmark(state, s.error());
   int t = 0;
   for (; t < kWarmupSteps; ++t) {
-    action.continuous[0] = ScriptedAction(t);
+    set_action(t);
     if (auto s = (*env)->Step(action, &ts); !s) return FailBenchmark(state, s.error());
   }
-  int64_t physics_steps = 0;
+  int64_t control_steps = 0;
   int64_t frames = 0;
   for (auto _ : state) {
     if (ts.last()) {
       if (auto s = (*env)->Reset(seed++, &ts); !s) return FailBenchmark(state, s.error());
       t = 0;
     }
-    action.continuous[0] = ScriptedAction(t++);
+    set_action(t++);
     if (auto s = (*env)->Step(action, &ts); !s) return FailBenchmark(state, s.error());
-    physics_steps += ts.env_steps;  // cartpole: one physics substep per control step
+    control_steps += ts.env_steps;
     ++frames;
     benchmark::DoNotOptimize(ts.reward);
   }
-  state.SetItemsProcessed(count_frames ? frames : physics_steps);
+  state.SetItemsProcessed(count_frames ? frames : control_steps * substeps);
 }
 
-void BM_EnvStatePhysics(benchmark::State& state) {
-  suites::EnvOptions options;
-  options.pixels = false;
-  options.state = true;
-  options.action_repeat = kActionRepeat;
-  RunEnvironment(state, options, /*count_frames=*/false);
-}
-
-void BM_EnvPixels(benchmark::State& state, const std::string& setting) {
+suites::EnvOptions PixelOptions(const std::string& setting, bool video) {
   suites::EnvOptions options;
   options.pixels = true;
   options.state = true;
   options.frame_stack = 3;
-  options.action_repeat = kActionRepeat;
+  options.action_repeat = 0;  // the task's pixel-benchmark default
   options.render = {setting, kSize, kSize};
-  RunEnvironment(state, options, /*count_frames=*/true);
-}
-
-// The fast pipeline with the natural-video distractor: floor hidden, skybox off, depth read back
-// and the current clip frame composited behind the robot. Clips are capped at 200 frames so the
-// one-off decoding stays short; the per-frame cost does not depend on the cap.
-void BM_EnvPixelsVideo(benchmark::State& state, const std::string& setting) {
-  suites::EnvOptions options;
-  options.pixels = true;
-  options.state = true;
-  options.frame_stack = 3;
-  options.action_repeat = kActionRepeat;
-  options.render = {setting, kSize, kSize};
-  options.pipeline.distractor = categories::Distractor::kNaturalVideo;
-  options.distractor.max_frames_per_clip = 200;
-  RunEnvironment(state, options, /*count_frames=*/true);
+  if (video) {
+    // The fast pipeline with the natural-video distractor: floor hidden, skybox off, depth read
+    // back and the current clip frame composited behind the robot. Clips are capped at 200
+    // frames so the one-off decoding stays short; the per-frame cost does not depend on the cap.
+    options.pipeline.distractor = categories::Distractor::kNaturalVideo;
+    options.distractor.max_frames_per_clip = 200;
+  }
+  return options;
 }
 
 // --- bare loops -------------------------------------------------------------------------------
 
-// A cartpole model and data in the swing-up start state, owned.
+// A task's model and data, owned, stepped like the environment steps it but with nothing else:
+// no action checks, rewards, observations, divergence checks or frame handling.
 struct BareSim {
+  std::unique_ptr<suites::dmc::DmcTaskDefinition> task;
   suites::mujoco::ModelPtr model;
   suites::mujoco::DataPtr data;
+  int substeps = 1;                 // physics steps per control step
+  int action_repeat = 1;            // control steps per agent step
+  int agent_steps_per_episode = 1;  // as the environment's time limit gives them
+  std::mt19937_64 rng;
+  uint64_t seed = 0;
 
-  static Result<BareSim> Make() {
-    auto model = suites::mujoco::LoadModelFromString(suites::dmc::MakeCartpoleSwingup()->ModelXml(),
-                                                     "cartpole.xml");
+  static Result<BareSim> Make(const TaskEntry& entry) {
+    BareSim sim;
+    sim.task = entry.make();
+    auto model =
+        suites::mujoco::LoadModelFromString(sim.task->ModelXml(), std::string(entry.name) + ".xml");
     if (!model) return tl::unexpected(model.error());
-    auto data = suites::mujoco::MakeData(**model);
+    sim.model = std::move(*model);
+    if (auto s = sim.task->Bind(*sim.model); !s) return tl::unexpected(s.error());
+    auto data = suites::mujoco::MakeData(*sim.model);
     if (!data) return tl::unexpected(data.error());
-    BareSim sim{std::move(*model), std::move(*data)};
+    sim.data = std::move(*data);
+    const double control_dt = sim.task->control_timestep();
+    sim.substeps = static_cast<int>(std::lround(control_dt / sim.model->opt.timestep));
+    sim.action_repeat = sim.task->default_action_repeat();
+    const long control_steps = std::lround(sim.task->time_limit() / control_dt);
+    sim.agent_steps_per_episode =
+        static_cast<int>((control_steps + sim.action_repeat - 1) / sim.action_repeat);
     sim.ResetEpisode();
     return sim;
   }
 
+  // The task's own initial state (the same seeds as the environment loop), so both loops
+  // simulate the same kind of motion; once per episode, like the environment's reset.
   void ResetEpisode() {
     mj_resetData(model.get(), data.get());
-    data->qpos[1] = kPi;
+    mj_forward(model.get(), data.get());
+    rng.seed(seed++);
+    task->InitializeEpisode(*model, data.get(), &rng);
     mj_forward(model.get(), data.get());
   }
 
-  // One agent step of physics: the clipped action held for kActionRepeat mj_step calls, with
-  // or without dm_control's trailing mj_step1 per control step.
+  // One agent step of physics: the clipped scripted action held for action_repeat × substeps
+  // mj_step calls, with or without dm_control's trailing mj_step1 per control step.
   void AgentStep(int t, bool with_step1) {
-    data->ctrl[0] = std::clamp(ScriptedAction(t), -1.0, 1.0);
-    for (int i = 0; i < kActionRepeat; ++i) {
-      mj_step(model.get(), data.get());
+    for (int i = 0; i < model->nu; ++i) data->ctrl[i] = std::clamp(ScriptedAction(t, i), -1.0, 1.0);
+    for (int c = 0; c < action_repeat; ++c) {
+      for (int s = 0; s < substeps; ++s) mj_step(model.get(), data.get());
       if (with_step1) mj_step1(model.get(), data.get());
     }
   }
 };
 
-void RunBarePhysics(benchmark::State& state, bool with_step1) {
-  auto sim = BareSim::Make();
+// Physics steps per control step of `entry`, for counting the environment's items.
+int Substeps(const TaskEntry& entry) {
+  auto sim = BareSim::Make(entry);
+  return sim ? sim->substeps : 1;
+}
+
+void RunBarePhysics(benchmark::State& state, const TaskEntry& entry, bool with_step1) {
+  auto sim = BareSim::Make(entry);
   if (!sim) return FailBenchmark(state, sim.error());
   int t = 0;
   for (auto _ : state) {
-    if (t == kAgentStepsPerEpisode) {
+    if (t == sim->agent_steps_per_episode) {
       sim->ResetEpisode();
       t = 0;
     }
     sim->AgentStep(t++, with_step1);
     benchmark::DoNotOptimize(sim->data->qpos[0]);
   }
-  state.SetItemsProcessed(state.iterations() * kActionRepeat);
+  state.SetItemsProcessed(state.iterations() * sim->action_repeat * sim->substeps);
 }
-
-void BM_BareMjStep(benchmark::State& state) { RunBarePhysics(state, /*with_step1=*/false); }
-
-void BM_BareMjStepPlusStep1(benchmark::State& state) { RunBarePhysics(state, /*with_step1=*/true); }
 
 // MuJoCo's visualisation and GL state, freed in the right order (GL objects while the context
 // is still alive).
@@ -185,8 +236,9 @@ struct BareGl {
 // mjr_readPixels with the same GL settings and size; items are frames.
 // With `video_scene` the scene is the distractor's (floor hidden, skybox off) but nothing is
 // composited: env-with-video against it isolates the depth read-back and compositing cost.
-void RunBarePixels(benchmark::State& state, const std::string& setting, bool video_scene) {
-  auto sim = BareSim::Make();
+void RunBarePixels(benchmark::State& state, const TaskEntry& entry, const std::string& setting,
+                   bool video_scene) {
+  auto sim = BareSim::Make(entry);
   if (!sim) return FailBenchmark(state, sim.error());
   auto settings = suites::render::LookupGlSettings(setting);
   if (!settings) return FailBenchmark(state, settings.error());
@@ -209,7 +261,7 @@ void RunBarePixels(benchmark::State& state, const std::string& setting, bool vid
     const mjrRect viewport = {0, 0, kSize, kSize};
     int t = 0;
     auto agent_step = [&] {
-      if (t == kAgentStepsPerEpisode) {
+      if (t == sim->agent_steps_per_episode) {
         sim->ResetEpisode();
         t = 0;
       }
@@ -229,23 +281,65 @@ void RunBarePixels(benchmark::State& state, const std::string& setting, bool vid
   }
 }
 
-void BM_BarePixels(benchmark::State& state, const std::string& setting) {
-  RunBarePixels(state, setting, /*video_scene=*/false);
+// --- registration -----------------------------------------------------------------------------
+
+// Benchmark names; the reporter looks rates up by the same names.
+std::string Short(const std::string& task) {
+  const auto slash = task.find('/');
+  return slash == std::string::npos ? task : task.substr(slash + 1);
+}
+std::string EnvPixelsName(const std::string& task, const std::string& setting) {
+  return "EnvPixels/" + Short(task) + "/" + setting;
+}
+std::string BarePixelsName(const std::string& task, const std::string& setting) {
+  return "BarePixels/" + Short(task) + "/" + setting;
+}
+std::string EnvVideoName(const std::string& task) {
+  return "EnvPixelsVideo/" + Short(task) + "/" + kVideoSetting;
+}
+std::string BareVideoName(const std::string& task) {
+  return "BarePixelsVideoScene/" + Short(task) + "/" + kVideoSetting;
 }
 
-void BM_BarePixelsVideoScene(benchmark::State& state, const std::string& setting) {
-  RunBarePixels(state, setting, /*video_scene=*/true);
+void Register(const std::string& name, std::function<void(benchmark::State&)> fn) {
+  benchmark::RegisterBenchmark(name.c_str(), std::move(fn))->UseRealTime()->MinTime(kMinTime);
 }
 
-BENCHMARK(BM_EnvStatePhysics)->UseRealTime();
-BENCHMARK(BM_BareMjStep)->UseRealTime();
-BENCHMARK(BM_BareMjStepPlusStep1)->UseRealTime();
-BENCHMARK_CAPTURE(BM_EnvPixels, fast, std::string("fast"))->UseRealTime();
-BENCHMARK_CAPTURE(BM_BarePixels, fast, std::string("fast"))->UseRealTime();
-BENCHMARK_CAPTURE(BM_EnvPixelsVideo, fast, std::string("fast"))->UseRealTime();
-BENCHMARK_CAPTURE(BM_BarePixelsVideoScene, fast, std::string("fast"))->UseRealTime();
-BENCHMARK_CAPTURE(BM_EnvPixels, dmc, std::string("dmc"))->UseRealTime();
-BENCHMARK_CAPTURE(BM_BarePixels, dmc, std::string("dmc"))->UseRealTime();
+void RegisterAll() {
+  // State-only physics, cartpole: the environment against bare mj_step loops.
+  const TaskEntry& cartpole = Tasks().front();
+  const int cartpole_substeps = Substeps(cartpole);
+  Register("EnvStatePhysics/cartpole-swingup", [cartpole, cartpole_substeps](benchmark::State& s) {
+    suites::EnvOptions options;
+    options.pixels = false;
+    options.state = true;
+    options.action_repeat = 0;
+    RunEnvironment(s, cartpole.name, options, /*count_frames=*/false, cartpole_substeps);
+  });
+  Register("BareMjStep/cartpole-swingup",
+           [cartpole](benchmark::State& s) { RunBarePhysics(s, cartpole, /*with_step1=*/false); });
+  Register("BareMjStepPlusStep1/cartpole-swingup",
+           [cartpole](benchmark::State& s) { RunBarePhysics(s, cartpole, /*with_step1=*/true); });
+
+  for (const TaskEntry& entry : Tasks()) {
+    for (const std::string& setting : Settings()) {
+      Register(EnvPixelsName(entry.name, setting), [entry, setting](benchmark::State& s) {
+        RunEnvironment(s, entry.name, PixelOptions(setting, /*video=*/false),
+                       /*count_frames=*/true, 1);
+      });
+      Register(BarePixelsName(entry.name, setting), [entry, setting](benchmark::State& s) {
+        RunBarePixels(s, entry, setting, /*video_scene=*/false);
+      });
+    }
+    Register(EnvVideoName(entry.name), [entry](benchmark::State& s) {
+      RunEnvironment(s, entry.name, PixelOptions(kVideoSetting, /*video=*/true),
+                     /*count_frames=*/true, 1);
+    });
+    Register(BareVideoName(entry.name), [entry](benchmark::State& s) {
+      RunBarePixels(s, entry, kVideoSetting, /*video_scene=*/true);
+    });
+  }
+}
 
 // --- ratio report -----------------------------------------------------------------------------
 
@@ -279,38 +373,71 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
 
   void PrintRatios() const {
-    std::printf("\nenv/bare throughput ratios (items/s, wall clock, %s):\n",
-                medians_.empty() ? "single runs" : "medians of repetitions");
-    Row("physics steps/s, state-only", "BM_EnvStatePhysics", "BM_BareMjStep");
-    Row("physics steps/s vs mj_step+mj_step1", "BM_EnvStatePhysics", "BM_BareMjStepPlusStep1");
-    Row("frames/s, fast", "BM_EnvPixels/fast", "BM_BarePixels/fast");
-    Row("frames/s, dmc", "BM_EnvPixels/dmc", "BM_BarePixels/dmc");
-    Row("frames/s, fast+video vs bare", "BM_EnvPixelsVideo/fast", "BM_BarePixels/fast");
-    Row("frames/s, fast+video vs fast env", "BM_EnvPixelsVideo/fast", "BM_EnvPixels/fast");
-    Row("frames/s, fast+video vs bare video scene", "BM_EnvPixelsVideo/fast",
-        "BM_BarePixelsVideoScene/fast");
-    // Overheads as extra time per frame, the figure the 15 % target is stated in. The first is
-    // the whole pipeline change (which also stops drawing floor and skybox); the second is the
-    // depth read-back plus compositing alone, against a bare loop drawing the same scene.
-    Overhead("natural-video pipeline vs fast env", "BM_EnvPixelsVideo/fast", "BM_EnvPixels/fast");
-    Overhead("depth + compositing vs bare video scene", "BM_EnvPixelsVideo/fast",
-             "BM_BarePixelsVideoScene/fast");
+    if (medians_.empty() && singles_.empty()) return;  // nothing ran (e.g. --benchmark_list_tests)
+    const char* source = medians_.empty() ? "single runs" : "medians of repetitions";
+    std::printf("\nstate-only physics, cartpole-swingup (physics steps/s, wall clock, %s):\n",
+                source);
+    Row("env vs bare mj_step", "EnvStatePhysics/cartpole-swingup", "BareMjStep/cartpole-swingup");
+    Row("env vs bare mj_step+mj_step1", "EnvStatePhysics/cartpole-swingup",
+        "BareMjStepPlusStep1/cartpole-swingup");
+
+    // Pixel pipeline per task and setting. "composite %" is the extra time per frame of the
+    // video env (depth read-back, mask, compositing) over a bare loop drawing the same floor-less,
+    // sky-less scene; "vs env %" is the whole change against the fast env without distractor
+    // (which also stops drawing floor and skybox).
+    std::printf("\npixel steps/s (frames/s, %dx%d, frame stack 3, wall clock, %s):\n", kSize, kSize,
+                source);
+    std::printf("%-20s %-7s %10s %10s %7s %10s %10s %11s %9s\n", "task", "setting", "env f/s",
+                "bare f/s", "ratio", "video env", "video bare", "composite %", "vs env %");
+    for (const TaskEntry& entry : Tasks()) {
+      for (const std::string& setting : Settings()) {
+        const double env = Rate(EnvPixelsName(entry.name, setting));
+        const double bare = Rate(BarePixelsName(entry.name, setting));
+        std::printf("%-20s %-7s %s %s %s", Short(entry.name).c_str(), setting.c_str(),
+                    Num(env).c_str(), Num(bare).c_str(), Ratio(env, bare).c_str());
+        if (setting == kVideoSetting) {
+          const double venv = Rate(EnvVideoName(entry.name));
+          const double vbare = Rate(BareVideoName(entry.name));
+          std::printf(" %s %s %s %s", Num(venv).c_str(), Num(vbare).c_str(),
+                      Overhead(venv, vbare, 11).c_str(), Overhead(venv, env, 9).c_str());
+        }
+        std::printf("\n");
+      }
+    }
   }
 
  private:
-  void Overhead(const char* label, const std::string& with, const std::string& without) const {
-    const double w = Rate(with), wo = Rate(without);
-    if (w <= 0.0 || wo <= 0.0) return;
-    std::printf("  overhead, %-40s %+.1f %% time per frame\n", label, 100.0 * (wo / w - 1.0));
+  // A value right-aligned in `width` columns with `decimals` decimals (and a sign if
+  // `sign`), or "n/a" when it is not available.
+  static std::string Cell(bool available, double value, int width, int decimals,
+                          bool sign = false) {
+    char buffer[32];
+    if (!available) {
+      std::snprintf(buffer, sizeof buffer, "%*s", width, "n/a");
+    } else if (sign) {
+      std::snprintf(buffer, sizeof buffer, "%+*.*f", width, decimals, value);
+    } else {
+      std::snprintf(buffer, sizeof buffer, "%*.*f", width, decimals, value);
+    }
+    return buffer;
+  }
+  static std::string Num(double rate) { return Cell(rate > 0.0, rate, 10, 1); }
+  static std::string Ratio(double env, double bare) {
+    return Cell(env > 0.0 && bare > 0.0, env / bare, 7, 3);
+  }
+  // Extra time per frame of the rate `with` over `without`, in percent (the targets' unit).
+  static std::string Overhead(double with, double without, int width) {
+    return Cell(with > 0.0 && without > 0.0, 100.0 * (without / with - 1.0), width, 1,
+                /*sign=*/true);
   }
 
   void Row(const char* label, const std::string& env, const std::string& bare) const {
     const double e = Rate(env), b = Rate(bare);
     if (e <= 0.0 || b <= 0.0) {
-      std::printf("  %-42s (not run)\n", label);
+      std::printf("  %-30s (not run)\n", label);
       return;
     }
-    std::printf("  %-42s env %12.1f  bare %12.1f  ratio %.3f\n", label, e, b, e / b);
+    std::printf("  %-30s env %12.1f  bare %12.1f  ratio %.3f\n", label, e, b, e / b);
   }
 
   std::map<std::string, double> medians_;
@@ -321,6 +448,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
 }  // namespace eh::bench
 
 int main(int argc, char** argv) {
+  eh::bench::RegisterAll();
   // Repetitions of different benchmarks run in random interleaved order by default, so a change
   // in machine load (other builds on a shared 2-core box) hits env and bare loops alike rather
   // than skewing one ratio. A later --benchmark_enable_random_interleaving=false overrides it.

@@ -101,8 +101,8 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
     env.pixels = true;
     env.state = false;
     env.render.name = req.render.value_or(preset->render);
-    env.render.width = req.width;
-    env.render.height = req.height;
+    const int crop_size = pipeline->augmentation == categories::Augmentation::kCrop ? 100 : 84;
+    env.render.width = env.render.height = req.size.value_or(crop_size);
     env.pipeline = *pipeline;
     env.distractor = req.distractor;
     if (pipeline->distractor == categories::Distractor::kNaturalVideo &&

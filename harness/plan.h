@@ -35,8 +35,8 @@ struct PlanRequest {
   std::optional<int64_t> eval_every;
   std::optional<int64_t> eval_episodes;
   std::optional<std::string> render;
-  int width = 84;
-  int height = 84;
+  /// Square pixel size; unset = 84, or 100 in crop cells (the crop cuts 84 from it).
+  std::optional<int> size;
   int threads = 1;
   suites::DistractorOptions distractor;  ///< clips for natural-video cells
   std::string eval_videos_dir;           ///< separate eval clips ("" = the same)

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "harness/seeds.h"
+#include "suites/pixel_stats.h"
 #include "suites/registry.h"
 
 namespace eh::harness {
@@ -52,6 +53,33 @@ Result<std::vector<db::MeasuredTag>> MeasureRewardDensity(const std::string& tas
       {task, "nonzero_reward_fraction", static_cast<double>(nonzero) / n, episodes,
        static_cast<int64_t>(seed), settings},
       {task, "mean_step_reward", total / n, episodes, static_cast<int64_t>(seed), settings}};
+}
+
+Result<std::vector<db::MeasuredTag>> MeasurePixelTags(const std::string& task, int episodes,
+                                                      int max_agent_steps, uint64_t seed) {
+  using categories::Centring;
+  std::vector<db::MeasuredTag> out;
+  const std::string settings =
+      fmt::format(R"({{"policy":"uniform-random","max_agent_steps":{},"size":84,"render":"fast"}})",
+                  max_agent_steps);
+  auto add = [&](const std::string& key, double value) {
+    out.push_back({task, key, value, episodes, static_cast<int64_t>(seed), settings});
+  };
+  suites::EnvOptions options;
+  options.state = false;
+  options.pipeline.distractor = categories::Distractor::kNaturalVideo;
+  auto video = suites::MeasurePixelStats(task, options, seed, episodes, max_agent_steps);
+  if (!video) return tl::unexpected(video.error());
+  add("distractor_pixel_fraction", video->background_fraction);
+  options.pipeline.distractor = categories::Distractor::kNone;
+  for (Centring c : {Centring::kCentred, Centring::kOffCentre, Centring::kZoomedOut}) {
+    options.pipeline.centring = c;
+    auto stats = suites::MeasurePixelStats(task, options, seed, episodes, max_agent_steps);
+    if (!stats) return tl::unexpected(stats.error());
+    add("robot_area/" + categories::ToString(c), stats->robot_area);
+    add("robot_centroid_dx/" + categories::ToString(c), stats->centroid_dx);
+  }
+  return out;
 }
 
 std::string DensityDisagreement(const std::string& task, categories::RewardDensity declared,

@@ -19,6 +19,12 @@ inline constexpr double kNonZeroReward = 1e-6;
 Result<std::vector<db::MeasuredTag>> MeasureRewardDensity(const std::string& task, int episodes,
                                                           uint64_t seed);
 
+/// Pixel tags of a task from random-policy rollouts: "distractor_pixel_fraction" (natural-video
+/// background share of the frame) and, per centring setting C, "robot_area/C" and
+/// "robot_centroid_dx/C" (centroid offset from the image centre in image widths).
+Result<std::vector<db::MeasuredTag>> MeasurePixelTags(const std::string& task, int episodes,
+                                                      int max_agent_steps, uint64_t seed);
+
 /// A warning when a declared reward density disagrees with its measurement, else empty:
 /// dense or dense+ tasks should reward at least 10% of random-policy steps, sparse ones at most
 /// half.

@@ -35,7 +35,7 @@ class RunCommand final : public Command {
                      "Env steps between evaluations (0: end only)");
     app_->add_option("--eval-episodes", req_.eval_episodes, "Episodes per evaluation");
     app_->add_option("--render", req_.render, "Render setting: dmc | fast");
-    app_->add_option("--size", size_, "Pixel observation size (square)")
+    app_->add_option("--size", req_.size, "Pixel size, square (default 84; 100 in crop cells)")
         ->check(CLI::Range(16, 1024));
     app_->add_option("--threads", req_.threads, "Compute threads per run (recorded)");
     app_->add_option("--distractor-videos", req_.distractor.videos_dir,
@@ -55,7 +55,6 @@ class RunCommand final : public Command {
   int Execute() override {
     auto cells = categories::LoadCategories(common_.categories_file);
     if (!cells) return ReportError(cells.error());
-    req_.width = req_.height = size_;
     auto plan = MakePlan(*cells, req_);
     if (!plan) return ReportError(plan.error());
     for (const auto& s : plan->skipped) {
@@ -141,7 +140,6 @@ class RunCommand final : public Command {
 
   const CommonOptions& common_;
   PlanRequest req_;
-  int size_ = 84;
   int workers_ = 2;
   bool dry_run_ = false;
   bool no_report_ = false;

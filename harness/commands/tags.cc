@@ -21,6 +21,8 @@ class TagsCommand final : public Command {
     app_->add_option("--episodes", episodes_, "Episodes per task when measuring")
         ->check(CLI::Range(1, 10000));
     app_->add_option("--seed", seed_, "Seed of the measuring rollouts");
+    app_->add_option("--pixel-steps", pixel_steps_, "Agent steps per pixel measurement")
+        ->check(CLI::Range(1, 100000));
   }
 
   int Execute() override {
@@ -41,6 +43,9 @@ class TagsCommand final : public Command {
       for (const auto* t : tasks) {
         auto m = MeasureRewardDensity(t->name, episodes_, seed_);
         if (!m) return ReportError(m.error());
+        auto p = MeasurePixelTags(t->name, 1, pixel_steps_, seed_);
+        if (!p) return ReportError(p.error());
+        m->insert(m->end(), p->begin(), p->end());
         if (auto st = db->StoreMeasuredTags(*m); !st) return ReportError(st.error());
         measured.insert(measured.end(), m->begin(), m->end());
       }
@@ -58,8 +63,8 @@ class TagsCommand final : public Command {
       std::string fraction = "-", mean = "-", episodes = "-", check = "not measured";
       for (const auto& m : measured) {
         if (m.task != t->name) continue;
-        episodes = std::to_string(m.episodes);
         if (m.key == "nonzero_reward_fraction") {
+          episodes = std::to_string(m.episodes);
           fraction = fmt::format("{:.4f}", m.value);
           const auto w = DensityDisagreement(t->name, t->reward_density, m.value);
           check = w.empty() ? "agrees" : "DISAGREES: " + w;
@@ -70,6 +75,33 @@ class TagsCommand final : public Command {
           {t->name, categories::ToString(t->reward_density), fraction, mean, episodes, check});
     }
     fmt::print("{}", FormatAligned(table));
+    // Pixel tags: how much of the frame the distractor takes, where the robot sits per setting.
+    TextTable pixels;
+    pixels.header = {"task", "distractor_fraction"};
+    for (const char* c : {"centred", "off-centre", "zoomed-out"}) {
+      pixels.header.push_back(std::string("area/") + c);
+      pixels.header.push_back(std::string("dx/") + c);
+    }
+    for (const auto* t : tasks) {
+      std::vector<std::string> row(pixels.header.size(), "-");
+      row[0] = t->name;
+      bool any = false;
+      for (const auto& m : measured) {
+        if (m.task != t->name) continue;
+        std::string key = m.key;
+        if (key == "distractor_pixel_fraction") key = "distractor_fraction";
+        if (key.rfind("robot_area/", 0) == 0) key = "area/" + key.substr(11);
+        if (key.rfind("robot_centroid_dx/", 0) == 0) key = "dx/" + key.substr(18);
+        for (size_t i = 1; i < pixels.header.size(); ++i) {
+          if (pixels.header[i] == key) {
+            row[i] = fmt::format("{:+.3f}", m.value);
+            any = true;
+          }
+        }
+      }
+      if (any) pixels.rows.push_back(row);
+    }
+    if (!pixels.rows.empty()) fmt::print("\n{}", FormatAligned(pixels));
     return kExitOk;
   }
 
@@ -79,6 +111,7 @@ class TagsCommand final : public Command {
   std::vector<std::string> tasks_;
   int episodes_ = 5;
   uint64_t seed_ = 0;
+  int pixel_steps_ = 100;
 };
 
 }  // namespace

@@ -262,8 +262,8 @@ Status DmcTask::SetStateForTest(const std::vector<double>& qpos, const std::vect
   return CheckPhysics("after setting the state");
 }
 
-Status DmcTask::RenderSegmentationForTest(std::vector<int>* geom_ids) {
-  if (!renderer_) return Fail(ErrorCode::kInternal, "RenderSegmentationForTest needs pixels");
+Status DmcTask::RenderSegmentationMask(std::vector<int>* geom_ids) {
+  if (!renderer_) return Fail(ErrorCode::kInternal, "RenderSegmentationMask needs pixels");
   geom_ids->resize(static_cast<size_t>(renderer_->width()) * renderer_->height());
   return renderer_->RenderSegmentation(*model_, data_.get(), geom_ids->data());
 }

@@ -105,9 +105,9 @@ class DmcTask final : public Environment {
   /// the video. Empty otherwise.
   const std::vector<uint8_t>& background_mask() const { return background_mask_; }
 
-  /// Test hook: a segmentation render of the current state through this environment's renderer
+  /// A segmentation render of the current state through this environment's renderer
   /// and model (geom id per pixel, -1 nothing drawn; see Renderer::RenderSegmentation).
-  Status RenderSegmentationForTest(std::vector<int>* geom_ids);
+  Status RenderSegmentationMask(std::vector<int>* geom_ids);
 
  private:
   DmcTask(std::unique_ptr<DmcTaskDefinition> task, const EnvOptions& options);

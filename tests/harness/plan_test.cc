@@ -42,6 +42,21 @@ TEST(Plan, FlagsOverrideThePreset) {
   EXPECT_EQ(plan->runs[0].budget_steps, 3000);
   EXPECT_EQ(plan->runs[0].eval_episodes, 10);  // from the paper preset
   EXPECT_EQ(plan->runs[0].env.render.name, "fast");
+  EXPECT_EQ(plan->runs[0].env.render.width, 84);
+}
+
+TEST(Plan, CropCellsRender100PixelsForTheCrop) {
+  PlanRequest r;
+  r.category = "C5";
+  r.preset = "quick";
+  r.tasks = {"dmc/cartpole-swingup"};
+  auto plan = MakePlan(Cells(), r);
+  ASSERT_TRUE(plan) << plan.error().message;
+  EXPECT_EQ(plan->runs[0].env.render.width, 100);
+  EXPECT_EQ(plan->runs[0].env.render.height, 100);
+  EXPECT_EQ(plan->runs[0].pipeline.augmentation, categories::Augmentation::kCrop);
+  r.size = 64;
+  EXPECT_EQ(MakePlan(Cells(), r)->runs[0].env.render.width, 64);
 }
 
 TEST(Plan, BadRequestsGetClearErrors) {

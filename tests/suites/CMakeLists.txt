@@ -1,5 +1,6 @@
 # Unit and behaviour tests of the environments library (tolerance, loading, rendering, cartpole).
 add_executable(suites_tests
+  pixel_stats_test.cc
   tolerance_test.cc
   frame_stack_test.cc
   mujoco_test.cc

@@ -299,7 +299,7 @@ TEST(DistractorEnv, DepthMaskIsExactAndRobotPixelsAreThoseOfTheNormalRender) {
     EXPECT_GT(kept, 20);  // cart, pole and rails are in view
 
     std::vector<int> ids;
-    ASSERT_TRUE(video->RenderSegmentationForTest(&ids));
+    ASSERT_TRUE(video->RenderSegmentationMask(&ids));
     int mismatches = 0;
     for (size_t i = 0; i < ids.size(); ++i) {
       mismatches += (mask[i] == 1) != (ids[i] == -1) ? 1 : 0;
