@@ -209,21 +209,20 @@ class CliTest : public ::testing::Test {
     std::vector<std::string> args = {"run", "--category", category};
     // C8's other tasks run too, but cartpole alone keeps these tests fast.
     if (category == "C8") args.insert(args.end(), {"--tasks", kTask});
-    std::vector<std::string> rest = {
-            "--seeds",
-            std::to_string(b.seeds),
-            "--steps",
-            std::to_string(b.steps),
-            "--eval-every",
-            std::to_string(b.eval_every),
-            "--eval-episodes",
-            std::to_string(b.eval_episodes),
-            "--render",
-            "fast",
-            "--workers",
-            std::to_string(b.workers),
-            "--db",
-            db};
+    std::vector<std::string> rest = {"--seeds",
+                                     std::to_string(b.seeds),
+                                     "--steps",
+                                     std::to_string(b.steps),
+                                     "--eval-every",
+                                     std::to_string(b.eval_every),
+                                     "--eval-episodes",
+                                     std::to_string(b.eval_episodes),
+                                     "--render",
+                                     "fast",
+                                     "--workers",
+                                     std::to_string(b.workers),
+                                     "--db",
+                                     db};
     args.insert(args.end(), rest.begin(), rest.end());
     return args;
   }
@@ -832,8 +831,8 @@ namespace {
 
 TEST_F(CliTest, NaturalVideoCellRecordsItsClipsAndRenders) {
   auto run = Eh({"run", "--category", "C4", "--tasks", kTask, "--seeds", "1", "--steps", "1000",
-                 "--eval-every", "0", "--eval-episodes", "1", "--render", "fast", "--workers",
-                 "1", "--db", db_});
+                 "--eval-every", "0", "--eval-episodes", "1", "--render", "fast", "--workers", "1",
+                 "--db", db_});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const auto rows = Query(db_, "SELECT distractor, status, config_json FROM runs");
   ASSERT_EQ(rows.size(), 1u);
@@ -855,13 +854,21 @@ TEST_F(CliTest, NaturalVideoCellRecordsItsClipsAndRenders) {
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_TRUE(Contains(bad.err, "did you mean 'dmc/cartpole-swingup'")) << bad.err;
 
-  auto tags = Eh({"tags", "--measure", "--task", kTask, "--episodes", "1", "--db", db_});
+  auto tags = Eh({"tags", "--measure", "--task", kTask, "--episodes", "1", "--pixel-steps", "10",
+                  "--db", db_});
   ASSERT_EQ(tags.exit_code, 0) << tags.err;
   EXPECT_TRUE(Contains(tags.out, "agrees")) << tags.out;
-  const auto measured = Query(db_, "SELECT key, value FROM measured_tags ORDER BY key");
-  ASSERT_EQ(measured.size(), 2u);
-  EXPECT_EQ(measured[0]["key"], "mean_step_reward");
-  EXPECT_GT(measured[1]["value"].get<double>(), 0.9);
+  std::map<std::string, double> measured;
+  for (const auto& r : Query(db_, "SELECT key, value FROM measured_tags")) {
+    measured[r["key"].get<std::string>()] = r["value"].get<double>();
+  }
+  // Reward density, distractor share, and robot area and centroid for each of 3 centrings.
+  ASSERT_EQ(measured.size(), 2u + 1u + 6u);
+  EXPECT_GT(measured["nonzero_reward_fraction"], 0.9);
+  EXPECT_GT(measured["mean_step_reward"], 0.0);
+  EXPECT_GT(measured["distractor_pixel_fraction"], 0.5);
+  EXPECT_LT(measured["robot_area/zoomed-out"], measured["robot_area/centred"]);
+  EXPECT_LT(measured["robot_centroid_dx/off-centre"], measured["robot_centroid_dx/centred"]);
 }
 
 }  // namespace
