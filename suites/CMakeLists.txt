@@ -3,6 +3,7 @@
 # EGL must never be linked here (MuJoCo's GL loader would pick it over OSMesa).
 add_library(eh_suites STATIC
   registry.cc
+  dmc/randomise.cc
   pixel_stats.cc
   env_options.cc
   tolerance.cc

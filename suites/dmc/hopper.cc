@@ -5,12 +5,11 @@
 #include <string>
 
 #include "suites/dmc/common_look.h"
+#include "suites/dmc/randomise.h"
 #include "suites/tolerance.h"
 
 namespace eh::suites::dmc {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // This project's model of the planar hopper, from the published task facts: a torso at z 1 on a
 // planar root (slide x, slide z, hinge y; no damping or armature), then waist (-30..30 deg), hip
@@ -109,16 +108,8 @@ class HopperHop final : public DmcTaskDefinition {
   }
 
   void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
-    // dm_control's randomize_limited_and_rotational_joints for a model of hinges and slides:
-    // limited joints uniform in range, unlimited hinges (the root pitch) uniform in (-pi, pi),
-    // unlimited slides (the root position) left where they are.
-    for (int j = 0; j < m.njnt; ++j) {
-      const bool hinge = m.jnt_type[j] == mjJNT_HINGE;
-      if (!m.jnt_limited[j] && !hinge) continue;
-      const double lo = m.jnt_limited[j] ? m.jnt_range[2 * j] : -kPi;
-      const double hi = m.jnt_limited[j] ? m.jnt_range[2 * j + 1] : kPi;
-      d->qpos[m.jnt_qposadr[j]] = std::uniform_real_distribution<double>(lo, hi)(*rng);
-    }
+    // The root pitch is an unlimited hinge (uniform in (-pi, pi)); the root slides stay put.
+    RandomiseLimitedAndRotationalJoints(m, d, rng);
   }
 
   void Observe(const mjModel& m, const mjData& d, double* out) const override {
