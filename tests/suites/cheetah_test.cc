@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "suites/dmc/dmc_task.h"
+#include "tests/suites/dmc_test_support.h"
 
 namespace eh::suites::dmc {
 namespace {
@@ -16,42 +17,16 @@ namespace {
 constexpr int kActionDim = 6;
 constexpr int kStateDim = 17;
 
-EnvOptions StateOnly(int action_repeat = 0) {
-  EnvOptions o;
-  o.pixels = false;
-  o.state = true;
-  o.action_repeat = action_repeat;
-  return o;
-}
-
-EnvOptions Pixels(int size = 84) {
-  EnvOptions o;
-  o.pixels = true;
-  o.state = true;
-  o.render.name = "fast";
-  o.render.width = size;
-  o.render.height = size;
-  return o;
-}
+using testing::Pixels;
+using testing::StateOnly;
 
 std::unique_ptr<DmcTask> Make(const EnvOptions& options) {
-  auto env = DmcTask::Create(MakeCheetahRun(), options);
-  EXPECT_TRUE(env) << env.error().message;
-  return env ? std::move(*env) : nullptr;
+  return testing::MakeTask(MakeCheetahRun, options);
 }
 
-// A fixed, state-independent action sequence exercising every actuator both ways.
-Action Scripted(int t) {
-  Action a;
-  for (int i = 0; i < kActionDim; ++i) a.continuous.push_back(std::sin(0.3 * t + i));
-  return a;
-}
+Action Scripted(int t) { return testing::Scripted(kActionDim, t); }
 
-Action Zero() {
-  Action a;
-  a.continuous.assign(kActionDim, 0.0);
-  return a;
-}
+Action Zero() { return testing::Zero(kActionDim); }
 
 // All joints at zero, lifted `lift` m above the start height, moving along x at `vx`.
 void SetFlying(DmcTask* env, double vx, double x = 0.0, double lift = 1.0) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "suites/dmc/dmc_task.h"
+#include "tests/suites/dmc_test_support.h"
 
 namespace eh::suites::dmc {
 namespace {
@@ -19,42 +20,16 @@ constexpr int kActionDim = 4;
 constexpr int kStateDim = 15;
 constexpr double kKneeBent = 0.1;  // inside the knee's 5..150 degree range
 
-EnvOptions StateOnly(int action_repeat = 0) {
-  EnvOptions o;
-  o.pixels = false;
-  o.state = true;
-  o.action_repeat = action_repeat;
-  return o;
-}
-
-EnvOptions Pixels(int size = 84) {
-  EnvOptions o;
-  o.pixels = true;
-  o.state = true;
-  o.render.name = "fast";
-  o.render.width = size;
-  o.render.height = size;
-  return o;
-}
+using testing::Pixels;
+using testing::StateOnly;
 
 std::unique_ptr<DmcTask> Make(const EnvOptions& options) {
-  auto env = DmcTask::Create(MakeHopperHop(), options);
-  EXPECT_TRUE(env) << env.error().message;
-  return env ? std::move(*env) : nullptr;
+  return testing::MakeTask(MakeHopperHop, options);
 }
 
-// A fixed, state-independent action sequence exercising every actuator both ways.
-Action Scripted(int t) {
-  Action a;
-  for (int i = 0; i < kActionDim; ++i) a.continuous.push_back(std::sin(0.3 * t + i));
-  return a;
-}
+Action Scripted(int t) { return testing::Scripted(kActionDim, t); }
 
-Action Zero() {
-  Action a;
-  a.continuous.assign(kActionDim, 0.0);
-  return a;
-}
+Action Zero() { return testing::Zero(kActionDim); }
 
 // Leg straight but for a slightly bent knee; the root (x, z offset from the 1 m start, pitch) as
 // given, moving along x.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "suites/dmc/dmc_task.h"
+#include "tests/suites/dmc_test_support.h"
 
 namespace eh::suites::dmc {
 namespace {
@@ -17,42 +18,16 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kActionDim = 6;
 constexpr int kStateDim = 24;
 
-EnvOptions StateOnly(int action_repeat = 0) {
-  EnvOptions o;
-  o.pixels = false;
-  o.state = true;
-  o.action_repeat = action_repeat;
-  return o;
-}
-
-EnvOptions Pixels(int size = 84) {
-  EnvOptions o;
-  o.pixels = true;
-  o.state = true;
-  o.render.name = "fast";
-  o.render.width = size;
-  o.render.height = size;
-  return o;
-}
+using testing::Pixels;
+using testing::StateOnly;
 
 std::unique_ptr<DmcTask> Make(const EnvOptions& options) {
-  auto env = DmcTask::Create(MakeWalkerWalk(), options);
-  EXPECT_TRUE(env) << env.error().message;
-  return env ? std::move(*env) : nullptr;
+  return testing::MakeTask(MakeWalkerWalk, options);
 }
 
-// A fixed, state-independent action sequence exercising every actuator both ways.
-Action Scripted(int t) {
-  Action a;
-  for (int i = 0; i < kActionDim; ++i) a.continuous.push_back(std::sin(0.3 * t + i));
-  return a;
-}
+Action Scripted(int t) { return testing::Scripted(kActionDim, t); }
 
-Action Zero() {
-  Action a;
-  a.continuous.assign(kActionDim, 0.0);
-  return a;
-}
+Action Zero() { return testing::Zero(kActionDim); }
 
 // Legs straight; the root (z offset from the 1.3 m start, x, pitch) as given, moving along x.
 void SetRoot(DmcTask* env, double dz, double x, double pitch, double vx) {
