@@ -13,34 +13,18 @@
 #include <vector>
 
 #include "suites/dmc/dmc_task.h"
+#include "tests/suites/dmc_test_support.h"
 
 namespace eh::suites::dmc {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-EnvOptions StateOnly(int action_repeat = 0) {
-  EnvOptions o;
-  o.pixels = false;
-  o.state = true;
-  o.action_repeat = action_repeat;
-  return o;
-}
-
-EnvOptions Pixels(int size = 84) {
-  EnvOptions o;
-  o.pixels = true;
-  o.state = true;
-  o.render.name = "fast";
-  o.render.width = size;
-  o.render.height = size;
-  return o;
-}
+using testing::Pixels;
+using testing::StateOnly;
 
 std::unique_ptr<DmcTask> Make(const EnvOptions& options) {
-  auto env = DmcTask::Create(MakeFingerSpin(), options);
-  EXPECT_TRUE(env) << env.error().message;
-  return env ? std::move(*env) : nullptr;
+  return testing::MakeTask(MakeFingerSpin, options);
 }
 
 Action Act(double a, double b) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "suites/dmc/dmc_task.h"
+#include "tests/suites/dmc_test_support.h"
 
 namespace eh::suites::dmc {
 namespace {
@@ -21,28 +22,11 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kLink = 0.12;  // shoulder to wrist and wrist to fingertip centre
 
-EnvOptions StateOnly(int action_repeat = 0) {
-  EnvOptions o;
-  o.pixels = false;
-  o.state = true;
-  o.action_repeat = action_repeat;
-  return o;
-}
-
-EnvOptions Pixels(int size = 84) {
-  EnvOptions o;
-  o.pixels = true;
-  o.state = true;
-  o.render.name = "fast";
-  o.render.width = size;
-  o.render.height = size;
-  return o;
-}
+using testing::Pixels;
+using testing::StateOnly;
 
 std::unique_ptr<DmcTask> Make(const EnvOptions& options) {
-  auto env = DmcTask::Create(MakeReacherEasy(), options);
-  EXPECT_TRUE(env) << env.error().message;
-  return env ? std::move(*env) : nullptr;
+  return testing::MakeTask(MakeReacherEasy, options);
 }
 
 Action Act(double a, double b) {
