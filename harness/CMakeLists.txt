@@ -10,7 +10,7 @@ endif()
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(eh_harness STATIC
-  contact_sheet.cc exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc slurm.cc slurm_backend.cc table.cc
+  allocator.cc contact_sheet.cc exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc slurm.cc slurm_backend.cc table.cc
   tag_measure.cc versions.cc
   commands/list.cc commands/validate.cc commands/run.cc commands/run_cell.cc
   commands/report.cc commands/query.cc commands/render.cc commands/tags.cc

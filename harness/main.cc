@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "agents/external/registrations.h"
+#include "harness/allocator.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 
@@ -19,6 +20,8 @@ std::string DefaultDbPath() {
 
 int main(int argc, char** argv) {
   using namespace eh::harness;
+  // Before anything allocates: training updates churn multi-MiB tensors (harness/allocator.h).
+  TuneAllocator();
   CLI::App app{"evalharness: per-category evaluation of representation learning for pixel RL"};
   app.require_subcommand(1);
   app.set_version_flag("--version", EVALHARNESS_VERSION);

@@ -1,0 +1,71 @@
+#include "harness/allocator.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <map>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+namespace eh::harness {
+namespace {
+
+EnvLookup FakeEnv(std::map<std::string, std::string> vars) {
+  return [vars = std::move(vars)](const std::string& name) -> std::optional<std::string> {
+    auto it = vars.find(name);
+    if (it == vars.end()) return std::nullopt;
+    return it->second;
+  };
+}
+
+TEST(Allocator, UsersMallocOptionsWin) {
+  EXPECT_FALSE(UserSetMallocOptions(FakeEnv({})));
+  EXPECT_FALSE(UserSetMallocOptions(FakeEnv({{"OMP_NUM_THREADS", "1"}})));
+  EXPECT_TRUE(UserSetMallocOptions(FakeEnv({{"MALLOC_TOP_PAD_", "0"}})));
+  EXPECT_TRUE(UserSetMallocOptions(FakeEnv({{"MALLOC_MMAP_THRESHOLD_", "131072"}})));
+  EXPECT_TRUE(UserSetMallocOptions(FakeEnv({{"GLIBC_TUNABLES", "glibc.malloc.trim_threshold=1"}})));
+  // Tunables of other glibc parts are not a malloc choice.
+  EXPECT_FALSE(UserSetMallocOptions(FakeEnv({{"GLIBC_TUNABLES", "glibc.pthread.rseq=0"}})));
+  EXPECT_EQ(TuneAllocator(FakeEnv({{"MALLOC_TRIM_THRESHOLD_", "1"}})),
+            AllocatorTuning::kUserChoice);
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitizerAllocator = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitizerAllocator = true;
+#else
+constexpr bool kSanitizerAllocator = false;
+#endif
+#else
+constexpr bool kSanitizerAllocator = false;
+#endif
+
+TEST(Allocator, AppliesOnGlibcAndKeepsFreedBlocksInTheHeap) {
+  const AllocatorTuning got = TuneAllocator(FakeEnv({}));
+#if defined(__GLIBC__)
+  if (kSanitizerAllocator) {
+    EXPECT_EQ(got, AllocatorTuning::kUnsupported);
+    return;
+  }
+  ASSERT_EQ(got, AllocatorTuning::kApplied);
+  // An 8 MiB block (one pixel batch of floats) now comes from the heap rather than from its
+  // own mapping, and freeing it keeps it there: the next block of that size reuses its pages.
+  struct mallinfo2 before = mallinfo2();
+  void* p = std::malloc(8 << 20);
+  ASSERT_NE(p, nullptr);
+  struct mallinfo2 during = mallinfo2();
+  EXPECT_EQ(during.hblkhd, before.hblkhd);  // no new mmap'd bytes
+  std::free(p);
+  struct mallinfo2 after = mallinfo2();
+  EXPECT_GE(after.fordblks, static_cast<size_t>(8 << 20));  // the freed block stayed in the heap
+#else
+  EXPECT_EQ(got, AllocatorTuning::kUnsupported);
+#endif
+}
+
+}  // namespace
+}  // namespace eh::harness
