@@ -5,12 +5,18 @@ same networks and update rule in PyTorch-Python, same thread count, measured in 
 Run with Debian's interpreter (it sees python3-torch):
     /usr/bin/python3 bench/compare_update_speed.py --cpp build/bench/bench_sac_update --threads 2
 Prints one JSON line per measurement and a table of medians and the C++/Python ratio.
+
+Both sides run under the same glibc malloc settings (--malloc): by default the ones `evalharness`
+applies to itself (harness/allocator.h), given to both processes through glibc's MALLOC_*_
+variables, which glibc reads only at start-up: so the script re-executes itself once with them.
 """
 import argparse
 import json
 import math
+import os
 import statistics
 import subprocess
+import sys
 import time
 
 import torch
@@ -161,6 +167,26 @@ def run_cpp(args, flavour):
     return json.loads(out.strip().splitlines()[-1])
 
 
+# The values of harness/allocator.h (kMmapThresholdBytes, kTrimThresholdBytes, kTopPadBytes).
+EVALHARNESS_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(256 << 20),
+                      "MALLOC_TRIM_THRESHOLD_": str(1 << 30),
+                      "MALLOC_TOP_PAD_": str(64 << 20)}
+MALLOC_VARS = tuple(EVALHARNESS_MALLOC) + ("MALLOC_MMAP_MAX_",)
+REEXEC_MARK = "EH_COMPARE_MALLOC"
+
+
+def ensure_malloc_settings(choice):
+    """Re-executes this script once so that it and the C++ binary start under `choice`."""
+    if os.environ.get(REEXEC_MARK) == choice:
+        return
+    env = {k: v for k, v in os.environ.items() if k not in MALLOC_VARS}
+    if choice == "evalharness":
+        env.update(EVALHARNESS_MALLOC)
+    env[REEXEC_MARK] = choice
+    sys.stdout.flush()
+    os.execve(sys.executable, [sys.executable] + sys.argv, env)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cpp", required=True, help="path to the bench_sac_update binary")
@@ -172,7 +198,11 @@ def main():
     ap.add_argument("--rounds", type=int, default=1,
                     help="alternate C++ and Python this many times per agent; the ratio is the "
                          "median of the per-round ratios, so slow drifts in machine load cancel")
+    ap.add_argument("--malloc", choices=("evalharness", "glibc-default"), default="evalharness",
+                    help="glibc malloc settings for both sides: evalharness's own (default) or "
+                         "glibc's defaults (what earlier figures in docs/agents.md used)")
     args = ap.parse_args()
+    ensure_malloc_settings(args.malloc)
     rows = []
     for flavour in ("sac", "baseline"):
         for r in range(args.rounds):
@@ -188,7 +218,8 @@ def main():
             print(json.dumps(dict(py, round=r)), flush=True)
             rows.append((flavour, r, cpp, py))
     print(f"\ntorch {torch.__version__}, {args.threads} thread(s), batch {args.batch}, 9x84x84, "
-          f"action dim {args.action_dim}, median of {args.pairs} update pairs per round")
+          f"action dim {args.action_dim}, median of {args.pairs} update pairs per round, "
+          f"malloc {args.malloc}")
     print("(wall: elapsed time; cpu: process CPU time, which other users' load inflates less)")
     print(f"{'agent':<10} {'round':>5} {'C++ wall':>9} {'Py wall':>9} {'ratio':>6} "
           f"{'C++ cpu':>9} {'Py cpu':>9} {'ratio':>6}")

@@ -6,3 +6,4 @@ gtest_discover_tests(harness_tests DISCOVERY_TIMEOUT 60)  # libtorch makes start
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 target_link_libraries(harness_tests PRIVATE opencv_core opencv_imgcodecs)
 target_include_directories(harness_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(harness_tests PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <map>
+#include <sstream>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -65,6 +67,22 @@ TEST(Allocator, AppliesOnGlibcAndKeepsFreedBlocksInTheHeap) {
 #else
   EXPECT_EQ(got, AllocatorTuning::kUnsupported);
 #endif
+}
+
+TEST(Allocator, TheSpeedComparisonUsesTheSameSettings) {
+  // bench/compare_update_speed.py hands these values to both of its sides; if they drift, its
+  // default no longer measures what evalharness runs with.
+  std::ifstream in(EVALHARNESS_SOURCE_DIR "/bench/compare_update_speed.py");
+  ASSERT_TRUE(in) << "bench/compare_update_speed.py not found";
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string s = text.str();
+  EXPECT_EQ(kMmapThresholdBytes, 256 << 20);
+  EXPECT_NE(s.find(R"("MALLOC_MMAP_THRESHOLD_": str(256 << 20))"), std::string::npos);
+  EXPECT_EQ(kTrimThresholdBytes, 1 << 30);
+  EXPECT_NE(s.find(R"("MALLOC_TRIM_THRESHOLD_": str(1 << 30))"), std::string::npos);
+  EXPECT_EQ(kTopPadBytes, 64 << 20);
+  EXPECT_NE(s.find(R"("MALLOC_TOP_PAD_": str(64 << 20))"), std::string::npos);
 }
 
 }  // namespace
