@@ -15,8 +15,14 @@ bool UserSetMallocOptions(const EnvLookup& env) {
                            "MALLOC_MMAP_MAX_"}) {
     if (env(name)) return true;
   }
+  if (env(kMallocChoiceVariable) == std::optional<std::string>("glibc")) return true;
   const auto tunables = env("GLIBC_TUNABLES");
   return tunables && tunables->find("glibc.malloc.") != std::string::npos;
+}
+
+bool MallocChoiceIsValid(const EnvLookup& env) {
+  const auto choice = env(kMallocChoiceVariable);
+  return !choice || choice->empty() || *choice == "tuned" || *choice == "glibc";
 }
 
 AllocatorTuning TuneAllocator(const EnvLookup& env) {
@@ -32,12 +38,12 @@ AllocatorTuning TuneAllocator(const EnvLookup& env) {
 #endif
 }
 
-AllocatorTuning TuneAllocator() {
-  return TuneAllocator([](const std::string& name) -> std::optional<std::string> {
+EnvLookup ProcessEnv() {
+  return [](const std::string& name) -> std::optional<std::string> {
     const char* v = std::getenv(name.c_str());
     if (!v) return std::nullopt;
     return std::string(v);
-  });
+  };
 }
 
 }  // namespace eh::harness

@@ -16,9 +16,13 @@ namespace eh::harness {
 /// What TuneAllocator did.
 enum class AllocatorTuning {
   kApplied,     ///< the settings below are in force
-  kUserChoice,  ///< the user set glibc malloc options in the environment; left as they are
+  kUserChoice,  ///< glibc malloc options in the environment, or EVALHARNESS_MALLOC=glibc: left
   kUnsupported  ///< not glibc malloc (another libc, or a sanitizer's allocator)
 };
+
+/// The variable that chooses: "tuned" (the default) or "glibc" (glibc's own defaults, e.g. to
+/// measure what the settings buy).
+inline constexpr const char* kMallocChoiceVariable = "EVALHARNESS_MALLOC";
 
 /// Threshold above which a block gets its own mapping (blocks below it come from the heap).
 inline constexpr int kMmapThresholdBytes = 256 << 20;
@@ -31,13 +35,17 @@ inline constexpr int kTopPadBytes = 64 << 20;
 using EnvLookup = std::function<std::optional<std::string>(const std::string&)>;
 
 /// True when the environment already carries glibc malloc options (MALLOC_*_ variables or a
-/// glibc.malloc tunable), which the user's choice should win over.
+/// glibc.malloc tunable) or EVALHARNESS_MALLOC=glibc, which the user's choice should win over.
 bool UserSetMallocOptions(const EnvLookup& env);
 
-/// Applies the settings above unless the user chose their own; call once, first thing in main.
+/// False when EVALHARNESS_MALLOC holds something other than "tuned" or "glibc" (a misspelling,
+/// which counts as "tuned"; main warns about it).
+bool MallocChoiceIsValid(const EnvLookup& env);
+
+/// Applies the settings above unless the user chose otherwise; call once, first thing in main.
 AllocatorTuning TuneAllocator(const EnvLookup& env);
 
-/// TuneAllocator over the process environment.
-AllocatorTuning TuneAllocator();
+/// The process environment, as an EnvLookup.
+EnvLookup ProcessEnv();
 
 }  // namespace eh::harness

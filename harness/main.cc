@@ -1,5 +1,6 @@
 // evalharness: a thin dispatcher over the libraries. All logic lives in the commands.
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <vector>
@@ -21,7 +22,12 @@ std::string DefaultDbPath() {
 int main(int argc, char** argv) {
   using namespace eh::harness;
   // Before anything allocates: training updates churn multi-MiB tensors (harness/allocator.h).
-  TuneAllocator();
+  const EnvLookup env = ProcessEnv();
+  TuneAllocator(env);
+  if (!MallocChoiceIsValid(env)) {
+    std::fprintf(stderr, "evalharness: warning: %s=%s is not 'tuned' or 'glibc'; using 'tuned'\n",
+                 kMallocChoiceVariable, std::getenv(kMallocChoiceVariable));
+  }
   CLI::App app{"evalharness: per-category evaluation of representation learning for pixel RL"};
   app.require_subcommand(1);
   app.set_version_flag("--version", EVALHARNESS_VERSION);

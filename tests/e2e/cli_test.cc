@@ -295,6 +295,19 @@ TEST_F(CliTest, CommandPastItsTimeoutIsKilledWithItsWorkers) {
   EXPECT_EQ(errno, ESRCH);
 }
 
+TEST_F(CliTest, AMisspeltMallocChoiceIsWarnedAboutAndTheCommandStillWorks) {
+  // /usr/bin/env puts the variable in front of the binary, as a user's shell would.
+  auto r = e2e::RunCommand("/usr/bin/env", {"EVALHARNESS_MALLOC=glib", kBinary, "--version"}, dir_,
+                           kTimeout);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("EVALHARNESS_MALLOC=glib is not 'tuned' or 'glibc'"), std::string::npos)
+      << r.err;
+  r = e2e::RunCommand("/usr/bin/env", {"EVALHARNESS_MALLOC=glibc", kBinary, "--version"}, dir_,
+                      kTimeout);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+}
+
 // ---------------------------------------------------------------------------------------------
 // 1. Listings.
 

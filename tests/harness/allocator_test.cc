@@ -32,6 +32,15 @@ TEST(Allocator, UsersMallocOptionsWin) {
   EXPECT_FALSE(UserSetMallocOptions(FakeEnv({{"GLIBC_TUNABLES", "glibc.pthread.rseq=0"}})));
   EXPECT_EQ(TuneAllocator(FakeEnv({{"MALLOC_TRIM_THRESHOLD_", "1"}})),
             AllocatorTuning::kUserChoice);
+  // evalharness's own switch: "glibc" keeps glibc's defaults (for measuring the difference).
+  EXPECT_TRUE(UserSetMallocOptions(FakeEnv({{"EVALHARNESS_MALLOC", "glibc"}})));
+  EXPECT_FALSE(UserSetMallocOptions(FakeEnv({{"EVALHARNESS_MALLOC", "tuned"}})));
+  EXPECT_EQ(TuneAllocator(FakeEnv({{"EVALHARNESS_MALLOC", "glibc"}})),
+            AllocatorTuning::kUserChoice);
+  EXPECT_TRUE(MallocChoiceIsValid(FakeEnv({})));
+  EXPECT_TRUE(MallocChoiceIsValid(FakeEnv({{"EVALHARNESS_MALLOC", "glibc"}})));
+  EXPECT_TRUE(MallocChoiceIsValid(FakeEnv({{"EVALHARNESS_MALLOC", "tuned"}})));
+  EXPECT_FALSE(MallocChoiceIsValid(FakeEnv({{"EVALHARNESS_MALLOC", "glib"}})));
 }
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -54,6 +63,9 @@ TEST(Allocator, AppliesOnGlibcAndKeepsFreedBlocksInTheHeap) {
     return;
   }
   ASSERT_EQ(got, AllocatorTuning::kApplied);
+  // A misspelt choice counts as "tuned" (main warns about it).
+  EXPECT_EQ(TuneAllocator(FakeEnv({{"EVALHARNESS_MALLOC", "glib"}})), AllocatorTuning::kApplied);
+  EXPECT_EQ(TuneAllocator(FakeEnv({{"EVALHARNESS_MALLOC", "tuned"}})), AllocatorTuning::kApplied);
   // An 8 MiB block (one pixel batch of floats) now comes from the heap rather than from its
   // own mapping, and freeing it keeps it there: the next block of that size reuses its pages.
   struct mallinfo2 before = mallinfo2();
