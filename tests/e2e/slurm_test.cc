@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include "cli_runner.h"
+#include "results_db/database.h"
 
 namespace {
 
@@ -152,6 +154,21 @@ class SlurmTest : public ::testing::Test {
     return Comparable(j);
   }
 
+  /// Episodes stored in `db`, read directly (a `query` start costs a second or more); 0 while
+  /// the database is still being created.
+  static int64_t StoredEpisodes(const std::string& db) {
+    auto conn = eh::db::Database::Open(db, eh::db::OpenMode::kReadOnly, 2000);
+    if (!conn) return 0;
+    auto runs = conn->ListRuns();
+    if (!runs) return 0;
+    int64_t n = 0;
+    for (const auto& run : *runs) {
+      auto episodes = conn->Episodes(run.id);
+      if (episodes) n += static_cast<int64_t>(episodes->size());
+    }
+    return n;
+  }
+
   int64_t Count(const std::string& db, const std::string& sql) {
     auto r = Eh({"query", "--db", db, "--format", "json", sql});
     EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -247,6 +264,12 @@ TEST_F(SlurmTest, CancelledTaskIsResubmittedAndContinuesWithoutDuplicates) {
   MiniCluster cluster(dir_);
   if (const std::string why = cluster.SkipReason(); !why.empty()) GTEST_SKIP() << why;
   const std::string db = work_ + "/c.db";
+  // Each phase's time goes to stderr, so a run past ctest's timeout shows where it spent it.
+  const auto t0 = std::chrono::steady_clock::now();
+  auto phase = [&t0](const char* what) {
+    const std::chrono::duration<double> s = std::chrono::steady_clock::now() - t0;
+    std::fprintf(stderr, "[cancel test %6.1f s] %s\n", s.count(), what);
+  };
   auto args = RunArgs(db);
   // One seed of 20 train episodes, so the task is still playing when it is cancelled.
   args[std::find(args.begin(), args.end(), "--seeds") - args.begin() + 1] = "1";
@@ -255,6 +278,7 @@ TEST_F(SlurmTest, CancelledTaskIsResubmittedAndContinuesWithoutDuplicates) {
   auto first = Eh(args);
   ASSERT_EQ(first.exit_code, 0) << first.err;
   const std::string job = first.out.substr(0, first.out.find('\n'));
+  phase("submitted");
   // Wait for the shard to hold a few episodes, then cancel the task as a preemption would.
   std::string shard;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
@@ -264,29 +288,36 @@ TEST_F(SlurmTest, CancelledTaskIsResubmittedAndContinuesWithoutDuplicates) {
     for (const auto& e : fs::directory_iterator(db + ".shards")) {
       if (e.path().extension() == ".db") shard = e.path().string();
     }
-    if (!shard.empty()) stored = Count(shard, "SELECT COUNT(*) AS n FROM episodes");
+    if (!shard.empty()) stored = StoredEpisodes(shard);
   }
   ASSERT_GE(stored, 3) << "the task stored no episodes in time";
+  phase("the shard holds 3 episodes");
   auto cancel = e2e::RunCommand("/usr/bin/scancel", {job}, work_, std::chrono::seconds(30));
   ASSERT_EQ(cancel.exit_code, 0) << cancel.err;
+  // Waits below are bounded in wall-clock time, not in tries: each try is a CLI start, which
+  // costs a second or more (libtorch's start-up), and several under load.
   json st;
-  for (int i = 0; i < 100; ++i) {
+  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+       std::chrono::steady_clock::now() < until;) {
     auto s = Eh({"status", "--db", db, "--slurm", job, "--format", "json"});
     st = json::parse(s.out, nullptr, false);
     if (st.is_object() && st["failed"] == 1) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
+  phase("status says failed");
   ASSERT_TRUE(st.is_object());
   ASSERT_EQ(st["failed"], 1) << st.dump(2);
   EXPECT_TRUE(Contains(st["runs"][0]["detail"].get<std::string>(), "CANCELLED")) << st.dump(2);
   // Slurm may list the task as cancelled a moment before its process is gone: wait for that, as
   // a resubmission leaves alone a run whose writer is alive.
-  for (int i = 0; i < 100; ++i) {
+  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+       std::chrono::steady_clock::now() < until;) {
     auto s = Eh({"status", "--db", db, "--format", "json"});
     const auto j = json::parse(s.out, nullptr, false);
     if (j.is_object() && j["running"] == 0) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
+  phase("no run is running");
   // The half-done run is not merged; the resubmission runs it again in the same shard.
   auto early = Eh({"merge", db + ".shards", "--into", db});
   ASSERT_EQ(early.exit_code, 0) << early.err;
@@ -294,9 +325,11 @@ TEST_F(SlurmTest, CancelledTaskIsResubmittedAndContinuesWithoutDuplicates) {
   EXPECT_TRUE(Contains(early.err, "its task was killed")) << early.err;
   EXPECT_TRUE(Contains(early.err, "0 run(s) added")) << early.err;
   args.push_back("--wait");
+  phase("early merge done; resubmitting");
   auto again = Eh(args, std::chrono::seconds(120));
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_TRUE(Contains(again.err, "1/1 done")) << again.err;
+  phase("the resubmitted task is done");
   auto merge = Eh({"merge", db + ".shards", "--into", db});
   ASSERT_EQ(merge.exit_code, 0) << merge.err;
   EXPECT_TRUE(Contains(merge.err, "1 run(s) added")) << merge.err;
