@@ -2,9 +2,9 @@
 //
 // Why: a training update allocates and frees tensors of a few MiB thousands of times. With glibc's
 // defaults each such block is either mmap'd and unmapped on every free or trimmed off the heap top,
-// so every update faults its pages in again: pixel `der` on Breakout spent 3/4 of its CPU time in
-// page faults (136 s for 1 000 updates, 37 s with the settings below). Keeping freed memory in the
-// heap costs resident memory up to the peak, which a training run reaches anyway.
+// so every update faults its pages in again: pixel `der` on Breakout took 3.7x the CPU time (136 s
+// instead of 37 s for its warm-up and 1 000 updates), the difference mostly page faults. Keeping
+// freed memory in the heap costs resident memory up to the peak, which a run reaches anyway.
 #pragma once
 
 #include <functional>

@@ -21,7 +21,7 @@ std::string DefaultDbPath() {
 
 int main(int argc, char** argv) {
   using namespace eh::harness;
-  // Before anything allocates: training updates churn multi-MiB tensors (harness/allocator.h).
+  // Before any command runs: training updates churn multi-MiB tensors (harness/allocator.h).
   const EnvLookup env = ProcessEnv();
   TuneAllocator(env);
   if (!MallocChoiceIsValid(env)) {
