@@ -203,18 +203,12 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   ro.action_dim = 1;
   auto layout = LayoutInput("der", o, augmenter, &ro);
   if (!layout) return tl::unexpected(layout.error());
-  shapes.pixels = layout->pixels;
-  shapes.state_dim = layout->state_dim;
-  if (shapes.pixels) {
-    shapes.channels = layout->channels;
-    shapes.height = layout->height;
-    shapes.width = layout->width;
-    if (shapes.height < 25 || shapes.width < 25) {
-      return Fail(ErrorCode::kInvalidArgument,
-                  fmt::format("der: images of {}x{} are too small for the DER encoder (two 5x5 "
-                              "stride-5 convolutions need at least 25x25)",
-                              shapes.height, shapes.width));
-    }
+  ApplyLayout(*layout, &shapes);
+  if (shapes.pixels && (shapes.height < 25 || shapes.width < 25)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("der: images of {}x{} are too small for the DER encoder (two 5x5 "
+                            "stride-5 convolutions need at least 25x25)",
+                            shapes.height, shapes.width));
   }
   // replay_capacity counts transitions; each episode start costs one more slot, and arcade
   // episodes can be short, so the ring gets a quarter more slots than the transitions it must

@@ -201,15 +201,10 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   ro.action_dim = env.action.dim;
   auto layout = LayoutInput("sac", o, augmenter, &ro);
   if (!layout) return tl::unexpected(layout.error());
-  shapes.pixels = layout->pixels;
-  shapes.state_dim = layout->state_dim;
-  if (shapes.pixels) {
-    shapes.channels = layout->channels;
-    shapes.height = layout->height;
-    shapes.width = layout->width;
-    if (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers) {
-      return Fail(ErrorCode::kInvalidArgument, "sac: images too small for the conv stack");
-    }
+  ApplyLayout(*layout, &shapes);
+  if (shapes.pixels &&
+      (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers)) {
+    return Fail(ErrorCode::kInvalidArgument, "sac: images too small for the conv stack");
   }
   // The ring never needs more slots than the budget can fill (one per step, one per episode
   // start), so small budgets do not allocate the paper's 2 GB.

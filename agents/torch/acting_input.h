@@ -30,6 +30,19 @@ struct InputLayout {
 Result<InputLayout> LayoutInput(const std::string& agent, const suites::ObservationSpec& spec,
                                 const Augmenter& augmenter, ReplayOptions* replay);
 
+/// Copies `layout` into a learner's shape struct (sac::Shapes and der::Shapes share these
+/// fields); the image fields only for pixels, so a state-mode struct keeps its defaults.
+template <typename Shapes>
+void ApplyLayout(const InputLayout& layout, Shapes* shapes) {
+  shapes->pixels = layout.pixels;
+  shapes->state_dim = layout.state_dim;
+  if (layout.pixels) {
+    shapes->channels = layout.channels;
+    shapes->height = layout.height;
+    shapes->width = layout.width;
+  }
+}
+
 /// Checks each observation against the environment's spec and turns it into the tensor a
 /// network acts on: pixels (uint8) through the augmentation's evaluation view (the centre crop
 /// for crop, identity otherwise), or the state vector as float. Owns the buffers the tensors
