@@ -15,6 +15,31 @@ option(EVALHARNESS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EVALHARNESS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(EVALHARNESS_FUZZ "Build the libFuzzer targets (clang; instruments every library)" OFF)
 
+# Every library is position-independent: the libtorch module (agents/) links the static ones.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+include(GNUInstallDirs)
+# The libtorch module's install folder (the loader also looks beside the binary, then here).
+set(EVALHARNESS_INSTALL_MODULE_SUBDIR ${CMAKE_INSTALL_LIBDIR}/evalharness)
+set(EVALHARNESS_INSTALL_MODULE_DIR ${CMAKE_INSTALL_FULL_LIBDIR}/evalharness)
+
+# The build's identity: stored with every run, and the libtorch module must carry the same one.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE EVALHARNESS_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT EVALHARNESS_GIT_COMMIT)
+  set(EVALHARNESS_GIT_COMMIT "unknown")
+endif()
+set(EVALHARNESS_BUILD_ID "${PROJECT_VERSION}+${EVALHARNESS_GIT_COMMIT}")
+
+# ccache, when installed, for every compile (a user's own launcher wins).
+find_program(EVALHARNESS_CCACHE ccache)
+if(EVALHARNESS_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${EVALHARNESS_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${EVALHARNESS_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(EvalharnessWarnings)
 include(EmbedFile)

@@ -8,19 +8,37 @@ target_link_libraries(eh_agents_common PUBLIC eh_suites eh_categories eh_common
                                               nlohmann_json::nlohmann_json fmt::fmt)
 evalharness_warnings(eh_agents_common)
 
-add_library(eh_agents STATIC registry.cc random/random_agent.cc)
-target_link_libraries(eh_agents PUBLIC eh_suites eh_categories eh_common nlohmann_json::nlohmann_json)
+# The registry (metadata, settings tables and checks of every built-in agent), the random agent,
+# and the loader of the libtorch module: all torch-free, so commands that never train a learner
+# never map libtorch.
+add_library(eh_agents STATIC registry.cc random/random_agent.cc torch_module.cc
+                             sac/sac_settings.cc der/der_settings.cc)
+target_link_libraries(eh_agents PUBLIC eh_suites eh_categories eh_common nlohmann_json::nlohmann_json
+                                       fmt::fmt)
 evalharness_warnings(eh_agents)
 add_subdirectory(external)
 
-# The libtorch agents live in their own library so torch headers only compile here.
+# The libtorch learners: a static library (their unit tests and benches link it) and the module
+# libeh_torch_agents.so over it, which the harness dlopens the first time a learner is made.
 if(EVALHARNESS_WITH_TORCH)
+  target_compile_definitions(eh_agents PRIVATE EVALHARNESS_WITH_TORCH=1)
   add_library(eh_agents_torch STATIC torch/acting_input.cc sac/sac_learner.cc sac/sac_agent.cc
                                      der/der_learner.cc der/der_agent.cc)
-  target_link_libraries(eh_agents_torch PUBLIC eh_agents_common ${TORCH_LIBRARIES})
+  target_link_libraries(eh_agents_torch PUBLIC eh_agents eh_agents_common ${TORCH_LIBRARIES})
   # Torch's headers are third-party: SYSTEM, so our warning flags skip them.
   target_include_directories(eh_agents_torch SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
   evalharness_warnings(eh_agents_torch)
-  target_compile_definitions(eh_agents PRIVATE EVALHARNESS_WITH_TORCH=1)
-  target_link_libraries(eh_agents PUBLIC eh_agents_torch)
+
+  add_library(eh_torch_agents MODULE torch/module.cc)
+  target_link_libraries(eh_torch_agents PRIVATE eh_agents_torch)
+  target_compile_definitions(eh_torch_agents PRIVATE EVALHARNESS_BUILD_ID="${EVALHARNESS_BUILD_ID}")
+  # Only the entry point is exported: the module's copies of the static libraries stay its own.
+  target_link_options(eh_torch_agents PRIVATE -Wl,--exclude-libs,ALL)
+  set_target_properties(eh_torch_agents PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                                   VISIBILITY_INLINES_HIDDEN ON)
+  # Beside the binary in the build tree, the first place the loader looks.
+  set_target_properties(eh_torch_agents PROPERTIES LIBRARY_OUTPUT_DIRECTORY
+                                                   ${PROJECT_BINARY_DIR}/harness)
+  evalharness_warnings(eh_torch_agents)
+  install(TARGETS eh_torch_agents LIBRARY DESTINATION ${EVALHARNESS_INSTALL_MODULE_SUBDIR})
 endif()

@@ -2,91 +2,95 @@
 
 #include <algorithm>
 
+#include "agents/der/der_settings.h"
 #include "agents/random/random_agent.h"
+#include "agents/sac/sac_settings.h"
+#include "agents/torch_module.h"
 #include "common/names.h"
-#ifdef EVALHARNESS_WITH_TORCH
-#include "agents/der/der_agent.h"
-#include "agents/sac/sac_agent.h"
-#endif
 
 namespace eh::agents {
+namespace {
+
+using categories::ActionType;
+
+// A registry entry for a learner of the libtorch module: its metadata and settings checks are
+// here (torch-free); only making it loads the module.
+AgentInfo Learner(std::string name, std::string family, std::string description, ActionType actions,
+                  std::function<nlohmann::json(const std::string&)> preset,
+                  std::function<Status(const nlohmann::json&)> check, bool in_default_set) {
+  AgentInfo a;
+  a.name = name;
+  a.family = std::move(family);
+  a.version = "1";
+  a.description = std::move(description);
+  a.action_types = {actions};
+  a.make = [name](const AgentContext& c) { return MakeTorchAgent(name, c); };
+  a.preset_config = std::move(preset);
+  a.in_default_set = in_default_set;
+  a.check_config = std::move(check);
+  a.in_torch_module = true;
+  return a;
+}
+
+Status CheckSac(const nlohmann::json& config) {
+  sac::Hyper h;
+  return sac::ApplyConfig(config, &h);
+}
+
+Status CheckDer(const nlohmann::json& config) {
+  der::Hyper h;
+  return der::ApplyConfig(config, &h);
+}
+
+std::vector<AgentInfo> MakeTable() {
+  std::vector<AgentInfo> t;
+  AgentInfo random;
+  random.name = "random";
+  random.family = "none";
+  random.version = "1";
+  random.description = "uniform-random actions; the normalisation floor";
+  random.action_types = {ActionType::kContinuous, ActionType::kDiscrete};
+  random.make = MakeRandomAgent;
+  t.push_back(std::move(random));
+  if (!HasTorchAgents()) return t;
+  const auto kC = ActionType::kContinuous;
+  const auto kD = ActionType::kDiscrete;
+  t.push_back(Learner("sac", "Baseline-v0",
+                      "pixel SAC, SAC-AE style (RAD under a cell's augmentation); libtorch", kC,
+                      sac::PresetConfig, CheckSac, true));
+  t.push_back(
+      Learner("baseline", "Baseline",
+              "sac + latent transition P(s,a) and reward R(P(s,a)) heads (the paper's Baseline)",
+              kC, sac::PresetConfig, CheckSac, true));
+  t.push_back(Learner("baseline-no-reward", "Baseline", "Baseline ablation: transition head only",
+                      kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("baseline-no-transition", "Baseline",
+                      "Baseline ablation: reward head R(s,a) only", kC, sac::PresetConfig, CheckSac,
+                      false));
+  t.push_back(Learner("baseline-linear-reward", "Baseline",
+                      "Baseline ablation: linear reward head after the transition", kC,
+                      sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("baseline-rsas", "Baseline",
+                      "Baseline ablation: reward head R(s,a,s') beside the transition head", kC,
+                      sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("der", "Baseline-v0",
+                      "data-efficient Rainbow (DrQ under a cell's augmentation); libtorch", kD,
+                      der::PresetConfig, CheckDer, true));
+  t.push_back(Learner(
+      "baseline-discrete", "Baseline",
+      "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)", kD,
+      der::PresetConfig, CheckDer, true));
+  return t;
+}
+
+}  // namespace
 
 bool AgentInfo::Supports(categories::ActionType t) const {
   return std::find(action_types.begin(), action_types.end(), t) != action_types.end();
 }
 
 const std::vector<AgentInfo>& AllAgents() {
-  using categories::ActionType;
-  static const std::vector<AgentInfo> kAgents = {
-      {"random",
-       "none",
-       "1",
-       "uniform-random actions; the normalisation floor",
-       {ActionType::kContinuous, ActionType::kDiscrete},
-       MakeRandomAgent},
-#ifdef EVALHARNESS_WITH_TORCH
-      {"sac",
-       "Baseline-v0",
-       "1",
-       "pixel SAC, SAC-AE style (RAD under a cell's augmentation); libtorch",
-       {ActionType::kContinuous},
-       [](const AgentContext& c) { return MakeSacAgent(c, SacFlavour::kSac); },
-       SacPresetConfig},
-      {"baseline",
-       "Baseline",
-       "1",
-       "sac + latent transition P(s,a) and reward R(P(s,a)) heads (the paper's Baseline)",
-       {ActionType::kContinuous},
-       [](const AgentContext& c) { return MakeSacAgent(c, SacFlavour::kBaseline); },
-       SacPresetConfig},
-      {"baseline-no-reward",
-       "Baseline",
-       "1",
-       "Baseline ablation: transition head only",
-       {ActionType::kContinuous},
-       [](const AgentContext& c) { return MakeSacAgent(c, SacFlavour::kNoReward); },
-       SacPresetConfig,
-       false},
-      {"baseline-no-transition",
-       "Baseline",
-       "1",
-       "Baseline ablation: reward head R(s,a) only",
-       {ActionType::kContinuous},
-       [](const AgentContext& c) { return MakeSacAgent(c, SacFlavour::kNoTransition); },
-       SacPresetConfig,
-       false},
-      {"baseline-linear-reward",
-       "Baseline",
-       "1",
-       "Baseline ablation: linear reward head after the transition",
-       {ActionType::kContinuous},
-       [](const AgentContext& c) { return MakeSacAgent(c, SacFlavour::kLinearReward); },
-       SacPresetConfig,
-       false},
-      {"baseline-rsas",
-       "Baseline",
-       "1",
-       "Baseline ablation: reward head R(s,a,s') beside the transition head",
-       {ActionType::kContinuous},
-       [](const AgentContext& c) { return MakeSacAgent(c, SacFlavour::kRewardStateActionNext); },
-       SacPresetConfig,
-       false},
-      {"der",
-       "Baseline-v0",
-       "1",
-       "data-efficient Rainbow (DrQ under a cell's augmentation); libtorch",
-       {ActionType::kDiscrete},
-       [](const AgentContext& c) { return MakeDerAgent(c, DerFlavour::kDer); },
-       DerPresetConfig},
-      {"baseline-discrete",
-       "Baseline",
-       "1",
-       "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)",
-       {ActionType::kDiscrete},
-       [](const AgentContext& c) { return MakeDerAgent(c, DerFlavour::kBaseline); },
-       DerPresetConfig},
-#endif
-  };
+  static const std::vector<AgentInfo> kAgents = MakeTable();
   return kAgents;
 }
 
@@ -96,6 +100,12 @@ bool HasTorchAgents() {
 #else
   return false;
 #endif
+}
+
+std::string Availability(const AgentInfo& a) {
+  if (!a.in_torch_module) return "yes";
+  auto found = FindTorchModule();
+  return found ? "yes" : "no: " + found.error().message;
 }
 
 std::vector<std::string> AgentNames() {

@@ -22,6 +22,11 @@ struct AgentInfo {
   std::function<nlohmann::json(const std::string& preset)> preset_config = nullptr;
   /// Whether `run` without --agents includes it (ablations run only when named).
   bool in_default_set = true;
+  /// Checks agent settings (the preset's merged with --agent-config) without making the agent,
+  /// so a typo fails at planning, not in a worker; empty = any settings are accepted.
+  std::function<Status(const nlohmann::json& config)> check_config = nullptr;
+  /// Made by the libtorch module (libeh_torch_agents.so), loaded the first time one is made.
+  bool in_torch_module = false;
 
   /// Whether the agent can act in a task with this action type.
   bool Supports(categories::ActionType t) const;
@@ -32,6 +37,9 @@ const std::vector<AgentInfo>& AllAgents();
 
 /// Whether this build has the libtorch agents (sac, baseline, ...): EVALHARNESS_WITH_TORCH.
 bool HasTorchAgents();
+
+/// "yes", or "no: <why>" for a learner whose module cannot be found (does not load it).
+std::string Availability(const AgentInfo& agent);
 
 /// Agent names, for suggestions.
 std::vector<std::string> AgentNames();

@@ -2,6 +2,9 @@
 add_executable(bench_env env_throughput.cc)
 target_link_libraries(bench_env PRIVATE eh_suites benchmark::benchmark mujoco::mujoco
                                         PkgConfig::OSMESA)
+target_compile_definitions(bench_env PRIVATE
+  EVALHARNESS_VIDEO_MODULE_PATH="${PROJECT_BINARY_DIR}/harness/libeh_video.so")
+add_dependencies(bench_env eh_video)
 evalharness_warnings(bench_env)
 
 # Stratified bootstrap of the four aggregates against a vectorised numpy version, in one run.
@@ -21,3 +24,7 @@ target_link_libraries(bench_protocol PRIVATE eh_agents_external eh_suites_extern
                                              benchmark::benchmark)
 target_compile_definitions(bench_protocol PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 evalharness_warnings(bench_protocol)
+# The harness's per-episode cost (schedule, store, heartbeat) against the episodes' own time.
+add_executable(bench_episode_overhead episode_overhead.cc)
+target_link_libraries(bench_episode_overhead PRIVATE eh_harness benchmark::benchmark)
+evalharness_warnings(bench_episode_overhead)

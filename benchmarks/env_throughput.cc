@@ -491,6 +491,9 @@ int main(int argc, char** argv) {
   }
   argc = static_cast<int>(own.size());
   argv = own.data();
+  // This program does not sit beside the video decoder module: point the loader at the build's
+  // copy unless the caller chose one.
+  setenv("EVALHARNESS_VIDEO_MODULE", EVALHARNESS_VIDEO_MODULE_PATH, 0);
   eh::bench::RegisterAll(fixed_iterations);
   // Repetitions of different benchmarks run in random interleaved order by default, so a change
   // in machine load (other builds on a shared 2-core box) hits env and bare loops alike rather

@@ -1,5 +1,9 @@
-# Header-mostly utilities shared by every library: error values and name suggestions.
-add_library(eh_common STATIC status.cc names.cc files.cc)
+# Utilities shared by every library: error values, name suggestions, atomic writes, modules.
+add_library(eh_common STATIC status.cc names.cc files.cc module.cc)
 target_include_directories(eh_common PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(eh_common PUBLIC tl::expected fmt::fmt)
+target_link_libraries(eh_common PUBLIC tl::expected fmt::fmt PRIVATE ${CMAKE_DL_LIBS})
+# The build's identity (modules must match it) and where installed modules live.
+target_compile_definitions(eh_common PRIVATE
+  EVALHARNESS_BUILD_ID="${EVALHARNESS_BUILD_ID}"
+  EVALHARNESS_INSTALL_MODULE_DIR="${EVALHARNESS_INSTALL_MODULE_DIR}")
 evalharness_warnings(eh_common)

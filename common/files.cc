@@ -1,33 +1,73 @@
 #include "common/files.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 namespace eh {
 
-Status WriteFileAtomically(const std::string& path, const std::string& text) {
+Status WriteFileAtomically(const std::string& path, const std::string& text, mode_t mode,
+                           FolderPolicy folder) {
+  auto fail = [&](const std::string& what, int err) {
+    return Fail(ErrorCode::kWrite,
+                fmt::format("cannot write {}: {} ({})", path, what, std::strerror(err)));
+  };
   std::error_code ec;
   const auto dir = std::filesystem::path(path).parent_path();
-  if (!dir.empty()) std::filesystem::create_directories(dir, ec);
-  // The pid keeps two processes writing at once from sharing a temporary file.
-  const std::string tmp = fmt::format("{}.tmp.{}", path, getpid());
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) {
-      std::filesystem::remove(tmp, ec);
-      return Fail(ErrorCode::kInvalidArgument, "cannot write " + tmp);
+  if (!dir.empty() && folder == FolderPolicy::kMustExist) {
+    if (!std::filesystem::is_directory(dir, ec)) {
+      return Fail(ErrorCode::kWrite,
+                  fmt::format("cannot write {}: folder {} does not exist", path, dir.string()));
+    }
+  } else if (!dir.empty()) {
+    std::filesystem::create_directories(dir, ec);
+    if (ec) {
+      return Fail(ErrorCode::kWrite, fmt::format("cannot write {}: cannot create its folder ({})",
+                                                 path, ec.message()));
     }
   }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    return Fail(ErrorCode::kInvalidArgument, "cannot write " + path + ": " + ec.message());
+  // The pid keeps two processes writing at once from sharing a temporary file.
+  const std::string tmp = fmt::format("{}.tmp.{}", path, getpid());
+  const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, mode);
+  if (fd < 0) return fail("cannot create " + tmp, errno);
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : ENOSPC;
+      close(fd);
+      unlink(tmp.c_str());
+      return fail("writing " + tmp, err);
+    }
+    done += static_cast<size_t>(n);
+  }
+  // fchmod as well: the umask may have narrowed `mode` at open (scripts need their x bits).
+  // fsync before the rename, so a crash leaves the old file or the whole new one, never half.
+  if (fchmod(fd, mode) != 0 || fsync(fd) != 0) {
+    const int err = errno;
+    close(fd);
+    unlink(tmp.c_str());
+    return fail("flushing " + tmp, err);
+  }
+  if (close(fd) != 0) {
+    const int err = errno;
+    unlink(tmp.c_str());
+    return fail("closing " + tmp, err);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    unlink(tmp.c_str());
+    return fail("renaming " + tmp, err);
   }
   return {};
 }

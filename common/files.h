@@ -1,5 +1,7 @@
-// Small file helpers shared by the registrations files (agents, tasks).
+// Small file helpers: atomic writes of every file the harness produces, reads, config paths.
 #pragma once
+
+#include <sys/types.h>
 
 #include <string>
 
@@ -7,9 +9,15 @@
 
 namespace eh {
 
-/// Writes `text` to `path` atomically (a temporary file in the same folder, then rename), creating
-/// the folder, so a reader never sees half a file and a failed write leaves the old one.
-Status WriteFileAtomically(const std::string& path, const std::string& text);
+/// Whether WriteFileAtomically creates a missing folder (configuration files) or refuses
+/// (outputs the user named: a typo in a folder name is an error, not a new folder).
+enum class FolderPolicy { kCreate, kMustExist };
+
+/// Writes `text` to `path` atomically (a temporary file in the same folder, fsync, then rename),
+/// so a reader never sees half a file and a failed write leaves the old one. The file gets
+/// permissions `mode`. Failures (full disk, read-only or missing folder) are kWrite.
+Status WriteFileAtomically(const std::string& path, const std::string& text, mode_t mode = 0644,
+                           FolderPolicy folder = FolderPolicy::kCreate);
 
 /// The whole file; kNotFound if it cannot be opened.
 Result<std::string> ReadWholeFile(const std::string& path);

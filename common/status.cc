@@ -27,6 +27,8 @@ const char* ErrorCodeName(ErrorCode code) {
       return "agent";
     case ErrorCode::kScheduler:
       return "scheduler";
+    case ErrorCode::kWrite:
+      return "write";
     case ErrorCode::kInternal:
       return "internal";
   }

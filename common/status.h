@@ -18,6 +18,7 @@ enum class ErrorCode {
   kRender,           ///< the offscreen GL context failed
   kAgent,            ///< the agent failed (bad action, internal error)
   kScheduler,        ///< the cluster scheduler (Slurm) is missing or refused a request
+  kWrite,            ///< a file could not be written (full disk, read-only or missing folder)
   kInternal,         ///< a bug in evalharness
 };
 

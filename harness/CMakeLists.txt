@@ -1,13 +1,6 @@
 # The runner, the worker pool and the CLI commands; `evalharness` is main.cc over eh_harness.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE EVALHARNESS_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT EVALHARNESS_GIT_COMMIT)
-  set(EVALHARNESS_GIT_COMMIT "unknown")
-endif()
-
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+# cairo writes the contact sheets' PNGs (render): OpenCV's codecs would load ~200 libraries.
+pkg_check_modules(HARNESS_CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 add_library(eh_harness STATIC
   allocator.cc contact_sheet.cc exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc slurm.cc slurm_backend.cc table.cc
@@ -22,8 +15,7 @@ target_compile_definitions(eh_harness PRIVATE
 target_link_libraries(eh_harness PUBLIC eh_agents eh_agents_external eh_suites_external eh_suites eh_categories eh_reports eh_results_db
                                         eh_common CLI11::CLI11 fmt::fmt
                                  PRIVATE mujoco::mujoco PkgConfig::SQLITE3 Threads::Threads
-                                         opencv_core opencv_imgproc opencv_imgcodecs)
-target_include_directories(eh_harness SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+                                         PkgConfig::HARNESS_CAIRO)
 evalharness_warnings(eh_harness)
 target_sources(eh_harness PRIVATE commands/import.cc)
 
@@ -31,3 +23,10 @@ add_executable(evalharness main.cc)
 target_compile_definitions(evalharness PRIVATE EVALHARNESS_VERSION="${PROJECT_VERSION}")
 target_link_libraries(evalharness PRIVATE eh_harness)
 evalharness_warnings(evalharness)
+# Building the binary builds the modules beside it: the video decoder, and the libtorch
+# learners when this build has libtorch.
+add_dependencies(evalharness eh_video)
+if(TARGET eh_torch_agents)
+  add_dependencies(evalharness eh_torch_agents)
+endif()
+install(TARGETS evalharness RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

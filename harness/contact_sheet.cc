@@ -1,14 +1,15 @@
 #include "harness/contact_sheet.h"
 
+#include <cairo.h>
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <memory>
 #include <random>
 
+#include "common/files.h"
 #include "suites/registry.h"
 
 namespace eh::harness {
@@ -49,21 +50,35 @@ RgbFrame Tile(const std::vector<RgbFrame>& frames, int columns) {
 }
 
 Status WritePng(const RgbFrame& image, const std::string& path) {
-  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  const std::string tmp = path + ".tmp.png";
-  bool ok = false;
-  try {
-    ok = cv::imwrite(tmp, bgr);
-  } catch (const cv::Exception& e) {
-    return Fail(ErrorCode::kInvalidArgument, fmt::format("cannot write '{}': {}", path, e.what()));
+  // cairo's PNG writer (cairo is already loaded for the report figures; OpenCV's codecs would
+  // add ~200 libraries to every start). Its RGB24 pixels are native-endian 0x00RRGGBB words.
+  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surface(
+      cairo_image_surface_create(CAIRO_FORMAT_RGB24, image.width, image.height),
+      cairo_surface_destroy);
+  if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS) {
+    return Fail(ErrorCode::kInternal,
+                fmt::format("cannot make a {}x{} image for '{}'", image.width, image.height, path));
   }
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return Fail(ErrorCode::kInvalidArgument, fmt::format("cannot write '{}'", path));
+  cairo_surface_flush(surface.get());
+  unsigned char* data = cairo_image_surface_get_data(surface.get());
+  const int stride = cairo_image_surface_get_stride(surface.get());
+  for (int y = 0; y < image.height; ++y) {
+    auto* row = reinterpret_cast<uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride);
+    const uint8_t* src = image.rgb.data() + static_cast<size_t>(y) * image.width * 3;
+    for (int x = 0; x < image.width; ++x, src += 3) {
+      row[x] = (uint32_t{src[0]} << 16) | (uint32_t{src[1]} << 8) | uint32_t{src[2]};
+    }
   }
-  return {};
+  cairo_surface_mark_dirty(surface.get());
+  std::string png;
+  const auto append = [](void* closure, const unsigned char* bytes, unsigned int n) {
+    static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(bytes), n);
+    return CAIRO_STATUS_SUCCESS;
+  };
+  if (cairo_surface_write_to_png_stream(surface.get(), append, &png) != CAIRO_STATUS_SUCCESS) {
+    return Fail(ErrorCode::kInternal, fmt::format("cannot encode '{}' as PNG", path));
+  }
+  return WriteFileAtomically(path, png, 0644, FolderPolicy::kMustExist);
 }
 
 Result<RgbFrame> RenderContactSheet(const ContactSheetRequest& req,

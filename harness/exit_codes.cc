@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <exception>
+#include <string>
 
 namespace eh::harness {
 
@@ -23,6 +25,8 @@ int ExitCodeFor(const Error& e) {
       return kExitRunsFailed;
     case ErrorCode::kScheduler:
       return kExitScheduler;
+    case ErrorCode::kWrite:
+      return kExitWrite;
     case ErrorCode::kInternal:
       return kExitInternal;
   }
@@ -32,6 +36,17 @@ int ExitCodeFor(const Error& e) {
 int ReportError(const Error& e) {
   fmt::print(stderr, "evalharness: error: {}\n", e.message);
   return ExitCodeFor(e);
+}
+
+int RunGuarded(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    return ReportError(
+        Error{ErrorCode::kInternal, std::string("unexpected exception: ") + e.what()});
+  } catch (...) {
+    return ReportError(Error{ErrorCode::kInternal, "unexpected non-standard exception"});
+  }
 }
 
 }  // namespace eh::harness

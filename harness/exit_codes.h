@@ -1,6 +1,8 @@
 // The process exit codes of every evalharness command; documented in README.md.
 #pragma once
 
+#include <functional>
+
 #include "common/status.h"
 
 namespace eh::harness {
@@ -14,6 +16,7 @@ enum ExitCode : int {
   kExitDatabase = 4,       ///< the results database could not be opened, read or written
   kExitBusy = 5,           ///< run-cell: the run is owned by another live process
   kExitScheduler = 6,      ///< the cluster scheduler (sbatch, squeue) is missing or refused
+  kExitWrite = 7,          ///< an output file could not be written (full disk, read-only folder)
   kExitInternal = 70,      ///< a bug in evalharness
   kExitInterrupted = 130,  ///< stopped by SIGINT/SIGTERM; rerun the same command to resume
 };
@@ -23,5 +26,9 @@ int ExitCodeFor(const Error& e);
 
 /// Prints "evalharness: error: <message>" to stderr and returns ExitCodeFor(e).
 int ReportError(const Error& e);
+
+/// Runs a command's body: its exit code, or, if an exception escapes it (a bug), the exception's
+/// message reported as an internal error and kExitInternal, never std::terminate's abort.
+int RunGuarded(const std::function<int()>& body);
 
 }  // namespace eh::harness

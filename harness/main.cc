@@ -68,8 +68,10 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitUsage;
   }
+  // An exception that escapes a command is a bug: said as such, with its message, and exit 70
+  // instead of std::terminate's abort (134), which a scheduler would read as a crash.
   for (auto& c : commands) {
-    if (c->app()->parsed()) return c->Execute();
+    if (c->app()->parsed()) return RunGuarded([&] { return c->Execute(); });
   }
   return kExitUsage;
 }

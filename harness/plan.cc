@@ -230,6 +230,13 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
         c.device = req.device;
         if (a->preset_config) c.agent_config = a->preset_config(preset->name);
         c.agent_config.merge_patch(req.agent_config);
+        // A settings typo fails the plan, before any worker starts (and without libtorch).
+        if (a->check_config) {
+          if (auto st = a->check_config(c.agent_config); !st) {
+            return Fail(ErrorCode::kInvalidArgument,
+                        "--agent-config for agent " + a->name + ": " + st.error().message);
+          }
+        }
         c.eval_videos_dir = req.eval_videos_dir;
         c.external_agent = settings_of(a);
         c.external_env = catalogue.EnvSettings(t->name);

@@ -137,46 +137,107 @@ Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent
   return r;
 }
 
+namespace {
+
+Error Mismatch(const std::string& what) {
+  return Error{ErrorCode::kInternal, "stored episodes do not match the run's schedule: " + what};
+}
+
+}  // namespace
+
+Schedule::Schedule(const RunConfig& config, const std::vector<db::EpisodeRecord>& stored)
+    : budget_steps_(config.budget_steps),
+      eval_every_(config.eval_every),
+      eval_episodes_(config.eval_episodes),
+      next_eval_(config.eval_every > 0 ? config.eval_every : INT64_MAX) {
+  for (const auto& e : stored) {
+    if (e.phase == "train") {
+      train_[e.index] = e.length;
+    } else {
+      eval_[e.index] = e.eval_step;
+    }
+  }
+}
+
+Result<Schedule> Schedule::Resume(const RunConfig& config,
+                                  const std::vector<db::EpisodeRecord>& stored) {
+  Schedule s(config, stored);
+  if (auto st = s.Walk(); !st) return tl::unexpected(st.error());
+  return s;
+}
+
+void Schedule::FinishTrain(int64_t length) {
+  steps_ += length;
+  ++ti_;
+  if (steps_ >= next_eval_ && steps_ < budget_steps_) {
+    block_at_ = steps_, block_left_ = eval_episodes_;
+    next_eval_ = (steps_ / eval_every_ + 1) * eval_every_;
+  }
+}
+
+Status Schedule::Walk() {
+  for (;;) {
+    if (block_at_ >= 0) {  // inside an evaluation block
+      if (block_left_ == 0) {
+        block_at_ = -1;
+        continue;
+      }
+      ++lookups_;
+      auto it = eval_.find(ei_);
+      if (it == eval_.end()) {
+        next_ = ScheduledEpisode{"eval", ei_, block_at_};
+        return {};
+      }
+      if (it->second != block_at_)
+        return tl::unexpected(Mismatch(fmt::format("eval episode {}", ei_)));
+      ++ei_, --block_left_;
+      continue;
+    }
+    if (steps_ < budget_steps_) {
+      ++lookups_;
+      auto it = train_.find(ti_);
+      if (it == train_.end()) {
+        if (!eval_.empty() && std::prev(eval_.end())->first >= ei_) {
+          return tl::unexpected(Mismatch("eval episodes stored ahead of training"));
+        }
+        next_ = ScheduledEpisode{"train", ti_, -1};
+        return {};
+      }
+      FinishTrain(it->second);
+      continue;
+    }
+    if (!final_block_done_) {  // the final evaluation, after the budget is spent
+      final_block_done_ = true;
+      block_at_ = steps_, block_left_ = eval_episodes_;
+      continue;
+    }
+    if (static_cast<int64_t>(train_.size()) + played_train_ != ti_ ||
+        static_cast<int64_t>(eval_.size()) + played_eval_ != ei_) {
+      return tl::unexpected(Mismatch("more episodes stored than the schedule has"));
+    }
+    next_.reset();
+    return {};
+  }
+}
+
+Status Schedule::Advance(int64_t length) {
+  if (!next_) return Fail(ErrorCode::kInternal, "Schedule::Advance past the end of the run");
+  if (next_->phase == "train") {
+    ++played_train_;
+    FinishTrain(length);
+  } else {
+    ++played_eval_;
+    ++ei_, --block_left_;
+  }
+  next_.reset();
+  return Walk();
+}
+
 Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
                                                     const std::vector<db::EpisodeRecord>& done) {
-  std::map<int64_t, const db::EpisodeRecord*> train, eval;
-  for (const auto& e : done) (e.phase == "train" ? train : eval)[e.index] = &e;
-  auto mismatch = [](const std::string& what) {
-    return Fail(ErrorCode::kInternal, "stored episodes do not match the run's schedule: " + what);
-  };
-  int64_t steps = 0, ti = 0, ei = 0;
-  int64_t next_eval = config.eval_every > 0 ? config.eval_every : INT64_MAX;
-  // Walks the eval block at `at`; returns the first missing episode, if any.
-  auto eval_block = [&](int64_t at) -> Result<std::optional<ScheduledEpisode>> {
-    for (int64_t k = 0; k < config.eval_episodes; ++k, ++ei) {
-      auto it = eval.find(ei);
-      if (it == eval.end()) return ScheduledEpisode{"eval", ei, at};
-      if (it->second->eval_step != at) return mismatch(fmt::format("eval episode {}", ei));
-    }
-    return std::optional<ScheduledEpisode>();
-  };
-  while (steps < config.budget_steps) {
-    auto it = train.find(ti);
-    if (it == train.end()) {
-      if (!eval.empty() && std::prev(eval.end())->first >= ei) {
-        return mismatch("eval episodes stored ahead of training");
-      }
-      return ScheduledEpisode{"train", ti, -1};
-    }
-    steps += it->second->length;
-    ++ti;
-    if (steps >= next_eval && steps < config.budget_steps) {
-      auto missing = eval_block(steps);
-      if (!missing || *missing) return missing;
-      next_eval = (steps / config.eval_every + 1) * config.eval_every;
-    }
-  }
-  auto missing = eval_block(steps);
-  if (!missing || *missing) return missing;
-  if (static_cast<int64_t>(train.size()) != ti || static_cast<int64_t>(eval.size()) != ei) {
-    return mismatch("more episodes stored than the schedule has");
-  }
-  return std::optional<ScheduledEpisode>();
+  auto s = Schedule::Resume(config, done);
+  if (!s) return tl::unexpected(s.error());
+  return s->next();
 }
 
 Result<agents::AgentInfo> ResolveAgent(const RunConfig& config) {
@@ -311,28 +372,34 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
       if (auto st = db->DiscardEpisodes(run_id); !st) return tl::unexpected(st.error());
       stored->clear();
     }
+    // The schedule is walked over the stored episodes once, then advanced per episode.
+    auto schedule = Schedule::Resume(*config, *stored);
+    if (!schedule) return fail_run(schedule.error());
     int64_t train_steps = 0;
     for (const auto& e : *stored) {
       if (e.phase == "train") train_steps = std::max(train_steps, e.env_steps);
     }
+    stored->clear();
+    stored->shrink_to_fit();
     // Agents that asked for checkpoints get one after each evaluation block.
     auto* checkpointing = dynamic_cast<agents::Checkpointing*>(agent->get());
     if (checkpointing && !checkpointing->WantsCheckpoints()) checkpointing = nullptr;
     // eval_step of the evaluation block whose episodes this process played (-1: none pending);
     // a plain integer, as std::optional trips GCC 12's -Wmaybe-uninitialized here.
     int64_t block_played = -1;
+    db::EpisodeRecord rec;
+    rec.run_id = run_id;
     for (;;) {
-      auto next = NextEpisode(*config, *stored);
-      if (!next) return fail_run(next.error());
+      const std::optional<ScheduledEpisode>& next = schedule->next();
       if (checkpointing && block_played >= 0 &&
-          (!*next || (*next)->phase != "eval" || (*next)->eval_step != block_played)) {
+          (!next || next->phase != "eval" || next->eval_step != block_played)) {
         if (auto st = SaveCheckpoint(*db, db_path, run_id, block_played, *checkpointing); !st) {
           return fail_run(st.error());
         }
         block_played = -1;
       }
-      if (!*next) break;
-      const ScheduledEpisode& ep = **next;
+      if (!next) break;
+      const ScheduledEpisode& ep = *next;
       const bool train = ep.phase == "train";
       const auto idx = static_cast<uint64_t>(ep.index);
       const uint64_t env_seed =
@@ -345,8 +412,6 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
                       env_seed, agent_seed);
       if (!result) return fail_run(result.error());
       if (train) train_steps += result->length;
-      db::EpisodeRecord rec;
-      rec.run_id = run_id;
       rec.phase = ep.phase;
       rec.index = ep.index;
       rec.eval_step = ep.eval_step;
@@ -356,8 +421,8 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
       rec.wall_s = result->wall_s;
       if (auto st = db->AppendEpisodes(run_id, {rec}); !st) return tl::unexpected(st.error());
       if (on_episode) on_episode(rec);
-      stored->push_back(rec);
       if (!train) block_played = ep.eval_step;
+      if (auto st = schedule->Advance(result->length); !st) return fail_run(st.error());
     }
   } catch (const std::exception& e) {
     return fail_run(Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});

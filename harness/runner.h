@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,10 +37,51 @@ struct ScheduledEpisode {
   int64_t eval_step = -1;  ///< eval only: train env steps at that evaluation
 };
 
-/// The next episode to play given the episodes stored so far (which must be a prefix of the
-/// schedule), or nullopt when the run is complete. The schedule: train episodes until the
-/// budget is reached; after each train episode that crosses a multiple of eval_every, and
-/// after the last one, `eval_episodes` eval episodes.
+/// A run's fixed schedule, positioned after the episodes already stored: train episodes until
+/// the budget is reached; after each train episode that crosses a multiple of eval_every, and
+/// after the last one, `eval_episodes` eval episodes. Built once from the stored episodes when
+/// a run starts or resumes (O(n log n)), then advanced per played episode (O(log n)), so a run
+/// of n episodes schedules in O(n log n), not O(n²).
+class Schedule {
+ public:
+  /// Walks the schedule of `config` over `stored` to the first episode not stored. Stored
+  /// episodes must fit the schedule (an eval episode at another step, eval episodes ahead of
+  /// training, or more episodes than the schedule has are kInternal).
+  static Result<Schedule> Resume(const RunConfig& config,
+                                 const std::vector<db::EpisodeRecord>& stored);
+
+  /// The next episode to play, or nullopt when the run is complete.
+  const std::optional<ScheduledEpisode>& next() const { return next_; }
+
+  /// Train env steps of the episodes walked so far.
+  int64_t train_steps() const { return steps_; }
+
+  /// Records that next() was played (`length` env steps, train episodes only) and walks on to
+  /// the following episode not stored.
+  Status Advance(int64_t length);
+
+  /// Stored-episode lookups made so far: what the schedule costs (tests pin it linear).
+  int64_t lookups() const { return lookups_; }
+
+ private:
+  Schedule(const RunConfig& config, const std::vector<db::EpisodeRecord>& stored);
+  // Walks forward over stored episodes until one is missing or the run is complete.
+  Status Walk();
+  // Moves past train episode ti_ of `length` steps: opens an eval block if one is due.
+  void FinishTrain(int64_t length);
+
+  int64_t budget_steps_, eval_every_, eval_episodes_;
+  std::map<int64_t, int64_t> train_;  ///< stored train index → length
+  std::map<int64_t, int64_t> eval_;   ///< stored eval index → eval_step
+  int64_t steps_ = 0, ti_ = 0, ei_ = 0, next_eval_ = 0;
+  int64_t block_at_ = -1, block_left_ = 0;  ///< the eval block in progress (-1: none)
+  bool final_block_done_ = false;
+  int64_t played_train_ = 0, played_eval_ = 0;
+  int64_t lookups_ = 0;
+  std::optional<ScheduledEpisode> next_;
+};
+
+/// The next episode to play given the episodes stored so far (Schedule::Resume(...).next()).
 Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
                                                     const std::vector<db::EpisodeRecord>& done);
 

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/files.h"
 #include "harness/runner.h"
 #include "results_db/database.h"
 
@@ -376,16 +377,7 @@ Status WriteJobRecord(const JobRecord& rec) {
                             {"shard_dir", rec.shard_dir}, {"indices", rec.indices},
                             {"log_dir", rec.log_dir},     {"submitted_at", rec.submitted_at}};
   const std::string path = rec.shard_dir + "/job-" + rec.job_id + ".json";
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << j.dump(2) << "\n";
-    if (!f) return Fail(ErrorCode::kInvalidArgument, "cannot write '" + tmp + "'");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    return Fail(ErrorCode::kInvalidArgument, "cannot write '" + path + "'");
-  }
-  return {};
+  return WriteFileAtomically(path, j.dump(2) + "\n");
 }
 
 Result<JobRecord> ReadJobRecord(const std::string& shard_dir, const std::string& job_id) {

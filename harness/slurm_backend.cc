@@ -11,6 +11,7 @@
 #include <set>
 #include <thread>
 
+#include "common/files.h"
 #include "harness/exit_codes.h"
 #include "results_db/database.h"
 #include "results_db/merge.h"
@@ -19,20 +20,6 @@ namespace eh::harness {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Writes `text` to `path` through a temporary file and a rename, so a reader never sees half.
-Status WriteAtomically(const std::string& path, const std::string& text, mode_t mode) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    if (!f) return Fail(ErrorCode::kInvalidArgument, "cannot write '" + tmp + "'");
-  }
-  if (chmod(tmp.c_str(), mode) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    return Fail(ErrorCode::kInvalidArgument, "cannot write '" + path + "'");
-  }
-  return {};
-}
 
 // The running binary as the nodes will start it: /proc/self/exe, which survives any cwd.
 Result<std::string> SelfPath() {
@@ -65,7 +52,8 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
   // plan never changes what the tasks of an earlier array read.
   const std::string plan_hash = db::ConfigHash(plan_text);
   const std::string plan_path = fmt::format("{}/plan-{}.json", shard_dir, plan_hash);
-  if (auto st = WriteAtomically(plan_path, plan_text, 0644); !st) return tl::unexpected(st.error());
+  if (auto st = WriteFileAtomically(plan_path, plan_text, 0644); !st)
+    return tl::unexpected(st.error());
 
   auto shards = db::ListShards(shard_dir);
   if (!shards) return tl::unexpected(shards.error());
@@ -128,7 +116,7 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
   if (!self) return tl::unexpected(self.error());
   const std::string script_path = fmt::format("{}/job-{}.sh", shard_dir, plan_hash);
   const std::string script = slurm::JobScript({*self, plan_path, shard_dir});
-  if (auto st = WriteAtomically(script_path, script, 0755); !st) {
+  if (auto st = WriteFileAtomically(script_path, script, 0755); !st) {
     return tl::unexpected(st.error());
   }
   slurm::SubmitRequest req;

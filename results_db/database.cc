@@ -219,7 +219,15 @@ double NowSeconds() {
 
 Database::Database(std::unique_ptr<SQLite::Database> db) : db_(std::move(db)) {}
 Database::Database(Database&&) noexcept = default;
-Database& Database::operator=(Database&&) noexcept = default;
+Database& Database::operator=(Database&& other) noexcept {
+  // Statements first: a connection closes only after its statements are finalised.
+  insert_episode_.reset();
+  heartbeat_.reset();
+  db_ = std::move(other.db_);
+  insert_episode_ = std::move(other.insert_episode_);
+  heartbeat_ = std::move(other.heartbeat_);
+  return *this;
+}
 Database::~Database() = default;
 
 Result<Database> Database::Open(const std::string& path, OpenMode mode, int busy_timeout_ms) {
@@ -494,10 +502,19 @@ Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>
   }
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
-    SQLite::Statement ins(*db_,
-                          "INSERT INTO episodes (run_id, phase, idx, eval_step, env_steps, "
-                          "return, length, wall_s) VALUES (?,?,?,?,?,?,?,?) "
-                          "ON CONFLICT (run_id, phase, idx) DO NOTHING");
+    if (!insert_episode_) {
+      insert_episode_ = std::make_unique<SQLite::Statement>(
+          *db_,
+          "INSERT INTO episodes (run_id, phase, idx, eval_step, env_steps, return, length, "
+          "wall_s) VALUES (?,?,?,?,?,?,?,?) ON CONFLICT (run_id, phase, idx) DO NOTHING");
+    }
+    if (!heartbeat_) {
+      heartbeat_ =
+          std::make_unique<SQLite::Statement>(*db_, "UPDATE runs SET heartbeat = ? WHERE id = ?");
+    }
+    SQLite::Statement& ins = *insert_episode_;
+    ins.reset();  // a statement left mid-step by an earlier failure starts over
+    ins.clearBindings();
     for (const auto& e : episodes) {
       ins.bind(1, static_cast<int64_t>(run_id));
       ins.bind(2, e.phase);
@@ -514,10 +531,12 @@ Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>
       ins.exec();
       ins.reset();
     }
-    SQLite::Statement hb(*db_, "UPDATE runs SET heartbeat = ? WHERE id = ?");
+    SQLite::Statement& hb = *heartbeat_;
+    hb.reset();
     hb.bind(1, NowSeconds());
     hb.bind(2, static_cast<int64_t>(run_id));
     hb.exec();
+    hb.reset();
     tx.commit();
     return {};
   } catch (const std::exception& e) {

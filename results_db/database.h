@@ -11,7 +11,8 @@
 
 namespace SQLite {
 class Database;
-}
+class Statement;
+}  // namespace SQLite
 
 namespace eh::db {
 
@@ -129,6 +130,10 @@ class Database {
  private:
   explicit Database(std::unique_ptr<SQLite::Database> db);
   std::unique_ptr<SQLite::Database> db_;
+  // The per-episode statements, prepared on first use and kept for the connection's life;
+  // declared after db_, so they are finalised before it closes.
+  std::unique_ptr<SQLite::Statement> insert_episode_;
+  std::unique_ptr<SQLite::Statement> heartbeat_;
 };
 
 /// The schema version this build writes.

@@ -1,12 +1,52 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build,
-# then (unless SKIP_SANITIZE=1) the same suite under AddressSanitizer + UBSan.
+# Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build with
+# every test, then (unless SKIP_SANITIZE=1) an AddressSanitizer + UBSan build running every test
+# but those labelled `slow` (training end to end, Chromium, the Slurm cluster), then (unless
+# SKIP_FUZZ=1) a short libFuzzer run. Each phase's wall time and the ten slowest tests of each
+# ctest pass are printed, and a table of the phases at the end.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bash "$root/scripts/install-deps.sh"
+jobs="$(nproc)"
 
-bash "$root/scripts/build.sh" "$root/build" -DEVALHARNESS_BUILD_TESTS=ON
-ctest --test-dir "$root/build" --output-on-failure -j 2 --timeout 300
+phases=()
+# phase NAME COMMAND...: runs the command, prints and records its wall time.
+phase() {
+  local name="$1"
+  shift
+  local start end
+  start="$(date +%s)"
+  echo "== phase: $name"
+  "$@"
+  end="$(date +%s)"
+  phases+=("$(printf '%-28s %6d s' "$name" $((end - start)))")
+  echo "== phase: $name took $((end - start)) s"
+}
+
+# ctest_pass BUILD_DIR TIMEOUT [ctest args...]: the suite, then its ten slowest tests. CTest
+# keeps CTestCostData.txt in the build folder, so reruns start the slowest tests first.
+ctest_pass() {
+  local build="$1" timeout="$2"
+  shift 2
+  local log="$build/ctest-pass.log"
+  local rc=0
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout "$timeout" "$@" \
+    2>&1 | tee "$log" || rc=$?
+  echo "-- the ten slowest tests of this pass:"
+  sed -n 's/^ *[0-9]*\/[0-9]* Test *#[0-9]*: \([^ ]*\) .* \([0-9.]*\) sec$/\2 \1/p' "$log" |
+    sort -rn | head -10 | awk '{printf "   %8.1f s  %s\n", $1, $2}'
+  return "$rc"
+}
+
+summary() {
+  echo "== phase times"
+  for p in "${phases[@]}"; do echo "   $p"; done
+}
+trap summary EXIT
+
+phase "install dependencies" bash "$root/scripts/install-deps.sh"
+
+phase "build release" bash "$root/scripts/build.sh" "$root/build" -DEVALHARNESS_BUILD_TESTS=ON
+phase "ctest release (all)" ctest_pass "$root/build" 300
 
 if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
   # Mesa's llvmpipe keeps some allocations for the process lifetime; those are suppressed by
@@ -14,24 +54,17 @@ if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
   export ASAN_OPTIONS="abort_on_error=0:detect_leaks=1"
   export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-  # The whole suite without libtorch: under ASan a binary that links libtorch spends about 4 s
-  # of CPU in libtorch's static initialisers at every start, and the end-to-end tests start the
-  # CLI hundreds of times.
-  BUILD_TYPE=Debug bash "$root/scripts/build.sh" "$root/build-asan" \
-    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_SANITIZE=ON \
-    -DEVALHARNESS_WITH_TORCH=OFF
-  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 600
-  # The libtorch agents' unit tests (sac, baseline, der, their shared input code) in a second
-  # sanitized build of just that target: our code is instrumented, libtorch is not.
-  cmake -S "$root" -B "$root/build-asan-torch" -DCMAKE_BUILD_TYPE=Debug \
-    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_SANITIZE=ON \
-    -DEVALHARNESS_WITH_TORCH=ON
-  cmake --build "$root/build-asan-torch" -j "$(nproc)" --target torch_agents_tests
-  "$root/build-asan-torch/tests/agents/torch_agents_tests"
+  # libtorch is only mapped by the processes that train a learner (the module is dlopen'ed on
+  # first use), so one sanitized build covers everything: every unit test (the libtorch agents'
+  # included), the protocol, store, import and reliability end-to-end tests. The `slow` ones
+  # (end-to-end training, Chromium, the Slurm cluster) ran in the release pass.
+  phase "build asan" env BUILD_TYPE=Debug bash "$root/scripts/build.sh" "$root/build-asan" \
+    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_SANITIZE=ON
+  phase "ctest asan (not slow)" ctest_pass "$root/build-asan" 600 -LE slow
 fi
 
 if [ "${SKIP_FUZZ:-0}" != "1" ]; then
   # A short libFuzzer run of every target (FUZZ_SECONDS each, 60 by default); longer runs:
   # FUZZ_SECONDS=3600 scripts/fuzz.sh.
-  bash "$root/scripts/fuzz.sh" "$root/build-fuzz"
+  phase "fuzz" bash "$root/scripts/fuzz.sh" "$root/build-fuzz"
 fi

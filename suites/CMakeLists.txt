@@ -14,6 +14,7 @@ add_library(eh_suites STATIC
   render/gl_settings.cc
   render/renderer.cc
   distractor/video_library.cc
+  distractor/clip_decoder.cc
   distractor/compositing.cc
   camera/centring.cc
   dmc/common_look.cc
@@ -34,10 +35,26 @@ add_library(eh_suites STATIC
   arcade/planner.cc)
 target_link_libraries(eh_suites
   PUBLIC eh_categories eh_common
-  PRIVATE mujoco::mujoco PkgConfig::OSMESA)
-# Natural-video clips: decoding and resizing only. Never highgui (it would bring GUI/GL
-# toolkits); no component here links EGL (checked with ldd on the test binary).
-find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
-target_link_libraries(eh_suites PRIVATE opencv_core opencv_imgproc opencv_videoio
-                                        nlohmann_json::nlohmann_json)
+  PRIVATE mujoco::mujoco ${CMAKE_DL_LIBS})
+# OSMesa's header only: the library is dlopen'ed by the first rendering context
+# (render/osmesa_context.cc), so processes that never render never load it (and LLVM behind it).
+target_include_directories(eh_suites SYSTEM PRIVATE ${OSMESA_INCLUDE_DIRS})
+find_library(EVALHARNESS_OSMESA_PATH NAMES OSMesa HINTS ${OSMESA_LIBRARY_DIRS} REQUIRED)
+get_filename_component(EVALHARNESS_OSMESA_REAL "${EVALHARNESS_OSMESA_PATH}" REALPATH)
+target_compile_definitions(eh_suites PRIVATE EVALHARNESS_OSMESA_LIBRARY="${EVALHARNESS_OSMESA_REAL}")
+target_link_libraries(eh_suites PRIVATE nlohmann_json::nlohmann_json)
 evalharness_warnings(eh_suites)
+
+# Natural-video clips are decoded by the module libeh_video.so (OpenCV: decoding and resizing
+# only; never highgui, which would bring GUI/GL toolkits, and never EGL), loaded on first use
+# and written beside the binary.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
+add_library(eh_video MODULE distractor/clip_decoder_module.cc)
+target_link_libraries(eh_video PRIVATE eh_common opencv_core opencv_imgproc opencv_videoio)
+target_link_options(eh_video PRIVATE -Wl,--exclude-libs,ALL)
+target_include_directories(eh_video SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(eh_video PRIVATE EVALHARNESS_BUILD_ID="${EVALHARNESS_BUILD_ID}")
+set_target_properties(eh_video PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                                          LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/harness)
+evalharness_warnings(eh_video)
+install(TARGETS eh_video LIBRARY DESTINATION ${EVALHARNESS_INSTALL_MODULE_SUBDIR})

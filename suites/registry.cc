@@ -86,7 +86,7 @@ std::vector<std::string> ImplementedTasks() {
   return names;
 }
 
-Status CheckRunnable(const std::string& task, const EnvOptions& options) {
+Status CheckRunnable(const std::string& task, const EnvOptions& options, RunnableCheck check) {
   auto entry = FindTask(task);
   if (!entry) return tl::unexpected(entry.error());
   if (auto status = ValidateEnvOptions(options); !status) return status;
@@ -95,7 +95,13 @@ Status CheckRunnable(const std::string& task, const EnvOptions& options) {
   // The videos folder is checked here (listing plus one decoded frame per clip at most), so a
   // run with a bad folder fails before it starts rather than when its first worker is built.
   if (options.pipeline.distractor == categories::Distractor::kNaturalVideo) {
-    if (auto status = distractor::CheckVideosUsable(options.distractor); !status) return status;
+    if (check == RunnableCheck::kListing) {
+      if (auto names = distractor::ListClipFiles(options.distractor.videos_dir); !names) {
+        return tl::unexpected(names.error());
+      }
+    } else if (auto status = distractor::CheckVideosUsable(options.distractor); !status) {
+      return status;
+    }
   }
   // Every centring setting is a transform of camera 0 (suites/camera/centring.h).
   // Augmentation is the agent's business (applied to sampled batches): any value runs here.

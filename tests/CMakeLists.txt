@@ -1,4 +1,7 @@
 include(GoogleTest)
+# Unit-test binaries do not sit beside the modules (build/harness/): they find the video decoder
+# through the last place the loader looks.
+set(EVALHARNESS_TEST_ENV "EVALHARNESS_VIDEO_MODULE=${PROJECT_BINARY_DIR}/harness/libeh_video.so")
 # One GoogleTest binary per library, plus the end-to-end CLI tests.
 add_subdirectory(categories)
 add_subdirectory(results_db)

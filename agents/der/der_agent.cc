@@ -238,13 +238,4 @@ Result<std::unique_ptr<Agent>> MakeDerAgent(const AgentContext& context, DerFlav
   }
 }
 
-nlohmann::json DerPresetConfig(const std::string& preset) {
-  if (preset == "quick") {
-    // The quick preset's 1 000 steps are shorter than DER's 1 600-step warm-up: learn from step
-    // 200 on batches of 16 and copy the target every 100 updates, so the pipeline is exercised.
-    return {{"batch_size", 16}, {"init_steps", 200}, {"target_update_period", 100}};
-  }
-  return nlohmann::json::object();
-}
-
 }  // namespace eh::agents

@@ -20,8 +20,4 @@ enum class DerFlavour {
 /// in context.config override DER's hyperparameters (docs/agents.md). Discrete actions only.
 Result<std::unique_ptr<Agent>> MakeDerAgent(const AgentContext& context, DerFlavour flavour);
 
-/// The agent settings a budget preset uses ("quick": small batch, short warm-up and target
-/// period so a 1 000-step run learns at all; others: none).
-nlohmann::json DerPresetConfig(const std::string& preset);
-
 }  // namespace eh::agents

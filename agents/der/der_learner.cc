@@ -13,11 +13,6 @@ namespace {
 
 namespace nn = torch::nn;
 
-template <class T>
-void Read(const nlohmann::json& j, const char* key, T* out) {
-  if (j.contains(key)) *out = j.at(key).get<T>();
-}
-
 // f(x) = sign(x)·√|x| of standard normal draws: the factorised-noise vectors.
 torch::Tensor ScaledNoise(int64_t n, at::Generator& gen) {
   auto x = torch::randn({n}, gen, torch::TensorOptions().dtype(torch::kFloat));
@@ -28,90 +23,6 @@ torch::Tensor ScaledNoise(int64_t n, at::Generator& gen) {
 int Conv5(int side) { return (side - 5) / 5 + 1; }
 
 }  // namespace
-
-Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
-  if (!config.is_object()) return Fail(ErrorCode::kInvalidArgument, "der: config is not an object");
-  const nlohmann::json known = ToJson(*h);
-  std::vector<std::string> names;
-  for (const auto& [key, value] : known.items()) names.push_back(key);
-  for (const auto& [key, value] : config.items()) {
-    if (!known.contains(key)) {
-      return Fail(ErrorCode::kInvalidArgument, "der: " + UnknownNameMessage("setting", key, names));
-    }
-    if (!value.is_number()) {
-      return Fail(ErrorCode::kInvalidArgument,
-                  fmt::format("der: setting '{}' is not a number", key));
-    }
-  }
-  try {
-    Read(config, "conv1_filters", &h->conv1_filters);
-    Read(config, "conv2_filters", &h->conv2_filters);
-    Read(config, "state_hidden", &h->state_hidden);
-    Read(config, "hidden", &h->hidden);
-    Read(config, "atoms", &h->atoms);
-    Read(config, "v_min", &h->v_min);
-    Read(config, "v_max", &h->v_max);
-    Read(config, "noisy_std", &h->noisy_std);
-    Read(config, "lr", &h->lr);
-    Read(config, "adam_eps", &h->adam_eps);
-    Read(config, "max_grad_norm", &h->max_grad_norm);
-    Read(config, "n_step", &h->n_step);
-    Read(config, "discount", &h->discount);
-    Read(config, "target_update_period", &h->target_update_period);
-    Read(config, "transition_layers", &h->transition_layers);
-    Read(config, "transition_hidden", &h->transition_hidden);
-    Read(config, "reward_layers", &h->reward_layers);
-    Read(config, "reward_hidden", &h->reward_hidden);
-    Read(config, "batch_size", &h->batch_size);
-    Read(config, "init_steps", &h->init_steps);
-    Read(config, "replay_capacity", &h->replay_capacity);
-    Read(config, "updates_per_step", &h->updates_per_step);
-    Read(config, "priority_exponent", &h->priority_exponent);
-    Read(config, "priority_weight", &h->priority_weight);
-    Read(config, "reward_clip", &h->reward_clip);
-  } catch (const nlohmann::json::exception& e) {
-    return Fail(ErrorCode::kInvalidArgument, std::string("der: bad setting: ") + e.what());
-  }
-  if (h->conv1_filters < 1 || h->conv2_filters < 1 || h->state_hidden < 1 || h->hidden < 1 ||
-      h->atoms < 2 || !(h->v_min < h->v_max) || h->noisy_std < 0 || h->lr <= 0 ||
-      h->adam_eps <= 0 || h->max_grad_norm <= 0 || h->n_step < 1 || h->discount < 0 ||
-      h->discount > 1 || h->target_update_period < 1 || h->transition_layers < 1 ||
-      h->transition_hidden < 1 || h->reward_layers < 1 || h->reward_hidden < 1 ||
-      h->batch_size < 1 || h->init_steps < 0 || h->replay_capacity < 2 || h->updates_per_step < 0 ||
-      h->priority_exponent < 0 || h->priority_weight < 0 || h->priority_weight > 1 ||
-      h->reward_clip < 0) {
-    return Fail(ErrorCode::kInvalidArgument, "der: a setting is out of range: " + config.dump());
-  }
-  return {};
-}
-
-nlohmann::json ToJson(const Hyper& h) {
-  return {{"conv1_filters", h.conv1_filters},
-          {"conv2_filters", h.conv2_filters},
-          {"state_hidden", h.state_hidden},
-          {"hidden", h.hidden},
-          {"atoms", h.atoms},
-          {"v_min", h.v_min},
-          {"v_max", h.v_max},
-          {"noisy_std", h.noisy_std},
-          {"lr", h.lr},
-          {"adam_eps", h.adam_eps},
-          {"max_grad_norm", h.max_grad_norm},
-          {"n_step", h.n_step},
-          {"discount", h.discount},
-          {"target_update_period", h.target_update_period},
-          {"transition_layers", h.transition_layers},
-          {"transition_hidden", h.transition_hidden},
-          {"reward_layers", h.reward_layers},
-          {"reward_hidden", h.reward_hidden},
-          {"batch_size", h.batch_size},
-          {"init_steps", h.init_steps},
-          {"replay_capacity", h.replay_capacity},
-          {"updates_per_step", h.updates_per_step},
-          {"priority_exponent", h.priority_exponent},
-          {"priority_weight", h.priority_weight},
-          {"reward_clip", h.reward_clip}};
-}
 
 NoisyLinearImpl::NoisyLinearImpl(int in, int out, double std0)
     : in_features(in), out_features(out) {

@@ -178,9 +178,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
       env.action.high.size() != static_cast<size_t>(env.action.dim)) {
     return Fail(ErrorCode::kInvalidArgument, "sac: needs a continuous action spec");
   }
-  sac::Hyper h;
-  // The paper's one per-task exception (appendix): cheetah-run learns at 2e-4.
-  if (env.task == "dmc/cheetah-run") h.lr = 2e-4;
+  sac::Hyper h = sac::DefaultsFor(env.task);
   if (auto st = sac::ApplyConfig(ctx.config, &h); !st) return tl::unexpected(st.error());
   if (ctx.threads < 1) return Fail(ErrorCode::kInvalidArgument, "sac: threads must be >= 1");
   torch::set_num_threads(ctx.threads);
@@ -229,14 +227,6 @@ Result<std::unique_ptr<Agent>> MakeSacAgent(const AgentContext& context, SacFlav
   } catch (const std::exception& e) {
     return Fail(ErrorCode::kAgent, std::string("sac: ") + e.what());
   }
-}
-
-nlohmann::json SacPresetConfig(const std::string& preset) {
-  if (preset == "quick") {
-    // Sized so a whole quick C4 run fits 15 minutes on two cores (docs/agents.md).
-    return {{"batch_size", 16}, {"init_steps", 200}};
-  }
-  return nlohmann::json::object();
 }
 
 }  // namespace eh::agents

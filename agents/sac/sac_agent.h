@@ -24,7 +24,4 @@ enum class SacFlavour {
 /// Settings in context.config override the paper's hyperparameters (docs/agents.md).
 Result<std::unique_ptr<Agent>> MakeSacAgent(const AgentContext& context, SacFlavour flavour);
 
-/// The agent settings a budget preset uses ("quick": small batch and warm-up; others: none).
-nlohmann::json SacPresetConfig(const std::string& preset);
-
 }  // namespace eh::agents

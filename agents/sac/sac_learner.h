@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "agents/sac/sac_settings.h"
 #include "common/status.h"
 
 namespace eh::agents::sac {
@@ -27,41 +28,6 @@ struct Variant {
   bool transition = false;  ///< P(s, a) → ŝ', loss (s' − ŝ')²
   RewardHead reward = RewardHead::kNone;
 };
-
-/// Hyperparameters; defaults are the paper's appendix (see docs/agents.md for sources).
-struct Hyper {
-  int latent = 50;
-  int hidden = 1024;  ///< actor and critic MLP width (2 hidden layers)
-  int conv_filters = 32;
-  int conv_layers = 4;        ///< 3×3, first stride 2, ReLU
-  int state_hidden = 256;     ///< state mode: encoder MLP width instead of the conv stack
-  int transition_layers = 6;  ///< linear layers of P
-  int transition_hidden = 128;
-  int reward_layers = 3;  ///< linear layers of R
-  int reward_hidden = 512;
-  double lr = 1e-3;  ///< encoder, critic, actor, heads (cheetah-run: 2e-4)
-  double alpha_lr = 1e-4;
-  double alpha_beta1 = 0.5;
-  double init_temperature = 0.1;
-  double tau = 0.005;          ///< critic EMA
-  double encoder_tau = 0.005;  ///< target-encoder EMA
-  int target_update_every = 2;
-  int actor_update_every = 2;
-  double discount = 0.99;
-  double log_std_min = -10;
-  double log_std_max = 2;
-  // Agent-level settings (not used by the learner itself).
-  int batch_size = 128;
-  int64_t init_steps = 1000;  ///< uniform-random agent steps before learning starts
-  int64_t replay_capacity = 100000;
-  int updates_per_step = 1;
-};
-
-/// Reads the keys of `config` into `h` (unknown keys and wrong types are kInvalidArgument).
-Status ApplyConfig(const nlohmann::json& config, Hyper* h);
-
-/// Every hyperparameter as JSON (what a run used).
-nlohmann::json ToJson(const Hyper& h);
 
 /// The learner's input sizes: pixels [channels, height, width] (after augmentation) or state.
 struct Shapes {

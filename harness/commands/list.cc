@@ -1,6 +1,7 @@
 // `evalharness list tasks|categories|agents`: what is registered, with tags and runnability.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 
@@ -38,7 +39,8 @@ std::string RunnableText(const suites::TaskCatalogue& tasks, const std::string& 
   suites::EnvOptions env;
   env.state = false;
   env.pipeline = pipeline;
-  auto ok = tasks.CheckRunnable(task, env);
+  // A listing only lists a natural-video folder; `validate` and `run` decode a frame of it.
+  auto ok = tasks.CheckRunnable(task, env, suites::RunnableCheck::kListing);
   return ok ? "yes" : "no: " + ok.error().message;
 }
 
@@ -80,9 +82,10 @@ Result<TextTable> BuildTable(const ListOptions& o, const categories::CategorySet
                         std::to_string(runnable), c.origin, c.description});
     }
   } else {
-    t.header = {"name", "family", "version", "action_types", "description"};
+    t.header = {"name", "family", "version", "action_types", "available", "description"};
     for (const auto& a : agents::AllAgents()) {
-      t.rows.push_back({a.name, a.family, a.version, Join(Names(a.action_types)), a.description});
+      t.rows.push_back({a.name, a.family, a.version, Join(Names(a.action_types)),
+                        agents::Availability(a), a.description});
     }
   }
   // --where key=value keeps rows whose column `key` equals value or lists it (comma-separated);
@@ -142,7 +145,19 @@ class ListCommand final : public Command {
     } else if (opts_.format == "csv") {
       fmt::print("{}", FormatCsv(*t));
     } else {
+      // A learner's reason for being unavailable is long and the same for all: said once.
+      std::string reason;
+      const auto col = std::find(t->header.begin(), t->header.end(), "available");
+      if (opts_.what == "agents" && col != t->header.end()) {
+        const auto i = static_cast<size_t>(col - t->header.begin());
+        for (auto& row : t->rows) {
+          if (row[i].rfind("no: ", 0) == 0) reason = row[i].substr(4), row[i] = "no";
+        }
+      }
       fmt::print("{}", FormatAligned(*t));
+      if (!reason.empty()) {
+        fmt::print(stderr, "evalharness: the libtorch learners are unavailable: {}\n", reason);
+      }
     }
     if (opts_.what == "agents" && !agents::HasTorchAgents()) {
       fmt::print(stderr,

@@ -5,6 +5,7 @@
 #include "harness/exit_codes.h"
 #include "harness/table.h"
 #include "results_db/database.h"
+#include "results_db/query_json.h"
 
 namespace eh::harness {
 namespace {
@@ -13,13 +14,6 @@ std::string CellText(const db::Cell& c) {
   if (std::holds_alternative<std::monostate>(c)) return "";
   if (const auto* i = std::get_if<int64_t>(&c)) return std::to_string(*i);
   if (const auto* d = std::get_if<double>(&c)) return fmt::format("{:.17g}", *d);
-  return std::get<std::string>(c);
-}
-
-nlohmann::json CellJson(const db::Cell& c) {
-  if (std::holds_alternative<std::monostate>(c)) return nullptr;
-  if (const auto* i = std::get_if<int64_t>(&c)) return *i;
-  if (const auto* d = std::get_if<double>(&c)) return *d;
   return std::get<std::string>(c);
 }
 
@@ -38,13 +32,7 @@ class QueryCommand final : public Command {
     auto r = db->Query(sql_);
     if (!r) return ReportError(r.error());
     if (format_ == "json") {
-      nlohmann::json rows = nlohmann::json::array();
-      for (const auto& row : r->rows) {
-        nlohmann::json o = nlohmann::json::object();
-        for (size_t i = 0; i < row.size(); ++i) o[r->columns[i]] = CellJson(row[i]);
-        rows.push_back(std::move(o));
-      }
-      fmt::print("{}\n", rows.dump(2));
+      fmt::print("{}\n", db::RowsJson(*r).dump(2));
       return kExitOk;
     }
     TextTable t;

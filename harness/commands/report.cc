@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "categories/category.h"
+#include "common/files.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 #include "reports/html.h"
@@ -80,18 +81,9 @@ class ReportCommand final : public Command {
       fmt::print("{}", text);
       return kExitOk;
     }
-    // Write beside the target and rename, so a crash never leaves half a report.
-    const std::string tmp = out_ + ".tmp";
-    {
-      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-      f << text;
-      if (!f) {
-        return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write '" + tmp + "'"});
-      }
-    }
-    if (std::rename(tmp.c_str(), out_.c_str()) != 0) {
-      return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write '" + out_ + "'"});
-    }
+    // Written beside the target and renamed, so a crash never leaves half a report.
+    if (auto st = WriteFileAtomically(out_, text, 0644, FolderPolicy::kMustExist); !st)
+      return ReportError(st.error());
     return kExitOk;
   }
 

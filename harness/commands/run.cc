@@ -10,6 +10,7 @@
 
 #include "agents/external/registrations.h"
 #include "categories/category.h"
+#include "common/files.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 #include "harness/plan.h"
@@ -229,9 +230,10 @@ class RunCommand final : public Command {
     if (format_ == "json") {
       const nlohmann::json doc = PlanJson(plan);
       if (!out_.empty()) {
-        std::ofstream f(out_);
-        f << doc.dump(2) << "\n";
-        if (!f) return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write " + out_});
+        if (auto st = WriteFileAtomically(out_, doc.dump(2) + "\n", 0644, FolderPolicy::kMustExist);
+            !st) {
+          return ReportError(st.error());
+        }
       } else {
         fmt::print("{}\n", doc.dump(2));
       }
@@ -249,9 +251,9 @@ class RunCommand final : public Command {
                         std::to_string(r.eval_episodes), r.env.render.name});
     }
     if (!out_.empty()) {
-      std::ofstream f(out_);
-      f << FormatAligned(t);
-      if (!f) return ReportError(Error{ErrorCode::kInvalidArgument, "cannot write " + out_});
+      if (auto st = WriteFileAtomically(out_, FormatAligned(t), 0644, FolderPolicy::kMustExist);
+          !st)
+        return ReportError(st.error());
     } else {
       fmt::print("{}", FormatAligned(t));
     }

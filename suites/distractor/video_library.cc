@@ -5,10 +5,9 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <numeric>
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <system_error>
+
+#include "suites/distractor/clip_decoder.h"
 
 namespace eh::suites::distractor {
 namespace {
@@ -37,52 +36,16 @@ uint64_t MixSeed(uint64_t seed) {
   return z ^ (z >> 31);
 }
 
-// Converts one decoded BGR (or grey) frame into the library's CHW RGB layout at width×height.
-void ToChw(const cv::Mat& decoded, int width, int height, bool grayscale, cv::Mat* resized,
-           cv::Mat* converted, std::vector<uint8_t>* out) {
-  // INTER_AREA averages source pixels, the right filter for the large down-scales here.
-  cv::resize(decoded, *resized, cv::Size(width, height), 0.0, 0.0, cv::INTER_AREA);
-  const size_t plane = static_cast<size_t>(width) * height;
-  out->resize(3 * plane);
-  uint8_t* r = out->data();
-  uint8_t* g = r + plane;
-  uint8_t* b = g + plane;
-  if (grayscale) {
-    if (resized->channels() == 1) {
-      *converted = *resized;
-    } else {
-      cv::cvtColor(*resized, *converted, cv::COLOR_BGR2GRAY);
-    }
-    for (int y = 0; y < height; ++y) {
-      const uint8_t* src = converted->ptr<uint8_t>(y);
-      const size_t row = static_cast<size_t>(y) * width;
-      std::copy(src, src + width, r + row);
-      std::copy(src, src + width, g + row);
-      std::copy(src, src + width, b + row);
-    }
-    return;
+// The frames of clip `name` of `dir`, decoded by the video module (loaded on first use).
+Result<ClipFrames> DecodeClip(const std::string& dir, const std::string& name, int max_frames,
+                              int width, int height, bool grayscale) {
+  auto module = LoadVideoModule();
+  if (!module) {
+    return Fail(ErrorCode::kUnavailable, "natural-video distractor needs " +
+                                             std::string(kVideoModuleFile) + ": " +
+                                             module.error().message);
   }
-  if (resized->channels() == 1) {
-    cv::cvtColor(*resized, *converted, cv::COLOR_GRAY2BGR);
-  } else {
-    *converted = *resized;
-  }
-  // OpenCV decodes BGR: the split into planes also swaps to RGB.
-  for (int y = 0; y < height; ++y) {
-    const uint8_t* src = converted->ptr<uint8_t>(y);
-    const size_t row = static_cast<size_t>(y) * width;
-    for (int x = 0; x < width; ++x) {
-      b[row + x] = src[3 * x];
-      g[row + x] = src[3 * x + 1];
-      r[row + x] = src[3 * x + 2];
-    }
-  }
-}
-
-// Always FFmpeg: one decoder for every clip makes the decoded pixels (and so the observations) the
-// same from run to run, independent of which GStreamer plugins happen to be installed.
-cv::VideoCapture OpenClip(const std::string& dir, const std::string& name) {
-  return cv::VideoCapture((fs::path(dir) / name).string(), cv::CAP_FFMPEG);
+  return (*module)->decode((fs::path(dir) / name).string(), max_frames, width, height, grayscale);
 }
 
 }  // namespace
@@ -114,10 +77,11 @@ Result<std::vector<std::string>> ListClipFiles(const std::string& dir) {
 Status CheckVideosUsable(const DistractorOptions& options) {
   auto names = ListClipFiles(options.videos_dir);
   if (!names) return tl::unexpected(names.error());
-  cv::Mat frame;
   for (const auto& name : *names) {
-    cv::VideoCapture capture = OpenClip(options.videos_dir, name);
-    if (capture.isOpened() && capture.read(frame) && !frame.empty()) return {};
+    // One small frame is enough to know the clip decodes.
+    auto frames = DecodeClip(options.videos_dir, name, 1, 8, 8, false);
+    if (!frames) return tl::unexpected(frames.error());
+    if (!frames->empty()) return {};
   }
   return Fail(ErrorCode::kInvalidArgument,
               FolderError(options.videos_dir, "holds no clip OpenCV can decode"));
@@ -149,15 +113,11 @@ Result<std::unique_ptr<const VideoLibrary>> VideoLibrary::Load(const DistractorO
   auto names = ListClipFiles(options.videos_dir);
   if (!names) return tl::unexpected(names.error());
   std::unique_ptr<VideoLibrary> library(new VideoLibrary(width, height));
-  cv::Mat decoded, resized, converted;
   for (const auto& name : *names) {
-    cv::VideoCapture capture = OpenClip(options.videos_dir, name);
-    std::vector<std::vector<uint8_t>> frames;
-    while (capture.isOpened() && static_cast<int>(frames.size()) < options.max_frames_per_clip &&
-           capture.read(decoded) && !decoded.empty()) {
-      frames.emplace_back();
-      ToChw(decoded, width, height, options.grayscale, &resized, &converted, &frames.back());
-    }
+    auto decoded = DecodeClip(options.videos_dir, name, options.max_frames_per_clip, width, height,
+                              options.grayscale);
+    if (!decoded) return tl::unexpected(decoded.error());
+    ClipFrames frames = std::move(*decoded);
     if (frames.empty()) {
       library->skipped_.push_back(name);
       continue;

@@ -7,7 +7,23 @@ target_compile_definitions(e2e_tests PRIVATE EVALHARNESS_BIN="$<TARGET_FILE:eval
                                              EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(e2e_tests evalharness)
 evalharness_warnings(e2e_tests)
-gtest_discover_tests(e2e_tests PROPERTIES LABELS e2e TIMEOUT 400)
+# Three groups of the same binary, for ctest's labels and scheduling:
+# - slow: end-to-end training of the libtorch learners, Chromium and the Slurm cluster (the
+#   release pass runs them; the sanitized pass leaves them out with -LE slow);
+# - the Slurm tests start one cluster on fixed ports (RESOURCE_LOCK), and, like the tests that
+#   time kills, stops and concurrent writers, take both cores (PROCESSORS 2) so `-j` cannot
+#   squeeze their timing;
+# - everything else.
+set(E2E_TRAINING "CliTest.SacTrains*:CliTest.DerTrains*:ReportE2e.HtmlReport*")
+set(E2E_TIMED "Reliability.*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*:CliTest.Concurrent*")
+gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TRAINING}"
+                     PROPERTIES LABELS "e2e;slow" TIMEOUT 400)
+gtest_discover_tests(e2e_tests TEST_FILTER "SlurmTest.*"
+                     PROPERTIES LABELS "e2e;slow" TIMEOUT 400 RESOURCE_LOCK slurm PROCESSORS 2)
+gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TIMED}"
+                     PROPERTIES LABELS e2e TIMEOUT 400 PROCESSORS 2)
+gtest_discover_tests(e2e_tests TEST_FILTER "*-${E2E_TRAINING}:SlurmTest.*:${E2E_TIMED}"
+                     PROPERTIES LABELS e2e TIMEOUT 400)
 
 # Import and the HTML report in headless Chromium (cairo reads the screenshot back).
 pkg_check_modules(E2E_CAIRO REQUIRED IMPORTED_TARGET cairo)
@@ -15,11 +31,27 @@ target_sources(e2e_tests PRIVATE report_html_test.cc)
 target_link_libraries(e2e_tests PRIVATE PkgConfig::E2E_CAIRO)
 # External agents through the CLI (Python clients run with /usr/bin/python3; the example plugin).
 add_executable(protocol_e2e_tests protocol_cli_test.cc tasks_cli_test.cc)
-target_link_libraries(protocol_e2e_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(protocol_e2e_tests PRIVATE eh_results_db GTest::gtest_main
+                                                 nlohmann_json::nlohmann_json)
 target_compile_definitions(protocol_e2e_tests PRIVATE
   EVALHARNESS_BIN="$<TARGET_FILE:evalharness>"
   EVALHARNESS_EXAMPLE_PLUGIN="$<TARGET_FILE:eh_sticky_random>"
   EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(protocol_e2e_tests evalharness eh_sticky_random)
 evalharness_warnings(protocol_e2e_tests)
-gtest_discover_tests(protocol_e2e_tests PROPERTIES LABELS e2e TIMEOUT 180)
+# The Python SAC client trains with PyTorch: slow, like the built-in learners' e2e tests.
+gtest_discover_tests(protocol_e2e_tests TEST_FILTER "ProtocolCliTest.OneOffTorchSac*"
+                     PROPERTIES LABELS "e2e;slow" TIMEOUT 180)
+gtest_discover_tests(protocol_e2e_tests TEST_FILTER "*-ProtocolCliTest.OneOffTorchSac*"
+                     PROPERTIES LABELS e2e TIMEOUT 180)
+
+# `cmake --install` into a temporary prefix, and the installed binary and module from there.
+if(EVALHARNESS_WITH_TORCH)
+  set(E2E_WITH_TORCH ON)
+else()
+  set(E2E_WITH_TORCH OFF)
+endif()
+add_test(NAME Install.BinaryAndModuleWorkFromThePrefix
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR}
+                 ${E2E_WITH_TORCH})
+set_tests_properties(Install.BinaryAndModuleWorkFromThePrefix PROPERTIES LABELS e2e TIMEOUT 300)

@@ -63,8 +63,9 @@ class Child {
  public:
   /// Starts `binary args...` in directory `cwd`. The environment is the test's, less the
   /// variables that would point the command at the user's own files ($EVALHARNESS_DB,
-  /// $EVALHARNESS_AGENTS, $EVALHARNESS_TASKS), and with $XDG_CONFIG_HOME set to `cwd`/.config,
-  /// so agents and tasks registered in the developer's ~/.config never leak into a test.
+  /// $EVALHARNESS_AGENTS, $EVALHARNESS_TASKS, $EVALHARNESS_TORCH_MODULE), and with $XDG_CONFIG_HOME
+  /// set to `cwd`/.config, so agents and tasks registered in the developer's ~/.config never leak
+  /// into a test.
   Child(const std::string& binary, const std::vector<std::string>& args, const std::string& cwd) {
     BecomeSubreaper();
     out_fd_ = AnonymousTempFile();
@@ -81,6 +82,7 @@ class Child {
       if (std::strncmp(*e, "EVALHARNESS_DB=", 15) == 0 ||
           std::strncmp(*e, "EVALHARNESS_AGENTS=", 19) == 0 ||
           std::strncmp(*e, "EVALHARNESS_TASKS=", 18) == 0 ||
+          std::strncmp(*e, "EVALHARNESS_TORCH_MODULE=", 25) == 0 ||
           std::strncmp(*e, "XDG_CONFIG_HOME=", 16) == 0) {
         continue;
       }

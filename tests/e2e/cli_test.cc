@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "cli_runner.h"
+#include "db_reader.h"
 #include "results_db/database.h"
 
 namespace {
@@ -184,8 +185,11 @@ class CliTest : public ::testing::Test {
     return r;
   }
 
+  /// The rows of `sql`, read from the database directly (QueryIsReadOnly tests the CLI's).
+  json Query(const std::string& db, const std::string& sql) { return e2e::ReadRows(db, sql); }
+
   /// Runs `query --format json` and returns its rows, failing the test if it does not work.
-  json Query(const std::string& db, const std::string& sql) {
+  json CliQuery(const std::string& db, const std::string& sql) {
     auto r = Eh({"query", "--db", db, "--format", "json", sql});
     EXPECT_EQ(r.exit_code, 0) << sql << "\n" << r.err;
     auto j = json::parse(r.out, nullptr, false);
@@ -678,6 +682,10 @@ TEST_F(CliTest, QueryIsReadOnly) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   ASSERT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs"), 1);
   ASSERT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes"), 2);
+  // The CLI's JSON rows are the rows the database holds.
+  const std::string sql =
+      "SELECT phase, idx, eval_step, return, wall_s FROM episodes ORDER BY phase, idx";
+  EXPECT_EQ(CliQuery(db_, sql), Query(db_, sql));
 
   auto del = Eh({"--db", db_, "query", "DELETE FROM runs"});
   EXPECT_EQ(del.exit_code, 4) << del.err;
@@ -999,13 +1007,8 @@ TEST_F(CliTest, SacTrainsEvaluatesAndRecordsDeviceAndThreads) {
   EXPECT_EQ(config["agent_config"]["batch_size"], 8) << config.dump(2);
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 2);
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
-  // The same command in a fresh database gives the same returns (same seed, same threads).
-  const std::string db2 = dir_ + "/again.db";
-  auto args2 = args;
-  args2.back() = db2;
-  ASSERT_EQ(Eh(args2, kLearnerTimeout).exit_code, 0);
-  const std::string sql = "SELECT phase, idx, return FROM episodes ORDER BY phase, idx";
-  EXPECT_EQ(Query(db_, sql), Query(db2, sql));
+  // Same seed, same threads, same returns: pinned by SacLearnerTest.SameSeedSameResults and
+  // StateAgentIsSeeded... (one training here keeps this test's cost to one run).
 
   // A CUDA device on a CPU-only libtorch fails the run with the reason stored.
   auto cuda = Eh({"run",       "--category", "C8",
@@ -1071,11 +1074,7 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   EXPECT_EQ(config["threads"], 1) << config.dump(2);
   EXPECT_GE(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 1);
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
-  // Same seed and threads in a fresh database: the same returns.
-  const std::string db2 = dir_ + "/again.db";
-  ASSERT_EQ(Eh(args("C1", "der", db2), kLearnerTimeout).exit_code, 0);
-  const std::string sql = "SELECT phase, idx, return, length FROM episodes ORDER BY phase, idx";
-  EXPECT_EQ(Query(db_, sql), Query(db2, sql));
+  // Same seed and threads, same returns: pinned by DerLearnerTest.SameSeedSameResults.
 
   // C2's shift+intensity, applied by baseline-discrete to its sampled batches.
   const std::string db3 = dir_ + "/c2.db";
@@ -1092,6 +1091,56 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
                      "1000", "--db", dir_ + "/refused.db"});
   EXPECT_EQ(refused.exit_code, 2) << refused.err;
   EXPECT_TRUE(Contains(refused.err, "cannot act")) << refused.err;
+}
+
+// ---------------------------------------------------------------------------------------------
+// 13. The libtorch module: found beside the binary, and its absence fails only the learners.
+
+TEST_F(CliTest, WithoutItsModuleTheLearnersAreUnavailableAndTheOtherAgentsRun) {
+  auto agents = Eh({"list", "agents", "--format", "json"});
+  ASSERT_EQ(agents.exit_code, 0) << agents.err;
+  if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
+  for (const auto& a : json::parse(agents.out)) EXPECT_EQ(a["available"], "yes") << a.dump();
+  // The same binary, copied to a folder without the module beside it.
+  fs::create_directories(dir_ + "/bin");
+  const std::string copy = dir_ + "/bin/evalharness";
+  fs::copy_file(kBinary, copy);
+  fs::permissions(copy, fs::perms::owner_all);
+  auto list = e2e::RunCommand(copy, {"list", "agents", "--format", "json"}, dir_, kTimeout);
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  for (const auto& a : json::parse(list.out)) {
+    const std::string available = a["available"];
+    if (a["name"] == "random") {
+      EXPECT_EQ(available, "yes");
+    } else {
+      EXPECT_EQ(available.rfind("no: libeh_torch_agents.so not found", 0), 0u) << available;
+    }
+  }
+  auto table = e2e::RunCommand(copy, {"list", "agents"}, dir_, kTimeout);
+  EXPECT_TRUE(Contains(table.err, "the libtorch learners are unavailable")) << table.err;
+  // A typo in the learners' settings is still caught at planning, without the module.
+  auto typo = e2e::RunCommand(copy,
+                              {"run", "--category", "C8", "--agents", "sac", "--tasks", kTask,
+                               "--agent-config", R"({"bach_size": 8})", "--dry-run"},
+                              dir_, kTimeout);
+  EXPECT_EQ(typo.exit_code, 2) << typo.err;
+  EXPECT_TRUE(Contains(typo.err, "did you mean 'batch_size'")) << typo.err;
+  // sac's run fails with the reason; random's, in the same command, completes.
+  auto run = e2e::RunCommand(copy,
+                             {"run", "--category", "C8", "--agents", "sac,random", "--tasks", kTask,
+                              "--seeds", "1", "--steps", "1000", "--eval-episodes", "1", "--render",
+                              "fast", "--workers", "1", "--db", db_},
+                             dir_, kTimeout);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  const auto rows = Query(db_, "SELECT agent, status, error FROM runs ORDER BY agent");
+  ASSERT_EQ(rows.size(), 2u) << rows.dump();
+  EXPECT_EQ(rows[0]["agent"], "random");
+  EXPECT_EQ(rows[0]["status"], "done");
+  EXPECT_EQ(rows[1]["agent"], "sac");
+  EXPECT_EQ(rows[1]["status"], "failed");
+  EXPECT_TRUE(
+      Contains(rows[1]["error"].get<std::string>(), "agent sac needs libeh_torch_agents.so"))
+      << rows[1].dump();
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli_runner.h"
+#include "db_reader.h"
 
 namespace {
 
@@ -59,12 +60,8 @@ class ProtocolCliTest : public ::testing::Test {
     return r;
   }
 
-  json Query(const std::string& sql) {
-    auto r = Eh({"query", "--db", db_, "--format", "json", sql});
-    EXPECT_EQ(r.exit_code, 0) << sql << "\n" << r.err;
-    auto j = json::parse(r.out, nullptr, false);
-    return j.is_array() ? j : json::array();
-  }
+  // Rows of `sql`, read from the database directly (read-only).
+  json Query(const std::string& sql) { return e2e::ReadRows(db_, sql); }
 
   // One cartpole episode of training and one of evaluation per run.
   std::vector<std::string> RunArgs(const std::vector<std::string>& extra) {

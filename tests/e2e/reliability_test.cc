@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "cli_runner.h"
+#include "db_reader.h"
 #include "results_db/database.h"
 
 namespace {
@@ -120,13 +121,8 @@ class Reliability : public ::testing::Test {
     return r;
   }
 
-  /// Rows of a read-only `query --format json`.
-  json Query(const std::string& db, const std::string& sql) {
-    auto r = Eh({"query", "--db", db, "--format", "json", sql});
-    EXPECT_EQ(r.exit_code, 0) << sql << "\n" << r.err;
-    auto j = json::parse(r.out, nullptr, false);
-    return j.is_array() ? j : json::array();
-  }
+  /// Rows of `sql`, read from the database directly (read-only).
+  json Query(const std::string& db, const std::string& sql) { return e2e::ReadRows(db, sql); }
 
   /// The value of a `SELECT … AS n` query.
   int64_t Count(const std::string& db, const std::string& sql) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cli_runner.h"
+#include "db_reader.h"
 
 namespace {
 
@@ -55,12 +56,8 @@ class TasksCliTest : public ::testing::Test {
     return r;
   }
 
-  json Query(const std::string& sql) {
-    auto r = Eh({"query", "--db", db_, "--format", "json", sql});
-    EXPECT_EQ(r.exit_code, 0) << sql << "\n" << r.err;
-    auto j = json::parse(r.out, nullptr, false);
-    return j.is_array() ? j : json::array();
-  }
+  // Rows of `sql`, read from the database directly (read-only).
+  json Query(const std::string& sql) { return e2e::ReadRows(db_, sql); }
 
   std::string Env(const std::string& extra = "") {
     return kPython + " " + kSource + "/tests/e2e/envs/point_reach_env.py --discrete" + extra;

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "agents/registry.h"
+#include "agents/torch_module.h"
 #include "harness/plan.h"
 #include "suites/registry.h"
 
@@ -123,6 +124,20 @@ TEST_F(RunnerOnFile, StoresTheWholeScheduleAndFinishes) {
   ASSERT_TRUE(again);
   EXPECT_EQ(*again, RunOutcome::kAlreadyDone);
   EXPECT_EQ(db->Episodes(id)->size(), 9u);
+}
+
+TEST_F(RunnerOnFile, ARandomRunAndPlanningLearnersNeverMapLibtorch) {
+  // What `run-cell` of the random agent does, in this process: libtorch stays unmapped, as it
+  // does while the learners' metadata, presets and settings checks are used.
+  int64_t id = 0;
+  EXPECT_EQ(RunToEnd(dir_ + "/r.db", &id).size(), 9u);
+  for (const auto& a : agents::AllAgents()) {
+    (void)agents::Availability(a);
+    if (a.preset_config && a.check_config) {
+      EXPECT_TRUE(a.check_config(a.preset_config("quick"))) << a.name;
+    }
+  }
+  EXPECT_FALSE(agents::LibtorchMapped());
 }
 
 TEST_F(RunnerOnFile, AnInterruptedRunContinuesToTheSameEpisodes) {

@@ -17,7 +17,8 @@ add_executable(suites_tests
   centring_test.cc)
 target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest_main mujoco::mujoco)
 evalharness_warnings(suites_tests)
-gtest_discover_tests(suites_tests)
+add_dependencies(suites_tests eh_video)
+gtest_discover_tests(suites_tests PROPERTIES ENVIRONMENT "${EVALHARNESS_TEST_ENV}")
 
 # The arcade grid games and their Environment: fast, no MuJoCo or GL at run time.
 add_executable(arcade_tests

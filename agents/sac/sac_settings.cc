@@ -1,0 +1,79 @@
+#include "agents/sac/sac_settings.h"
+
+namespace eh::agents::sac {
+
+const SettingsTable<Hyper>& Settings() {
+  constexpr double kInf = kUnbounded;
+  static const SettingsTable<Hyper> kTable = {
+      {"latent", &Hyper::latent, 1, kInf, false, false, "encoder output (latent) size"},
+      {"hidden", &Hyper::hidden, 1, kInf, false, false, "actor and critic MLP width (2 layers)"},
+      {"conv_filters", &Hyper::conv_filters, 1, kInf, false, false, "filters per conv layer"},
+      {"conv_layers", &Hyper::conv_layers, 1, kInf, false, false,
+       "3x3 conv layers, the first of stride 2"},
+      {"state_hidden", &Hyper::state_hidden, 1, kInf, false, false,
+       "state mode: encoder MLP width instead of the conv stack"},
+      {"transition_layers", &Hyper::transition_layers, 1, kInf, false, false,
+       "linear layers of the transition head P"},
+      {"transition_hidden", &Hyper::transition_hidden, 1, kInf, false, false,
+       "width of the transition head"},
+      {"reward_layers", &Hyper::reward_layers, 1, kInf, false, false,
+       "linear layers of the reward head R"},
+      {"reward_hidden", &Hyper::reward_hidden, 1, kInf, false, false, "width of the reward head"},
+      {"lr", &Hyper::lr, 0, kInf, true, false,
+       "Adam learning rate of encoder, critic, actor and heads (cheetah-run: 2e-4)"},
+      {"alpha_lr", &Hyper::alpha_lr, 0, kInf, true, false, "Adam learning rate of the temperature"},
+      {"alpha_beta1", &Hyper::alpha_beta1, 0, 1, false, true, "Adam beta1 of the temperature"},
+      {"init_temperature", &Hyper::init_temperature, 0, kInf, true, false,
+       "initial entropy temperature alpha"},
+      {"tau", &Hyper::tau, 0, 1, true, false, "critic target EMA rate"},
+      {"encoder_tau", &Hyper::encoder_tau, 0, 1, true, false, "target-encoder EMA rate"},
+      {"target_update_every", &Hyper::target_update_every, 1, kInf, false, false,
+       "updates between target EMA steps"},
+      {"actor_update_every", &Hyper::actor_update_every, 1, kInf, false, false,
+       "updates between actor and temperature steps"},
+      {"discount", &Hyper::discount, 0, 1, false, false, "discount gamma"},
+      {"log_std_min", &Hyper::log_std_min, -kInf, kInf, false, false,
+       "lower bound of the actor's log standard deviation"},
+      {"log_std_max", &Hyper::log_std_max, -kInf, kInf, false, false,
+       "upper bound of the actor's log standard deviation"},
+      {"batch_size", &Hyper::batch_size, 1, kInf, false, false, "transitions per update"},
+      {"init_steps", &Hyper::init_steps, 0, kInf, false, false,
+       "uniform-random agent steps before learning starts"},
+      {"replay_capacity", &Hyper::replay_capacity, 2, kInf, false, false,
+       "replay size in transitions (capped at what the budget can fill)"},
+      {"updates_per_step", &Hyper::updates_per_step, 0, kInf, false, false,
+       "updates per agent step once learning has started"},
+  };
+  return kTable;
+}
+
+Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
+  Hyper out = *h;
+  if (auto st = ApplySettings("sac", Settings(), config, &out); !st) return st;
+  if (!(out.log_std_min < out.log_std_max)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("sac: log_std_min ({}) must be below log_std_max ({})", out.log_std_min,
+                            out.log_std_max));
+  }
+  *h = out;
+  return {};
+}
+
+nlohmann::json ToJson(const Hyper& h) { return SettingsToJson(Settings(), h); }
+
+Hyper DefaultsFor(const std::string& task) {
+  Hyper h;
+  // The paper's one per-task exception (appendix): cheetah-run learns at 2e-4.
+  if (task == "dmc/cheetah-run") h.lr = 2e-4;
+  return h;
+}
+
+nlohmann::json PresetConfig(const std::string& preset) {
+  if (preset == "quick") {
+    // Sized so a whole quick C4 run fits 15 minutes on two cores (docs/agents.md).
+    return {{"batch_size", 16}, {"init_steps", 200}};
+  }
+  return nlohmann::json::object();
+}
+
+}  // namespace eh::agents::sac

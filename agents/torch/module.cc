@@ -1,0 +1,42 @@
+// The entry point of libeh_torch_agents.so: the factories of the libtorch learners, looked up by
+// the registry's names. Everything else in the module stays hidden (--exclude-libs), so its
+// copies of the static libraries never interpose on the harness's.
+#include <exception>
+
+#include "agents/der/der_agent.h"
+#include "agents/sac/sac_agent.h"
+#include "agents/torch_module.h"
+
+namespace eh::agents {
+namespace {
+
+Result<std::unique_ptr<Agent>> Make(const std::string& name, const AgentContext& context) {
+  try {
+    if (name == "sac") return MakeSacAgent(context, SacFlavour::kSac);
+    if (name == "baseline") return MakeSacAgent(context, SacFlavour::kBaseline);
+    if (name == "baseline-no-reward") return MakeSacAgent(context, SacFlavour::kNoReward);
+    if (name == "baseline-no-transition") return MakeSacAgent(context, SacFlavour::kNoTransition);
+    if (name == "baseline-linear-reward") return MakeSacAgent(context, SacFlavour::kLinearReward);
+    if (name == "baseline-rsas") {
+      return MakeSacAgent(context, SacFlavour::kRewardStateActionNext);
+    }
+    if (name == "der") return MakeDerAgent(context, DerFlavour::kDer);
+    if (name == "baseline-discrete") return MakeDerAgent(context, DerFlavour::kBaseline);
+  } catch (const std::exception& e) {
+    // The factories catch their own; this keeps any other escape from crossing dlopen's boundary.
+    return Fail(ErrorCode::kAgent, name + ": " + e.what());
+  } catch (...) {
+    return Fail(ErrorCode::kAgent, name + ": an unknown exception");
+  }
+  return Fail(ErrorCode::kInvalidArgument, "the torch module has no agent '" + name + "'");
+}
+
+const TorchModuleV1 kEntry = {kTorchModuleAbi, EVALHARNESS_BUILD_ID, Make};
+
+}  // namespace
+}  // namespace eh::agents
+
+extern "C" __attribute__((visibility("default"))) const eh::agents::TorchModuleV1*
+evalharness_torch_agents_v1() {
+  return &eh::agents::kEntry;
+}

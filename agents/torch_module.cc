@@ -1,0 +1,52 @@
+#include "agents/torch_module.h"
+
+#include <fmt/format.h>
+
+#include "common/module.h"
+
+namespace eh::agents {
+namespace {
+
+constexpr ModuleSpec kSpec = {kTorchModuleFile, kTorchModuleVariable,
+                              "evalharness_torch_agents_v1"};
+
+Result<const TorchModuleV1*> Load() {
+  auto table = LoadModule(kSpec);
+  if (!table) return tl::unexpected(table.error());
+  const auto* entry = static_cast<const TorchModuleV1*>(*table);
+  if (entry->abi != kTorchModuleAbi || !entry->build || std::string(entry->build) != BuildId()) {
+    return Fail(ErrorCode::kUnavailable,
+                fmt::format("{} is from another build ({}, ABI {}; this binary is {}, ABI {}): "
+                            "rebuild or install both together",
+                            kTorchModuleFile, entry->build ? entry->build : "?", entry->abi,
+                            BuildId(), kTorchModuleAbi));
+  }
+  return entry;
+}
+
+}  // namespace
+
+std::vector<std::string> TorchModuleCandidates() { return ModuleCandidates(kSpec); }
+
+Result<std::string> FindTorchModule() { return FindModule(kSpec); }
+
+Result<const TorchModuleV1*> LoadTorchModule() {
+  // One load per process: the answer, good or bad, is kept, so every run of this process sees
+  // the same one. Thread-safe once-only initialisation.
+  static const Result<const TorchModuleV1*> loaded = Load();
+  return loaded;
+}
+
+Result<std::unique_ptr<Agent>> MakeTorchAgent(const std::string& name,
+                                              const AgentContext& context) {
+  auto module = LoadTorchModule();
+  if (!module) {
+    return Fail(ErrorCode::kUnavailable, fmt::format("agent {} needs {}: {}", name,
+                                                     kTorchModuleFile, module.error().message));
+  }
+  return (*module)->make(name, context);
+}
+
+bool LibtorchMapped() { return LibraryMapped("libtorch") || LibraryMapped("libc10"); }
+
+}  // namespace eh::agents

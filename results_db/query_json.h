@@ -1,0 +1,17 @@
+// A query result as JSON rows ([{column: value}, ...]): what `query --format json` prints, and
+// what tests that only read results compare, said once.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "results_db/records.h"
+
+namespace eh::db {
+
+/// One cell as JSON: null, an integer, a double or a string.
+nlohmann::json CellJson(const Cell& cell);
+
+/// Every row as an object keyed by column name, in row order.
+nlohmann::json RowsJson(const QueryResult& result);
+
+}  // namespace eh::db

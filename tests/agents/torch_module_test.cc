@@ -1,0 +1,89 @@
+// The libtorch module as the harness loads it: every learner the registry names is made through
+// the module's entry point, and the settings tables agree with what the learners read.
+#include "agents/torch_module.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "agents/der/der_settings.h"
+#include "agents/registry.h"
+#include "agents/sac/sac_settings.h"
+#include "common/module.h"
+
+namespace eh::agents {
+namespace {
+
+suites::EnvSpec Spec(categories::ActionType type) {
+  suites::EnvSpec spec;
+  spec.task = "test/state";
+  spec.observation.has_pixels = false;
+  spec.observation.state_dim = 4;
+  spec.action.type = type;
+  spec.action.dim = type == categories::ActionType::kContinuous ? 2 : 1;
+  spec.action.num_actions = 3;
+  spec.action.low = {-1, -1};
+  spec.action.high = {1, 1};
+  spec.action_repeat = 1;
+  spec.max_env_steps = 20;
+  return spec;
+}
+
+TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
+  // The module built beside this test, found through the last place the loader looks.
+  setenv(kTorchModuleVariable, EVALHARNESS_TORCH_MODULE_PATH, 1);
+  auto found = FindTorchModule();
+  ASSERT_TRUE(found) << found.error().message;
+  auto module = LoadTorchModule();
+  ASSERT_TRUE(module) << module.error().message;
+  EXPECT_EQ((*module)->abi, kTorchModuleAbi);
+  EXPECT_STREQ((*module)->build, BuildId());
+  int learners = 0;
+  for (const auto& a : AllAgents()) {
+    if (!a.in_torch_module) continue;
+    ++learners;
+    EXPECT_EQ(Availability(a), "yes") << a.name;
+    AgentContext ctx;
+    ctx.env = Spec(a.action_types.at(0));
+    ctx.augmentation = categories::Augmentation::kNone;
+    ctx.budget_steps = 100;
+    ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
+    auto made = a.make(ctx);
+    EXPECT_TRUE(made) << a.name << ": " << made.error().message;
+  }
+  EXPECT_EQ(learners, 8);
+  auto unknown = (*module)->make("no-such-learner", AgentContext{});
+  ASSERT_FALSE(unknown);
+  EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_TRUE(LibtorchMapped());
+}
+
+TEST(SettingsTables, EveryFieldIsOneRowAndRoundTrips) {
+  // Each table's JSON has one key per row, and reading it back changes nothing.
+  sac::Hyper s;
+  const auto sj = sac::ToJson(s);
+  EXPECT_EQ(sj.size(), sac::Settings().size());
+  sac::Hyper s2;
+  s2.lr = 0.5;
+  ASSERT_TRUE(sac::ApplyConfig(sj, &s2));
+  EXPECT_EQ(sac::ToJson(s2), sj);
+  der::Hyper d;
+  const auto dj = der::ToJson(d);
+  EXPECT_EQ(dj.size(), der::Settings().size());
+  der::Hyper d2;
+  ASSERT_TRUE(der::ApplyConfig(dj, &d2));
+  EXPECT_EQ(der::ToJson(d2), dj);
+  // Ranges, integer-ness, cross-field checks and suggestions.
+  EXPECT_FALSE(der::ApplyConfig({{"v_min", 5}, {"v_max", 1}}, &d2));
+  EXPECT_FALSE(der::ApplyConfig({{"atoms", 1}}, &d2));
+  EXPECT_FALSE(der::ApplyConfig({{"n_step", 2.5}}, &d2));
+  auto typo = sac::ApplyConfig({{"batchsize", 8}}, &s2);
+  ASSERT_FALSE(typo);
+  EXPECT_NE(typo.error().message.find("did you mean 'batch_size'"), std::string::npos)
+      << typo.error().message;
+  EXPECT_EQ(sac::ToJson(s2), sj);  // unchanged by the failures
+  EXPECT_EQ(sac::DefaultsFor("dmc/cheetah-run").lr, 2e-4);
+}
+
+}  // namespace
+}  // namespace eh::agents

@@ -1,0 +1,78 @@
+#include "harness/exit_codes.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "agents/registry.h"
+#include "agents/torch_module.h"
+#include "common/files.h"
+#include "harness/plan.h"
+
+namespace eh::harness {
+namespace {
+
+TEST(ExitCodes, AnEscapedExceptionIsAnInternalErrorNotAnAbort) {
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(RunGuarded([]() -> int { throw std::runtime_error("boom"); }), kExitInternal);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("evalharness: error: unexpected exception: boom"), std::string::npos) << err;
+  EXPECT_EQ(RunGuarded([]() -> int { throw 42; }), kExitInternal);
+  EXPECT_EQ(RunGuarded([] { return kExitBusy; }), kExitBusy);
+}
+
+TEST(ExitCodes, AFailedWriteHasItsOwnCode) {
+  // /proc takes no new folders, whoever runs the test (root included).
+  auto st = WriteFileAtomically("/proc/evalharness-no-such-dir/report.md", "x");
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, ErrorCode::kWrite);
+  EXPECT_NE(st.error().message.find("/proc/evalharness-no-such-dir/report.md"), std::string::npos);
+  EXPECT_EQ(ExitCodeFor(st.error()), kExitWrite);
+  EXPECT_NE(ExitCodeFor(st.error()), kExitUsage);
+}
+
+TEST(TorchModule, AMissingModuleIsAClearErrorForThatAgentOnly) {
+  if (!agents::HasTorchAgents()) GTEST_SKIP() << "built without libtorch";
+  // This test binary has no module beside it; point the last place looked at nothing.
+  setenv(agents::kTorchModuleVariable, "/nonexistent/libeh_torch_agents.so", 1);
+  auto found = agents::FindTorchModule();
+  if (found) GTEST_SKIP() << "a module is installed at " << *found;
+  EXPECT_NE(found.error().message.find("/nonexistent/libeh_torch_agents.so"), std::string::npos);
+  auto sac = agents::LookupAgent("sac");
+  ASSERT_TRUE(sac);
+  EXPECT_EQ(agents::Availability(**sac).rfind("no: ", 0), 0u);
+  EXPECT_EQ(agents::Availability(**agents::LookupAgent("random")), "yes");
+  agents::AgentContext ctx;
+  auto made = (*sac)->make(ctx);
+  ASSERT_FALSE(made);
+  EXPECT_EQ(made.error().code, ErrorCode::kUnavailable);
+  EXPECT_EQ(made.error().message.rfind("agent sac needs libeh_torch_agents.so: ", 0), 0u)
+      << made.error().message;
+  EXPECT_FALSE(agents::LibtorchMapped());
+}
+
+TEST(TorchModule, SettingsTyposFailThePlanWithASuggestion) {
+  if (!agents::HasTorchAgents()) GTEST_SKIP() << "built without libtorch";
+  PlanRequest r;
+  r.category = "C8";
+  r.agents = {"sac"};
+  r.tasks = {"dmc/cartpole-swingup"};
+  r.agent_config = {{"bach_size", 8}};
+  auto plan = MakePlan(*categories::CategorySet::Builtin(), r);
+  ASSERT_FALSE(plan);
+  EXPECT_EQ(plan.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(plan.error().message.find("batch_size"), std::string::npos) << plan.error().message;
+  r.agent_config = {{"tau", 2.0}};
+  plan = MakePlan(*categories::CategorySet::Builtin(), r);
+  ASSERT_FALSE(plan);
+  EXPECT_NE(plan.error().message.find("out of range (0, 1]"), std::string::npos)
+      << plan.error().message;
+  r.agent_config = {{"batch_size", 8.5}};
+  EXPECT_FALSE(MakePlan(*categories::CategorySet::Builtin(), r));
+  r.agent_config = {{"batch_size", 8}};
+  EXPECT_TRUE(MakePlan(*categories::CategorySet::Builtin(), r));
+  EXPECT_FALSE(agents::LibtorchMapped());
+}
+
+}  // namespace
+}  // namespace eh::harness
