@@ -7,8 +7,9 @@ target_compile_definitions(e2e_tests PRIVATE EVALHARNESS_BIN="$<TARGET_FILE:eval
                                              EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(e2e_tests evalharness)
 evalharness_warnings(e2e_tests)
-# Three groups of the same binary, for ctest's labels and scheduling:
-# - slow: end-to-end training of the libtorch learners, Chromium and the Slurm cluster (the
+# Groups of the same binary, for ctest's labels and scheduling (labels are regular expressions
+# to ctest: -L e2e selects both e2e and e2e-slow):
+# - e2e-slow: end-to-end training of the libtorch learners, Chromium and the Slurm cluster (the
 #   release pass runs them; the sanitized pass leaves them out with -LE slow);
 # - the Slurm tests start one cluster on fixed ports (RESOURCE_LOCK), and, like the tests that
 #   time kills, stops and concurrent writers, take both cores (PROCESSORS 2) so `-j` cannot
@@ -17,9 +18,9 @@ evalharness_warnings(e2e_tests)
 set(E2E_TRAINING "CliTest.SacTrains*:CliTest.DerTrains*:ReportE2e.HtmlReport*")
 set(E2E_TIMED "Reliability.*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*:CliTest.Concurrent*")
 gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TRAINING}"
-                     PROPERTIES LABELS "e2e;slow" TIMEOUT 400)
+                     PROPERTIES LABELS e2e-slow TIMEOUT 400)
 gtest_discover_tests(e2e_tests TEST_FILTER "SlurmTest.*"
-                     PROPERTIES LABELS "e2e;slow" TIMEOUT 400 RESOURCE_LOCK slurm PROCESSORS 2)
+                     PROPERTIES LABELS e2e-slow TIMEOUT 400 RESOURCE_LOCK slurm PROCESSORS 2)
 gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TIMED}"
                      PROPERTIES LABELS e2e TIMEOUT 400 PROCESSORS 2)
 gtest_discover_tests(e2e_tests TEST_FILTER "*-${E2E_TRAINING}:SlurmTest.*:${E2E_TIMED}"
@@ -41,7 +42,7 @@ add_dependencies(protocol_e2e_tests evalharness eh_sticky_random)
 evalharness_warnings(protocol_e2e_tests)
 # The Python SAC client trains with PyTorch: slow, like the built-in learners' e2e tests.
 gtest_discover_tests(protocol_e2e_tests TEST_FILTER "ProtocolCliTest.OneOffTorchSac*"
-                     PROPERTIES LABELS "e2e;slow" TIMEOUT 180)
+                     PROPERTIES LABELS e2e-slow TIMEOUT 180)
 gtest_discover_tests(protocol_e2e_tests TEST_FILTER "*-ProtocolCliTest.OneOffTorchSac*"
                      PROPERTIES LABELS e2e TIMEOUT 180)
 
