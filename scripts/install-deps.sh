@@ -5,6 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake pkg-config git
+  ccache                              # compiler cache, used by CMake when present
   libmujoco-dev libqhull-dev          # MuJoCo 2.2.2 (its CMake config needs qhull)
   libosmesa6-dev                      # offscreen GL without a display
   libopencv-dev opencv-doc            # video frames and images; opencv-doc ships real videos (distractors)

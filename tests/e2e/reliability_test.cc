@@ -410,6 +410,11 @@ TEST_F(Reliability, ReadOnlyFileSystemRefusesWritersAndServesReaders) {
   auto rep = Eh({"report", "--db", db, "--format", "csv"});
   EXPECT_EQ(rep.exit_code, 0) << rep.err;
   EXPECT_TRUE(Contains(rep.out, "C8,random")) << rep.out;
+  // A report written into the read-only folder: a write failure (exit 7), not bad input.
+  auto out = Eh({"report", "--db", db, "--out", dir_ + "/ro/report.md"});
+  EXPECT_EQ(out.exit_code, 7) << out.err;
+  EXPECT_TRUE(Contains(out.err, "cannot write")) << out.err;
+  EXPECT_TRUE(Contains(out.err, "Read-only file system")) << out.err;
   auto fresh = Eh(RunArgs(dir_ + "/ro/new.db", 1, 1000, 1));
   EXPECT_EQ(fresh.exit_code, 4) << fresh.err;
   EXPECT_FALSE(fs::exists(dir_ + "/ro/new.db"));
