@@ -14,14 +14,16 @@ namespace {
 using categories::ActionType;
 
 // A registry entry for a learner of the libtorch module: its metadata and settings checks are
-// here (torch-free); only making it loads the module.
-AgentInfo Learner(std::string name, std::string family, std::string description, ActionType actions,
+// here (torch-free); only making it loads the module. `version` is bumped whenever the learner's
+// behaviour changes, so results of the old and new behaviour stay apart.
+AgentInfo Learner(std::string name, std::string family, std::string version,
+                  std::string description, ActionType actions,
                   std::function<nlohmann::json(const std::string&)> preset,
                   std::function<Status(const nlohmann::json&)> check, bool in_default_set) {
   AgentInfo a;
   a.name = name;
   a.family = std::move(family);
-  a.version = "1";
+  a.version = std::move(version);
   a.description = std::move(description);
   a.action_types = {actions};
   a.make = [name](const AgentContext& c) { return MakeTorchAgent(name, c); };
@@ -55,29 +57,32 @@ std::vector<AgentInfo> MakeTable() {
   if (!HasTorchAgents()) return t;
   const auto kC = ActionType::kContinuous;
   const auto kD = ActionType::kDiscrete;
-  t.push_back(Learner("sac", "Baseline-v0",
+  t.push_back(Learner("sac", "Baseline-v0", "1",
                       "pixel SAC, SAC-AE style (RAD under a cell's augmentation); libtorch", kC,
                       sac::PresetConfig, CheckSac, true));
+  // Version 2 of the continuous Baseline family: the transition target is the detached encoding
+  // of s', and the heads take their own optimiser step after the critic's (docs/agents.md).
   t.push_back(
-      Learner("baseline", "Baseline",
+      Learner("baseline", "Baseline", "2",
               "sac + latent transition P(s,a) and reward R(P(s,a)) heads (the paper's Baseline)",
               kC, sac::PresetConfig, CheckSac, true));
-  t.push_back(Learner("baseline-no-reward", "Baseline", "Baseline ablation: transition head only",
-                      kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-no-transition", "Baseline",
+  t.push_back(Learner("baseline-no-reward", "Baseline", "2",
+                      "Baseline ablation: transition head only", kC, sac::PresetConfig, CheckSac,
+                      false));
+  t.push_back(Learner("baseline-no-transition", "Baseline", "2",
                       "Baseline ablation: reward head R(s,a) only", kC, sac::PresetConfig, CheckSac,
                       false));
-  t.push_back(Learner("baseline-linear-reward", "Baseline",
+  t.push_back(Learner("baseline-linear-reward", "Baseline", "2",
                       "Baseline ablation: linear reward head after the transition", kC,
                       sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-rsas", "Baseline",
+  t.push_back(Learner("baseline-rsas", "Baseline", "2",
                       "Baseline ablation: reward head R(s,a,s') beside the transition head", kC,
                       sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("der", "Baseline-v0",
+  t.push_back(Learner("der", "Baseline-v0", "1",
                       "data-efficient Rainbow (DrQ under a cell's augmentation); libtorch", kD,
                       der::PresetConfig, CheckDer, true));
   t.push_back(Learner(
-      "baseline-discrete", "Baseline",
+      "baseline-discrete", "Baseline", "1",
       "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)", kD,
       der::PresetConfig, CheckDer, true));
   return t;

@@ -75,7 +75,10 @@ class Learner:
         if baseline:
             self.transition = mlp(LATENT + a, TRANS_HIDDEN, LATENT, TRANS_LAYERS)
             self.reward = mlp(LATENT, REWARD_HIDDEN, 1, REWARD_LAYERS)
-            params += list(self.transition.parameters()) + list(self.reward.parameters())
+            # The heads' own step: one Adam over the encoder, one over the heads.
+            self.aux_encoder_opt = torch.optim.Adam(self.encoder.parameters(), lr=LR, betas=(0.9, 0.999))
+            self.heads_opt = torch.optim.Adam(
+                list(self.transition.parameters()) + list(self.reward.parameters()), lr=LR, betas=(0.9, 0.999))
         self.log_alpha = torch.tensor([math.log(0.1)], requires_grad=True)
         self.target_entropy = -float(a)
         self.critic_opt = torch.optim.Adam(params, lr=LR, betas=(0.9, 0.999))
@@ -103,16 +106,26 @@ class Learner:
         sa = torch.cat([latent, action], -1)
         loss = F.mse_loss(self.q1(sa), target) + F.mse_loss(self.q2(sa), target)
         loss.item()
-        if self.baseline:
-            next_latent = self.encoder(next_obs)
-            pred = self.transition(sa)
-            tl = F.mse_loss(pred, next_latent)
-            rl = F.mse_loss(self.reward(pred), reward)
-            tl.item(), rl.item()
-            loss = loss + tl + rl
         self.critic_opt.zero_grad()
         loss.backward()
         self.critic_opt.step()
+        if self.baseline:
+            latent = self.encoder(obs)
+            sa = torch.cat([latent, action], -1)
+            aux = torch.zeros(())
+            next_latent = self.encoder(next_obs)
+            pred = self.transition(sa)
+            tl = F.mse_loss(pred, next_latent.detach())
+            tl.item()
+            aux = aux + tl
+            rl = F.mse_loss(self.reward(pred), reward)
+            rl.item()
+            aux = aux + rl
+            self.aux_encoder_opt.zero_grad()
+            self.heads_opt.zero_grad()
+            aux.backward()
+            self.aux_encoder_opt.step()
+            self.heads_opt.step()
         self.steps += 1
         if self.steps % 2 == 0:
             latent = self.encoder(obs).detach()

@@ -128,18 +128,11 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
                    .set_requires_grad(true);
   target_entropy_ = -static_cast<double>(a);
 
-  // The encoder learns only through the critic's optimiser (and the heads' losses, which are
-  // added to the critic loss): the actor's optimiser holds the actor MLP alone.
+  // The critic's optimiser holds the encoder and the Q heads; the actor's the actor MLP alone.
   std::vector<torch::Tensor> critic_params;
   for (auto* m : {static_cast<nn::Module*>(encoder.get()), static_cast<nn::Module*>(q1.get()),
                   static_cast<nn::Module*>(q2.get())}) {
     for (auto& p : m->parameters()) critic_params.push_back(p);
-  }
-  if (transition) {
-    for (auto& p : transition->parameters()) critic_params.push_back(p);
-  }
-  if (reward) {
-    for (auto& p : reward->parameters()) critic_params.push_back(p);
   }
   critic_opt_ = std::make_unique<torch::optim::Adam>(
       critic_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
@@ -148,6 +141,22 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
   alpha_opt_ = std::make_unique<torch::optim::Adam>(
       std::vector<torch::Tensor>{log_alpha_},
       torch::optim::AdamOptions(h.alpha_lr).betas({h.alpha_beta1, 0.999}));
+  // The Baseline's heads take their own step after the critic's, as the paper's code does
+  // (agents/agent_sac_base.py:112-121, :179-185): one Adam over the encoder, one over the heads,
+  // both at the learning rate, default betas, no weight decay.
+  if (transition || reward) {
+    aux_encoder_opt_ = std::make_unique<torch::optim::Adam>(
+        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+    std::vector<torch::Tensor> head_params;
+    if (transition) {
+      for (auto& p : transition->parameters()) head_params.push_back(p);
+    }
+    if (reward) {
+      for (auto& p : reward->parameters()) head_params.push_back(p);
+    }
+    heads_opt_ = std::make_unique<torch::optim::Adam>(
+        head_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+  }
 }
 
 std::pair<torch::Tensor, torch::Tensor> Learner::MeanLogStd(const torch::Tensor& latent) {
@@ -205,37 +214,46 @@ torch::Tensor Learner::CriticLoss(const Batch& b, Losses* losses) {
   auto sa = torch::cat({latent, b.action}, -1);
   auto loss = torch::mse_loss(q1->forward(sa), target) + torch::mse_loss(q2->forward(sa), target);
   losses->critic = loss.item<double>();
+  return loss;
+}
 
-  // The Baseline's heads: gradients flow into the encoder through both s and s'.
-  if (variant_.transition || variant_.reward != RewardHead::kNone) {
-    auto next_latent = encoder->forward(b.next_obs);
-    torch::Tensor predicted;
-    if (variant_.transition) {
-      predicted = transition->forward(sa);
-      auto tl = torch::mse_loss(predicted, next_latent);
-      losses->transition = tl.item<double>();
-      loss = loss + tl;
-    }
-    torch::Tensor r_hat;
-    switch (variant_.reward) {
-      case RewardHead::kNone:
-        break;
-      case RewardHead::kAfterTransition:
-      case RewardHead::kLinearAfterTransition:
-        r_hat = reward->forward(predicted);
-        break;
-      case RewardHead::kStateAction:
-        r_hat = reward->forward(sa);
-        break;
-      case RewardHead::kStateActionNext:
-        r_hat = reward->forward(torch::cat({latent, b.action, next_latent}, -1));
-        break;
-    }
-    if (r_hat.defined()) {
-      auto rl = torch::mse_loss(r_hat, b.reward);
-      losses->reward = rl.item<double>();
-      loss = loss + rl;
-    }
+torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
+  auto latent = encoder->forward(b.obs);
+  auto sa = torch::cat({latent, b.action}, -1);
+  auto loss = torch::zeros({}, latent.options());
+  torch::Tensor next_latent;
+  if (variant_.transition || variant_.reward == RewardHead::kStateActionNext) {
+    next_latent = encoder->forward(b.next_obs);
+  }
+  torch::Tensor predicted;
+  if (variant_.transition) {
+    // The target is the online encoding of s', detached: only the prediction's side trains the
+    // encoder, as in the paper's code (agents/agent_sac_base.py:166-167), which keeps the
+    // latent from collapsing to make the transition trivially predictable.
+    predicted = transition->forward(sa);
+    auto tl = torch::mse_loss(predicted, next_latent.detach());
+    losses->transition = tl.item<double>();
+    loss = loss + tl;
+  }
+  torch::Tensor r_hat;
+  switch (variant_.reward) {
+    case RewardHead::kNone:
+      break;
+    case RewardHead::kAfterTransition:
+    case RewardHead::kLinearAfterTransition:
+      r_hat = reward->forward(predicted);
+      break;
+    case RewardHead::kStateAction:
+      r_hat = reward->forward(sa);
+      break;
+    case RewardHead::kStateActionNext:
+      r_hat = reward->forward(torch::cat({latent, b.action, next_latent}, -1));
+      break;
+  }
+  if (r_hat.defined()) {
+    auto rl = torch::mse_loss(r_hat, b.reward);
+    losses->reward = rl.item<double>();
+    loss = loss + rl;
   }
   return loss;
 }
@@ -262,6 +280,15 @@ Losses Learner::Update(const Batch& b) {
   critic_opt_->zero_grad();
   critic_loss.backward();
   critic_opt_->step();
+
+  if (heads_opt_) {
+    auto aux_loss = AuxiliaryLoss(b, &losses);
+    aux_encoder_opt_->zero_grad();
+    heads_opt_->zero_grad();
+    aux_loss.backward();
+    aux_encoder_opt_->step();
+    heads_opt_->step();
+  }
 
   ++steps_;
   if (steps_ % h_.actor_update_every == 0) {

@@ -77,8 +77,9 @@ class Learner {
   Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, torch::Device device,
           uint64_t seed);
 
-  /// One gradient step: critic (+ heads) every call; actor and α every actor_update_every;
-  /// target EMA every target_update_every.
+  /// One gradient step, in the paper's order: the critic (and encoder) every call; then the
+  /// Baseline's heads and the encoder on their own optimisers; actor and α every
+  /// actor_update_every; target EMA every target_update_every.
   Losses Update(const Batch& b);
 
   /// Action in [-1, 1]^A for one observation batch (mean when deterministic), as float CPU.
@@ -90,8 +91,12 @@ class Learner {
   /// target ← (1 − τ) target + τ online for the critic heads and the encoder.
   void SoftUpdateTargets();
 
-  /// Critic loss plus the auxiliary head losses (filled into `losses`).
+  /// The critic's loss (filled into `losses`).
   torch::Tensor CriticLoss(const Batch& b, Losses* losses);
+
+  /// The Baseline's head losses on a fresh encoding of the batch (transition onto the detached
+  /// encoding of s', reward), filled into `losses`; 0 for plain SAC.
+  torch::Tensor AuxiliaryLoss(const Batch& b, Losses* losses);
 
   /// The current temperature α.
   double alpha() const { return log_alpha_.exp().item<double>(); }
@@ -115,6 +120,8 @@ class Learner {
   double target_entropy_;
   int64_t steps_ = 0;
   std::unique_ptr<torch::optim::Adam> critic_opt_, actor_opt_, alpha_opt_;
+  /// The heads' step: the encoder and the heads, each on its own Adam (null for plain SAC).
+  std::unique_ptr<torch::optim::Adam> aux_encoder_opt_, heads_opt_;
 };
 
 }  // namespace eh::agents::sac

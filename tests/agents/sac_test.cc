@@ -79,6 +79,75 @@ TEST_F(SacLearnerTest, EveryAblationTrainsItsHeads) {
   }
 }
 
+// A state-mode batch whose observations take gradients, so a test can see which inputs the
+// losses reach.
+Batch StateBatchWithInputGradients(int n, int state_dim, int action_dim) {
+  torch::manual_seed(321);
+  Batch b;
+  b.obs = torch::randn({n, state_dim}).set_requires_grad(true);
+  b.next_obs = torch::randn({n, state_dim}).set_requires_grad(true);
+  b.action = torch::rand({n, action_dim}) * 2 - 1;
+  b.reward = torch::rand({n, 1});
+  b.discount = torch::full({n, 1}, 0.99);
+  return b;
+}
+
+TEST_F(SacLearnerTest, TheTransitionTargetIsTheDetachedEncodingOfTheNextObservation) {
+  // The paper's Baseline (agents/agent_sac_base.py:166-167) detaches the encoded s': the
+  // transition loss reaches the encoder through s only.
+  Shapes s;
+  s.pixels = false;
+  s.state_dim = 5;
+  s.action_dim = 2;
+  for (const Variant v :
+       {Variant{true, RewardHead::kNone}, Variant{true, RewardHead::kAfterTransition}}) {
+    Learner l(s, v, SmallHyper(), torch::kCPU, 3);
+    Batch b = StateBatchWithInputGradients(8, s.state_dim, s.action_dim);
+    Losses losses;
+    l.AuxiliaryLoss(b, &losses).backward();
+    EXPECT_GT(losses.transition, 0);
+    ASSERT_TRUE(b.obs.grad().defined());
+    EXPECT_GT(b.obs.grad().abs().sum().item<double>(), 0);
+    EXPECT_FALSE(b.next_obs.grad().defined() && b.next_obs.grad().abs().sum().item<double>() > 0);
+  }
+  // R(s, a, s') reads s' itself, so there the next observation does get a gradient.
+  Learner rsas(s, {true, RewardHead::kStateActionNext}, SmallHyper(), torch::kCPU, 3);
+  Batch b = StateBatchWithInputGradients(8, s.state_dim, s.action_dim);
+  Losses losses;
+  rsas.AuxiliaryLoss(b, &losses).backward();
+  ASSERT_TRUE(b.next_obs.grad().defined());
+  EXPECT_GT(b.next_obs.grad().abs().sum().item<double>(), 0);
+}
+
+TEST_F(SacLearnerTest, TheHeadsTakeTheirOwnStepAfterTheCritic) {
+  // The critic's loss never reaches the heads; an update moves them (their own optimiser).
+  const Shapes s = SmallPixels();
+  const Batch b = FixedBatch(s, 8);
+  Learner l(s, {true, RewardHead::kAfterTransition}, SmallHyper(), torch::kCPU, 5);
+  Losses losses;
+  l.CriticLoss(b, &losses).backward();
+  for (auto* head : {&l.transition, &l.reward}) {
+    for (auto& p : (*head)->parameters()) {
+      EXPECT_TRUE(!p.grad().defined() || p.grad().abs().sum().item<double>() == 0.0);
+    }
+  }
+  EXPECT_EQ(losses.transition, 0);
+  std::vector<torch::Tensor> before;
+  for (auto& p : l.transition->parameters()) before.push_back(p.detach().clone());
+  const Losses first = l.Update(b);
+  EXPECT_GT(first.transition, 0);
+  EXPECT_GT(first.reward, 0);
+  double moved = 0;
+  auto after = l.transition->parameters();
+  for (size_t i = 0; i < before.size(); ++i) {
+    moved += (after[i].detach() - before[i]).abs().sum().item<double>();
+  }
+  EXPECT_GT(moved, 0);
+  // Plain SAC has no heads and no auxiliary loss.
+  Learner plain(s, {false, RewardHead::kNone}, SmallHyper(), torch::kCPU, 5);
+  EXPECT_EQ(plain.AuxiliaryLoss(b, &losses).item<double>(), 0.0);
+}
+
 TEST_F(SacLearnerTest, TargetsTrackTheOnlineNetworksByEma) {
   const Shapes s = SmallPixels();
   Hyper h = SmallHyper();
