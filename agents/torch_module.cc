@@ -11,17 +11,10 @@ constexpr ModuleSpec kSpec = {kTorchModuleFile, kTorchModuleVariable,
                               "evalharness_torch_agents_v1"};
 
 Result<const TorchModuleV1*> Load() {
-  auto table = LoadModule(kSpec);
-  if (!table) return tl::unexpected(table.error());
-  const auto* entry = static_cast<const TorchModuleV1*>(*table);
-  if (entry->abi != kTorchModuleAbi || !entry->build || std::string(entry->build) != BuildId()) {
-    return Fail(ErrorCode::kUnavailable,
-                fmt::format("{} is from another build ({}, ABI {}; this binary is {}, ABI {}): "
-                            "rebuild or install both together",
-                            kTorchModuleFile, entry->build ? entry->build : "?", entry->abi,
-                            BuildId(), kTorchModuleAbi));
-  }
-  return entry;
+  auto header = LoadModule(kSpec, kTorchModuleAbi);
+  if (!header) return tl::unexpected(header.error());
+  // The header is the table's first member (common/module.h).
+  return reinterpret_cast<const TorchModuleV1*>(*header);
 }
 
 }  // namespace

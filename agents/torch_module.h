@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "agents/agent.h"
+#include "common/module.h"
 #include "common/status.h"
 
 namespace eh::agents {
@@ -25,8 +26,7 @@ inline constexpr uint32_t kTorchModuleAbi = 1;
 
 /// What the module exports: one factory for every learner the registry names.
 struct TorchModuleV1 {
-  uint32_t abi;       ///< kTorchModuleAbi of the module's build
-  const char* build;  ///< the module's version and commit; must equal eh::BuildId()
+  ModuleHeader header;  ///< kTorchModuleAbi and the module's build; must match this binary's
   /// Makes learner `name` for one run; never throws. Unknown names are kInvalidArgument.
   Result<std::unique_ptr<Agent>> (*make)(const std::string& name, const AgentContext& context);
 };

@@ -53,7 +53,7 @@ Result<std::string> FindModule(const ModuleSpec& spec) {
                           spec.variable));
 }
 
-Result<const void*> LoadModule(const ModuleSpec& spec) {
+Result<const ModuleHeader*> LoadModule(const ModuleSpec& spec, uint32_t abi) {
   auto path = FindModule(spec);
   if (!path) return tl::unexpected(path.error());
   dlerror();
@@ -72,7 +72,15 @@ Result<const void*> LoadModule(const ModuleSpec& spec) {
     return Fail(ErrorCode::kUnavailable,
                 fmt::format("{} has no {} entry point", *path, spec.entry));
   }
-  return table;
+  const auto* header = static_cast<const ModuleHeader*>(table);
+  if (header->abi != abi || !header->build || std::string(header->build) != BuildId()) {
+    return Fail(
+        ErrorCode::kUnavailable,
+        fmt::format("{} is from another build ({}, interface {}; this binary is {}, "
+                    "interface {}): rebuild or install both together",
+                    *path, header->build ? header->build : "?", header->abi, BuildId(), abi));
+  }
+  return header;
 }
 
 bool LibraryMapped(const std::string& name) {

@@ -5,6 +5,7 @@
 // the ~200 libraries behind them).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -28,9 +29,16 @@ std::vector<std::string> ModuleCandidates(const ModuleSpec& spec);
 /// load it.
 Result<std::string> FindModule(const ModuleSpec& spec);
 
-/// Finds the module, dlopens it (RTLD_NOW | RTLD_LOCAL; never closed) and returns what its entry
-/// point returns (a pointer to the module's static table), or kUnavailable saying why.
-Result<const void*> LoadModule(const ModuleSpec& spec);
+/// The first member of every module's table: which interface and which build it is.
+struct ModuleHeader {
+  uint32_t abi;       ///< the interface version the module was built against
+  const char* build;  ///< the module's version and commit (BuildId() of its build)
+};
+
+/// Finds the module, dlopens it (RTLD_NOW | RTLD_LOCAL; never closed) and returns its table
+/// (what its entry point returns, which begins with a ModuleHeader), or kUnavailable saying why:
+/// missing, not loadable, no entry point, or another interface version (`abi`) or build.
+Result<const ModuleHeader*> LoadModule(const ModuleSpec& spec, uint32_t abi);
 
 /// This build's version and commit: a module must have been built with the same.
 const char* BuildId();

@@ -31,7 +31,7 @@ Result<std::unique_ptr<Agent>> Make(const std::string& name, const AgentContext&
   return Fail(ErrorCode::kInvalidArgument, "the torch module has no agent '" + name + "'");
 }
 
-const TorchModuleV1 kEntry = {kTorchModuleAbi, EVALHARNESS_BUILD_ID, Make};
+const TorchModuleV1 kEntry = {{kTorchModuleAbi, EVALHARNESS_BUILD_ID}, Make};
 
 }  // namespace
 }  // namespace eh::agents

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/module.h"
 #include "common/status.h"
 
 namespace eh::suites::distractor {
@@ -25,8 +26,7 @@ using ClipFrames = std::vector<std::vector<uint8_t>>;
 
 /// What the module exports.
 struct VideoModuleV1 {
-  uint32_t abi;       ///< kVideoModuleAbi of the module's build
-  const char* build;  ///< the module's version and commit; must equal eh::BuildId()
+  ModuleHeader header;  ///< kVideoModuleAbi and the module's build; must match this binary's
   /// Decodes up to `max_frames` frames of the clip at `path` (always with FFmpeg), each resized
   /// to width×height (area filter), RGB or grey replicated into 3 channels, channels-first.
   /// Empty if the clip does not open or yields no frame. Never throws.

@@ -72,7 +72,7 @@ ClipFrames Decode(const std::string& path, int max_frames, int width, int height
   return frames;
 }
 
-const VideoModuleV1 kEntry = {kVideoModuleAbi, EVALHARNESS_BUILD_ID, Decode};
+const VideoModuleV1 kEntry = {{kVideoModuleAbi, EVALHARNESS_BUILD_ID}, Decode};
 
 }  // namespace
 }  // namespace eh::suites::distractor

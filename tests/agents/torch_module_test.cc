@@ -36,8 +36,8 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
   ASSERT_TRUE(found) << found.error().message;
   auto module = LoadTorchModule();
   ASSERT_TRUE(module) << module.error().message;
-  EXPECT_EQ((*module)->abi, kTorchModuleAbi);
-  EXPECT_STREQ((*module)->build, BuildId());
+  EXPECT_EQ((*module)->header.abi, kTorchModuleAbi);
+  EXPECT_STREQ((*module)->header.build, BuildId());
   int learners = 0;
   for (const auto& a : AllAgents()) {
     if (!a.in_torch_module) continue;
