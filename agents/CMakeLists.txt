@@ -28,6 +28,8 @@ if(EVALHARNESS_WITH_TORCH)
   # Torch's headers are third-party: SYSTEM, so our warning flags skip them.
   target_include_directories(eh_agents_torch SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
   evalharness_warnings(eh_agents_torch)
+  # torch/torch.h costs about 40 s of a 55 s compile: parsed once per target, not once per file.
+  target_precompile_headers(eh_agents_torch PRIVATE <torch/torch.h>)
 
   add_library(eh_torch_agents MODULE torch/module.cc)
   target_link_libraries(eh_torch_agents PRIVATE eh_agents_torch)

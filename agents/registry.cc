@@ -57,11 +57,12 @@ std::vector<AgentInfo> MakeTable() {
   if (!HasTorchAgents()) return t;
   const auto kC = ActionType::kContinuous;
   const auto kD = ActionType::kDiscrete;
-  t.push_back(Learner("sac", "Baseline-v0", "1",
+  // Version 2 of every learner: RAD's flip probability, 0.2 (was 0.5), in the flip cell C6.
+  t.push_back(Learner("sac", "Baseline-v0", "2",
                       "pixel SAC, SAC-AE style (RAD under a cell's augmentation); libtorch", kC,
                       sac::PresetConfig, CheckSac, true));
-  // Version 2 of the continuous Baseline family: the transition target is the detached encoding
-  // of s', and the heads take their own optimiser step after the critic's (docs/agents.md).
+  // The continuous Baseline family's version 2 also detaches the transition target (the encoding
+  // of s') and gives the heads their own optimiser step after the critic's (docs/agents.md).
   t.push_back(
       Learner("baseline", "Baseline", "2",
               "sac + latent transition P(s,a) and reward R(P(s,a)) heads (the paper's Baseline)",
@@ -78,11 +79,12 @@ std::vector<AgentInfo> MakeTable() {
   t.push_back(Learner("baseline-rsas", "Baseline", "2",
                       "Baseline ablation: reward head R(s,a,s') beside the transition head", kC,
                       sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("der", "Baseline-v0", "1",
-                      "data-efficient Rainbow (DrQ under a cell's augmentation); libtorch", kD,
-                      der::PresetConfig, CheckDer, true));
+  t.push_back(Learner("der", "Baseline-v0", "2",
+                      "data-efficient Rainbow (the paper's DER + Aug under a cell's augmentation); "
+                      "libtorch",
+                      kD, der::PresetConfig, CheckDer, true));
   t.push_back(Learner(
-      "baseline-discrete", "Baseline", "1",
+      "baseline-discrete", "Baseline", "2",
       "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)", kD,
       der::PresetConfig, CheckDer, true));
   return t;

@@ -110,8 +110,9 @@ Status Augmenter::Validate(const ImageShape& in) const {
                 fmt::format("augment: crop to {} needs images of at least that size, got {}x{}",
                             spec_.crop_size, in.h, in.w));
   }
-  if (spec_.shift_pad < 0 || spec_.intensity_scale < 0 || spec_.rotate_max_degrees < 0) {
-    return Fail(ErrorCode::kInvalidArgument, "augment: negative augmentation parameter");
+  if (spec_.shift_pad < 0 || spec_.intensity_scale < 0 || spec_.rotate_max_degrees < 0 ||
+      !(spec_.flip_probability >= 0 && spec_.flip_probability <= 1)) {
+    return Fail(ErrorCode::kInvalidArgument, "augment: an augmentation parameter is out of range");
   }
   return {};
 }
@@ -142,7 +143,7 @@ void Augmenter::Train(const uint8_t* in, const ImageShape& s, uint8_t* out,
         break;
       }
       case Augmentation::kFlip:
-        if (std::bernoulli_distribution(0.5)(*rng)) {
+        if (std::bernoulli_distribution(spec_.flip_probability)(*rng)) {
           FlipSample(src, s, dst);
         } else {
           std::memcpy(dst, src, ib);
@@ -193,7 +194,7 @@ nlohmann::json Augmenter::ToJson() const {
       j["eval"] = "centre crop";
       break;
     case Augmentation::kFlip:
-      j["probability"] = 0.5;
+      j["probability"] = spec_.flip_probability;
       break;
     case Augmentation::kRotate:
       j["max_degrees"] = spec_.rotate_max_degrees;

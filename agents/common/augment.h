@@ -18,6 +18,8 @@ struct AugmentSpec {
   int shift_pad = 4;               ///< shift: replicate-padding before the random crop back (DrQ)
   double intensity_scale = 0.05;   ///< intensity: x * (1 + scale * clip(N(0,1), -2, 2)) (DrQ)
   double rotate_max_degrees = 10;  ///< rotate: angle uniform in [-max, max], bilinear, replicate
+  /// flip: chance that a sample is mirrored (RAD's random_flip, data_augs.py:117: p = .2)
+  double flip_probability = 0.2;
 };
 
 /// Shape of a batch of channels-first images: n samples of c × h × w bytes.

@@ -1,5 +1,6 @@
-// The libtorch discrete-action agents: `der` (data-efficient Rainbow, Baseline-v0; DrQ under a
-// cell's augmentation) and `baseline-discrete` (the paper's Baseline on DER). No torch here.
+// The libtorch discrete-action agents: `der` (data-efficient Rainbow, Baseline-v0; the paper's
+// DER + Aug under a cell's augmentation) and `baseline-discrete` (the paper's Baseline on DER). No
+// torch here.
 #pragma once
 
 #include <memory>

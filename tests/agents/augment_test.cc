@@ -109,7 +109,8 @@ TEST(Augment, ShiftOffsetsAreUniformInPlusMinusPadWithReplicatedEdges) {
   }
 }
 
-TEST(Augment, FlipMirrorsAboutHalfTheSamples) {
+TEST(Augment, FlipMirrorsAFifthOfTheSamplesAsRadDoes) {
+  // RAD's random_flip (data_augs.py:117, p = .2), each sample on its own draw.
   const ImageShape in{2000, 6, 20, 30};
   const auto data = Coordinates(in);
   const Augmenter aug = Make(Augmentation::kFlip);
@@ -124,8 +125,9 @@ TEST(Augment, FlipMirrorsAboutHalfTheSamples) {
     ASSERT_EQ(At(res, in, i, 1, 7, 5), 7);   // rows are untouched
     flipped += x0 == 29;
   }
-  EXPECT_GT(flipped, 1000 - 120);
-  EXPECT_LT(flipped, 1000 + 120);
+  // 2000 draws at p = 0.2: mean 400, standard deviation ~18.
+  EXPECT_GT(flipped, 400 - 90);
+  EXPECT_LT(flipped, 400 + 90);
 }
 
 TEST(Augment, IntensityScalesBySampleFactorsInTheDrqRange) {
