@@ -36,8 +36,11 @@ if(EVALHARNESS_WITH_TORCH)
   target_compile_definitions(eh_torch_agents PRIVATE EVALHARNESS_BUILD_ID="${EVALHARNESS_BUILD_ID}")
   # Only the entry point is exported: the module's copies of the static libraries stay its own.
   target_link_options(eh_torch_agents PRIVATE -Wl,--exclude-libs,ALL)
+  # INSTALL_RPATH_USE_LINK_PATH: an installed module still finds a libtorch outside the system
+  # folders (a CUDA build given with -DCMAKE_PREFIX_PATH).
   set_target_properties(eh_torch_agents PROPERTIES CXX_VISIBILITY_PRESET hidden
-                                                   VISIBILITY_INLINES_HIDDEN ON)
+                                                   VISIBILITY_INLINES_HIDDEN ON
+                                                   INSTALL_RPATH_USE_LINK_PATH ON)
   # Beside the binary in the build tree, the first place the loader looks.
   set_target_properties(eh_torch_agents PROPERTIES LIBRARY_OUTPUT_DIRECTORY
                                                    ${PROJECT_BINARY_DIR}/harness)
