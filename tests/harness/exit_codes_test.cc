@@ -2,9 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
+#include "agents/der/der_settings.h"
 #include "agents/registry.h"
+#include "agents/sac/sac_settings.h"
 #include "agents/torch_module.h"
 #include "common/files.h"
 #include "harness/plan.h"
@@ -72,6 +76,21 @@ TEST(TorchModule, SettingsTyposFailThePlanWithASuggestion) {
   r.agent_config = {{"batch_size", 8}};
   EXPECT_TRUE(MakePlan(*categories::CategorySet::Builtin(), r));
   EXPECT_FALSE(agents::LibtorchMapped());
+}
+
+TEST(SettingsTables, EverySettingIsDocumented) {
+  // docs/agents.md's hyperparameter tables name every key of both families' settings tables,
+  // so a new row cannot land undocumented.
+  std::ifstream in(std::string(EVALHARNESS_SOURCE_DIR) + "/docs/agents.md");
+  ASSERT_TRUE(in);
+  std::stringstream doc;
+  doc << in.rdbuf();
+  for (const auto& s : agents::sac::Settings()) {
+    EXPECT_NE(doc.str().find(std::string("`") + s.key + "`"), std::string::npos) << s.key;
+  }
+  for (const auto& s : agents::der::Settings()) {
+    EXPECT_NE(doc.str().find(std::string("`") + s.key + "`"), std::string::npos) << s.key;
+  }
 }
 
 }  // namespace
