@@ -1,7 +1,4 @@
 # The runner, the worker pool and the CLI commands; `evalharness` is main.cc over eh_harness.
-# cairo writes the contact sheets' PNGs (render): OpenCV's codecs would load ~200 libraries.
-pkg_check_modules(HARNESS_CAIRO REQUIRED IMPORTED_TARGET cairo)
-
 add_library(eh_harness STATIC
   allocator.cc contact_sheet.cc exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc slurm.cc slurm_backend.cc table.cc
   tag_measure.cc versions.cc
@@ -15,7 +12,7 @@ target_compile_definitions(eh_harness PRIVATE
 target_link_libraries(eh_harness PUBLIC eh_agents eh_agents_external eh_suites_external eh_suites eh_categories eh_reports eh_results_db
                                         eh_common CLI11::CLI11 fmt::fmt
                                  PRIVATE mujoco::mujoco PkgConfig::SQLITE3 Threads::Threads
-                                         PkgConfig::HARNESS_CAIRO)
+                                         PkgConfig::CAIRO)
 evalharness_warnings(eh_harness)
 target_sources(eh_harness PRIVATE commands/import.cc)
 

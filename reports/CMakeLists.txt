@@ -1,5 +1,4 @@
 # Statistics and report rendering over the results database. Never runs environments.
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(eh_reports STATIC statistics.cc report.cc import.cc plots.cc html.cc)
 target_link_libraries(eh_reports PUBLIC eh_results_db eh_categories eh_common fmt::fmt
                                         nlohmann_json::nlohmann_json

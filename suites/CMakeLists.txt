@@ -48,7 +48,6 @@ evalharness_warnings(eh_suites)
 # Natural-video clips are decoded by the module libeh_video.so (OpenCV: decoding and resizing
 # only; never highgui, which would bring GUI/GL toolkits, and never EGL), loaded on first use
 # and written beside the binary.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
 add_library(eh_video MODULE distractor/clip_decoder_module.cc)
 target_link_libraries(eh_video PRIVATE eh_common opencv_core opencv_imgproc opencv_videoio)
 target_link_options(eh_video PRIVATE -Wl,--exclude-libs,ALL)

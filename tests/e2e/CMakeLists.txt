@@ -27,9 +27,8 @@ gtest_discover_tests(e2e_tests TEST_FILTER "*-${E2E_TRAINING}:SlurmTest.*:${E2E_
                      PROPERTIES LABELS e2e TIMEOUT 400)
 
 # Import and the HTML report in headless Chromium (cairo reads the screenshot back).
-pkg_check_modules(E2E_CAIRO REQUIRED IMPORTED_TARGET cairo)
 target_sources(e2e_tests PRIVATE report_html_test.cc)
-target_link_libraries(e2e_tests PRIVATE PkgConfig::E2E_CAIRO)
+target_link_libraries(e2e_tests PRIVATE PkgConfig::CAIRO)
 # External agents through the CLI (Python clients run with /usr/bin/python3; the example plugin).
 add_executable(protocol_e2e_tests protocol_cli_test.cc tasks_cli_test.cc)
 target_link_libraries(protocol_e2e_tests PRIVATE eh_results_db GTest::gtest_main
