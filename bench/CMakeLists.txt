@@ -3,3 +3,7 @@
 add_executable(bench_sac_update sac_update_bench.cc)
 target_link_libraries(bench_sac_update PRIVATE eh_agents_torch fmt::fmt)
 evalharness_warnings(bench_sac_update)
+# The learners' precompiled torch/torch.h (built -fPIC like the library, so GCC takes it).
+target_precompile_headers(bench_sac_update REUSE_FROM eh_agents_torch)
+set_target_properties(bench_sac_update PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+target_compile_options(bench_sac_update PRIVATE -fPIC)

@@ -11,6 +11,11 @@ if(EVALHARNESS_WITH_TORCH)
   target_compile_definitions(torch_agents_tests PRIVATE
     EVALHARNESS_TORCH_MODULE_PATH="$<TARGET_FILE:eh_torch_agents>")
   add_dependencies(torch_agents_tests eh_torch_agents)
+  # The learners' precompiled torch/torch.h; GCC takes it only from objects built the same way,
+  # so these are compiled -fPIC like the library instead of -fPIE.
+  target_precompile_headers(torch_agents_tests REUSE_FROM eh_agents_torch)
+  set_target_properties(torch_agents_tests PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+  target_compile_options(torch_agents_tests PRIVATE -fPIC)
   evalharness_warnings(torch_agents_tests)
   gtest_discover_tests(torch_agents_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
