@@ -45,7 +45,14 @@ trap summary EXIT
 
 phase "install dependencies" bash "$root/scripts/install-deps.sh"
 
-phase "build release" bash "$root/scripts/build.sh" "$root/build" -DEVALHARNESS_BUILD_TESTS=ON
+# CI's builds keep line tables but not variables' debug info (-g1): backtraces and sanitizer
+# reports still name files and lines, and compiles are about a fifth faster. The setting is cached
+# in build/ and build-asan/; a folder configured by scripts/build.sh alone keeps full -g.
+# CI_DEBUG_INFO=-g restores it here.
+debug_info="${CI_DEBUG_INFO:--g1}"
+phase "build release" bash "$root/scripts/build.sh" "$root/build" -DEVALHARNESS_BUILD_TESTS=ON \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG" \
+  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG"
 phase "ctest release (all)" ctest_pass "$root/build" 300
 
 if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
@@ -59,7 +66,8 @@ if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
   # included), the protocol, store, import and reliability end-to-end tests. The `slow` ones
   # (end-to-end training, Chromium, the Slurm cluster) ran in the release pass.
   phase "build asan" env BUILD_TYPE=Debug bash "$root/scripts/build.sh" "$root/build-asan" \
-    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_SANITIZE=ON
+    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_SANITIZE=ON \
+    "-DCMAKE_CXX_FLAGS_DEBUG=$debug_info" "-DCMAKE_C_FLAGS_DEBUG=$debug_info"
   phase "ctest asan (not slow)" ctest_pass "$root/build-asan" 600 -LE slow
 fi
 
