@@ -30,18 +30,12 @@ struct Setting {
   const char* doc;                                          ///< what it is, one line
 };
 
-/// A learner's hyperparameters, in the order `list agents --settings` and run settings show them.
+/// A learner's hyperparameters, one row each, in the order their docs table lists them.
 template <class H>
 using SettingsTable = std::vector<Setting<H>>;
 
 /// A bound that is no bound: settings valid up to (or down to) any value.
 inline constexpr double kUnbounded = 1e18;
-
-/// The setting's current value in `h`, as a double (for range checks and docs).
-template <class H>
-double SettingValue(const Setting<H>& s, const H& h) {
-  return std::visit([&](auto member) { return static_cast<double>(h.*member); }, s.field);
-}
 
 /// "[lo, hi]", "(lo, hi)", ">= lo", "> lo" or "any": the valid range, for messages and docs.
 template <class H>

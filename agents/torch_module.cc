@@ -19,8 +19,6 @@ Result<const TorchModuleV1*> Load() {
 
 }  // namespace
 
-std::vector<std::string> TorchModuleCandidates() { return ModuleCandidates(kSpec); }
-
 Result<std::string> FindTorchModule() { return FindModule(kSpec); }
 
 Result<const TorchModuleV1*> LoadTorchModule() {

@@ -31,12 +31,8 @@ struct TorchModuleV1 {
   Result<std::unique_ptr<Agent>> (*make)(const std::string& name, const AgentContext& context);
 };
 
-/// Where the module is looked for, in order (common/module.h: beside the binary, the install
-/// layouts, then $EVALHARNESS_TORCH_MODULE).
-std::vector<std::string> TorchModuleCandidates();
-
-/// The first candidate that is a file, or kUnavailable naming every place looked in. Does not
-/// load it.
+/// The first place the module is found (common/module.h: beside the binary, the install layouts,
+/// then $EVALHARNESS_TORCH_MODULE), or kUnavailable naming every place looked in. Does not load it.
 Result<std::string> FindTorchModule();
 
 /// Loads the module (once per process; later calls return the same entry or the same error):
