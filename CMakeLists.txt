@@ -49,6 +49,10 @@ include(Dependencies)
 if(EVALHARNESS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Executables are linked without PIE: UBSan keeps a descriptor per check site (~60 MB of .data
+  # in the CLI at -O0), and as PIE each one is a relocation the loader applies at every start,
+  # which made a sanitized `evalharness --version` cost 0.5 s and the tests spawn hundreds.
+  add_link_options($<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:-no-pie>)
 endif()
 
 if(EVALHARNESS_FUZZ)

@@ -25,14 +25,25 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 scratch="$(mktemp -d)"
 trap 'rm -rf "$scratch"' EXIT
-status=0
+# The targets run side by side, each for FUZZ_SECONDS of wall time: on a 2-core machine three
+# targets then share the cores (fewer executions each, printed below) and the phase takes one
+# FUZZ_SECONDS instead of one per target.
+pids=()
 for t in "${targets[@]}"; do
   mkdir -p "$scratch/$t"
   seeds="$root/tests/fuzz/corpus/$t"
   [ -d "$seeds" ] || seeds=""
+  "$build/tests/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -max_len=65536 -artifact_prefix="$scratch/$t-" "$scratch/$t" $seeds >"$scratch/$t.log" 2>&1 &
+  pids+=("$!")
+done
+status=0
+for i in "${!targets[@]}"; do
+  t="${targets[$i]}"
   log="$scratch/$t.log"
-  if "$build/tests/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-       -max_len=65536 -artifact_prefix="$scratch/$t-" "$scratch/$t" $seeds >"$log" 2>&1; then
+  rc=0
+  wait "${pids[$i]}" || rc=$?
+  if [ "$rc" = "0" ]; then
     runs="$(sed -n 's/^Done \([0-9]*\) runs.*/\1/p' "$log" | tail -1)"
     echo "fuzz: $t: ${runs:-?} executions in ${seconds} s, no crash, leak or sanitizer report"
   else
