@@ -1,9 +1,10 @@
 // The harness's per-episode cost against the episodes themselves, in one run: the random agent
 // on arcade/breakout in state mode (about 10 env steps, 0.1 ms an episode), stored in a file
 // database exactly as `run-cell` stores it. `episode_s` is the sum of the episodes' own wall
-// times (the physical limit: the game and the agent), `overhead_s` everything else (scheduling,
-// the SQLite commit per episode, the heartbeat); the target is overhead ≤ episode time, and a
-// per-episode overhead that stays flat from 1 000 to 100 000 episodes.
+// times (the physical limit: the game and the agent), `overhead_s` everything else (opening
+// and claiming the run, scheduling, the journal write per episode, the batched SQLite commits,
+// the heartbeat); the target is overhead ≤ episode time, and a per-episode overhead that stays
+// flat from 1 000 to 100 000 episodes.
 //   build/benchmarks/bench_episode_overhead --benchmark_repetitions=3
 #include <benchmark/benchmark.h>
 #include <unistd.h>

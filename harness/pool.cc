@@ -17,6 +17,7 @@
 
 #include "harness/exit_codes.h"
 #include "results_db/database.h"
+#include "results_db/episode_journal.h"
 
 namespace eh::harness {
 namespace {
@@ -169,14 +170,22 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
       active.erase(pid);
       const bool exited = WIFEXITED(status);
       const int code = exited ? WEXITSTATUS(status) : -1;
+      if (exited && code == kExitBusy) {
+        queue.emplace_back(id, Clock::now() + std::chrono::seconds(2));
+        continue;
+      }
       if (exited && code == kExitOk) {
         ++summary.completed;
         if (!options.progress_bar) {
           fmt::print(stderr, "[{}/{}] {} done\n", finished(), total, Describe(*db, id));
         }
-      } else if (exited && code == kExitBusy) {
-        queue.emplace_back(id, Clock::now() + std::chrono::seconds(2));
-      } else if (summary.interrupted) {
+        continue;
+      }
+      // A worker that died (stopped, killed, crashed) may leave its last episodes in the run's
+      // journal only: they are stored now, so `status` and `report` count them before a resume.
+      // The file stays: only a run's owner removes it (another process may own the run now).
+      (void)db::FoldJournal(*db, options.db_path, id);
+      if (summary.interrupted) {
         // Stopped on request: the run stays 'running' with a dead owner and resumes next time.
       } else {
         ++summary.failed;

@@ -13,11 +13,13 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "agents/external/external_agent.h"
 #include "categories/tasks.h"
 #include "harness/seeds.h"
+#include "results_db/episode_journal.h"
 #include "suites/external/task_registrations.h"
 #include "suites/registry.h"
 
@@ -25,6 +27,11 @@ namespace eh::harness {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// How often a run's journaled episodes are stored in one transaction (and at most how many
+// wait): readers of the database see a live run at most this far behind.
+constexpr auto kStoreEvery = std::chrono::milliseconds(200);
+constexpr size_t kStoreBatch = 8192;
 
 Status CheckAction(const suites::ActionSpec& spec, const suites::Action& a) {
   if (spec.type == categories::ActionType::kDiscrete) {
@@ -316,19 +323,49 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   auto claim = db->ClaimRun(run_id, me.host, me.pid, stale_after_s, OwnerAlive, me.versions_json,
                             config->threads);
   if (!claim) return tl::unexpected(claim.error());
-  if (*claim == db::ClaimOutcome::kDone) return RunOutcome::kAlreadyDone;
+  if (*claim == db::ClaimOutcome::kDone) {
+    // Its owner stored every episode before marking it done; a journal left is a leftover.
+    (void)db::RemoveJournal(db_path, run_id);
+    return RunOutcome::kAlreadyDone;
+  }
   if (*claim == db::ClaimOutcome::kBusy) return RunOutcome::kBusy;
 
   HeartbeatThread heartbeat(db_path, run_id);
+  // Finished episodes go to the run's journal at once (one write(2) each) and to the database
+  // in one transaction every kStoreEvery: a transaction costs more than a short episode. A
+  // database in memory has no journal and gets a transaction per episode.
+  const std::string journal_path = db::JournalPath(db_path, run_id);
+  std::optional<db::EpisodeJournal> journal;
+  std::vector<db::EpisodeRecord> pending;
+  auto last_store = Clock::now();
+  auto store_pending = [&]() -> Status {
+    if (pending.empty()) return {};
+    if (auto st = db->AppendEpisodes(run_id, pending); !st) return st;
+    pending.clear();
+    last_store = Clock::now();
+    return {};
+  };
   // Everything below runs user-facing code (environment, agent): its failures fail the run,
-  // not the process, and are stored with the run.
+  // not the process, and are stored with the run, after the episodes it finished.
   auto fail_run = [&](const Error& e) -> Result<RunOutcome> {
     *failure = fmt::format("{}: {}", ErrorCodeName(e.code), e.message);
+    if (auto st = store_pending(); !st) return tl::unexpected(st.error());
     if (auto st = db->FinishRun(run_id, db::RunStatus::kFailed, *failure); !st) {
       return tl::unexpected(st.error());
     }
+    journal.reset();
+    (void)db::RemoveJournal(db_path, run_id);  // its episodes are stored
     return RunOutcome::kFailed;
   };
+  // A dead owner's last episodes may be in its journal only: they are stored before resuming.
+  if (auto folded = db::FoldJournal(*db, db_path, run_id); !folded) {
+    if (folded.error().code != ErrorCode::kDatabase) return tl::unexpected(folded.error());
+    *failure = fmt::format("{}: {}", ErrorCodeName(folded.error().code), folded.error().message);
+    if (auto st = db->FinishRun(run_id, db::RunStatus::kFailed, *failure); !st) {
+      return tl::unexpected(st.error());
+    }
+    return RunOutcome::kFailed;  // the damaged journal stays for the user to inspect
+  }
   try {
     auto resolved = ResolveAgent(*config);
     if (!resolved) return fail_run(resolved.error());
@@ -370,7 +407,13 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
     if (!stored->empty() && !(*agent)->ResumableAtEpisodeBoundary()) {
       // The agent's learned state died with the last process: start the run over.
       if (auto st = db->DiscardEpisodes(run_id); !st) return tl::unexpected(st.error());
+      if (auto st = db::RemoveJournal(db_path, run_id); !st) return tl::unexpected(st.error());
       stored->clear();
+    }
+    if (!journal_path.empty()) {
+      auto opened = db::EpisodeJournal::Open(journal_path, run_id);
+      if (!opened) return tl::unexpected(opened.error());
+      journal.emplace(std::move(*opened));
     }
     // The schedule is walked over the stored episodes once, then advanced per episode.
     auto schedule = Schedule::Resume(*config, *stored);
@@ -393,6 +436,8 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
       const std::optional<ScheduledEpisode>& next = schedule->next();
       if (checkpointing && block_played >= 0 &&
           (!next || next->phase != "eval" || next->eval_step != block_played)) {
+        // A checkpoint at this step implies its episodes are in the database.
+        if (auto st = store_pending(); !st) return tl::unexpected(st.error());
         if (auto st = SaveCheckpoint(*db, db_path, run_id, block_played, *checkpointing); !st) {
           return fail_run(st.error());
         }
@@ -419,7 +464,14 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
       rec.episode_return = result->episode_return;
       rec.length = result->length;
       rec.wall_s = result->wall_s;
-      if (auto st = db->AppendEpisodes(run_id, {rec}); !st) return tl::unexpected(st.error());
+      if (auto st = db::CheckStorable(run_id, rec); !st) return fail_run(st.error());
+      pending.push_back(rec);
+      if (journal) {
+        if (auto st = journal->Append(rec); !st) return tl::unexpected(st.error());
+      }
+      if (!journal || pending.size() >= kStoreBatch || Clock::now() - last_store >= kStoreEvery) {
+        if (auto st = store_pending(); !st) return tl::unexpected(st.error());
+      }
       if (on_episode) on_episode(rec);
       if (!train) block_played = ep.eval_step;
       if (auto st = schedule->Advance(result->length); !st) return fail_run(st.error());
@@ -427,9 +479,12 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   } catch (const std::exception& e) {
     return fail_run(Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});
   }
+  if (auto st = store_pending(); !st) return tl::unexpected(st.error());
   if (auto st = db->FinishRun(run_id, db::RunStatus::kDone, ""); !st) {
     return tl::unexpected(st.error());
   }
+  journal.reset();
+  if (auto st = db::RemoveJournal(db_path, run_id); !st) return tl::unexpected(st.error());
   return RunOutcome::kCompleted;
 }
 

@@ -489,15 +489,19 @@ Status Database::DiscardEpisodes(int64_t run_id) {
   }
 }
 
+Status CheckStorable(int64_t run_id, const EpisodeRecord& e) {
+  if (!std::isfinite(e.episode_return) || !std::isfinite(e.wall_s)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("run {} {} episode {}: return {} is not a finite number", run_id,
+                            e.phase, e.index, e.episode_return));
+  }
+  return {};
+}
+
 Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes) {
-  // SQLite stores NaN as NULL and inf as a real, and either would poison every aggregate: a
-  // non-finite return is refused before anything of the batch is written.
   for (const auto& e : episodes) {
-    if (!std::isfinite(e.episode_return) || !std::isfinite(e.wall_s)) {
-      return Fail(ErrorCode::kInvalidArgument,
-                  fmt::format("run {} {} episode {}: return {} is not a finite number; nothing "
-                              "of this batch was stored",
-                              run_id, e.phase, e.index, e.episode_return));
+    if (auto st = CheckStorable(run_id, e); !st) {
+      return Fail(st.error().code, st.error().message + "; nothing of this batch was stored");
     }
   }
   try {

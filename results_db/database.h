@@ -22,6 +22,10 @@ enum class OpenMode { kReadWrite, kReadOnly };
 /// Decides whether the process that last claimed a run is still alive (host, pid).
 using OwnerAlive = std::function<bool(const std::string& host, int64_t pid)>;
 
+/// Whether `e` can be stored: SQLite keeps NaN as NULL and inf as a real, and either would
+/// poison every aggregate, so a non-finite return or wall time is kInvalidArgument.
+Status CheckStorable(int64_t run_id, const EpisodeRecord& e);
+
 /// A connection to the results database. Not shared between threads or processes: each worker
 /// opens its own. Every write is a short IMMEDIATE transaction under a busy timeout, so
 /// concurrent commands wait for each other instead of failing with "database is locked".
@@ -70,7 +74,8 @@ class Database {
   /// Deletes a run's stored episodes, for a restart from scratch (agents that cannot resume).
   Status DiscardEpisodes(int64_t run_id);
 
-  /// Stores finished episodes and refreshes the owner's heartbeat, in one transaction.
+  /// Stores finished episodes and refreshes the owner's heartbeat, in one transaction; the
+  /// batch is refused whole if CheckStorable refuses one of them.
   /// Idempotent: an episode already stored under (run, phase, index) is left as it is.
   Status AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes);
 

@@ -4,11 +4,14 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include "agents/registry.h"
 #include "agents/torch_module.h"
 #include "harness/plan.h"
+#include "results_db/episode_journal.h"
 #include "suites/registry.h"
 
 namespace eh::harness {
@@ -170,6 +173,74 @@ TEST_F(RunnerOnFile, AnInterruptedRunContinuesToTheSameEpisodes) {
     EXPECT_EQ(resumed[i].env_steps, full[i].env_steps);
     EXPECT_EQ(resumed[i].episode_return, full[i].episode_return) << i;
   }
+}
+
+TEST_F(RunnerOnFile, AKilledOwnersJournaledEpisodesAreStoredNotReplayed) {
+  int64_t id = 0;
+  const auto full = RunToEnd(dir_ + "/full.db", &id);
+  EXPECT_FALSE(std::filesystem::exists(db::JournalPath(dir_ + "/full.db", id)));  // removed
+  // A killed owner: two episodes reached the database, two more only its journal, and the
+  // write of a fifth was cut.
+  const std::string path = dir_ + "/killed.db";
+  auto db = db::Database::Open(path);
+  ASSERT_TRUE(db);
+  const int64_t killed = *RegisterRun(*db, Config());
+  const auto dead = [](const std::string&, int64_t) { return true; };
+  ASSERT_EQ(*db->ClaimRun(killed, HostName(), 999999, 30, dead, "{}", 1),
+            db::ClaimOutcome::kClaimed);
+  // In the order they were played: train 0, its evaluation (eval 0, 1), train 1, eval 2.
+  auto played_as = [&](const std::string& phase, int64_t index) {
+    for (const auto& e : full) {
+      if (e.phase == phase && e.index == index) return e;
+    }
+    ADD_FAILURE() << phase << " " << index << " not in the full run";
+    return db::EpisodeRecord{};
+  };
+  const std::vector<db::EpisodeRecord> order = {played_as("train", 0), played_as("eval", 0),
+                                                played_as("eval", 1), played_as("train", 1),
+                                                played_as("eval", 2)};
+  ASSERT_TRUE(db->AppendEpisodes(killed, {order[0], order[1]}));
+  const std::string journal = db::JournalPath(path, killed);
+  {
+    auto j = db::EpisodeJournal::Open(journal, killed);
+    ASSERT_TRUE(j);
+    for (const auto& e : order) ASSERT_TRUE(j->Append(e));
+  }
+  std::filesystem::resize_file(journal, std::filesystem::file_size(journal) - 20);
+  std::string failure;
+  int64_t played = 0;
+  auto out = ExecuteRun(path, killed, {HostName(), getpid(), "{}"}, 30, &failure,
+                        [&](const db::EpisodeRecord&) { ++played; });
+  ASSERT_TRUE(out) << out.error().message;
+  EXPECT_EQ(*out, RunOutcome::kCompleted) << failure;
+  EXPECT_EQ(played, static_cast<int64_t>(full.size()) - 4);  // the cut fifth is played again
+  const auto resumed = *db->Episodes(killed);
+  ASSERT_EQ(resumed.size(), full.size());
+  for (size_t i = 0; i < full.size(); ++i) {
+    EXPECT_EQ(resumed[i].phase, full[i].phase);
+    EXPECT_EQ(resumed[i].index, full[i].index);
+    EXPECT_EQ(resumed[i].env_steps, full[i].env_steps);
+    EXPECT_EQ(resumed[i].episode_return, full[i].episode_return) << i;
+  }
+  EXPECT_FALSE(std::filesystem::exists(journal));
+}
+
+TEST_F(RunnerOnFile, ADamagedJournalFailsTheRunAndIsKept) {
+  const std::string path = dir_ + "/damaged.db";
+  auto db = db::Database::Open(path);
+  ASSERT_TRUE(db);
+  const int64_t id = *RegisterRun(*db, Config());
+  const std::string journal = db::JournalPath(path, id);
+  std::filesystem::create_directories(std::filesystem::path(journal).parent_path());
+  std::ofstream(journal, std::ios::binary) << std::string(72, 'x');
+  std::string failure;
+  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, 30, &failure);
+  ASSERT_TRUE(out) << out.error().message;
+  EXPECT_EQ(*out, RunOutcome::kFailed);
+  EXPECT_NE(failure.find("damaged at byte 0"), std::string::npos) << failure;
+  EXPECT_EQ(db->GetRun(id)->status, db::RunStatus::kFailed);
+  EXPECT_TRUE(db->Episodes(id)->empty());
+  EXPECT_TRUE(std::filesystem::exists(journal));
 }
 
 TEST_F(RunnerOnFile, ALiveOwnerKeepsItsRun) {
