@@ -5,6 +5,6 @@ target_link_libraries(harness_tests PRIVATE eh_harness GTest::gtest_main)
 evalharness_warnings(harness_tests)
 add_dependencies(harness_tests eh_video)
 gtest_discover_tests(harness_tests PROPERTIES ENVIRONMENT "${EVALHARNESS_TEST_ENV}")
-target_link_libraries(harness_tests PRIVATE opencv_core opencv_imgcodecs)
-target_include_directories(harness_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+# cairo reads the contact sheet back (OpenCV's imgcodecs would map ~120 libraries per test).
+target_link_libraries(harness_tests PRIVATE PkgConfig::CAIRO)
 target_compile_definitions(harness_tests PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,9 +1,11 @@
 #include "harness/contact_sheet.h"
 
+#include <cairo.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <opencv2/imgcodecs.hpp>
+#include <cstdint>
+#include <cstring>
 
 namespace eh::harness {
 namespace {
@@ -45,9 +47,26 @@ TEST(ContactSheet, RendersARealEpisodeToPng) {
   ASSERT_NE(mkdtemp(dir), nullptr);
   const std::string path = std::string(dir) + "/sheet.png";
   ASSERT_TRUE(WritePng(*sheet, path));
-  const cv::Mat back = cv::imread(path);
-  EXPECT_EQ(back.cols, sheet->width);
-  EXPECT_EQ(back.rows, sheet->height);
+  // Read back with cairo's own PNG decoder (libpng), pixel for pixel.
+  cairo_surface_t* back = cairo_image_surface_create_from_png(path.c_str());
+  ASSERT_EQ(cairo_surface_status(back), CAIRO_STATUS_SUCCESS);
+  EXPECT_EQ(cairo_image_surface_get_width(back), sheet->width);
+  EXPECT_EQ(cairo_image_surface_get_height(back), sheet->height);
+  cairo_surface_flush(back);
+  const unsigned char* px = cairo_image_surface_get_data(back);
+  const int stride = cairo_image_surface_get_stride(back);
+  int mismatched = 0;
+  for (int y = 0; y < sheet->height; ++y) {
+    for (int x = 0; x < sheet->width; ++x) {
+      uint32_t argb;
+      std::memcpy(&argb, px + y * stride + 4 * x, 4);
+      const size_t i = static_cast<size_t>((y * sheet->width + x) * 3);
+      mismatched += ((argb >> 16) & 0xff) != sheet->rgb[i] ||
+                    ((argb >> 8) & 0xff) != sheet->rgb[i + 1] || (argb & 0xff) != sheet->rgb[i + 2];
+    }
+  }
+  cairo_surface_destroy(back);
+  EXPECT_EQ(mismatched, 0);
   unlink(path.c_str());
   rmdir(dir);
   EXPECT_FALSE(WritePng(*sheet, std::string(dir) + "/missing-dir/sheet.png"));
