@@ -48,5 +48,7 @@ bool LibtorchMapped();
 
 }  // namespace eh::agents
 
-/// The module's entry point, looked up with dlsym; defined in the module only.
-extern "C" const eh::agents::TorchModuleV1* evalharness_torch_agents_v1();
+/// The module's entry point, looked up with dlsym; defined in the module only. It returns its
+/// TorchModuleV1 table as `const void*`, the type the generic loader calls every entry through
+/// (calling a function through another function type is undefined behaviour).
+extern "C" const void* evalharness_torch_agents_v1();

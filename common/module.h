@@ -17,7 +17,7 @@ namespace eh {
 struct ModuleSpec {
   const char* file;      ///< file name, e.g. "libeh_torch_agents.so"
   const char* variable;  ///< environment variable naming its path (the last place looked in)
-  const char* entry;     ///< the entry point's symbol (an extern "C" function without arguments)
+  const char* entry;     ///< the entry point: an extern "C" `const void* f()` returning the table
 };
 
 /// The places looked in, in order: beside the running binary, the relocatable install layout

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan + coverage) and runs each for
-# FUZZ_SECONDS (default 60). Fails on any crash, leak, timeout or sanitizer report; prints the
+# FUZZ_SECONDS (default 60), all at once. Fails on any crash, leak, timeout or sanitizer report; prints the
 # executions each target ran. Seeds come from tests/fuzz/corpus/<target>; new inputs go to a
 # scratch copy, so the checked-in corpus only changes when someone adds to it on purpose.
 #   scripts/fuzz.sh [BUILD_DIR] [TARGET...]      e.g. FUZZ_SECONDS=3600 scripts/fuzz.sh
@@ -16,9 +16,13 @@ if [ ${#targets[@]} -eq 0 ]; then
 fi
 command -v clang++ >/dev/null || { echo "fuzz: clang++ is not installed" >&2; exit 2; }
 
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DEVALHARNESS_FUZZ=ON -DEVALHARNESS_BUILD_TESTS=OFF -DEVALHARNESS_BUILD_BENCHMARKS=OFF \
-  -DEVALHARNESS_WITH_TORCH=OFF >/dev/null
+# A folder already configured with EVALHARNESS_FUZZ (CI's sanitized build, which also holds the
+# tests) is used as it is; any other is configured for the fuzz targets alone.
+if ! grep -q '^EVALHARNESS_FUZZ:BOOL=ON' "$build/CMakeCache.txt" 2>/dev/null; then
+  CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DEVALHARNESS_FUZZ=ON -DEVALHARNESS_BUILD_TESTS=OFF -DEVALHARNESS_BUILD_BENCHMARKS=OFF \
+    -DEVALHARNESS_WITH_TORCH=OFF >/dev/null
+fi
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
 
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"

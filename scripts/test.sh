@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build with
-# every test, then (unless SKIP_SANITIZE=1) an AddressSanitizer + UBSan build running every test
-# but those labelled `slow` (training end to end, Chromium, the Slurm cluster), then (unless
-# SKIP_FUZZ=1) a short libFuzzer run. Each phase's wall time and the ten slowest tests of each
+# Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build (GCC)
+# with every test, then one AddressSanitizer + UBSan build (clang) running, unless
+# SKIP_SANITIZE=1, every test but those labelled `slow` (training end to end, Chromium, the Slurm
+# cluster) or `pipeline` (whole cells through rendering, video and the arcade), and, unless
+# SKIP_FUZZ=1, a short libFuzzer run of every target. Each phase's wall time and the ten slowest tests of each
 # ctest pass are printed, and a table of the phases at the end.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -55,6 +56,18 @@ phase "build release" bash "$root/scripts/build.sh" "$root/build" -DEVALHARNESS_
   "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG"
 phase "ctest release (all)" ctest_pass "$root/build" 300
 
+# One sanitized build (ASan + UBSan) serves the sanitized test pass and the fuzz targets: built
+# with clang, which compiles it about 1.7x faster than GCC at -O0, with libFuzzer's coverage
+# instrumentation in every library (EVALHARNESS_FUZZ). The release build above is GCC's, so both
+# compilers see every change.
+if [ "${SKIP_SANITIZE:-0}" != "1" ] || [ "${SKIP_FUZZ:-0}" != "1" ]; then
+  command -v clang++ >/dev/null || { echo "test.sh: clang++ is not installed" >&2; exit 2; }
+  phase "build sanitized (clang)" env CC=clang CXX=clang++ BUILD_TYPE=Debug \
+    bash "$root/scripts/build.sh" "$root/build-asan" \
+    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_FUZZ=ON \
+    "-DCMAKE_CXX_FLAGS_DEBUG=$debug_info" "-DCMAKE_C_FLAGS_DEBUG=$debug_info"
+fi
+
 if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
   # Mesa's llvmpipe keeps some allocations for the process lifetime; those are suppressed by
   # name in scripts/lsan.supp, everything else (our code, MuJoCo, SQLite) is checked.
@@ -62,17 +75,16 @@ if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
   export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
   # libtorch is only mapped by the processes that train a learner (the module is dlopen'ed on
-  # first use), so one sanitized build covers everything: every unit test (the libtorch agents'
-  # included), the protocol, store, import and reliability end-to-end tests. The `slow` ones
-  # (end-to-end training, Chromium, the Slurm cluster) ran in the release pass.
-  phase "build asan" env BUILD_TYPE=Debug bash "$root/scripts/build.sh" "$root/build-asan" \
-    -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_SANITIZE=ON \
-    "-DCMAKE_CXX_FLAGS_DEBUG=$debug_info" "-DCMAKE_C_FLAGS_DEBUG=$debug_info"
-  phase "ctest asan (not slow)" ctest_pass "$root/build-asan" 600 -LE slow
+  # first use), so the sanitized pass covers every unit test (the libtorch agents' included),
+  # and the protocol, store, import and reliability end-to-end tests. Left out: `slow` (end-to-
+  # end training, Chromium, the Slurm cluster) and `pipeline` (whole cells through rendering,
+  # video and the arcade, whose code the unit tests cover under the sanitizers); the release
+  # pass ran them all.
+  phase "ctest sanitized" ctest_pass "$root/build-asan" 600 -LE "slow|pipeline"
 fi
 
 if [ "${SKIP_FUZZ:-0}" != "1" ]; then
-  # A short libFuzzer run of every target (FUZZ_SECONDS each, 60 by default); longer runs:
-  # FUZZ_SECONDS=3600 scripts/fuzz.sh.
-  phase "fuzz" bash "$root/scripts/fuzz.sh" "$root/build-fuzz"
+  # A short libFuzzer run of every target at once (FUZZ_SECONDS each, 60 by default), from the
+  # sanitized build; longer runs: FUZZ_SECONDS=3600 scripts/fuzz.sh.
+  phase "fuzz" bash "$root/scripts/fuzz.sh" "$root/build-asan"
 fi

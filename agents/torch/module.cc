@@ -36,7 +36,6 @@ const TorchModuleV1 kEntry = {{kTorchModuleAbi, EVALHARNESS_BUILD_ID}, Make};
 }  // namespace
 }  // namespace eh::agents
 
-extern "C" __attribute__((visibility("default"))) const eh::agents::TorchModuleV1*
-evalharness_torch_agents_v1() {
+extern "C" __attribute__((visibility("default"))) const void* evalharness_torch_agents_v1() {
   return &eh::agents::kEntry;
 }

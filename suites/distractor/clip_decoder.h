@@ -40,5 +40,7 @@ Result<const VideoModuleV1*> LoadVideoModule();
 
 }  // namespace eh::suites::distractor
 
-/// The module's entry point, looked up with dlsym; defined in the module only.
-extern "C" const eh::suites::distractor::VideoModuleV1* evalharness_video_v1();
+/// The module's entry point, looked up with dlsym; defined in the module only. It returns its
+/// VideoModuleV1 table as `const void*`, the type the generic loader calls every entry through
+/// (calling a function through another function type is undefined behaviour).
+extern "C" const void* evalharness_video_v1();

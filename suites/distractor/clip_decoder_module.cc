@@ -77,7 +77,6 @@ const VideoModuleV1 kEntry = {{kVideoModuleAbi, EVALHARNESS_BUILD_ID}, Decode};
 }  // namespace
 }  // namespace eh::suites::distractor
 
-extern "C" __attribute__((visibility("default"))) const eh::suites::distractor::VideoModuleV1*
-evalharness_video_v1() {
+extern "C" __attribute__((visibility("default"))) const void* evalharness_video_v1() {
   return &eh::suites::distractor::kEntry;
 }

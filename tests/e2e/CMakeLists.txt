@@ -14,8 +14,12 @@ evalharness_warnings(e2e_tests)
 # - the Slurm tests start one cluster on fixed ports (RESOURCE_LOCK), and, like the tests that
 #   time kills, stops and concurrent writers, take both cores (PROCESSORS 2) so `-j` cannot
 #   squeeze their timing;
+# - e2e-pipeline: whole cells through the rendering, video and arcade pipelines, and the same
+#   command in two fresh databases; their code is unit-tested under the sanitizers, so the
+#   sanitized pass leaves these out too (-LE "slow|pipeline");
 # - everything else.
 set(E2E_TRAINING "CliTest.SacTrains*:CliTest.DerTrains*:ReportE2e.HtmlReport*")
+set(E2E_PIPELINE "CliTest.NaturalVideoCell*:CliTest.AtariCell*:CliTest.SameCommandInFreshDatabases*:CliTest.UserCategoriesFile")
 set(E2E_TIMED "Reliability.*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*:CliTest.Concurrent*")
 gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TRAINING}"
                      PROPERTIES LABELS e2e-slow TIMEOUT 400)
@@ -23,7 +27,9 @@ gtest_discover_tests(e2e_tests TEST_FILTER "SlurmTest.*"
                      PROPERTIES LABELS e2e-slow TIMEOUT 400 RESOURCE_LOCK slurm PROCESSORS 2)
 gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TIMED}"
                      PROPERTIES LABELS e2e TIMEOUT 400 PROCESSORS 2)
-gtest_discover_tests(e2e_tests TEST_FILTER "*-${E2E_TRAINING}:SlurmTest.*:${E2E_TIMED}"
+gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_PIPELINE}"
+                     PROPERTIES LABELS e2e-pipeline TIMEOUT 400)
+gtest_discover_tests(e2e_tests TEST_FILTER "*-${E2E_TRAINING}:SlurmTest.*:${E2E_TIMED}:${E2E_PIPELINE}"
                      PROPERTIES LABELS e2e TIMEOUT 400)
 
 # Import and the HTML report in headless Chromium (cairo reads the screenshot back).
