@@ -5,6 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake pkg-config git
+  ninja-build                         # CI's builds (scripts/test.sh); scripts/build.sh uses Make
   ccache                              # compiler cache, used by CMake when present
   libmujoco-dev libqhull-dev          # MuJoCo 2.2.2 (its CMake config needs qhull)
   libosmesa6-dev                      # offscreen GL without a display

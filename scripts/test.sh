@@ -2,7 +2,8 @@
 # Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build (GCC)
 # with every test, then one AddressSanitizer + UBSan build (clang) running, unless
 # SKIP_SANITIZE=1, every test but those labelled `slow` (training end to end, Chromium, the Slurm
-# cluster) or `pipeline` (whole cells through rendering, video and the arcade), and, unless
+# cluster), `pipeline` (whole cells through rendering, video and the arcade) or `signals`
+# (kills, stops and timeouts of whole commands), and, unless
 # SKIP_FUZZ=1, a short libFuzzer run of every target. Each phase's wall time and the ten slowest tests of each
 # ctest pass are printed, and a table of the phases at the end.
 set -euo pipefail
@@ -51,7 +52,11 @@ phase "install dependencies" bash "$root/scripts/install-deps.sh"
 # in build/ and build-asan/; a folder configured by scripts/build.sh alone keeps full -g.
 # CI_DEBUG_INFO=-g restores it here.
 debug_info="${CI_DEBUG_INFO:--g1}"
-phase "build release" bash "$root/scripts/build.sh" "$root/build" -DEVALHARNESS_BUILD_TESTS=ON \
+# Ninja, when installed, for both builds: it starts a target's compiles before the libraries it
+# links are archived, so both cores stay busy where Make's target-by-target order leaves one idle.
+generator=()
+if command -v ninja >/dev/null; then generator=(-G Ninja); fi
+phase "build release" bash "$root/scripts/build.sh" "$root/build" "${generator[@]}" -DEVALHARNESS_BUILD_TESTS=ON \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG" \
   "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG"
 phase "ctest release (all)" ctest_pass "$root/build" 300
@@ -63,7 +68,7 @@ phase "ctest release (all)" ctest_pass "$root/build" 300
 if [ "${SKIP_SANITIZE:-0}" != "1" ] || [ "${SKIP_FUZZ:-0}" != "1" ]; then
   command -v clang++ >/dev/null || { echo "test.sh: clang++ is not installed" >&2; exit 2; }
   phase "build sanitized (clang)" env CC=clang CXX=clang++ BUILD_TYPE=Debug \
-    bash "$root/scripts/build.sh" "$root/build-asan" \
+    bash "$root/scripts/build.sh" "$root/build-asan" "${generator[@]}" \
     -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_FUZZ=ON \
     "-DCMAKE_CXX_FLAGS_DEBUG=$debug_info" "-DCMAKE_C_FLAGS_DEBUG=$debug_info"
 fi
@@ -77,10 +82,11 @@ if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
   # libtorch is only mapped by the processes that train a learner (the module is dlopen'ed on
   # first use), so the sanitized pass covers every unit test (the libtorch agents' included),
   # and the protocol, store, import and reliability end-to-end tests. Left out: `slow` (end-to-
-  # end training, Chromium, the Slurm cluster) and `pipeline` (whole cells through rendering,
-  # video and the arcade, whose code the unit tests cover under the sanitizers); the release
-  # pass ran them all.
-  phase "ctest sanitized" ctest_pass "$root/build-asan" 600 -LE "slow|pipeline"
+  # end training, Chromium, the Slurm cluster), `pipeline` (whole cells through rendering,
+  # video and the arcade) and `signals` (kills, stops and timeouts of whole commands: process
+  # timing, where the journal and resume code they reach is unit-tested under the sanitizers);
+  # the release pass ran them all.
+  phase "ctest sanitized" ctest_pass "$root/build-asan" 600 -LE "slow|pipeline|signals"
 fi
 
 if [ "${SKIP_FUZZ:-0}" != "1" ]; then

@@ -16,20 +16,26 @@ evalharness_warnings(e2e_tests)
 #   squeeze their timing;
 # - e2e-pipeline: whole cells through the rendering, video and arcade pipelines, and the same
 #   command in two fresh databases; their code is unit-tested under the sanitizers, so the
-#   sanitized pass leaves these out too (-LE "slow|pipeline");
+#   sanitized pass leaves these out too;
+# - e2e-signals: kills, stops and timeouts of whole commands and their workers (PROCESSORS 2);
+#   they test process timing, the journal and resume code they reach is unit-tested under the
+#   sanitizers, and the sanitized pass leaves them out too (-LE "slow|pipeline|signals");
 # - everything else.
 set(E2E_TRAINING "CliTest.SacTrains*:CliTest.DerTrains*:ReportE2e.HtmlReport*")
 set(E2E_PIPELINE "CliTest.NaturalVideoCell*:CliTest.AtariCell*:CliTest.SameCommandInFreshDatabases*:CliTest.UserCategoriesFile")
-set(E2E_TIMED "Reliability.*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*:CliTest.Concurrent*")
+set(E2E_TIMED "Reliability.*:CliTest.Concurrent*")
+set(E2E_SIGNALS "Reliability.AKilledWorker*:Reliability.RandomKills*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*")
 gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TRAINING}"
                      PROPERTIES LABELS e2e-slow TIMEOUT 400)
 gtest_discover_tests(e2e_tests TEST_FILTER "SlurmTest.*"
                      PROPERTIES LABELS e2e-slow TIMEOUT 400 RESOURCE_LOCK slurm PROCESSORS 2)
-gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TIMED}"
+gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_SIGNALS}"
+                     PROPERTIES LABELS e2e-signals TIMEOUT 400 PROCESSORS 2)
+gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TIMED}-${E2E_SIGNALS}"
                      PROPERTIES LABELS e2e TIMEOUT 400 PROCESSORS 2)
 gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_PIPELINE}"
                      PROPERTIES LABELS e2e-pipeline TIMEOUT 400)
-gtest_discover_tests(e2e_tests TEST_FILTER "*-${E2E_TRAINING}:SlurmTest.*:${E2E_TIMED}:${E2E_PIPELINE}"
+gtest_discover_tests(e2e_tests TEST_FILTER "*-${E2E_TRAINING}:SlurmTest.*:${E2E_TIMED}:${E2E_SIGNALS}:${E2E_PIPELINE}"
                      PROPERTIES LABELS e2e TIMEOUT 400)
 
 # Import and the HTML report in headless Chromium (cairo reads the screenshot back).
