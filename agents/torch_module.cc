@@ -12,7 +12,7 @@ constexpr ModuleSpec kSpec = {kTorchModuleFile, kTorchModuleVariable,
 
 Result<const TorchModuleV1*> Load() {
   auto header = LoadModule(kSpec, kTorchModuleAbi);
-  if (!header) return tl::unexpected(header.error());
+  EH_TRY(header);
   // The header is the table's first member (common/module.h).
   return reinterpret_cast<const TorchModuleV1*>(*header);
 }

@@ -154,11 +154,11 @@ struct BareSim {
     sim.task = entry.make();
     auto model =
         suites::mujoco::LoadModelFromString(sim.task->ModelXml(), std::string(entry.name) + ".xml");
-    if (!model) return tl::unexpected(model.error());
+    EH_TRY(model);
     sim.model = std::move(*model);
-    if (auto s = sim.task->Bind(*sim.model); !s) return tl::unexpected(s.error());
+    EH_TRY(sim.task->Bind(*sim.model));
     auto data = suites::mujoco::MakeData(*sim.model);
-    if (!data) return tl::unexpected(data.error());
+    EH_TRY(data);
     sim.data = std::move(*data);
     const double control_dt = sim.task->control_timestep();
     sim.substeps = static_cast<int>(std::lround(control_dt / sim.model->opt.timestep));

@@ -49,7 +49,7 @@ template <class E, class ParseFn>
 Result<std::vector<E>> EnumList(const nlohmann::json& where, const char* key,
                                 const std::string& where_am_i, ParseFn parse) {
   auto names = StringList(where, key, where_am_i);
-  if (!names) return tl::unexpected(names.error());
+  EH_TRY(names);
   std::vector<E> out;
   for (const auto& n : *names) {
     auto v = parse(n);
@@ -77,10 +77,10 @@ Result<CategoryInstance> ParseInstance(const nlohmann::json& j, const std::strin
   in.suite = j.at("suite").get<std::string>();
   if (j.contains("note") && j.at("note").is_string()) in.note = j.at("note").get<std::string>();
   auto groups = StringList(j, "group", here);
-  if (!groups) return tl::unexpected(groups.error());
+  EH_TRY(groups);
   in.groups = *groups;
   auto tasks = StringList(j, "tasks", here);
-  if (!tasks) return tl::unexpected(tasks.error());
+  EH_TRY(tasks);
   for (const auto& t : *tasks) {
     auto found = table.Find(t);
     if (!found) return tl::unexpected(WithContext(found.error(), here));
@@ -91,10 +91,10 @@ Result<CategoryInstance> ParseInstance(const nlohmann::json& j, const std::strin
   }
   in.tasks = *tasks;
   auto at = EnumList<ActionType>(j, "action_type", here, ParseActionType);
-  if (!at) return tl::unexpected(at.error());
+  EH_TRY(at);
   in.action_types = *at;
   auto rd = EnumList<RewardDensity>(j, "reward_density", here, ParseRewardDensity);
-  if (!rd) return tl::unexpected(rd.error());
+  EH_TRY(rd);
   in.reward_densities = *rd;
   return in;
 }
@@ -125,32 +125,32 @@ Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, s
     }
   }
   auto suites = StringList(where, "suite", here);
-  if (!suites) return tl::unexpected(suites.error());
+  EH_TRY(suites);
   c.suites = *suites;
   auto groups = StringList(where, "group", here);
-  if (!groups) return tl::unexpected(groups.error());
+  EH_TRY(groups);
   c.groups = *groups;
   auto tasks = StringList(where, "tasks", here);
-  if (!tasks) return tl::unexpected(tasks.error());
+  EH_TRY(tasks);
   for (const auto& t : *tasks) {
     auto found = table.Find(t);
     if (!found) return tl::unexpected(WithContext(found.error(), here));
   }
   c.tasks = *tasks;
   auto at = EnumList<ActionType>(where, "action_type", here, ParseActionType);
-  if (!at) return tl::unexpected(at.error());
+  EH_TRY(at);
   c.action_types = *at;
   auto rd = EnumList<RewardDensity>(where, "reward_density", here, ParseRewardDensity);
-  if (!rd) return tl::unexpected(rd.error());
+  EH_TRY(rd);
   c.reward_densities = *rd;
   auto di = EnumList<Distractor>(where, "distractor", here, ParseDistractor);
-  if (!di) return tl::unexpected(di.error());
+  EH_TRY(di);
   c.distractors = *di;
   auto ce = EnumList<Centring>(where, "centring", here, ParseCentring);
-  if (!ce) return tl::unexpected(ce.error());
+  EH_TRY(ce);
   c.centrings = *ce;
   auto au = EnumList<Augmentation>(where, "augmentation", here, ParseAugmentation);
-  if (!au) return tl::unexpected(au.error());
+  EH_TRY(au);
   c.augmentations = *au;
   if (j.contains("instances")) {
     const auto& list = j.at("instances");
@@ -159,7 +159,7 @@ Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, s
     }
     for (size_t i = 0; i < list.size(); ++i) {
       auto in = ParseInstance(list[i], fmt::format("{}: instances[{}]", here, i), table);
-      if (!in) return tl::unexpected(in.error());
+      EH_TRY(in);
       for (const auto& other : c.instances) {
         if (other.suite == in->suite) {
           return Fail(ErrorCode::kInvalidArgument,
@@ -283,7 +283,7 @@ Result<CategorySet> CategorySet::Parse(const std::string& json_text, const std::
   const auto& cells = doc.at("categories");
   for (size_t i = 0; i < cells.size(); ++i) {
     auto c = ParseCell(cells[i], origin, i, table);
-    if (!c) return tl::unexpected(c.error());
+    EH_TRY(c);
     for (const auto& existing : set.cells_) {
       if (existing.id == c->id) {
         return Fail(ErrorCode::kInvalidArgument,
@@ -344,7 +344,7 @@ Result<CategorySet> LoadCategories(const std::string& categories_file, const Tas
   if (categories_file.empty()) return set;
   auto user = CategorySet::FromFile(categories_file, table);
   if (!user) return user;
-  if (auto st = set->Merge(*user); !st) return tl::unexpected(st.error());
+  EH_TRY(set->Merge(*user));
   return set;
 }
 

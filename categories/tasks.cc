@@ -175,7 +175,7 @@ TaskTable TaskTable::Builtin() {
 Result<TaskTable> TaskTable::WithRegistered(std::vector<TaskInfo> registered) {
   TaskTable table = Builtin();
   for (auto& r : registered) {
-    if (auto st = ValidateRegisteredTask(r); !st) return tl::unexpected(st.error());
+    EH_TRY(ValidateRegisteredTask(r));
     if (table.Find(r.name)) {
       return Fail(ErrorCode::kInvalidArgument,
                   fmt::format("task '{}' is registered twice", r.name));

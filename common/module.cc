@@ -55,7 +55,7 @@ Result<std::string> FindModule(const ModuleSpec& spec) {
 
 Result<const ModuleHeader*> LoadModule(const ModuleSpec& spec, uint32_t abi) {
   auto path = FindModule(spec);
-  if (!path) return tl::unexpected(path.error());
+  EH_TRY(path);
   dlerror();
   // RTLD_LOCAL: the module's symbols stay its own. The handle is never closed: objects the
   // module made (agents, decoders) need its code for as long as the process runs.

@@ -40,6 +40,28 @@ inline tl::unexpected<Error> Fail(ErrorCode code, std::string message) {
   return tl::unexpected<Error>(Error{code, std::move(message)});
 }
 
+/// Propagation, in the manner of ccache's TRY: `EH_TRY(expr);` evaluates `expr` (a Status or a
+/// Result) and, if it failed, returns its error from the enclosing function (which returns a
+/// Status or a Result of any type).
+#define EH_TRY(expr)                                                \
+  do {                                                              \
+    auto&& eh_try_result_ = (expr);                                 \
+    if (!eh_try_result_) {                                          \
+      return ::tl::unexpected<::eh::Error>(eh_try_result_.error()); \
+    }                                                               \
+  } while (false)
+
+/// `EH_ASSIGN_OR_RETURN(auto x, expr);` declares `x` from the value of the Result `expr` (or
+/// assigns an existing `x`), or returns its error from the enclosing function.
+#define EH_ASSIGN_OR_RETURN(lhs, expr) \
+  EH_ASSIGN_OR_RETURN_IMPL_(EH_STATUS_CONCAT_(eh_assign_result_, __LINE__), lhs, expr)
+#define EH_STATUS_CONCAT_INNER_(a, b) a##b
+#define EH_STATUS_CONCAT_(a, b) EH_STATUS_CONCAT_INNER_(a, b)
+#define EH_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr)                         \
+  auto tmp = (expr);                                                      \
+  if (!tmp) return ::tl::unexpected<::eh::Error>(std::move(tmp).error()); \
+  lhs = std::move(*tmp)
+
 /// Returns a copy of `e` with `context` prefixed, for adding where-it-happened on the way up.
 Error WithContext(Error e, const std::string& context);
 

@@ -86,9 +86,9 @@ Result<RgbFrame> RenderContactSheet(const ContactSheetRequest& req,
   if (req.frames < 1) return Fail(ErrorCode::kInvalidArgument, "--frames must be at least 1");
   suites::EnvOptions options = req.env;
   options.pixels = true;
-  if (auto ok = tasks.CheckRunnable(req.task, options); !ok) return tl::unexpected(ok.error());
+  EH_TRY(tasks.CheckRunnable(req.task, options));
   auto env = tasks.MakeEnvironment(req.task, options);
-  if (!env) return tl::unexpected(env.error());
+  EH_TRY(env);
   const auto& spec = (*env)->spec();
   const int episode_steps =
       (spec.max_env_steps + spec.action_repeat - 1) / std::max(1, spec.action_repeat);
@@ -102,7 +102,7 @@ Result<RgbFrame> RenderContactSheet(const ContactSheetRequest& req,
   std::mt19937_64 rng(req.seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   suites::TimeStep ts;
-  if (auto st = (*env)->Reset(req.seed, &ts); !st) return tl::unexpected(st.error());
+  EH_TRY((*env)->Reset(req.seed, &ts));
   std::vector<RgbFrame> frames;
   suites::Action action;
   for (int t = 0; t <= steps; ++t) {
@@ -115,7 +115,7 @@ Result<RgbFrame> RenderContactSheet(const ContactSheetRequest& req,
     action.discrete = spec.action.num_actions > 0
                           ? static_cast<int>(rng() % static_cast<uint64_t>(spec.action.num_actions))
                           : 0;
-    if (auto st = (*env)->Step(action, &ts); !st) return tl::unexpected(st.error());
+    EH_TRY((*env)->Step(action, &ts));
   }
   return Tile(frames, req.columns);
 }

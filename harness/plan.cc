@@ -39,11 +39,11 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
                       const suites::TaskCatalogue& catalogue) {
   const categories::TaskTable& table = catalogue.table();
   auto cell = cells.Find(req.category);
-  if (!cell) return tl::unexpected(cell.error());
+  EH_TRY(cell);
   auto pipeline = (*cell)->RunPipeline();
-  if (!pipeline) return tl::unexpected(pipeline.error());
+  EH_TRY(pipeline);
   auto preset = LookupPreset(req.preset);
-  if (!preset) return tl::unexpected(preset.error());
+  EH_TRY(preset);
 
   Plan plan;
   plan.category = req.category;
@@ -120,7 +120,7 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
   } else {
     for (const auto& name : req.tasks) {
       auto t = table.Find(name);
-      if (!t) return tl::unexpected(t.error());
+      EH_TRY(t);
       if (std::find(cell_tasks.begin(), cell_tasks.end(), *t) == cell_tasks.end()) {
         std::vector<std::string> names;
         for (const auto* ct : cell_tasks) names.push_back(ct->name);
@@ -137,7 +137,7 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
   std::vector<nlohmann::json> external_settings;
   for (auto spec : req.external_agents) {
     auto info = agents::MakeExternalAgentInfo(spec);
-    if (!info) return tl::unexpected(info.error());
+    EH_TRY(info);
     spec.name = info->name;  // plugins name themselves
     external_settings.push_back(agents::SettingsOf(spec));
     external_infos.push_back(std::move(*info));
@@ -169,7 +169,7 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
   } else {
     for (const auto& name : req.agents) {
       auto a = find_agent(name);
-      if (!a) return tl::unexpected(a.error());
+      EH_TRY(a);
       for (const auto* t : tasks) {
         if (!(*a)->Supports(t->action_type)) {
           return Fail(ErrorCode::kInvalidArgument,

@@ -124,7 +124,7 @@ class Progress {
 
 Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptions& options) {
   auto db = db::Database::Open(options.db_path);
-  if (!db) return tl::unexpected(db.error());
+  EH_TRY(db);
   const std::string exe = SelfExe();
   g_stop_signal.store(0);
   struct sigaction sa {};
@@ -160,7 +160,7 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
         continue;
       }
       auto pid = SpawnCell(exe, options.db_path, id);
-      if (!pid) return tl::unexpected(pid.error());
+      EH_TRY(pid);
       active[*pid] = id;
     }
     int status = 0;

@@ -71,11 +71,11 @@ Result<RunConfig> RunConfigFromJson(const nlohmann::json& j) {
     c.task = j.at("task").get<std::string>();
     const auto& p = j.at("pipeline");
     auto d = categories::ParseDistractor(p.at("distractor").get<std::string>());
-    if (!d) return tl::unexpected(d.error());
+    EH_TRY(d);
     auto ce = categories::ParseCentring(p.at("centring").get<std::string>());
-    if (!ce) return tl::unexpected(ce.error());
+    EH_TRY(ce);
     auto a = categories::ParseAugmentation(p.at("augmentation").get<std::string>());
-    if (!a) return tl::unexpected(a.error());
+    EH_TRY(a);
     c.pipeline = {*d, *ce, *a};
     c.env.pipeline = c.pipeline;
     c.seed = j.at("seed").get<uint64_t>();

@@ -111,7 +111,7 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
                 fmt::format("cannot create the checkpoint folder of {}: {}", path, ec.message()));
   }
   auto saved = agent.Checkpoint(path);
-  if (!saved) return tl::unexpected(saved.error());
+  EH_TRY(saved);
   if (!*saved) return {};  // the agent declined this one: allowed, nothing recorded
   return db.RecordCheckpoint({run_id, eval_step, path});
 }
@@ -121,25 +121,23 @@ Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent
   const auto start = Clock::now();
   suites::TimeStep current, next;
   suites::Action action;
-  if (auto st = env.Reset(env_seed, &current); !st) return tl::unexpected(st.error());
-  if (auto st = agent.BeginEpisode(agent_seed, mode); !st) return tl::unexpected(st.error());
+  EH_TRY(env.Reset(env_seed, &current));
+  EH_TRY(agent.BeginEpisode(agent_seed, mode));
   EpisodeResult r;
   while (!current.last()) {
-    if (auto st = agent.Act(current.observation, mode, &action); !st) {
-      return tl::unexpected(st.error());
-    }
-    if (auto st = CheckAction(env.spec().action, action); !st) return tl::unexpected(st.error());
-    if (auto st = env.Step(action, &next); !st) return tl::unexpected(st.error());
+    EH_TRY(agent.Act(current.observation, mode, &action));
+    EH_TRY(CheckAction(env.spec().action, action));
+    EH_TRY(env.Step(action, &next));
     if (mode == agents::Mode::kExplore) {
       const agents::Transition t{current.observation, action,      next.reward,
                                  next.discount,       next.last(), next.observation};
-      if (auto st = agent.Observe(t); !st) return tl::unexpected(st.error());
+      EH_TRY(agent.Observe(t));
     }
     r.episode_return += next.reward;
     r.length += next.env_steps;
     std::swap(current, next);
   }
-  if (auto st = agent.EndEpisode(); !st) return tl::unexpected(st.error());
+  EH_TRY(agent.EndEpisode());
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return r;
 }
@@ -169,7 +167,7 @@ Schedule::Schedule(const RunConfig& config, const std::vector<db::EpisodeRecord>
 Result<Schedule> Schedule::Resume(const RunConfig& config,
                                   const std::vector<db::EpisodeRecord>& stored) {
   Schedule s(config, stored);
-  if (auto st = s.Walk(); !st) return tl::unexpected(st.error());
+  EH_TRY(s.Walk());
   return s;
 }
 
@@ -243,25 +241,25 @@ Status Schedule::Advance(int64_t length) {
 Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
                                                     const std::vector<db::EpisodeRecord>& done) {
   auto s = Schedule::Resume(config, done);
-  if (!s) return tl::unexpected(s.error());
+  EH_TRY(s);
   return s->next();
 }
 
 Result<agents::AgentInfo> ResolveAgent(const RunConfig& config) {
   if (config.external_agent.is_null()) {
     auto a = agents::LookupAgent(config.agent);
-    if (!a) return tl::unexpected(a.error());
+    EH_TRY(a);
     return **a;
   }
   auto spec = agents::SpecFromSettings(config.agent, config.agent_version, config.external_agent);
-  if (!spec) return tl::unexpected(spec.error());
+  EH_TRY(spec);
   return agents::MakeExternalAgentInfo(*spec);
 }
 
 Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config,
                             const categories::TaskTable& tasks) {
   auto task = tasks.Find(config.task);
-  if (!task) return tl::unexpected(task.error());
+  EH_TRY(task);
   const auto& t = **task;
   db::TaskRecord tr{t.name,
                     t.suite,
@@ -271,11 +269,11 @@ Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config,
                     t.normalisation.random,
                     t.normalisation.reference,
                     t.normalisation.source};
-  if (auto st = db.UpsertTask(tr); !st) return tl::unexpected(st.error());
+  EH_TRY(db.UpsertTask(tr));
   auto agent = ResolveAgent(config);
-  if (!agent) return tl::unexpected(agent.error());
+  EH_TRY(agent);
   db::AgentRecord ar{config.agent, config.agent_version, agent->family, config.agent_config.dump()};
-  if (auto st = db.UpsertAgent(ar); !st) return tl::unexpected(st.error());
+  EH_TRY(db.UpsertAgent(ar));
   return db.EnsureRun(ToRunSpec(config));
 }
 
@@ -315,14 +313,14 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
                               double stale_after_s, std::string* failure,
                               const std::function<void(const db::EpisodeRecord&)>& on_episode) {
   auto db = db::Database::Open(db_path);
-  if (!db) return tl::unexpected(db.error());
+  EH_TRY(db);
   auto run = db->GetRun(run_id);
-  if (!run) return tl::unexpected(run.error());
+  EH_TRY(run);
   auto config = ConfigOfRun(*run);
-  if (!config) return tl::unexpected(config.error());
+  EH_TRY(config);
   auto claim = db->ClaimRun(run_id, me.host, me.pid, stale_after_s, OwnerAlive, me.versions_json,
                             config->threads);
-  if (!claim) return tl::unexpected(claim.error());
+  EH_TRY(claim);
   if (*claim == db::ClaimOutcome::kDone) {
     // Its owner stored every episode before marking it done; a journal left is a leftover.
     (void)db::RemoveJournal(db_path, run_id);
@@ -349,10 +347,8 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   // not the process, and are stored with the run, after the episodes it finished.
   auto fail_run = [&](const Error& e) -> Result<RunOutcome> {
     *failure = fmt::format("{}: {}", ErrorCodeName(e.code), e.message);
-    if (auto st = store_pending(); !st) return tl::unexpected(st.error());
-    if (auto st = db->FinishRun(run_id, db::RunStatus::kFailed, *failure); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY(store_pending());
+    EH_TRY(db->FinishRun(run_id, db::RunStatus::kFailed, *failure));
     journal.reset();
     (void)db::RemoveJournal(db_path, run_id);  // its episodes are stored
     return RunOutcome::kFailed;
@@ -361,9 +357,7 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   if (auto folded = db::FoldJournal(*db, db_path, run_id); !folded) {
     if (folded.error().code != ErrorCode::kDatabase) return tl::unexpected(folded.error());
     *failure = fmt::format("{}: {}", ErrorCodeName(folded.error().code), folded.error().message);
-    if (auto st = db->FinishRun(run_id, db::RunStatus::kFailed, *failure); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY(db->FinishRun(run_id, db::RunStatus::kFailed, *failure));
     return RunOutcome::kFailed;  // the damaged journal stays for the user to inspect
   }
   try {
@@ -403,16 +397,16 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
     if (!agent) return fail_run(agent.error());
 
     auto stored = db->Episodes(run_id);
-    if (!stored) return tl::unexpected(stored.error());
+    EH_TRY(stored);
     if (!stored->empty() && !(*agent)->ResumableAtEpisodeBoundary()) {
       // The agent's learned state died with the last process: start the run over.
-      if (auto st = db->DiscardEpisodes(run_id); !st) return tl::unexpected(st.error());
-      if (auto st = db::RemoveJournal(db_path, run_id); !st) return tl::unexpected(st.error());
+      EH_TRY(db->DiscardEpisodes(run_id));
+      EH_TRY(db::RemoveJournal(db_path, run_id));
       stored->clear();
     }
     if (!journal_path.empty()) {
       auto opened = db::EpisodeJournal::Open(journal_path, run_id);
-      if (!opened) return tl::unexpected(opened.error());
+      EH_TRY(opened);
       journal.emplace(std::move(*opened));
     }
     // The schedule is walked over the stored episodes once, then advanced per episode.
@@ -437,7 +431,7 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
       if (checkpointing && block_played >= 0 &&
           (!next || next->phase != "eval" || next->eval_step != block_played)) {
         // A checkpoint at this step implies its episodes are in the database.
-        if (auto st = store_pending(); !st) return tl::unexpected(st.error());
+        EH_TRY(store_pending());
         if (auto st = SaveCheckpoint(*db, db_path, run_id, block_played, *checkpointing); !st) {
           return fail_run(st.error());
         }
@@ -467,10 +461,10 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
       if (auto st = db::CheckStorable(run_id, rec); !st) return fail_run(st.error());
       pending.push_back(rec);
       if (journal) {
-        if (auto st = journal->Append(rec); !st) return tl::unexpected(st.error());
+        EH_TRY(journal->Append(rec));
       }
       if (!journal || pending.size() >= kStoreBatch || Clock::now() - last_store >= kStoreEvery) {
-        if (auto st = store_pending(); !st) return tl::unexpected(st.error());
+        EH_TRY(store_pending());
       }
       if (on_episode) on_episode(rec);
       if (!train) block_played = ep.eval_step;
@@ -479,12 +473,10 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   } catch (const std::exception& e) {
     return fail_run(Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});
   }
-  if (auto st = store_pending(); !st) return tl::unexpected(st.error());
-  if (auto st = db->FinishRun(run_id, db::RunStatus::kDone, ""); !st) {
-    return tl::unexpected(st.error());
-  }
+  EH_TRY(store_pending());
+  EH_TRY(db->FinishRun(run_id, db::RunStatus::kDone, ""));
   journal.reset();
-  if (auto st = db::RemoveJournal(db_path, run_id); !st) return tl::unexpected(st.error());
+  EH_TRY(db::RemoveJournal(db_path, run_id));
   return RunOutcome::kCompleted;
 }
 

@@ -348,7 +348,7 @@ Result<ProgramOutput> RunProgram(const std::vector<std::string>& argv, double ti
 
 Result<std::string> Submit(const SubmitRequest& request) {
   auto r = RunProgram(SbatchArgv(request), 120);
-  if (!r) return tl::unexpected(r.error());
+  EH_TRY(r);
   if (r->exit_code != 0) {
     std::string why = r->err.empty() ? r->out : r->err;
     while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
@@ -362,7 +362,7 @@ Result<std::map<int64_t, TaskState>> QueryArray(const std::string& job_id) {
   auto r = RunProgram(
       {"squeue", "--noheader", "--array", "--states=all", "--jobs=" + job_id, "--format=%F|%K|%T"},
       120);
-  if (!r) return tl::unexpected(r.error());
+  EH_TRY(r);
   if (r->exit_code != 0) {
     // A job Slurm has purged is "Invalid job id": every task of it has ended.
     if (r->err.find("Invalid job id") != std::string::npos) return std::map<int64_t, TaskState>{};

@@ -39,7 +39,7 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
                                  const SlurmSubmission& options,
                                  const std::function<void(const std::string&)>& note) {
   auto user_args = slurm::SplitArgs(options.slurm_args);
-  if (!user_args) return tl::unexpected(user_args.error());
+  EH_TRY(user_args);
   std::error_code ec;
   const std::string shard_dir = fs::absolute(options.shard_dir, ec).lexically_normal().string();
   const std::string log_dir = shard_dir + "/logs";
@@ -56,7 +56,7 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
     return tl::unexpected(st.error());
 
   auto shards = db::ListShards(shard_dir);
-  if (!shards) return tl::unexpected(shards.error());
+  EH_TRY(shards);
   // A corrupt shard would fail its task again: move it aside so the task starts from nothing.
   std::set<std::string> corrupt;
   for (const auto& path : *shards) {
@@ -87,7 +87,7 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
       !options.db_path.empty() && fs::is_regular_file(options.db_path, exists_ec) ? options.db_path
                                                                                   : "";
   auto states = db::CollectRunStates(db_path, usable, note);
-  if (!states) return tl::unexpected(states.error());
+  EH_TRY(states);
 
   SubmitOutcome out;
   std::vector<int64_t> todo;
@@ -113,12 +113,10 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
   if (todo.empty()) return out;
 
   auto self = SelfPath();
-  if (!self) return tl::unexpected(self.error());
+  EH_TRY(self);
   const std::string script_path = fmt::format("{}/job-{}.sh", shard_dir, plan_hash);
   const std::string script = slurm::JobScript({*self, plan_path, shard_dir});
-  if (auto st = WriteFileAtomically(script_path, script, 0755); !st) {
-    return tl::unexpected(st.error());
-  }
+  EH_TRY(WriteFileAtomically(script_path, script, 0755));
   slurm::SubmitRequest req;
   req.script_path = script_path;
   req.array = slurm::ArraySpec(todo, options.array_max);
@@ -129,10 +127,10 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
   }
   req.user_args = *user_args;
   auto id = slurm::Submit(req);
-  if (!id) return tl::unexpected(id.error());
+  EH_TRY(id);
   out.record.job_id = *id;
   out.record.submitted_at = db::NowSeconds();
-  if (auto st = slurm::WriteJobRecord(out.record); !st) return tl::unexpected(st.error());
+  EH_TRY(slurm::WriteJobRecord(out.record));
   return out;
 }
 
@@ -145,7 +143,7 @@ Result<FollowSummary> FollowArray(const slurm::JobRecord& record,
   for (;;) {
     // Slurm first, then the shards: a task ending in between is then seen done, not failed.
     auto tasks = slurm::QueryArray(record.job_id);
-    if (!tasks) return tl::unexpected(tasks.error());
+    EH_TRY(tasks);
     // Only the shards of this array's runs: a folder may hold thousands from earlier arrays.
     std::vector<std::string> shards;
     std::error_code ec;
@@ -155,7 +153,7 @@ Result<FollowSummary> FollowArray(const slurm::JobRecord& record,
       if (fs::exists(path, ec)) shards.push_back(path);
     }
     auto states = db::CollectRunStates("", shards, quiet);
-    if (!states) return tl::unexpected(states.error());
+    EH_TRY(states);
     const auto cells = slurm::ClassifyCells(runs, record.indices, *states, &*tasks,
                                             db::NowSeconds(), stale_after_s);
     int64_t n[4] = {0, 0, 0, 0};

@@ -21,7 +21,7 @@ Result<std::vector<db::MeasuredTag>> MeasureRewardDensity(const suites::TaskCata
   options.state = true;
   options.action_repeat = 1;  // density is a per-control-step property
   auto env = tasks.MakeEnvironment(task, options);
-  if (!env) return tl::unexpected(env.error());
+  EH_TRY(env);
   const auto& spec = (*env)->spec();
   int64_t steps = 0, nonzero = 0, rewarded_episodes = 0;
   double total = 0.0;
@@ -29,9 +29,7 @@ Result<std::vector<db::MeasuredTag>> MeasureRewardDensity(const suites::TaskCata
   suites::Action action;
   for (int e = 0; e < episodes; ++e) {
     const auto idx = static_cast<uint64_t>(e);
-    if (auto st = (*env)->Reset(DeriveSeed(seed, SeedStream::kTrainEnv, idx), &ts); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY((*env)->Reset(DeriveSeed(seed, SeedStream::kTrainEnv, idx), &ts));
     std::mt19937_64 rng(DeriveSeed(seed, SeedStream::kTrainAgent, idx));
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     bool rewarded = false;
@@ -44,7 +42,7 @@ Result<std::vector<db::MeasuredTag>> MeasureRewardDensity(const suites::TaskCata
       if (spec.action.num_actions > 0) {
         action.discrete = std::uniform_int_distribution<int>(0, spec.action.num_actions - 1)(rng);
       }
-      if (auto st = (*env)->Step(action, &ts); !st) return tl::unexpected(st.error());
+      EH_TRY((*env)->Step(action, &ts));
       ++steps;
       total += ts.reward;
       nonzero += ts.reward > kNonZeroReward;
@@ -84,7 +82,7 @@ Result<std::vector<db::MeasuredTag>> MeasurePlannerReturn(
   options.state = true;
   options.action_repeat = 1;
   auto made = suites::MakeEnvironment(task, options);
-  if (!made) return tl::unexpected(made.error());
+  EH_TRY(made);
   auto* env = dynamic_cast<suites::arcade::ArcadeEnv*>(made->get());
   if (env == nullptr) return Fail(ErrorCode::kInternal, task + " is not an arcade environment");
   if (config.rollouts < 1 || config.depth < 1) {
@@ -97,13 +95,11 @@ Result<std::vector<db::MeasuredTag>> MeasurePlannerReturn(
   for (int e = 0; e < episodes; ++e) {
     const auto idx = static_cast<uint64_t>(e);
     // The same episode seeds as the random measurement; the planner's own stream is separate.
-    if (auto st = env->Reset(DeriveSeed(seed, SeedStream::kTrainEnv, idx), &ts); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY(env->Reset(DeriveSeed(seed, SeedStream::kTrainEnv, idx), &ts));
     suites::arcade::RolloutPlanner planner(config, DeriveSeed(seed, SeedStream::kTrainAgent, idx));
     while (!ts.last()) {
       action.discrete = planner.Choose(env->game(), env->last_executed());
-      if (auto st = env->Step(action, &ts); !st) return tl::unexpected(st.error());
+      EH_TRY(env->Step(action, &ts));
       total += ts.reward;
       ++frames;
     }
@@ -131,13 +127,13 @@ Result<std::vector<db::MeasuredTag>> MeasurePixelTags(const std::string& task, i
   options.state = false;
   options.pipeline.distractor = categories::Distractor::kNaturalVideo;
   auto video = suites::MeasurePixelStats(task, options, seed, episodes, max_agent_steps);
-  if (!video) return tl::unexpected(video.error());
+  EH_TRY(video);
   add("distractor_pixel_fraction", video->background_fraction);
   options.pipeline.distractor = categories::Distractor::kNone;
   for (Centring c : {Centring::kCentred, Centring::kOffCentre, Centring::kZoomedOut}) {
     options.pipeline.centring = c;
     auto stats = suites::MeasurePixelStats(task, options, seed, episodes, max_agent_steps);
-    if (!stats) return tl::unexpected(stats.error());
+    EH_TRY(stats);
     add("robot_area/" + categories::ToString(c), stats->robot_area);
     add("robot_centroid_dx/" + categories::ToString(c), stats->centroid_dx);
   }

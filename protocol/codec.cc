@@ -77,15 +77,15 @@ Result<Message> Decode(const uint8_t* data, size_t size, const Limits& limits, s
   };
   if (size < kPrefixSize) return truncated("prefix");
   auto header_len = DecodePrefix(data, limits);
-  if (!header_len) return tl::unexpected(header_len.error());
+  EH_TRY(header_len);
   size_t at = kPrefixSize;
   if (size - at < *header_len) return truncated("header");
   auto header = DecodeHeader(data + at, *header_len);
-  if (!header) return tl::unexpected(header.error());
+  EH_TRY(header);
   at += *header_len;
   if (size - at < kPayloadLengthSize) return truncated("payload length");
   auto payload_len = DecodePayloadLength(data + at, limits);
-  if (!payload_len) return tl::unexpected(payload_len.error());
+  EH_TRY(payload_len);
   at += kPayloadLengthSize;
   if (size - at < *payload_len) return truncated("payload");
   Message m;

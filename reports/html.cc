@@ -35,7 +35,7 @@ std::string Iv(const Interval& i) {
 }
 
 Status Figure(std::string* out, const Result<std::string>& svg, const std::string& alt) {
-  if (!svg) return tl::unexpected(svg.error());
+  EH_TRY(svg);
   *out += fmt::format(
       "<figure><img class=\"figure\" alt=\"{}\" src=\"data:image/svg+xml;base64,{}\">"
       "</figure>\n",
@@ -103,9 +103,7 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
 
   if (!report.categories.empty()) {
     h += "<h2>Method families across cells</h2>\n";
-    if (auto st = Figure(&h, FamilyHeatmapSvg(report), "category × family heat-map"); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY(Figure(&h, FamilyHeatmapSvg(report), "category × family heat-map"));
   }
   if (!report.correlations.empty()) {
     h += fmt::format("<h2>Across categories</h2><p>The winner <b>{}</b> between cells.</p>\n",
@@ -168,20 +166,12 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
       h += "</p>\n";
     }
     const std::string key = c.Key();
-    if (auto st = Figure(&h, IntervalEstimatesSvg(c), key + " interval estimates"); !st) {
-      return tl::unexpected(st.error());
-    }
-    if (auto st = Figure(&h, PerformanceProfilesSvg(c), key + " performance profiles"); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY(Figure(&h, IntervalEstimatesSvg(c), key + " interval estimates"));
+    EH_TRY(Figure(&h, PerformanceProfilesSvg(c), key + " performance profiles"));
     if (c.ranking.entries.size() >= 2) {
-      if (auto st = Figure(&h, ProbabilityMatrixSvg(c), key + " probability of improvement"); !st) {
-        return tl::unexpected(st.error());
-      }
+      EH_TRY(Figure(&h, ProbabilityMatrixSvg(c), key + " probability of improvement"));
     }
-    if (auto st = Figure(&h, LearningCurvesSvg(c), key + " learning curves"); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY(Figure(&h, LearningCurvesSvg(c), key + " learning curves"));
   }
   if (!report.normalisation.empty()) {
     h += "<h2>Normalisation</h2><table><tr><th>task</th><th>random</th><th>reference</th>"

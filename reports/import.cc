@@ -99,7 +99,7 @@ std::vector<int64_t> JsonElementLines(const std::string& text) {
 
 Result<std::vector<RawRow>> RowsFromCsv(const std::string& text) {
   auto table = ParseCsv(text);
-  if (!table) return tl::unexpected(table.error());
+  EH_TRY(table);
   std::vector<std::string> unknown;
   for (const auto& h : table->header) {
     if (std::find(kColumns.begin(), kColumns.end(), h) == kColumns.end()) {
@@ -251,7 +251,7 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
     return Fail(ErrorCode::kInvalidArgument, "the import source must not be empty");
   }
   auto raw = fmt_name == "csv" ? RowsFromCsv(text) : RowsFromJson(text);
-  if (!raw) return tl::unexpected(raw.error());
+  EH_TRY(raw);
 
   std::vector<std::string> errors;
   std::vector<db::ImportedRun> out;
@@ -346,7 +346,7 @@ Result<ImportSummary> ImportFile(db::Database& db, const std::string& path,
                                  const std::string& source, const std::string& format,
                                  const categories::TaskTable& tasks) {
   auto text = ReadFile(path);
-  if (!text) return tl::unexpected(text.error());
+  EH_TRY(text);
   auto runs = ParseImport(*text, format, source, tasks);
   if (!runs) return tl::unexpected(WithContext(runs.error(), path));
   ImportSummary s;
@@ -365,7 +365,7 @@ Result<ImportSummary> ImportFile(db::Database& db, const std::string& path,
 Result<NormalisationOverrides> LoadNormalisationOverrides(const std::string& path,
                                                           const categories::TaskTable& tasks) {
   auto text = ReadFile(path);
-  if (!text) return tl::unexpected(text.error());
+  EH_TRY(text);
   auto table = ParseCsv(*text);
   if (!table) return tl::unexpected(WithContext(table.error(), path));
   auto col = [&](const std::string& name) -> int {

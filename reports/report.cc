@@ -60,13 +60,13 @@ Result<RunProperties> PropertiesOf(const db::RunRecord& run, const categories::T
   if (!task) {
     if (const auto* s = stored.Find(run.spec.task)) task = s;
   }
-  if (!task) return tl::unexpected(task.error());
+  EH_TRY(task);
   auto d = categories::ParseDistractor(run.spec.distractor);
-  if (!d) return tl::unexpected(d.error());
+  EH_TRY(d);
   auto c = categories::ParseCentring(run.spec.centring);
-  if (!c) return tl::unexpected(c.error());
+  EH_TRY(c);
   auto a = categories::ParseAugmentation(run.spec.augmentation);
-  if (!a) return tl::unexpected(a.error());
+  EH_TRY(a);
   RunProperties p;
   p.task = *task;
   p.pipeline = {*d, *c, *a};
@@ -262,10 +262,10 @@ void CrossCategory(Report* report) {
 Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cells,
                            const ReportOptions& options) {
   for (const auto& id : options.categories) {
-    if (auto c = cells.Find(id); !c) return tl::unexpected(c.error());
+    EH_TRY(cells.Find(id));
   }
   auto runs = db.ListRuns();
-  if (!runs) return tl::unexpected(runs.error());
+  EH_TRY(runs);
   // Scores enter the bootstrap in the order they are visited: visit runs by seed and natural key,
   // not by row id, so a database merged from shards in any order reports exactly like one that
   // ran the same plan locally.
@@ -273,17 +273,17 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
     return std::tie(a.spec.seed, a.config_hash, a.id) < std::tie(b.spec.seed, b.config_hash, b.id);
   });
   auto agents = db.Agents();
-  if (!agents) return tl::unexpected(agents.error());
+  EH_TRY(agents);
   std::map<std::string, std::string> family_of;
   for (const auto& a : *agents) {
     if (!a.family.empty()) family_of[a.name] = a.family;
   }
   auto imports = db.Imports();
-  if (!imports) return tl::unexpected(imports.error());
+  EH_TRY(imports);
   const categories::TaskTable& table =
       options.tasks ? *options.tasks : categories::BuiltinTaskTable();
   auto task_rows = db.Tasks();
-  if (!task_rows) return tl::unexpected(task_rows.error());
+  EH_TRY(task_rows);
   StoredTasks stored(std::move(*task_rows));
 
   Report report;
@@ -320,7 +320,7 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
       }
       if (!evals) {
         auto episodes = db.Episodes(run.id);
-        if (!episodes) return tl::unexpected(episodes.error());
+        EH_TRY(episodes);
         evals = EvalScores(*episodes, norm);
       }
       if (evals->empty()) {

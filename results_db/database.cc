@@ -287,7 +287,7 @@ Result<Database> Database::Open(const std::string& path, OpenMode mode, int busy
       if (path != ":memory:" && fresh) db->exec("PRAGMA journal_mode = WAL");
       db->exec("PRAGMA synchronous = NORMAL");
       db->exec("PRAGMA foreign_keys = ON");
-      if (auto st = Migrate(*db); !st) return tl::unexpected(st.error());
+      EH_TRY(Migrate(*db));
     }
     return Database(std::move(db));
   } catch (const std::exception& e) {

@@ -176,9 +176,9 @@ Result<int64_t> FoldJournal(Database& db, const std::string& db_path, int64_t ru
   const std::string path = JournalPath(db_path, run_id);
   if (path.empty()) return 0;
   auto records = ReadJournal(path, run_id);
-  if (!records) return tl::unexpected(records.error());
+  EH_TRY(records);
   if (!records->empty()) {
-    if (auto st = db.AppendEpisodes(run_id, *records); !st) return tl::unexpected(st.error());
+    EH_TRY(db.AppendEpisodes(run_id, *records));
   }
   return static_cast<int64_t>(records->size());
 }

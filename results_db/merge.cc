@@ -84,7 +84,7 @@ Result<ShardContents> ReadShard(const std::string& path) {
     return Fail(ErrorCode::kDatabase, fmt::format("shard '{}': {}", path, why));
   };
   auto db = OpenShard(path);
-  if (!db) return tl::unexpected(db.error());
+  EH_TRY(db);
   ShardContents out;
   auto tasks = db->Tasks();
   if (!tasks) return fail(tasks.error().message);
@@ -159,9 +159,9 @@ Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string
 Result<Database> MergeIntoMemory(const std::vector<std::string>& shard_paths,
                                  const std::function<void(const std::string&)>& warn) {
   auto db = Database::Open(":memory:");
-  if (!db) return tl::unexpected(db.error());
+  EH_TRY(db);
   auto merged = MergeShards(*db, shard_paths, warn);
-  if (!merged) return tl::unexpected(merged.error());
+  EH_TRY(merged);
   return db;
 }
 
@@ -181,9 +181,9 @@ Result<std::map<RunKey, RunState>> CollectRunStates(
   std::error_code ec;
   if (!db_path.empty() && fs::exists(db_path, ec)) {
     auto db = Database::Open(db_path, OpenMode::kReadOnly);
-    if (!db) return tl::unexpected(db.error());
+    EH_TRY(db);
     auto runs = db->ListRuns();
-    if (!runs) return tl::unexpected(runs.error());
+    EH_TRY(runs);
     for (auto& r : *runs) consider(std::move(r), db_path);
   }
   for (const auto& path : shard_paths) {

@@ -41,9 +41,7 @@ Status ValidateEnvOptions(const EnvOptions& options) {
       !s) {
     return s;
   }
-  if (auto settings = render::LookupGlSettings(options.render.name); !settings) {
-    return tl::unexpected(settings.error());
-  }
+  EH_TRY(render::LookupGlSettings(options.render.name));
   return {};
 }
 

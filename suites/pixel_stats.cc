@@ -16,7 +16,7 @@ Result<PixelStats> MeasurePixelStats(const std::string& task, const EnvOptions& 
   EnvOptions o = options;
   o.pixels = true;
   auto env = MakeEnvironment(task, o);
-  if (!env) return tl::unexpected(env.error());
+  EH_TRY(env);
   auto* dmc = dynamic_cast<dmc::DmcTask*>(env->get());
   if (dmc == nullptr) {
     return Fail(ErrorCode::kUnavailable, "pixel stats are measured for control-suite tasks only");
@@ -65,13 +65,11 @@ Result<PixelStats> MeasurePixelStats(const std::string& task, const EnvOptions& 
   Action action;
   action.continuous.resize(static_cast<size_t>(spec.action.dim));
   for (int e = 0; e < episodes; ++e) {
-    if (auto st = dmc->Reset(seed + static_cast<uint64_t>(e), &ts); !st) {
-      return tl::unexpected(st.error());
-    }
+    EH_TRY(dmc->Reset(seed + static_cast<uint64_t>(e), &ts));
     for (int t = 0; t < max_agent_steps && !ts.last(); ++t) {
       for (auto& a : action.continuous) a = u(rng);
-      if (auto st = dmc->Step(action, &ts); !st) return tl::unexpected(st.error());
-      if (auto st = measure(); !st) return tl::unexpected(st.error());
+      EH_TRY(dmc->Step(action, &ts));
+      EH_TRY(measure());
     }
   }
   stats.background_fraction = bg / stats.frames;

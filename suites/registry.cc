@@ -88,7 +88,7 @@ std::vector<std::string> ImplementedTasks() {
 
 Status CheckRunnable(const std::string& task, const EnvOptions& options, RunnableCheck check) {
   auto entry = FindTask(task);
-  if (!entry) return tl::unexpected(entry.error());
+  EH_TRY(entry);
   if (auto status = ValidateEnvOptions(options); !status) return status;
   // Grid games: no background or camera; sticky actions and ramping are their only settings.
   if (entry->make_game) return arcade::CheckArcadeOptions(task, options);
@@ -96,9 +96,7 @@ Status CheckRunnable(const std::string& task, const EnvOptions& options, Runnabl
   // run with a bad folder fails before it starts rather than when its first worker is built.
   if (options.pipeline.distractor == categories::Distractor::kNaturalVideo) {
     if (check == RunnableCheck::kListing) {
-      if (auto names = distractor::ListClipFiles(options.distractor.videos_dir); !names) {
-        return tl::unexpected(names.error());
-      }
+      EH_TRY(distractor::ListClipFiles(options.distractor.videos_dir));
     } else if (auto status = distractor::CheckVideosUsable(options.distractor); !status) {
       return status;
     }
@@ -110,17 +108,17 @@ Status CheckRunnable(const std::string& task, const EnvOptions& options, Runnabl
 
 Result<std::unique_ptr<Environment>> MakeEnvironment(const std::string& task,
                                                      const EnvOptions& options) {
-  if (auto status = CheckRunnable(task, options); !status) return tl::unexpected(status.error());
+  EH_TRY(CheckRunnable(task, options));
   auto entry = FindTask(task);
-  if (!entry) return tl::unexpected(entry.error());
+  EH_TRY(entry);
   if (entry->make_game) {
     auto game =
         arcade::ArcadeEnv::Create(entry->make_game(options.arcade.difficulty_ramping), options);
-    if (!game) return tl::unexpected(game.error());
+    EH_TRY(game);
     return std::unique_ptr<Environment>(std::move(*game));
   }
   auto env = dmc::DmcTask::Create(entry->make(), options);
-  if (!env) return tl::unexpected(env.error());
+  EH_TRY(env);
   return std::unique_ptr<Environment>(std::move(*env));
 }
 

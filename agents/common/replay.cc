@@ -162,7 +162,7 @@ void ReplayBuffer::Gather(const std::vector<int64_t>& ids, int n_step, double ga
 Status ReplayBuffer::Sample(int batch, int n_step, double gamma, std::mt19937_64* rng,
                             ReplayBatch* out) const {
   auto ids = SampleIds(batch, rng);
-  if (!ids) return tl::unexpected(ids.error());
+  EH_TRY(ids);
   Gather(*ids, n_step, gamma, out);
   return {};
 }

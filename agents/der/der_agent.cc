@@ -183,7 +183,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
                             name, env.task, categories::ToString(env.action.type)));
   }
   der::Hyper h;
-  if (auto st = der::ApplyConfig(ctx.config, &h); !st) return tl::unexpected(st.error());
+  EH_TRY(der::ApplyConfig(ctx.config, &h));
   if (ctx.threads < 1) return Fail(ErrorCode::kInvalidArgument, "der: threads must be >= 1");
   torch::set_num_threads(ctx.threads);
   torch::Device device(ctx.device);
@@ -202,7 +202,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   ReplayOptions ro;
   ro.action_dim = 1;
   auto layout = LayoutInput("der", o, augmenter, &ro);
-  if (!layout) return tl::unexpected(layout.error());
+  EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
   if (shapes.pixels && (shapes.height < 25 || shapes.width < 25)) {
     return Fail(ErrorCode::kInvalidArgument,
@@ -220,7 +220,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
       budget_steps > 0 ? std::min(h.replay_capacity, budget_steps) : h.replay_capacity;
   ro.capacity = transitions + transitions / 4 + 2;
   auto replay = ReplayBuffer::Create(ro);
-  if (!replay) return tl::unexpected(replay.error());
+  EH_TRY(replay);
   return std::unique_ptr<Agent>(std::make_unique<DerAgent>(
       ctx, h, shapes, flavour == DerFlavour::kBaseline, device, std::move(*replay), augmenter,
       budget_steps > 0 ? budget_steps : 100000));

@@ -15,7 +15,7 @@ Result<InputLayout> LayoutInput(const std::string& agent, const suites::Observat
                   agent + ": channels are not a multiple of the stack");
     }
     const ImageShape raw{1, o.channels, o.height, o.width};
-    if (auto st = augmenter.Validate(raw); !st) return tl::unexpected(st.error());
+    EH_TRY(augmenter.Validate(raw));
     const ImageShape out = augmenter.OutputShape(raw);
     layout.pixels = true;
     layout.channels = o.channels;

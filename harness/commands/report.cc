@@ -95,7 +95,7 @@ class ReportCommand final : public Command {
       return db::Database::Open(common_.db_path, db::OpenMode::kReadOnly);
     }
     auto shards = db::ListShards(common_.db_path);
-    if (!shards) return tl::unexpected(shards.error());
+    EH_TRY(shards);
     if (shards->empty()) {
       return Fail(ErrorCode::kNotFound,
                   fmt::format("no shard databases (*.db) in '{}'", common_.db_path));

@@ -178,7 +178,7 @@ class RunCommand final : public Command {
   // Registered agents, plugins and the one-off command join the built-ins for planning.
   Status AddExternalAgents() {
     auto registered = agents::LoadRegistrations(common_.agents_file);
-    if (!registered) return tl::unexpected(registered.error());
+    EH_TRY(registered);
     req_.external_agents = *registered;
     for (const auto& p : plugins_) {
       agents::ExternalAgentSpec spec;

@@ -87,10 +87,10 @@ class RunCellCommand final : public Command {
                   fmt::format("--index {} outside the plan's {} runs", index_, runs.size()));
     }
     auto config = RunConfigFromJson(runs[static_cast<size_t>(index_)]);
-    if (!config) return tl::unexpected(config.error());
+    EH_TRY(config);
     // A plan's registered tasks carry their command; their tags come from the registrations.
     auto tasks = suites::TaskCatalogue::Load(common_.tasks_file);
-    if (!tasks) return tl::unexpected(tasks.error());
+    EH_TRY(tasks);
     if (!shard_dir_.empty()) {
       std::error_code ec;
       std::filesystem::create_directories(shard_dir_, ec);
@@ -101,11 +101,11 @@ class RunCellCommand final : public Command {
       db_path_ = slurm::ShardPath(shard_dir_, *config);
     }
     auto db = db::Database::Open(db_path_);
-    if (!db) return tl::unexpected(db.error());
+    EH_TRY(db);
     if (!shard_dir_.empty()) {
       // Shards live on the cluster's shared file system and are read from the login node while
       // the task writes them: no WAL there.
-      if (auto st = db->UseRollbackJournal(); !st) return tl::unexpected(st.error());
+      EH_TRY(db->UseRollbackJournal());
     }
     return RegisterRun(*db, *config, tasks->table());
   }

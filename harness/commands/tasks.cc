@@ -15,9 +15,9 @@ namespace eh::harness {
 
 Result<TaskContext> LoadTaskContext(const CommonOptions& common) {
   auto tasks = suites::TaskCatalogue::Load(common.tasks_file);
-  if (!tasks) return tl::unexpected(tasks.error());
+  EH_TRY(tasks);
   auto cells = categories::LoadCategories(common.categories_file, tasks->table());
-  if (!cells) return tl::unexpected(cells.error());
+  EH_TRY(cells);
   return TaskContext{std::move(*tasks), std::move(*cells)};
 }
 
@@ -36,7 +36,7 @@ Result<std::vector<E>> ParseList(const std::vector<std::string>& names, ParseFn 
   std::vector<E> out;
   for (const auto& n : names) {
     auto v = parse(n);
-    if (!v) return tl::unexpected(v.error());
+    EH_TRY(v);
     if (std::find(out.begin(), out.end(), *v) == out.end()) out.push_back(*v);
   }
   return out;

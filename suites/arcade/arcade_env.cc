@@ -104,10 +104,8 @@ ArcadeEnv::ArcadeEnv(std::unique_ptr<Game> game, const EnvOptions& options)
 Result<std::unique_ptr<ArcadeEnv>> ArcadeEnv::Create(std::unique_ptr<Game> game,
                                                      const EnvOptions& options) {
   if (!game) return Fail(ErrorCode::kInternal, "arcade: no game to wrap");
-  if (auto st = ValidateEnvOptions(options); !st) return tl::unexpected(st.error());
-  if (auto st = CheckArcadeOptions(game->info().task, options); !st) {
-    return tl::unexpected(st.error());
-  }
+  EH_TRY(ValidateEnvOptions(options));
+  EH_TRY(CheckArcadeOptions(game->info().task, options));
   return std::unique_ptr<ArcadeEnv>(new ArcadeEnv(std::move(game), options));
 }
 

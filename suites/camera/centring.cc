@@ -35,7 +35,7 @@ Status ApplyCentring(categories::Centring centring, int width, int height, mjMod
                     "' needs camera 0 to be fixed or tracking; it re-aims at a target body");
   }
   auto data = mujoco::MakeData(*model);
-  if (!data) return tl::unexpected(data.error());
+  EH_TRY(data);
   mjData* d = data->get();
   // The reference pose: qpos0, where the compiler computed cam_pos0 and cam_poscom0.
   mj_forward(model, d);

@@ -8,7 +8,7 @@ namespace {
 Result<const VideoModuleV1*> Load() {
   auto header =
       LoadModule({kVideoModuleFile, kVideoModuleVariable, "evalharness_video_v1"}, kVideoModuleAbi);
-  if (!header) return tl::unexpected(header.error());
+  EH_TRY(header);
   // The header is the table's first member (common/module.h).
   return reinterpret_cast<const VideoModuleV1*>(*header);
 }

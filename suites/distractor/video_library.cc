@@ -76,11 +76,11 @@ Result<std::vector<std::string>> ListClipFiles(const std::string& dir) {
 
 Status CheckVideosUsable(const DistractorOptions& options) {
   auto names = ListClipFiles(options.videos_dir);
-  if (!names) return tl::unexpected(names.error());
+  EH_TRY(names);
   for (const auto& name : *names) {
     // One small frame is enough to know the clip decodes.
     auto frames = DecodeClip(options.videos_dir, name, 1, 8, 8, false);
-    if (!frames) return tl::unexpected(frames.error());
+    EH_TRY(frames);
     if (!frames->empty()) return {};
   }
   return Fail(ErrorCode::kInvalidArgument,
@@ -111,12 +111,12 @@ Result<std::unique_ptr<const VideoLibrary>> VideoLibrary::Load(const DistractorO
                 "natural-video distractor: max_frames_per_clip must be at least 1");
   }
   auto names = ListClipFiles(options.videos_dir);
-  if (!names) return tl::unexpected(names.error());
+  EH_TRY(names);
   std::unique_ptr<VideoLibrary> library(new VideoLibrary(width, height));
   for (const auto& name : *names) {
     auto decoded = DecodeClip(options.videos_dir, name, options.max_frames_per_clip, width, height,
                               options.grayscale);
-    if (!decoded) return tl::unexpected(decoded.error());
+    EH_TRY(decoded);
     ClipFrames frames = std::move(*decoded);
     if (frames.empty()) {
       library->skipped_.push_back(name);

@@ -21,12 +21,12 @@ constexpr double kActionHigh = 1.0;
 Result<std::unique_ptr<DmcTask>> DmcTask::Create(std::unique_ptr<DmcTaskDefinition> task,
                                                  const EnvOptions& options) {
   if (task == nullptr) return Fail(ErrorCode::kInternal, "DmcTask::Create: no task definition");
-  if (auto status = ValidateEnvOptions(options); !status) return tl::unexpected(status.error());
+  EH_TRY(ValidateEnvOptions(options));
   const std::string name = task->name();
 
   std::unique_ptr<DmcTask> env(new DmcTask(std::move(task), options));
   auto settings = render::LookupGlSettings(options.render.name);
-  if (!settings) return tl::unexpected(settings.error());
+  EH_TRY(settings);
 
   auto model = mujoco::LoadModelFromString(env->task_->ModelXml(), name + ".xml");
   if (!model) return tl::unexpected(WithContext(model.error(), name));

@@ -46,18 +46,14 @@ Result<ModelPtr> LoadModelFromString(const std::string& mjcf, const std::string&
     }
     return Fail(ErrorCode::kSimulation, "model '" + name + "' rejected by MuJoCo: " + message);
   }
-  if (auto status = scope.Check(ErrorCode::kSimulation, "model '" + name + "'"); !status) {
-    return tl::unexpected(status.error());
-  }
+  EH_TRY(scope.Check(ErrorCode::kSimulation, "model '" + name + "'"));
   return model;
 }
 
 Result<ModelPtr> CopyModel(const mjModel& model) {
   ErrorScope scope;
   ModelPtr copy(mj_copyModel(nullptr, &model));
-  if (auto status = scope.Check(ErrorCode::kSimulation, "copying a model"); !status) {
-    return tl::unexpected(status.error());
-  }
+  EH_TRY(scope.Check(ErrorCode::kSimulation, "copying a model"));
   if (copy == nullptr) return Fail(ErrorCode::kSimulation, "copying a model failed");
   return copy;
 }
@@ -65,9 +61,7 @@ Result<ModelPtr> CopyModel(const mjModel& model) {
 Result<DataPtr> MakeData(const mjModel& model) {
   ErrorScope scope;
   DataPtr data(mj_makeData(&model));
-  if (auto status = scope.Check(ErrorCode::kSimulation, "allocating simulation data"); !status) {
-    return tl::unexpected(status.error());
-  }
+  EH_TRY(scope.Check(ErrorCode::kSimulation, "allocating simulation data"));
   if (data == nullptr) return Fail(ErrorCode::kSimulation, "allocating simulation data failed");
   return data;
 }

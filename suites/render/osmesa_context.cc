@@ -67,7 +67,7 @@ Result<std::unique_ptr<OsmesaContext>> OsmesaContext::Create(int width, int heig
   }
   // Owned from here on: the destructor releases it on every later failure path.
   std::unique_ptr<OsmesaContext> owned(new OsmesaContext(context, width, height));
-  if (auto status = owned->MakeCurrent(); !status) return tl::unexpected(status.error());
+  EH_TRY(owned->MakeCurrent());
   return owned;
 }
 

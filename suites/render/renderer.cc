@@ -19,7 +19,7 @@ Result<std::unique_ptr<Renderer>> Renderer::Create(mjModel* model, const GlSetti
     return Fail(ErrorCode::kInvalidArgument, "model has no camera to render from");
   }
   auto gl = OsmesaContext::Create(width, height);
-  if (!gl) return tl::unexpected(gl.error());
+  EH_TRY(gl);
 
   ApplyToModel(settings, width, height, model);
   std::unique_ptr<Renderer> r(new Renderer(std::move(*gl), width, height));
@@ -32,9 +32,7 @@ Result<std::unique_ptr<Renderer>> Renderer::Create(mjModel* model, const GlSetti
   // The smallest font scale: text overlays are never drawn, fonts only cost set-up time.
   mjr_makeContext(model, &r->context_, mjFONTSCALE_50);
   r->context_made_ = true;
-  if (auto status = scope.Check(ErrorCode::kRender, "creating the MuJoCo GL context"); !status) {
-    return tl::unexpected(status.error());
-  }
+  EH_TRY(scope.Check(ErrorCode::kRender, "creating the MuJoCo GL context"));
   mjr_setBuffer(mjFB_OFFSCREEN, &r->context_);
   if (r->context_.currentBuffer != mjFB_OFFSCREEN) {
     return Fail(ErrorCode::kRender, "MuJoCo could not select its offscreen framebuffer");
