@@ -79,6 +79,10 @@ std::vector<AgentInfo> MakeTable() {
   t.push_back(Learner("baseline-rsas", "Baseline", "2",
                       "Baseline ablation: reward head R(s,a,s') beside the transition head", kC,
                       sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("curl", "Contrastive", "1",
+                      "sac + CURL's InfoNCE between two augmented views (bilinear W, the target "
+                      "encoder as momentum key encoder), CURL's networks and settings; pixels",
+                      kC, sac::PresetConfig, CheckSac, false));
   t.push_back(Learner("der", "Baseline-v0", "2",
                       "data-efficient Rainbow (the paper's DER + Aug under a cell's augmentation); "
                       "libtorch",

@@ -28,6 +28,16 @@ sac::Variant VariantOf(SacFlavour f) {
       return {true, RewardHead::kLinearAfterTransition};
     case SacFlavour::kRewardStateActionNext:
       return {true, RewardHead::kStateActionNext};
+    case SacFlavour::kCurl: {
+      // curl_sac.py: the InfoNCE step; encoders without tanh (output_logits=True); the actor's
+      // own linear + LayerNorm over the critic's convs; weight_init's delta-orthogonal convs.
+      sac::Variant v;
+      v.contrastive = true;
+      v.latent_tanh = false;
+      v.actor_head = true;
+      v.delta_orthogonal_convs = true;
+      return v;
+    }
   }
   return {};
 }
@@ -54,6 +64,7 @@ class SacAgent final : public Agent {
         h_(h),
         shapes_(shapes),
         device_(device),
+        contrastive_(variant.contrastive),
         learner_(shapes, variant, h, device, ctx.seed),
         replay_(std::move(replay)),
         augmenter_(augmenter),
@@ -140,6 +151,13 @@ class SacAgent final : public Agent {
       const std::vector<int64_t> shape = {n, shapes_.channels, shapes_.height, shapes_.width};
       b.obs = torch::from_blob(obs_aug_.data(), shape, torch::kUInt8).to(device_);
       b.next_obs = torch::from_blob(next_aug_.data(), shape, torch::kUInt8).to(device_);
+      if (contrastive_) {
+        // CURL's positive: a second, independent draw of the augmentation of the same frames
+        // (the anchor is obs itself, as in curl's sample_cpc).
+        pos_aug_.resize(out_bytes);
+        augmenter_.Train(batch_.obs.data(), s, pos_aug_.data(), &rng_);
+        b.obs_pos = torch::from_blob(pos_aug_.data(), shape, torch::kUInt8).to(device_);
+      }
     } else {
       b.obs =
           torch::from_blob(batch_.state.data(), {n, shapes_.state_dim}, torch::kFloat).to(device_);
@@ -158,6 +176,7 @@ class SacAgent final : public Agent {
   sac::Hyper h_;
   sac::Shapes shapes_;
   torch::Device device_;
+  bool contrastive_;
   sac::Learner learner_;
   ReplayBuffer replay_;
   Augmenter augmenter_;
@@ -167,7 +186,7 @@ class SacAgent final : public Agent {
   int64_t steps_ = 0;
   bool episode_started_ = false;
   ReplayBatch batch_;
-  std::vector<uint8_t> obs_aug_, next_aug_;
+  std::vector<uint8_t> obs_aug_, next_aug_, pos_aug_;
   std::vector<float> action_buf_;
 };
 
@@ -178,8 +197,9 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
       env.action.high.size() != static_cast<size_t>(env.action.dim)) {
     return Fail(ErrorCode::kInvalidArgument, "sac: needs a continuous action spec");
   }
-  sac::Hyper h = sac::DefaultsFor(env.task);
-  if (auto st = sac::ApplyConfig(ctx.config, &h); !st) return tl::unexpected(st.error());
+  const bool curl = flavour == SacFlavour::kCurl;
+  sac::Hyper h = curl ? sac::CurlDefaultsFor(env.task) : sac::DefaultsFor(env.task);
+  EH_TRY(sac::ApplyConfig(ctx.config, &h));
   if (ctx.threads < 1) return Fail(ErrorCode::kInvalidArgument, "sac: threads must be >= 1");
   torch::set_num_threads(ctx.threads);
   torch::Device device(ctx.device);
@@ -198,8 +218,13 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   ReplayOptions ro;
   ro.action_dim = env.action.dim;
   auto layout = LayoutInput("sac", o, augmenter, &ro);
-  if (!layout) return tl::unexpected(layout.error());
+  EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
+  if (curl && !shapes.pixels) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "curl: learns from pixels (its contrastive views are augmented images); this "
+                "task's observations are state vectors (plan with --observation pixels)");
+  }
   if (shapes.pixels &&
       (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers)) {
     return Fail(ErrorCode::kInvalidArgument, "sac: images too small for the conv stack");
@@ -212,7 +237,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   const int64_t budget_slots = budget_steps + budget_steps / per_episode + 2;
   ro.capacity = budget_steps > 0 ? std::min(h.replay_capacity, budget_slots) : h.replay_capacity;
   auto replay = ReplayBuffer::Create(ro);
-  if (!replay) return tl::unexpected(replay.error());
+  EH_TRY(replay);
   return std::unique_ptr<Agent>(std::make_unique<SacAgent>(ctx, h, shapes, VariantOf(flavour),
                                                            device, std::move(*replay), augmenter));
 }

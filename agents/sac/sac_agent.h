@@ -1,5 +1,5 @@
-// The libtorch SAC agents: `sac` (Baseline-v0; RAD under a cell's augmentation) and the paper's
-// Baseline with its ablations. This header has no torch dependency.
+// The libtorch SAC agents: `sac` (Baseline-v0; RAD under a cell's augmentation), the paper's
+// Baseline with its ablations, and `curl` (Contrastive). This header has no torch dependency.
 #pragma once
 
 #include <memory>
@@ -18,6 +18,7 @@ enum class SacFlavour {
   kNoTransition,           ///< reward R(s,a) only
   kLinearReward,           ///< transition and a linear R(P(s,a))
   kRewardStateActionNext,  ///< transition and R(s,a,s') beside it
+  kCurl,                   ///< CURL: contrastive step, CURL's networks and settings (pixels only)
 };
 
 /// Builds a SAC-family agent for `context` (pixels when the env has them, else state).

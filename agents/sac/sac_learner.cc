@@ -18,6 +18,21 @@ void InitLinear(nn::Module& m) {
   }
 }
 
+// Delta-orthogonal conv weights (Xiao et al. 2018), as CURL's weight_init: every tap zero but
+// the centre one, which is an orthogonal [out, in] matrix with ReLU's gain; zero biases.
+void InitConvDeltaOrthogonal(nn::Module& m) {
+  if (auto* conv = m.as<nn::Conv2d>()) {
+    torch::NoGradGuard no_grad;
+    auto& w = conv->weight;
+    const int64_t mid = w.size(2) / 2;
+    auto centre = torch::empty({w.size(0), w.size(1)}, w.options());
+    nn::init::orthogonal_(centre, std::sqrt(2.0));
+    w.zero_();
+    w.select(3, mid).select(2, mid).copy_(centre);
+    nn::init::zeros_(conv->bias);
+  }
+}
+
 // Copies (tau = 1) or blends parameters of `from` into `to`, matched by registration order.
 void Blend(nn::Module& to, const nn::Module& from, double tau) {
   torch::NoGradGuard no_grad;
@@ -30,9 +45,9 @@ void Blend(nn::Module& to, const nn::Module& from, double tau) {
 
 }  // namespace
 
-EncoderImpl::EncoderImpl(const Shapes& s, const Hyper& h) : pixels(s.pixels) {
+EncoderImpl::EncoderImpl(const Shapes& s, const Hyper& h, bool tanh)
+    : pixels(s.pixels), tanh_out(tanh) {
   trunk = nn::Sequential();
-  int64_t flat = 0;
   if (pixels) {
     int in = s.channels;
     for (int i = 0; i < h.conv_layers; ++i) {
@@ -56,9 +71,26 @@ EncoderImpl::EncoderImpl(const Shapes& s, const Hyper& h) : pixels(s.pixels) {
   norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({h.latent})));
 }
 
-torch::Tensor EncoderImpl::forward(torch::Tensor x) {
+torch::Tensor EncoderImpl::features(torch::Tensor x) {
   if (pixels) x = x.to(torch::kFloat).div(255.0);
-  return torch::tanh(norm(fc(trunk->forward(x))));
+  return trunk->forward(x);
+}
+
+torch::Tensor EncoderImpl::head(torch::Tensor f) {
+  auto z = norm(fc(f));
+  return tanh_out ? torch::tanh(z) : z;
+}
+
+torch::Tensor EncoderImpl::forward(torch::Tensor x) { return head(features(x)); }
+
+LatentHeadImpl::LatentHeadImpl(int64_t in, int latent, bool tanh) : tanh_out(tanh) {
+  fc = register_module("fc", nn::Linear(in, latent));
+  norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({latent})));
+}
+
+torch::Tensor LatentHeadImpl::forward(torch::Tensor f) {
+  auto z = norm(fc(f));
+  return tanh_out ? torch::tanh(z) : z;
 }
 
 nn::Sequential Mlp(int in, int hidden, int out, int layers) {
@@ -82,8 +114,8 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
       gen_(at::make_generator<at::CPUGeneratorImpl>(seed ^ 0x9e3779b97f4a7c15ULL)) {
   torch::manual_seed(seed);
   const int a = shapes.action_dim;
-  encoder = Encoder(shapes, h);
-  target_encoder = Encoder(shapes, h);
+  encoder = Encoder(shapes, h, variant.latent_tanh);
+  target_encoder = Encoder(shapes, h, variant.latent_tanh);
   actor = Mlp(h.latent, h.hidden, 2 * a, 3);
   q1 = Mlp(h.latent + a, h.hidden, 1, 3);
   q2 = Mlp(h.latent + a, h.hidden, 1, 3);
@@ -91,6 +123,15 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
   q2_target = Mlp(h.latent + a, h.hidden, 1, 3);
   for (auto* m : {&actor, &q1, &q2}) (*m)->apply(InitLinear);
   encoder->fc->apply(InitLinear);
+  if (variant.delta_orthogonal_convs) encoder->trunk->apply(InitConvDeltaOrthogonal);
+  if (variant.actor_head) {
+    actor_head = LatentHead(encoder->feature_size(), h.latent, variant.latent_tanh);
+    actor_head->fc->apply(InitLinear);
+  }
+  if (variant.contrastive) {
+    // curl_sac.py CURL.__init__: W = torch.rand(z_dim, z_dim), uniform on [0, 1).
+    W = torch::rand({h.latent, h.latent}, torch::TensorOptions().dtype(torch::kFloat));
+  }
   if (variant.transition) {
     transition = Mlp(h.latent + a, h.transition_hidden, h.latent, h.transition_layers);
   }
@@ -114,7 +155,9 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
                                   q2.get(),      q1_target.get(),      q2_target.get()};
   if (transition) all.push_back(transition.get());
   if (reward) all.push_back(reward.get());
+  if (actor_head) all.push_back(actor_head.get());
   for (auto* m : all) m->to(device);
+  if (W.defined()) W = W.to(device).set_requires_grad(true);
   Blend(*target_encoder, *encoder, 1.0);
   Blend(*q1_target, *q1, 1.0);
   Blend(*q2_target, *q2, 1.0);
@@ -136,8 +179,12 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
   }
   critic_opt_ = std::make_unique<torch::optim::Adam>(
       critic_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+  std::vector<torch::Tensor> actor_params = actor->parameters();
+  if (actor_head) {
+    for (auto& p : actor_head->parameters()) actor_params.push_back(p);
+  }
   actor_opt_ = std::make_unique<torch::optim::Adam>(
-      actor->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+      actor_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
   alpha_opt_ = std::make_unique<torch::optim::Adam>(
       std::vector<torch::Tensor>{log_alpha_},
       torch::optim::AdamOptions(h.alpha_lr).betas({h.alpha_beta1, 0.999}));
@@ -156,6 +203,17 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
     }
     heads_opt_ = std::make_unique<torch::optim::Adam>(
         head_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+  }
+  // CURL's contrastive step (curl_sac.py CurlSacAgent.__init__): encoder_optimizer over the
+  // encoder and cpc_optimizer over the CURL module (W and the encoder; its key encoder never
+  // gets a gradient), both Adam at the encoder learning rate with default betas.
+  if (variant.contrastive) {
+    curl_encoder_opt_ = std::make_unique<torch::optim::Adam>(
+        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+    std::vector<torch::Tensor> cpc_params = {W};
+    for (auto& p : encoder->parameters()) cpc_params.push_back(p);
+    cpc_opt_ = std::make_unique<torch::optim::Adam>(
+        cpc_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
   }
 }
 
@@ -186,9 +244,14 @@ std::pair<torch::Tensor, torch::Tensor> Learner::Sample(const torch::Tensor& lat
   return {torch::tanh(pre), log_prob};
 }
 
+torch::Tensor Learner::ActorLatent(const torch::Tensor& obs) {
+  if (actor_head) return actor_head->forward(encoder->features(obs).detach());
+  return encoder->forward(obs).detach();
+}
+
 torch::Tensor Learner::Act(const torch::Tensor& obs, bool deterministic) {
   torch::NoGradGuard no_grad;
-  auto latent = encoder->forward(obs.to(device_));
+  auto latent = ActorLatent(obs.to(device_));
   torch::Tensor a;
   if (deterministic) {
     a = torch::tanh(MeanLogStd(latent).first);
@@ -202,7 +265,7 @@ torch::Tensor Learner::CriticLoss(const Batch& b, Losses* losses) {
   torch::Tensor target;
   {
     torch::NoGradGuard no_grad;
-    auto next_latent = encoder->forward(b.next_obs);
+    auto next_latent = ActorLatent(b.next_obs);
     auto [next_action, next_log_prob] = Sample(next_latent);
     auto next_target_latent = target_encoder->forward(b.next_obs);
     auto sa = torch::cat({next_target_latent, next_action}, -1);
@@ -258,10 +321,32 @@ torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
   return loss;
 }
 
+torch::Tensor Learner::ContrastiveLogits(const torch::Tensor& z_anchor,
+                                         const torch::Tensor& z_pos) {
+  auto logits = torch::matmul(z_anchor, torch::matmul(W, z_pos.t()));
+  return logits - std::get<0>(logits.max(1, /*keepdim=*/true));
+}
+
+torch::Tensor Learner::ContrastiveLoss(const Batch& b, Losses* losses) {
+  auto z_anchor = encoder->forward(b.obs);
+  torch::Tensor z_pos;
+  {
+    torch::NoGradGuard no_grad;  // the key (momentum) encoder only follows by EMA
+    z_pos = target_encoder->forward(b.obs_pos);
+  }
+  auto logits = ContrastiveLogits(z_anchor, z_pos);
+  auto labels =
+      torch::arange(logits.size(0), torch::TensorOptions().dtype(torch::kLong)).to(logits.device());
+  auto loss = torch::nn::functional::cross_entropy(logits, labels);
+  losses->contrastive = loss.item<double>();
+  return loss;
+}
+
 torch::Tensor Learner::ActorLoss(const torch::Tensor& obs, torch::Tensor* log_prob) {
-  // Stop the actor's gradient at the latent: only the critic trains the encoder.
+  // Stop the actor's gradient at the latent (at the conv features, with an own head): only the
+  // critic trains the encoder.
   auto latent = encoder->forward(obs).detach();
-  auto [action, lp] = Sample(latent);
+  auto [action, lp] = Sample(actor_head ? ActorLatent(obs) : latent);
   auto sa = torch::cat({latent, action}, -1);
   auto q = torch::min(q1->forward(sa), q2->forward(sa));
   *log_prob = lp;
@@ -306,6 +391,14 @@ Losses Learner::Update(const Batch& b) {
     losses.alpha = alpha_loss.item<double>();
   }
   if (steps_ % h_.target_update_every == 0) SoftUpdateTargets();
+  if (cpc_opt_) {
+    auto cpc_loss = ContrastiveLoss(b, &losses);
+    curl_encoder_opt_->zero_grad();
+    cpc_opt_->zero_grad();
+    cpc_loss.backward();
+    curl_encoder_opt_->step();
+    cpc_opt_->step();
+  }
   return losses;
 }
 

@@ -23,10 +23,23 @@ enum class RewardHead {
   kStateActionNext,        ///< R(s, a, s') beside the transition head (ablation "rsas")
 };
 
-/// Which auxiliary heads train the encoder beside the critic: all off is plain SAC.
+/// Which auxiliary heads train the encoder beside the critic, and the networks' shape: all off
+/// (and tanh on) is plain SAC.
 struct Variant {
   bool transition = false;  ///< P(s, a) → ŝ', loss (s' − ŝ')²
   RewardHead reward = RewardHead::kNone;
+  /// CURL: InfoNCE between the anchor (the update's observations) and a second augmented view
+  /// encoded by the target (momentum) encoder, with bilinear similarity z_aᵀ W z_pos.
+  bool contrastive = false;
+  /// tanh on the encoder's LayerNorm output (SAC-AE); CURL's encoders output the LayerNorm's
+  /// values as they are (`output_logits=True`).
+  bool latent_tanh = true;
+  /// The actor reads its own linear + LayerNorm over the critic's conv features (gradient-
+  /// stopped at the convs), as CURL's and RAD's actors do; else the critic's latent, detached.
+  bool actor_head = false;
+  /// Conv weights initialised delta-orthogonally (zero but an orthogonal centre tap, ReLU gain)
+  /// as CURL's weight_init does; else libtorch's default.
+  bool delta_orthogonal_convs = false;
 };
 
 /// The learner's input sizes: pixels [channels, height, width] (after augmentation) or state.
@@ -46,27 +59,48 @@ struct Losses {
   double alpha = 0;
   double transition = 0;
   double reward = 0;
+  double contrastive = 0;
 };
 
-/// Conv stack (pixels) or MLP (state) → linear → layer norm → tanh: the latent s.
+/// Conv stack (pixels) or MLP (state) → linear → layer norm (→ tanh): the latent s.
 struct EncoderImpl : torch::nn::Module {
-  EncoderImpl(const Shapes& shapes, const Hyper& h);
+  EncoderImpl(const Shapes& shapes, const Hyper& h, bool tanh_out = true);
   /// Pixels are uint8 (divided by 255 here) or float; state is float.
   torch::Tensor forward(torch::Tensor x);
+  /// The trunk's flattened output (the conv features), before the linear layer.
+  torch::Tensor features(torch::Tensor x);
+  /// Linear → layer norm (→ tanh) of features(): forward(x) is head(features(x)).
+  torch::Tensor head(torch::Tensor features);
+  /// Size of features()' rows.
+  int64_t feature_size() const { return flat; }
 
   bool pixels;
+  bool tanh_out;
+  int64_t flat = 0;
   torch::nn::Sequential trunk{nullptr};
   torch::nn::Linear fc{nullptr};
   torch::nn::LayerNorm norm{nullptr};
 };
 TORCH_MODULE(Encoder);
 
+/// The actor's own linear + layer norm (→ tanh) over an encoder's features (Variant::actor_head).
+struct LatentHeadImpl : torch::nn::Module {
+  LatentHeadImpl(int64_t in, int latent, bool tanh_out);
+  torch::Tensor forward(torch::Tensor features);
+
+  bool tanh_out;
+  torch::nn::Linear fc{nullptr};
+  torch::nn::LayerNorm norm{nullptr};
+};
+TORCH_MODULE(LatentHead);
+
 /// A ReLU MLP with `layers` linear layers (layers-1 hidden of width `hidden`).
 torch::nn::Sequential Mlp(int in, int hidden, int out, int layers);
 
-/// One training batch on the learner's device: obs/next_obs uint8 pixels or float state.
+/// One training batch on the learner's device: obs/next_obs uint8 pixels or float state;
+/// obs_pos, for Variant::contrastive, a second independently augmented view of obs.
 struct Batch {
-  torch::Tensor obs, action, reward, discount, next_obs;
+  torch::Tensor obs, action, reward, discount, next_obs, obs_pos;
 };
 
 /// Networks, optimisers and the update rule.
@@ -79,7 +113,8 @@ class Learner {
 
   /// One gradient step, in the paper's order: the critic (and encoder) every call; then the
   /// Baseline's heads and the encoder on their own optimisers; actor and α every
-  /// actor_update_every; target EMA every target_update_every.
+  /// actor_update_every; target EMA every target_update_every; then CURL's contrastive step
+  /// (curl_sac.py's order).
   Losses Update(const Batch& b);
 
   /// Action in [-1, 1]^A for one observation batch (mean when deterministic), as float CPU.
@@ -98,6 +133,18 @@ class Learner {
   /// encoding of s', reward), filled into `losses`; 0 for plain SAC.
   torch::Tensor AuxiliaryLoss(const Batch& b, Losses* losses);
 
+  /// CURL's logits: z_a W z_posᵀ, each row minus its maximum (curl_sac.py compute_logits).
+  torch::Tensor ContrastiveLogits(const torch::Tensor& z_anchor, const torch::Tensor& z_pos);
+
+  /// CURL's InfoNCE loss: cross-entropy of ContrastiveLogits(encoder(obs), target_encoder(
+  /// obs_pos)) against the diagonal (the positive of row i is column i); the key side carries
+  /// no gradient. Filled into `losses`.
+  torch::Tensor ContrastiveLoss(const Batch& b, Losses* losses);
+
+  /// The latent the actor reads for `obs`: its own head over the detached conv features
+  /// (Variant::actor_head) or the critic's latent, detached.
+  torch::Tensor ActorLatent(const torch::Tensor& obs);
+
   /// The current temperature α.
   double alpha() const { return log_alpha_.exp().item<double>(); }
 
@@ -105,6 +152,8 @@ class Learner {
   torch::nn::Sequential actor{nullptr}, q1{nullptr}, q2{nullptr}, q1_target{nullptr},
       q2_target{nullptr};
   torch::nn::Sequential transition{nullptr}, reward{nullptr};
+  LatentHead actor_head{nullptr};  ///< Variant::actor_head only
+  torch::Tensor W;                 ///< CURL's bilinear similarity [latent, latent]
 
  private:
   /// Tanh-squashed Gaussian sample and its log-probability (with the tanh correction).
@@ -122,6 +171,9 @@ class Learner {
   std::unique_ptr<torch::optim::Adam> critic_opt_, actor_opt_, alpha_opt_;
   /// The heads' step: the encoder and the heads, each on its own Adam (null for plain SAC).
   std::unique_ptr<torch::optim::Adam> aux_encoder_opt_, heads_opt_;
+  /// CURL's step: one Adam over the encoder, one over W and the encoder (curl_sac.py's
+  /// encoder_optimizer and cpc_optimizer; each keeps its own moments of the encoder).
+  std::unique_ptr<torch::optim::Adam> curl_encoder_opt_, cpc_opt_;
 };
 
 }  // namespace eh::agents::sac

@@ -68,6 +68,13 @@ Hyper DefaultsFor(const std::string& task) {
   return h;
 }
 
+Hyper CurlDefaultsFor(const std::string& task) {
+  Hyper h = DefaultsFor(task);
+  h.tau = 0.01;          // curl train.py --critic_tau
+  h.encoder_tau = 0.05;  // curl train.py --encoder_tau
+  return h;
+}
+
 nlohmann::json PresetConfig(const std::string& preset) {
   if (preset == "quick") {
     // Sized so a whole quick C4 run fits 15 minutes on two cores (docs/agents.md).

@@ -54,6 +54,11 @@ nlohmann::json ToJson(const Hyper& h);
 /// The defaults for `task` (the paper's one per-task exception: cheetah-run learns at 2e-4).
 Hyper DefaultsFor(const std::string& task);
 
+/// CURL's defaults for `task` (curl/train.py's arguments where they differ from the paper's:
+/// critic τ 0.01, encoder τ 0.05; batch 128 as curl/scripts/run.sh passes it; cheetah-run
+/// 2e-4 as curl/scripts/run_cheetah.sh).
+Hyper CurlDefaultsFor(const std::string& task);
+
 /// The agent settings a budget preset uses ("quick": small batch and warm-up; others: none).
 nlohmann::json PresetConfig(const std::string& preset);
 

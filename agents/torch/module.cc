@@ -20,6 +20,7 @@ Result<std::unique_ptr<Agent>> Make(const std::string& name, const AgentContext&
     if (name == "baseline-rsas") {
       return MakeSacAgent(context, SacFlavour::kRewardStateActionNext);
     }
+    if (name == "curl") return MakeSacAgent(context, SacFlavour::kCurl);
     if (name == "der") return MakeDerAgent(context, DerFlavour::kDer);
     if (name == "baseline-discrete") return MakeDerAgent(context, DerFlavour::kBaseline);
   } catch (const std::exception& e) {

@@ -339,9 +339,145 @@ TEST_F(SacLearnerTest, BadSettingsAreErrorValues) {
   EXPECT_FALSE(MakeSacAgent(SmallContext(discrete, 1), SacFlavour::kSac));
 }
 
+// CURL (curl_sac.py): the variant the `curl` agent uses.
+Variant CurlVariant() {
+  Variant v;
+  v.contrastive = true;
+  v.latent_tanh = false;
+  v.actor_head = true;
+  v.delta_orthogonal_convs = true;
+  return v;
+}
+
+Batch CurlBatch(const Shapes& s, int n) {
+  Batch b = FixedBatch(s, n);
+  b.obs_pos = torch::randint(0, 256, {n, s.channels, s.height, s.width}, torch::kUInt8);
+  return b;
+}
+
+TEST_F(SacLearnerTest, CurlLogitsAreTheBilinearSimilarityLessEachRowsMaximum) {
+  const Shapes s = SmallPixels();
+  Hyper h = SmallHyper();
+  h.latent = 3;
+  Learner l(s, CurlVariant(), h, torch::kCPU, 1);
+  // W starts as torch.rand: uniform on [0, 1).
+  EXPECT_GE(l.W.min().item<float>(), 0.0f);
+  EXPECT_LT(l.W.max().item<float>(), 1.0f);
+  {
+    torch::NoGradGuard no_grad;
+    l.W.copy_(torch::diag(torch::tensor({1.0f, 2.0f, 3.0f})));
+  }
+  const auto za = torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}).view({2, 3});
+  const auto zp = torch::tensor({1.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f}).view({2, 3});
+  // z_a W z_pᵀ = [[1, 0], [2, 0]]; minus each row's maximum: [[0, -1], [0, -2]].
+  const auto logits = l.ContrastiveLogits(za, zp);
+  const auto expected = torch::tensor({0.0f, -1.0f, 0.0f, -2.0f}).view({2, 2});
+  EXPECT_TRUE(torch::allclose(logits, expected)) << logits;
+}
+
+TEST_F(SacLearnerTest, CurlLossIsCrossEntropyOnTheDiagonalWithNoGradientIntoTheKeyEncoder) {
+  const Shapes s = SmallPixels();
+  Learner l(s, CurlVariant(), SmallHyper(), torch::kCPU, 2);
+  const Batch b = CurlBatch(s, 6);
+  Losses losses;
+  auto loss = l.ContrastiveLoss(b, &losses);
+  torch::Tensor manual;
+  {
+    torch::NoGradGuard no_grad;
+    const auto logits =
+        l.ContrastiveLogits(l.encoder->forward(b.obs), l.target_encoder->forward(b.obs_pos));
+    manual = -torch::log_softmax(logits, 1).diagonal().mean();
+  }
+  EXPECT_NEAR(loss.item<double>(), manual.item<double>(), 1e-5);
+  EXPECT_EQ(losses.contrastive, loss.item<double>());
+  loss.backward();
+  EXPECT_TRUE(l.W.grad().defined());
+  EXPECT_GT(l.W.grad().abs().sum().item<double>(), 0);
+  for (const auto& p : l.encoder->parameters()) EXPECT_TRUE(p.grad().defined());
+  for (const auto& p : l.target_encoder->parameters()) EXPECT_FALSE(p.grad().defined());
+}
+
+TEST_F(SacLearnerTest, CurlStepMovesWAndTheEncoderAndTheKeyEncoderOnlyByEma) {
+  const Shapes s = SmallPixels();
+  Hyper h = SmallHyper();
+  h.target_update_every = 1000;  // no EMA step during this test
+  Learner l(s, CurlVariant(), h, torch::kCPU, 3);
+  const auto w0 = l.W.clone();
+  const auto key0 = l.target_encoder->fc->weight.clone();
+  const auto conv0 = l.encoder->trunk->parameters()[0].clone();
+  const Losses first = l.Update(CurlBatch(s, 8));
+  EXPECT_GT(first.contrastive, 0);
+  EXPECT_FALSE(torch::equal(l.W, w0));
+  EXPECT_FALSE(torch::equal(l.encoder->trunk->parameters()[0], conv0));
+  EXPECT_TRUE(torch::equal(l.target_encoder->fc->weight, key0));
+  // On a fixed batch the key encoder lags, but the InfoNCE still falls.
+  const Batch b = CurlBatch(s, 8);
+  const double start = l.Update(b).contrastive;
+  double last = start;
+  for (int i = 0; i < 60; ++i) last = l.Update(b).contrastive;
+  EXPECT_LT(last, start);
+}
+
+TEST_F(SacLearnerTest, CurlNetworksFollowCurlsCode) {
+  const Shapes s = SmallPixels();
+  Learner l(s, CurlVariant(), SmallHyper(), torch::kCPU, 4);
+  // Delta-orthogonal convs: only the centre tap is non-zero, and it is orthogonal with gain √2.
+  for (const auto& m : l.encoder->trunk->children()) {
+    auto* conv = m->as<torch::nn::Conv2d>();
+    if (!conv) continue;
+    const auto w = conv->weight;
+    const auto centre = w.select(3, 1).select(2, 1);
+    EXPECT_NEAR(w.abs().sum().item<double>(), centre.abs().sum().item<double>(), 1e-4);
+    // Orthogonal rows (out ≤ in) or columns (out > in), scaled by the gain.
+    const auto gram =
+        centre.size(0) <= centre.size(1) ? centre.matmul(centre.t()) : centre.t().matmul(centre);
+    EXPECT_TRUE(torch::allclose(gram, 2.0 * torch::eye(gram.size(0)), 1e-4, 1e-4)) << gram;
+    EXPECT_EQ(conv->bias.abs().sum().item<double>(), 0);
+  }
+  // No tanh on the latent (output_logits=True): LayerNorm values beyond ±1 come through.
+  const Batch b = CurlBatch(s, 4);
+  torch::NoGradGuard no_grad;
+  EXPECT_GT(l.encoder->forward(b.obs).abs().max().item<double>(), 1.0);
+  // The actor's own head over the critic's convs: another linear layer than the critic's.
+  ASSERT_TRUE(l.actor_head);
+  EXPECT_FALSE(torch::equal(l.actor_head->fc->weight, l.encoder->fc->weight));
+}
+
+TEST_F(SacLearnerTest, CurlActorTrainsItsOwnHeadButNotTheConvs) {
+  const Shapes s = SmallPixels();
+  Learner l(s, CurlVariant(), SmallHyper(), torch::kCPU, 5);
+  torch::Tensor log_prob;
+  auto loss = l.ActorLoss(CurlBatch(s, 4).obs, &log_prob);
+  loss.backward();
+  for (const auto& p : l.encoder->parameters()) {
+    EXPECT_FALSE(p.grad().defined() && p.grad().abs().sum().item<double>() > 0);
+  }
+  EXPECT_TRUE(l.actor_head->fc->weight.grad().defined());
+  EXPECT_GT(l.actor_head->fc->weight.grad().abs().sum().item<double>(), 0);
+}
+
+TEST_F(SacLearnerTest, CurlAgentTrainsOnPixelsIsSeededAndRefusesState) {
+  auto spec = StateSpec();
+  EXPECT_FALSE(MakeSacAgent(SmallContext(spec, 1), SacFlavour::kCurl));  // state: refused
+  spec.observation.has_pixels = true;
+  spec.observation.state_dim = 0;
+  spec.observation.frame_stack = 3;
+  spec.observation.channels = 9;
+  spec.observation.height = spec.observation.width = 16;
+  auto a1 = MakeSacAgent(SmallContext(spec, 21), SacFlavour::kCurl);
+  ASSERT_TRUE(a1) << a1.error().message;
+  const auto r1 = Play(**a1, spec, 2);
+  auto a2 = MakeSacAgent(SmallContext(spec, 21), SacFlavour::kCurl);
+  ASSERT_TRUE(a2);
+  EXPECT_EQ(Play(**a2, spec, 2), r1);
+  EXPECT_EQ(CurlDefaultsFor("dmc/walker-walk").tau, 0.01);
+  EXPECT_EQ(CurlDefaultsFor("dmc/walker-walk").encoder_tau, 0.05);
+  EXPECT_EQ(CurlDefaultsFor("dmc/cheetah-run").lr, 2e-4);
+}
+
 TEST(SacRegistry, AllSacFlavoursAreRegistered) {
   for (const char* name : {"sac", "baseline", "baseline-no-reward", "baseline-no-transition",
-                           "baseline-linear-reward", "baseline-rsas"}) {
+                           "baseline-linear-reward", "baseline-rsas", "curl"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kContinuous));

@@ -49,9 +49,21 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     ctx.budget_steps = 100;
     ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
     auto made = a.make(ctx);
+    if (a.name == "curl") {
+      // CURL learns from images only: state is refused with the reason, small pixels work.
+      ASSERT_FALSE(made);
+      EXPECT_NE(made.error().message.find("learns from pixels"), std::string::npos);
+      ctx.env.observation.has_pixels = true;
+      ctx.env.observation.state_dim = 0;
+      ctx.env.observation.frame_stack = 3;
+      ctx.env.observation.channels = 9;
+      ctx.env.observation.height = ctx.env.observation.width = 16;
+      ctx.config.update({{"conv_layers", 2}, {"conv_filters", 4}, {"latent", 4}});
+      made = a.make(ctx);
+    }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
-  EXPECT_EQ(learners, 8);
+  EXPECT_EQ(learners, 9);
   auto unknown = (*module)->make("no-such-learner", AgentContext{});
   ASSERT_FALSE(unknown);
   EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);
