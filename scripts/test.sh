@@ -34,8 +34,10 @@ ctest_pass() {
   ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout "$timeout" "$@" \
     2>&1 | tee "$log" || rc=$?
   echo "-- the ten slowest tests of this pass:"
+  # awk takes the first ten itself: `head` would exit early and, under pipefail, fail the
+  # script whenever sort was still writing (SIGPIPE, exit 141).
   sed -n 's/^ *[0-9]*\/[0-9]* Test *#[0-9]*: \([^ ]*\) .* \([0-9.]*\) sec$/\2 \1/p' "$log" |
-    sort -rn | head -10 | awk '{printf "   %8.1f s  %s\n", $1, $2}'
+    sort -rn | awk 'NR <= 10 {printf "   %8.1f s  %s\n", $1, $2}'
   return "$rc"
 }
 
