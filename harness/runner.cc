@@ -94,9 +94,7 @@ class HeartbeatThread {
 }  // namespace
 
 std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t eval_step) {
-  if (db_path.empty() || db_path == ":memory:" || db_path.rfind("file::memory:", 0) == 0) {
-    return "";
-  }
+  if (db::InMemoryDatabase(db_path)) return "";
   return fmt::format("{}.checkpoints/run-{}/step-{}", db_path, run_id, eval_step);
 }
 

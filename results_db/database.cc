@@ -489,6 +489,10 @@ Status Database::DiscardEpisodes(int64_t run_id) {
   }
 }
 
+bool InMemoryDatabase(const std::string& path) {
+  return path.empty() || path == ":memory:" || path.rfind("file::memory:", 0) == 0;
+}
+
 Status CheckStorable(int64_t run_id, const EpisodeRecord& e) {
   if (!std::isfinite(e.episode_return) || !std::isfinite(e.wall_s)) {
     return Fail(ErrorCode::kInvalidArgument,

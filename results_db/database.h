@@ -22,6 +22,10 @@ enum class OpenMode { kReadWrite, kReadOnly };
 /// Decides whether the process that last claimed a run is still alive (host, pid).
 using OwnerAlive = std::function<bool(const std::string& host, int64_t pid)>;
 
+/// Whether `path` names a database that lives in memory (":memory:", "file::memory:...", or no
+/// path): nothing may be put beside it, and nothing of it outlives its process.
+bool InMemoryDatabase(const std::string& path);
+
 /// Whether `e` can be stored: SQLite keeps NaN as NULL and inf as a real, and either would
 /// poison every aggregate, so a non-finite return or wall time is kInvalidArgument.
 Status CheckStorable(int64_t run_id, const EpisodeRecord& e);

@@ -71,9 +71,7 @@ Error NoSpaceAware(const std::string& what, const std::string& path, int err) {
 }  // namespace
 
 std::string JournalPath(const std::string& db_path, int64_t run_id) {
-  if (db_path.empty() || db_path == ":memory:" || db_path.rfind("file::memory:", 0) == 0) {
-    return "";
-  }
+  if (InMemoryDatabase(db_path)) return "";
   return fmt::format("{}.journal/run-{}", db_path, run_id);
 }
 
