@@ -11,6 +11,7 @@
 
 #include "categories/tasks.h"
 #include "common/names.h"
+#include "common/utf8.h"
 
 namespace eh::reports {
 namespace {
@@ -249,6 +250,15 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
   }
   if (Trim(source).empty()) {
     return Fail(ErrorCode::kInvalidArgument, "the import source must not be empty");
+  }
+  // Names and sources are stored as text and written into JSON settings: refuse bytes that are
+  // not UTF-8 up front, pointing at the first one, rather than storing text nothing can print.
+  if (auto bad = FirstInvalidUtf8(text)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: not UTF-8 (save the file as UTF-8)", DescribeOffset(text, *bad)));
+  }
+  if (FirstInvalidUtf8(source)) {
+    return Fail(ErrorCode::kInvalidArgument, "the import source is not UTF-8");
   }
   auto raw = fmt_name == "csv" ? RowsFromCsv(text) : RowsFromJson(text);
   EH_TRY(raw);

@@ -1,12 +1,15 @@
 #include "results_db/query_json.h"
 
+#include "common/utf8.h"
+
 namespace eh::db {
 
 nlohmann::json CellJson(const Cell& c) {
   if (std::holds_alternative<std::monostate>(c)) return nullptr;
   if (const auto* i = std::get_if<int64_t>(&c)) return *i;
   if (const auto* d = std::get_if<double>(&c)) return *d;
-  return std::get<std::string>(c);
+  // SQL can make text that is not UTF-8 (CAST(x'ff' AS TEXT)); JSON cannot hold it.
+  return SanitizeUtf8(std::get<std::string>(c));
 }
 
 nlohmann::json RowsJson(const QueryResult& result) {
@@ -14,7 +17,7 @@ nlohmann::json RowsJson(const QueryResult& result) {
   for (const auto& row : result.rows) {
     nlohmann::json o = nlohmann::json::object();
     for (size_t i = 0; i < row.size() && i < result.columns.size(); ++i) {
-      o[result.columns[i]] = CellJson(row[i]);
+      o[SanitizeUtf8(result.columns[i])] = CellJson(row[i]);
     }
     rows.push_back(std::move(o));
   }

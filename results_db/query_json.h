@@ -8,7 +8,8 @@
 
 namespace eh::db {
 
-/// One cell as JSON: null, an integer, a double or a string.
+/// One cell as JSON: null, an integer, a double or a string (bytes that are not UTF-8 become
+/// U+FFFD, so any stored text can be printed).
 nlohmann::json CellJson(const Cell& cell);
 
 /// Every row as an object keyed by column name, in row order.

@@ -81,6 +81,20 @@ TEST(Import, EveryBadRowIsReportedWithItsLine) {
   EXPECT_NE(header.error().message.find("did you mean 'score'"), std::string::npos);
 }
 
+TEST(Import, BytesThatAreNotUtf8AreRefusedWithTheirPlace) {
+  // The input libFuzzer found: a Latin-1 0xE4 in an agent name used to reach the JSON settings
+  // and throw there. Now the file is refused, pointing at the byte; valid UTF-8 is kept as is.
+  auto bad = ParseImport("agent,task,seed,score\nd\xe4r,ale/Pong,0,-19.5\n", "csv", "paper");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(bad.error().message.find("line 2, column 2 (byte 23): not UTF-8"), std::string::npos)
+      << bad.error().message;
+  EXPECT_FALSE(ParseImport("agent,task,seed,score\nder,ale/Pong,0,1\n", "csv", "p\xff"));
+  auto good = ParseImport("agent,task,seed,score\nd\xc3\xa4r,ale/Pong,0,-19.5\n", "csv", "paper");
+  ASSERT_TRUE(good) << good.error().message;
+  EXPECT_EQ((*good)[0].spec.agent, "d\xc3\xa4r");
+}
+
 TEST(Import, NothingIsHalfImported) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);

@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "results_db/query_json.h"
 #include "results_db/schema.h"
 
 namespace eh::db {
@@ -370,6 +371,17 @@ TEST(DatabaseImport, AVersion2FileMigratesAdditively) {
   EXPECT_TRUE(db->Imports()->empty());
   ASSERT_TRUE(db->ImportRuns({0, "paper", "a.csv", "csv", 0, 0}, {Imported(0, 1.0, 2)}));
   std::system(("rm -rf " + std::string(tmpl)).c_str());
+}
+
+TEST(QueryJson, TextThatIsNotUtf8IsPrintedWithReplacementCharacters) {
+  // SQL can make such text from a blob; `query --format json` once died on it (nlohmann::json
+  // throws on dump). The bad byte becomes U+FFFD and the rest of the row is kept.
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  auto r = db->Query("SELECT CAST(x'64e472' AS TEXT) AS name, 7 AS n");
+  ASSERT_TRUE(r) << r.error().message;
+  const std::string out = RowsJson(*r).dump();
+  EXPECT_EQ(out, "[{\"n\":7,\"name\":\"d\xef\xbf\xbdr\"}]");
 }
 
 }  // namespace
