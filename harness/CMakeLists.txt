@@ -3,7 +3,7 @@ add_library(eh_harness STATIC
   allocator.cc contact_sheet.cc exit_codes.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc slurm.cc slurm_backend.cc table.cc
   tag_measure.cc versions.cc
   commands/list.cc commands/validate.cc commands/run.cc commands/run_cell.cc
-  commands/report.cc commands/query.cc commands/render.cc commands/tags.cc
+  commands/report.cc commands/query.cc commands/render.cc commands/model.cc commands/tags.cc
   commands/agents.cc commands/tasks.cc commands/merge.cc commands/status.cc)
 target_compile_definitions(eh_harness PRIVATE
   EVALHARNESS_VERSION="${PROJECT_VERSION}"

@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   commands.push_back(MakeReportCommand(app, common));
   commands.push_back(MakeQueryCommand(app, common));
   commands.push_back(MakeRenderCommand(app, common));
+  commands.push_back(MakeModelCommand(app, common));
   commands.push_back(MakeTagsCommand(app, common));
   commands.push_back(MakeImportCommand(app, common));
   commands.push_back(MakeAgentsCommand(app, common));

@@ -31,6 +31,7 @@ std::string Escape(const std::string& s) {
 }
 
 std::string Iv(const Interval& i) {
+  if (!i.has_ci) return fmt::format("{:.3f} <span class=ci>[—]</span>", i.point);
   return fmt::format("{:.3f} <span class=ci>[{:.3f}, {:.3f}]</span>", i.point, i.lo, i.hi);
 }
 
@@ -89,14 +90,9 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
 </style></head><body>
 <h1>evalharness report</h1>
 )";
-  h += fmt::format(
-      "<p>Normalised final scores; {:.0f}% stratified-bootstrap {} intervals{} ({} replications; "
-      "{} for profiles, P(X&nbsp;&gt;&nbsp;Y) and learning curves), seed {}. Cells are category "
-      "× suite: suites are never pooled. <span class=imp>*</span> marks agents with imported "
-      "runs.</p>\n",
-      report.bootstrap.confidence * 100, ToString(report.bootstrap.method),
-      report.bootstrap.task_bootstrap ? " with task resampling" : "", report.bootstrap.replications,
-      report.comparison_replications, report.bootstrap.seed);
+  h += "<p>Normalised final scores. " + Escape(DescribeIntervals(report)) +
+       " Cells are category × suite: suites are never pooled. <span class=imp>*</span> marks "
+       "agents with imported runs.</p>\n";
   for (const auto& w : report.warnings) h += "<p class=warn>warning: " + Escape(w) + "</p>\n";
   if (report.categories.empty())
     h += "<p>No runs in the database belong to the selected cells.</p>\n";
@@ -146,15 +142,18 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
     for (const auto& a : c.agents) any_scored = any_scored || a.n_runs > 0;
     if (!any_scored) continue;
     if (c.ranking.entries.size() >= 2) {
-      h += fmt::format(
-          "<p><b>Ranking by IQM</b> (the whole order holds in {:.0f}% of bootstrap "
-          "replications): ",
-          100 * c.ranking.p_order_holds);
+      h += c.ranking.p_order_holds
+               ? fmt::format(
+                     "<p><b>Ranking by IQM</b> (the whole order holds in {:.0f}% of bootstrap "
+                     "replications): ",
+                     100 * *c.ranking.p_order_holds)
+               : std::string("<p><b>Ranking by IQM</b> (how often the order holds: —): ");
       for (size_t i = 0; i < c.ranking.entries.size(); ++i) {
         const auto& e = c.ranking.entries[i];
-        h += fmt::format("{}. {} (P(best) {:.2f})", i + 1, Escape(e.agent), e.p_best);
+        h +=
+            fmt::format("{}. {} (P(best) {})", i + 1, Escape(e.agent), FormatProbability(e.p_best));
         if (i + 1 < c.ranking.entries.size())
-          h += fmt::format(" &gt;<sub>{:.2f}</sub> ", e.p_above_next);
+          h += fmt::format(" &gt;<sub>{}</sub> ", FormatProbability(e.p_above_next));
       }
       h += "</p>\n";
     }

@@ -200,6 +200,10 @@ std::vector<const AgentRow*> Scored(const CategoryRow& cell) {
   return out;
 }
 
+// An interval's drawn extent: the point alone where there is no interval (nothing to resample).
+double Lo(const Interval& i) { return i.has_ci ? i.lo : i.point; }
+double Hi(const Interval& i) { return i.has_ci ? i.hi : i.point; }
+
 std::string CellTitle(const CategoryRow& cell) { return cell.id + " (" + cell.suite + ")"; }
 
 }  // namespace
@@ -215,8 +219,8 @@ Result<std::string> IntervalEstimatesSvg(const CategoryRow& cell) {
   for (int k = 0; k < 4; ++k) {
     double lo = 0.0, hi = 1.0;
     for (const auto* a : agents) {
-      lo = std::min(lo, a->metrics.at(k).lo);
-      hi = std::max(hi, a->metrics.at(k).hi);
+      lo = std::min(lo, Lo(a->metrics.at(k)));
+      hi = std::max(hi, Hi(a->metrics.at(k)));
     }
     const double pad = 0.05 * (hi - lo);
     Axes ax{label_w + k * (panel_w + gap),
@@ -231,9 +235,11 @@ Result<std::string> IntervalEstimatesSvg(const CategoryRow& cell) {
     for (size_t i = 0; i < agents.size(); ++i) {
       const Interval& iv = agents[i]->metrics.at(k);
       const double y = top + row_h * (static_cast<double>(i) + 0.5);
-      c.Colour(SeriesColour(i), 0.35);
-      cairo_rectangle(c.cr(), ax.X(iv.lo), y - 6, std::max(1.0, ax.X(iv.hi) - ax.X(iv.lo)), 12);
-      cairo_fill(c.cr());
+      if (iv.has_ci) {  // no bar where there is no interval: only the point is known
+        c.Colour(SeriesColour(i), 0.35);
+        cairo_rectangle(c.cr(), ax.X(iv.lo), y - 6, std::max(1.0, ax.X(iv.hi) - ax.X(iv.lo)), 12);
+        cairo_fill(c.cr());
+      }
       c.Colour(SeriesColour(i));
       cairo_set_line_width(c.cr(), 2.0);
       cairo_move_to(c.cr(), ax.X(iv.point), y - 7);
@@ -259,14 +265,18 @@ Result<std::string> PerformanceProfilesSvg(const CategoryRow& cell) {
   for (size_t i = 0; i < agents.size(); ++i) {
     const auto& p = agents[i]->profile;
     if (p.empty()) continue;
-    c.Colour(SeriesColour(i), 0.2);
-    cairo_move_to(c.cr(), ax.X(p[0].tau), ax.Y(p[0].fraction.hi));
-    for (const auto& q : p) cairo_line_to(c.cr(), ax.X(q.tau), ax.Y(q.fraction.hi));
-    for (auto it = p.rbegin(); it != p.rend(); ++it) {
-      cairo_line_to(c.cr(), ax.X(it->tau), ax.Y(it->fraction.lo));
+    const bool band =
+        std::all_of(p.begin(), p.end(), [](const ProfilePoint& q) { return q.fraction.has_ci; });
+    if (band) {
+      c.Colour(SeriesColour(i), 0.2);
+      cairo_move_to(c.cr(), ax.X(p[0].tau), ax.Y(p[0].fraction.hi));
+      for (const auto& q : p) cairo_line_to(c.cr(), ax.X(q.tau), ax.Y(q.fraction.hi));
+      for (auto it = p.rbegin(); it != p.rend(); ++it) {
+        cairo_line_to(c.cr(), ax.X(it->tau), ax.Y(it->fraction.lo));
+      }
+      cairo_close_path(c.cr());
+      cairo_fill(c.cr());
     }
-    cairo_close_path(c.cr());
-    cairo_fill(c.cr());
     c.Colour(SeriesColour(i));
     cairo_set_line_width(c.cr(), 2.0);
     cairo_move_to(c.cr(), ax.X(p[0].tau), ax.Y(p[0].fraction.point));
@@ -306,7 +316,9 @@ Result<std::string> ProbabilityMatrixSvg(const CategoryRow& cell) {
       if (pc) {
         c.Colour({0.05, 0.05, 0.05});
         c.Text(fmt::format("{:.2f}", pc->probability.point), x + cell_w / 2, y + 17, 0.5, 11, true);
-        c.Text(fmt::format("[{:.2f}, {:.2f}]", pc->probability.lo, pc->probability.hi),
+        c.Text(pc->probability.has_ci
+                   ? fmt::format("[{:.2f}, {:.2f}]", pc->probability.lo, pc->probability.hi)
+                   : std::string("[—]"),
                x + cell_w / 2, y + 31, 0.5, 9);
       }
     }
@@ -320,8 +332,8 @@ Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
   for (const auto* a : agents) {
     for (const auto& p : a->curve) {
       smax = std::max(smax, static_cast<double>(p.step));
-      ymax = std::max(ymax, p.iqm.hi);
-      ymin = std::min(ymin, p.iqm.lo);
+      ymax = std::max(ymax, Hi(p.iqm));
+      ymin = std::min(ymin, Lo(p.iqm));
     }
   }
   SvgCanvas c(620, 340);
@@ -333,7 +345,9 @@ Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
     const auto& p = agents[i]->curve;
     if (p.empty()) continue;
     const auto sx = [&](const CurvePoint& q) { return ax.X(static_cast<double>(q.step)); };
-    if (p.size() > 1) {
+    const bool band =
+        std::all_of(p.begin(), p.end(), [](const CurvePoint& q) { return q.iqm.has_ci; });
+    if (p.size() > 1 && band) {
       c.Colour(SeriesColour(i), 0.2);
       cairo_move_to(c.cr(), sx(p[0]), ax.Y(p[0].iqm.hi));
       for (const auto& q : p) cairo_line_to(c.cr(), sx(q), ax.Y(q.iqm.hi));

@@ -99,15 +99,139 @@ uint64_t SeedFor(uint64_t base, const std::string& what) {
   return base ^ std::stoull(db::ConfigHash(what), nullptr, 16);
 }
 
+// The learning-curve key of the evaluation at `eval_step` in `spec`'s schedule, and whether it
+// is the final one. The schedule (harness/runner.h) opens block k when a train episode ends at
+// or past k × eval_every, so the exact step depends on episode lengths and differs between runs;
+// k × eval_every does not. The final evaluation, at or past the budget, is keyed by the budget.
+std::pair<int64_t, bool> NominalStep(const db::RunSpec& spec, int64_t eval_step) {
+  if (spec.eval_every <= 0 || eval_step >= spec.budget_steps) return {spec.budget_steps, true};
+  return {eval_step / spec.eval_every * spec.eval_every, false};
+}
+
+// The runs' scores at one point of a learning curve.
+struct CurveAcc {
+  std::map<std::string, std::vector<double>> by_task;  // task -> scores
+  bool all_final = true;                               // every run's final evaluation
+};
+
 // Everything collected for one agent in one cell before the statistics.
 struct Acc {
   std::map<std::string, std::vector<double>> scores;  // task -> final scores
   std::map<std::string, int> imported;                // task -> imported runs among them
-  std::map<int64_t, std::map<std::string, std::vector<double>>> curve;  // step -> task -> scores
+  std::map<int64_t, CurveAcc> curve;                  // nominal step -> scores there
   std::set<std::string> sources;
   std::set<int64_t> budgets;
   int failed = 0, unfinished = 0, invalid = 0;
 };
+
+// One warning about one agent before it is said: `shared` states what holds (the same words for
+// every agent it holds for), `detail` the agent's own numbers.
+struct PendingWarning {
+  std::string kind;
+  std::string shared;
+  std::string detail;
+};
+
+std::string WithDetail(const std::string& shared, const std::string& detail) {
+  return detail.empty() ? shared : fmt::format("{} ({})", shared, detail);
+}
+
+std::string PerTask(int lo, int hi) {
+  return lo == hi ? fmt::format("{} per task", lo) : fmt::format("{}–{} per task", lo, hi);
+}
+
+// The warnings about one agent of a cell; `one_run_note`: the agent has one run on each task
+// beside agents that have more, so its own intervals are withheld.
+std::vector<PendingWarning> AgentWarnings(const AgentRow& ar, const std::set<int64_t>& budgets,
+                                          bool one_run_note) {
+  std::vector<PendingWarning> w;
+  if (budgets.size() > 1) {
+    w.push_back({"budgets", "runs with different step budgets are pooled",
+                 fmt::format("steps {}", fmt::join(budgets, ", "))});
+  }
+  if (ar.n_runs > 0 && ar.min_runs_per_task < kMinRuns) {
+    // The same words whatever the counts (they are the detail), so agents share the warning.
+    w.push_back({"few_runs",
+                 fmt::format("fewer than {} runs {}: intervals over runs are unreliable", kMinRuns,
+                             ar.max_runs_per_task < kMinRuns ? "per task" : "on some task"),
+                 PerTask(ar.min_runs_per_task, ar.max_runs_per_task)});
+  }
+  if (one_run_note) {
+    w.push_back({"one_run",
+                 "one run on each task (no within-task variation): its intervals are "
+                 "unavailable; --task-bootstrap resamples tasks instead",
+                 ""});
+  }
+  if (ar.min_runs_per_task != ar.max_runs_per_task) {
+    w.push_back({"unequal_runs",
+                 "unequal run counts per task: each task keeps its own count in the bootstrap; "
+                 "mean and median weigh tasks equally, IQM pools runs",
+                 PerTask(ar.min_runs_per_task, ar.max_runs_per_task)});
+  }
+  if (ar.n_tasks > 0 && ar.n_tasks < kMinTasks) {
+    w.push_back({"few_tasks", fmt::format("fewer than {} tasks in this cell", kMinTasks),
+                 fmt::format("{} task(s)", ar.n_tasks)});
+  }
+  if (ar.n_failed > 0) {
+    w.push_back({"failed", "failed runs excluded", fmt::format("{}", ar.n_failed)});
+  }
+  if (ar.n_invalid > 0) {
+    w.push_back(
+        {"invalid", "runs with a non-finite score excluded", fmt::format("{}", ar.n_invalid)});
+  }
+  if (ar.n_unfinished > 0) {
+    w.push_back({"unfinished", "unfinished runs not counted", fmt::format("{}", ar.n_unfinished)});
+  }
+  if (ar.n_imported > 0) {
+    const std::string sources = fmt::format("{}", fmt::join(ar.sources, "; "));
+    if (ar.n_imported == ar.n_runs) {
+      w.push_back({"imported", "all runs are imported", sources});
+    } else {
+      w.push_back({"imported", "some runs are imported",
+                   fmt::format("{} of {}: {}", ar.n_imported, ar.n_runs, sources)});
+    }
+  }
+  return w;
+}
+
+// Says each warning that holds for every agent of the cell (same kind, same words) once in the
+// cell's warnings, naming the agents, and the others with their agent: an imported table of
+// eight agents gets one "fewer than 5 runs per task", not eight.
+void SayWarnings(CategoryRow* row, std::vector<std::vector<PendingWarning>>& pending) {
+  const size_t n = row->agents.size();
+  std::set<std::string> merged;
+  for (size_t k = 0; n >= 2 && k < pending[0].size(); ++k) {
+    const PendingWarning& w = pending[0][k];
+    std::vector<std::string> details;
+    for (size_t i = 0; i < n; ++i) {
+      auto it = std::find_if(pending[i].begin(), pending[i].end(), [&](const PendingWarning& x) {
+        return x.kind == w.kind && x.shared == w.shared;
+      });
+      if (it == pending[i].end()) break;
+      details.push_back(it->detail);
+    }
+    if (details.size() != n) continue;
+    std::vector<std::string> names;
+    for (const auto& a : row->agents) names.push_back(a.agent);
+    std::string detail;
+    if (std::all_of(details.begin(), details.end(),
+                    [&](const auto& d) { return d == details[0]; })) {
+      detail = details[0];
+    } else {
+      std::vector<std::string> each;
+      for (size_t i = 0; i < n; ++i) each.push_back(names[i] + ": " + details[i]);
+      detail = fmt::format("{}", fmt::join(each, " | "));
+    }
+    row->warnings.push_back(
+        fmt::format("agents {}: {}", fmt::join(names, ", "), WithDetail(w.shared, detail)));
+    merged.insert(w.kind);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    for (const auto& w : pending[i]) {
+      if (!merged.count(w.kind)) row->agents[i].warnings.push_back(WithDetail(w.shared, w.detail));
+    }
+  }
+}
 
 ScoresByTask Restrict(const AgentRow& a, const std::vector<std::string>& tasks) {
   ScoresByTask out;
@@ -125,7 +249,15 @@ std::set<std::string> TaskSet(const AgentRow& a) {
   return s;
 }
 
+// Whether ScoresByTask `m` has a single run on every task: resampling its runs changes nothing.
+bool OneRunEach(const ScoresByTask& m) {
+  return std::all_of(m.begin(), m.end(), [](const auto& runs) { return runs.size() == 1; });
+}
+
 void CompareAgents(CategoryRow* row, const ReportOptions& options) {
+  const bool tasks_resampled = options.bootstrap.task_bootstrap;
+  // Nothing in the cell varies under resampling: ranking probabilities would all be 0 or 1.
+  const bool fixed = !row->within_task_variation && !tasks_resampled;
   std::vector<const AgentRow*> scored;
   for (const auto& a : row->agents) {
     if (a.n_runs > 0) scored.push_back(&a);
@@ -141,10 +273,10 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
       BootstrapOptions b = options.bootstrap;
       b.replications = options.comparison_replications;
       b.seed = SeedFor(options.bootstrap.seed, row->Key() + "/poi/" + x->agent + "/" + y->agent);
-      row->comparisons.push_back(
-          {x->agent, y->agent,
-           BootstrapProbabilityOfImprovement(Restrict(*x, common), Restrict(*y, common), b),
-           static_cast<int>(common.size())});
+      const ScoresByTask mx = Restrict(*x, common), my = Restrict(*y, common);
+      Interval p = BootstrapProbabilityOfImprovement(mx, my, b);
+      p.has_ci = tasks_resampled || !OneRunEach(mx) || !OneRunEach(my);
+      row->comparisons.push_back({x->agent, y->agent, p, static_cast<int>(common.size())});
       if (common.size() != tx.size() || common.size() != ty.size()) {
         row->ranking.same_tasks = false;
       }
@@ -158,11 +290,16 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
     dists.push_back(&a->iqm_distribution);
   }
   const auto r = RankWithBootstrap(points, dists);
-  row->ranking.p_order_holds = r.p_order_holds;
+  if (fixed) {
+    row->ranking.p_order_holds.reset();
+  } else {
+    row->ranking.p_order_holds = r.p_order_holds;
+  }
   for (size_t p = 0; p < r.order.size(); ++p) {
     const AgentRow* a = scored[r.order[p]];
-    row->ranking.entries.push_back(
-        {a->agent, a->family, a->metrics.iqm, r.p_above_next[p], r.p_best[r.order[p]]});
+    RankEntry e{a->agent, a->family, a->metrics.iqm, r.p_above_next[p], r.p_best[r.order[p]]};
+    if (fixed) e.p_above_next.reset(), e.p_best.reset();
+    row->ranking.entries.push_back(std::move(e));
   }
   if (!row->ranking.same_tasks) {
     std::set<std::string> all;
@@ -199,8 +336,9 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
   const auto fr = RankWithBootstrap(points, dists);
   for (size_t p = 0; p < fr.order.size(); ++p) {
     const size_t i = fr.order[p];
-    row->families.push_back(
-        {fams[i], best[fams[i]]->agent, best[fams[i]]->metrics.iqm, fr.p_best[i]});
+    FamilyBest f{fams[i], best[fams[i]]->agent, best[fams[i]]->metrics.iqm, fr.p_best[i]};
+    if (fixed) f.p_best.reset();
+    row->families.push_back(std::move(f));
   }
 }
 
@@ -251,6 +389,10 @@ void CrossCategory(Report* report) {
         }
         if (rc.common.size() < 2) continue;
         rc.tau = BootstrapKendallTau(pa, da, pb, db, report->bootstrap.confidence);
+        // A cell without within-task variation has constant bootstrap IQMs: its replications
+        // would repeat the point ranking, making τ's interval a point.
+        rc.tau.has_ci = report->bootstrap.task_bootstrap ||
+                        (a.within_task_variation && b.within_task_variation);
         report->correlations.push_back(std::move(rc));
       }
     }
@@ -333,8 +475,17 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
         continue;
       }
       a.scores[run.spec.task].push_back(final_score);
+      // One point per block: a later evaluation mapped to the same block replaces an earlier.
+      std::map<int64_t, std::pair<double, bool>> blocks;
       for (const auto& [step, s] : *evals) {
-        if (std::isfinite(s)) a.curve[step][run.spec.task].push_back(s);
+        const auto [nominal, final] = NominalStep(run.spec, step);
+        blocks[nominal] = {s, final};
+      }
+      for (const auto& [nominal, point] : blocks) {
+        if (!std::isfinite(point.first)) continue;
+        CurveAcc& c = a.curve[nominal];
+        c.by_task[run.spec.task].push_back(point.first);
+        c.all_final = c.all_final && point.second;
       }
       if (IsImported(run)) {
         ++a.imported[run.spec.task];
@@ -374,6 +525,16 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
       for (int k = 0; k < kProfilePoints; ++k) {
         row.taus.push_back(max_score * k / (kProfilePoints - 1));
       }
+      bool any_scored = false, one_run_each = true;
+      for (const auto& [agent, a] : it->second) {
+        for (const auto& [task, s] : a.scores) {
+          any_scored = true;
+          one_run_each = one_run_each && s.size() == 1;
+        }
+      }
+      row.within_task_variation = !(any_scored && one_run_each);
+      const bool tasks_resampled = options.bootstrap.task_bootstrap;
+      std::vector<std::vector<PendingWarning>> pending;
       for (const auto& [agent, a] : it->second) {
         AgentRow ar;
         ar.agent = agent;
@@ -396,6 +557,9 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
           ar.max_runs_per_task = std::max(ar.max_runs_per_task, n);
         }
         ar.n_tasks = static_cast<int>(matrix.size());
+        // Resampling the runs of tasks that have one run redraws that run every time: the
+        // spread would be zero, a certainty the data cannot support.
+        const bool fixed = !tasks_resampled && ar.n_runs > 0 && ar.max_runs_per_task == 1;
         const std::string key = row.Key() + "/" + agent;
         if (!matrix.empty()) {
           BootstrapOptions b = options.bootstrap;
@@ -407,58 +571,46 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
           c.replications = options.comparison_replications;
           c.seed = SeedFor(options.bootstrap.seed, key + "/profile");
           ar.profile = PerformanceProfile(matrix, row.taus, c);
-          // Learning curve at every evaluation step that all of the agent's tasks reached.
-          for (const auto& [step, by_task] : a.curve) {
-            if (by_task.size() != a.scores.size()) continue;
+          for (int k = 0; k < 4 && fixed; ++k) ar.metrics.at(k).has_ci = false;
+          for (auto& p : ar.profile) p.fraction.has_ci = !fixed;
+          // Learning curve at every evaluation block that all of the agent's tasks reached.
+          for (const auto& [step, point] : a.curve) {
+            if (point.by_task.size() != a.scores.size()) continue;
             ScoresByTask m;
             CurvePoint p;
             p.step = step;
-            for (const auto& [task, s] : by_task) {
+            p.final = point.all_final;
+            bool several = false;
+            for (const auto& [task, s] : point.by_task) {
               m.push_back(s);
               p.n_runs += static_cast<int>(s.size());
+              several = several || s.size() > 1;
             }
             p.n_tasks = static_cast<int>(m.size());
             p.mean = Mean(m);
             c.seed = SeedFor(options.bootstrap.seed, key + "/curve/" + std::to_string(step));
             c.method = IntervalMethod::kPercentile;
             p.iqm = BootstrapAggregates(m, c).iqm;
+            p.iqm.has_ci = tasks_resampled || several;
             ar.curve.push_back(p);
           }
         }
-        if (a.budgets.size() > 1) {
-          ar.warnings.push_back("runs with different step budgets are pooled");
-        }
-        if (ar.n_runs > 0 && ar.min_runs_per_task < kMinRuns) {
-          ar.warnings.push_back(fmt::format(
-              "fewer than {} runs on some task ({} runs over {} tasks, {}–{} per task): wide "
-              "intervals",
-              kMinRuns, ar.n_runs, ar.n_tasks, ar.min_runs_per_task, ar.max_runs_per_task));
-        }
-        if (ar.min_runs_per_task != ar.max_runs_per_task) {
-          ar.warnings.push_back(fmt::format(
-              "unequal run counts per task ({}–{}): each task keeps its own count in the "
-              "bootstrap; mean and median weigh tasks equally, IQM pools runs",
-              ar.min_runs_per_task, ar.max_runs_per_task));
-        }
-        if (ar.n_tasks > 0 && ar.n_tasks < kMinTasks) {
-          ar.warnings.push_back(fmt::format("only {} task(s) in this cell", ar.n_tasks));
-        }
-        if (ar.n_failed > 0) {
-          ar.warnings.push_back(fmt::format("{} failed run(s) excluded", ar.n_failed));
-        }
-        if (ar.n_invalid > 0) {
-          ar.warnings.push_back(
-              fmt::format("{} run(s) with a non-finite score excluded", ar.n_invalid));
-        }
-        if (ar.n_unfinished > 0) {
-          ar.warnings.push_back(fmt::format("{} unfinished run(s) not counted", ar.n_unfinished));
-        }
-        if (ar.n_imported > 0) {
-          ar.warnings.push_back(fmt::format("{} of {} run(s) are imported ({})", ar.n_imported,
-                                            ar.n_runs, fmt::join(ar.sources, "; ")));
-        }
+        pending.push_back(AgentWarnings(ar, a.budgets, fixed && row.within_task_variation));
         row.agents.push_back(std::move(ar));
       }
+      if (!row.within_task_variation) {
+        row.warnings.push_back(
+            tasks_resampled
+                ? "one run per task for every agent (no within-task variation): every interval "
+                  "and ranking probability comes from resampling tasks (--task-bootstrap), so it "
+                  "describes a population of tasks, not of seeds"
+                : "one run per task for every agent (no within-task variation): resampling runs "
+                  "would only redraw the same run, so intervals, ranking probabilities (order "
+                  "holds, P(above next), P(best)) and Kendall τ intervals are unavailable; pass "
+                  "--task-bootstrap to resample tasks instead (intervals then describe a larger "
+                  "population of tasks)");
+      }
+      SayWarnings(&row, pending);
       CompareAgents(&row, options);
       report.categories.push_back(std::move(row));
     }
@@ -470,7 +622,47 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
 namespace {
 
 nlohmann::json IntervalJson(const Interval& i) {
+  if (!i.has_ci) return {{"point", i.point}, {"ci", nullptr}};
   return {{"point", i.point}, {"ci", {i.lo, i.hi}}};
+}
+
+nlohmann::json OptionalJson(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+// Which intervals use which method and which resampling: the aggregates use the configured
+// method, everything else percentile intervals; every bootstrap resamples tasks when asked.
+nlohmann::json BootstrapJson(const Report& report) {
+  const BootstrapOptions& b = report.bootstrap;
+  const std::string resampling = b.task_bootstrap
+                                     ? "tasks with replacement, then runs within each drawn task"
+                                     : "runs within each task";
+  nlohmann::json aggregates = {{"interval", ToString(b.method)},
+                               {"replications", b.replications},
+                               {"acceleration", nullptr}};
+  if (b.method == IntervalMethod::kBca) {
+    aggregates["acceleration"] = "jackknife leaving out each run within its task, per statistic";
+  }
+  const nlohmann::json comparison = {{"interval", "percentile"},
+                                     {"replications", report.comparison_replications}};
+  return {{"method",
+           b.task_bootstrap ? "stratified bootstrap with task resampling" : "stratified bootstrap"},
+          {"interval", ToString(b.method)},
+          {"task_bootstrap", b.task_bootstrap},
+          {"resampling", resampling},
+          {"replications", b.replications},
+          {"comparison_replications", report.comparison_replications},
+          {"confidence", b.confidence},
+          {"seed", b.seed},
+          {"aggregates", aggregates},
+          {"profiles", comparison},
+          {"probability_of_improvement", comparison},
+          {"learning_curves", comparison},
+          {"ranking", {{"from", "aggregates' IQM replications"}, {"replications", b.replications}}},
+          {"kendall_tau",
+           {{"interval", "percentile"},
+            {"from", "aggregates' IQM replications"},
+            {"replications", b.replications}}}};
 }
 
 }  // namespace
@@ -496,6 +688,7 @@ nlohmann::json ToJson(const Report& report) {
       json curve = json::array();
       for (const auto& p : a.curve) {
         curve.push_back({{"step", p.step},
+                         {"final", p.final},
                          {"n_tasks", p.n_tasks},
                          {"n_runs", p.n_runs},
                          {"mean", p.mean},
@@ -530,15 +723,15 @@ nlohmann::json ToJson(const Report& report) {
       ranking.push_back({{"agent", e.agent},
                          {"family", e.family},
                          {"iqm", IntervalJson(e.iqm)},
-                         {"p_above_next", e.p_above_next},
-                         {"p_best", e.p_best}});
+                         {"p_above_next", OptionalJson(e.p_above_next)},
+                         {"p_best", OptionalJson(e.p_best)}});
     }
     json families = json::array();
     for (const auto& f : c.families) {
       families.push_back({{"family", f.family},
                           {"agent", f.agent},
                           {"iqm", IntervalJson(f.iqm)},
-                          {"p_best", f.p_best}});
+                          {"p_best", OptionalJson(f.p_best)}});
     }
     cats.push_back({{"id", c.id},
                     {"description", c.description},
@@ -548,9 +741,10 @@ nlohmann::json ToJson(const Report& report) {
                     {"ranking",
                      {{"by", "iqm"},
                       {"order", ranking},
-                      {"p_order_holds", c.ranking.p_order_holds},
+                      {"p_order_holds", OptionalJson(c.ranking.p_order_holds)},
                       {"same_tasks", c.ranking.same_tasks}}},
                     {"families", families},
+                    {"within_task_variation", c.within_task_variation},
                     {"warnings", c.warnings}});
   }
   json cross = json::array();
@@ -584,15 +778,36 @@ nlohmann::json ToJson(const Report& report) {
           {"cross_category", {{"winner_changes", report.winner_changes}, {"kendall", cross}}},
           {"normalisation", norms},
           {"imports", imports},
-          {"bootstrap",
-           {{"method", "stratified " + ToString(report.bootstrap.method)},
-            {"interval", ToString(report.bootstrap.method)},
-            {"task_bootstrap", report.bootstrap.task_bootstrap},
-            {"replications", report.bootstrap.replications},
-            {"comparison_replications", report.comparison_replications},
-            {"confidence", report.bootstrap.confidence},
-            {"seed", report.bootstrap.seed}}},
+          {"bootstrap", BootstrapJson(report)},
           {"warnings", report.warnings}};
+}
+
+std::string FormatInterval(const Interval& i, int precision) {
+  if (!i.has_ci) return fmt::format("{:.{}f} [—]", i.point, precision);
+  return fmt::format("{:.{}f} [{:.{}f}, {:.{}f}]", i.point, precision, i.lo, precision, i.hi,
+                     precision);
+}
+
+std::string FormatProbability(const std::optional<double>& p) {
+  return p ? fmt::format("{:.2f}", *p) : std::string("—");
+}
+
+std::string DescribeIntervals(const Report& report) {
+  const BootstrapOptions& b = report.bootstrap;
+  const std::string acceleration =
+      b.method == IntervalMethod::kBca
+          ? ", BCa acceleration from a jackknife leaving out each run within its task"
+          : "";
+  return fmt::format(
+      "Intervals are {:.0f}% stratified-bootstrap intervals resampling {}, seed {}: the "
+      "aggregates (mean, median, IQM, optimality gap) use {} intervals{} ({} replications); "
+      "performance profiles, P(X > Y) and learning curves use percentile intervals ({} "
+      "replications); ranking probabilities and Kendall τ's percentile interval come from the "
+      "aggregates' IQM replications.",
+      b.confidence * 100,
+      b.task_bootstrap ? "tasks with replacement, then the runs within each drawn task"
+                       : "the runs within each task",
+      b.seed, ToString(b.method), acceleration, b.replications, report.comparison_replications);
 }
 
 std::string ToMarkdown(const Report& report) {
@@ -606,8 +821,7 @@ std::string ToMarkdown(const Report& report) {
     out += "|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& a : c.agents) {
       auto iv = [&](const Interval& i) {
-        return a.n_runs ? fmt::format("{:.3f} [{:.3f}, {:.3f}]", i.point, i.lo, i.hi)
-                        : std::string("—");
+        return a.n_runs ? FormatInterval(i, 3) : std::string("—");
       };
       out += fmt::format(
           "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", a.agent,
@@ -621,16 +835,18 @@ std::string ToMarkdown(const Report& report) {
     }
     for (const auto& w : c.warnings) out += fmt::format("\n> {}", w);
     if (c.ranking.entries.size() >= 2) {
-      out += fmt::format(
-          "\n\n**Ranking by IQM** (the whole order holds in {:.0f}% of bootstrap "
-          "replications): ",
-          100 * c.ranking.p_order_holds);
+      out += c.ranking.p_order_holds
+                 ? fmt::format(
+                       "\n\n**Ranking by IQM** (the whole order holds in {:.0f}% of bootstrap "
+                       "replications): ",
+                       100 * *c.ranking.p_order_holds)
+                 : std::string("\n\n**Ranking by IQM** (how often the order holds: —): ");
       for (size_t i = 0; i < c.ranking.entries.size(); ++i) {
         const auto& e = c.ranking.entries[i];
-        out +=
-            fmt::format("{}. {} ({:.3f}, P(best) {:.2f})", i + 1, e.agent, e.iqm.point, e.p_best);
+        out += fmt::format("{}. {} ({:.3f}, P(best) {})", i + 1, e.agent, e.iqm.point,
+                           FormatProbability(e.p_best));
         if (i + 1 < c.ranking.entries.size()) {
-          out += fmt::format(" >[{:.2f}] ", e.p_above_next);
+          out += fmt::format(" >[{}] ", FormatProbability(e.p_above_next));
         }
       }
       out += "\n\n| P(row > column) |";
@@ -644,8 +860,7 @@ std::string ToMarkdown(const Report& report) {
           std::string cell = " — |";
           for (const auto& p : c.comparisons) {
             if (p.x == x.agent && p.y == y.agent) {
-              cell = fmt::format(" {:.2f} [{:.2f}, {:.2f}] |", p.probability.point,
-                                 p.probability.lo, p.probability.hi);
+              cell = " " + FormatInterval(p.probability, 2) + " |";
             }
           }
           out += cell;
@@ -657,8 +872,7 @@ std::string ToMarkdown(const Report& report) {
       out += "\n**Method families** (best algorithm of each, by IQM): ";
       std::vector<std::string> parts;
       for (const auto& f : c.families) {
-        parts.push_back(fmt::format("{}: {} {:.3f} [{:.3f}, {:.3f}]", f.family, f.agent,
-                                    f.iqm.point, f.iqm.lo, f.iqm.hi));
+        parts.push_back(fmt::format("{}: {} {}", f.family, f.agent, FormatInterval(f.iqm, 3)));
       }
       out += fmt::format("{}\n", fmt::join(parts, "; "));
     }
@@ -669,19 +883,13 @@ std::string ToMarkdown(const Report& report) {
                        report.winner_changes ? "changes" : "does not change");
     out += "| cells | level | common | Kendall τ [95% CI] | winners |\n|---|---|---|---|---|\n";
     for (const auto& r : report.correlations) {
-      out += fmt::format("| {} vs {} | {} | {} | {:.2f} [{:.2f}, {:.2f}] | {} / {} |\n", r.a, r.b,
-                         r.level, r.common.size(), r.tau.point, r.tau.lo, r.tau.hi, r.winner_a,
-                         r.winner_b);
+      out += fmt::format("| {} vs {} | {} | {} | {} | {} / {} |\n", r.a, r.b, r.level,
+                         r.common.size(), FormatInterval(r.tau, 2), r.winner_a, r.winner_b);
     }
     out += "\n";
   }
-  out += fmt::format(
-      "Scores are normalised final evaluations (normalisation below); "
-      "intervals are {:.0f}% stratified-bootstrap {} intervals{}, {} replications ({} for "
-      "profiles, P(X > Y) and curves), seed {}.\n",
-      report.bootstrap.confidence * 100, ToString(report.bootstrap.method),
-      report.bootstrap.task_bootstrap ? " with task resampling" : "", report.bootstrap.replications,
-      report.comparison_replications, report.bootstrap.seed);
+  out += "Scores are normalised final evaluations (normalisation below). " +
+         DescribeIntervals(report) + "\n";
   if (!report.normalisation.empty()) {
     out += "\nNormalisation: ";
     std::vector<std::string> parts;
@@ -712,6 +920,8 @@ std::string ToCsv(const Report& report) {
         const std::string suffix = fmt::format(",{},{},{}\n", a.family, a.n_imported, method);
         if (a.n_runs == 0) {
           out += prefix + ",," + suffix;
+        } else if (!iv.has_ci) {  // no interval to give: empty bounds, as for a missing value
+          out += prefix + fmt::format("{:.6g},,", iv.point) + suffix;
         } else {
           out += prefix + fmt::format("{:.6g},{:.6g},{:.6g}", iv.point, iv.lo, iv.hi) + suffix;
         }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,9 +23,12 @@ struct TaskScores {
   int n_imported = 0;          ///< how many of them are imported runs
 };
 
-/// One point of a learning curve: the aggregate over tasks at one evaluation step.
+/// One point of a learning curve: the aggregate over tasks at one evaluation block. Runs are
+/// matched by block, not by the exact env step at which the block started (episodes of varying
+/// length make that step differ between runs).
 struct CurvePoint {
-  int64_t step = 0;  ///< training env steps at the evaluation
+  int64_t step = 0;    ///< nominal step: block k at k × eval_every, the final evaluation at budget
+  bool final = false;  ///< every run's evaluation here is its final one
   int n_tasks = 0;
   int n_runs = 0;
   double mean = 0.0;
@@ -64,15 +68,18 @@ struct RankEntry {
   std::string agent;
   std::string family;
   Interval iqm;
-  double p_above_next = 1.0;  ///< P(this agent's IQM beats the next one's)
-  double p_best = 0.0;        ///< P(this agent has the highest IQM)
+  /// P(this agent's IQM beats the next one's); nullopt where the cell has nothing to resample.
+  std::optional<double> p_above_next = 1.0;
+  std::optional<double> p_best = 0.0;  ///< P(this agent has the highest IQM); nullopt likewise
 };
 
 /// A cell's ranking by IQM and how much to trust it.
 struct CellRanking {
   std::vector<RankEntry> entries;  ///< best first
-  double p_order_holds = 0.0;      ///< fraction of bootstrap replications with the same order
-  bool same_tasks = true;          ///< every ranked agent has the same task set
+  /// Fraction of bootstrap replications with the same order; nullopt where the cell has nothing
+  /// to resample (see CategoryRow::within_task_variation).
+  std::optional<double> p_order_holds = 0.0;
+  bool same_tasks = true;  ///< every ranked agent has the same task set
 };
 
 /// The best algorithm of one method family in one cell.
@@ -80,7 +87,9 @@ struct FamilyBest {
   std::string family;
   std::string agent;
   Interval iqm;
-  double p_best = 0.0;  ///< P(this family's best has the highest IQM among the families)
+  /// P(this family's best has the highest IQM among the families); nullopt where the cell has
+  /// nothing to resample.
+  std::optional<double> p_best = 0.0;
 };
 
 /// One report cell: a category restricted to one suite (suites are never pooled).
@@ -93,6 +102,12 @@ struct CategoryRow {
   std::vector<PairComparison> comparisons;  ///< every ordered pair of agents
   CellRanking ranking;
   std::vector<FamilyBest> families;  ///< best first
+  /// False when every scored agent has exactly one run on each of its tasks: resampling runs
+  /// then changes nothing, so unless tasks are resampled no interval or ranking probability of
+  /// the cell is reported (a note says so).
+  bool within_task_variation = true;
+  /// Warnings about the cell, including those that hold for every agent of it (said once,
+  /// naming the agents, instead of once per agent).
   std::vector<std::string> warnings;
 
   /// "C8/dmc": how cross-category results name the cell.
@@ -150,6 +165,16 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
 /// "ranking", "families"}], "cross_category", "normalisation", "imports", "bootstrap"} — the
 /// full shape is documented in docs/reports.md.
 nlohmann::json ToJson(const Report& report);
+
+/// "0.500 [0.400, 0.600]" with `precision` decimals, or "0.500 [—]" when there is no interval.
+std::string FormatInterval(const Interval& interval, int precision);
+
+/// "0.97", or "—" when the probability is unavailable (nothing to resample).
+std::string FormatProbability(const std::optional<double>& probability);
+
+/// One sentence (plain text) saying which intervals use which method, resampling, replications
+/// and seed; the Markdown and HTML reports print it.
+std::string DescribeIntervals(const Report& report);
 
 /// The report as Markdown: a table per cell plus rankings, families and the cross-category view.
 std::string ToMarkdown(const Report& report);

@@ -176,6 +176,21 @@ double QuantileInPlace(std::vector<double>& v, double q) {
   return at_lo + (pos - static_cast<double>(lo)) * (at_hi - at_lo);
 }
 
+// One stratified resample of `s` into `sample` (same shape as `s` on entry): slot k is task k,
+// or with `task_bootstrap` a task drawn with replacement, and holds as many runs, drawn with
+// replacement from that task, as the task has. The draws come in Resampler::Replicate's order.
+void ResampleInto(const ScoresByTask& s, bool task_bootstrap, SplitMix64& rng,
+                  ScoresByTask* sample) {
+  const auto tasks = static_cast<uint32_t>(s.size());
+  for (size_t slot = 0; slot < s.size(); ++slot) {
+    const auto& runs = s[task_bootstrap ? rng.Below(tasks) : slot];
+    auto& out = (*sample)[slot];
+    out.resize(runs.size());
+    const auto n = static_cast<uint32_t>(runs.size());
+    for (auto& x : out) x = runs[rng.Below(n)];
+  }
+}
+
 std::vector<size_t> OrderBy(const std::vector<double>& values, bool lower_is_better) {
   std::vector<size_t> order(values.size());
   std::iota(order.begin(), order.end(), size_t{0});
@@ -374,10 +389,7 @@ std::vector<ProfilePoint> PerformanceProfile(const ScoresByTask& s, const std::v
   std::vector<double> row(taus.size());
   for (size_t r = 0; r < reps; ++r) {
     SplitMix64 rng = StreamFor(options.seed, r);
-    for (size_t t = 0; t < s.size(); ++t) {
-      const auto n = static_cast<uint32_t>(s[t].size());
-      for (auto& x : sample[t]) x = s[t][rng.Below(n)];
-    }
+    ResampleInto(s, options.task_bootstrap, rng, &sample);
     fractions(sample, &row);
     for (size_t k = 0; k < taus.size(); ++k) dist[k][r] = row[k];
   }
@@ -417,7 +429,8 @@ Interval BootstrapProbabilityOfImprovement(const ScoresByTask& x, const ScoresBy
   for (size_t r = 0; r < reps; ++r) {
     SplitMix64 rng = StreamFor(options.seed, r);
     double total = 0.0;
-    for (size_t t = 0; t < x.size(); ++t) {
+    for (size_t slot = 0; slot < x.size(); ++slot) {
+      const size_t t = options.task_bootstrap ? rng.Below(static_cast<uint32_t>(x.size())) : slot;
       const auto nx = static_cast<uint32_t>(x[t].size()), ny = static_cast<uint32_t>(y[t].size());
       cx.assign(nx, 0);
       cy.assign(ny, 0);

@@ -61,6 +61,9 @@ struct Interval {
   double point = 0.0;
   double lo = 0.0;
   double hi = 0.0;
+  /// False where the data has nothing to resample (one run per task, tasks not resampled): only
+  /// the point is known, and lo/hi (equal to it) must not be shown as an interval.
+  bool has_ci = true;
 };
 
 /// The four aggregates with intervals.
@@ -113,7 +116,9 @@ struct ProfilePoint {
 };
 
 /// Performance profile: fraction of all run scores > tau (strict) at each tau, or with
-/// `average_score` the fraction of per-task run means > tau; percentile bootstrap intervals.
+/// `average_score` the fraction of per-task run means > tau; percentile intervals from the same
+/// stratified bootstrap as the aggregates (runs within tasks, and tasks too with
+/// `options.task_bootstrap`). `options.method` is ignored.
 std::vector<ProfilePoint> PerformanceProfile(const ScoresByTask& s, const std::vector<double>& taus,
                                              const BootstrapOptions& options,
                                              bool average_score = false);
@@ -122,7 +127,9 @@ std::vector<ProfilePoint> PerformanceProfile(const ScoresByTask& s, const std::v
 /// x and y must list the same tasks in the same order.
 double ProbabilityOfImprovement(const ScoresByTask& x, const ScoresByTask& y);
 
-/// P(X > Y) with a percentile interval from resampling each task's runs of x and y independently.
+/// P(X > Y) with a percentile interval from resampling each task's runs of x and y independently;
+/// with `options.task_bootstrap` each replication first draws the tasks with replacement (the
+/// same draws for x and y, whose tasks are paired). `options.method` is ignored.
 Interval BootstrapProbabilityOfImprovement(const ScoresByTask& x, const ScoresByTask& y,
                                            const BootstrapOptions& options);
 

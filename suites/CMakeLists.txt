@@ -10,6 +10,7 @@ add_library(eh_suites STATIC
   frame_stack.cc
   mujoco/error_trap.cc
   mujoco/model.cc
+  mujoco/model_facts.cc
   render/osmesa_context.cc
   render/gl_settings.cc
   render/renderer.cc

@@ -9,6 +9,7 @@
 #include "suites/arcade/freeway.h"
 #include "suites/arcade/seaquest.h"
 #include "suites/arcade/space_invaders.h"
+#include "suites/camera/centring.h"
 #include "suites/dmc/ball_in_cup.h"
 #include "suites/dmc/cartpole.h"
 #include "suites/dmc/cheetah.h"
@@ -18,6 +19,7 @@
 #include "suites/dmc/reacher.h"
 #include "suites/dmc/walker.h"
 #include "suites/env_options.h"
+#include "suites/mujoco/model.h"
 
 namespace eh::suites {
 namespace {
@@ -104,6 +106,43 @@ Status CheckRunnable(const std::string& task, const EnvOptions& options, Runnabl
   // Every centring setting is a transform of camera 0 (suites/camera/centring.h).
   // Augmentation is the agent's business (applied to sampled batches): any value runs here.
   return {};
+}
+
+namespace {
+
+// The definition of a control-suite task, or why `task` has no MuJoCo model.
+Result<std::unique_ptr<dmc::DmcTaskDefinition>> ModelDefinition(const std::string& task) {
+  auto entry = FindTask(task);
+  if (!entry && entry.error().code == ErrorCode::kUnavailable && StartsWith(task, "ale/")) {
+    return Fail(ErrorCode::kInvalidArgument, "task '" + task + "' has no MuJoCo model (Atari)");
+  }
+  EH_TRY(entry);
+  if (!entry->make) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "task '" + task + "' has no MuJoCo model (a grid game drawn by evalharness)");
+  }
+  return entry->make();
+}
+
+}  // namespace
+
+Result<mujoco::ModelPtr> CompileTaskModel(const std::string& task, categories::Centring centring,
+                                          int width, int height) {
+  auto definition = ModelDefinition(task);
+  EH_TRY(definition);
+  auto model = mujoco::LoadModelFromString((*definition)->ModelXml(), task + ".xml");
+  EH_TRY(model);
+  EH_TRY(camera::ApplyCentring(centring, width, height, model->get()));
+  return model;
+}
+
+Result<std::string> TaskModelMjcf(const std::string& task, categories::Centring centring, int width,
+                                  int height) {
+  auto definition = ModelDefinition(task);
+  EH_TRY(definition);
+  return mujoco::SaveCompiledMjcf({(*definition)->ModelXml(), task + ".xml", ""}, [&](mjModel* m) {
+    return camera::ApplyCentring(centring, width, height, m);
+  });
 }
 
 Result<std::unique_ptr<Environment>> MakeEnvironment(const std::string& task,

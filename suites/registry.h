@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "suites/environment.h"
+#include "suites/mujoco/model.h"
 
 namespace eh::suites {
 
@@ -21,6 +22,17 @@ enum class RunnableCheck { kFull, kListing };
 /// implemented yet, pipeline property not supported yet) or kInvalidArgument for bad options.
 Status CheckRunnable(const std::string& task, const EnvOptions& options,
                      RunnableCheck check = RunnableCheck::kFull);
+
+/// The MJCF of a control-suite task's model as it is simulated: compiled, camera 0 moved for
+/// `centring` at a width×height render, and saved by MuJoCo (mj_saveLastXML). kInvalidArgument
+/// for an unknown task (with a suggestion) or one without a MuJoCo model (the arcade games).
+Result<std::string> TaskModelMjcf(const std::string& task, categories::Centring centring, int width,
+                                  int height);
+
+/// A control-suite task's compiled model with camera 0 moved for `centring` at a width×height
+/// render (what its environments simulate and draw); errors as TaskModelMjcf.
+Result<mujoco::ModelPtr> CompileTaskModel(const std::string& task, categories::Centring centring,
+                                          int width, int height);
 
 /// Builds one environment instance.
 Result<std::unique_ptr<Environment>> MakeEnvironment(const std::string& task,

@@ -59,6 +59,9 @@ std::unique_ptr<Command> MakeRunCellCommand(CLI::App& app, const CommonOptions& 
 std::unique_ptr<Command> MakeReportCommand(CLI::App& app, const CommonOptions& common);
 /// `render --task T --out sheet.png`: a contact sheet of pixel observations.
 std::unique_ptr<Command> MakeRenderCommand(CLI::App& app, const CommonOptions& common);
+
+/// `model`: a control-suite task's compiled MuJoCo model as MJCF or as JSON facts.
+std::unique_ptr<Command> MakeModelCommand(CLI::App& app, const CommonOptions& common);
 /// `tags [--measure] [--task T] [--episodes N]`: declared vs measured task tags.
 std::unique_ptr<Command> MakeTagsCommand(CLI::App& app, const CommonOptions& common);
 /// `agents register|list|remove`: stored registrations of external agents.

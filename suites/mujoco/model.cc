@@ -1,6 +1,12 @@
 #include "suites/mujoco/model.h"
 
+#include <unistd.h>
+
+#include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <mutex>
+#include <sstream>
 
 #include "suites/mujoco/error_trap.h"
 
@@ -17,9 +23,23 @@ struct VfsDeleter {
 };
 using VfsPtr = std::unique_ptr<mjVFS, VfsDeleter>;
 
-}  // namespace
+// MuJoCo keeps the last parsed MJCF in process-wide state that mj_saveLastXML reads, so every
+// parse here holds this lock: a save then sees the document its own load parsed, not one a
+// worker thread parsed in between. Parses are rare (one per environment), so nobody waits long.
+std::mutex& ParserMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
 
-Result<ModelPtr> LoadModelFromString(const std::string& mjcf, const std::string& name) {
+std::string TrimMessage(const char* error) {
+  std::string message = error[0] != '\0' ? error : "unknown error";
+  while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) {
+    message.pop_back();
+  }
+  return message;
+}
+
+Result<ModelPtr> LoadLocked(const std::string& mjcf, const std::string& name) {
   if (mjcf.empty()) return Fail(ErrorCode::kSimulation, "model '" + name + "': empty MJCF");
   if (name.empty() || name.size() >= mjMAXVFSNAME) {
     return Fail(ErrorCode::kInternal,
@@ -40,14 +60,66 @@ Result<ModelPtr> LoadModelFromString(const std::string& mjcf, const std::string&
   char error[1024] = {};
   ModelPtr model(mj_loadXML(name.c_str(), vfs.get(), error, sizeof(error)));
   if (model == nullptr) {
-    std::string message = error[0] != '\0' ? error : "unknown error";
-    while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) {
-      message.pop_back();
-    }
-    return Fail(ErrorCode::kSimulation, "model '" + name + "' rejected by MuJoCo: " + message);
+    return Fail(ErrorCode::kSimulation,
+                "model '" + name + "' rejected by MuJoCo: " + TrimMessage(error));
   }
   EH_TRY(scope.Check(ErrorCode::kSimulation, "model '" + name + "'"));
   return model;
+}
+
+Result<ModelPtr> LoadFileLocked(const std::string& path) {
+  if (std::ifstream probe(path); !probe) {
+    return Fail(ErrorCode::kInvalidArgument, "cannot read model file '" + path + "'");
+  }
+  ErrorScope scope;
+  char error[1024] = {};
+  ModelPtr model(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
+  if (model == nullptr) {
+    return Fail(ErrorCode::kSimulation,
+                "model file '" + path + "' rejected by MuJoCo: " + TrimMessage(error));
+  }
+  EH_TRY(scope.Check(ErrorCode::kSimulation, "model file '" + path + "'"));
+  return model;
+}
+
+}  // namespace
+
+Result<ModelPtr> LoadModelFromString(const std::string& mjcf, const std::string& name) {
+  std::lock_guard<std::mutex> lock(ParserMutex());
+  return LoadLocked(mjcf, name);
+}
+
+Result<ModelPtr> LoadModelFromFile(const std::string& path) {
+  std::lock_guard<std::mutex> lock(ParserMutex());
+  return LoadFileLocked(path);
+}
+
+Result<std::string> SaveCompiledMjcf(const MjcfSource& source,
+                                     const std::function<Status(mjModel*)>& adjust) {
+  std::lock_guard<std::mutex> lock(ParserMutex());
+  auto model =
+      source.path.empty() ? LoadLocked(source.text, source.name) : LoadFileLocked(source.path);
+  EH_TRY(model);
+  if (adjust) EH_TRY(adjust(model->get()));
+  // mj_saveLastXML writes only to a named file: a private temporary one, read back and removed.
+  char path[] = "/tmp/evalharness-model-XXXXXX";
+  const int fd = mkstemp(path);
+  if (fd < 0) return Fail(ErrorCode::kWrite, "cannot create a temporary file for the model");
+  close(fd);
+  ErrorScope scope;
+  char error[1024] = {};
+  const int saved = mj_saveLastXML(path, model->get(), error, sizeof(error));
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::remove(path);
+  const std::string what = source.path.empty() ? source.name : source.path;
+  if (!saved) {
+    return Fail(ErrorCode::kSimulation,
+                "model '" + what + "' could not be saved by MuJoCo: " + TrimMessage(error));
+  }
+  EH_TRY(scope.Check(ErrorCode::kSimulation, "saving model '" + what + "'"));
+  return text.str();
 }
 
 Result<ModelPtr> CopyModel(const mjModel& model) {

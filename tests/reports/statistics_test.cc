@@ -174,6 +174,48 @@ TEST(Statistics, PerformanceProfileIsStrictAndMonotone) {
   EXPECT_DOUBLE_EQ(avg[0].fraction.point, 0.5);  // task means 0.5 and 1.0
 }
 
+TEST(Statistics, PerformanceProfileResamplesTasksWithTaskBootstrap) {
+  // Four tasks far apart: runs within a task all lie on one side of τ = 0.5, so resampling runs
+  // alone cannot move the fraction above it; resampling tasks can.
+  const ScoresByTask s = {{0.00, 0.02, 0.04, 0.06, 0.08},
+                          {0.30, 0.32, 0.34, 0.36, 0.38},
+                          {0.60, 0.62, 0.64, 0.66, 0.68},
+                          {0.90, 0.92, 0.94, 0.96, 0.98}};
+  BootstrapOptions o;
+  o.replications = 1000;
+  o.seed = 11;
+  const auto runs_only = PerformanceProfile(s, {0.5}, o);
+  EXPECT_DOUBLE_EQ(runs_only[0].fraction.point, 0.5);
+  EXPECT_DOUBLE_EQ(runs_only[0].fraction.lo, 0.5);
+  EXPECT_DOUBLE_EQ(runs_only[0].fraction.hi, 0.5);
+  o.task_bootstrap = true;
+  const auto tasks = PerformanceProfile(s, {0.5}, o);
+  EXPECT_DOUBLE_EQ(tasks[0].fraction.point, 0.5);  // the point does not depend on resampling
+  EXPECT_LE(tasks[0].fraction.lo, 0.25);
+  EXPECT_GE(tasks[0].fraction.hi, 0.75);
+  // The seed fixes the resample: the same call gives the same interval; another seed may not.
+  const auto again = PerformanceProfile(s, {0.5}, o);
+  EXPECT_EQ(again[0].fraction.lo, tasks[0].fraction.lo);
+  EXPECT_EQ(again[0].fraction.hi, tasks[0].fraction.hi);
+  const auto averaged = PerformanceProfile(s, {0.5}, o, /*average_score=*/true);
+  EXPECT_LT(averaged[0].fraction.lo, averaged[0].fraction.hi);
+}
+
+TEST(Statistics, ProbabilityOfImprovementResamplesTasksWithTaskBootstrap) {
+  // One run per task: resampling runs redraws the same comparison every time.
+  const ScoresByTask x = {{0.9}, {0.1}, {0.8}, {0.7}}, y = {{0.5}, {0.5}, {0.5}, {0.5}};
+  BootstrapOptions o;
+  o.replications = 1000;
+  const auto runs_only = BootstrapProbabilityOfImprovement(x, y, o);
+  EXPECT_DOUBLE_EQ(runs_only.point, 0.75);
+  EXPECT_DOUBLE_EQ(runs_only.lo, runs_only.hi);
+  o.task_bootstrap = true;
+  const auto tasks = BootstrapProbabilityOfImprovement(x, y, o);
+  EXPECT_DOUBLE_EQ(tasks.point, 0.75);
+  EXPECT_LT(tasks.lo, tasks.point);
+  EXPECT_DOUBLE_EQ(tasks.hi, 1.0);
+}
+
 TEST(Statistics, KendallTauHandlesTies) {
   EXPECT_DOUBLE_EQ(KendallTau({1, 2, 3}, {1, 2, 3}), 1.0);
   EXPECT_DOUBLE_EQ(KendallTau({1, 2, 3}, {3, 2, 1}), -1.0);

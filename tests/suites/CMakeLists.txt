@@ -14,8 +14,11 @@ add_executable(suites_tests
   ball_in_cup_test.cc
   registry_test.cc
   distractor_test.cc
-  centring_test.cc)
-target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest_main mujoco::mujoco)
+  centring_test.cc
+  conformance_test.cc)
+target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest_main mujoco::mujoco
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(suites_tests PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 evalharness_warnings(suites_tests)
 add_dependencies(suites_tests eh_video)
 gtest_discover_tests(suites_tests PROPERTIES ENVIRONMENT "${EVALHARNESS_TEST_ENV}")

@@ -1,0 +1,118 @@
+// The control-suite models against dm_control's: every task's compiled model must have the same
+// facts (suites/mujoco/model_facts.h: options, names, masses and inertias, joint anchors, axes and
+// limits, actuators, geoms with their collision and look, cameras, lights, materials) as
+// dm_control's model compiled by the same MuJoCo. The reference facts are restated in
+// dm_control_facts.json beside this file; with EVALHARNESS_DM_CONTROL set to a dm_control checkout
+// the test also compiles that checkout's XML directly, so the table can be checked against source.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "suites/dmc/ball_in_cup.h"
+#include "suites/dmc/cartpole.h"
+#include "suites/dmc/cheetah.h"
+#include "suites/dmc/finger.h"
+#include "suites/dmc/hopper.h"
+#include "suites/dmc/reacher.h"
+#include "suites/dmc/walker.h"
+#include "suites/mujoco/model.h"
+#include "suites/mujoco/model_facts.h"
+#include "tests/suites/dmc_test_support.h"
+
+namespace eh::suites::dmc {
+namespace {
+
+struct Case {
+  const char* task;
+  const char* dm_control_model;  ///< dm_control/suite/<this>.xml
+  std::unique_ptr<DmcTaskDefinition> (*make)();
+};
+
+// Names the case in gtest's messages (instead of its bytes).
+void PrintTo(const Case& c, std::ostream* os) { *os << c.task; }
+
+const Case kCases[] = {
+    {kCartpoleSwingupName, "cartpole", MakeCartpoleSwingup},
+    {kCheetahRunName, "cheetah", MakeCheetahRun},
+    {kWalkerWalkName, "walker", MakeWalkerWalk},
+    {kHopperHopName, "hopper", MakeHopperHop},
+    {kFingerSpinName, "finger", MakeFingerSpin},
+    {kReacherEasyName, "reacher", MakeReacherEasy},
+    {kBallInCupCatchName, "ball_in_cup", MakeBallInCupCatch},
+};
+
+const nlohmann::json& Reference() {
+  static const nlohmann::json reference = [] {
+    std::ifstream in(EVALHARNESS_SOURCE_DIR "/tests/suites/dm_control_facts.json");
+    return nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  }();
+  return reference;
+}
+
+// Up to 40 differences, one per line, so a failure says what to fix.
+std::string Listed(const std::vector<std::string>& diffs) {
+  std::string out;
+  for (size_t i = 0; i < diffs.size() && i < 40; ++i) out += "  " + diffs[i] + "\n";
+  if (diffs.size() > 40) out += "  ... and " + std::to_string(diffs.size() - 40) + " more\n";
+  return out;
+}
+
+class Conformance : public ::testing::TestWithParam<Case> {};
+
+TEST_P(Conformance, CompiledModelHasDmControlsFacts) {
+  const Case& c = GetParam();
+  ASSERT_FALSE(Reference().is_discarded()) << "dm_control_facts.json does not parse";
+  ASSERT_TRUE(Reference()["tasks"].contains(c.task));
+  auto env = testing::MakeTask(c.make, testing::StateOnly());
+  ASSERT_NE(env, nullptr);
+  const auto ours = mujoco::ModelFacts(env->model());
+  const auto diffs = mujoco::CompareFacts(ours, Reference()["tasks"][c.task]);
+  EXPECT_TRUE(diffs.empty()) << c.task << " differs from dm_control's " << c.dm_control_model
+                             << ".xml in " << diffs.size() << " facts (ours vs dm_control):\n"
+                             << Listed(diffs);
+}
+
+TEST_P(Conformance, TheRestatedTableMatchesADmControlCheckout) {
+  const char* checkout = std::getenv("EVALHARNESS_DM_CONTROL");
+  if (checkout == nullptr) GTEST_SKIP() << "set EVALHARNESS_DM_CONTROL to a dm_control checkout";
+  const Case& c = GetParam();
+  auto model = mujoco::LoadModelFromFile(std::string(checkout) + "/dm_control/suite/" +
+                                         c.dm_control_model + ".xml");
+  ASSERT_TRUE(model) << model.error().message;
+  const auto diffs =
+      mujoco::CompareFacts(mujoco::ModelFacts(**model), Reference()["tasks"][c.task], 0.0);
+  EXPECT_TRUE(diffs.empty()) << Listed(diffs);
+}
+
+INSTANTIATE_TEST_SUITE_P(ControlSuite, Conformance, ::testing::ValuesIn(kCases),
+                         [](const ::testing::TestParamInfo<Case>& param) {
+                           return std::string(param.param.dm_control_model);
+                         });
+
+TEST(ModelFacts, ComparisonNamesEveryKindOfDifference) {
+  const auto a = nlohmann::json::parse(R"({"x": 1.0, "v": [1, 2], "s": "a", "only_a": 1})");
+  const auto b = nlohmann::json::parse(R"({"x": 1.0000001, "v": [1, 3], "s": "b", "only_b": 1})");
+  const auto diffs = mujoco::CompareFacts(a, b);
+  ASSERT_EQ(diffs.size(), 4u) << Listed(diffs);
+  EXPECT_EQ(mujoco::CompareFacts(a, a).size(), 0u);
+  EXPECT_EQ(mujoco::CompareFacts(a, b, 0.0).size(), 5u);  // 1e-7 apart counts at tolerance 0
+}
+
+TEST(ModelFacts, ASavedModelCompilesToTheSameFacts) {
+  // What `evalharness model` writes compiles back to the model it came from. MuJoCo 2.2 writes
+  // numbers with 6 significant digits, so the round trip holds to about 1e-6.
+  const auto definition = MakeWalkerWalk();
+  auto saved = mujoco::SaveCompiledMjcf({definition->ModelXml(), "walker.xml", ""}, nullptr);
+  ASSERT_TRUE(saved) << saved.error().message;
+  auto direct = mujoco::LoadModelFromString(definition->ModelXml(), "walker.xml");
+  auto again = mujoco::LoadModelFromString(*saved, "saved.xml");
+  ASSERT_TRUE(direct && again);
+  const auto diffs =
+      mujoco::CompareFacts(mujoco::ModelFacts(**again), mujoco::ModelFacts(**direct), 1e-5);
+  EXPECT_TRUE(diffs.empty()) << Listed(diffs);
+}
+
+}  // namespace
+}  // namespace eh::suites::dmc
