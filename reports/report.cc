@@ -197,7 +197,7 @@ std::vector<PendingWarning> AgentWarnings(const AgentRow& ar, const std::set<int
 // Says each warning that holds for every agent of the cell (same kind, same words) once in the
 // cell's warnings, naming the agents, and the others with their agent: an imported table of
 // eight agents gets one "fewer than 5 runs per task", not eight.
-void SayWarnings(CategoryRow* row, std::vector<std::vector<PendingWarning>>& pending) {
+void SayWarnings(CategoryRow* row, const std::vector<std::vector<PendingWarning>>& pending) {
   const size_t n = row->agents.size();
   std::set<std::string> merged;
   for (size_t k = 0; n >= 2 && k < pending[0].size(); ++k) {
@@ -298,7 +298,10 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
   for (size_t p = 0; p < r.order.size(); ++p) {
     const AgentRow* a = scored[r.order[p]];
     RankEntry e{a->agent, a->family, a->metrics.iqm, r.p_above_next[p], r.p_best[r.order[p]]};
-    if (fixed) e.p_above_next.reset(), e.p_best.reset();
+    if (fixed) {
+      e.p_above_next.reset();
+      e.p_best.reset();
+    }
     row->ranking.entries.push_back(std::move(e));
   }
   if (!row->ranking.same_tasks) {
@@ -478,8 +481,8 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
       // One point per block: a later evaluation mapped to the same block replaces an earlier.
       std::map<int64_t, std::pair<double, bool>> blocks;
       for (const auto& [step, s] : *evals) {
-        const auto [nominal, final] = NominalStep(run.spec, step);
-        blocks[nominal] = {s, final};
+        const auto [nominal, is_final] = NominalStep(run.spec, step);
+        blocks[nominal] = {s, is_final};
       }
       for (const auto& [nominal, point] : blocks) {
         if (!std::isfinite(point.first)) continue;
@@ -579,7 +582,7 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
             ScoresByTask m;
             CurvePoint p;
             p.step = step;
-            p.final = point.all_final;
+            p.is_final = point.all_final;
             bool several = false;
             for (const auto& [task, s] : point.by_task) {
               m.push_back(s);
@@ -688,7 +691,7 @@ nlohmann::json ToJson(const Report& report) {
       json curve = json::array();
       for (const auto& p : a.curve) {
         curve.push_back({{"step", p.step},
-                         {"final", p.final},
+                         {"final", p.is_final},
                          {"n_tasks", p.n_tasks},
                          {"n_runs", p.n_runs},
                          {"mean", p.mean},

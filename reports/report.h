@@ -27,8 +27,8 @@ struct TaskScores {
 /// matched by block, not by the exact env step at which the block started (episodes of varying
 /// length make that step differ between runs).
 struct CurvePoint {
-  int64_t step = 0;    ///< nominal step: block k at k × eval_every, the final evaluation at budget
-  bool final = false;  ///< every run's evaluation here is its final one
+  int64_t step = 0;  ///< nominal step: block k at k × eval_every, the final evaluation at budget
+  bool is_final = false;  ///< every run's evaluation here is its final one
   int n_tasks = 0;
   int n_runs = 0;
   double mean = 0.0;

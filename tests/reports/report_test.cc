@@ -327,11 +327,11 @@ TEST(Report, LearningCurvesMatchRunsByEvaluationBlock) {
   const auto& curve = report->categories[0].agents.at(0).curve;
   ASSERT_EQ(curve.size(), 2u);
   EXPECT_EQ(curve[0].step, 10000);
-  EXPECT_FALSE(curve[0].final);
+  EXPECT_FALSE(curve[0].is_final);
   EXPECT_EQ(curve[0].n_runs, 2);
   EXPECT_NEAR(curve[0].mean, 0.25, 1e-12);
   EXPECT_EQ(curve[1].step, 20000);
-  EXPECT_TRUE(curve[1].final);
+  EXPECT_TRUE(curve[1].is_final);
   EXPECT_EQ(curve[1].n_runs, 2);
   EXPECT_NEAR(curve[1].mean, 0.45, 1e-12);
   const auto j = ToJson(*report)["categories"][0]["agents"][0]["curve"];

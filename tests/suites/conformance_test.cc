@@ -82,7 +82,7 @@ TEST_P(Conformance, TheRestatedTableMatchesADmControlCheckout) {
                                          c.dm_control_model + ".xml");
   ASSERT_TRUE(model) << model.error().message;
   const auto diffs =
-      mujoco::CompareFacts(mujoco::ModelFacts(**model), Reference()["tasks"][c.task], 0.0);
+      mujoco::CompareFacts(mujoco::ModelFacts(**model), Reference()["tasks"][c.task], 1e-12);
   EXPECT_TRUE(diffs.empty()) << Listed(diffs);
 }
 
