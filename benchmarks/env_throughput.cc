@@ -176,7 +176,7 @@ struct BareSim {
     mj_resetData(model.get(), data.get());
     mj_forward(model.get(), data.get());
     rng.seed(seed++);
-    task->InitializeEpisode(*model, data.get(), &rng);
+    task->InitializeEpisode(model.get(), data.get(), &rng);
     mj_forward(model.get(), data.get());
   }
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "suites/distractor/video_library.h"
+#include "suites/dmc/dmc_task.h"
 
 namespace eh::harness {
 
@@ -49,6 +50,9 @@ nlohmann::json SettingsJson(const RunConfig& c) {
     j["arcade"] = {{"sticky_action_prob", c.env.arcade.sticky_action_prob},
                    {"difficulty_ramping", c.env.arcade.difficulty_ramping}};
   }
+  // Control-suite runs name the models' revision: a run on the models before they matched
+  // dm_control's is a different run, never resumed or pooled with one after.
+  if (c.task.rfind("dmc/", 0) == 0) j["model"] = suites::dmc::kModelRevision;
   // Only external agents carry this block, so built-in runs keep their keys (and run ids).
   if (!c.external_agent.is_null()) j["external_agent"] = c.external_agent;
   // Likewise for registered tasks: compiled tasks keep their keys.

@@ -2,7 +2,7 @@
 # Regenerates tests/suites/dm_control_facts.json, the control-suite conformance test's reference:
 # the compiled facts of dm_control's own models, as `evalharness model --file X.xml --facts`
 # prints them with this build's MuJoCo.
-#   scripts/dm_control_facts.sh DM_CONTROL_CHECKOUT [EVALHARNESS_BINARY]
+#   [DM_CONTROL_REVISION=sha] scripts/dm_control_facts.sh DM_CONTROL_CHECKOUT [EVALHARNESS_BINARY]
 # Then check the table against the checkout:
 #   EVALHARNESS_DM_CONTROL=DM_CONTROL_CHECKOUT build/tests/suites/suites_tests --gtest_filter='*Conformance*'
 set -euo pipefail
@@ -10,7 +10,7 @@ checkout=${1:?usage: $0 DM_CONTROL_CHECKOUT [EVALHARNESS_BINARY]}
 bin=${2:-build/harness/evalharness}
 root=$(cd "$(dirname "$0")/.." && pwd)
 out="$root/tests/suites/dm_control_facts.json"
-revision=$(git -C "$checkout" rev-parse --short HEAD 2>/dev/null || echo unknown)
+revision=${DM_CONTROL_REVISION:-$(git -C "$checkout" rev-parse --short HEAD 2>/dev/null || echo unknown)}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 # Registry task name and dm_control model file, one pair per task.

@@ -13,15 +13,20 @@ namespace {
 // (with this model a contact-free draw takes a handful of tries).
 constexpr int kMaxInitAttempts = 1000;
 
-// This project's model of the ball in cup, from the published task facts: 2 ms steps, gravity
-// on. The cup hangs at .6 m on slide joints in x and z (damping 3, stiffness 20, so it springs
-// back to its rest place) driven by gear-5 motors; it is a U of 5 thin capsules with a target
-// box (half-sizes .05 in x and z) inside it and the string's anchor just under its bottom. The
-// ball (radius .025) slides in x and z about a point .2 m above the floor, so its qpos is its
-// offset from there, and a spatial tendon limited to .3 m ties it to the cup. Camera 0 sits at
-// (0, −1, .8) looking down at the scene, the finger task's pose.
+// The ball in cup as MJCF. It follows dm_control's ball_in_cup.xml (google-deepmind/dm_control,
+// dm_control/suite/ball_in_cup.xml) in every compiled quantity, names included, as
+// tests/suites/conformance_test.cc checks.
+//  - MuJoCo's default options (2 ms steps, gravity on): dm_control's model sets none.
+//  - The cup hangs at .6 m on slide joints in x and z with springs (stiffness 20, damping 3)
+//    that pull it back to its rest place; gear-5 motors drive them.
+//  - The cup is a U of five thin capsules, cup_part_0 to cup_part_4 from the left wall round to
+//    the right. Its "target" site, a box of half-sizes .05 in x and z in group 4 (never drawn),
+//    is the inside the reward tests; its "cup" site, just under the bottom, anchors the string.
+//  - The ball (radius .025) slides in x and z about a point .2 m above the ground, so its qpos
+//    is its offset from there; its "ball" site is the string's other end.
+//  - The string is a spatial tendon between the two sites, at most .3 m long.
+//  - Camera 0 ("cam0") looks at the scene from (0, -1, .8), tilted down.
 constexpr const char* kBallInCupBody = R"(
-  <option timestep="0.002"/>
   <default>
     <motor gear="5" ctrllimited="true" ctrlrange="-1 1"/>
     <default class="cup">
@@ -30,26 +35,26 @@ constexpr const char* kBallInCupBody = R"(
     </default>
   </default>
   <worldbody>
-    <light name="overhead" pos="0 0 2" dir="0 0 -1" directional="true" diffuse=".6 .6 .6"
-           specular=".3 .3 .3"/>
-    <camera name="front" pos="0 -1 .8" xyaxes="1 0 0 0 .5 1"/>
-    <geom name="floor" type="plane" size=".6 .2 .1" material="grid"/>
+    <light name="light" pos="0 0 2" directional="true" diffuse=".6 .6 .6" specular=".3 .3 .3"/>
+    <geom name="ground" type="plane" size=".6 .2 10" material="grid"/>
+    <camera name="cam0" pos="0 -1 .8" xyaxes="1 0 0 0 1 2"/>
+    <camera name="cam1" pos="0 -1 .4" xyaxes="1 0 0 0 0 1"/>
     <body name="cup" pos="0 0 .6" childclass="cup">
       <joint name="cup_x" axis="1 0 0"/>
       <joint name="cup_z" axis="0 0 1"/>
-      <geom name="cup_left_wall" fromto="-.05 0 0 -.05 0 -.075"/>
-      <geom name="cup_left_corner" fromto="-.05 0 -.075 -.025 0 -.1"/>
-      <geom name="cup_bottom" fromto="-.025 0 -.1 .025 0 -.1"/>
-      <geom name="cup_right_corner" fromto=".025 0 -.1 .05 0 -.075"/>
-      <geom name="cup_right_wall" fromto=".05 0 -.075 .05 0 0"/>
-      <site name="anchor" pos="0 0 -.108" size=".005"/>
+      <geom name="cup_part_0" fromto="-.05 0 0 -.05 0 -.075"/>
+      <geom name="cup_part_1" fromto="-.05 0 -.075 -.025 0 -.1"/>
+      <geom name="cup_part_2" fromto="-.025 0 -.1 .025 0 -.1"/>
+      <geom name="cup_part_3" fromto=".025 0 -.1 .05 0 -.075"/>
+      <geom name="cup_part_4" fromto=".05 0 -.075 .05 0 0"/>
+      <site name="cup" pos="0 0 -.108" size=".005"/>
       <site name="target" type="box" pos="0 0 -.05" size=".05 .006 .05" group="4"/>
     </body>
     <body name="ball" pos="0 0 .2">
       <joint name="ball_x" type="slide" axis="1 0 0"/>
       <joint name="ball_z" type="slide" axis="0 0 1"/>
       <geom name="ball" type="sphere" size=".025" material="effector"/>
-      <site name="knot" size=".005"/>
+      <site name="ball" size=".005"/>
     </body>
   </worldbody>
   <actuator>
@@ -57,9 +62,9 @@ constexpr const char* kBallInCupBody = R"(
     <motor name="z" joint="cup_z"/>
   </actuator>
   <tendon>
-    <spatial name="string" limited="true" range="0 .3" width=".003" rgba=".3 .3 .3 1">
-      <site site="knot"/>
-      <site site="anchor"/>
+    <spatial name="string" limited="true" range="0 .3" width=".003">
+      <site site="ball"/>
+      <site site="cup"/>
     </spatial>
   </tendon>
 )";
@@ -93,7 +98,8 @@ class BallInCupCatch final : public DmcTaskDefinition {
     return {};
   }
 
-  void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
+  void InitializeEpisode(mjModel* model, mjData* d, std::mt19937_64* rng) override {
+    const mjModel& m = *model;
     // The cup stays at rest at 0; the ball is drawn until it does not touch the cup. The
     // control is still zero after mj_resetData, so actuation plays no part in the check.
     std::uniform_real_distribution<double> x_dist(-0.2, 0.2);

@@ -12,28 +12,39 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// This project's model of the cart-pole, from the published task facts: contacts off, RK4 at
-// 10 ms, a 1 kg cart on a ±1.8 m rail driven by a gear-10 motor, a 0.1 kg, 1 m capsule pole on a
-// hinge about y (angle 0 = upright). Camera 0 looks along +y at the rail from 4 m away.
+// The cart-pole as MJCF. It follows dm_control's cartpole.xml (google-deepmind/dm_control,
+// dm_control/suite/cartpole.xml) in every compiled quantity, names included, as
+// tests/suites/conformance_test.cc checks.
+//  - RK4 at 10 ms with contacts off (nothing touches anything); the energy flag is on because
+//    dm_control's model turns it on, which puts it in the compiled options.
+//  - The slider's end stops are softer than MuJoCo's default (solreflimit time constant .08 s
+//    instead of .02), as dm_control sets them; they act only when the cart reaches ±1.8 m.
+//  - dm_control writes the pole through a "pole" default class so that its multi-pole variants
+//    can stack copies; with a single pole the attributes are simply written on it.
+//  - Camera 0 ("fixed") is the one dm_control's pixel benchmarks render (camera_id=0); the
+//    second follows the cart.
 constexpr const char* kCartpoleBody = R"(
   <option timestep="0.01" integrator="RK4">
-    <flag contact="disable"/>
+    <flag contact="disable" energy="enable"/>
   </option>
   <worldbody>
-    <light name="top" pos="0 0 6" dir="0 0 -1"/>
+    <light name="light" pos="0 0 6"/>
     <camera name="fixed" pos="0 -4 1" zaxis="0 -1 0"/>
+    <camera name="lookatcart" mode="targetbody" target="cart" pos="0 -2 2"/>
     <geom name="floor" type="plane" pos="0 0 -.05" size="4 4 .2" material="grid"/>
-    <geom name="rail_front" type="capsule" fromto="-2 -.07 1 2 -.07 1" size=".02"
+    <!-- Two decorative rails, 4 m long, either side of the cart's path. -->
+    <geom name="rail1" type="capsule" fromto="-2 .07 1 2 .07 1" size=".02"
           material="decoration"/>
-    <geom name="rail_back" type="capsule" fromto="-2 .07 1 2 .07 1" size=".02"
+    <geom name="rail2" type="capsule" fromto="-2 -.07 1 2 -.07 1" size=".02"
           material="decoration"/>
     <body name="cart" pos="0 0 1">
       <joint name="slider" type="slide" axis="1 0 0" limited="true" range="-1.8 1.8"
-             damping="5e-4"/>
+             solreflimit=".08 1" damping="5e-4"/>
       <geom name="cart" type="box" size=".2 .15 .1" mass="1" material="self"/>
-      <body name="pole">
-        <joint name="hinge" type="hinge" axis="0 1 0" damping="2e-6"/>
-        <geom name="pole" type="capsule" fromto="0 0 0 0 0 1" size=".045" mass=".1"
+      <!-- Angle 0 is upright: the pole's capsule runs 1 m up from the hinge. -->
+      <body name="pole_1">
+        <joint name="hinge_1" type="hinge" axis="0 1 0" damping="2e-6"/>
+        <geom name="pole_1" type="capsule" fromto="0 0 0 0 0 1" size=".045" mass=".1"
               material="self"/>
       </body>
     </body>
@@ -59,11 +70,12 @@ class CartpoleSwingup final : public DmcTaskDefinition {
 
   Status Bind(const mjModel& m) override {
     const int slider = mj_name2id(&m, mjOBJ_JOINT, "slider");
-    const int hinge = mj_name2id(&m, mjOBJ_JOINT, "hinge");
-    pole_body_ = mj_name2id(&m, mjOBJ_BODY, "pole");
+    const int hinge = mj_name2id(&m, mjOBJ_JOINT, "hinge_1");
+    pole_body_ = mj_name2id(&m, mjOBJ_BODY, "pole_1");
     if (slider < 0 || hinge < 0 || pole_body_ < 0 || m.nu != 1) {
-      return Fail(ErrorCode::kSimulation,
-                  "cartpole model needs joints 'slider' and 'hinge', body 'pole' and 1 actuator");
+      return Fail(
+          ErrorCode::kSimulation,
+          "cartpole model needs joints 'slider' and 'hinge_1', body 'pole_1' and 1 actuator");
     }
     slider_qpos_ = m.jnt_qposadr[slider];
     slider_dof_ = m.jnt_dofadr[slider];
@@ -72,7 +84,8 @@ class CartpoleSwingup final : public DmcTaskDefinition {
     return {};
   }
 
-  void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
+  void InitializeEpisode(mjModel* model, mjData* d, std::mt19937_64* rng) override {
+    const mjModel& m = *model;
     // Swing-up: the pole starts hanging down; small noise on both positions and velocities.
     std::normal_distribution<double> normal(0.0, 1.0);
     d->qpos[slider_qpos_] = 0.01 * normal(*rng);

@@ -9,57 +9,71 @@
 namespace eh::suites::dmc {
 namespace {
 
-// This project's model of the half-cheetah, from the published task facts: a 14 kg planar body
-// (root slides x and z, root hinge about y, all three free of springs, damping and armature) with
-// two three-joint legs whose hinges carry the task's ranges (degrees), spring stiffnesses,
-// damping and armature .1; gears 120/90/60 (back) and 90/60/30 (front); robot friction .4 .1 .1.
-// The limb shapes are this project's own capsules. Camera 0 follows the centre of mass from 3 m
-// to the side, and a subtree-velocity sensor gives the speed the reward needs.
+// The half-cheetah follows dm_control's cheetah.xml (google-deepmind/dm_control,
+// dm_control/suite/cheetah.xml) in every compiled quantity, checked by
+// tests/suites/conformance_test.cc: names, masses (settotalmass 14 spread by volume), limb
+// capsules, joint ranges, springs and damping, gears, the floor strip, cameras, light and
+// statistic. Our notes on why the numbers are what they are:
+//  - The root is planar (slide x, slide z, pitch about y) with no spring, damping or armature,
+//    so the only forces on the centre of mass are gravity, contacts and the legs.
+//  - Each leg hinge carries its own spring and damping (stiffer near the hip); the class values
+//    (stiffness 8, damping .01) are only fallbacks, and armature .1 steadies the light links.
+//  - The floor is a strip 1.6 m wide from 2 m behind the start to 198 m ahead of it, further
+//    than a 10 s episode gets at any speed the cheetah reaches; its third size is the grid
+//    spacing the renderer draws.
+//  - Camera 0 ("side") looks along +y from 3 m away, tracking the centre of mass; "back" looks
+//    from behind and above. The subtree-velocity sensor gives the speed the reward needs.
 constexpr const char* kCheetahBody = R"(
   <compiler settotalmass="14"/>
+  <statistic extent="2" center="0 0 .7"/>
   <option timestep="0.01"/>
   <default>
-    <default class="leg">
-      <joint type="hinge" axis="0 1 0" limited="true" armature=".1"/>
+    <motor ctrllimited="true" ctrlrange="-1 1"/>
+    <default class="limb">
+      <joint type="hinge" axis="0 1 0" limited="true" stiffness="8" damping=".01" armature=".1"/>
       <geom type="capsule" size=".046" contype="1" conaffinity="1" condim="3"
             friction=".4 .1 .1" material="self"/>
     </default>
     <default class="root">
-      <joint limited="false" damping="0" armature="0" stiffness="0"/>
+      <joint limited="false" stiffness="0" damping="0" armature="0"/>
     </default>
-    <motor ctrllimited="true" ctrlrange="-1 1"/>
   </default>
   <worldbody>
-    <geom name="ground" type="plane" size="500 20 .2" material="grid"/>
-    <body name="torso" pos="0 0 .7" childclass="leg">
-      <light name="torso_light" pos="0 0 3" dir="0 0 -1" mode="trackcom"/>
+    <geom name="ground" type="plane" pos="98 0 0" size="100 .8 .5" conaffinity="1"
+          material="grid"/>
+    <body name="torso" pos="0 0 .7" childclass="limb">
+      <light name="light" pos="0 0 2" mode="trackcom"/>
       <camera name="side" pos="0 -3 0" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
+      <camera name="back" pos="-1.8 -1.3 .8" xyaxes=".45 -.9 0 .3 .15 .94" mode="trackcom"/>
       <joint name="rootx" class="root" type="slide" axis="1 0 0"/>
       <joint name="rootz" class="root" type="slide" axis="0 0 1"/>
       <joint name="rooty" class="root" type="hinge" axis="0 1 0"/>
-      <geom name="torso" fromto="-.52 0 0 .52 0 0"/>
-      <geom name="head" fromto=".55 0 .05 .72 0 .2"/>
+      <geom name="torso" fromto="-.5 0 0 .5 0 0"/>
+      <geom name="head" pos=".6 0 .1" euler="0 50 0" size=".046 .15"/>
+      <!-- Back leg: thigh, shin, foot. Hinges turn about +y, so a positive angle swings a
+           hanging link's lower end backwards; ranges are in degrees. -->
       <body name="bthigh" pos="-.5 0 0">
         <joint name="bthigh" range="-30 60" stiffness="240" damping="6"/>
-        <geom name="bthigh" fromto="0 0 0 .18 0 -.24"/>
-        <body name="bshin" pos=".18 0 -.24">
+        <geom name="bthigh" pos=".1 0 -.13" euler="0 -218 0" size=".046 .145"/>
+        <body name="bshin" pos=".16 0 -.25">
           <joint name="bshin" range="-50 50" stiffness="180" damping="4.5"/>
-          <geom name="bshin" fromto="0 0 0 -.27 0 -.13" material="effector"/>
-          <body name="bfoot" pos="-.27 0 -.13">
+          <geom name="bshin" pos="-.14 0 -.07" euler="0 -116 0" size=".046 .15"/>
+          <body name="bfoot" pos="-.28 0 -.14">
             <joint name="bfoot" range="-230 50" stiffness="120" damping="3"/>
-            <geom name="bfoot" fromto="0 0 0 .05 0 -.18" material="effector"/>
+            <geom name="bfoot" pos=".03 0 -.097" euler="0 -15 0" size=".046 .094"/>
           </body>
         </body>
       </body>
+      <!-- Front leg, softer springs and smaller gears than the back one. -->
       <body name="fthigh" pos=".5 0 0">
         <joint name="fthigh" range="-57 .4" stiffness="180" damping="4.5"/>
-        <geom name="fthigh" fromto="0 0 0 -.13 0 -.23"/>
-        <body name="fshin" pos="-.13 0 -.23">
+        <geom name="fthigh" pos="-.07 0 -.12" euler="0 30 0" size=".046 .133"/>
+        <body name="fshin" pos="-.14 0 -.24">
           <joint name="fshin" range="-70 50" stiffness="120" damping="3"/>
-          <geom name="fshin" fromto="0 0 0 .12 0 -.19" material="effector"/>
-          <body name="ffoot" pos=".12 0 -.19">
+          <geom name="fshin" pos=".065 0 -.09" euler="0 -34 0" size=".046 .106"/>
+          <body name="ffoot" pos=".13 0 -.18">
             <joint name="ffoot" range="-28 28" stiffness="60" damping="1.5"/>
-            <geom name="ffoot" fromto="0 0 0 .04 0 -.12" material="effector"/>
+            <geom name="ffoot" pos=".045 0 -.07" euler="0 -34 0" size=".046 .07"/>
           </body>
         </body>
       </body>
@@ -108,7 +122,8 @@ class CheetahRun final : public DmcTaskDefinition {
     return {};
   }
 
-  void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
+  void InitializeEpisode(mjModel* model, mjData* d, std::mt19937_64* rng) override {
+    const mjModel& m = *model;
     // Every limited joint (the six leg hinges) uniformly within its range, in joint order.
     for (int j = 0; j < m.njnt; ++j) {
       if (!m.jnt_limited[j]) continue;

@@ -184,7 +184,7 @@ Status DmcTask::Reset(uint64_t seed, TimeStep* out) {
   if (video_player_) video_player_->Reset(seed);
   mj_resetData(model_.get(), data_.get());
   ForwardWithoutActuation();
-  task_->InitializeEpisode(*model_, data_.get(), &rng_);
+  task_->InitializeEpisode(model_.get(), data_.get(), &rng_);
   ForwardWithoutActuation();
   env_steps_ = 0;
   if (auto status = CheckPhysics("at reset"); !status) return status;

@@ -18,6 +18,11 @@
 
 namespace eh::suites::dmc {
 
+/// The dm_control revision whose models the control-suite tasks compile to (every compiled
+/// quantity equal, tests/suites/conformance_test.cc). It is part of every control-suite run's
+/// settings, so results from models before and after a change are never mixed or resumed.
+inline constexpr const char* kModelRevision = "dm_control 985d094";
+
 /// What one control-suite task adds to the shared loop: its model, initial state, observation and
 /// reward. Bound to one model instance (it caches ids), so each environment owns its own.
 class DmcTaskDefinition {
@@ -46,7 +51,9 @@ class DmcTaskDefinition {
   virtual Status Bind(const mjModel& model) = 0;
 
   /// Sets the initial state (after mj_resetData and a forward pass); randomness from `rng` only.
-  virtual void InitializeEpisode(const mjModel& model, mjData* data, std::mt19937_64* rng) = 0;
+  /// `model` is the environment's own copy: tasks that change it per episode, as dm_control's
+  /// do (reacher's target, finger's damping and hidden sites), write to it.
+  virtual void InitializeEpisode(mjModel* model, mjData* data, std::mt19937_64* rng) = 0;
 
   /// Writes state_dim() values describing the current (forward-computed) state.
   virtual void Observe(const mjModel& model, const mjData& data, double* out) const = 0;

@@ -6,11 +6,10 @@
 #include <string>
 
 #include "suites/dmc/common_look.h"
+#include "suites/dmc/randomise.h"
 
 namespace eh::suites::dmc {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Spinning at least this fast in the negative hinge direction earns the reward (rad/s).
 constexpr double kSpinVelocity = 15.0;
@@ -18,15 +17,24 @@ constexpr double kSpinVelocity = 15.0;
 // dm_control gives up on finding a contact-free start after this many draws.
 constexpr int kMaxInitAttempts = 1000;
 
-// This project's model of the finger, from the published task facts: no gravity, elliptic
-// friction cones, 10 ms steps, 200 solver iterations and soft contacts (solimp 0 .9 .01, so a
-// light touch barely pushes). A planar two-link finger (proximal ±110° about a reference of
-// −90°, so qpos 0 points it at the spinner; distal ±110°; damping 2.5; motor gears 30 and 15)
-// carries two touch sites on its tip. The spinner is a hinge body of two capsules (radius .04,
-// half-length .09) with friction loss .1. dm_control's model says damping .5 but its spin task
-// sets the hinge damping to .03 before every episode, so .5 never acts: the model carries .03.
-// The tip site on the spinner encodes its angle for the observation. Camera 0 looks at the
-// spinner from (0, −1, .8).
+// What spin does to the model before every episode (dm_control's Spin.initialize_episode): the
+// spinner's hinge gets much lighter damping than the model's .5, and the target and tip sites
+// are made invisible (spin has no target; the tip only feeds the observation).
+constexpr double kSpinHingeDamping = 0.03;
+
+// The finger and spinner as MJCF. It follows dm_control's finger.xml (google-deepmind/dm_control,
+// dm_control/suite/finger.xml) in every compiled quantity, names included, as
+// tests/suites/conformance_test.cc checks.
+//  - No gravity, elliptic friction cones, 10 ms steps with 200 solver iterations; every contact
+//    is soft (solimp 0 .9 .01) so that a light touch barely pushes.
+//  - The finger's two hinges (about -y, damped 2.5, limited to ±110°) carry a 30- and a 15-gear
+//    motor. The proximal joint's reference is -90°, so qpos 0 points the finger along +x at
+//    the spinner. The distal capsule does not collide; only the fingertip capsule touches.
+//  - The touch sites on the fingertip are in group 3 (hidden by default).
+//  - The spinner is two offset capsules on an unlimited hinge with friction loss .1; the model's
+//    damping .5 is what turn uses, spin lowers it each episode (kSpinHingeDamping).
+//  - The sensors are dm_control's: every finger observation can be read from them.
+//  - Camera 0 ("cam0") looks at the scene from (0, -1, .8), tilted down.
 constexpr const char* kFingerBody = R"(
   <option timestep="0.01" cone="elliptic" iterations="200">
     <flag gravity="disable"/>
@@ -36,21 +44,22 @@ constexpr const char* kFingerBody = R"(
     <joint type="hinge" axis="0 -1 0"/>
     <motor ctrllimited="true" ctrlrange="-1 1"/>
     <default class="finger">
-      <joint damping="2.5" limited="true" range="-110 110"/>
-      <site type="ellipsoid" size=".025 .03 .025" group="3" rgba=".5 .5 .5 .3"/>
+      <joint damping="2.5" limited="true"/>
+      <site type="ellipsoid" size=".025 .03 .025" material="site" group="3"/>
     </default>
   </default>
   <worldbody>
-    <light name="front" pos="0 -.5 2" dir="0 .25 -1"/>
-    <camera name="front" pos="0 -1 .8" xyaxes="1 0 0 0 .5 1"/>
-    <geom name="floor" type="plane" size=".6 .2 .1" material="grid"/>
+    <light name="light" pos="0 0 2" directional="true" diffuse=".6 .6 .6" specular=".3 .3 .3"/>
+    <geom name="ground" type="plane" size=".6 .2 10" material="grid"/>
+    <camera name="cam0" pos="0 -1 .8" xyaxes="1 0 0 0 1 2"/>
+    <camera name="cam1" pos="0 -1 .4" xyaxes="1 0 0 0 0 1"/>
     <body name="proximal" pos="-.2 0 .4" childclass="finger">
-      <joint name="proximal" ref="-90"/>
-      <geom name="proximal_axle" type="cylinder" fromto="0 -.033 0 0 .033 0" size=".034"
-            material="decoration" contype="0" conaffinity="0"/>
+      <geom name="proximal_decoration" type="cylinder" fromto="0 -.033 0 0 .033 0" size=".034"
+            material="decoration"/>
+      <joint name="proximal" range="-110 110" ref="-90"/>
       <geom name="proximal" type="capsule" fromto="0 0 0 0 0 -.17" size=".03" material="self"/>
       <body name="distal" pos="0 0 -.18">
-        <joint name="distal"/>
+        <joint name="distal" range="-110 110"/>
         <geom name="distal" type="capsule" fromto="0 0 0 0 0 -.16" size=".028" material="self"
               contype="0" conaffinity="0"/>
         <geom name="fingertip" type="capsule" fromto="0 0 -.13 0 0 -.161" size=".03"
@@ -60,21 +69,33 @@ constexpr const char* kFingerBody = R"(
       </body>
     </body>
     <body name="spinner" pos=".2 0 .4">
-      <joint name="hinge" frictionloss=".1" damping=".03"/>
-      <geom name="spinner_left" type="capsule" pos="-.02 0 0" size=".04 .09" material="self"/>
-      <geom name="spinner_right" type="capsule" pos=".02 0 0" size=".04 .09" material="self"/>
-      <geom name="spinner_axle" type="cylinder" fromto="0 -.045 0 0 .045 0" size=".02"
-            material="decoration" contype="0" conaffinity="0"/>
-      <site name="tip" type="sphere" pos="0 0 .13" size=".02" rgba="0 0 0 0"/>
+      <joint name="hinge" frictionloss=".1" damping=".5"/>
+      <geom name="cap1" type="capsule" pos=".02 0 0" size=".04 .09" material="self"/>
+      <geom name="cap2" type="capsule" pos="-.02 0 0" size=".04 .09" material="self"/>
+      <!-- The tip site marks the spinner's angle: .13 up from the hinge at angle 0. -->
+      <site name="tip" type="sphere" pos="0 0 .13" size=".02" material="target"/>
+      <geom name="spinner_decoration" type="cylinder" fromto="0 -.045 0 0 .045 0" size=".02"
+            material="decoration"/>
     </body>
+    <site name="target" type="sphere" pos="0 0 .4" size=".03" material="target"/>
   </worldbody>
   <actuator>
     <motor name="proximal" joint="proximal" gear="30"/>
     <motor name="distal" joint="distal" gear="15"/>
   </actuator>
   <sensor>
+    <jointpos name="proximal" joint="proximal"/>
+    <jointpos name="distal" joint="distal"/>
+    <jointvel name="proximal_velocity" joint="proximal"/>
+    <jointvel name="distal_velocity" joint="distal"/>
+    <jointvel name="hinge_velocity" joint="hinge"/>
+    <framepos name="tip" objtype="site" objname="tip"/>
+    <framepos name="target" objtype="site" objname="target"/>
+    <framepos name="spinner" objtype="xbody" objname="spinner"/>
     <touch name="touchtop" site="touchtop"/>
     <touch name="touchbottom" site="touchbottom"/>
+    <framepos name="touchtop_pos" objtype="site" objname="touchtop"/>
+    <framepos name="touchbottom_pos" objtype="site" objname="touchbottom"/>
   </sensor>
 )";
 
@@ -93,36 +114,37 @@ class FingerSpin final : public DmcTaskDefinition {
     const int hinge = mj_name2id(&m, mjOBJ_JOINT, "hinge");
     spinner_body_ = mj_name2id(&m, mjOBJ_BODY, "spinner");
     tip_site_ = mj_name2id(&m, mjOBJ_SITE, "tip");
+    target_site_ = mj_name2id(&m, mjOBJ_SITE, "target");
     const int touchtop = mj_name2id(&m, mjOBJ_SENSOR, "touchtop");
     const int touchbottom = mj_name2id(&m, mjOBJ_SENSOR, "touchbottom");
     if (proximal < 0 || distal < 0 || hinge < 0 || spinner_body_ < 0 || tip_site_ < 0 ||
-        touchtop < 0 || touchbottom < 0 || m.nu != 2) {
-      return Fail(ErrorCode::kSimulation,
-                  "finger model needs joints 'proximal', 'distal' and 'hinge', body 'spinner', "
-                  "site 'tip', touch sensors 'touchtop' and 'touchbottom' and 2 actuators");
+        target_site_ < 0 || touchtop < 0 || touchbottom < 0 || m.nu != 2) {
+      return Fail(
+          ErrorCode::kSimulation,
+          "finger model needs joints 'proximal', 'distal' and 'hinge', body 'spinner', "
+          "sites 'tip' and 'target', touch sensors 'touchtop' and 'touchbottom' and 2 actuators");
     }
-    joints_ = {proximal, distal, hinge};
+    const std::array<int, 3> joints = {proximal, distal, hinge};
     for (int i = 0; i < 3; ++i) {
-      qpos_[i] = m.jnt_qposadr[joints_[i]];
-      dof_[i] = m.jnt_dofadr[joints_[i]];
+      qpos_[i] = m.jnt_qposadr[joints[i]];
+      dof_[i] = m.jnt_dofadr[joints[i]];
     }
     touch_adr_[0] = m.sensor_adr[touchtop];
     touch_adr_[1] = m.sensor_adr[touchbottom];
     return {};
   }
 
-  void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
-    // Randomise all three joints (limited ones in their range, the unlimited hinge in (-π, π))
-    // until the finger does not touch the spinner; a forward pass finds the contacts. The
-    // control is still zero after mj_resetData, so actuation plays no part here.
-    std::uniform_real_distribution<double> unit(0.0, 1.0);
+  void InitializeEpisode(mjModel* model, mjData* d, std::mt19937_64* rng) override {
+    const mjModel& m = *model;
+    // dm_control's spin changes the model first (the environment's own copy).
+    model->site_rgba[4 * target_site_ + 3] = 0.0f;
+    model->site_rgba[4 * tip_site_ + 3] = 0.0f;
+    model->dof_damping[dof_[2]] = kSpinHingeDamping;
+    // Then all three joints are drawn (limited ones in their range, the unlimited hinge in
+    // (-π, π)) until the finger does not touch the spinner; a forward pass finds the contacts.
+    // The control is still zero after mj_resetData, so actuation plays no part here.
     for (int attempt = 0; attempt < kMaxInitAttempts; ++attempt) {
-      for (int i = 0; i < 3; ++i) {
-        const int j = joints_[i];
-        const double low = m.jnt_limited[j] ? m.jnt_range[2 * j] : -kPi;
-        const double high = m.jnt_limited[j] ? m.jnt_range[2 * j + 1] : kPi;
-        d->qpos[qpos_[i]] = low + (high - low) * unit(*rng);
-      }
+      RandomiseLimitedAndRotationalJoints(m, d, rng);
       mj_forward(&m, d);
       if (d->ncon == 0) return;
     }
@@ -145,12 +167,12 @@ class FingerSpin final : public DmcTaskDefinition {
   }
 
  private:
-  std::array<int, 3> joints_{-1, -1, -1};  ///< proximal, distal, hinge
   std::array<int, 3> qpos_{-1, -1, -1};
   std::array<int, 3> dof_{-1, -1, -1};
   std::array<int, 2> touch_adr_{-1, -1};
   int spinner_body_ = -1;
   int tip_site_ = -1;
+  int target_site_ = -1;
 };
 
 }  // namespace

@@ -11,34 +11,44 @@
 namespace eh::suites::dmc {
 namespace {
 
-// This project's model of the planar hopper, from the published task facts: a torso at z 1 on a
-// planar root (slide x, slide z, hinge y; no damping or armature), then waist (-30..30 deg), hip
-// (-170..10), knee (5..150) and ankle (-45..45) hinges with damping .05 and armature .2, gears
-// 30/40/30/10, and touch sensors at the toe and the heel of the foot. Limb shapes are this
-// project's own capsules. Camera 0 follows the centre of mass from (0, -2.8, .8).
+// The planar hopper follows dm_control's hopper.xml (google-deepmind/dm_control,
+// dm_control/suite/hopper.xml) in every compiled quantity, checked by
+// tests/suites/conformance_test.cc: names, capsule limbs, joint ranges, gears, touch sites, the
+// floor strip, cameras, light and statistic. Our notes on the numbers:
+//  - The root is planar (slide x, slide z, pitch about y; no spring, damping or armature), so
+//    qpos[0] is the distance hopped, which the observation leaves out.
+//  - Waist, hip, knee and ankle hinges turn about +y with damping .05 and armature .2 (rotor
+//    inertia added to each hinge, large beside the light links).
+//  - The touch sites are 5 cm spheres at the toe and heel ends of the foot; each touch sensor
+//    sums the normal force of the contacts inside its sphere. Group 3 keeps them undrawn.
+//  - Both cameras are in the world but track the centre of mass: "cam0" (camera 0) from 2.8 m
+//    to the side, "back" from behind. The floor is a strip 2 m wide from 2 m behind the start
+//    to 98 m ahead; its friction is MuJoCo's default.
 constexpr const char* kHopperBody = R"(
   <option timestep="0.005"/>
+  <statistic extent="2" center="0 0 .5"/>
   <default>
+    <motor ctrllimited="true" ctrlrange="-1 1"/>
     <default class="hopper">
       <joint type="hinge" axis="0 1 0" limited="true" damping=".05" armature=".2"/>
       <geom type="capsule" material="self"/>
       <site type="sphere" size=".05" group="3"/>
     </default>
     <default class="root">
-      <joint limited="false" damping="0" armature="0" stiffness="0"/>
+      <joint limited="false" stiffness="0" damping="0" armature="0"/>
     </default>
-    <motor ctrllimited="true" ctrlrange="-1 1"/>
   </default>
   <worldbody>
     <camera name="cam0" pos="0 -2.8 .8" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
-    <geom name="floor" type="plane" size="200 20 .2" material="grid"/>
+    <camera name="back" pos="-2 -.2 1.2" xyaxes=".2 -1 0 .5 0 2" mode="trackcom"/>
+    <geom name="floor" type="plane" pos="48 0 0" size="50 1 .2" conaffinity="1" material="grid"/>
     <body name="torso" pos="0 0 1" childclass="hopper">
-      <light name="torso_light" pos="0 0 2" dir="0 0 -1" mode="trackcom"/>
+      <light name="top" pos="0 0 2" mode="trackcom"/>
       <joint name="rootx" class="root" type="slide" axis="1 0 0"/>
       <joint name="rootz" class="root" type="slide" axis="0 0 1"/>
       <joint name="rooty" class="root" type="hinge" axis="0 1 0"/>
-      <geom name="torso" fromto="0 0 -.05 0 0 .2" size=".065"/>
-      <geom name="nose" fromto=".07 0 .12 .15 0 .13" size=".03" material="decoration"/>
+      <geom name="torso" fromto="0 0 -.05 0 0 .2" size=".0653"/>
+      <geom name="nose" fromto=".08 0 .13 .15 0 .14" size=".03"/>
       <body name="pelvis" pos="0 0 -.05">
         <joint name="waist" range="-30 30"/>
         <geom name="pelvis" fromto="0 0 0 0 0 -.15" size=".065"/>
@@ -50,7 +60,7 @@ constexpr const char* kHopperBody = R"(
             <geom name="calf" fromto="0 0 0 0 0 -.32" size=".03"/>
             <body name="foot" pos="0 0 -.32">
               <joint name="ankle" range="-45 45"/>
-              <geom name="foot" fromto="-.08 0 0 .17 0 0" size=".04" material="effector"/>
+              <geom name="foot" fromto="-.08 0 0 .17 0 0" size=".04"/>
               <site name="touch_toe" pos=".17 0 0"/>
               <site name="touch_heel" pos="-.08 0 0"/>
             </body>
@@ -107,7 +117,8 @@ class HopperHop final : public DmcTaskDefinition {
     return {};
   }
 
-  void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
+  void InitializeEpisode(mjModel* model, mjData* d, std::mt19937_64* rng) override {
+    const mjModel& m = *model;
     // The root pitch is an unlimited hinge (uniform in (-pi, pi)); the root slides stay put.
     RandomiseLimitedAndRotationalJoints(m, d, rng);
   }

@@ -10,54 +10,68 @@
 namespace eh::suites::dmc {
 namespace {
 
-// This project's model of the planar walker, from the published task facts: a capsule torso at
-// z 1.3 on a planar root (slide z, slide x, hinge y; no damping or armature), two legs of hip
-// (-20..100 deg), knee (-150..0) and ankle (-45..45) hinges with damping .1 and armature .01,
-// robot friction .7, gears 100/50/20. The robot's geoms touch only the floor. Limb shapes are
-// this project's own: thigh .45 m, leg .5 m and a foot whose sole rests on the floor at the
-// initial pose. Camera 0 follows the centre of mass from 2 m to the side, tilted down 30 deg.
+// The planar walker follows dm_control's walker.xml (google-deepmind/dm_control,
+// dm_control/suite/walker.xml) in every compiled quantity, checked by
+// tests/suites/conformance_test.cc: names, capsule limbs, joint ranges and limit softness,
+// gears, the floor strip, cameras, light and statistic. Our notes on the numbers:
+//  - The root is planar (slide z, slide x, pitch about y; no damping or armature), in that
+//    order, so qpos[0] is the height offset and qpos[1] the distance walked.
+//  - The leg hinges turn about -y, so a positive hip angle swings the thigh forward (+x) and
+//    the knee's -150..0 range bends it backwards, as a knee does.
+//  - Every joint has damping .1 and armature .01, and limit impedance (solimplimit) rising
+//    from 0 to .99 over the first .01 of violation.
+//  - The robot's geoms collide with the floor only (conaffinity 0), the legs not with each
+//    other; the floor is a strip 1.6 m wide from 2 m behind the start to 498 m ahead.
+//  - Each shin body's origin is the middle of the shin, with the knee .25 m above it, and each
+//    foot's capsule lies along x from 4 cm behind the ankle to 16 cm ahead of it, so at the
+//    initial pose (torso at 1.3 m) the soles just touch the floor.
+//  - Camera 0 ("side") follows the centre of mass from 2 m to the side, tilted down 30 deg;
+//    "back" looks from behind. The subtree-velocity sensor gives the walking speed.
 constexpr const char* kWalkerBody = R"(
   <option timestep="0.0025"/>
+  <statistic extent="2" center="0 0 1"/>
   <default>
-    <default class="walker">
-      <joint type="hinge" axis="0 1 0" limited="true" damping=".1" armature=".01"/>
-      <geom type="capsule" contype="1" conaffinity="0" friction=".7 .1 .1" material="self"/>
-    </default>
-    <default class="root">
-      <joint limited="false" damping="0" armature="0" stiffness="0"/>
-    </default>
+    <joint limited="true" damping=".1" armature=".01" solimplimit="0 .99 .01"/>
+    <geom contype="1" conaffinity="0" friction=".7 .1 .1"/>
+    <site size=".01"/>
     <motor ctrllimited="true" ctrlrange="-1 1"/>
+    <default class="walker">
+      <joint axis="0 -1 0"/>
+      <geom type="capsule" material="self"/>
+    </default>
   </default>
   <worldbody>
-    <geom name="floor" type="plane" size="200 20 .2" conaffinity="1" material="grid"/>
+    <geom name="floor" type="plane" pos="248 0 0" size="250 .8 .2" conaffinity="1"
+          material="grid"/>
     <body name="torso" pos="0 0 1.3" childclass="walker">
-      <light name="torso_light" pos="0 0 2" dir="0 0 -1" mode="trackcom"/>
-      <camera name="side" pos="0 -2 .7" xyaxes="1 0 0 0 .5 .866" mode="trackcom"/>
-      <joint name="rootz" class="root" type="slide" axis="0 0 1"/>
-      <joint name="rootx" class="root" type="slide" axis="1 0 0"/>
-      <joint name="rooty" class="root" type="hinge" axis="0 1 0"/>
-      <geom name="torso" fromto="0 0 -.3 0 0 .3" size=".07"/>
+      <light name="light" pos="0 0 2" mode="trackcom"/>
+      <camera name="side" pos="0 -2 .7" euler="60 0 0" mode="trackcom"/>
+      <camera name="back" pos="-2 0 .5" xyaxes="0 -1 0 1 0 3" mode="trackcom"/>
+      <joint name="rootz" type="slide" axis="0 0 1" limited="false" damping="0" armature="0"/>
+      <joint name="rootx" type="slide" axis="1 0 0" limited="false" damping="0" armature="0"/>
+      <joint name="rooty" type="hinge" axis="0 1 0" limited="false" damping="0" armature="0"/>
+      <geom name="torso" size=".07 .3"/>
       <body name="right_thigh" pos="0 -.05 -.3">
         <joint name="right_hip" range="-20 100"/>
-        <geom name="right_thigh" fromto="0 0 0 0 0 -.45" size=".05"/>
-        <body name="right_leg" pos="0 0 -.45">
-          <joint name="right_knee" range="-150 0"/>
-          <geom name="right_leg" fromto="0 0 0 0 0 -.5" size=".04"/>
-          <body name="right_foot" pos="0 0 -.5">
-            <joint name="right_ankle" range="-45 45"/>
-            <geom name="right_foot" fromto="-.04 0 0 .16 0 0" size=".05"/>
+        <geom name="right_thigh" pos="0 0 -.225" size=".05 .225"/>
+        <body name="right_leg" pos="0 0 -.7">
+          <joint name="right_knee" pos="0 0 .25" range="-150 0"/>
+          <geom name="right_leg" size=".04 .25"/>
+          <body name="right_foot" pos=".06 0 -.25">
+            <joint name="right_ankle" pos="-.06 0 0" range="-45 45"/>
+            <geom name="right_foot" zaxis="1 0 0" size=".05 .1"/>
           </body>
         </body>
       </body>
       <body name="left_thigh" pos="0 .05 -.3">
         <joint name="left_hip" range="-20 100"/>
-        <geom name="left_thigh" fromto="0 0 0 0 0 -.45" size=".05" material="effector"/>
-        <body name="left_leg" pos="0 0 -.45">
-          <joint name="left_knee" range="-150 0"/>
-          <geom name="left_leg" fromto="0 0 0 0 0 -.5" size=".04" material="effector"/>
-          <body name="left_foot" pos="0 0 -.5">
-            <joint name="left_ankle" range="-45 45"/>
-            <geom name="left_foot" fromto="-.04 0 0 .16 0 0" size=".05" material="effector"/>
+        <geom name="left_thigh" pos="0 0 -.225" size=".05 .225"/>
+        <body name="left_leg" pos="0 0 -.7">
+          <joint name="left_knee" pos="0 0 .25" range="-150 0"/>
+          <geom name="left_leg" size=".04 .25"/>
+          <body name="left_foot" pos=".06 0 -.25">
+            <joint name="left_ankle" pos="-.06 0 0" range="-45 45"/>
+            <geom name="left_foot" zaxis="1 0 0" size=".05 .1"/>
           </body>
         </body>
       </body>
@@ -108,7 +122,8 @@ class WalkerWalk final : public DmcTaskDefinition {
     return {};
   }
 
-  void InitializeEpisode(const mjModel& m, mjData* d, std::mt19937_64* rng) override {
+  void InitializeEpisode(mjModel* model, mjData* d, std::mt19937_64* rng) override {
+    const mjModel& m = *model;
     // The root pitch is an unlimited hinge (uniform in (-pi, pi)); the root slides stay put.
     RandomiseLimitedAndRotationalJoints(m, d, rng);
   }

@@ -1,7 +1,9 @@
 #include "suites/mujoco/model.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -82,6 +84,35 @@ Result<ModelPtr> LoadFileLocked(const std::string& path) {
   return model;
 }
 
+// MuJoCo 2.2's mj_saveLastXML copies bodies, joints, geoms and sites back from the compiled
+// model but not cameras, so a camera moved after compiling (centring) would be saved where the
+// document had it. The i-th <camera> element of a saved document is camera i (the writer walks
+// bodies in compile order), so its pos attribute is set to the model's cam_pos here.
+std::string WriteCameraPositions(const std::string& xml, const mjModel& m) {
+  std::string out;
+  out.reserve(xml.size() + 64 * static_cast<size_t>(m.ncam));
+  size_t from = 0;
+  for (int c = 0; c < m.ncam; ++c) {
+    const size_t start = xml.find("<camera ", from);
+    if (start == std::string::npos) break;
+    const size_t end = xml.find('>', start);
+    std::string tag = xml.substr(start, end - start);
+    const mjtNum* p = m.cam_pos + 3 * c;
+    const std::string pos = fmt::format(" pos=\"{:.12g} {:.12g} {:.12g}\"", p[0], p[1], p[2]);
+    if (const size_t at = tag.find(" pos=\""); at != std::string::npos) {
+      const size_t close = tag.find('"', at + 6);
+      tag.replace(at, close + 1 - at, pos);
+    } else {
+      tag.insert(7, pos);
+    }
+    out.append(xml, from, start - from);
+    out += tag;
+    from = end;
+  }
+  out.append(xml, from, std::string::npos);
+  return out;
+}
+
 }  // namespace
 
 Result<ModelPtr> LoadModelFromString(const std::string& mjcf, const std::string& name) {
@@ -108,18 +139,31 @@ Result<std::string> SaveCompiledMjcf(const MjcfSource& source,
   close(fd);
   ErrorScope scope;
   char error[1024] = {};
-  const int saved = mj_saveLastXML(path, model->get(), error, sizeof(error));
+  const int ok = mj_saveLastXML(path, model->get(), error, sizeof(error));
   std::ifstream in(path);
   std::stringstream text;
   text << in.rdbuf();
   std::remove(path);
   const std::string what = source.path.empty() ? source.name : source.path;
-  if (!saved) {
+  if (!ok) {
     return Fail(ErrorCode::kSimulation,
                 "model '" + what + "' could not be saved by MuJoCo: " + TrimMessage(error));
   }
   EH_TRY(scope.Check(ErrorCode::kSimulation, "saving model '" + what + "'"));
-  return text.str();
+  const std::string saved = WriteCameraPositions(text.str(), **model);
+  // The document must compile back to the cameras it was saved from; if MuJoCo's writer ever
+  // orders cameras differently, this says so instead of writing a wrong model.
+  auto again = LoadLocked(saved, "saved.xml");
+  EH_TRY(again);
+  for (int i = 0; i < 3 * (*model)->ncam; ++i) {
+    if ((*again)->ncam != (*model)->ncam ||
+        std::abs((*again)->cam_pos[i] - (*model)->cam_pos[i]) > 1e-9) {
+      return Fail(ErrorCode::kInternal, "model '" + what +
+                                            "': the saved cameras do not compile "
+                                            "back to the model's");
+    }
+  }
+  return saved;
 }
 
 Result<ModelPtr> CopyModel(const mjModel& model) {

@@ -142,6 +142,28 @@ json DrawnRgba(const mjModel& m, int g) {
   return Vecf(own, 4);
 }
 
+// A fixed-control rollout from qpos0: every actuator driven by a slow sine across its control
+// range (phase-shifted per actuator), qpos and qvel recorded after 100 and 400 physics steps. Two
+// models that agree here agree in their dynamics, contacts included, not only in their numbers.
+json Rollout(const mjModel& m) {
+  auto data = MakeData(m);
+  if (!data) return {{"error", data.error().message}};
+  mjData* d = data->get();
+  json out = json::object();
+  for (int step = 1; step <= 400; ++step) {
+    for (int a = 0; a < m.nu; ++a) {
+      const mjtNum lo = m.actuator_ctrllimited[a] ? m.actuator_ctrlrange[2 * a] : -1.0;
+      const mjtNum hi = m.actuator_ctrllimited[a] ? m.actuator_ctrlrange[2 * a + 1] : 1.0;
+      d->ctrl[a] = 0.5 * (lo + hi) + 0.5 * (hi - lo) * std::sin(0.02 * step + a);
+    }
+    mj_step(&m, d);
+    if (step == 100 || step == 400) {
+      out[std::to_string(step)] = {{"qpos", Vec(d->qpos, m.nq)}, {"qvel", Vec(d->qvel, m.nv)}};
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 json ModelFacts(const mjModel& m) {
@@ -297,6 +319,7 @@ json ModelFacts(const mjModel& m) {
         {"reflectance", m.mat_reflectance[i]}, {"texrepeat", Vecf(m.mat_texrepeat + 2 * i, 2)},
         {"texuniform", m.mat_texuniform[i]},   {"texture", m.mat_texid[i] >= 0 ? "yes" : "no"}};
   }
+  f["rollout"] = Rollout(m);
   json& textures = f["textures"] = json::array();
   for (int i = 0; i < m.ntex; ++i) {
     textures.push_back(

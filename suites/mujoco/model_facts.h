@@ -15,7 +15,9 @@ namespace eh::suites::mujoco {
 /// bodies (mass, principal inertia, world centre of mass), joints (type, world anchor and axis,
 /// limits, solver and passive parameters), geoms (type, size, friction, collision bits, world
 /// position and axes, material and colour), sites, cameras, lights, actuators, materials and
-/// textures. Elements are keyed by name; unnamed ones by "<body>#<k>" (k-th of its kind there).
+/// textures; and a fixed-control rollout (qpos, qvel after 100 and 400 physics steps of sine
+/// controls from qpos0), so dynamics are compared too. Elements are keyed by name; unnamed ones
+/// by "<body>#<k>" (the k-th of its kind on that body).
 nlohmann::json ModelFacts(const mjModel& model);
 
 /// Each difference between two ModelFacts documents, as "path: a vs b" lines: keys present in

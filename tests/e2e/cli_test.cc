@@ -393,6 +393,48 @@ TEST_F(CliTest, ListTasksAgentsCategories) {
 // ---------------------------------------------------------------------------------------------
 // 2. Validation and name suggestions.
 
+TEST_F(CliTest, ModelWritesTheCompiledModelAndItsFacts) {
+  // The MJCF as MuJoCo saves the compiled model: names as dm_control's, and the centring camera
+  // move written into it (camera 0 of an off-centre run sits further back than a centred one's).
+  auto centred = Eh({"model", "--task", "dmc/walker-walk"});
+  ASSERT_EQ(centred.exit_code, 0) << centred.err;
+  EXPECT_EQ(centred.out.rfind("<mujoco model=", 0), 0u);
+  EXPECT_NE(centred.out.find("name=\"right_hip\""), std::string::npos);
+  const std::string file = dir_ + "/walker.xml";
+  auto off = Eh({"model", "--task", "dmc/walker-walk", "--centring", "off-centre", "--out", file});
+  ASSERT_EQ(off.exit_code, 0) << off.err;
+  std::ifstream in(file);
+  const std::string saved((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(saved, centred.out);
+
+  // Facts of a task and of a file on disk (the saved one) agree on what was simulated.
+  auto facts = Eh({"model", "--task", "dmc/walker-walk", "--centring", "off-centre", "--facts"});
+  ASSERT_EQ(facts.exit_code, 0) << facts.err;
+  auto file_facts = Eh({"model", "--file", file, "--facts"});
+  ASSERT_EQ(file_facts.exit_code, 0) << file_facts.err;
+  const auto a = json::parse(facts.out), b = json::parse(file_facts.out);
+  EXPECT_EQ(a["sizes"], b["sizes"]);
+  EXPECT_NEAR(a["cameras"]["side"]["pos"][1].get<double>(),
+              b["cameras"]["side"]["pos"][1].get<double>(), 1e-5);
+  EXPECT_NEAR(a["bodies"]["torso"]["mass"].get<double>(),
+              b["bodies"]["torso"]["mass"].get<double>(), 1e-5);
+
+  // No MuJoCo model, unknown names, nothing to compile: exit 2 with the reason.
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"model", "--task", "arcade/breakout"},
+           {"model", "--task", "ale/Pong"},
+           {"model", "--task", "dmc/walkr-walk"},
+           {"model"},
+           {"model", "--file", dir_ + "/missing.xml"},
+           {"model", "--task", "dmc/walker-walk", "--centring", "sideways"}}) {
+    auto r = Eh(args);
+    EXPECT_EQ(r.exit_code, 2) << Join(args) << "\n" << r.err;
+    EXPECT_FALSE(r.err.empty());
+  }
+  EXPECT_NE(Eh({"model", "--task", "dmc/walkr-walk"}).err.find("did you mean 'dmc/walker-walk'"),
+            std::string::npos);
+}
+
 TEST_F(CliTest, ValidateAndSuggestions) {
   auto ok = Eh({"validate"});
   EXPECT_EQ(ok.exit_code, 0) << ok.out << ok.err;

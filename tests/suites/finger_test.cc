@@ -54,13 +54,23 @@ TEST(Finger, Specs) {
   EXPECT_EQ(m.opt.cone, mjCONE_ELLIPTIC);
   EXPECT_TRUE(m.opt.disableflags & mjDSBL_GRAVITY);
   const int hinge = mj_name2id(&m, mjOBJ_JOINT, "hinge");
-  EXPECT_DOUBLE_EQ(m.dof_damping[m.jnt_dofadr[hinge]], 0.03) << "dm_control's post-init value";
+  const int tip = mj_name2id(&m, mjOBJ_SITE, "tip");
+  const int target = mj_name2id(&m, mjOBJ_SITE, "target");
+  ASSERT_GE(hinge, 0);
+  ASSERT_GE(tip, 0);
+  ASSERT_GE(target, 0);
+  // The model compiles with dm_control's hinge damping .5 and visible tip and target sites;
+  // like dm_control's spin, every episode start lowers the damping to .03 and hides both sites.
+  EXPECT_DOUBLE_EQ(m.dof_damping[m.jnt_dofadr[hinge]], 0.5);
   EXPECT_DOUBLE_EQ(m.dof_frictionloss[m.jnt_dofadr[hinge]], 0.1);
 
   TimeStep ts;
   ASSERT_TRUE(env->Reset(1, &ts));
   EXPECT_EQ(ts.observation.pixels.size(), 9u * 84u * 84u);
   EXPECT_EQ(ts.observation.state.size(), 9u);
+  EXPECT_DOUBLE_EQ(m.dof_damping[m.jnt_dofadr[hinge]], 0.03) << "spin's per-episode value";
+  EXPECT_EQ(m.site_rgba[4 * tip + 3], 0.0f);
+  EXPECT_EQ(m.site_rgba[4 * target + 3], 0.0f);
 }
 
 TEST(Finger, EpisodeIs1000EnvStepsEndingInTruncation) {

@@ -73,7 +73,7 @@ TEST(LoadModel, CartpoleModelMatchesTheTaskFacts) {
   EXPECT_TRUE(m.opt.disableflags & mjDSBL_CONTACT);
   EXPECT_DOUBLE_EQ(m.actuator_gear[0], 10.0);
   const int cart = mj_name2id(&m, mjOBJ_BODY, "cart");
-  const int pole = mj_name2id(&m, mjOBJ_BODY, "pole");
+  const int pole = mj_name2id(&m, mjOBJ_BODY, "pole_1");  // dm_control's name
   ASSERT_GE(cart, 0);
   ASSERT_GE(pole, 0);
   EXPECT_NEAR(m.body_mass[cart], 1.0, 1e-12);

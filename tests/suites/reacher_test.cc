@@ -68,7 +68,9 @@ TEST(Reacher, Specs) {
   EXPECT_EQ(spec.observation.channels, 9);
   EXPECT_EQ(env->substeps(), 1);
   EXPECT_DOUBLE_EQ(env->model().opt.timestep, 0.02);
-  EXPECT_EQ(env->model().nq, 2) << "the mocap target adds no dofs";
+  // dm_control's target is a world geom that each episode moves in the model: no extra dofs.
+  EXPECT_EQ(env->model().nq, 2);
+  EXPECT_EQ(env->model().nmocap, 0);
 
   TimeStep ts;
   ASSERT_TRUE(env->Reset(1, &ts));
@@ -114,6 +116,13 @@ TEST(Reacher, InitialStateRanges) {
     const double radius = std::hypot(tx, ty);
     EXPECT_GE(radius, 0.05 - 1e-12) << seed;
     EXPECT_LE(radius, 0.20 + 1e-12) << seed;
+    // As in dm_control, the episode placed the target by moving its geom in the model.
+    const mjModel& m = env->model();
+    const int target = mj_name2id(&m, mjOBJ_GEOM, "target");
+    EXPECT_NEAR(m.geom_pos[3 * target + 0], tx, 1e-12);
+    EXPECT_NEAR(m.geom_pos[3 * target + 1], ty, 1e-12);
+    EXPECT_DOUBLE_EQ(m.geom_pos[3 * target + 2], 0.01) << "the target keeps its height";
+    EXPECT_DOUBLE_EQ(m.geom_size[3 * target], 0.05) << "easy's target size";
     shoulders.insert(s[0]);
   }
   EXPECT_EQ(shoulders.size(), 50u);

@@ -156,6 +156,32 @@ TEST(Walker, RewardAtConstructedStates) {
   EXPECT_NEAR(ts.reward, 0.75, 1e-4);
 }
 
+TEST(Walker, PositiveHipSwingsTheThighForwardAndTheKneeBendsBack) {
+  // dm_control's leg hinges turn about -y (our earlier model used +y), so a positive hip angle
+  // lifts the thigh forward and the knee's negative range folds the shin backwards.
+  auto env = Make(StateOnly(1));
+  TimeStep ts;
+  ASSERT_TRUE(env->Reset(0, &ts));
+  const mjModel& m = env->model();
+  const mjData& d = env->data();
+  const int thigh = mj_name2id(&m, mjOBJ_BODY, "right_thigh");
+  const int foot = mj_name2id(&m, mjOBJ_BODY, "right_foot");
+  const int hip = mj_name2id(&m, mjOBJ_JOINT, "right_hip");
+  const int knee = mj_name2id(&m, mjOBJ_JOINT, "right_knee");
+  ASSERT_GE(thigh, 0);
+  ASSERT_GE(foot, 0);
+  ASSERT_GE(hip, 0);
+  ASSERT_GE(knee, 0);
+  std::vector<double> qpos(static_cast<size_t>(m.nq), 0.0), qvel(static_cast<size_t>(m.nv), 0.0);
+  qpos[static_cast<size_t>(m.jnt_qposadr[hip])] = 0.5;
+  ASSERT_TRUE(env->SetStateForTest(qpos, qvel));
+  EXPECT_GT(d.xipos[3 * thigh + 0], 0.05) << "thigh centre ahead of the hip";
+  qpos[static_cast<size_t>(m.jnt_qposadr[hip])] = 0.0;
+  qpos[static_cast<size_t>(m.jnt_qposadr[knee])] = -1.0;
+  ASSERT_TRUE(env->SetStateForTest(qpos, qvel));
+  EXPECT_LT(d.xpos[3 * foot + 0], -0.2) << "ankle behind the knee";
+}
+
 TEST(Walker, SameSeedSameEpisodeDifferentSeedsDiffer) {
   auto a = Make(StateOnly());
   auto b = Make(StateOnly());
