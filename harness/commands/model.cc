@@ -8,6 +8,7 @@
 #include "common/files.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "suites/external/task_registrations.h"
 #include "suites/mujoco/model_facts.h"
 #include "suites/registry.h"
 
@@ -16,8 +17,7 @@ namespace {
 
 class ModelCommand final : public Command {
  public:
-  // The common options (database, registration files) do not apply: models are compiled in.
-  ModelCommand(CLI::App& app, const CommonOptions& /*common*/) {
+  ModelCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
     app_ = app.add_subcommand(
         "model", "Write the MuJoCo model a control-suite task simulates (MJCF, or --facts JSON)");
     auto* task = app_->add_option("--task", task_, "Task whose model to write");
@@ -39,6 +39,17 @@ class ModelCommand final : public Command {
     }
     auto centring = categories::ParseCentring(centring_);
     if (!centring) return ReportError(centring.error());
+    // A registered external task runs in another process: there is no model here to write.
+    if (!task_.empty()) {
+      auto tasks = suites::TaskCatalogue::Load(common_.tasks_file);
+      if (!tasks) return ReportError(tasks.error());
+      if (tasks->Registration(task_) != nullptr) {
+        return ReportError(
+            {ErrorCode::kInvalidArgument, "task '" + task_ +
+                                              "' has no MuJoCo model here (a registered "
+                                              "environment in another process)"});
+      }
+    }
     std::string text;
     if (facts_) {
       auto model = task_.empty() ? suites::mujoco::LoadModelFromFile(file_)
@@ -61,6 +72,7 @@ class ModelCommand final : public Command {
   }
 
  private:
+  const CommonOptions& common_;
   std::string task_;
   std::string file_;
   std::string centring_ = "centred";

@@ -93,6 +93,10 @@ TEST_F(TasksCliTest, RegisterValidateListRemove) {
                  "--reward-density", "dense"});
   EXPECT_EQ(dup.exit_code, 2);
   EXPECT_TRUE(Contains(dup.err, "already registered")) << dup.err;
+  // A registered environment has no MuJoCo model in this process for `model` to write.
+  auto model = Eh({"model", "--task", "ext/point-reach"});
+  EXPECT_EQ(model.exit_code, 2);
+  EXPECT_TRUE(Contains(model.err, "has no MuJoCo model here")) << model.err;
   auto builtin = Eh({"tasks", "register", "dmc/cartpole-swingup", "--command", "x", "--actions",
                      "continuous", "--reward-density", "dense"});
   EXPECT_EQ(builtin.exit_code, 2);
