@@ -58,25 +58,27 @@ std::vector<AgentInfo> MakeTable() {
   const auto kC = ActionType::kContinuous;
   const auto kD = ActionType::kDiscrete;
   // Version 2 of every learner: RAD's flip probability, 0.2 (was 0.5), in the flip cell C6.
-  t.push_back(Learner("sac", "Baseline-v0", "2",
+  // Version 3 of the continuous pixel learners: the actor's own linear + LayerNorm over the
+  // critic's convs, delta-orthogonal convs and no tanh after the LayerNorm (the paper's code).
+  t.push_back(Learner("sac", "Baseline-v0", "3",
                       "pixel SAC, SAC-AE style (RAD under a cell's augmentation); libtorch", kC,
                       sac::PresetConfig, CheckSac, true));
   // The continuous Baseline family's version 2 also detaches the transition target (the encoding
   // of s') and gives the heads their own optimiser step after the critic's (docs/agents.md).
   t.push_back(
-      Learner("baseline", "Baseline", "2",
+      Learner("baseline", "Baseline", "3",
               "sac + latent transition P(s,a) and reward R(P(s,a)) heads (the paper's Baseline)",
               kC, sac::PresetConfig, CheckSac, true));
-  t.push_back(Learner("baseline-no-reward", "Baseline", "2",
+  t.push_back(Learner("baseline-no-reward", "Baseline", "3",
                       "Baseline ablation: transition head only", kC, sac::PresetConfig, CheckSac,
                       false));
-  t.push_back(Learner("baseline-no-transition", "Baseline", "2",
+  t.push_back(Learner("baseline-no-transition", "Baseline", "3",
                       "Baseline ablation: reward head R(s,a) only", kC, sac::PresetConfig, CheckSac,
                       false));
-  t.push_back(Learner("baseline-linear-reward", "Baseline", "2",
+  t.push_back(Learner("baseline-linear-reward", "Baseline", "3",
                       "Baseline ablation: linear reward head after the transition", kC,
                       sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-rsas", "Baseline", "2",
+  t.push_back(Learner("baseline-rsas", "Baseline", "3",
                       "Baseline ablation: reward head R(s,a,s') beside the transition head", kC,
                       sac::PresetConfig, CheckSac, false));
   t.push_back(Learner("curl", "Contrastive", "1",

@@ -14,7 +14,7 @@ namespace {
 
 using sac::RewardHead;
 
-sac::Variant VariantOf(SacFlavour f) {
+sac::Variant FlavourVariant(SacFlavour f) {
   switch (f) {
     case SacFlavour::kSac:
       return {false, RewardHead::kNone};
@@ -238,11 +238,26 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   ro.capacity = budget_steps > 0 ? std::min(h.replay_capacity, budget_slots) : h.replay_capacity;
   auto replay = ReplayBuffer::Create(ro);
   EH_TRY(replay);
-  return std::unique_ptr<Agent>(std::make_unique<SacAgent>(ctx, h, shapes, VariantOf(flavour),
-                                                           device, std::move(*replay), augmenter));
+  return std::unique_ptr<Agent>(
+      std::make_unique<SacAgent>(ctx, h, shapes, sac::VariantFor(flavour, shapes.pixels, h), device,
+                                 std::move(*replay), augmenter));
 }
 
 }  // namespace
+
+sac::Variant sac::VariantFor(SacFlavour flavour, bool pixels, const Hyper& h) {
+  sac::Variant variant = FlavourVariant(flavour);
+  if (pixels) {
+    // The paper's code (agents/auxiliary_funcs.py, as RAD's and CURL's): the actor has its own
+    // linear + LayerNorm over the critic's conv layers (copy_conv_weights_from), trained by the
+    // actor loss with the convs detached; convs start delta-orthogonal (weight_init); the
+    // LayerNorm's output goes on without tanh unless latent_tanh asks for it.
+    variant.actor_head = true;
+    variant.delta_orthogonal_convs = true;
+    variant.latent_tanh = h.latent_tanh != 0;
+  }
+  return variant;
+}
 
 Result<std::unique_ptr<Agent>> MakeSacAgent(const AgentContext& context, SacFlavour flavour) {
   try {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_settings.h"
 #include "common/status.h"
 
@@ -41,6 +42,11 @@ struct Variant {
   /// as CURL's weight_init does; else libtorch's default.
   bool delta_orthogonal_convs = false;
 };
+
+/// The networks of `flavour`'s learner: its heads, and for pixels the paper's code's shape (the
+/// actor's own head over the critic's convs, delta-orthogonal convs, tanh as h.latent_tanh says);
+/// state inputs keep the MLP encoder with tanh and the critic's latent for the actor.
+Variant VariantFor(SacFlavour flavour, bool pixels, const Hyper& h);
 
 /// The learner's input sizes: pixels [channels, height, width] (after augmentation) or state.
 struct Shapes {

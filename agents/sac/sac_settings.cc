@@ -19,6 +19,8 @@ const SettingsTable<Hyper>& Settings() {
       {"reward_layers", &Hyper::reward_layers, 1, kInf, false, false,
        "linear layers of the reward head R"},
       {"reward_hidden", &Hyper::reward_hidden, 1, kInf, false, false, "width of the reward head"},
+      {"latent_tanh", &Hyper::latent_tanh, 0, 1, false, false,
+       "pixels: 1 = tanh after the encoder's LayerNorm (SAC-AE), 0 = none (the paper's code)"},
       {"lr", &Hyper::lr, 0, kInf, true, false,
        "Adam learning rate of encoder, critic, actor and heads (cheetah-run: 2e-4)"},
       {"alpha_lr", &Hyper::alpha_lr, 0, kInf, true, false, "Adam learning rate of the temperature"},

@@ -23,6 +23,9 @@ struct Hyper {
   int transition_hidden = 128;
   int reward_layers = 3;  ///< linear layers of R
   int reward_hidden = 512;
+  /// Pixels: 1 puts a tanh after the encoder's LayerNorm (SAC-AE); 0, the default, leaves the
+  /// LayerNorm's output as it is, as the paper's code and CURL's do (output_logits=True).
+  int latent_tanh = 0;
   double lr = 1e-3;  ///< encoder, critic, actor, heads (cheetah-run: 2e-4)
   double alpha_lr = 1e-4;
   double alpha_beta1 = 0.5;

@@ -443,6 +443,42 @@ TEST_F(SacLearnerTest, CurlNetworksFollowCurlsCode) {
   EXPECT_FALSE(torch::equal(l.actor_head->fc->weight, l.encoder->fc->weight));
 }
 
+TEST_F(SacLearnerTest, PixelLearnersHaveThePapersNetworksAndStateOnesKeepTheirs) {
+  // agents/auxiliary_funcs.py of the paper's code: Actor and Critic encoders with
+  // output_logits=True, actor.encoder.copy_conv_weights_from(critic.encoder), weight_init's
+  // delta-orthogonal convs; for every continuous flavour, the heads untouched.
+  for (auto f :
+       {SacFlavour::kSac, SacFlavour::kBaseline, SacFlavour::kNoReward, SacFlavour::kNoTransition,
+        SacFlavour::kLinearReward, SacFlavour::kRewardStateActionNext, SacFlavour::kCurl}) {
+    const Variant px = VariantFor(f, true, Hyper{});
+    EXPECT_TRUE(px.actor_head);
+    EXPECT_TRUE(px.delta_orthogonal_convs);
+    EXPECT_FALSE(px.latent_tanh);
+    Hyper tanh_on;
+    tanh_on.latent_tanh = 1;
+    EXPECT_TRUE(VariantFor(f, true, tanh_on).latent_tanh);
+    const Variant st = VariantFor(f, false, Hyper{});
+    EXPECT_EQ(st.transition, px.transition);
+    EXPECT_EQ(st.reward, px.reward);
+    EXPECT_EQ(st.contrastive, f == SacFlavour::kCurl);
+    if (f != SacFlavour::kCurl) {
+      EXPECT_FALSE(st.actor_head);
+      EXPECT_TRUE(st.latent_tanh);
+    }
+  }
+  EXPECT_TRUE(VariantFor(SacFlavour::kBaseline, true, Hyper{}).transition);
+  EXPECT_EQ(VariantFor(SacFlavour::kBaseline, true, Hyper{}).reward, RewardHead::kAfterTransition);
+  // A baseline built so trains its actor head, not the convs, from the actor loss.
+  const Shapes s = SmallPixels();
+  Learner l(s, VariantFor(SacFlavour::kBaseline, true, SmallHyper()), SmallHyper(), torch::kCPU, 6);
+  torch::Tensor log_prob;
+  l.ActorLoss(CurlBatch(s, 4).obs, &log_prob).backward();
+  for (const auto& p : l.encoder->parameters()) {
+    EXPECT_FALSE(p.grad().defined() && p.grad().abs().sum().item<double>() > 0);
+  }
+  EXPECT_GT(l.actor_head->fc->weight.grad().abs().sum().item<double>(), 0);
+}
+
 TEST_F(SacLearnerTest, CurlActorTrainsItsOwnHeadButNotTheConvs) {
   const Shapes s = SmallPixels();
   Learner l(s, CurlVariant(), SmallHyper(), torch::kCPU, 5);
