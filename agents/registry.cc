@@ -59,7 +59,8 @@ std::vector<AgentInfo> MakeTable() {
   const auto kD = ActionType::kDiscrete;
   // Version 2 of every learner: RAD's flip probability, 0.2 (was 0.5), in the flip cell C6.
   // Version 3 of the continuous pixel learners: the actor's own linear + LayerNorm over the
-  // critic's convs, delta-orthogonal convs and no tanh after the LayerNorm (the paper's code).
+  // critic's convs, delta-orthogonal convs and no tanh after the LayerNorm (the paper's code);
+  // and rotate is RAD's quarter turns with p = 0.3.
   t.push_back(Learner("sac", "Baseline-v0", "3",
                       "pixel SAC, SAC-AE style (RAD under a cell's augmentation); libtorch", kC,
                       sac::PresetConfig, CheckSac, true));
@@ -85,12 +86,14 @@ std::vector<AgentInfo> MakeTable() {
                       "sac + CURL's InfoNCE between two augmented views (bilinear W, the target "
                       "encoder as momentum key encoder), CURL's networks and settings; pixels",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("der", "Baseline-v0", "2",
+  // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a
+  // small-angle rotation of every sample).
+  t.push_back(Learner("der", "Baseline-v0", "3",
                       "data-efficient Rainbow (the paper's DER + Aug under a cell's augmentation); "
                       "libtorch",
                       kD, der::PresetConfig, CheckDer, true));
   t.push_back(Learner(
-      "baseline-discrete", "Baseline", "2",
+      "baseline-discrete", "Baseline", "3",
       "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)", kD,
       der::PresetConfig, CheckDer, true));
   return t;

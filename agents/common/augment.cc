@@ -49,36 +49,30 @@ void FlipSample(const uint8_t* in, const ImageShape& s, uint8_t* out) {
   }
 }
 
-// Rotation about the image centre by `radians`, bilinear, edge pixels replicated outside.
-void RotateSample(const uint8_t* in, const ImageShape& s, double radians, uint8_t* out) {
-  const double cy = (s.h - 1) / 2.0;
-  const double cx = (s.w - 1) / 2.0;
-  const double cs = std::cos(radians);
-  const double sn = std::sin(radians);
-  for (int y = 0; y < s.h; ++y) {
-    for (int x = 0; x < s.w; ++x) {
-      // Inverse map: where in the source does output (y, x) come from.
-      const double dx = x - cx;
-      const double dy = y - cy;
-      const double sx = std::clamp(cs * dx + sn * dy + cx, 0.0, s.w - 1.0);
-      const double sy = std::clamp(-sn * dx + cs * dy + cy, 0.0, s.h - 1.0);
-      const int x0 = static_cast<int>(sx);
-      const int y0 = static_cast<int>(sy);
-      const int x1 = std::min(x0 + 1, s.w - 1);
-      const int y1 = std::min(y0 + 1, s.h - 1);
-      const double fx = sx - x0;
-      const double fy = sy - y0;
-      for (int c = 0; c < s.c; ++c) {
-        const uint8_t* p = in + static_cast<size_t>(c) * PlaneBytes(s);
-        auto at = [&](int yy, int xx) {
-          return static_cast<double>(
-              p[static_cast<size_t>(yy) * static_cast<size_t>(s.w) + static_cast<size_t>(xx)]);
-        };
-        const double v = (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x1)) +
-                         fy * ((1 - fx) * at(y1, x0) + fx * at(y1, x1));
-        out[static_cast<size_t>(c) * PlaneBytes(s) +
-            static_cast<size_t>(y) * static_cast<size_t>(s.w) + static_cast<size_t>(x)] =
-            static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+// A quarter turn k times (1..3) counter-clockwise, as torch.rot90(k, dims=[2, 3]) turns a square
+// image: out(y, x) = in(x, w-1-y) for k = 1, in(h-1-y, w-1-x) for 2, in(w-1-x, y) for 3. Pixels
+// are moved, never interpolated.
+void RotateSample90(const uint8_t* in, const ImageShape& s, int k, uint8_t* out) {
+  const size_t w = static_cast<size_t>(s.w);
+  const int n = s.w;  // square: h == w (Validate)
+  for (int c = 0; c < s.c; ++c) {
+    const uint8_t* p = in + static_cast<size_t>(c) * PlaneBytes(s);
+    uint8_t* q = out + static_cast<size_t>(c) * PlaneBytes(s);
+    for (int y = 0; y < n; ++y) {
+      for (int x = 0; x < n; ++x) {
+        int sy = y, sx = x;
+        if (k == 1) {
+          sy = x;
+          sx = n - 1 - y;
+        } else if (k == 2) {
+          sy = n - 1 - y;
+          sx = n - 1 - x;
+        } else {
+          sy = n - 1 - x;
+          sx = y;
+        }
+        q[static_cast<size_t>(y) * w + static_cast<size_t>(x)] =
+            p[static_cast<size_t>(sy) * w + static_cast<size_t>(sx)];
       }
     }
   }
@@ -110,7 +104,14 @@ Status Augmenter::Validate(const ImageShape& in) const {
                 fmt::format("augment: crop to {} needs images of at least that size, got {}x{}",
                             spec_.crop_size, in.h, in.w));
   }
-  if (spec_.shift_pad < 0 || spec_.intensity_scale < 0 || spec_.rotate_max_degrees < 0 ||
+  if (spec_.kind == Augmentation::kRotate && in.h != in.w) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("augment: rotate turns by quarter turns and needs square images, got "
+                            "{}x{}",
+                            in.h, in.w));
+  }
+  if (spec_.shift_pad < 0 || spec_.intensity_scale < 0 ||
+      !(spec_.rotate_probability >= 0 && spec_.rotate_probability <= 1) ||
       !(spec_.flip_probability >= 0 && spec_.flip_probability <= 1)) {
     return Fail(ErrorCode::kInvalidArgument, "augment: an augmentation parameter is out of range");
   }
@@ -150,9 +151,14 @@ void Augmenter::Train(const uint8_t* in, const ImageShape& s, uint8_t* out,
         }
         break;
       case Augmentation::kRotate: {
-        std::uniform_real_distribution<double> deg(-spec_.rotate_max_degrees,
-                                                   spec_.rotate_max_degrees);
-        RotateSample(src, s, deg(*rng) * M_PI / 180.0, dst);
+        // RAD draws both numbers for every sample: whether to turn, and by how many quarters.
+        const bool turn = std::bernoulli_distribution(spec_.rotate_probability)(*rng);
+        const int quarters = std::uniform_int_distribution<int>(1, 3)(*rng);
+        if (turn) {
+          RotateSample90(src, s, quarters, dst);
+        } else {
+          std::memcpy(dst, src, ib);
+        }
         break;
       }
       case Augmentation::kShift:
@@ -197,8 +203,8 @@ nlohmann::json Augmenter::ToJson() const {
       j["probability"] = spec_.flip_probability;
       break;
     case Augmentation::kRotate:
-      j["max_degrees"] = spec_.rotate_max_degrees;
-      j["interpolation"] = "bilinear, edge replicated";
+      j["probability"] = spec_.rotate_probability;
+      j["quarter_turns"] = "1, 2 or 3 counter-clockwise (torch.rot90 over h, w), equally likely";
       break;
     case Augmentation::kShift:
       j["pad"] = spec_.shift_pad;

@@ -14,10 +14,12 @@ namespace eh::agents {
 /// The parameters of every augmentation; the defaults are the paper's (RAD, DrQ).
 struct AugmentSpec {
   categories::Augmentation kind = categories::Augmentation::kNone;
-  int crop_size = 84;              ///< crop: output side (random in training, centre in eval)
-  int shift_pad = 4;               ///< shift: replicate-padding before the random crop back (DrQ)
-  double intensity_scale = 0.05;   ///< intensity: x * (1 + scale * clip(N(0,1), -2, 2)) (DrQ)
-  double rotate_max_degrees = 10;  ///< rotate: angle uniform in [-max, max], bilinear, replicate
+  int crop_size = 84;             ///< crop: output side (random in training, centre in eval)
+  int shift_pad = 4;              ///< shift: replicate-padding before the random crop back (DrQ)
+  double intensity_scale = 0.05;  ///< intensity: x * (1 + scale * clip(N(0,1), -2, 2)) (DrQ)
+  /// rotate: chance that a sample is turned by 90, 180 or 270 degrees (equally likely), exactly
+  /// (RAD's random_rotation, data_augs.py: p = .3, torch.rot90 k in {1, 2, 3}); square images
+  double rotate_probability = 0.3;
   /// flip: chance that a sample is mirrored (RAD's random_flip, data_augs.py:117: p = .2)
   double flip_probability = 0.2;
 };

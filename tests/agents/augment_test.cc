@@ -174,23 +174,35 @@ TEST(Augment, ShiftIntensityDoesBoth) {
   EXPECT_GT(scaled, 0);
 }
 
-TEST(Augment, RotateKeepsShapeAndRangeAndTurnsSmallAngles) {
-  const ImageShape in{200, 3, 84, 84};
+TEST(Augment, RotateTurnsThreeTenthsOfTheSamplesByQuarterTurnsAsRadDoes) {
+  // RAD's random_rotation (data_augs.py, p = .3, torch.rot90 by 1, 2 or 3 quarters over h, w).
+  const ImageShape in{3000, 6, 20, 20};
   const auto data = Coordinates(in);
   const Augmenter aug = Make(Augmentation::kRotate);
   std::vector<uint8_t> res(in.bytes());
   std::mt19937_64 rng(6);
   aug.Train(data.data(), in, res.data(), &rng);
-  int turned = 0;
+  int counts[4] = {0, 0, 0, 0};
   for (int i = 0; i < in.n; ++i) {
-    // The centre stays (it is the rotation's fixed point, up to interpolation).
-    ASSERT_NEAR(At(res, in, i, 0, 42, 42), 42, 1);
-    // A point 40 px right of centre moves vertically by at most 40·sin(10°) ≈ 7 px.
-    const int y = At(res, in, i, 1, 41, 82);
-    ASSERT_LE(std::abs(y - 41), 8);
-    turned += std::abs(y - 41) > 1;
+    // Output (y, x) = (2, 5) shows input (y', x') read back from the x and y channels.
+    const int sx = At(res, in, i, 0, 2, 5), sy = At(res, in, i, 1, 2, 5);
+    int k = -1;
+    if (sy == 2 && sx == 5) k = 0;            // untouched
+    if (sy == 5 && sx == 19 - 2) k = 1;       // rot90 k=1: in(x, w-1-y)
+    if (sy == 19 - 2 && sx == 19 - 5) k = 2;  // in(h-1-y, w-1-x)
+    if (sy == 19 - 5 && sx == 2) k = 3;       // in(w-1-x, y)
+    ASSERT_GE(k, 0) << "sample " << i << " is no quarter turn: (" << sy << ", " << sx << ")";
+    ++counts[k];
+    ASSERT_EQ(At(res, in, i, 3, 2, 5), sx);       // both stacked frames turn alike
+    ASSERT_EQ(At(res, in, i, 2, 2, 5), i % 256);  // samples stay in place
   }
-  EXPECT_GT(turned, 100);
+  // 3000 draws at p = .3: mean 900 turned (sd ~25), 300 per quarter count (sd ~17).
+  EXPECT_NEAR(counts[1] + counts[2] + counts[3], 900, 110);
+  for (int k = 1; k <= 3; ++k) EXPECT_NEAR(counts[k], 300, 80) << k;
+  // Quarter turns need square images.
+  EXPECT_FALSE(aug.Validate(ImageShape{1, 3, 20, 30}));
+  EXPECT_TRUE(aug.Validate(ImageShape{1, 3, 84, 84}));
+  EXPECT_EQ(aug.ToJson()["probability"], 0.3);
 }
 
 TEST(Augment, SameSeedSameBatchAndEvalIsIdentityBesidesCrop) {
