@@ -41,7 +41,7 @@ constexpr int kSize = 84;
 // context's first draws, a one-off cost that would otherwise land in whichever loop made the
 // context.
 constexpr int kWarmupSteps = 5;
-// Seconds per repetition of each benchmark: 45 benchmarks × 3 repetitions must fit a few
+// Seconds per repetition of each benchmark: 59 benchmarks × 3 repetitions must fit a few
 // minutes on a shared 2-core box, and a few hundred frames per run keep the medians steady.
 constexpr double kMinTime = 0.3;
 
@@ -65,12 +65,12 @@ const std::vector<TaskEntry>& Tasks() {
   return tasks;
 }
 
-// The render settings every task is measured with; the natural-video pair runs for the first.
+// The render settings every task is measured with, with and without the natural-video
+// distractor ("dmc" over video is what the paper preset's C4-C7 cells render).
 const std::vector<std::string>& Settings() {
   static const std::vector<std::string> settings = {"fast", "dmc"};
   return settings;
 }
-constexpr const char* kVideoSetting = "fast";
 
 // The same state-independent action script in every loop, so they integrate the same motion;
 // actuator i is phase-shifted so multi-actuator robots do not move all joints in lockstep.
@@ -235,17 +235,24 @@ struct BareGl {
 
 // The same physics as the environment's agent step, then mjv_updateScene + mjr_render +
 // mjr_readPixels with the same GL settings and size; items are frames.
-// With `video_scene` the scene is the distractor's (floor hidden, skybox off) but nothing is
-// composited: env-with-video against it isolates the depth read-back and compositing cost.
+// With `video` the scene is the distractor's (floor hidden, skybox off), depth is read back too
+// and the clip's next frame is copied into every pixel at the far plane, one clip frame per
+// control step as the environment advances: the least any natural-video pipeline must do, so
+// env-with-video against it is the whole pipeline's overhead (mask, copies, frame stack).
 void RunBarePixels(benchmark::State& state, const TaskEntry& entry, const std::string& setting,
-                   bool video_scene) {
+                   bool video) {
   auto sim = BareSim::Make(entry);
   if (!sim) return FailBenchmark(state, sim.error());
   auto settings = suites::render::LookupGlSettings(setting);
   if (!settings) return FailBenchmark(state, settings.error());
-  if (video_scene) {
+  std::unique_ptr<const suites::distractor::VideoLibrary> clips;
+  if (video) {
     suites::distractor::HideFloorPlanes(sim->model.get());
     *settings = suites::distractor::DistractorGlSettings(*settings);
+    auto library = suites::distractor::VideoLibrary::Load(PixelOptions(setting, true).distractor,
+                                                          kSize, kSize);
+    if (!library) return FailBenchmark(state, library.error());
+    clips = std::move(*library);
   }
   auto osmesa = suites::render::OsmesaContext::Create(kSize, kSize);
   if (!osmesa) return FailBenchmark(state, osmesa.error());
@@ -258,9 +265,12 @@ void RunBarePixels(benchmark::State& state, const TaskEntry& entry, const std::s
     suites::render::ApplyToScene(*settings, &gl.scene);
     gl.camera.type = mjCAMERA_FIXED;
     gl.camera.fixedcamid = 0;
-    std::vector<unsigned char> rgb(static_cast<size_t>(kSize) * kSize * 3);
+    const size_t pixels = static_cast<size_t>(kSize) * kSize;
+    std::vector<unsigned char> rgb(pixels * 3);
+    std::vector<float> depth(video ? pixels : 0);
     const mjrRect viewport = {0, 0, kSize, kSize};
     int t = 0;
+    int clip_frame = 0;
     auto agent_step = [&] {
       if (t == sim->agent_steps_per_episode) {
         sim->ResetEpisode();
@@ -270,7 +280,17 @@ void RunBarePixels(benchmark::State& state, const TaskEntry& entry, const std::s
       mjv_updateScene(sim->model.get(), sim->data.get(), &gl.option, nullptr, &gl.camera, mjCAT_ALL,
                       &gl.scene);
       mjr_render(viewport, &gl.scene, &gl.context);
-      mjr_readPixels(rgb.data(), nullptr, viewport, &gl.context);
+      mjr_readPixels(rgb.data(), video ? depth.data() : nullptr, viewport, &gl.context);
+      if (video) {
+        clip_frame = (clip_frame + sim->action_repeat) % clips->num_frames(0);
+        const uint8_t* planes = clips->frame(0, clip_frame);  // R, G, B planes, rows top-down
+        for (size_t i = 0; i < pixels; ++i) {
+          if (depth[i] != 1.0f) continue;
+          const size_t row = static_cast<size_t>(kSize - 1) - i / kSize;  // GL rows are bottom-up
+          const size_t at = row * kSize + i % kSize;
+          for (size_t c = 0; c < 3; ++c) rgb[3 * i + c] = planes[c * pixels + at];
+        }
+      }
     };
     for (int i = 0; i < kWarmupSteps; ++i) agent_step();
     for (auto _ : state) {
@@ -295,11 +315,11 @@ std::string EnvPixelsName(const std::string& task, const std::string& setting) {
 std::string BarePixelsName(const std::string& task, const std::string& setting) {
   return "BarePixels/" + Short(task) + "/" + setting;
 }
-std::string EnvVideoName(const std::string& task) {
-  return "EnvPixelsVideo/" + Short(task) + "/" + kVideoSetting;
+std::string EnvVideoName(const std::string& task, const std::string& setting) {
+  return "EnvPixelsVideo/" + Short(task) + "/" + setting;
 }
-std::string BareVideoName(const std::string& task) {
-  return "BarePixelsVideoScene/" + Short(task) + "/" + kVideoSetting;
+std::string BareVideoName(const std::string& task, const std::string& setting) {
+  return "BarePixelsVideo/" + Short(task) + "/" + setting;
 }
 
 // `fixed_iterations` > 0 (from --eh_iterations) replaces the minimum time with a fixed count:
@@ -350,23 +370,23 @@ void RegisterAll(int64_t fixed_iterations) {
       Register(
           BarePixelsName(entry.name, setting),
           [entry, setting](benchmark::State& s) {
-            RunBarePixels(s, entry, setting, /*video_scene=*/false);
+            RunBarePixels(s, entry, setting, /*video=*/false);
+          },
+          fixed_iterations);
+      Register(
+          EnvVideoName(entry.name, setting),
+          [entry, setting](benchmark::State& s) {
+            RunEnvironment(s, entry.name, PixelOptions(setting, /*video=*/true),
+                           /*count_frames=*/true, 1);
+          },
+          fixed_iterations);
+      Register(
+          BareVideoName(entry.name, setting),
+          [entry, setting](benchmark::State& s) {
+            RunBarePixels(s, entry, setting, /*video=*/true);
           },
           fixed_iterations);
     }
-    Register(
-        EnvVideoName(entry.name),
-        [entry](benchmark::State& s) {
-          RunEnvironment(s, entry.name, PixelOptions(kVideoSetting, /*video=*/true),
-                         /*count_frames=*/true, 1);
-        },
-        fixed_iterations);
-    Register(
-        BareVideoName(entry.name),
-        [entry](benchmark::State& s) {
-          RunBarePixels(s, entry, kVideoSetting, /*video_scene=*/true);
-        },
-        fixed_iterations);
   }
 }
 
@@ -410,27 +430,24 @@ class RatioReporter : public benchmark::ConsoleReporter {
     Row("env vs bare mj_step+mj_step1", "EnvStatePhysics/cartpole-swingup",
         "BareMjStepPlusStep1/cartpole-swingup");
 
-    // Pixel pipeline per task and setting. "composite %" is the extra time per frame of the
-    // video env (depth read-back, mask, compositing) over a bare loop drawing the same floor-less,
-    // sky-less scene; "vs env %" is the whole change against the fast env without distractor
-    // (which also stops drawing floor and skybox).
+    // Pixel pipeline per task and setting. "video ratio" is the video env's frame rate over a
+    // bare loop drawing the same floor-less, sky-less scene and compositing the same clip
+    // (target >= 0.8); "vs env %" is the extra time per frame against the same setting's env
+    // without distractor (which also draws floor and skybox).
     std::printf("\npixel steps/s (frames/s, %dx%d, frame stack 3, wall clock, %s):\n", kSize, kSize,
                 source);
-    std::printf("%-20s %-7s %10s %10s %7s %10s %10s %11s %9s\n", "task", "setting", "env f/s",
-                "bare f/s", "ratio", "video env", "video bare", "composite %", "vs env %");
+    std::printf("%-20s %-7s %10s %10s %7s %10s %10s %7s %9s\n", "task", "setting", "env f/s",
+                "bare f/s", "ratio", "video env", "video bare", "v ratio", "vs env %");
     for (const TaskEntry& entry : Tasks()) {
       for (const std::string& setting : Settings()) {
         const double env = Rate(EnvPixelsName(entry.name, setting));
         const double bare = Rate(BarePixelsName(entry.name, setting));
         std::printf("%-20s %-7s %s %s %s", Short(entry.name).c_str(), setting.c_str(),
                     Num(env).c_str(), Num(bare).c_str(), Ratio(env, bare).c_str());
-        if (setting == kVideoSetting) {
-          const double venv = Rate(EnvVideoName(entry.name));
-          const double vbare = Rate(BareVideoName(entry.name));
-          std::printf(" %s %s %s %s", Num(venv).c_str(), Num(vbare).c_str(),
-                      Overhead(venv, vbare, 11).c_str(), Overhead(venv, env, 9).c_str());
-        }
-        std::printf("\n");
+        const double venv = Rate(EnvVideoName(entry.name, setting));
+        const double vbare = Rate(BareVideoName(entry.name, setting));
+        std::printf(" %s %s %s %s\n", Num(venv).c_str(), Num(vbare).c_str(),
+                    Ratio(venv, vbare).c_str(), Overhead(venv, env, 9).c_str());
       }
     }
   }

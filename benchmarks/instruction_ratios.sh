@@ -9,8 +9,10 @@
 # Then:
 #   ratio       = bare Ir/frame ÷ env Ir/frame   (env throughput as a fraction of the bare loop's,
 #                 at equal instructions per cycle; target ≥ 0.9 for `fast`)
-#   composite % = video env over a bare loop drawing the same floor-less, sky-less scene
-#   vs env %    = video env over the fast env without distractor (target ≤ +15 %)
+#   v ratio     = bare video Ir/frame ÷ video env Ir/frame: the natural-video env against a bare
+#                 loop drawing the same floor-less, sky-less scene and compositing the same clip
+#                 (both settings; target ≥ 0.8, the paper preset's C4–C7 is `dmc` over video)
+#   vs env %    = video env over the same setting's env without distractor
 #
 #   benchmarks/instruction_ratios.sh BUILD/benchmarks/bench_env [TASK_REGEX] [SETTINGS]
 #     N1=10 N2=40 by default; SETTINGS "fast dmc" by default; TASK_REGEX filters task names.
@@ -61,8 +63,8 @@ per_step() {
   echo $(( (b - a) / (n2 - n1) ))
 }
 
-printf '%-18s %-7s %14s %14s %7s %14s %12s %9s\n' task setting "env Ir/step" "bare Ir/step" \
-  ratio "video Ir/step" "composite %" "vs env %"
+printf '%-18s %-7s %14s %14s %7s %14s %8s %9s\n' task setting "env Ir/step" "bare Ir/step" \
+  ratio "video Ir/step" "v ratio" "vs env %"
 for task in "${tasks[@]}"; do
   [[ "$task" =~ $task_filter ]] || continue
   for setting in $settings; do
@@ -70,12 +72,10 @@ for task in "${tasks[@]}"; do
     bare="$(per_step "BarePixels/$task/$setting")"
     line="$(awk -v e="$env" -v b="$bare" -v t="$task" -v s="$setting" \
               'BEGIN { printf "%-18s %-7s %14d %14d %7.3f", t, s, e, b, b / e }')"
-    if [ "$setting" = fast ]; then
-      venv="$(per_step "EnvPixelsVideo/$task/fast")"
-      vbare="$(per_step "BarePixelsVideoScene/$task/fast")"
-      line+="$(awk -v v="$venv" -v vb="$vbare" -v e="$env" \
-                 'BEGIN { printf " %14d %+12.1f %+9.1f", v, 100 * (v / vb - 1), 100 * (v / e - 1) }')"
-    fi
+    venv="$(per_step "EnvPixelsVideo/$task/$setting")"
+    vbare="$(per_step "BarePixelsVideo/$task/$setting")"
+    line+="$(awk -v v="$venv" -v vb="$vbare" -v e="$env" \
+               'BEGIN { printf " %14d %8.3f %+9.1f", v, vb / v, 100 * (v / e - 1) }')"
     echo "$line"
   done
 done
