@@ -11,6 +11,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(EVALHARNESS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EVALHARNESS_WERROR "Treat warnings in the project's own code as errors (CI's release build)" OFF)
 option(EVALHARNESS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EVALHARNESS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(EVALHARNESS_FUZZ "Also build the libFuzzer targets (clang; implies EVALHARNESS_SANITIZE and adds coverage instrumentation to every library)" OFF)

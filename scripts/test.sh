@@ -58,7 +58,18 @@ debug_info="${CI_DEBUG_INFO:--g1}"
 # links are archived, so both cores stay busy where Make's target-by-target order leaves one idle.
 generator=()
 if command -v ninja >/dev/null; then generator=(-G Ninja); fi
+# Every tracked C++ file as clang-format (.clang-format: Google base, 100 columns) writes it: a
+# second's check, so a formatting slip fails CI before the builds spend their minutes.
+check_format() {
+  command -v clang-format >/dev/null || { echo "test.sh: clang-format is not installed" >&2; return 2; }
+  git -C "$root" ls-files -z '*.cc' '*.h' | (cd "$root" && xargs -0 clang-format --dry-run --Werror)
+}
+phase "check formatting" check_format
+
+# The release build treats warnings as errors (EVALHARNESS_WERROR): GCC's -Wall -Wextra set, as
+# in cmake/EvalharnessWarnings.cmake, stays clean.
 phase "build release" bash "$root/scripts/build.sh" "$root/build" "${generator[@]}" -DEVALHARNESS_BUILD_TESTS=ON \
+  -DEVALHARNESS_WERROR=ON \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG" \
   "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG"
 phase "ctest release (all)" ctest_pass "$root/build" 300

@@ -17,10 +17,10 @@ enum class StepType { kFirst, kMid, kLast };
 /// What the agent may output: a box in R^dim, or one of num_actions choices.
 struct ActionSpec {
   categories::ActionType type = categories::ActionType::kContinuous;
-  int dim = 0;                ///< continuous: action dimension
-  std::vector<double> low;    ///< continuous: per-dimension lower bound
-  std::vector<double> high;   ///< continuous: per-dimension upper bound
-  int num_actions = 0;        ///< discrete: number of actions
+  int dim = 0;               ///< continuous: action dimension
+  std::vector<double> low;   ///< continuous: per-dimension lower bound
+  std::vector<double> high;  ///< continuous: per-dimension upper bound
+  int num_actions = 0;       ///< discrete: number of actions
 };
 
 /// What an observation holds. Pixels are uint8, channels-first, frames stacked along channels:
@@ -94,14 +94,14 @@ struct ArcadeOptions {
 
 /// How to build an environment: observation mode, sizes, repeat, pipeline.
 struct EnvOptions {
-  bool pixels = true;            ///< render pixel observations
-  bool state = true;             ///< also provide the low-dimensional state
+  bool pixels = true;  ///< render pixel observations
+  bool state = true;   ///< also provide the low-dimensional state
   int frame_stack = 3;
-  int action_repeat = 0;         ///< 0 = the task's default (cartpole 8, ...)
+  int action_repeat = 0;  ///< 0 = the task's default (cartpole 8, ...)
   RenderSettings render;
-  categories::Pipeline pipeline; ///< distractor and centring are the environment's business
-  DistractorOptions distractor;  ///< video source when pipeline.distractor is natural-video
-  ArcadeOptions arcade;          ///< sticky actions and ramping for arcade/ tasks
+  categories::Pipeline pipeline;  ///< distractor and centring are the environment's business
+  DistractorOptions distractor;   ///< video source when pipeline.distractor is natural-video
+  ArcadeOptions arcade;           ///< sticky actions and ramping for arcade/ tasks
 };
 
 /// One environment; not thread-safe, one per worker. Reset/Step write into caller-owned
