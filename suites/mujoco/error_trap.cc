@@ -2,6 +2,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <atomic>
 #include <cstring>
 #include <mutex>
 
@@ -17,6 +18,9 @@ thread_local bool t_has_error = false;
 thread_local char t_warning[kMessageCapacity] = {};
 thread_local bool t_has_warning = false;
 
+// Every message on every thread; a relaxed atomic increment neither allocates nor blocks.
+std::atomic<uint64_t> g_message_count{0};
+
 void CopyMessage(const char* msg, char* dst) noexcept {
   if (msg == nullptr) msg = "(null)";
   std::strncpy(dst, msg, kMessageCapacity - 1);
@@ -27,11 +31,13 @@ void CopyMessage(const char* msg, char* dst) noexcept {
 void RecordError(const char* msg) noexcept {
   CopyMessage(msg, t_error);
   t_has_error = true;
+  g_message_count.fetch_add(1, std::memory_order_relaxed);
 }
 
 void RecordWarning(const char* msg) noexcept {
   CopyMessage(msg, t_warning);
   t_has_warning = true;
+  g_message_count.fetch_add(1, std::memory_order_relaxed);
 }
 
 }  // namespace
@@ -58,6 +64,8 @@ std::optional<std::string> TrappedWarning() {
   if (!t_has_warning) return std::nullopt;
   return std::string(t_warning);
 }
+
+uint64_t TrappedMessageCount() { return g_message_count.load(std::memory_order_relaxed); }
 
 ErrorScope::ErrorScope() {
   InstallErrorTrap();

@@ -8,6 +8,7 @@
 // few calls that can still report one (context creation, data allocation).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -26,6 +27,11 @@ std::optional<std::string> TrappedError();
 
 /// The last MuJoCo warning reported on this thread since the last clear, if any.
 std::optional<std::string> TrappedWarning();
+
+/// How many errors and warnings MuJoCo has reported in this process so far, on any thread (a
+/// lock-free counter beside the per-thread messages), so a test harness can fail a test during
+/// which MuJoCo complained even when the message went to a worker thread's buffer.
+uint64_t TrappedMessageCount();
 
 /// Scope around MuJoCo calls that may report an error: installs the trap, clears this thread's
 /// messages on entry, and turns a recorded error into an Error of the caller's kind.

@@ -15,8 +15,9 @@ add_executable(suites_tests
   registry_test.cc
   distractor_test.cc
   centring_test.cc
-  conformance_test.cc)
-target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest_main mujoco::mujoco
+  conformance_test.cc
+  mujoco_guard_main.cc)
+target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest mujoco::mujoco
   nlohmann_json::nlohmann_json)
 target_compile_definitions(suites_tests PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 evalharness_warnings(suites_tests)

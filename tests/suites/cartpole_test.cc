@@ -11,6 +11,7 @@
 
 #include "suites/dmc/dmc_task.h"
 #include "suites/mujoco/model.h"
+#include "tests/suites/mujoco_guard.h"
 
 namespace eh::suites::dmc {
 namespace {
@@ -237,6 +238,8 @@ TEST(Cartpole, ActionsAreClippedAndValidated) {
 }
 
 TEST(Cartpole, DivergenceIsASimulationError) {
+  // MuJoCo warns about the bad state before the environment turns it into an error.
+  suites::testing::ExpectMujocoMessagesInThisTest();
   auto env = Make(StateOnly());
   TimeStep ts;
   ASSERT_TRUE(env->Reset(0, &ts));

@@ -1,7 +1,10 @@
 // Model loading from memory and the MuJoCo error trap: bad input gives an Error, never a hang.
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
+#include <sys/wait.h>
 
+#include <cstdio>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <thread>
@@ -9,6 +12,7 @@
 #include "suites/dmc/cartpole.h"
 #include "suites/mujoco/error_trap.h"
 #include "suites/mujoco/model.h"
+#include "tests/suites/mujoco_guard.h"
 
 namespace eh::suites::mujoco {
 namespace {
@@ -93,6 +97,7 @@ TEST(LoadModel, CopyIsIndependent) {
 }
 
 TEST(ErrorTrap, MujocoErrorReturnsAndIsRecorded) {
+  testing::ExpectMujocoMessagesInThisTest();
   // Without the trap this call would print, wait for Enter and exit the process.
   ErrorScope scope;
   mju_error("deliberate test error");
@@ -107,6 +112,7 @@ TEST(ErrorTrap, MujocoErrorReturnsAndIsRecorded) {
 }
 
 TEST(ErrorTrap, WarningsAreRecordedNotPrinted) {
+  testing::ExpectMujocoMessagesInThisTest();
   ErrorScope scope;
   mju_warning("deliberate test warning");
   ASSERT_TRUE(TrappedWarning().has_value());
@@ -115,6 +121,7 @@ TEST(ErrorTrap, WarningsAreRecordedNotPrinted) {
 }
 
 TEST(ErrorTrap, MessagesArePerThread) {
+  testing::ExpectMujocoMessagesInThisTest();
   ErrorScope scope;
   mju_error("main thread");
   std::optional<std::string> seen_by_other = std::string("unset");
@@ -122,6 +129,27 @@ TEST(ErrorTrap, MessagesArePerThread) {
   EXPECT_FALSE(seen_by_other.has_value());
   EXPECT_TRUE(TrappedError().has_value());
   ClearTrappedMessages();
+}
+
+// Run only by the next test, in a child process: a warning nobody expected.
+TEST(MujocoGuard, DISABLED_AnUnexpectedWarning) { mju_warning("nobody expected this"); }
+
+TEST(MujocoGuard, ATestDuringWhichMujocoWarnedFailsTheProgram) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string command = self +
+                              " --gtest_also_run_disabled_tests"
+                              " --gtest_filter=MujocoGuard.DISABLED_AnUnexpectedWarning 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buffer[512];
+  while (fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+  const int status = pclose(pipe);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << out;
+  EXPECT_NE(out.find("[ MUJOCO   ] MujocoGuard.DISABLED_AnUnexpectedWarning: MuJoCo reported 1 "
+                     "message(s); last warning: nobody expected this"),
+            std::string::npos)
+      << out;
 }
 
 }  // namespace
