@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "common/csv.h"
+
 namespace eh::harness {
 
 std::string FormatAligned(const TextTable& t) {
@@ -28,15 +30,9 @@ std::string FormatAligned(const TextTable& t) {
 }
 
 std::string FormatCsv(const TextTable& t) {
-  auto field = [](const std::string& s) {
-    if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-    std::string q = "\"";
-    for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-    return q + "\"";
-  };
   std::string out;
   auto emit = [&](const std::vector<std::string>& row) {
-    for (size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + field(row[i]);
+    for (size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + CsvField(row[i]);
     out += "\n";
   };
   emit(t.header);

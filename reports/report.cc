@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "categories/tasks.h"
+#include "common/csv.h"
 
 namespace eh::reports {
 namespace {
@@ -917,10 +918,13 @@ std::string ToCsv(const Report& report) {
       for (int k = 0; k < 4; ++k) {
         const char* name = AggregateName(k);
         const Interval& iv = a.metrics.at(k);
+        // Names come from users and published tables ("DrQ, ε-greedy"): quoted as RFC 4180 says.
         std::string prefix =
-            fmt::format("{},{},{},{},{},{},{},{},", c.id, a.agent, fmt::join(a.suites, "+"),
-                        a.n_tasks, a.n_runs, a.n_failed, a.n_unfinished, name);
-        const std::string suffix = fmt::format(",{},{},{}\n", a.family, a.n_imported, method);
+            fmt::format("{},{},{},{},{},{},{},{},", CsvField(c.id), CsvField(a.agent),
+                        CsvField(fmt::format("{}", fmt::join(a.suites, "+"))), a.n_tasks, a.n_runs,
+                        a.n_failed, a.n_unfinished, name);
+        const std::string suffix =
+            fmt::format(",{},{},{}\n", CsvField(a.family), a.n_imported, method);
         if (a.n_runs == 0) {
           out += prefix + ",," + suffix;
         } else if (!iv.has_ci) {  // no interval to give: empty bounds, as for a missing value

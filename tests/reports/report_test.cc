@@ -262,6 +262,31 @@ TEST(Report, ImportedRunsAreMarkedAndDifferentTaskSetsWarned) {
   EXPECT_EQ(j["imports"][0]["source"], "Kaiser et al.");
 }
 
+TEST(Report, CsvQuotesNamesWithCommasAndQuotes) {
+  // Names from published tables can hold commas and quotes: the CSV keeps them one field each.
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  auto rows = ParseImport(
+      "agent,task,seed,score,family\n\"DER, \"\"Aug\"\"\",ale/Pong,0,-19,\"Base, v0\"\n", "csv",
+      "paper");
+  ASSERT_TRUE(rows) << rows.error().message;
+  ASSERT_TRUE(db->ImportRuns({0, "paper", "t.csv", "csv", 1, 0}, *rows));
+  auto cells = categories::CategorySet::Builtin();
+  ReportOptions o;
+  o.bootstrap.replications = 200;
+  o.comparison_replications = 100;
+  auto report = BuildReport(*db, *cells, o);
+  ASSERT_TRUE(report) << report.error().message;
+  auto table = ParseCsv(ToCsv(*report));
+  ASSERT_TRUE(table) << table.error().message;
+  ASSERT_FALSE(table->rows.empty());
+  for (const auto& row : table->rows) {
+    ASSERT_EQ(row.size(), table->header.size());
+    EXPECT_EQ(row[1], "DER, \"Aug\"");
+    EXPECT_EQ(row[11], "Base, v0");
+  }
+}
+
 TEST(Report, NormalisationOverridesAreAppliedAndRecorded) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);

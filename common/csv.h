@@ -1,0 +1,14 @@
+// CSV output fields as RFC 4180 quotes them, said once for every CSV the project writes
+// (query and list tables, reports).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace eh {
+
+/// `value` as one CSV field: unchanged when it holds no comma, quote or line break, else wrapped
+/// in double quotes with each quote doubled.
+std::string CsvField(std::string_view value);
+
+}  // namespace eh
