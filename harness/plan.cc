@@ -35,6 +35,43 @@ Result<Preset> LookupPreset(const std::string& name) {
   return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("preset", name, names));
 }
 
+UnrunnableReason SplitUnrunnableReason(const std::string& task, const std::string& message) {
+  // The reasons come from several producers (suites/registry, suites/arcade, the task
+  // registrations), each naming the task its own way; only the name is taken out, so the
+  // general text stays theirs.
+  std::string general = message;
+  for (const std::string& prefix :
+       {"task '" + task + "' cannot run here: ", "task '" + task + "' ", task + ": "}) {
+    if (general.compare(0, prefix.size(), prefix) == 0) {
+      general.erase(0, prefix.size());
+      break;
+    }
+  }
+  std::string specific = general;
+  const auto slash = task.find('/');
+  const std::string placeholder =
+      slash == std::string::npos ? "NAME" : task.substr(0, slash + 1) + "NAME";
+  for (size_t at = task.empty() ? std::string::npos : general.find(task); at != std::string::npos;
+       at = general.find(task, at + placeholder.size())) {
+    general.replace(at, task.size(), placeholder);
+  }
+  const size_t end = std::min(general.find("; "), general.find(" ("));
+  return {std::move(specific), general, general.substr(0, end)};
+}
+
+std::vector<UnrunnableGroup> GroupByReason(const std::vector<SkippedTask>& skipped) {
+  std::vector<UnrunnableGroup> groups;
+  for (const auto& s : skipped) {
+    std::string reason = SplitUnrunnableReason(s.task, s.reason).general;
+    auto g = std::find_if(groups.begin(), groups.end(),
+                          [&](const UnrunnableGroup& x) { return x.reason == reason; });
+    if (g == groups.end()) g = groups.insert(groups.end(), {std::move(reason), {}, {}});
+    g->tasks.push_back(s.task);
+    g->full.push_back(s.reason);
+  }
+  return groups;
+}
+
 Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& req,
                       const suites::TaskCatalogue& catalogue) {
   const categories::TaskTable& table = catalogue.table();
@@ -246,7 +283,14 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
   }
   if (plan.runs.empty()) {
     std::string why;
-    for (const auto& s : plan.skipped) why += fmt::format("\n  {}: {}", s.task, s.reason);
+    // One line per cause, not per task: an Atari cell's games share one reason.
+    for (const auto& g : GroupByReason(plan.skipped)) {
+      why += g.tasks.size() == 1
+                 ? fmt::format("\n  {}: {}", g.tasks[0],
+                               SplitUnrunnableReason(g.tasks[0], g.full[0]).specific)
+                 : fmt::format("\n  {} tasks ({} ... {}): {}", g.tasks.size(), g.tasks.front(),
+                               g.tasks.back(), g.reason);
+    }
     return Fail(ErrorCode::kUnavailable,
                 fmt::format("nothing to run in category {}:{}", req.category,
                             why.empty() ? " no agent fits its tasks" : why));

@@ -65,6 +65,31 @@ struct SkippedTask {
   std::string reason;
 };
 
+/// Why a task cannot run, told so that many tasks with one cause can be told once.
+struct UnrunnableReason {
+  /// The message without its name-prefix ("task 'ale/Pong' cannot run here: ",
+  /// "arcade/breakout: "), for printing beside the task's name.
+  std::string specific;
+  /// `specific` with any other mention of the task replaced by SUITE/NAME, e.g. "Atari: no
+  /// emulator in this build; ... tasks register ale/NAME ...": tasks with one cause share it.
+  std::string general;
+  /// The general reason's first clause (up to "; " or " ("), short enough for a table cell.
+  std::string headline;
+};
+
+/// Splits the message of `task`'s CheckRunnable error into its general reason and headline.
+UnrunnableReason SplitUnrunnableReason(const std::string& task, const std::string& message);
+
+/// Tasks that cannot run for one general reason.
+struct UnrunnableGroup {
+  std::string reason;              ///< the shared UnrunnableReason::general
+  std::vector<std::string> tasks;  ///< in the order given
+  std::vector<std::string> full;   ///< each task's whole message, in the order of `tasks`
+};
+
+/// `skipped` grouped by general reason, groups in order of their first task.
+std::vector<UnrunnableGroup> GroupByReason(const std::vector<SkippedTask>& skipped);
+
 /// The runs to execute.
 struct Plan {
   std::string category;

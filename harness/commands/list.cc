@@ -11,6 +11,7 @@
 #include "common/names.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/plan.h"
 #include "harness/table.h"
 #include "suites/registry.h"
 
@@ -154,9 +155,27 @@ class ListCommand final : public Command {
           if (row[i].rfind("no: ", 0) == 0) reason = row[i].substr(4), row[i] = "no";
         }
       }
+      // So is a task's: the cell keeps the first clause ("no: Atari: no emulator in this
+      // build") and each whole reason is said once after the table (stderr), with its count.
+      const auto runnable = std::find(t->header.begin(), t->header.end(), "runnable");
+      std::vector<SkippedTask> not_runnable;
+      if (opts_.what == "tasks" && runnable != t->header.end()) {
+        const auto i = static_cast<size_t>(runnable - t->header.begin());
+        for (auto& row : t->rows) {
+          if (row[i].rfind("no: ", 0) != 0) continue;
+          not_runnable.push_back({row[0], row[i].substr(4)});
+          row[i] = "no: " + SplitUnrunnableReason(row[0], not_runnable.back().reason).headline;
+        }
+      }
       fmt::print("{}", FormatAligned(*t));
       if (!reason.empty()) {
         fmt::print(stderr, "evalharness: the libtorch learners are unavailable: {}\n", reason);
+      }
+      for (const auto& g : GroupByReason(not_runnable)) {
+        fmt::print(
+            stderr, "evalharness: {} not runnable here: {}\n",
+            g.tasks.size() == 1 ? g.tasks[0] : fmt::format("{} tasks", g.tasks.size()),
+            g.tasks.size() == 1 ? SplitUnrunnableReason(g.tasks[0], g.full[0]).specific : g.reason);
       }
     }
     if (opts_.what == "agents" && !agents::HasTorchAgents()) {

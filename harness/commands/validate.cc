@@ -1,11 +1,16 @@
 // `evalharness validate`: every cell resolves to tasks, and agents fit the cells' action types.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <nlohmann/json.hpp>
+#include <optional>
+
 #include "agents/registry.h"
 #include "categories/category.h"
 #include "categories/tasks.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/plan.h"
 #include "harness/tag_measure.h"
 #include "results_db/database.h"
 #include "suites/registry.h"
@@ -13,11 +18,123 @@
 namespace eh::harness {
 namespace {
 
+using nlohmann::json;
+
+// One suite's tasks of a cell: those that run here and those that do not, by cause.
+struct SuiteCheck {
+  std::string suite;
+  std::vector<std::string> runnable;
+  std::vector<SkippedTask> not_runnable;
+};
+
+// What validate found for one cell, printed as text or JSON.
+struct CellCheck {
+  std::string id;
+  size_t tasks = 0;
+  int runnable = 0;
+  std::vector<std::string> agents;
+  std::optional<std::string> report_only;  // why `run` refuses the cell, if it does
+  std::vector<std::string> errors;
+  std::vector<SuiteCheck> suites;
+};
+
+std::string Tasks(size_t n) { return fmt::format("{} task{}", n, n == 1 ? "" : "s"); }
+
+CellCheck Check(const categories::Category& c, const suites::TaskCatalogue& catalogue) {
+  CellCheck out;
+  out.id = c.id;
+  const auto tasks = c.Tasks(catalogue.table());
+  out.tasks = tasks.size();
+  if (tasks.empty()) {
+    out.errors.push_back("selects no registered task");
+    return out;
+  }
+  auto pipeline = c.RunPipeline();
+  if (!pipeline) out.report_only = pipeline.error().message;
+  for (const auto& suite : c.Suites(catalogue.table())) out.suites.push_back({suite, {}, {}});
+  for (const auto* t : tasks) {
+    auto in = std::find_if(out.suites.begin(), out.suites.end(),
+                           [&](const SuiteCheck& s) { return s.suite == t->suite; });
+    if (in == out.suites.end()) in = out.suites.insert(out.suites.end(), {t->suite, {}, {}});
+    suites::EnvOptions env;
+    env.state = false;
+    if (pipeline) env.pipeline = *pipeline;
+    if (auto ok = catalogue.CheckRunnable(t->name, env)) {
+      ++out.runnable;
+      in->runnable.push_back(t->name);
+    } else {
+      in->not_runnable.push_back({t->name, ok.error().message});
+    }
+  }
+  for (const auto& a : agents::AllAgents()) {
+    bool fits = true;
+    for (const auto* t : tasks) fits = fits && a.Supports(t->action_type);
+    if (fits) out.agents.push_back(a.name);
+  }
+  if (out.agents.empty()) out.errors.push_back("no registered agent fits every task's action type");
+  return out;
+}
+
+// The cell's header line, then one line per suite that runs and one per (suite, cause) that
+// does not, runnable ones first: a cause shared by 26 Atari games is said once. --verbose adds
+// each task under its line.
+void PrintText(const CellCheck& c, bool verbose) {
+  if (c.tasks == 0) {
+    for (const auto& e : c.errors) fmt::print("{}: ERROR: {}\n", c.id, e);
+    return;
+  }
+  fmt::print("{}: ok: {} task(s), {} runnable here; agents: {}{}\n", c.id, c.tasks, c.runnable,
+             fmt::join(c.agents, ", "),
+             c.report_only ? " (report-only: " + *c.report_only + ")" : "");
+  for (const auto& s : c.suites) {
+    if (s.runnable.empty()) continue;
+    fmt::print("  {} ({}): {} runnable\n", c.id, s.suite, Tasks(s.runnable.size()));
+    if (verbose) {
+      for (const auto& t : s.runnable) fmt::print("    {}\n", t);
+    }
+  }
+  for (const auto& s : c.suites) {
+    for (const auto& g : GroupByReason(s.not_runnable)) {
+      fmt::print("  {} ({}): {} not runnable here — {}\n", c.id, s.suite, Tasks(g.tasks.size()),
+                 g.reason);
+      if (!verbose) continue;
+      for (size_t i = 0; i < g.tasks.size(); ++i) {
+        fmt::print("    {}: {}\n", g.tasks[i],
+                   SplitUnrunnableReason(g.tasks[i], g.full[i]).specific);
+      }
+    }
+  }
+  for (const auto& e : c.errors) fmt::print("  ERROR: {}\n", e);
+}
+
+// Everything PrintText says plus every task's whole reason, for scripts.
+json ToJson(const CellCheck& c) {
+  json suites = json::array();
+  for (const auto& s : c.suites) {
+    json groups = json::array();
+    for (const auto& g : GroupByReason(s.not_runnable)) {
+      json tasks = json::array();
+      for (size_t i = 0; i < g.tasks.size(); ++i) {
+        tasks.push_back({{"task", g.tasks[i]}, {"reason", g.full[i]}});
+      }
+      groups.push_back({{"reason", g.reason}, {"tasks", tasks}});
+    }
+    suites.push_back({{"suite", s.suite}, {"runnable", s.runnable}, {"not_runnable", groups}});
+  }
+  return {{"id", c.id},         {"ok", c.errors.empty()},
+          {"tasks", c.tasks},   {"runnable", c.runnable},
+          {"agents", c.agents}, {"report_only", c.report_only ? json(*c.report_only) : json()},
+          {"errors", c.errors}, {"suites", suites}};
+}
+
 class ValidateCommand final : public Command {
  public:
   ValidateCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
     app_ = app.add_subcommand("validate", "Check that categories resolve and agents fit them");
     app_->add_option("--category", category_, "Check only this cell");
+    app_->add_flag("--verbose", verbose_, "List every task under its line, with its reason");
+    app_->add_option("--format", format_, "text | json (json: every task's reason)")
+        ->check(CLI::IsMember({"text", "json"}));
   }
 
   int Execute() override {
@@ -33,43 +150,20 @@ class ValidateCommand final : public Command {
       if (!c) return ReportError(c.error());
       selected.push_back(*c);
     }
+    const bool as_json = format_ == "json";
     int problems = 0;
+    json cells_json = json::array();
     for (const auto* c : selected) {
-      const auto tasks = c->Tasks(catalogue.table());
-      if (tasks.empty()) {
-        fmt::print("{}: ERROR: selects no registered task\n", c->id);
-        ++problems;
-        continue;
+      const CellCheck check = Check(*c, catalogue);
+      problems += !check.errors.empty();
+      if (as_json) {
+        cells_json.push_back(ToJson(check));
+      } else {
+        PrintText(check, verbose_);
       }
-      auto pipeline = c->RunPipeline();
-      int runnable = 0;
-      std::vector<std::string> notes;
-      for (const auto* t : tasks) {
-        suites::EnvOptions env;
-        env.state = false;
-        if (pipeline) env.pipeline = *pipeline;
-        if (auto ok = catalogue.CheckRunnable(t->name, env)) {
-          ++runnable;
-        } else {
-          notes.push_back(fmt::format("  not runnable: {}: {}", t->name, ok.error().message));
-        }
-      }
-      std::vector<std::string> fitting;
-      for (const auto& a : agents::AllAgents()) {
-        bool fits = true;
-        for (const auto* t : tasks) fits = fits && a.Supports(t->action_type);
-        if (fits) fitting.push_back(a.name);
-      }
-      if (fitting.empty()) {
-        notes.push_back("  ERROR: no registered agent fits every task's action type");
-        ++problems;
-      }
-      fmt::print("{}: ok: {} task(s), {} runnable here; agents: {}{}\n", c->id, tasks.size(),
-                 runnable, fmt::join(fitting, ", "),
-                 pipeline ? "" : " (report-only: " + pipeline.error().message + ")");
-      for (const auto& n : notes) fmt::print("{}\n", n);
     }
     // Declared tags against measurements stored by `tags --measure`, where there are any.
+    json warnings = json::array();
     if (auto db = db::Database::Open(common_.db_path, db::OpenMode::kReadOnly)) {
       if (auto measured = db->MeasuredTags()) {
         for (const auto& m : *measured) {
@@ -77,9 +171,18 @@ class ValidateCommand final : public Command {
           auto task = catalogue.table().Find(m.task);
           if (!task) continue;
           const auto w = DensityDisagreement(m.task, (*task)->reward_density, m.value);
-          if (!w.empty()) fmt::print("warning: {} (measured over {} episodes)\n", w, m.episodes);
+          if (w.empty()) continue;
+          const auto line = fmt::format("{} (measured over {} episodes)", w, m.episodes);
+          if (as_json) {
+            warnings.push_back(line);
+          } else {
+            fmt::print("warning: {}\n", line);
+          }
         }
       }
+    }
+    if (as_json) {
+      fmt::print("{}\n", json{{"categories", cells_json}, {"warnings", warnings}}.dump(2));
     }
     return problems ? kExitUsage : kExitOk;
   }
@@ -87,6 +190,8 @@ class ValidateCommand final : public Command {
  private:
   const CommonOptions& common_;
   std::string category_;
+  bool verbose_ = false;
+  std::string format_ = "text";
 };
 
 }  // namespace

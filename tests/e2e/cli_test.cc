@@ -72,6 +72,16 @@ bool Contains(const std::string& haystack, const std::string& needle) {
   return haystack.find(needle) != std::string::npos;
 }
 
+/// How many times `needle` occurs in `haystack`.
+size_t Occurrences(const std::string& haystack, const std::string& needle) {
+  size_t n = 0;
+  for (auto at = haystack.find(needle); at != std::string::npos;
+       at = haystack.find(needle, at + needle.size())) {
+    ++n;
+  }
+  return n;
+}
+
 /// The bit pattern of a double, so returns are compared bit for bit.
 uint64_t Bits(double d) {
   uint64_t u = 0;
@@ -354,6 +364,26 @@ TEST_F(CliTest, ListTasksAgentsCategories) {
     EXPECT_EQ(r["runnable"], "yes");
   }
 
+  // The table's runnable column keeps the first clause of a reason; the whole reason is said
+  // once on stderr for all 26 games, and JSON keeps it per task.
+  auto table = Eh({"list", "tasks", "--where", "suite=ale"});
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_EQ(Occurrences(table.out, "  no: Atari: no emulator in this build\n"), 26u) << table.out;
+  EXPECT_FALSE(Contains(table.out, "results can be imported")) << table.out;
+  EXPECT_EQ(Occurrences(table.err, "results can be imported"), 1u) << table.err;
+  EXPECT_TRUE(Contains(table.err, "26 tasks not runnable here: Atari: no emulator in this build"))
+      << table.err;
+  EXPECT_TRUE(Contains(table.err, "tasks register ale/NAME")) << table.err;
+  auto not_runnable = Eh({"list", "tasks", "--where", "runnable=no", "--format", "json"});
+  ASSERT_EQ(not_runnable.exit_code, 0) << not_runnable.err;
+  const auto not_runnable_rows = json::parse(not_runnable.out);
+  ASSERT_EQ(not_runnable_rows.size(), 26u);
+  for (const auto& r : not_runnable_rows) {
+    const auto reason = r["runnable"].get<std::string>();
+    EXPECT_TRUE(Contains(reason, "results can be imported")) << reason;
+    EXPECT_TRUE(Contains(reason, "tasks register " + r["name"].get<std::string>())) << reason;
+  }
+
   auto bogus = Eh({"list", "tasks", "--where", "bogus=1"});
   EXPECT_EQ(bogus.exit_code, 2);
   EXPECT_TRUE(Contains(bogus.err, "bogus")) << bogus.err;
@@ -439,10 +469,57 @@ TEST_F(CliTest, ValidateAndSuggestions) {
   auto ok = Eh({"validate"});
   EXPECT_EQ(ok.exit_code, 0) << ok.out << ok.err;
   EXPECT_TRUE(Contains(ok.out, "C8: ok")) << ok.out;
+  // One line per Atari cell (C1, C2, C3) says why its games cannot run.
+  EXPECT_EQ(Occurrences(ok.out, "results can be imported"), 3u) << ok.out;
 
   auto c9 = Eh({"validate", "--category", "C9"});
   EXPECT_EQ(c9.exit_code, 2);
   EXPECT_TRUE(Contains(c9.err, "did you mean 'C")) << c9.err;
+  EXPECT_EQ(Eh({"validate", "--format", "yaml"}).exit_code, 2);
+
+  // An Atari cell's reason is said once, after the instance that runs; per task with --verbose
+  // and in JSON.
+  const std::string atari = "Atari: no emulator in this build; results can be imported";
+  auto c1_text = Eh({"validate", "--category", "C1"});
+  EXPECT_EQ(c1_text.exit_code, 0) << c1_text.err;
+  EXPECT_EQ(Occurrences(c1_text.out, atari), 1u) << c1_text.out;
+  // Three lines: the cell, its runnable instance and its Atari instance.
+  EXPECT_EQ(Occurrences(c1_text.out, "\n"), 3u) << c1_text.out;
+  const auto arcade_line = c1_text.out.find("\n  C1 (arcade): 4 tasks runnable\n");
+  const auto ale_line = c1_text.out.find("\n  C1 (ale): 7 tasks not runnable here — " + atari);
+  EXPECT_NE(arcade_line, std::string::npos) << c1_text.out;
+  EXPECT_NE(ale_line, std::string::npos) << c1_text.out;
+  EXPECT_LT(arcade_line, ale_line) << c1_text.out;
+  EXPECT_TRUE(Contains(c1_text.out, "tasks register ale/NAME")) << c1_text.out;
+  auto verbose = Eh({"validate", "--category", "C1", "--verbose"});
+  EXPECT_EQ(verbose.exit_code, 0) << verbose.err;
+  EXPECT_EQ(Occurrences(verbose.out, atari), 1u + 7u) << verbose.out;
+  EXPECT_TRUE(Contains(verbose.out, "\n    arcade/breakout\n")) << verbose.out;
+  EXPECT_TRUE(Contains(verbose.out, "\n    ale/Alien: " + atari)) << verbose.out;
+  EXPECT_TRUE(Contains(verbose.out, "tasks register ale/Alien ")) << verbose.out;
+  auto c1_json = Eh({"validate", "--category", "C1", "--format", "json"});
+  EXPECT_EQ(c1_json.exit_code, 0) << c1_json.err;
+  const auto doc = json::parse(c1_json.out);
+  ASSERT_EQ(doc["categories"].size(), 1u);
+  const auto& cell = doc["categories"][0];
+  EXPECT_EQ(cell["id"], "C1");
+  EXPECT_EQ(cell["ok"], true);
+  EXPECT_EQ(cell["runnable"], 4);
+  ASSERT_EQ(cell["suites"].size(), 2u) << cell.dump(2);
+  EXPECT_EQ(cell["suites"][0]["suite"], "arcade");
+  EXPECT_EQ(cell["suites"][0]["runnable"].size(), 4u);
+  EXPECT_TRUE(cell["suites"][0]["not_runnable"].empty());
+  const auto& ale = cell["suites"][1];
+  EXPECT_EQ(ale["suite"], "ale");
+  EXPECT_TRUE(ale["runnable"].empty());
+  ASSERT_EQ(ale["not_runnable"].size(), 1u) << ale.dump(2);
+  EXPECT_TRUE(Contains(ale["not_runnable"][0]["reason"].get<std::string>(), atari));
+  ASSERT_EQ(ale["not_runnable"][0]["tasks"].size(), 7u);
+  for (const auto& t : ale["not_runnable"][0]["tasks"]) {
+    const auto reason = t["reason"].get<std::string>();
+    EXPECT_TRUE(Contains(reason, atari)) << reason;
+    EXPECT_TRUE(Contains(reason, "tasks register " + t["task"].get<std::string>())) << reason;
+  }
 
   const Budget b{1, 1000, 0, 1, 1};
   auto agent_args = RunArgs(db_, b);
@@ -463,6 +540,7 @@ TEST_F(CliTest, ValidateAndSuggestions) {
   EXPECT_EQ(c1.exit_code, 3);
   EXPECT_TRUE(Contains(c1.err, "nothing to run in category C1")) << c1.err;
   EXPECT_TRUE(Contains(c1.err, "no emulator")) << c1.err;
+  EXPECT_EQ(Occurrences(c1.err, "no emulator"), 1u) << c1.err;  // one cause, one line
 
   auto videos_args = RunArgs(db_, b, "C4");
   videos_args.insert(videos_args.end(), {"--distractor-videos", db_ + ".no-such-folder"});

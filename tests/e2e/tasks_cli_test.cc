@@ -143,6 +143,10 @@ TEST_F(TasksCliTest, RegisterValidateListRemove) {
   auto validate = Eh({"validate", "--category", "C1"});
   EXPECT_EQ(validate.exit_code, 0) << validate.err;
   EXPECT_TRUE(Contains(validate.out, "C1: ok: 12 task(s), 5 runnable here")) << validate.out;
+  // The registered task's suite gets a line of its own, before the lines of what cannot run.
+  const auto ext = validate.out.find("\n  C1 (ext): 1 task runnable\n");
+  EXPECT_NE(ext, std::string::npos) << validate.out;
+  EXPECT_LT(ext, validate.out.find("\n  C1 (ale): 7 tasks not runnable here")) << validate.out;
 
   auto remove_typo = Eh({"tasks", "remove", "ext/point-rech"});
   EXPECT_EQ(remove_typo.exit_code, 2);
