@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -434,7 +435,9 @@ TEST_F(CliTest, ModelWritesTheCompiledModelAndItsFacts) {
   auto off = Eh({"model", "--task", "dmc/walker-walk", "--centring", "off-centre", "--out", file});
   ASSERT_EQ(off.exit_code, 0) << off.err;
   std::ifstream in(file);
-  const std::string saved((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ostringstream text;
+  text << in.rdbuf();  // (istreambuf_iterator here trips GCC 12's -Wnull-dereference at -O2)
+  const std::string saved = text.str();
   EXPECT_NE(saved, centred.out);
 
   // Facts of a task and of a file on disk (the saved one) agree on what was simulated.
