@@ -6,6 +6,7 @@
 #include <string>
 
 #include "categories/properties.h"
+#include "common/enum_names.h"
 #include "common/status.h"
 #include "suites/environment.h"
 
@@ -13,6 +14,10 @@ namespace eh::agents {
 
 /// Explore = training behaviour (may be stochastic, may learn); eval = deterministic policy.
 enum class Mode { kExplore, kEval };
+
+/// The modes' names, as the protocol's `episode_start` and `act` messages carry them.
+inline constexpr auto kModeNames =
+    MakeEnumNames<Mode>("mode", {{Mode::kExplore, "explore"}, {Mode::kEval, "eval"}}, "eval");
 
 /// Everything an agent is told once, before its first episode.
 struct AgentContext {

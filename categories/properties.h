@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/status.h"
 
 namespace eh::categories {
@@ -23,6 +24,33 @@ enum class Centring { kCentred, kOffCentre, kZoomedOut };
 
 /// The augmentation the data gets (applied by the agent to sampled batches).
 enum class Augmentation { kNone, kCrop, kFlip, kRotate, kShift, kIntensity, kShiftIntensity };
+
+/// Text forms of action types. Each enum here has one such table, from which ToString, its parser
+/// and the lists of valid names derive; its `kind` is the word in unknown-name messages.
+inline constexpr auto kActionTypeNames = MakeEnumNames<ActionType>(
+    "action type", {{ActionType::kDiscrete, "discrete"}, {ActionType::kContinuous, "continuous"}});
+/// Text forms of reward densities ("dense+").
+inline constexpr auto kRewardDensityNames =
+    MakeEnumNames<RewardDensity>("reward density", {{RewardDensity::kDense, "dense"},
+                                                    {RewardDensity::kDensePlus, "dense+"},
+                                                    {RewardDensity::kSparse, "sparse"}});
+/// Text forms of distractors ("natural-video").
+inline constexpr auto kDistractorNames = MakeEnumNames<Distractor>(
+    "distractor", {{Distractor::kNone, "none"}, {Distractor::kNaturalVideo, "natural-video"}});
+/// Text forms of centrings ("off-centre").
+inline constexpr auto kCentringNames =
+    MakeEnumNames<Centring>("centring", {{Centring::kCentred, "centred"},
+                                         {Centring::kOffCentre, "off-centre"},
+                                         {Centring::kZoomedOut, "zoomed-out"}});
+/// Text forms of augmentations ("shift+intensity").
+inline constexpr auto kAugmentationNames = MakeEnumNames<Augmentation>(
+    "augmentation", {{Augmentation::kNone, "none"},
+                     {Augmentation::kCrop, "crop"},
+                     {Augmentation::kFlip, "flip"},
+                     {Augmentation::kRotate, "rotate"},
+                     {Augmentation::kShift, "shift"},
+                     {Augmentation::kIntensity, "intensity"},
+                     {Augmentation::kShiftIntensity, "shift+intensity"}});
 
 /// Stable text forms used in JSON, the database and the CLI ("natural-video", "shift+intensity").
 std::string ToString(ActionType v);

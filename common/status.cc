@@ -1,38 +1,33 @@
 #include "common/status.h"
 
+#include "common/enum_names.h"
+
 namespace eh {
+namespace {
+
+// The names stored in runs' error texts: they are data, so they never change.
+constexpr auto kErrorCodeNames =
+    MakeEnumNames<ErrorCode>("error code",
+                             {{ErrorCode::kInvalidArgument, "invalid-argument"},
+                              {ErrorCode::kNotFound, "not-found"},
+                              {ErrorCode::kUnavailable, "unavailable"},
+                              {ErrorCode::kBusy, "busy"},
+                              {ErrorCode::kDatabase, "database"},
+                              {ErrorCode::kSimulation, "simulation"},
+                              {ErrorCode::kRender, "render"},
+                              {ErrorCode::kAgent, "agent"},
+                              {ErrorCode::kScheduler, "scheduler"},
+                              {ErrorCode::kWrite, "write"},
+                              {ErrorCode::kInternal, "internal"}},
+                             "internal");
+
+}  // namespace
 
 Error WithContext(Error e, const std::string& context) {
   e.message = context + ": " + e.message;
   return e;
 }
 
-const char* ErrorCodeName(ErrorCode code) {
-  switch (code) {
-    case ErrorCode::kInvalidArgument:
-      return "invalid-argument";
-    case ErrorCode::kNotFound:
-      return "not-found";
-    case ErrorCode::kUnavailable:
-      return "unavailable";
-    case ErrorCode::kBusy:
-      return "busy";
-    case ErrorCode::kDatabase:
-      return "database";
-    case ErrorCode::kSimulation:
-      return "simulation";
-    case ErrorCode::kRender:
-      return "render";
-    case ErrorCode::kAgent:
-      return "agent";
-    case ErrorCode::kScheduler:
-      return "scheduler";
-    case ErrorCode::kWrite:
-      return "write";
-    case ErrorCode::kInternal:
-      return "internal";
-  }
-  return "internal";
-}
+const char* ErrorCodeName(ErrorCode code) { return kErrorCodeNames.ToString(code); }
 
 }  // namespace eh

@@ -442,19 +442,7 @@ db::RunKey KeyOfConfig(const RunConfig& config) {
   return db::RunKey{db::ConfigHash(spec.config_json), spec.seed};
 }
 
-const char* ToString(CellState s) {
-  switch (s) {
-    case CellState::kDone:
-      return "done";
-    case CellState::kRunning:
-      return "running";
-    case CellState::kFailed:
-      return "failed";
-    case CellState::kPending:
-      return "pending";
-  }
-  return "pending";
-}
+const char* ToString(CellState s) { return kCellStateNames.ToString(s); }
 
 CellStatus ClassifyStoredRun(const db::RunState* stored, double now, double stale_after_s) {
   CellStatus c;

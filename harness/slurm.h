@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/status.h"
 #include "harness/run_config.h"
 #include "results_db/merge.h"
@@ -141,6 +142,14 @@ db::RunKey KeyOfConfig(const RunConfig& config);
 
 /// Where one planned run stands.
 enum class CellState { kDone, kRunning, kFailed, kPending };
+
+/// The text forms of cell states, as `status` prints them.
+inline constexpr auto kCellStateNames = MakeEnumNames<CellState>("cell state",
+                                                                 {{CellState::kDone, "done"},
+                                                                  {CellState::kRunning, "running"},
+                                                                  {CellState::kFailed, "failed"},
+                                                                  {CellState::kPending, "pending"}},
+                                                                 "pending");
 
 /// Text form of a cell state ("done", "running", "failed", "pending").
 const char* ToString(CellState s);

@@ -5,8 +5,6 @@
 #include <limits>
 #include <numeric>
 
-#include "common/names.h"
-
 namespace eh::reports {
 namespace {
 
@@ -243,24 +241,10 @@ std::array<double, 4> Aggregates(const ScoresByTask& s) {
   return {Mean(s), Median(s), Iqm(s), OptimalityGap(s)};
 }
 
-std::string ToString(IntervalMethod m) {
-  switch (m) {
-    case IntervalMethod::kPercentile:
-      return "percentile";
-    case IntervalMethod::kBasic:
-      return "basic";
-    case IntervalMethod::kBca:
-      return "bca";
-  }
-  return "percentile";
-}
+std::string ToString(IntervalMethod m) { return kIntervalMethodNames.ToString(m); }
 
 Result<IntervalMethod> ParseIntervalMethod(const std::string& s) {
-  for (auto m : {IntervalMethod::kPercentile, IntervalMethod::kBasic, IntervalMethod::kBca}) {
-    if (s == ToString(m)) return m;
-  }
-  return Fail(ErrorCode::kInvalidArgument,
-              UnknownNameMessage("interval method", s, {"percentile", "basic", "bca"}));
+  return kIntervalMethodNames.Parse(s);
 }
 
 const Interval& AggregateIntervals::at(int aggregate) const {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/status.h"
 
 namespace eh::reports {
@@ -49,6 +50,14 @@ enum class IntervalMethod {
   kBasic,       ///< reflected quantiles: [2θ − q_hi, 2θ − q_lo]
   kBca,         ///< bias-corrected and accelerated (scipy's default), jackknife per statistic
 };
+
+/// The methods' names, as `--interval` and the JSON report spell them.
+inline constexpr auto kIntervalMethodNames =
+    MakeEnumNames<IntervalMethod>("interval method",
+                                  {{IntervalMethod::kPercentile, "percentile"},
+                                   {IntervalMethod::kBasic, "basic"},
+                                   {IntervalMethod::kBca, "bca"}},
+                                  "percentile");
 
 /// "percentile", "basic" or "bca".
 std::string ToString(IntervalMethod m);

@@ -118,11 +118,9 @@ Error DbError(const std::string& what, const std::exception& e) {
   return Error{ErrorCode::kDatabase, what + ": " + e.what()};
 }
 
+// Lenient: a status text this build never writes reads as pending instead of failing the read.
 RunStatus ParseStatus(const std::string& s) {
-  if (s == "running") return RunStatus::kRunning;
-  if (s == "done") return RunStatus::kDone;
-  if (s == "failed") return RunStatus::kFailed;
-  return RunStatus::kPending;
+  return kRunStatusNames.Find(s).value_or(RunStatus::kPending);
 }
 
 constexpr const char* kRunColumns =
@@ -187,19 +185,7 @@ Status Migrate(SQLite::Database& db) {
 
 }  // namespace
 
-const char* ToString(RunStatus s) {
-  switch (s) {
-    case RunStatus::kPending:
-      return "pending";
-    case RunStatus::kRunning:
-      return "running";
-    case RunStatus::kDone:
-      return "done";
-    case RunStatus::kFailed:
-      return "failed";
-  }
-  return "pending";
-}
+const char* ToString(RunStatus s) { return kRunStatusNames.ToString(s); }
 
 int CurrentSchemaVersion() { return Migrations().back().version; }
 

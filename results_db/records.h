@@ -7,10 +7,20 @@
 #include <variant>
 #include <vector>
 
+#include "common/enum_names.h"
+
 namespace eh::db {
 
 /// Lifecycle of a run row. done and failed are final for one attempt; a rerun retries failed.
 enum class RunStatus { kPending, kRunning, kDone, kFailed };
+
+/// The text forms stored in the runs.status column.
+inline constexpr auto kRunStatusNames = MakeEnumNames<RunStatus>("run status",
+                                                                 {{RunStatus::kPending, "pending"},
+                                                                  {RunStatus::kRunning, "running"},
+                                                                  {RunStatus::kDone, "done"},
+                                                                  {RunStatus::kFailed, "failed"}},
+                                                                 "pending");
 
 /// Text form stored in the runs.status column.
 const char* ToString(RunStatus s);

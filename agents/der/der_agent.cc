@@ -175,7 +175,7 @@ class DerAgent final : public Agent {
 
 Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour) {
   const auto& env = ctx.env;
-  const char* name = flavour == DerFlavour::kDer ? "der" : "baseline-discrete";
+  const char* name = kDerFlavourNames.ToString(flavour);
   if (env.action.type != categories::ActionType::kDiscrete || env.action.num_actions < 2) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("{}: needs a discrete action spec with at least 2 actions ({} has "

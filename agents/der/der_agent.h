@@ -8,6 +8,7 @@
 #include <string>
 
 #include "agents/agent.h"
+#include "common/enum_names.h"
 
 namespace eh::agents {
 
@@ -16,6 +17,11 @@ enum class DerFlavour {
   kDer,       ///< plain data-efficient Rainbow
   kBaseline,  ///< + transition P(z, a) → ẑ' and reward R(ẑ')
 };
+
+/// The registry's agent name of each flavour.
+inline constexpr auto kDerFlavourNames = MakeEnumNames<DerFlavour>(
+    "DER agent", {{DerFlavour::kDer, "der"}, {DerFlavour::kBaseline, "baseline-discrete"}},
+    "baseline-discrete");
 
 /// Builds a DER-family agent for `context` (pixels when the env has them, else state). Settings
 /// in context.config override DER's hyperparameters (docs/agents.md). Discrete actions only.

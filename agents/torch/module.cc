@@ -6,23 +6,25 @@
 #include "agents/der/der_agent.h"
 #include "agents/sac/sac_agent.h"
 #include "agents/torch_module.h"
+#include "common/enum_names.h"
 
 namespace eh::agents {
 namespace {
 
+// The registry's agent name of each SAC flavour; only this entry point turns names into them.
+constexpr auto kSacFlavourNames =
+    MakeEnumNames<SacFlavour>("SAC agent", {{SacFlavour::kSac, "sac"},
+                                            {SacFlavour::kBaseline, "baseline"},
+                                            {SacFlavour::kNoReward, "baseline-no-reward"},
+                                            {SacFlavour::kNoTransition, "baseline-no-transition"},
+                                            {SacFlavour::kLinearReward, "baseline-linear-reward"},
+                                            {SacFlavour::kRewardStateActionNext, "baseline-rsas"},
+                                            {SacFlavour::kCurl, "curl"}});
+
 Result<std::unique_ptr<Agent>> Make(const std::string& name, const AgentContext& context) {
   try {
-    if (name == "sac") return MakeSacAgent(context, SacFlavour::kSac);
-    if (name == "baseline") return MakeSacAgent(context, SacFlavour::kBaseline);
-    if (name == "baseline-no-reward") return MakeSacAgent(context, SacFlavour::kNoReward);
-    if (name == "baseline-no-transition") return MakeSacAgent(context, SacFlavour::kNoTransition);
-    if (name == "baseline-linear-reward") return MakeSacAgent(context, SacFlavour::kLinearReward);
-    if (name == "baseline-rsas") {
-      return MakeSacAgent(context, SacFlavour::kRewardStateActionNext);
-    }
-    if (name == "curl") return MakeSacAgent(context, SacFlavour::kCurl);
-    if (name == "der") return MakeDerAgent(context, DerFlavour::kDer);
-    if (name == "baseline-discrete") return MakeDerAgent(context, DerFlavour::kBaseline);
+    if (auto sac = kSacFlavourNames.Find(name)) return MakeSacAgent(context, *sac);
+    if (auto der = kDerFlavourNames.Find(name)) return MakeDerAgent(context, *der);
   } catch (const std::exception& e) {
     // The factories catch their own; this keeps any other escape from crossing dlopen's boundary.
     return Fail(ErrorCode::kAgent, name + ": " + e.what());

@@ -34,7 +34,7 @@ class ReportCommand final : public Command {
         ->check(CLI::Range(100, 10000000));
     app_->add_option("--bootstrap-seed", options_.bootstrap.seed, "Bootstrap seed");
     app_->add_option("--interval", interval_, "Interval method: percentile | basic | bca")
-        ->check(CLI::IsMember({"percentile", "basic", "bca"}));
+        ->check(CLI::IsMember(reports::kIntervalMethodNames.Names()));
     app_->add_option("--confidence", options_.bootstrap.confidence, "Confidence level")
         ->check(CLI::Range(0.5, 0.999));
     app_->add_flag("--task-bootstrap", options_.bootstrap.task_bootstrap,

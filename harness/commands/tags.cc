@@ -104,9 +104,9 @@ class TagsCommand final : public Command {
     // Pixel tags: how much of the frame the distractor takes, where the robot sits per setting.
     TextTable pixels;
     pixels.header = {"task", "distractor_fraction"};
-    for (const char* c : {"centred", "off-centre", "zoomed-out"}) {
-      pixels.header.push_back(std::string("area/") + c);
-      pixels.header.push_back(std::string("dx/") + c);
+    for (const std::string& c : categories::kCentringNames.Names()) {
+      pixels.header.push_back("area/" + c);
+      pixels.header.push_back("dx/" + c);
     }
     for (const auto* t : tasks) {
       std::vector<std::string> row(pixels.header.size(), "-");

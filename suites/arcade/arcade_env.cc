@@ -8,23 +8,7 @@
 
 namespace eh::suites::arcade {
 
-const char* ToString(GameAction a) {
-  switch (a) {
-    case GameAction::kNoop:
-      return "noop";
-    case GameAction::kLeft:
-      return "left";
-    case GameAction::kUp:
-      return "up";
-    case GameAction::kRight:
-      return "right";
-    case GameAction::kDown:
-      return "down";
-    case GameAction::kFire:
-      return "fire";
-  }
-  return "?";
-}
+const char* ToString(GameAction a) { return kGameActionNames.ToString(a); }
 
 Status CheckArcadeOptions(const std::string& task, const EnvOptions& options) {
   if (options.pipeline.distractor != categories::Distractor::kNone) {

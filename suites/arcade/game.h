@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
+
 namespace eh::suites::arcade {
 
 /// Side of the square playing field, in cells.
@@ -25,6 +27,15 @@ enum class GameAction : uint8_t { kNoop = 0, kLeft = 1, kUp = 2, kRight = 3, kDo
 
 /// Number of actions in the full set.
 inline constexpr int kNumGameActions = 6;
+
+/// The actions' stable text forms, for docs and error messages.
+inline constexpr auto kGameActionNames =
+    MakeEnumNames<GameAction>("game action", {{GameAction::kNoop, "noop"},
+                                              {GameAction::kLeft, "left"},
+                                              {GameAction::kUp, "up"},
+                                              {GameAction::kRight, "right"},
+                                              {GameAction::kDown, "down"},
+                                              {GameAction::kFire, "fire"}});
 
 /// Stable text form of an action ("noop", "left", ...), for docs and error messages.
 const char* ToString(GameAction a);
