@@ -7,6 +7,7 @@
 #include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <thread>
 
 #include "results_db/schema.h"
 
@@ -183,6 +185,17 @@ Status Migrate(SQLite::Database& db) {
   return {};
 }
 
+// Chooses the journal mode of a new file and brings its schema up to date.
+Status SetUpWritable(SQLite::Database& db, const std::string& path) {
+  // The journal mode is chosen once, when the file is created, and kept: a shard switched
+  // to a rollback journal (UseRollbackJournal) stays one whoever opens it later.
+  const bool fresh = db.execAndGet("PRAGMA user_version").getInt() == 0;
+  if (path != ":memory:" && fresh) db.exec("PRAGMA journal_mode = WAL");
+  db.exec("PRAGMA synchronous = NORMAL");
+  db.exec("PRAGMA foreign_keys = ON");
+  return Migrate(db);
+}
+
 }  // namespace
 
 const char* ToString(RunStatus s) { return kRunStatusNames.ToString(s); }
@@ -267,13 +280,22 @@ Result<Database> Database::Open(const std::string& path, OpenMode mode, int busy
                                 path, have, CurrentSchemaVersion()));
       }
     } else {
-      // The journal mode is chosen once, when the file is created, and kept: a shard switched
-      // to a rollback journal (UseRollbackJournal) stays one whoever opens it later.
-      const bool fresh = db->execAndGet("PRAGMA user_version").getInt() == 0;
-      if (path != ":memory:" && fresh) db->exec("PRAGMA journal_mode = WAL");
-      db->exec("PRAGMA synchronous = NORMAL");
-      db->exec("PRAGMA foreign_keys = ON");
-      EH_TRY(Migrate(*db));
+      // Connections creating the same file at once (two identical commands started together)
+      // race for the journal-mode switch, whose lock SQLite takes without consulting the busy
+      // handler: SQLITE_BUSY there means "another connection is setting the file up", so the
+      // whole setup is tried again, with a short pause, until the busy timeout has passed.
+      const auto deadline =
+          std::chrono::steady_clock::now() + std::chrono::milliseconds(busy_timeout_ms);
+      for (int attempt = 0;; ++attempt) {
+        try {
+          EH_TRY(SetUpWritable(*db, path));
+          break;
+        } catch (const SQLite::Exception& e) {
+          const bool busy = (e.getErrorCode() & 0xff) == SQLITE_BUSY;
+          if (!busy || std::chrono::steady_clock::now() >= deadline) throw;
+          std::this_thread::sleep_for(std::chrono::milliseconds(std::min(1 + attempt, 20)));
+        }
+      }
     }
     return Database(std::move(db));
   } catch (const std::exception& e) {

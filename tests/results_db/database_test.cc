@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -285,6 +286,35 @@ TEST_F(FileDatabase, ConcurrentWritersNeverSeeLockedErrors) {
   auto db = Database::Open(path_);
   EXPECT_EQ(std::get<int64_t>(db->Query("SELECT COUNT(*) FROM runs")->rows[0][0]), 25);
   EXPECT_EQ(std::get<int64_t>(db->Query("SELECT COUNT(*) FROM episodes")->rows[0][0]), 100);
+}
+
+TEST_F(FileDatabase, ConnectionsCreatingTheSameFileAtOnceAllOpenIt) {
+  // Two identical commands started together both find no file, or an empty one, and race to
+  // choose its journal mode and create its schema; neither may fail for the other's lock.
+  for (int round = 0; round < 40; ++round) {
+    for (const char* suffix : {"", "-wal", "-shm"}) unlink((path_ + suffix).c_str());
+    std::atomic<int> ready{0};
+    std::vector<std::thread> threads;
+    std::vector<std::string> errors(4);
+    for (int t = 0; t < 4; ++t) {
+      threads.emplace_back([&, t] {
+        ++ready;
+        while (ready.load() < 4) {
+        }
+        auto db = Database::Open(path_);
+        if (!db)
+          errors[static_cast<size_t>(t)] = db.error().message;
+        else if (auto id = db->EnsureRun(Spec(t)); !id)
+          errors[static_cast<size_t>(t)] = id.error().message;
+      });
+    }
+    for (auto& th : threads) th.join();
+    for (const auto& e : errors) ASSERT_EQ(e, "") << "round " << round;
+    auto db = Database::Open(path_);
+    ASSERT_TRUE(db);
+    EXPECT_EQ(std::get<int64_t>(db->Query("SELECT COUNT(*) FROM runs")->rows[0][0]), 4);
+    EXPECT_EQ(std::get<std::string>(db->Query("PRAGMA journal_mode")->rows[0][0]), "wal");
+  }
 }
 
 }  // namespace
