@@ -1,17 +1,12 @@
-# Unit and behaviour tests of the environments library (tolerance, loading, rendering, cartpole).
+# Unit and behaviour tests of the environments library (tolerance, loading, rendering, the seven
+# control-suite tasks).
 add_executable(suites_tests
   pixel_stats_test.cc
   tolerance_test.cc
   frame_stack_test.cc
   mujoco_test.cc
   render_test.cc
-  cartpole_test.cc
-  cheetah_test.cc
-  walker_test.cc
-  hopper_test.cc
-  reacher_test.cc
-  finger_test.cc
-  ball_in_cup_test.cc
+  dmc_tasks_test.cc
   registry_test.cc
   distractor_test.cc
   centring_test.cc
