@@ -86,6 +86,10 @@ std::vector<AgentInfo> MakeTable() {
                       "sac + CURL's InfoNCE between two augmented views (bilinear W, the target "
                       "encoder as momentum key encoder), CURL's networks and settings; pixels",
                       kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("sac-ae", "Reconstruction", "1",
+                      "sac + SAC-AE's pixel decoder: reconstruction of the frames from the "
+                      "latent, L2 latent penalty, decoder weight decay, SAC-AE's settings; pixels",
+                      kC, sac::PresetConfig, CheckSac, false));
   // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a
   // small-angle rotation of every sample).
   t.push_back(Learner("der", "Baseline-v0", "3",

@@ -1,7 +1,9 @@
-// Times one update of the libtorch `sac` / `baseline` learner (paper sizes: batch 128, 9×84×84
-// pixels, 1024-wide MLPs) for the comparison with the same networks in PyTorch
-// (bench/compare_update_speed.py runs both in one go).
+// Times one update of a libtorch SAC-family learner (`sac`, `baseline`, its ablations, `curl`,
+// `sac-ae`; paper sizes: batch 128, 9×84×84 pixels, 1024-wide MLPs, each flavour's pixel
+// networks and defaults as its agent builds them) for the comparison with the same networks in
+// PyTorch (bench/compare_update_speed.py runs both in one go) and between flavours.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
@@ -10,14 +12,16 @@
 #include <string>
 #include <vector>
 
+#include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_learner.h"
 
 namespace {
 
 int Usage() {
   fmt::print(stderr,
-             "usage: bench_sac_update [--flavour sac|baseline] [--threads N] [--batch N] "
-             "[--pairs N] [--warmup N] [--action-dim N]\n");
+             "usage: bench_sac_update [--flavour NAME] [--threads N] [--batch N] [--pairs N] "
+             "[--warmup N] [--action-dim N]\n  NAME: {}\n",
+             fmt::join(eh::agents::kSacFlavourNames.Names(), ", "));
   return 2;
 }
 
@@ -45,24 +49,27 @@ int main(int argc, char** argv) {
       return Usage();
     }
   }
-  if ((argc - 1) % 2 != 0 || threads < 1 || batch < 1 || pairs < 1 ||
-      (flavour != "sac" && flavour != "baseline")) {
+  const auto parsed = eh::agents::kSacFlavourNames.Parse(flavour);
+  if (!parsed) {
+    fmt::print(stderr, "bench_sac_update: {}\n", parsed.error().message);
     return Usage();
   }
+  if ((argc - 1) % 2 != 0 || threads < 1 || batch < 1 || pairs < 1) return Usage();
   try {
     torch::set_num_threads(threads);
-    using eh::agents::sac::RewardHead;
-    eh::agents::sac::Shapes shapes;
+    namespace sac = eh::agents::sac;
+    sac::Shapes shapes;
     shapes.action_dim = action_dim;
-    eh::agents::sac::Variant variant;
-    if (flavour == "baseline") variant = {true, RewardHead::kAfterTransition};
-    eh::agents::sac::Learner learner(shapes, variant, eh::agents::sac::Hyper{}, torch::kCPU, 0);
+    const sac::Hyper h = sac::HyperFor(*parsed, "");
+    const sac::Variant variant = sac::VariantFor(*parsed, true, h);
+    sac::Learner learner(shapes, variant, h, torch::kCPU, 0);
     eh::agents::sac::Batch b;
     b.obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     b.next_obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     b.action = torch::rand({batch, action_dim}) * 2 - 1;
     b.reward = torch::rand({batch, 1});
     b.discount = torch::full({batch, 1}, 0.99);
+    if (variant.contrastive) b.obs_pos = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     // An update pair is one critic-only and one critic+actor+α+target step (both run every
     // other step), so a pair's half is the mean cost of one update.
     // Process CPU time is reported beside wall time: on a shared machine it is the figure that

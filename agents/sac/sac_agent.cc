@@ -38,6 +38,13 @@ sac::Variant FlavourVariant(SacFlavour f) {
       v.delta_orthogonal_convs = true;
       return v;
     }
+    case SacFlavour::kSacAe: {
+      // sac_ae.py: the decoder and its step; the encoder's tanh comes from SAC-AE's defaults
+      // (latent_tanh = 1) through VariantFor.
+      sac::Variant v;
+      v.reconstruction = true;
+      return v;
+    }
   }
   return {};
 }
@@ -198,7 +205,8 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
     return Fail(ErrorCode::kInvalidArgument, "sac: needs a continuous action spec");
   }
   const bool curl = flavour == SacFlavour::kCurl;
-  sac::Hyper h = curl ? sac::CurlDefaultsFor(env.task) : sac::DefaultsFor(env.task);
+  const bool sac_ae = flavour == SacFlavour::kSacAe;
+  sac::Hyper h = sac::HyperFor(flavour, env.task);
   EH_TRY(sac::ApplyConfig(ctx.config, &h));
   if (ctx.threads < 1) return Fail(ErrorCode::kInvalidArgument, "sac: threads must be >= 1");
   torch::set_num_threads(ctx.threads);
@@ -224,6 +232,11 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
     return Fail(ErrorCode::kInvalidArgument,
                 "curl: learns from pixels (its contrastive views are augmented images); this "
                 "task's observations are state vectors (plan with --observation pixels)");
+  }
+  if (sac_ae && !shapes.pixels) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "sac-ae: learns from pixels (its decoder reconstructs images); this task's "
+                "observations are state vectors (plan with --observation pixels)");
   }
   if (shapes.pixels &&
       (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers)) {
@@ -257,6 +270,12 @@ sac::Variant sac::VariantFor(SacFlavour flavour, bool pixels, const Hyper& h) {
     variant.latent_tanh = h.latent_tanh != 0;
   }
   return variant;
+}
+
+sac::Hyper sac::HyperFor(SacFlavour flavour, const std::string& task) {
+  if (flavour == SacFlavour::kCurl) return CurlDefaultsFor(task);
+  if (flavour == SacFlavour::kSacAe) return SacAeDefaultsFor(task);
+  return DefaultsFor(task);
 }
 
 Result<std::unique_ptr<Agent>> MakeSacAgent(const AgentContext& context, SacFlavour flavour) {

@@ -1,5 +1,6 @@
 // The libtorch SAC agents: `sac` (Baseline-v0; RAD under a cell's augmentation), the paper's
-// Baseline with its ablations, and `curl` (Contrastive). This header has no torch dependency.
+// Baseline with its ablations, `curl` (Contrastive) and `sac-ae` (Reconstruction). This header has
+// no torch dependency.
 #pragma once
 
 #include <memory>
@@ -7,6 +8,7 @@
 #include <string>
 
 #include "agents/agent.h"
+#include "common/enum_names.h"
 
 namespace eh::agents {
 
@@ -19,7 +21,19 @@ enum class SacFlavour {
   kLinearReward,           ///< transition and a linear R(P(s,a))
   kRewardStateActionNext,  ///< transition and R(s,a,s') beside it
   kCurl,                   ///< CURL: contrastive step, CURL's networks and settings (pixels only)
+  kSacAe,                  ///< SAC-AE: pixel decoder and reconstruction step (pixels only)
 };
+
+/// The registry's agent name of each flavour.
+inline constexpr auto kSacFlavourNames =
+    MakeEnumNames<SacFlavour>("SAC agent", {{SacFlavour::kSac, "sac"},
+                                            {SacFlavour::kBaseline, "baseline"},
+                                            {SacFlavour::kNoReward, "baseline-no-reward"},
+                                            {SacFlavour::kNoTransition, "baseline-no-transition"},
+                                            {SacFlavour::kLinearReward, "baseline-linear-reward"},
+                                            {SacFlavour::kRewardStateActionNext, "baseline-rsas"},
+                                            {SacFlavour::kCurl, "curl"},
+                                            {SacFlavour::kSacAe, "sac-ae"}});
 
 /// Builds a SAC-family agent for `context` (pixels when the env has them, else state).
 /// Settings in context.config override the paper's hyperparameters (docs/agents.md).

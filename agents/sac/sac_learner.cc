@@ -18,19 +18,23 @@ void InitLinear(nn::Module& m) {
   }
 }
 
-// Delta-orthogonal conv weights (Xiao et al. 2018), as CURL's weight_init: every tap zero but
-// the centre one, which is an orthogonal [out, in] matrix with ReLU's gain; zero biases.
+// Every tap of `w` zero but the centre one, an orthogonal matrix over its first two dimensions
+// with ReLU's gain; `bias` zero (delta-orthogonal, Xiao et al. 2018).
+void DeltaOrthogonal(torch::Tensor& w, torch::Tensor& bias) {
+  torch::NoGradGuard no_grad;
+  const int64_t mid = w.size(2) / 2;
+  auto centre = torch::empty({w.size(0), w.size(1)}, w.options());
+  nn::init::orthogonal_(centre, std::sqrt(2.0));
+  w.zero_();
+  w.select(3, mid).select(2, mid).copy_(centre);
+  nn::init::zeros_(bias);
+}
+
+// Delta-orthogonal weights for convs and transposed convs, as CURL's and SAC-AE's weight_init
+// do (sac_ae.py weight_init covers nn.ConvTranspose2d too, whose weight is [in, out, k, k]).
 void InitConvDeltaOrthogonal(nn::Module& m) {
-  if (auto* conv = m.as<nn::Conv2d>()) {
-    torch::NoGradGuard no_grad;
-    auto& w = conv->weight;
-    const int64_t mid = w.size(2) / 2;
-    auto centre = torch::empty({w.size(0), w.size(1)}, w.options());
-    nn::init::orthogonal_(centre, std::sqrt(2.0));
-    w.zero_();
-    w.select(3, mid).select(2, mid).copy_(centre);
-    nn::init::zeros_(conv->bias);
-  }
+  if (auto* conv = m.as<nn::Conv2d>()) DeltaOrthogonal(conv->weight, conv->bias);
+  if (auto* deconv = m.as<nn::ConvTranspose2d>()) DeltaOrthogonal(deconv->weight, deconv->bias);
 }
 
 // Copies (tau = 1) or blends parameters of `from` into `to`, matched by registration order.
@@ -56,10 +60,8 @@ EncoderImpl::EncoderImpl(const Shapes& s, const Hyper& h, bool tanh)
       in = h.conv_filters;
     }
     trunk->push_back(nn::Flatten());
-    int side_h = (s.height - 3) / 2 + 1;
-    int side_w = (s.width - 3) / 2 + 1;
-    side_h -= 2 * (h.conv_layers - 1);
-    side_w -= 2 * (h.conv_layers - 1);
+    side_h = (s.height - 3) / 2 + 1 - 2 * (h.conv_layers - 1);
+    side_w = (s.width - 3) / 2 + 1 - 2 * (h.conv_layers - 1);
     flat = static_cast<int64_t>(h.conv_filters) * side_h * side_w;
   } else {
     trunk->push_back(nn::Linear(s.state_dim, h.state_hidden));
@@ -91,6 +93,30 @@ LatentHeadImpl::LatentHeadImpl(int64_t in, int latent, bool tanh) : tanh_out(tan
 torch::Tensor LatentHeadImpl::forward(torch::Tensor f) {
   auto z = norm(fc(f));
   return tanh_out ? torch::tanh(z) : z;
+}
+
+DecoderImpl::DecoderImpl(const Shapes& s, const Hyper& h, int64_t sh, int64_t sw)
+    : filters(h.conv_filters), side_h(sh), side_w(sw) {
+  fc = register_module("fc", nn::Linear(h.latent, filters * side_h * side_w));
+  deconvs = nn::Sequential();
+  for (int i = 0; i < h.conv_layers - 1; ++i) {
+    deconvs->push_back(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(filters, filters, 3)));
+    deconvs->push_back(nn::ReLU());
+  }
+  // The encoder's first conv maps H to (H − 3) / 2 + 1 (floored); a stride-2 transposed conv
+  // maps s back to 2s + 1 + output_padding, so an even side needs padding 1 (84: 41 → 84, as
+  // decoder.py's output_padding=1) and an odd side none.
+  const auto first_side = [](int64_t n) { return (n - 3) / 2 + 1; };
+  const int64_t pad_h = s.height - (2 * first_side(s.height) + 1);
+  const int64_t pad_w = s.width - (2 * first_side(s.width) + 1);
+  deconvs->push_back(nn::ConvTranspose2d(
+      nn::ConvTranspose2dOptions(filters, s.channels, 3).stride(2).output_padding({pad_h, pad_w})));
+  register_module("deconvs", deconvs);
+}
+
+torch::Tensor DecoderImpl::forward(torch::Tensor latent) {
+  auto x = torch::relu(fc(latent)).view({-1, filters, side_h, side_w});
+  return deconvs->forward(x);
 }
 
 nn::Sequential Mlp(int in, int hidden, int out, int layers) {
@@ -132,6 +158,11 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
     // curl_sac.py CURL.__init__: W = torch.rand(z_dim, z_dim), uniform on [0, 1).
     W = torch::rand({h.latent, h.latent}, torch::TensorOptions().dtype(torch::kFloat));
   }
+  if (variant.reconstruction) {
+    decoder = Decoder(shapes, h, encoder->side_h, encoder->side_w);
+    decoder->fc->apply(InitLinear);
+    decoder->deconvs->apply(InitConvDeltaOrthogonal);
+  }
   if (variant.transition) {
     transition = Mlp(h.latent + a, h.transition_hidden, h.latent, h.transition_layers);
   }
@@ -156,6 +187,7 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
   if (transition) all.push_back(transition.get());
   if (reward) all.push_back(reward.get());
   if (actor_head) all.push_back(actor_head.get());
+  if (decoder) all.push_back(decoder.get());
   for (auto* m : all) m->to(device);
   if (W.defined()) W = W.to(device).set_requires_grad(true);
   Blend(*target_encoder, *encoder, 1.0);
@@ -214,6 +246,17 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
     for (auto& p : encoder->parameters()) cpc_params.push_back(p);
     cpc_opt_ = std::make_unique<torch::optim::Adam>(
         cpc_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+  }
+  // SAC-AE's reconstruction step (sac_ae.py SacAeAgent.__init__): encoder_optimizer over the
+  // critic's encoder at the encoder learning rate, decoder_optimizer over the decoder with
+  // weight_decay = decoder_weight_lambda; both default betas.
+  if (decoder) {
+    ae_encoder_opt_ = std::make_unique<torch::optim::Adam>(
+        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+    decoder_opt_ = std::make_unique<torch::optim::Adam>(decoder->parameters(),
+                                                        torch::optim::AdamOptions(h.decoder_lr)
+                                                            .betas({0.9, 0.999})
+                                                            .weight_decay(h.decoder_weight_lambda));
   }
 }
 
@@ -342,6 +385,24 @@ torch::Tensor Learner::ContrastiveLoss(const Batch& b, Losses* losses) {
   return loss;
 }
 
+torch::Tensor Learner::ReconstructionTarget(const torch::Tensor& obs) {
+  constexpr double kBins = 32;  // 2^5
+  auto x = torch::floor(obs.to(torch::kFloat) / (256.0 / kBins)) / kBins;
+  auto noise = torch::rand(x.sizes(), gen_, x.options().device(torch::kCPU)).to(x.device());
+  return x + noise / kBins - 0.5;
+}
+
+torch::Tensor Learner::ReconstructionLoss(const Batch& b, Losses* losses) {
+  auto z = encoder->forward(b.obs);
+  auto rec = decoder->forward(z);
+  auto rec_loss = torch::mse_loss(rec, ReconstructionTarget(b.obs));
+  // The L2 penalty on the latent (Ghosh et al. 2019), as sac_ae.py update_decoder adds it.
+  auto latent_loss = (0.5 * z.pow(2).sum(1)).mean();
+  auto loss = rec_loss + h_.decoder_latent_lambda * latent_loss;
+  losses->reconstruction = loss.item<double>();
+  return loss;
+}
+
 torch::Tensor Learner::ActorLoss(const torch::Tensor& obs, torch::Tensor* log_prob) {
   // Stop the actor's gradient at the latent (at the conv features, with an own head): only the
   // critic trains the encoder.
@@ -398,6 +459,14 @@ Losses Learner::Update(const Batch& b) {
     cpc_loss.backward();
     curl_encoder_opt_->step();
     cpc_opt_->step();
+  }
+  if (decoder_opt_ && steps_ % h_.decoder_update_every == 0) {
+    auto ae_loss = ReconstructionLoss(b, &losses);
+    ae_encoder_opt_->zero_grad();
+    decoder_opt_->zero_grad();
+    ae_loss.backward();
+    ae_encoder_opt_->step();
+    decoder_opt_->step();
   }
   return losses;
 }

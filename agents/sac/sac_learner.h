@@ -41,12 +41,20 @@ struct Variant {
   /// Conv weights initialised delta-orthogonally (zero but an orthogonal centre tap, ReLU gain)
   /// as CURL's weight_init does; else libtorch's default.
   bool delta_orthogonal_convs = false;
+  /// SAC-AE: a deconvolutional decoder reconstructs the observation from the critic encoder's
+  /// latent (loss: squared error to the 5-bit dequantised frames + an L2 penalty on the latent),
+  /// training the encoder on its own step after the critic's, actor's and targets'.
+  bool reconstruction = false;
 };
 
 /// The networks of `flavour`'s learner: its heads, and for pixels the paper's code's shape (the
 /// actor's own head over the critic's convs, delta-orthogonal convs, tanh as h.latent_tanh says);
 /// state inputs keep the MLP encoder with tanh and the critic's latent for the actor.
 Variant VariantFor(SacFlavour flavour, bool pixels, const Hyper& h);
+
+/// `flavour`'s default hyperparameters for `task`: CURL's and SAC-AE's own where their code
+/// differs from the paper's, the paper's for the others.
+Hyper HyperFor(SacFlavour flavour, const std::string& task);
 
 /// The learner's input sizes: pixels [channels, height, width] (after augmentation) or state.
 struct Shapes {
@@ -66,6 +74,7 @@ struct Losses {
   double transition = 0;
   double reward = 0;
   double contrastive = 0;
+  double reconstruction = 0;
 };
 
 /// Conv stack (pixels) or MLP (state) → linear → layer norm (→ tanh): the latent s.
@@ -83,6 +92,7 @@ struct EncoderImpl : torch::nn::Module {
   bool pixels;
   bool tanh_out;
   int64_t flat = 0;
+  int64_t side_h = 0, side_w = 0;  ///< pixels: the last conv layer's output height and width
   torch::nn::Sequential trunk{nullptr};
   torch::nn::Linear fc{nullptr};
   torch::nn::LayerNorm norm{nullptr};
@@ -99,6 +109,19 @@ struct LatentHeadImpl : torch::nn::Module {
   torch::nn::LayerNorm norm{nullptr};
 };
 TORCH_MODULE(LatentHead);
+
+/// SAC-AE's pixel decoder: linear → ReLU → [filters, side_h, side_w], then conv_layers − 1
+/// transposed 3×3 convs of stride 1 with ReLU, and a last one of stride 2 back to the
+/// observation's channels and size (decoder.py PixelDecoder); no output activation.
+struct DecoderImpl : torch::nn::Module {
+  DecoderImpl(const Shapes& shapes, const Hyper& h, int64_t side_h, int64_t side_w);
+  torch::Tensor forward(torch::Tensor latent);
+
+  int64_t filters, side_h, side_w;
+  torch::nn::Linear fc{nullptr};
+  torch::nn::Sequential deconvs{nullptr};
+};
+TORCH_MODULE(Decoder);
 
 /// A ReLU MLP with `layers` linear layers (layers-1 hidden of width `hidden`).
 torch::nn::Sequential Mlp(int in, int hidden, int out, int layers);
@@ -120,7 +143,8 @@ class Learner {
   /// One gradient step, in the paper's order: the critic (and encoder) every call; then the
   /// Baseline's heads and the encoder on their own optimisers; actor and α every
   /// actor_update_every; target EMA every target_update_every; then CURL's contrastive step
-  /// (curl_sac.py's order).
+  /// (curl_sac.py's order) or SAC-AE's reconstruction step every decoder_update_every
+  /// (sac_ae.py's order).
   Losses Update(const Batch& b);
 
   /// Action in [-1, 1]^A for one observation batch (mean when deterministic), as float CPU.
@@ -147,6 +171,16 @@ class Learner {
   /// no gradient. Filled into `losses`.
   torch::Tensor ContrastiveLoss(const Batch& b, Losses* losses);
 
+  /// SAC-AE's reconstruction target for uint8 frames (utils.preprocess_obs, bits = 5): each value
+  /// floored to 5 bits, scaled to [0, 1), plus uniform noise of one bin (from the learner's
+  /// generator), minus 0.5.
+  torch::Tensor ReconstructionTarget(const torch::Tensor& obs);
+
+  /// SAC-AE's autoencoder loss on the batch's observations: mean squared error between the
+  /// decoder's output from encoder(obs) and ReconstructionTarget(obs), plus
+  /// decoder_latent_lambda × mean(½‖z‖²). Filled into `losses`.
+  torch::Tensor ReconstructionLoss(const Batch& b, Losses* losses);
+
   /// The latent the actor reads for `obs`: its own head over the detached conv features
   /// (Variant::actor_head) or the critic's latent, detached.
   torch::Tensor ActorLatent(const torch::Tensor& obs);
@@ -160,6 +194,7 @@ class Learner {
   torch::nn::Sequential transition{nullptr}, reward{nullptr};
   LatentHead actor_head{nullptr};  ///< Variant::actor_head only
   torch::Tensor W;                 ///< CURL's bilinear similarity [latent, latent]
+  Decoder decoder{nullptr};        ///< Variant::reconstruction only
 
  private:
   /// Tanh-squashed Gaussian sample and its log-probability (with the tanh correction).
@@ -180,6 +215,9 @@ class Learner {
   /// CURL's step: one Adam over the encoder, one over W and the encoder (curl_sac.py's
   /// encoder_optimizer and cpc_optimizer; each keeps its own moments of the encoder).
   std::unique_ptr<torch::optim::Adam> curl_encoder_opt_, cpc_opt_;
+  /// SAC-AE's step: one Adam over the encoder, one over the decoder with weight decay
+  /// (sac_ae.py's encoder_optimizer and decoder_optimizer).
+  std::unique_ptr<torch::optim::Adam> ae_encoder_opt_, decoder_opt_;
 };
 
 }  // namespace eh::agents::sac

@@ -38,6 +38,14 @@ const SettingsTable<Hyper>& Settings() {
        "lower bound of the actor's log standard deviation"},
       {"log_std_max", &Hyper::log_std_max, -kInf, kInf, false, false,
        "upper bound of the actor's log standard deviation"},
+      {"decoder_lr", &Hyper::decoder_lr, 0, kInf, true, false,
+       "sac-ae: Adam learning rate of the pixel decoder"},
+      {"decoder_latent_lambda", &Hyper::decoder_latent_lambda, 0, kInf, false, false,
+       "sac-ae: weight of the L2 penalty on the latent in the reconstruction loss"},
+      {"decoder_weight_lambda", &Hyper::decoder_weight_lambda, 0, kInf, false, false,
+       "sac-ae: Adam weight decay of the decoder"},
+      {"decoder_update_every", &Hyper::decoder_update_every, 1, kInf, false, false,
+       "sac-ae: updates between reconstruction steps"},
       {"batch_size", &Hyper::batch_size, 1, kInf, false, false, "transitions per update"},
       {"init_steps", &Hyper::init_steps, 0, kInf, false, false,
        "uniform-random agent steps before learning starts"},
@@ -74,6 +82,14 @@ Hyper CurlDefaultsFor(const std::string& task) {
   Hyper h = DefaultsFor(task);
   h.tau = 0.01;          // curl train.py --critic_tau
   h.encoder_tau = 0.05;  // curl train.py --encoder_tau
+  return h;
+}
+
+Hyper SacAeDefaultsFor(const std::string& task) {
+  Hyper h = DefaultsFor(task);
+  h.tau = 0.01;          // pytorch_sac_ae train.py --critic_tau
+  h.encoder_tau = 0.05;  // train.py --encoder_tau
+  h.latent_tanh = 1;     // encoder.py PixelEncoder.forward: tanh of the LayerNorm's output
   return h;
 }
 

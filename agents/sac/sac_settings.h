@@ -1,6 +1,6 @@
-// The SAC family's hyperparameters (sac, baseline and its ablations): defaults, valid ranges and
-// presets, in one table. Torch-free, so the registry checks a run's settings without loading
-// the learners' module.
+// The SAC family's hyperparameters (sac, baseline and its ablations, curl, sac-ae): defaults, valid
+// ranges and presets, in one table. Torch-free, so the registry checks a run's settings without
+// loading the learners' module.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +37,11 @@ struct Hyper {
   double discount = 0.99;
   double log_std_min = -10;
   double log_std_max = 2;
+  // sac-ae's decoder (pytorch_sac_ae train.py's defaults); other flavours have no decoder.
+  double decoder_lr = 1e-3;
+  double decoder_latent_lambda = 1e-6;  ///< weight of the latent's L2 penalty
+  double decoder_weight_lambda = 1e-7;  ///< the decoder's Adam weight decay
+  int decoder_update_every = 1;
   // Agent-level settings (not used by the learner itself).
   int batch_size = 128;
   int64_t init_steps = 1000;  ///< uniform-random agent steps before learning starts
@@ -61,6 +66,11 @@ Hyper DefaultsFor(const std::string& task);
 /// critic τ 0.01, encoder τ 0.05; batch 128 as curl/scripts/run.sh passes it; cheetah-run
 /// 2e-4 as curl/scripts/run_cheetah.sh).
 Hyper CurlDefaultsFor(const std::string& task);
+
+/// SAC-AE's defaults for `task` (pytorch_sac_ae train.py's arguments where they differ from the
+/// paper's: critic τ 0.01, encoder τ 0.05, tanh after the encoder's LayerNorm; cheetah-run keeps
+/// the paper's 2e-4).
+Hyper SacAeDefaultsFor(const std::string& task);
 
 /// The agent settings a budget preset uses ("quick": small batch and warm-up; others: none).
 nlohmann::json PresetConfig(const std::string& preset);

@@ -6,20 +6,9 @@
 #include "agents/der/der_agent.h"
 #include "agents/sac/sac_agent.h"
 #include "agents/torch_module.h"
-#include "common/enum_names.h"
 
 namespace eh::agents {
 namespace {
-
-// The registry's agent name of each SAC flavour; only this entry point turns names into them.
-constexpr auto kSacFlavourNames =
-    MakeEnumNames<SacFlavour>("SAC agent", {{SacFlavour::kSac, "sac"},
-                                            {SacFlavour::kBaseline, "baseline"},
-                                            {SacFlavour::kNoReward, "baseline-no-reward"},
-                                            {SacFlavour::kNoTransition, "baseline-no-transition"},
-                                            {SacFlavour::kLinearReward, "baseline-linear-reward"},
-                                            {SacFlavour::kRewardStateActionNext, "baseline-rsas"},
-                                            {SacFlavour::kCurl, "curl"}});
 
 Result<std::unique_ptr<Agent>> Make(const std::string& name, const AgentContext& context) {
   try {

@@ -447,9 +447,9 @@ TEST_F(SacLearnerTest, PixelLearnersHaveThePapersNetworksAndStateOnesKeepTheirs)
   // agents/auxiliary_funcs.py of the paper's code: Actor and Critic encoders with
   // output_logits=True, actor.encoder.copy_conv_weights_from(critic.encoder), weight_init's
   // delta-orthogonal convs; for every continuous flavour, the heads untouched.
-  for (auto f :
-       {SacFlavour::kSac, SacFlavour::kBaseline, SacFlavour::kNoReward, SacFlavour::kNoTransition,
-        SacFlavour::kLinearReward, SacFlavour::kRewardStateActionNext, SacFlavour::kCurl}) {
+  for (auto f : {SacFlavour::kSac, SacFlavour::kBaseline, SacFlavour::kNoReward,
+                 SacFlavour::kNoTransition, SacFlavour::kLinearReward,
+                 SacFlavour::kRewardStateActionNext, SacFlavour::kCurl, SacFlavour::kSacAe}) {
     const Variant px = VariantFor(f, true, Hyper{});
     EXPECT_TRUE(px.actor_head);
     EXPECT_TRUE(px.delta_orthogonal_convs);
@@ -511,9 +511,154 @@ TEST_F(SacLearnerTest, CurlAgentTrainsOnPixelsIsSeededAndRefusesState) {
   EXPECT_EQ(CurlDefaultsFor("dmc/cheetah-run").lr, 2e-4);
 }
 
+// SAC-AE (sac_ae.py): the variant the `sac-ae` agent builds on pixels.
+Variant SacAeVariant() { return VariantFor(SacFlavour::kSacAe, true, SacAeDefaultsFor("")); }
+
+TEST_F(SacLearnerTest, SacAeDecoderGivesBackTheObservationsShape) {
+  // decoder.py: fc to [filters, 35, 35] for 84 px and 4 layers, then 3 transposed convs of
+  // stride 1 and one of stride 2 with output_padding 1: 35 → 37 → 39 → 41 → 84. Odd sides
+  // need no padding; both come back exactly.
+  for (int side : {84, 17, 16}) {
+    Shapes s = SmallPixels();
+    s.height = side;
+    s.width = side == 84 ? 84 : side + 1;
+    Hyper h = SmallHyper();
+    if (side == 84) h.conv_layers = 4;
+    Learner l(s, SacAeVariant(), h, torch::kCPU, 1);
+    ASSERT_TRUE(l.decoder);
+    if (side == 84) {
+      EXPECT_EQ(l.decoder->side_h, 35);
+      EXPECT_EQ(l.decoder->fc->weight.size(0), 8 * 35 * 35);
+    }
+    torch::NoGradGuard no_grad;
+    const auto obs = torch::randint(0, 256, {2, s.channels, s.height, s.width}, torch::kUInt8);
+    const auto rec = l.decoder->forward(l.encoder->forward(obs));
+    EXPECT_EQ(rec.sizes(), obs.sizes()) << side;
+  }
+  // weight_init covers the transposed convs: delta-orthogonal, zero biases.
+  Learner l(SmallPixels(), SacAeVariant(), SmallHyper(), torch::kCPU, 2);
+  for (const auto& m : l.decoder->deconvs->children()) {
+    auto* deconv = m->as<torch::nn::ConvTranspose2d>();
+    if (!deconv) continue;
+    const auto w = deconv->weight;
+    EXPECT_NEAR(w.abs().sum().item<double>(),
+                w.select(3, 1).select(2, 1).abs().sum().item<double>(), 1e-4);
+    EXPECT_EQ(deconv->bias.abs().sum().item<double>(), 0);
+  }
+  // SAC-AE's encoder ends in tanh (encoder.py), unlike CURL's.
+  const Batch b = FixedBatch(SmallPixels(), 4);
+  torch::NoGradGuard no_grad;
+  EXPECT_LE(l.encoder->forward(b.obs).abs().max().item<double>(), 1.0);
+}
+
+TEST_F(SacLearnerTest, SacAeTargetIsFiveBitFramesWithOneBinOfNoise) {
+  Learner l(SmallPixels(), SacAeVariant(), SmallHyper(), torch::kCPU, 3);
+  const auto obs = torch::tensor({0, 7, 8, 100, 255}, torch::kUInt8).repeat({200});
+  const auto t = l.ReconstructionTarget(obs);
+  // utils.preprocess_obs(bits=5): floor(x / 8) / 32 + U[0, 1) / 32 − 0.5.
+  const auto base = torch::floor(obs.to(torch::kFloat) / 8) / 32 - 0.5;
+  const auto noise = (t - base) * 32;
+  EXPECT_GE(noise.min().item<double>(), 0.0);
+  EXPECT_LT(noise.max().item<double>(), 1.0 + 1e-5);
+  EXPECT_NEAR(noise.mean().item<double>(), 0.5, 0.05);
+  EXPECT_NEAR(base[1].item<double>(), -0.5, 1e-7);  // 7 and 0 share a bin
+  EXPECT_NEAR(base[4].item<double>(), 31.0 / 32 - 0.5, 1e-7);
+}
+
+TEST_F(SacLearnerTest, SacAeLossIsReconstructionPlusTheLatentPenalty) {
+  Hyper h = SacAeDefaultsFor("");
+  const Hyper small = SmallHyper();
+  h.latent = small.latent;
+  h.hidden = small.hidden;
+  h.conv_filters = small.conv_filters;
+  h.conv_layers = small.conv_layers;
+  h.decoder_latent_lambda = 0.25;  // large enough to see
+  const Shapes s = SmallPixels();
+  const Batch b = FixedBatch(s, 6);
+  // Two learners of one seed have the same weights and the same noise stream.
+  Learner l(s, SacAeVariant(), h, torch::kCPU, 4);
+  Learner twin(s, SacAeVariant(), h, torch::kCPU, 4);
+  Losses losses;
+  const auto loss = l.ReconstructionLoss(b, &losses);
+  torch::NoGradGuard no_grad;
+  const auto z = twin.encoder->forward(b.obs);
+  const auto target = twin.ReconstructionTarget(b.obs);
+  const double rec = (twin.decoder->forward(z) - target).pow(2).mean().item<double>();
+  const double penalty = (0.5 * z.pow(2).sum(1)).mean().item<double>();
+  EXPECT_GT(penalty, 0);
+  EXPECT_NEAR(loss.item<double>(), rec + 0.25 * penalty, 1e-5);
+  EXPECT_EQ(losses.reconstruction, loss.item<double>());
+}
+
+TEST_F(SacLearnerTest, SacAeStepTrainsTheEncoderAndDecoderAndTheLossFalls) {
+  const Shapes s = SmallPixels();
+  Hyper h = SmallHyper();
+  h.target_update_every = 1000;  // no EMA step during this test
+  Learner l(s, SacAeVariant(), h, torch::kCPU, 5);
+  // Frames an 8-number latent can hold: one grey level per sample and channel (uniform noise
+  // pixels could only be predicted by their mean).
+  Batch b = FixedBatch(s, 8);
+  b.obs = torch::randint(0, 256, {8, s.channels, 1, 1}, torch::kUInt8)
+              .expand({8, s.channels, s.height, s.width})
+              .contiguous();
+  const auto dec0 = l.decoder->fc->weight.clone();
+  const auto key0 = l.target_encoder->fc->weight.clone();
+  const double first = l.Update(b).reconstruction;
+  EXPECT_GT(first, 0);
+  EXPECT_FALSE(torch::equal(l.decoder->fc->weight, dec0));
+  EXPECT_TRUE(torch::equal(l.target_encoder->fc->weight, key0));
+  double last = first;
+  for (int i = 0; i < 150; ++i) last = l.Update(b).reconstruction;
+  EXPECT_LT(last, 0.7 * first);
+  // decoder_update_every spaces the steps: every third update only.
+  h.decoder_update_every = 3;
+  Learner sparse(s, SacAeVariant(), h, torch::kCPU, 5);
+  EXPECT_EQ(sparse.Update(b).reconstruction, 0);
+  EXPECT_EQ(sparse.Update(b).reconstruction, 0);
+  EXPECT_GT(sparse.Update(b).reconstruction, 0);
+}
+
+TEST_F(SacLearnerTest, SacAeAgentTrainsOnPixelsIsSeededAndRefusesState) {
+  auto spec = StateSpec();
+  auto state = MakeSacAgent(SmallContext(spec, 1), SacFlavour::kSacAe);
+  ASSERT_FALSE(state);
+  EXPECT_NE(state.error().message.find("sac-ae: learns from pixels"), std::string::npos);
+  spec.observation.has_pixels = true;
+  spec.observation.state_dim = 0;
+  spec.observation.frame_stack = 3;
+  spec.observation.channels = 9;
+  spec.observation.height = spec.observation.width = 16;
+  auto a1 = MakeSacAgent(SmallContext(spec, 31), SacFlavour::kSacAe);
+  ASSERT_TRUE(a1) << a1.error().message;
+  const auto r1 = Play(**a1, spec, 2);
+  auto a2 = MakeSacAgent(SmallContext(spec, 31), SacFlavour::kSacAe);
+  ASSERT_TRUE(a2);
+  EXPECT_EQ(Play(**a2, spec, 2), r1);
+  auto a3 = MakeSacAgent(SmallContext(spec, 32), SacFlavour::kSacAe);
+  ASSERT_TRUE(a3);
+  EXPECT_NE(Play(**a3, spec, 2), r1);
+  // pytorch_sac_ae train.py's settings where they differ from the paper's.
+  const Hyper d = HyperFor(SacFlavour::kSacAe, "dmc/walker-walk");
+  EXPECT_EQ(d.tau, 0.01);
+  EXPECT_EQ(d.encoder_tau, 0.05);
+  EXPECT_EQ(d.latent_tanh, 1);
+  EXPECT_EQ(d.decoder_lr, 1e-3);
+  EXPECT_EQ(d.decoder_latent_lambda, 1e-6);
+  EXPECT_EQ(d.decoder_weight_lambda, 1e-7);
+  EXPECT_EQ(d.decoder_update_every, 1);
+  EXPECT_EQ(d.init_temperature, 0.1);
+  EXPECT_EQ(d.alpha_lr, 1e-4);
+  EXPECT_EQ(d.alpha_beta1, 0.5);
+  EXPECT_EQ(d.batch_size, 128);
+  EXPECT_EQ(HyperFor(SacFlavour::kSacAe, "dmc/cheetah-run").lr, 2e-4);
+  EXPECT_TRUE(VariantFor(SacFlavour::kSacAe, true, d).latent_tanh);
+  EXPECT_TRUE(VariantFor(SacFlavour::kSacAe, true, d).reconstruction);
+  EXPECT_FALSE(VariantFor(SacFlavour::kSac, true, HyperFor(SacFlavour::kSac, "")).reconstruction);
+}
+
 TEST(SacRegistry, AllSacFlavoursAreRegistered) {
   for (const char* name : {"sac", "baseline", "baseline-no-reward", "baseline-no-transition",
-                           "baseline-linear-reward", "baseline-rsas", "curl"}) {
+                           "baseline-linear-reward", "baseline-rsas", "curl", "sac-ae"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kContinuous));
@@ -521,6 +666,8 @@ TEST(SacRegistry, AllSacFlavoursAreRegistered) {
     ASSERT_TRUE((*info)->preset_config);
     EXPECT_FALSE((*info)->preset_config("quick").empty());
   }
+  EXPECT_EQ((*LookupAgent("curl"))->family, "Contrastive");
+  EXPECT_EQ((*LookupAgent("sac-ae"))->family, "Reconstruction");
   EXPECT_TRUE(HasTorchAgents());
 }
 

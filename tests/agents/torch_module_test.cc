@@ -49,8 +49,9 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     ctx.budget_steps = 100;
     ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
     auto made = a.make(ctx);
-    if (a.name == "curl") {
-      // CURL learns from images only: state is refused with the reason, small pixels work.
+    if (a.name == "curl" || a.name == "sac-ae") {
+      // CURL and SAC-AE learn from images only: state is refused with the reason, small pixels
+      // work.
       ASSERT_FALSE(made);
       EXPECT_NE(made.error().message.find("learns from pixels"), std::string::npos);
       ctx.env.observation.has_pixels = true;
@@ -63,7 +64,7 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
-  EXPECT_EQ(learners, 9);
+  EXPECT_EQ(learners, 10);
   auto unknown = (*module)->make("no-such-learner", AgentContext{});
   ASSERT_FALSE(unknown);
   EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);

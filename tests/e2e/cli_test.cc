@@ -1145,6 +1145,59 @@ TEST_F(CliTest, SacTrainsEvaluatesAndRecordsDeviceAndThreads) {
   EXPECT_TRUE(Contains(cuda.err, "CUDA")) << cuda.err;
 }
 
+// The representation-learning families' continuous learners beyond the Baseline, in one
+// command (one start-up for all): each trains on pixels, is stored under its family, and ends
+// done with its episodes.
+TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
+  const std::vector<std::pair<std::string, std::string>> kLearners = {{"curl", "Contrastive"},
+                                                                      {"sac-ae", "Reconstruction"}};
+  auto agents = Eh({"list", "agents", "--format", "json"});
+  ASSERT_EQ(agents.exit_code, 0) << agents.err;
+  if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
+  const auto listed = json::parse(agents.out);
+  std::string names;
+  for (const auto& [name, family] : kLearners) {
+    const auto it = std::find_if(listed.begin(), listed.end(),
+                                 [&](const json& a) { return a["name"] == name; });
+    ASSERT_NE(it, listed.end()) << name;
+    EXPECT_EQ((*it)["family"], family) << name;
+    names += (names.empty() ? "" : ",") + name;
+  }
+  // 1 000 env steps of cartpole = 125 agent steps: 25 updates of narrow networks per learner.
+  auto run = Eh({"run",
+                 "--category",
+                 "C8",
+                 "--agents",
+                 names,
+                 "--tasks",
+                 kTask,
+                 "--seeds",
+                 "1",
+                 "--steps",
+                 "1000",
+                 "--eval-every",
+                 "0",
+                 "--eval-episodes",
+                 "1",
+                 "--render",
+                 "fast",
+                 "--workers",
+                 "1",
+                 "--threads",
+                 "1",
+                 "--agent-config",
+                 R"({"batch_size": 8, "init_steps": 100, "hidden": 32, "conv_filters": 8})",
+                 "--db",
+                 db_},
+                std::chrono::seconds(200));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto rows = Query(db_, "SELECT agent, status FROM runs ORDER BY agent");
+  ASSERT_EQ(rows.size(), kLearners.size());
+  for (const auto& r : rows) EXPECT_EQ(r["status"], "done") << r.dump();
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"),
+            static_cast<int64_t>(kLearners.size()));
+}
+
 }  // namespace
 
 namespace {
