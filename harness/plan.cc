@@ -72,27 +72,27 @@ std::vector<UnrunnableGroup> GroupByReason(const std::vector<SkippedTask>& skipp
   return groups;
 }
 
-Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& req,
-                      const suites::TaskCatalogue& catalogue) {
-  const categories::TaskTable& table = catalogue.table();
-  auto cell = cells.Find(req.category);
-  EH_TRY(cell);
-  auto pipeline = (*cell)->RunPipeline();
-  EH_TRY(pipeline);
-  auto preset = LookupPreset(req.preset);
-  EH_TRY(preset);
+namespace {
 
-  Plan plan;
-  plan.category = req.category;
-  plan.preset = *preset;
-  const int seeds = req.seeds.value_or(preset->seeds);
-  const int64_t steps = req.steps.value_or(preset->steps);
-  const int64_t eval_every = req.eval_every.value_or(preset->eval_every);
-  const int64_t eval_episodes = req.eval_episodes.value_or(preset->eval_episodes);
-  if (seeds < 1) return Fail(ErrorCode::kInvalidArgument, "--seeds must be at least 1");
-  if (steps < 1) return Fail(ErrorCode::kInvalidArgument, "--steps must be at least 1");
-  if (eval_every < 0) return Fail(ErrorCode::kInvalidArgument, "--eval-every must be >= 0");
-  if (eval_episodes < 1) {
+// The budget every run of a plan gets unless its agent takes the preset's learner budget.
+struct Budget {
+  int seeds = 0;
+  int64_t steps = 0;
+  int64_t eval_every = 0;
+  int64_t eval_episodes = 0;
+};
+
+// The request's budget (flags over the preset), refused when out of range.
+Result<Budget> ResolveBudget(const PlanRequest& req, const Preset& preset) {
+  Budget b;
+  b.seeds = req.seeds.value_or(preset.seeds);
+  b.steps = req.steps.value_or(preset.steps);
+  b.eval_every = req.eval_every.value_or(preset.eval_every);
+  b.eval_episodes = req.eval_episodes.value_or(preset.eval_episodes);
+  if (b.seeds < 1) return Fail(ErrorCode::kInvalidArgument, "--seeds must be at least 1");
+  if (b.steps < 1) return Fail(ErrorCode::kInvalidArgument, "--steps must be at least 1");
+  if (b.eval_every < 0) return Fail(ErrorCode::kInvalidArgument, "--eval-every must be >= 0");
+  if (b.eval_episodes < 1) {
     return Fail(ErrorCode::kInvalidArgument,
                 "--eval-episodes must be at least 1 (the final evaluation is the run's score)");
   }
@@ -102,30 +102,36 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
   constexpr int64_t kMaxSteps = 1'000'000'000;
   constexpr int kMaxSeeds = 1000;
   constexpr int64_t kMaxEvalEpisodes = 10000;
-  if (steps > kMaxSteps) {
+  if (b.steps > kMaxSteps) {
     return Fail(
         ErrorCode::kInvalidArgument,
-        fmt::format("--steps {} is beyond the limit of {} env steps per run", steps, kMaxSteps));
+        fmt::format("--steps {} is beyond the limit of {} env steps per run", b.steps, kMaxSteps));
   }
-  if (seeds > kMaxSeeds) {
+  if (b.seeds > kMaxSeeds) {
     return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("--seeds {} is beyond the limit of {} seeds", seeds, kMaxSeeds));
+                fmt::format("--seeds {} is beyond the limit of {} seeds", b.seeds, kMaxSeeds));
   }
-  if (eval_episodes > kMaxEvalEpisodes) {
+  if (b.eval_episodes > kMaxEvalEpisodes) {
     return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("--eval-episodes {} is beyond the limit of {}", eval_episodes,
+                fmt::format("--eval-episodes {} is beyond the limit of {}", b.eval_episodes,
                             kMaxEvalEpisodes));
   }
+  return b;
+}
 
-  // The suite: asked for, implied by the requested tasks, or the first one that runs here.
-  const auto suites = (*cell)->Suites(table);
+// The plan's suite: asked for (and then one of the cell's), implied by the first requested task,
+// or the first of the cell's suites with a task that runs here.
+Result<std::string> ChooseSuite(const categories::Category& cell, const PlanRequest& req,
+                                const suites::TaskCatalogue& catalogue) {
+  const categories::TaskTable& table = catalogue.table();
+  const auto suites = cell.Suites(table);
   std::string suite = req.suite;
   if (suite.empty() && !req.tasks.empty()) {
     if (auto t = table.Find(req.tasks.front())) suite = (*t)->suite;
   }
   if (suite.empty()) {
     for (const auto& s : suites) {
-      for (const auto* t : (*cell)->TasksOfSuite(s, table)) {
+      for (const auto* t : cell.TasksOfSuite(s, table)) {
         if (suite.empty() && catalogue.CheckRunnable(t->name, suites::EnvOptions{})) suite = s;
       }
     }
@@ -135,7 +141,11 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
                 fmt::format("category {} has no tasks in suite '{}' (its suites: {})", req.category,
                             suite, fmt::join(suites, ", ")));
   }
-  plan.suite = suite;
+  return suite;
+}
+
+// Refuses agent settings that are not an object and observation kinds the cell cannot use.
+Status CheckObservationSettings(const PlanRequest& req, const categories::Pipeline& pipeline) {
   if (!req.agent_config.is_object()) {
     return Fail(ErrorCode::kInvalidArgument, "--agent-config must be a JSON object");
   }
@@ -143,158 +153,254 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
     return Fail(ErrorCode::kInvalidArgument,
                 "--observation must be pixels or state, got '" + req.observation + "'");
   }
-  if (req.observation == "state" && pipeline->augmentation != categories::Augmentation::kNone) {
+  if (req.observation == "state" && pipeline.augmentation != categories::Augmentation::kNone) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("--observation state: category {} augments images ({})", req.category,
-                            categories::ToString(pipeline->augmentation)));
+                            categories::ToString(pipeline.augmentation)));
   }
+  return {};
+}
 
-  // Tasks: the cell's, or the requested ones, each of which must belong to the cell.
+// The plan's tasks: the cell's tasks of `suite`, or the requested ones, each of which must be
+// one of them.
+Result<std::vector<const categories::TaskInfo*>> ChooseTasks(const categories::Category& cell,
+                                                             const PlanRequest& req,
+                                                             const std::string& suite,
+                                                             const categories::TaskTable& table) {
+  const auto cell_tasks = cell.TasksOfSuite(suite, table);
+  if (req.tasks.empty()) return cell_tasks;
   std::vector<const categories::TaskInfo*> tasks;
-  const auto cell_tasks = (*cell)->TasksOfSuite(suite, table);
-  if (req.tasks.empty()) {
-    tasks = cell_tasks;
-  } else {
-    for (const auto& name : req.tasks) {
-      auto t = table.Find(name);
-      EH_TRY(t);
-      if (std::find(cell_tasks.begin(), cell_tasks.end(), *t) == cell_tasks.end()) {
-        std::vector<std::string> names;
-        for (const auto* ct : cell_tasks) names.push_back(ct->name);
-        return Fail(ErrorCode::kInvalidArgument,
-                    fmt::format("task '{}' is not in category {} for suite {} (its tasks: {})",
-                                name, req.category, suite, fmt::join(names, ", ")));
-      }
-      tasks.push_back(*t);
+  for (const auto& name : req.tasks) {
+    auto t = table.Find(name);
+    EH_TRY(t);
+    if (std::find(cell_tasks.begin(), cell_tasks.end(), *t) == cell_tasks.end()) {
+      std::vector<std::string> names;
+      for (const auto* ct : cell_tasks) names.push_back(ct->name);
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("task '{}' is not in category {} for suite {} (its tasks: {})", name,
+                              req.category, suite, fmt::join(names, ", ")));
     }
+    tasks.push_back(*t);
+  }
+  return tasks;
+}
+
+// The request's external agents, resolved, with the settings each run records to start its
+// agent (infos[i] goes with settings[i]). Runs point into `infos`: it must not change after.
+struct ExternalAgents {
+  std::vector<agents::AgentInfo> infos;
+  std::vector<nlohmann::json> settings;
+
+  // The built-in or external agent called `name`; unknown names get suggestions from both.
+  Result<const agents::AgentInfo*> Find(const std::string& name) const {
+    for (const auto& e : infos) {
+      if (e.name == name) return &e;
+    }
+    auto a = agents::LookupAgent(name);
+    if (a || infos.empty()) return a;
+    std::vector<std::string> names = agents::AgentNames();
+    for (const auto& e : infos) names.push_back(e.name);
+    return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("agent", name, names));
   }
 
-  // External agents resolve after the built-ins; each run records how to start its agent.
-  std::vector<agents::AgentInfo> external_infos;
-  std::vector<nlohmann::json> external_settings;
+  // The settings of `a` if it is one of `infos`, null for a built-in.
+  nlohmann::json SettingsOf(const agents::AgentInfo* a) const {
+    for (size_t i = 0; i < infos.size(); ++i) {
+      if (&infos[i] == a) return settings[i];
+    }
+    return nlohmann::json();
+  }
+};
+
+// Resolves the external agents after the built-ins (plugins name themselves here).
+Result<ExternalAgents> ResolveExternalAgents(const PlanRequest& req) {
+  ExternalAgents out;
   for (auto spec : req.external_agents) {
     auto info = agents::MakeExternalAgentInfo(spec);
     EH_TRY(info);
     spec.name = info->name;  // plugins name themselves
-    external_settings.push_back(agents::SettingsOf(spec));
-    external_infos.push_back(std::move(*info));
+    out.settings.push_back(agents::SettingsOf(spec));
+    out.infos.push_back(std::move(*info));
   }
-  auto find_agent = [&](const std::string& name) -> Result<const agents::AgentInfo*> {
-    for (const auto& e : external_infos) {
-      if (e.name == name) return &e;
-    }
-    auto a = agents::LookupAgent(name);
-    if (a || external_infos.empty()) return a;
-    std::vector<std::string> names = agents::AgentNames();
-    for (const auto& e : external_infos) names.push_back(e.name);
-    return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("agent", name, names));
-  };
-  auto settings_of = [&](const agents::AgentInfo* a) {
-    for (size_t i = 0; i < external_infos.size(); ++i) {
-      if (&external_infos[i] == a) return external_settings[i];
-    }
-    return nlohmann::json();
-  };
+  return out;
+}
 
-  // Agents: the requested ones must fit every task; by default, those that fit.
+// The plan's agents: the requested ones, each of which must fit every task; by default the
+// built-ins of the default set and every external agent.
+Result<std::vector<const agents::AgentInfo*>> ChooseAgents(
+    const PlanRequest& req, const std::vector<const categories::TaskInfo*>& tasks,
+    const ExternalAgents& external) {
   std::vector<const agents::AgentInfo*> agent_list;
   if (req.agents.empty()) {
     for (const auto& a : agents::AllAgents()) {
       if (a.in_default_set) agent_list.push_back(&a);
     }
-    for (const auto& a : external_infos) agent_list.push_back(&a);
-  } else {
-    for (const auto& name : req.agents) {
-      auto a = find_agent(name);
-      EH_TRY(a);
-      for (const auto* t : tasks) {
-        if (!(*a)->Supports(t->action_type)) {
-          return Fail(ErrorCode::kInvalidArgument,
-                      fmt::format("agent '{}' cannot act in {} ({} actions)", name, t->name,
-                                  categories::ToString(t->action_type)));
-        }
-      }
-      agent_list.push_back(*a);
-    }
+    for (const auto& a : external.infos) agent_list.push_back(&a);
+    return agent_list;
   }
-
-  for (const auto* t : tasks) {
-    suites::EnvOptions env;
-    env.pixels = req.observation == "pixels";
-    env.state = !env.pixels;
-    env.render.name = req.render.value_or(preset->render);
-    const int crop_size = pipeline->augmentation == categories::Augmentation::kCrop ? 100 : 84;
-    env.render.width = env.render.height = req.size.value_or(crop_size);
-    env.pipeline = *pipeline;
-    env.distractor = req.distractor;
-    env.arcade = req.arcade;
-    if (pipeline->distractor == categories::Distractor::kNaturalVideo &&
-        !req.eval_videos_dir.empty()) {
-      suites::EnvOptions eval = env;
-      eval.distractor.videos_dir = req.eval_videos_dir;
-      if (auto ok = catalogue.CheckRunnable(t->name, eval); !ok) {
-        return tl::unexpected(WithContext(ok.error(), "--distractor-eval-videos"));
+  for (const auto& name : req.agents) {
+    auto a = external.Find(name);
+    EH_TRY(a);
+    for (const auto* t : tasks) {
+      if (!(*a)->Supports(t->action_type)) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("agent '{}' cannot act in {} ({} actions)", name, t->name,
+                                categories::ToString(t->action_type)));
       }
     }
-    if (auto ok = catalogue.CheckRunnable(t->name, env); !ok) {
+    agent_list.push_back(*a);
+  }
+  return agent_list;
+}
+
+// What the plan's runs share once the cell, preset and budget are resolved.
+struct PlanContext {
+  const PlanRequest& req;
+  const Preset& preset;
+  const Budget& budget;
+  const categories::Pipeline& pipeline;
+  const suites::TaskCatalogue& catalogue;
+  const ExternalAgents& external;
+};
+
+// The environment options of every run: observation kind, render settings and size (100 in
+// crop cells, as the crop cuts 84 from it), the cell's pipeline, distractor and arcade options.
+suites::EnvOptions EnvOptionsOf(const PlanContext& ctx) {
+  suites::EnvOptions env;
+  env.pixels = ctx.req.observation == "pixels";
+  env.state = !env.pixels;
+  env.render.name = ctx.req.render.value_or(ctx.preset.render);
+  const int crop_size = ctx.pipeline.augmentation == categories::Augmentation::kCrop ? 100 : 84;
+  env.render.width = env.render.height = ctx.req.size.value_or(crop_size);
+  env.pipeline = ctx.pipeline;
+  env.distractor = ctx.req.distractor;
+  env.arcade = ctx.req.arcade;
+  return env;
+}
+
+// Checks that `task` can play the separate evaluation clips, where the cell plays clips and the
+// request names some.
+Status CheckEvalVideos(const PlanContext& ctx, const std::string& task,
+                       const suites::EnvOptions& env) {
+  if (ctx.pipeline.distractor != categories::Distractor::kNaturalVideo ||
+      ctx.req.eval_videos_dir.empty()) {
+    return {};
+  }
+  suites::EnvOptions eval = env;
+  eval.distractor.videos_dir = ctx.req.eval_videos_dir;
+  if (auto ok = ctx.catalogue.CheckRunnable(task, eval); !ok) {
+    return tl::unexpected(WithContext(ok.error(), "--distractor-eval-videos"));
+  }
+  return {};
+}
+
+// Appends every seed's run of agent `a` on task `t` to `plan`. Flags win over the preset; the
+// preset's learner budget applies to learning agents. A settings typo fails the plan here,
+// before any worker starts (and without libtorch).
+Status AddRuns(const PlanContext& ctx, const categories::TaskInfo& t, const agents::AgentInfo& a,
+               const suites::EnvOptions& env, Plan* plan) {
+  const PlanRequest& req = ctx.req;
+  const Preset& preset = ctx.preset;
+  const bool learner = static_cast<bool>(a.preset_config);
+  const int a_seeds =
+      !req.seeds && learner && preset.learner_seeds ? preset.learner_seeds : ctx.budget.seeds;
+  const int64_t a_steps =
+      !req.steps && learner && preset.learner_steps ? preset.learner_steps : ctx.budget.steps;
+  const int64_t a_eval_episodes = !req.eval_episodes && learner && preset.learner_eval_episodes
+                                      ? preset.learner_eval_episodes
+                                      : ctx.budget.eval_episodes;
+  for (int s = 0; s < a_seeds; ++s) {
+    RunConfig c;
+    c.agent = a.name;
+    c.agent_version = a.version;
+    c.task = t.name;
+    c.pipeline = ctx.pipeline;
+    c.seed = static_cast<uint64_t>(s);
+    c.budget_steps = a_steps;
+    c.eval_every = ctx.budget.eval_every;
+    c.eval_episodes = a_eval_episodes;
+    c.env = env;
+    c.threads = req.threads;
+    c.device = req.device;
+    if (a.preset_config) c.agent_config = a.preset_config(preset.name);
+    c.agent_config.merge_patch(req.agent_config);
+    if (a.check_config) {
+      if (auto st = a.check_config(c.agent_config); !st) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    "--agent-config for agent " + a.name + ": " + st.error().message);
+      }
+    }
+    c.eval_videos_dir = req.eval_videos_dir;
+    c.external_agent = ctx.external.SettingsOf(&a);
+    c.external_env = ctx.catalogue.EnvSettings(t.name);
+    plan->runs.push_back(std::move(c));
+  }
+  return {};
+}
+
+// Lists the runs of every agent on every task that runs here; a task that cannot run
+// (kUnavailable) goes to `plan->skipped`, any other failure of its check fails the plan.
+Status AddTasks(const PlanContext& ctx, const std::vector<const categories::TaskInfo*>& tasks,
+                const std::vector<const agents::AgentInfo*>& agent_list, Plan* plan) {
+  for (const auto* t : tasks) {
+    const suites::EnvOptions env = EnvOptionsOf(ctx);
+    EH_TRY(CheckEvalVideos(ctx, t->name, env));
+    if (auto ok = ctx.catalogue.CheckRunnable(t->name, env); !ok) {
       if (ok.error().code != ErrorCode::kUnavailable) return tl::unexpected(ok.error());
-      plan.skipped.push_back({t->name, ok.error().message});
+      plan->skipped.push_back({t->name, ok.error().message});
       continue;
     }
     for (const auto* a : agent_list) {
       if (!a->Supports(t->action_type)) continue;
-      // Flags win over the preset; the preset's learner budget applies to learning agents.
-      const bool learner = static_cast<bool>(a->preset_config);
-      const int a_seeds =
-          !req.seeds && learner && preset->learner_seeds ? preset->learner_seeds : seeds;
-      const int64_t a_steps =
-          !req.steps && learner && preset->learner_steps ? preset->learner_steps : steps;
-      const int64_t a_eval_episodes = !req.eval_episodes && learner && preset->learner_eval_episodes
-                                          ? preset->learner_eval_episodes
-                                          : eval_episodes;
-      for (int s = 0; s < a_seeds; ++s) {
-        RunConfig c;
-        c.agent = a->name;
-        c.agent_version = a->version;
-        c.task = t->name;
-        c.pipeline = *pipeline;
-        c.seed = static_cast<uint64_t>(s);
-        c.budget_steps = a_steps;
-        c.eval_every = eval_every;
-        c.eval_episodes = a_eval_episodes;
-        c.env = env;
-        c.threads = req.threads;
-        c.device = req.device;
-        if (a->preset_config) c.agent_config = a->preset_config(preset->name);
-        c.agent_config.merge_patch(req.agent_config);
-        // A settings typo fails the plan, before any worker starts (and without libtorch).
-        if (a->check_config) {
-          if (auto st = a->check_config(c.agent_config); !st) {
-            return Fail(ErrorCode::kInvalidArgument,
-                        "--agent-config for agent " + a->name + ": " + st.error().message);
-          }
-        }
-        c.eval_videos_dir = req.eval_videos_dir;
-        c.external_agent = settings_of(a);
-        c.external_env = catalogue.EnvSettings(t->name);
-        plan.runs.push_back(std::move(c));
-      }
+      EH_TRY(AddRuns(ctx, *t, *a, env, plan));
     }
   }
-  if (plan.runs.empty()) {
-    std::string why;
-    // One line per cause, not per task: an Atari cell's games share one reason.
-    for (const auto& g : GroupByReason(plan.skipped)) {
-      why += g.tasks.size() == 1
-                 ? fmt::format("\n  {}: {}", g.tasks[0],
-                               SplitUnrunnableReason(g.tasks[0], g.full[0]).specific)
-                 : fmt::format("\n  {} tasks ({} ... {}): {}", g.tasks.size(), g.tasks.front(),
-                               g.tasks.back(), g.reason);
-    }
-    return Fail(ErrorCode::kUnavailable,
-                fmt::format("nothing to run in category {}:{}", req.category,
-                            why.empty() ? " no agent fits its tasks" : why));
+  return {};
+}
+
+// Why a plan of category `category` has no runs: one line per cause, not per task (an Atari
+// cell's games share one reason), or that no agent fits its tasks.
+Error NothingToRun(const std::string& category, const std::vector<SkippedTask>& skipped) {
+  std::string why;
+  for (const auto& g : GroupByReason(skipped)) {
+    why += g.tasks.size() == 1 ? fmt::format("\n  {}: {}", g.tasks[0],
+                                             SplitUnrunnableReason(g.tasks[0], g.full[0]).specific)
+                               : fmt::format("\n  {} tasks ({} ... {}): {}", g.tasks.size(),
+                                             g.tasks.front(), g.tasks.back(), g.reason);
   }
+  return Error{ErrorCode::kUnavailable,
+               fmt::format("nothing to run in category {}:{}", category,
+                           why.empty() ? " no agent fits its tasks" : why)};
+}
+
+}  // namespace
+
+Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& req,
+                      const suites::TaskCatalogue& catalogue) {
+  auto cell = cells.Find(req.category);
+  EH_TRY(cell);
+  auto pipeline = (*cell)->RunPipeline();
+  EH_TRY(pipeline);
+  auto preset = LookupPreset(req.preset);
+  EH_TRY(preset);
+  Plan plan;
+  plan.category = req.category;
+  plan.preset = *preset;
+  auto budget = ResolveBudget(req, *preset);
+  EH_TRY(budget);
+  auto suite = ChooseSuite(**cell, req, catalogue);
+  EH_TRY(suite);
+  plan.suite = *suite;
+  EH_TRY(CheckObservationSettings(req, *pipeline));
+  auto tasks = ChooseTasks(**cell, req, *suite, catalogue.table());
+  EH_TRY(tasks);
+  auto external = ResolveExternalAgents(req);
+  EH_TRY(external);
+  auto agent_list = ChooseAgents(req, *tasks, *external);
+  EH_TRY(agent_list);
+  const PlanContext ctx{req, *preset, *budget, *pipeline, catalogue, *external};
+  EH_TRY(AddTasks(ctx, *tasks, *agent_list, &plan));
+  if (plan.runs.empty()) return tl::unexpected(NothingToRun(req.category, plan.skipped));
   return plan;
 }
 

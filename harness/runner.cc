@@ -307,6 +307,249 @@ std::string HostName() {
   return buf;
 }
 
+namespace {
+
+// Results of the steps of a run that run user-facing code (environment, agent). The outer error
+// is the database's, returned as it is; the inner one is the run's own failure, which fails the
+// run, not the process, and is stored with it.
+using RunStep = Result<Status>;
+
+// The run failed with `e` (see RunStep).
+RunStep RunFault(Error e) { return RunStep(tl::in_place, tl::unexpected<Error>(std::move(e))); }
+
+// The step succeeded (see RunStep).
+RunStep RunOk() { return RunStep(tl::in_place); }
+
+// What one execution of a claimed run holds while it plays. Finished episodes go to the run's
+// journal at once (one write(2) each) and to the database in one transaction every
+// kStoreEvery: a transaction costs more than a short episode. A database in memory has no
+// journal and gets a transaction per episode.
+struct RunState {
+  RunState(db::Database& database, const std::string& path, int64_t id, std::string* failed)
+      : db(database), db_path(path), run_id(id), failure(failed) {}
+
+  db::Database& db;
+  const std::string& db_path;
+  int64_t run_id;
+  std::string* failure;
+  std::optional<db::EpisodeJournal> journal;
+  std::vector<db::EpisodeRecord> pending;  // journaled, not yet in the database
+  Clock::time_point last_store = Clock::now();
+};
+
+// Stores the pending episodes in one transaction.
+Status StorePending(RunState& st) {
+  if (st.pending.empty()) return {};
+  if (auto s = st.db.AppendEpisodes(st.run_id, st.pending); !s) return s;
+  st.pending.clear();
+  st.last_store = Clock::now();
+  return {};
+}
+
+// Marks the run failed with `e`, after storing the episodes it finished.
+Result<RunOutcome> FailRun(RunState& st, const Error& e) {
+  *st.failure = fmt::format("{}: {}", ErrorCodeName(e.code), e.message);
+  EH_TRY(StorePending(st));
+  EH_TRY(st.db.FinishRun(st.run_id, db::RunStatus::kFailed, *st.failure));
+  st.journal.reset();
+  (void)db::RemoveJournal(st.db_path, st.run_id);  // its episodes are stored
+  return RunOutcome::kFailed;
+}
+
+// The run's agent, refused when this build has another version than the run was planned with.
+Result<agents::AgentInfo> ResolveRunAgent(const RunConfig& config) {
+  auto resolved = ResolveAgent(config);
+  EH_TRY(resolved);
+  if (resolved->version != config.agent_version) {
+    return Fail(ErrorCode::kUnavailable,
+                fmt::format("run was planned with {} version {}, this build has {}", config.agent,
+                            config.agent_version, resolved->version));
+  }
+  return resolved;
+}
+
+// The run's environment, and one for evaluation only when evaluation plays other distractor
+// clips (null otherwise). Registered tasks carry their command in the run's settings: no
+// registrations file here.
+struct RunEnvironments {
+  std::unique_ptr<suites::Environment> train, eval;
+};
+
+// Makes the run's environments (see RunEnvironments); sets the environment's pipeline first.
+Result<RunEnvironments> MakeEnvironments(RunConfig& config) {
+  config.env.pipeline = config.pipeline;
+  RunEnvironments envs;
+  auto env = suites::MakeEnvironmentFromSettings(config.task, config.external_env, config.env);
+  EH_TRY(env);
+  envs.train = std::move(*env);
+  if (config.pipeline.distractor == categories::Distractor::kNaturalVideo &&
+      !config.eval_videos_dir.empty()) {
+    suites::EnvOptions eval_options = config.env;
+    eval_options.distractor.videos_dir = config.eval_videos_dir;
+    auto made = suites::MakeEnvironmentFromSettings(config.task, config.external_env, eval_options);
+    EH_TRY(made);
+    envs.eval = std::move(*made);
+  }
+  return envs;
+}
+
+// What the run's agent is made with.
+agents::AgentContext AgentContextOf(const RunConfig& config, const suites::Environment& env,
+                                    int64_t run_id) {
+  agents::AgentContext ctx;
+  ctx.env = env.spec();
+  ctx.augmentation = config.pipeline.augmentation;
+  ctx.seed = DeriveSeed(config.seed, SeedStream::kAgentInit, 0);
+  ctx.budget_steps = config.budget_steps;
+  ctx.threads = config.threads;
+  ctx.device = config.device;
+  ctx.config = config.agent_config;
+  ctx.run_id = run_id;
+  return ctx;
+}
+
+// The stored episodes the run continues after (none when the agent cannot resume: its learned
+// state died with the last process, so the run starts over), with the run's journal opened.
+Result<std::vector<db::EpisodeRecord>> PrepareStore(RunState& st, const agents::Agent& agent) {
+  auto stored = st.db.Episodes(st.run_id);
+  EH_TRY(stored);
+  if (!stored->empty() && !agent.ResumableAtEpisodeBoundary()) {
+    EH_TRY(st.db.DiscardEpisodes(st.run_id));
+    EH_TRY(db::RemoveJournal(st.db_path, st.run_id));
+    stored->clear();
+  }
+  const std::string journal_path = db::JournalPath(st.db_path, st.run_id);
+  if (!journal_path.empty()) {
+    auto opened = db::EpisodeJournal::Open(journal_path, st.run_id);
+    EH_TRY(opened);
+    st.journal.emplace(std::move(*opened));
+  }
+  return std::move(*stored);
+}
+
+// Train env steps of the stored episodes: the last stored train episode's count.
+int64_t TrainStepsOf(const std::vector<db::EpisodeRecord>& stored) {
+  int64_t train_steps = 0;
+  for (const auto& e : stored) {
+    if (e.phase == "train") train_steps = std::max(train_steps, e.env_steps);
+  }
+  return train_steps;
+}
+
+// What plays the run's episodes. `checkpointing` is the agent, where it asked for checkpoints.
+struct Players {
+  agents::Agent& agent;
+  suites::Environment& env;
+  suites::Environment* eval_env;  // null: evaluation plays `env`
+  agents::Checkpointing* checkpointing;
+};
+
+// Plays scheduled episode `ep` into `*rec` (counting train steps in `*train_steps`), journals
+// it and stores the pending episodes when they are due.
+RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
+                      const ScheduledEpisode& ep, int64_t* train_steps, db::EpisodeRecord* rec) {
+  const bool train = ep.phase == "train";
+  const auto idx = static_cast<uint64_t>(ep.index);
+  const uint64_t env_seed =
+      DeriveSeed(config.seed, train ? SeedStream::kTrainEnv : SeedStream::kEvalEnv, idx);
+  const uint64_t agent_seed =
+      DeriveSeed(config.seed, train ? SeedStream::kTrainAgent : SeedStream::kEvalAgent, idx);
+  suites::Environment& play_env = train || !p.eval_env ? p.env : *p.eval_env;
+  auto result = PlayEpisode(play_env, p.agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
+                            env_seed, agent_seed);
+  if (!result) return RunFault(result.error());
+  if (train) *train_steps += result->length;
+  rec->phase = ep.phase;
+  rec->index = ep.index;
+  rec->eval_step = ep.eval_step;
+  rec->env_steps = *train_steps;
+  rec->episode_return = result->episode_return;
+  rec->length = result->length;
+  rec->wall_s = result->wall_s;
+  if (auto s = db::CheckStorable(st.run_id, *rec); !s) return RunFault(s.error());
+  st.pending.push_back(*rec);
+  if (st.journal) {
+    EH_TRY(st.journal->Append(*rec));
+  }
+  if (!st.journal || st.pending.size() >= kStoreBatch ||
+      Clock::now() - st.last_store >= kStoreEvery) {
+    EH_TRY(StorePending(st));
+  }
+  return RunOk();
+}
+
+// Walks the schedule to its end, playing each episode and asking for a checkpoint after each
+// evaluation block this process played (a checkpoint at a step implies its episodes are in the
+// database).
+RunStep PlayRemaining(RunState& st, const RunConfig& config, const Players& p, Schedule& schedule,
+                      int64_t train_steps,
+                      const std::function<void(const db::EpisodeRecord&)>& on_episode) {
+  // eval_step of the evaluation block whose episodes this process played (-1: none pending);
+  // a plain integer, as std::optional trips GCC 12's -Wmaybe-uninitialized here.
+  int64_t block_played = -1;
+  db::EpisodeRecord rec;
+  rec.run_id = st.run_id;
+  for (;;) {
+    const std::optional<ScheduledEpisode>& next = schedule.next();
+    if (p.checkpointing && block_played >= 0 &&
+        (!next || next->phase != "eval" || next->eval_step != block_played)) {
+      EH_TRY(StorePending(st));
+      if (auto s = SaveCheckpoint(st.db, st.db_path, st.run_id, block_played, *p.checkpointing);
+          !s) {
+        return RunFault(s.error());
+      }
+      block_played = -1;
+    }
+    if (!next) return RunOk();
+    const ScheduledEpisode& ep = *next;
+    auto played = PlayScheduled(st, config, p, ep, &train_steps, &rec);
+    EH_TRY(played);
+    if (!*played) return played;
+    if (on_episode) on_episode(rec);
+    if (ep.phase != "train") block_played = ep.eval_step;
+    if (auto s = schedule.Advance(rec.length); !s) return RunFault(s.error());
+  }
+}
+
+// What PlayRun ends with: nullopt when every episode is played, kFailed when the run failed
+// (stored with the run while its agent and environments still exist).
+using Played = Result<std::optional<RunOutcome>>;
+
+// Fails the run with `e` (FailRun) as PlayRun returns it.
+Played Failed(RunState& st, const Error& e) {
+  auto outcome = FailRun(st, e);
+  EH_TRY(outcome);
+  return *outcome;
+}
+
+// Makes the run's agent and environments, walks the schedule over the stored episodes once and
+// plays the rest.
+Played PlayRun(RunState& st, RunConfig& config,
+               const std::function<void(const db::EpisodeRecord&)>& on_episode) {
+  auto info = ResolveRunAgent(config);
+  if (!info) return Failed(st, info.error());
+  auto envs = MakeEnvironments(config);
+  if (!envs) return Failed(st, envs.error());
+  auto agent = info->make(AgentContextOf(config, *envs->train, st.run_id));
+  if (!agent) return Failed(st, agent.error());
+  auto stored = PrepareStore(st, **agent);
+  EH_TRY(stored);
+  auto schedule = Schedule::Resume(config, *stored);
+  if (!schedule) return Failed(st, schedule.error());
+  const int64_t train_steps = TrainStepsOf(*stored);
+  stored->clear();
+  stored->shrink_to_fit();
+  auto* checkpointing = dynamic_cast<agents::Checkpointing*>(agent->get());
+  if (checkpointing && !checkpointing->WantsCheckpoints()) checkpointing = nullptr;
+  const Players players{**agent, *envs->train, envs->eval.get(), checkpointing};
+  auto played = PlayRemaining(st, config, players, *schedule, train_steps, on_episode);
+  EH_TRY(played);
+  if (!*played) return Failed(st, played->error());
+  return std::nullopt;
+}
+
+}  // namespace
+
 Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const WorkerIdentity& me,
                               double stale_after_s, std::string* failure,
                               const std::function<void(const db::EpisodeRecord&)>& on_episode) {
@@ -327,30 +570,7 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   if (*claim == db::ClaimOutcome::kBusy) return RunOutcome::kBusy;
 
   HeartbeatThread heartbeat(db_path, run_id);
-  // Finished episodes go to the run's journal at once (one write(2) each) and to the database
-  // in one transaction every kStoreEvery: a transaction costs more than a short episode. A
-  // database in memory has no journal and gets a transaction per episode.
-  const std::string journal_path = db::JournalPath(db_path, run_id);
-  std::optional<db::EpisodeJournal> journal;
-  std::vector<db::EpisodeRecord> pending;
-  auto last_store = Clock::now();
-  auto store_pending = [&]() -> Status {
-    if (pending.empty()) return {};
-    if (auto st = db->AppendEpisodes(run_id, pending); !st) return st;
-    pending.clear();
-    last_store = Clock::now();
-    return {};
-  };
-  // Everything below runs user-facing code (environment, agent): its failures fail the run,
-  // not the process, and are stored with the run, after the episodes it finished.
-  auto fail_run = [&](const Error& e) -> Result<RunOutcome> {
-    *failure = fmt::format("{}: {}", ErrorCodeName(e.code), e.message);
-    EH_TRY(store_pending());
-    EH_TRY(db->FinishRun(run_id, db::RunStatus::kFailed, *failure));
-    journal.reset();
-    (void)db::RemoveJournal(db_path, run_id);  // its episodes are stored
-    return RunOutcome::kFailed;
-  };
+  RunState st(*db, db_path, run_id, failure);
   // A dead owner's last episodes may be in its journal only: they are stored before resuming.
   if (auto folded = db::FoldJournal(*db, db_path, run_id); !folded) {
     if (folded.error().code != ErrorCode::kDatabase) return tl::unexpected(folded.error());
@@ -359,121 +579,15 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
     return RunOutcome::kFailed;  // the damaged journal stays for the user to inspect
   }
   try {
-    auto resolved = ResolveAgent(*config);
-    if (!resolved) return fail_run(resolved.error());
-    const agents::AgentInfo* info = &*resolved;
-    if (info->version != config->agent_version) {
-      return fail_run(Error{ErrorCode::kUnavailable,
-                            fmt::format("run was planned with {} version {}, this build has {}",
-                                        config->agent, config->agent_version, info->version)});
-    }
-    config->env.pipeline = config->pipeline;
-    // Registered tasks carry their command in the run's settings: no registrations file here.
-    auto env = suites::MakeEnvironmentFromSettings(config->task, config->external_env, config->env);
-    if (!env) return fail_run(env.error());
-    // Evaluation gets its own environment only when it plays other distractor clips.
-    std::unique_ptr<suites::Environment> eval_env;
-    if (config->pipeline.distractor == categories::Distractor::kNaturalVideo &&
-        !config->eval_videos_dir.empty()) {
-      suites::EnvOptions eval_options = config->env;
-      eval_options.distractor.videos_dir = config->eval_videos_dir;
-      auto made =
-          suites::MakeEnvironmentFromSettings(config->task, config->external_env, eval_options);
-      if (!made) return fail_run(made.error());
-      eval_env = std::move(*made);
-    }
-    agents::AgentContext ctx;
-    ctx.env = (*env)->spec();
-    ctx.augmentation = config->pipeline.augmentation;
-    ctx.seed = DeriveSeed(config->seed, SeedStream::kAgentInit, 0);
-    ctx.budget_steps = config->budget_steps;
-    ctx.threads = config->threads;
-    ctx.device = config->device;
-    ctx.config = config->agent_config;
-    ctx.run_id = run_id;
-    auto agent = info->make(ctx);
-    if (!agent) return fail_run(agent.error());
-
-    auto stored = db->Episodes(run_id);
-    EH_TRY(stored);
-    if (!stored->empty() && !(*agent)->ResumableAtEpisodeBoundary()) {
-      // The agent's learned state died with the last process: start the run over.
-      EH_TRY(db->DiscardEpisodes(run_id));
-      EH_TRY(db::RemoveJournal(db_path, run_id));
-      stored->clear();
-    }
-    if (!journal_path.empty()) {
-      auto opened = db::EpisodeJournal::Open(journal_path, run_id);
-      EH_TRY(opened);
-      journal.emplace(std::move(*opened));
-    }
-    // The schedule is walked over the stored episodes once, then advanced per episode.
-    auto schedule = Schedule::Resume(*config, *stored);
-    if (!schedule) return fail_run(schedule.error());
-    int64_t train_steps = 0;
-    for (const auto& e : *stored) {
-      if (e.phase == "train") train_steps = std::max(train_steps, e.env_steps);
-    }
-    stored->clear();
-    stored->shrink_to_fit();
-    // Agents that asked for checkpoints get one after each evaluation block.
-    auto* checkpointing = dynamic_cast<agents::Checkpointing*>(agent->get());
-    if (checkpointing && !checkpointing->WantsCheckpoints()) checkpointing = nullptr;
-    // eval_step of the evaluation block whose episodes this process played (-1: none pending);
-    // a plain integer, as std::optional trips GCC 12's -Wmaybe-uninitialized here.
-    int64_t block_played = -1;
-    db::EpisodeRecord rec;
-    rec.run_id = run_id;
-    for (;;) {
-      const std::optional<ScheduledEpisode>& next = schedule->next();
-      if (checkpointing && block_played >= 0 &&
-          (!next || next->phase != "eval" || next->eval_step != block_played)) {
-        // A checkpoint at this step implies its episodes are in the database.
-        EH_TRY(store_pending());
-        if (auto st = SaveCheckpoint(*db, db_path, run_id, block_played, *checkpointing); !st) {
-          return fail_run(st.error());
-        }
-        block_played = -1;
-      }
-      if (!next) break;
-      const ScheduledEpisode& ep = *next;
-      const bool train = ep.phase == "train";
-      const auto idx = static_cast<uint64_t>(ep.index);
-      const uint64_t env_seed =
-          DeriveSeed(config->seed, train ? SeedStream::kTrainEnv : SeedStream::kEvalEnv, idx);
-      const uint64_t agent_seed =
-          DeriveSeed(config->seed, train ? SeedStream::kTrainAgent : SeedStream::kEvalAgent, idx);
-      suites::Environment& play_env = train || !eval_env ? **env : *eval_env;
-      auto result =
-          PlayEpisode(play_env, **agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
-                      env_seed, agent_seed);
-      if (!result) return fail_run(result.error());
-      if (train) train_steps += result->length;
-      rec.phase = ep.phase;
-      rec.index = ep.index;
-      rec.eval_step = ep.eval_step;
-      rec.env_steps = train_steps;
-      rec.episode_return = result->episode_return;
-      rec.length = result->length;
-      rec.wall_s = result->wall_s;
-      if (auto st = db::CheckStorable(run_id, rec); !st) return fail_run(st.error());
-      pending.push_back(rec);
-      if (journal) {
-        EH_TRY(journal->Append(rec));
-      }
-      if (!journal || pending.size() >= kStoreBatch || Clock::now() - last_store >= kStoreEvery) {
-        EH_TRY(store_pending());
-      }
-      if (on_episode) on_episode(rec);
-      if (!train) block_played = ep.eval_step;
-      if (auto st = schedule->Advance(result->length); !st) return fail_run(st.error());
-    }
+    auto played = PlayRun(st, *config, on_episode);
+    EH_TRY(played);
+    if (*played) return **played;
   } catch (const std::exception& e) {
-    return fail_run(Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});
+    return FailRun(st, Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});
   }
-  EH_TRY(store_pending());
+  EH_TRY(StorePending(st));
   EH_TRY(db->FinishRun(run_id, db::RunStatus::kDone, ""));
-  journal.reset();
+  st.journal.reset();
   EH_TRY(db::RemoveJournal(db_path, run_id));
   return RunOutcome::kCompleted;
 }

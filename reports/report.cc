@@ -1,3 +1,6 @@
+// Building the report from the database (BuildReport): collecting the runs' scores per cell and
+// agent, each agent's row and statistics, the warnings, and the comparisons between agents. The
+// renderers are in report_json.cc and report_text.cc.
 #include "reports/report.h"
 
 #include <fmt/format.h>
@@ -6,11 +9,14 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <optional>
 #include <set>
+#include <string>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 #include "categories/tasks.h"
-#include "common/csv.h"
 
 namespace eh::reports {
 namespace {
@@ -255,15 +261,11 @@ bool OneRunEach(const ScoresByTask& m) {
   return std::all_of(m.begin(), m.end(), [](const auto& runs) { return runs.size() == 1; });
 }
 
-void CompareAgents(CategoryRow* row, const ReportOptions& options) {
+// P(X > Y) for every ordered pair of scored agents, over the tasks both have, never over
+// differing sets; notes in the ranking when the agents' task sets differ.
+void CompareTasksInCommon(CategoryRow* row, const std::vector<const AgentRow*>& scored,
+                          const ReportOptions& options) {
   const bool tasks_resampled = options.bootstrap.task_bootstrap;
-  // Nothing in the cell varies under resampling: ranking probabilities would all be 0 or 1.
-  const bool fixed = !row->within_task_variation && !tasks_resampled;
-  std::vector<const AgentRow*> scored;
-  for (const auto& a : row->agents) {
-    if (a.n_runs > 0) scored.push_back(&a);
-  }
-  // Probability of improvement over the tasks both agents have, never over differing sets.
   for (const auto* x : scored) {
     for (const auto* y : scored) {
       if (x == y) continue;
@@ -283,7 +285,11 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
       }
     }
   }
-  // Ranking by IQM.
+}
+
+// Ranks the scored agents by IQM; `fixed`: nothing varies under resampling, so no ranking
+// probability is given.
+void RankByIqm(CategoryRow* row, const std::vector<const AgentRow*>& scored, bool fixed) {
   std::vector<double> points;
   std::vector<const std::vector<double>*> dists;
   for (const auto* a : scored) {
@@ -305,24 +311,29 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
     }
     row->ranking.entries.push_back(std::move(e));
   }
-  if (!row->ranking.same_tasks) {
-    std::set<std::string> all;
-    for (const auto* a : scored) {
-      const auto t = TaskSet(*a);
-      all.insert(t.begin(), t.end());
-    }
-    std::vector<std::string> partial;
-    for (const auto* a : scored) {
-      const size_t n = TaskSet(*a).size();
-      if (n < all.size()) partial.push_back(fmt::format("{} ({} of {})", a->agent, n, all.size()));
-    }
-    row->warnings.push_back(fmt::format(
-        "agents in this cell were scored on different task sets ({} tasks in all; partial: {}): "
-        "their aggregates and the ranking compare different tasks; P(X > Y) uses only the tasks "
-        "both agents have",
-        all.size(), fmt::join(partial, ", ")));
+}
+
+// The cell's warning that its agents were scored on different task sets, naming the partial ones.
+std::string DifferentTaskSetsWarning(const std::vector<const AgentRow*>& scored) {
+  std::set<std::string> all;
+  for (const auto* a : scored) {
+    const auto t = TaskSet(*a);
+    all.insert(t.begin(), t.end());
   }
-  // Method-family view: each family's best algorithm by IQM.
+  std::vector<std::string> partial;
+  for (const auto* a : scored) {
+    const size_t n = TaskSet(*a).size();
+    if (n < all.size()) partial.push_back(fmt::format("{} ({} of {})", a->agent, n, all.size()));
+  }
+  return fmt::format(
+      "agents in this cell were scored on different task sets ({} tasks in all; partial: {}): "
+      "their aggregates and the ranking compare different tasks; P(X > Y) uses only the tasks "
+      "both agents have",
+      all.size(), fmt::join(partial, ", "));
+}
+
+// Method-family view: each family's best algorithm by IQM, families ranked by it.
+void RankFamilies(CategoryRow* row, const std::vector<const AgentRow*>& scored, bool fixed) {
   std::map<std::string, const AgentRow*> best;
   for (const auto* a : scored) {
     const std::string fam = a->family.empty() ? "(unknown)" : a->family;
@@ -330,8 +341,8 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
     if (!b || a->metrics.iqm.point > b->metrics.iqm.point) b = a;
   }
   std::vector<std::string> fams;
-  points.clear();
-  dists.clear();
+  std::vector<double> points;
+  std::vector<const std::vector<double>*> dists;
   for (const auto& [fam, a] : best) {
     fams.push_back(fam);
     points.push_back(a->metrics.iqm.point);
@@ -344,6 +355,20 @@ void CompareAgents(CategoryRow* row, const ReportOptions& options) {
     if (fixed) f.p_best.reset();
     row->families.push_back(std::move(f));
   }
+}
+
+// The comparisons between the cell's scored agents: P(X > Y), the ranking, the family view.
+void CompareAgents(CategoryRow* row, const ReportOptions& options) {
+  // Nothing in the cell varies under resampling: ranking probabilities would all be 0 or 1.
+  const bool fixed = !row->within_task_variation && !options.bootstrap.task_bootstrap;
+  std::vector<const AgentRow*> scored;
+  for (const auto& a : row->agents) {
+    if (a.n_runs > 0) scored.push_back(&a);
+  }
+  CompareTasksInCommon(row, scored, options);
+  RankByIqm(row, scored, fixed);
+  if (!row->ranking.same_tasks) row->warnings.push_back(DifferentTaskSetsWarning(scored));
+  RankFamilies(row, scored, fixed);
 }
 
 // Kendall τ between every pair of cells over the agents (and families) both rank.
@@ -403,10 +428,23 @@ void CrossCategory(Report* report) {
   }
 }
 
-}  // namespace
+// (category id, suite): one report cell.
+using CellKey = std::pair<std::string, std::string>;
+// Per report cell, per agent: what was collected.
+using Collected = std::map<CellKey, std::map<std::string, Acc>>;
 
-Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cells,
-                           const ReportOptions& options) {
+// What a report reads from the database besides episodes.
+struct ReportInputs {
+  std::vector<db::RunRecord> runs;               // in the order their scores are visited
+  std::map<std::string, std::string> family_of;  // agent -> method family, where known
+  std::vector<db::ImportRecord> imports;
+  StoredTasks stored;
+};
+
+// Reads runs, agent families, imports and stored task rows; an unknown cell id asked for in
+// `options` is an error before anything is read.
+Result<ReportInputs> ReadInputs(db::Database& db, const categories::CategorySet& cells,
+                                const ReportOptions& options) {
   for (const auto& id : options.categories) {
     EH_TRY(cells.Find(id));
   }
@@ -426,23 +464,78 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
   }
   auto imports = db.Imports();
   EH_TRY(imports);
-  const categories::TaskTable& table =
-      options.tasks ? *options.tasks : categories::BuiltinTaskTable();
   auto task_rows = db.Tasks();
   EH_TRY(task_rows);
-  StoredTasks stored(std::move(*task_rows));
+  return ReportInputs{std::move(*runs), std::move(family_of), std::move(*imports),
+                      StoredTasks(std::move(*task_rows))};
+}
 
-  Report report;
-  report.bootstrap = options.bootstrap;
-  report.comparison_replications = options.comparison_replications;
-  report.imports = *imports;
-  // (category id, suite) -> agent -> accumulated scores.
-  std::map<std::pair<std::string, std::string>, std::map<std::string, Acc>> acc;
+// Scores a done run from its evaluation points (`evals`): its final score, one learning-curve
+// point per evaluation block, and where it was imported from.
+void ScoreRun(Acc& a, const db::RunRecord& run, const std::map<int64_t, double>& evals) {
+  if (evals.empty()) {
+    ++a.failed;  // done without an evaluation cannot be scored
+    return;
+  }
+  const double final_score = evals.rbegin()->second;
+  if (!std::isfinite(final_score)) {
+    ++a.invalid;
+    return;
+  }
+  a.scores[run.spec.task].push_back(final_score);
+  // One point per block: a later evaluation mapped to the same block replaces an earlier.
+  std::map<int64_t, std::pair<double, bool>> blocks;
+  for (const auto& [step, s] : evals) {
+    const auto [nominal, is_final] = NominalStep(run.spec, step);
+    blocks[nominal] = {s, is_final};
+  }
+  for (const auto& [nominal, point] : blocks) {
+    if (!std::isfinite(point.first)) continue;
+    CurveAcc& c = a.curve[nominal];
+    c.by_task[run.spec.task].push_back(point.first);
+    c.all_final = c.all_final && point.second;
+  }
+  if (IsImported(run)) {
+    ++a.imported[run.spec.task];
+    a.sources.insert(run.spec.source.substr(7));
+  }
+}
+
+// Counts or scores one run in its agent's accumulator of one cell. The run's evaluations are
+// read on first need only, into `evals`, which the run's other cells reuse.
+Status AddRun(db::Database& db, const db::RunRecord& run, const categories::Normalisation& norm,
+              std::optional<std::map<int64_t, double>>& evals, Acc& a) {
+  a.budgets.insert(run.spec.budget_steps);
+  if (run.status == db::RunStatus::kFailed) {
+    ++a.failed;
+    return {};
+  }
+  if (run.status != db::RunStatus::kDone) {
+    ++a.unfinished;
+    return {};
+  }
+  if (!evals) {
+    auto episodes = db.Episodes(run.id);
+    EH_TRY(episodes);
+    evals = EvalScores(*episodes, norm);
+  }
+  ScoreRun(a, run, *evals);
+  return {};
+}
+
+// Collects every wanted run into each wanted cell it belongs to, per suite and agent. Runs of
+// tasks that cannot be placed are skipped with a report warning; the normalisation each task
+// used goes into the report.
+Result<Collected> CollectScores(db::Database& db, const categories::CategorySet& cells,
+                                const ReportOptions& options, ReportInputs& in, Report* report) {
+  const categories::TaskTable& table =
+      options.tasks ? *options.tasks : categories::BuiltinTaskTable();
+  Collected acc;
   std::set<std::string> skipped_tasks;
   std::map<std::string, NormalisationEntry> norms;
-  for (const auto& run : *runs) {
+  for (const auto& run : in.runs) {
     if (!Wanted(options.agents, run.spec.agent)) continue;
-    auto props = PropertiesOf(run, table, stored);
+    auto props = PropertiesOf(run, table, in.stored);
     if (!props) {
       skipped_tasks.insert(run.spec.task);
       continue;
@@ -455,487 +548,199 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
       if (!Wanted(options.categories, cell->id)) continue;
       Acc& a = acc[{cell->id, props->task->suite}][run.spec.agent];
       norms[run.spec.task] = {run.spec.task, norm, over != options.overrides.end()};
-      a.budgets.insert(run.spec.budget_steps);
-      if (run.status == db::RunStatus::kFailed) {
-        ++a.failed;
-        continue;
-      }
-      if (run.status != db::RunStatus::kDone) {
-        ++a.unfinished;
-        continue;
-      }
-      if (!evals) {
-        auto episodes = db.Episodes(run.id);
-        EH_TRY(episodes);
-        evals = EvalScores(*episodes, norm);
-      }
-      if (evals->empty()) {
-        ++a.failed;  // done without an evaluation cannot be scored
-        continue;
-      }
-      const double final_score = evals->rbegin()->second;
-      if (!std::isfinite(final_score)) {
-        ++a.invalid;
-        continue;
-      }
-      a.scores[run.spec.task].push_back(final_score);
-      // One point per block: a later evaluation mapped to the same block replaces an earlier.
-      std::map<int64_t, std::pair<double, bool>> blocks;
-      for (const auto& [step, s] : *evals) {
-        const auto [nominal, is_final] = NominalStep(run.spec, step);
-        blocks[nominal] = {s, is_final};
-      }
-      for (const auto& [nominal, point] : blocks) {
-        if (!std::isfinite(point.first)) continue;
-        CurveAcc& c = a.curve[nominal];
-        c.by_task[run.spec.task].push_back(point.first);
-        c.all_final = c.all_final && point.second;
-      }
-      if (IsImported(run)) {
-        ++a.imported[run.spec.task];
-        a.sources.insert(run.spec.source.substr(7));
-      }
+      EH_TRY(AddRun(db, run, norm, evals, a));
     }
   }
   for (const auto& t : skipped_tasks) {
-    report.warnings.push_back(fmt::format("runs of unregistered task '{}' were skipped", t));
+    report->warnings.push_back(fmt::format("runs of unregistered task '{}' were skipped", t));
   }
-  for (auto& [task, n] : norms) report.normalisation.push_back(n);
-
-  // One row per (cell, suite), cells in definition order and suites in the cell's instance
-  // order (then any other suite a user-defined cell admits, alphabetically).
-  for (const auto& cell : cells.all()) {
-    std::vector<decltype(acc)::iterator> rows_of_cell;
-    for (const auto& suite : cell.Suites()) {
-      if (auto it = acc.find({cell.id, suite}); it != acc.end()) rows_of_cell.push_back(it);
-    }
-    for (auto it = acc.lower_bound({cell.id, ""}); it != acc.end() && it->first.first == cell.id;
-         ++it) {
-      if (std::find(rows_of_cell.begin(), rows_of_cell.end(), it) == rows_of_cell.end()) {
-        rows_of_cell.push_back(it);
-      }
-    }
-    for (const auto it : rows_of_cell) {
-      CategoryRow row;
-      row.id = cell.id;
-      row.description = cell.description;
-      row.suite = it->first.second;
-      double max_score = 1.0;
-      for (const auto& [agent, a] : it->second) {
-        for (const auto& [task, s] : a.scores) {
-          for (double x : s) max_score = std::max(max_score, x);
-        }
-      }
-      for (int k = 0; k < kProfilePoints; ++k) {
-        row.taus.push_back(max_score * k / (kProfilePoints - 1));
-      }
-      bool any_scored = false, one_run_each = true;
-      for (const auto& [agent, a] : it->second) {
-        for (const auto& [task, s] : a.scores) {
-          any_scored = true;
-          one_run_each = one_run_each && s.size() == 1;
-        }
-      }
-      row.within_task_variation = !(any_scored && one_run_each);
-      const bool tasks_resampled = options.bootstrap.task_bootstrap;
-      std::vector<std::vector<PendingWarning>> pending;
-      for (const auto& [agent, a] : it->second) {
-        AgentRow ar;
-        ar.agent = agent;
-        if (auto f = family_of.find(agent); f != family_of.end()) ar.family = f->second;
-        ar.suites = {row.suite};
-        ar.n_failed = a.failed;
-        ar.n_unfinished = a.unfinished;
-        ar.n_invalid = a.invalid;
-        ar.sources.assign(a.sources.begin(), a.sources.end());
-        ScoresByTask matrix;
-        for (const auto& [task, scores] : a.scores) {
-          const auto imp = a.imported.find(task);
-          const int n_imp = imp == a.imported.end() ? 0 : imp->second;
-          ar.tasks.push_back({task, scores, n_imp});
-          ar.n_imported += n_imp;
-          matrix.push_back(scores);
-          ar.n_runs += static_cast<int>(scores.size());
-          const int n = static_cast<int>(scores.size());
-          ar.min_runs_per_task = ar.min_runs_per_task ? std::min(ar.min_runs_per_task, n) : n;
-          ar.max_runs_per_task = std::max(ar.max_runs_per_task, n);
-        }
-        ar.n_tasks = static_cast<int>(matrix.size());
-        // Resampling the runs of tasks that have one run redraws that run every time: the
-        // spread would be zero, a certainty the data cannot support.
-        const bool fixed = !tasks_resampled && ar.n_runs > 0 && ar.max_runs_per_task == 1;
-        const std::string key = row.Key() + "/" + agent;
-        if (!matrix.empty()) {
-          BootstrapOptions b = options.bootstrap;
-          b.seed = SeedFor(options.bootstrap.seed, key);
-          auto boot = BootstrapAggregatesWithDistributions(matrix, b);
-          ar.metrics = boot.intervals;
-          ar.iqm_distribution = std::move(boot.distributions[kIqm]);
-          BootstrapOptions c = options.bootstrap;
-          c.replications = options.comparison_replications;
-          c.seed = SeedFor(options.bootstrap.seed, key + "/profile");
-          ar.profile = PerformanceProfile(matrix, row.taus, c);
-          for (int k = 0; k < 4 && fixed; ++k) ar.metrics.at(k).has_ci = false;
-          for (auto& p : ar.profile) p.fraction.has_ci = !fixed;
-          // Learning curve at every evaluation block that all of the agent's tasks reached.
-          for (const auto& [step, point] : a.curve) {
-            if (point.by_task.size() != a.scores.size()) continue;
-            ScoresByTask m;
-            CurvePoint p;
-            p.step = step;
-            p.is_final = point.all_final;
-            bool several = false;
-            for (const auto& [task, s] : point.by_task) {
-              m.push_back(s);
-              p.n_runs += static_cast<int>(s.size());
-              several = several || s.size() > 1;
-            }
-            p.n_tasks = static_cast<int>(m.size());
-            p.mean = Mean(m);
-            c.seed = SeedFor(options.bootstrap.seed, key + "/curve/" + std::to_string(step));
-            c.method = IntervalMethod::kPercentile;
-            p.iqm = BootstrapAggregates(m, c).iqm;
-            p.iqm.has_ci = tasks_resampled || several;
-            ar.curve.push_back(p);
-          }
-        }
-        pending.push_back(AgentWarnings(ar, a.budgets, fixed && row.within_task_variation));
-        row.agents.push_back(std::move(ar));
-      }
-      if (!row.within_task_variation) {
-        row.warnings.push_back(
-            tasks_resampled
-                ? "one run per task for every agent (no within-task variation): every interval "
-                  "and ranking probability comes from resampling tasks (--task-bootstrap), so it "
-                  "describes a population of tasks, not of seeds"
-                : "one run per task for every agent (no within-task variation): resampling runs "
-                  "would only redraw the same run, so intervals, ranking probabilities (order "
-                  "holds, P(above next), P(best)) and Kendall τ intervals are unavailable; pass "
-                  "--task-bootstrap to resample tasks instead (intervals then describe a larger "
-                  "population of tasks)");
-      }
-      SayWarnings(&row, pending);
-      CompareAgents(&row, options);
-      report.categories.push_back(std::move(row));
-    }
-  }
-  CrossCategory(&report);
-  return report;
+  for (auto& [task, n] : norms) report->normalisation.push_back(n);
+  return acc;
 }
 
-namespace {
-
-nlohmann::json IntervalJson(const Interval& i) {
-  if (!i.has_ci) return {{"point", i.point}, {"ci", nullptr}};
-  return {{"point", i.point}, {"ci", {i.lo, i.hi}}};
-}
-
-nlohmann::json OptionalJson(const std::optional<double>& v) {
-  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-}
-
-// Which intervals use which method and which resampling: the aggregates use the configured
-// method, everything else percentile intervals; every bootstrap resamples tasks when asked.
-nlohmann::json BootstrapJson(const Report& report) {
-  const BootstrapOptions& b = report.bootstrap;
-  const std::string resampling = b.task_bootstrap
-                                     ? "tasks with replacement, then runs within each drawn task"
-                                     : "runs within each task";
-  nlohmann::json aggregates = {{"interval", ToString(b.method)},
-                               {"replications", b.replications},
-                               {"acceleration", nullptr}};
-  if (b.method == IntervalMethod::kBca) {
-    aggregates["acceleration"] = "jackknife leaving out each run within its task, per statistic";
+// The collected rows of `cell`: suites in the cell's instance order, then any other suite a
+// user-defined cell admits, alphabetically.
+std::vector<Collected::const_iterator> RowsOfCell(const categories::Category& cell,
+                                                  const Collected& acc) {
+  std::vector<Collected::const_iterator> rows;
+  for (const auto& suite : cell.Suites()) {
+    if (auto it = acc.find({cell.id, suite}); it != acc.end()) rows.push_back(it);
   }
-  const nlohmann::json comparison = {{"interval", "percentile"},
-                                     {"replications", report.comparison_replications}};
-  return {{"method",
-           b.task_bootstrap ? "stratified bootstrap with task resampling" : "stratified bootstrap"},
-          {"interval", ToString(b.method)},
-          {"task_bootstrap", b.task_bootstrap},
-          {"resampling", resampling},
-          {"replications", b.replications},
-          {"comparison_replications", report.comparison_replications},
-          {"confidence", b.confidence},
-          {"seed", b.seed},
-          {"aggregates", aggregates},
-          {"profiles", comparison},
-          {"probability_of_improvement", comparison},
-          {"learning_curves", comparison},
-          {"ranking", {{"from", "aggregates' IQM replications"}, {"replications", b.replications}}},
-          {"kendall_tau",
-           {{"interval", "percentile"},
-            {"from", "aggregates' IQM replications"},
-            {"replications", b.replications}}}};
+  for (auto it = acc.lower_bound({cell.id, ""}); it != acc.end() && it->first.first == cell.id;
+       ++it) {
+    if (std::find(rows.begin(), rows.end(), it) == rows.end()) rows.push_back(it);
+  }
+  return rows;
+}
+
+// The cell's performance-profile thresholds: kProfilePoints from 0 to its highest score (at
+// least 1).
+std::vector<double> ProfileTaus(const std::map<std::string, Acc>& agents) {
+  double max_score = 1.0;
+  for (const auto& [agent, a] : agents) {
+    for (const auto& [task, s] : a.scores) {
+      for (double x : s) max_score = std::max(max_score, x);
+    }
+  }
+  std::vector<double> taus;
+  for (int k = 0; k < kProfilePoints; ++k) taus.push_back(max_score * k / (kProfilePoints - 1));
+  return taus;
+}
+
+// False when every scored agent of the cell has exactly one run on each of its tasks.
+bool WithinTaskVariation(const std::map<std::string, Acc>& agents) {
+  bool any_scored = false, one_run_each = true;
+  for (const auto& [agent, a] : agents) {
+    for (const auto& [task, s] : a.scores) {
+      any_scored = true;
+      one_run_each = one_run_each && s.size() == 1;
+    }
+  }
+  return !(any_scored && one_run_each);
+}
+
+// One agent's row with its counts and per-task scores (no statistics yet); `matrix` gets the
+// scores by task, in task order, for the bootstrap.
+AgentRow CountRuns(const std::string& agent, const Acc& a, const std::string& suite,
+                   const std::map<std::string, std::string>& family_of, ScoresByTask* matrix) {
+  AgentRow ar;
+  ar.agent = agent;
+  if (auto f = family_of.find(agent); f != family_of.end()) ar.family = f->second;
+  ar.suites = {suite};
+  ar.n_failed = a.failed;
+  ar.n_unfinished = a.unfinished;
+  ar.n_invalid = a.invalid;
+  ar.sources.assign(a.sources.begin(), a.sources.end());
+  for (const auto& [task, scores] : a.scores) {
+    const auto imp = a.imported.find(task);
+    const int n_imp = imp == a.imported.end() ? 0 : imp->second;
+    ar.tasks.push_back({task, scores, n_imp});
+    ar.n_imported += n_imp;
+    matrix->push_back(scores);
+    ar.n_runs += static_cast<int>(scores.size());
+    const int n = static_cast<int>(scores.size());
+    ar.min_runs_per_task = ar.min_runs_per_task ? std::min(ar.min_runs_per_task, n) : n;
+    ar.max_runs_per_task = std::max(ar.max_runs_per_task, n);
+  }
+  ar.n_tasks = static_cast<int>(matrix->size());
+  return ar;
+}
+
+// The agent's learning curve at every evaluation block that all of its tasks reached, with
+// percentile intervals over `options.comparison_replications`; `key` names the agent's cell.
+std::vector<CurvePoint> LearningCurve(const Acc& a, const std::string& key,
+                                      const ReportOptions& options) {
+  const bool tasks_resampled = options.bootstrap.task_bootstrap;
+  BootstrapOptions c = options.bootstrap;
+  c.replications = options.comparison_replications;
+  c.method = IntervalMethod::kPercentile;
+  std::vector<CurvePoint> curve;
+  for (const auto& [step, point] : a.curve) {
+    if (point.by_task.size() != a.scores.size()) continue;
+    ScoresByTask m;
+    CurvePoint p;
+    p.step = step;
+    p.is_final = point.all_final;
+    bool several = false;
+    for (const auto& [task, s] : point.by_task) {
+      m.push_back(s);
+      p.n_runs += static_cast<int>(s.size());
+      several = several || s.size() > 1;
+    }
+    p.n_tasks = static_cast<int>(m.size());
+    p.mean = Mean(m);
+    c.seed = SeedFor(options.bootstrap.seed, key + "/curve/" + std::to_string(step));
+    p.iqm = BootstrapAggregates(m, c).iqm;
+    p.iqm.has_ci = tasks_resampled || several;
+    curve.push_back(p);
+  }
+  return curve;
+}
+
+// Fills the agent's aggregates, performance profile and learning curve from its scores
+// (`matrix`, not empty). `fixed`: every task has one run and tasks are not resampled, so the
+// intervals would have no spread and are withheld.
+void AddStatistics(AgentRow& ar, const Acc& a, const ScoresByTask& matrix, const CategoryRow& row,
+                   const ReportOptions& options, bool fixed) {
+  const std::string key = row.Key() + "/" + ar.agent;
+  BootstrapOptions b = options.bootstrap;
+  b.seed = SeedFor(options.bootstrap.seed, key);
+  auto boot = BootstrapAggregatesWithDistributions(matrix, b);
+  ar.metrics = boot.intervals;
+  ar.iqm_distribution = std::move(boot.distributions[kIqm]);
+  BootstrapOptions c = options.bootstrap;
+  c.replications = options.comparison_replications;
+  c.seed = SeedFor(options.bootstrap.seed, key + "/profile");
+  ar.profile = PerformanceProfile(matrix, row.taus, c);
+  for (int k = 0; k < 4 && fixed; ++k) ar.metrics.at(k).has_ci = false;
+  for (auto& p : ar.profile) p.fraction.has_ci = !fixed;
+  ar.curve = LearningCurve(a, key, options);
+}
+
+// The cell's warning when no agent has within-task variation: what its intervals still mean.
+std::string NoVariationWarning(bool tasks_resampled) {
+  return tasks_resampled
+             ? "one run per task for every agent (no within-task variation): every interval "
+               "and ranking probability comes from resampling tasks (--task-bootstrap), so it "
+               "describes a population of tasks, not of seeds"
+             : "one run per task for every agent (no within-task variation): resampling runs "
+               "would only redraw the same run, so intervals, ranking probabilities (order "
+               "holds, P(above next), P(best)) and Kendall τ intervals are unavailable; pass "
+               "--task-bootstrap to resample tasks instead (intervals then describe a larger "
+               "population of tasks)";
+}
+
+// One report cell (`cell` restricted to `suite`): every agent's row, the warnings, and the
+// comparisons between its agents.
+CategoryRow BuildCell(const categories::Category& cell, const std::string& suite,
+                      const std::map<std::string, Acc>& agents,
+                      const std::map<std::string, std::string>& family_of,
+                      const ReportOptions& options) {
+  CategoryRow row;
+  row.id = cell.id;
+  row.description = cell.description;
+  row.suite = suite;
+  row.taus = ProfileTaus(agents);
+  row.within_task_variation = WithinTaskVariation(agents);
+  const bool tasks_resampled = options.bootstrap.task_bootstrap;
+  std::vector<std::vector<PendingWarning>> pending;
+  for (const auto& [agent, a] : agents) {
+    ScoresByTask matrix;
+    AgentRow ar = CountRuns(agent, a, row.suite, family_of, &matrix);
+    // Resampling the runs of tasks that have one run redraws that run every time: the
+    // spread would be zero, a certainty the data cannot support.
+    const bool fixed = !tasks_resampled && ar.n_runs > 0 && ar.max_runs_per_task == 1;
+    if (!matrix.empty()) AddStatistics(ar, a, matrix, row, options, fixed);
+    pending.push_back(AgentWarnings(ar, a.budgets, fixed && row.within_task_variation));
+    row.agents.push_back(std::move(ar));
+  }
+  if (!row.within_task_variation) row.warnings.push_back(NoVariationWarning(tasks_resampled));
+  SayWarnings(&row, pending);
+  CompareAgents(&row, options);
+  return row;
 }
 
 }  // namespace
 
-nlohmann::json ToJson(const Report& report) {
-  using nlohmann::json;
-  json cats = json::array();
-  for (const auto& c : report.categories) {
-    json agents = json::array();
-    for (const auto& a : c.agents) {
-      json metrics = json::object();
-      if (a.n_runs > 0) {
-        for (int k = 0; k < 4; ++k) metrics[AggregateName(k)] = IntervalJson(a.metrics.at(k));
-      }
-      json tasks = json::array();
-      for (const auto& t : a.tasks) {
-        tasks.push_back({{"task", t.task}, {"scores", t.scores}, {"n_imported", t.n_imported}});
-      }
-      json profile = json::array();
-      for (const auto& p : a.profile) {
-        profile.push_back({{"tau", p.tau}, {"fraction", IntervalJson(p.fraction)}});
-      }
-      json curve = json::array();
-      for (const auto& p : a.curve) {
-        curve.push_back({{"step", p.step},
-                         {"final", p.is_final},
-                         {"n_tasks", p.n_tasks},
-                         {"n_runs", p.n_runs},
-                         {"mean", p.mean},
-                         {"iqm", IntervalJson(p.iqm)}});
-      }
-      agents.push_back({{"agent", a.agent},
-                        {"family", a.family},
-                        {"suites", a.suites},
-                        {"n_tasks", a.n_tasks},
-                        {"n_runs", a.n_runs},
-                        {"n_failed", a.n_failed},
-                        {"n_unfinished", a.n_unfinished},
-                        {"n_invalid", a.n_invalid},
-                        {"n_imported", a.n_imported},
-                        {"sources", a.sources},
-                        {"runs_per_task", {a.min_runs_per_task, a.max_runs_per_task}},
-                        {"metrics", metrics},
-                        {"tasks", tasks},
-                        {"profile", profile},
-                        {"curve", curve},
-                        {"warnings", a.warnings}});
-    }
-    json comparisons = json::array();
-    for (const auto& p : c.comparisons) {
-      comparisons.push_back({{"x", p.x},
-                             {"y", p.y},
-                             {"p_x_better", IntervalJson(p.probability)},
-                             {"n_tasks", p.n_tasks}});
-    }
-    json ranking = json::array();
-    for (const auto& e : c.ranking.entries) {
-      ranking.push_back({{"agent", e.agent},
-                         {"family", e.family},
-                         {"iqm", IntervalJson(e.iqm)},
-                         {"p_above_next", OptionalJson(e.p_above_next)},
-                         {"p_best", OptionalJson(e.p_best)}});
-    }
-    json families = json::array();
-    for (const auto& f : c.families) {
-      families.push_back({{"family", f.family},
-                          {"agent", f.agent},
-                          {"iqm", IntervalJson(f.iqm)},
-                          {"p_best", OptionalJson(f.p_best)}});
-    }
-    cats.push_back({{"id", c.id},
-                    {"description", c.description},
-                    {"suite", c.suite},
-                    {"agents", agents},
-                    {"comparisons", comparisons},
-                    {"ranking",
-                     {{"by", "iqm"},
-                      {"order", ranking},
-                      {"p_order_holds", OptionalJson(c.ranking.p_order_holds)},
-                      {"same_tasks", c.ranking.same_tasks}}},
-                    {"families", families},
-                    {"within_task_variation", c.within_task_variation},
-                    {"warnings", c.warnings}});
-  }
-  json cross = json::array();
-  for (const auto& r : report.correlations) {
-    cross.push_back({{"a", r.a},
-                     {"b", r.b},
-                     {"level", r.level},
-                     {"common", r.common},
-                     {"kendall_tau", IntervalJson(r.tau)},
-                     {"winner_a", r.winner_a},
-                     {"winner_b", r.winner_b}});
-  }
-  json norms = json::array();
-  for (const auto& n : report.normalisation) {
-    norms.push_back({{"task", n.task},
-                     {"random", n.norm.random},
-                     {"reference", n.norm.reference},
-                     {"source", n.norm.source},
-                     {"overridden", n.overridden}});
-  }
-  json imports = json::array();
-  for (const auto& i : report.imports) {
-    imports.push_back({{"id", i.id},
-                       {"source", i.source},
-                       {"file", i.file},
-                       {"format", i.format},
-                       {"rows", i.rows},
-                       {"imported_at", i.imported_at}});
-  }
-  return {{"categories", cats},
-          {"cross_category", {{"winner_changes", report.winner_changes}, {"kendall", cross}}},
-          {"normalisation", norms},
-          {"imports", imports},
-          {"bootstrap", BootstrapJson(report)},
-          {"warnings", report.warnings}};
-}
-
-std::string FormatInterval(const Interval& i, int precision) {
-  if (!i.has_ci) return fmt::format("{:.{}f} [—]", i.point, precision);
-  return fmt::format("{:.{}f} [{:.{}f}, {:.{}f}]", i.point, precision, i.lo, precision, i.hi,
-                     precision);
-}
-
-std::string FormatProbability(const std::optional<double>& p) {
-  return p ? fmt::format("{:.2f}", *p) : std::string("—");
-}
-
-std::string DescribeIntervals(const Report& report) {
-  const BootstrapOptions& b = report.bootstrap;
-  const std::string acceleration =
-      b.method == IntervalMethod::kBca
-          ? ", BCa acceleration from a jackknife leaving out each run within its task"
-          : "";
-  return fmt::format(
-      "Intervals are {:.0f}% stratified-bootstrap intervals resampling {}, seed {}: the "
-      "aggregates (mean, median, IQM, optimality gap) use {} intervals{} ({} replications); "
-      "performance profiles, P(X > Y) and learning curves use percentile intervals ({} "
-      "replications); ranking probabilities and Kendall τ's percentile interval come from the "
-      "aggregates' IQM replications.",
-      b.confidence * 100,
-      b.task_bootstrap ? "tasks with replacement, then the runs within each drawn task"
-                       : "the runs within each task",
-      b.seed, ToString(b.method), acceleration, b.replications, report.comparison_replications);
-}
-
-std::string ToMarkdown(const Report& report) {
-  std::string out;
-  if (report.categories.empty()) out += "No runs in the database belong to the selected cells.\n";
-  for (const auto& c : report.categories) {
-    out += fmt::format("## {} ({}) — {}\n\n", c.id, c.suite, c.description);
-    out +=
-        "| agent | suite | tasks | runs | mean [95% CI] | median | IQM | optimality gap | "
-        "family | imported |\n";
-    out += "|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& a : c.agents) {
-      auto iv = [&](const Interval& i) {
-        return a.n_runs ? FormatInterval(i, 3) : std::string("—");
-      };
-      out += fmt::format(
-          "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", a.agent,
-          fmt::join(a.suites, "+"), a.n_tasks, a.n_runs, iv(a.metrics.mean), iv(a.metrics.median),
-          iv(a.metrics.iqm), iv(a.metrics.optimality_gap), a.family.empty() ? "—" : a.family,
-          a.n_imported ? fmt::format("{} ({})", a.n_imported, fmt::join(a.sources, "; "))
-                       : std::string("—"));
-    }
-    for (const auto& a : c.agents) {
-      for (const auto& w : a.warnings) out += fmt::format("\n> {}: {}", a.agent, w);
-    }
-    for (const auto& w : c.warnings) out += fmt::format("\n> {}", w);
-    if (c.ranking.entries.size() >= 2) {
-      out += c.ranking.p_order_holds
-                 ? fmt::format(
-                       "\n\n**Ranking by IQM** (the whole order holds in {:.0f}% of bootstrap "
-                       "replications): ",
-                       100 * *c.ranking.p_order_holds)
-                 : std::string("\n\n**Ranking by IQM** (how often the order holds: —): ");
-      for (size_t i = 0; i < c.ranking.entries.size(); ++i) {
-        const auto& e = c.ranking.entries[i];
-        out += fmt::format("{}. {} ({:.3f}, P(best) {})", i + 1, e.agent, e.iqm.point,
-                           FormatProbability(e.p_best));
-        if (i + 1 < c.ranking.entries.size()) {
-          out += fmt::format(" >[{}] ", FormatProbability(e.p_above_next));
-        }
-      }
-      out += "\n\n| P(row > column) |";
-      for (const auto& e : c.ranking.entries) out += " " + e.agent + " |";
-      out += "\n|---|";
-      for (size_t i = 0; i < c.ranking.entries.size(); ++i) out += "---|";
-      out += "\n";
-      for (const auto& x : c.ranking.entries) {
-        out += "| " + x.agent + " |";
-        for (const auto& y : c.ranking.entries) {
-          std::string cell = " — |";
-          for (const auto& p : c.comparisons) {
-            if (p.x == x.agent && p.y == y.agent) {
-              cell = " " + FormatInterval(p.probability, 2) + " |";
-            }
-          }
-          out += cell;
-        }
-        out += "\n";
-      }
-    }
-    if (!c.families.empty()) {
-      out += "\n**Method families** (best algorithm of each, by IQM): ";
-      std::vector<std::string> parts;
-      for (const auto& f : c.families) {
-        parts.push_back(fmt::format("{}: {} {}", f.family, f.agent, FormatInterval(f.iqm, 3)));
-      }
-      out += fmt::format("{}\n", fmt::join(parts, "; "));
-    }
-    out += "\n";
-  }
-  if (!report.correlations.empty()) {
-    out += fmt::format("## Across categories\n\nThe winner {} between cells.\n\n",
-                       report.winner_changes ? "changes" : "does not change");
-    out += "| cells | level | common | Kendall τ [95% CI] | winners |\n|---|---|---|---|---|\n";
-    for (const auto& r : report.correlations) {
-      out += fmt::format("| {} vs {} | {} | {} | {} | {} / {} |\n", r.a, r.b, r.level,
-                         r.common.size(), FormatInterval(r.tau, 2), r.winner_a, r.winner_b);
-    }
-    out += "\n";
-  }
-  out += "Scores are normalised final evaluations (normalisation below). " +
-         DescribeIntervals(report) + "\n";
-  if (!report.normalisation.empty()) {
-    out += "\nNormalisation: ";
-    std::vector<std::string> parts;
-    for (const auto& n : report.normalisation) {
-      parts.push_back(fmt::format("{} (x − {:g}) / ({:g} − {:g}) [{}{}]", n.task, n.norm.random,
-                                  n.norm.reference, n.norm.random, n.norm.source,
-                                  n.overridden ? ", override" : ""));
-    }
-    out += fmt::format("{}.\n", fmt::join(parts, "; "));
-  }
-  for (const auto& w : report.warnings) out += "\nwarning: " + w + "\n";
-  return out;
-}
-
-std::string ToCsv(const Report& report) {
-  std::string out =
-      "category,agent,suites,n_tasks,n_runs,n_failed,n_unfinished,metric,point,ci_lo,ci_hi,"
-      "family,n_imported,interval\n";
-  const std::string method = ToString(report.bootstrap.method);
-  for (const auto& c : report.categories) {
-    for (const auto& a : c.agents) {
-      for (int k = 0; k < 4; ++k) {
-        const char* name = AggregateName(k);
-        const Interval& iv = a.metrics.at(k);
-        // Names come from users and published tables ("DrQ, ε-greedy"): quoted as RFC 4180 says.
-        std::string prefix =
-            fmt::format("{},{},{},{},{},{},{},{},", CsvField(c.id), CsvField(a.agent),
-                        CsvField(fmt::format("{}", fmt::join(a.suites, "+"))), a.n_tasks, a.n_runs,
-                        a.n_failed, a.n_unfinished, name);
-        const std::string suffix =
-            fmt::format(",{},{},{}\n", CsvField(a.family), a.n_imported, method);
-        if (a.n_runs == 0) {
-          out += prefix + ",," + suffix;
-        } else if (!iv.has_ci) {  // no interval to give: empty bounds, as for a missing value
-          out += prefix + fmt::format("{:.6g},,", iv.point) + suffix;
-        } else {
-          out += prefix + fmt::format("{:.6g},{:.6g},{:.6g}", iv.point, iv.lo, iv.hi) + suffix;
-        }
-      }
+Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cells,
+                           const ReportOptions& options) {
+  auto inputs = ReadInputs(db, cells, options);
+  EH_TRY(inputs);
+  Report report;
+  report.bootstrap = options.bootstrap;
+  report.comparison_replications = options.comparison_replications;
+  report.imports = inputs->imports;
+  auto acc = CollectScores(db, cells, options, *inputs, &report);
+  EH_TRY(acc);
+  // One row per (cell, suite), cells in definition order.
+  for (const auto& cell : cells.all()) {
+    for (const auto it : RowsOfCell(cell, *acc)) {
+      report.categories.push_back(
+          BuildCell(cell, it->first.second, it->second, inputs->family_of, options));
     }
   }
-  return out;
+  CrossCategory(&report);
+  return report;
 }
 
 }  // namespace eh::reports

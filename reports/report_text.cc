@@ -1,0 +1,189 @@
+// The report as text: Markdown (ToMarkdown), CSV (ToCsv) and the interval formatting they and
+// the HTML report share.
+#include <fmt/format.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/csv.h"
+#include "reports/report.h"
+
+namespace eh::reports {
+
+std::string FormatInterval(const Interval& i, int precision) {
+  if (!i.has_ci) return fmt::format("{:.{}f} [—]", i.point, precision);
+  return fmt::format("{:.{}f} [{:.{}f}, {:.{}f}]", i.point, precision, i.lo, precision, i.hi,
+                     precision);
+}
+
+std::string FormatProbability(const std::optional<double>& p) {
+  return p ? fmt::format("{:.2f}", *p) : std::string("—");
+}
+
+std::string DescribeIntervals(const Report& report) {
+  const BootstrapOptions& b = report.bootstrap;
+  const std::string acceleration =
+      b.method == IntervalMethod::kBca
+          ? ", BCa acceleration from a jackknife leaving out each run within its task"
+          : "";
+  return fmt::format(
+      "Intervals are {:.0f}% stratified-bootstrap intervals resampling {}, seed {}: the "
+      "aggregates (mean, median, IQM, optimality gap) use {} intervals{} ({} replications); "
+      "performance profiles, P(X > Y) and learning curves use percentile intervals ({} "
+      "replications); ranking probabilities and Kendall τ's percentile interval come from the "
+      "aggregates' IQM replications.",
+      b.confidence * 100,
+      b.task_bootstrap ? "tasks with replacement, then the runs within each drawn task"
+                       : "the runs within each task",
+      b.seed, ToString(b.method), acceleration, b.replications, report.comparison_replications);
+}
+
+namespace {
+
+// A cell's table of agents, then the agents' and the cell's warnings.
+std::string AgentsMarkdown(const CategoryRow& c) {
+  std::string out;
+  out +=
+      "| agent | suite | tasks | runs | mean [95% CI] | median | IQM | optimality gap | "
+      "family | imported |\n";
+  out += "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& a : c.agents) {
+    auto iv = [&](const Interval& i) { return a.n_runs ? FormatInterval(i, 3) : std::string("—"); };
+    out += fmt::format(
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", a.agent, fmt::join(a.suites, "+"),
+        a.n_tasks, a.n_runs, iv(a.metrics.mean), iv(a.metrics.median), iv(a.metrics.iqm),
+        iv(a.metrics.optimality_gap), a.family.empty() ? "—" : a.family,
+        a.n_imported ? fmt::format("{} ({})", a.n_imported, fmt::join(a.sources, "; "))
+                     : std::string("—"));
+  }
+  for (const auto& a : c.agents) {
+    for (const auto& w : a.warnings) out += fmt::format("\n> {}: {}", a.agent, w);
+  }
+  for (const auto& w : c.warnings) out += fmt::format("\n> {}", w);
+  return out;
+}
+
+// A cell's ranking by IQM and its P(row > column) table (cells with two ranked agents or more).
+std::string RankingMarkdown(const CategoryRow& c) {
+  std::string out =
+      c.ranking.p_order_holds
+          ? fmt::format(
+                "\n\n**Ranking by IQM** (the whole order holds in {:.0f}% of bootstrap "
+                "replications): ",
+                100 * *c.ranking.p_order_holds)
+          : std::string("\n\n**Ranking by IQM** (how often the order holds: —): ");
+  for (size_t i = 0; i < c.ranking.entries.size(); ++i) {
+    const auto& e = c.ranking.entries[i];
+    out += fmt::format("{}. {} ({:.3f}, P(best) {})", i + 1, e.agent, e.iqm.point,
+                       FormatProbability(e.p_best));
+    if (i + 1 < c.ranking.entries.size()) {
+      out += fmt::format(" >[{}] ", FormatProbability(e.p_above_next));
+    }
+  }
+  out += "\n\n| P(row > column) |";
+  for (const auto& e : c.ranking.entries) out += " " + e.agent + " |";
+  out += "\n|---|";
+  for (size_t i = 0; i < c.ranking.entries.size(); ++i) out += "---|";
+  out += "\n";
+  for (const auto& x : c.ranking.entries) {
+    out += "| " + x.agent + " |";
+    for (const auto& y : c.ranking.entries) {
+      std::string cell = " — |";
+      for (const auto& p : c.comparisons) {
+        if (p.x == x.agent && p.y == y.agent) {
+          cell = " " + FormatInterval(p.probability, 2) + " |";
+        }
+      }
+      out += cell;
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+// One cell's section: heading, agents, ranking and method families.
+std::string CellMarkdown(const CategoryRow& c) {
+  std::string out = fmt::format("## {} ({}) — {}\n\n", c.id, c.suite, c.description);
+  out += AgentsMarkdown(c);
+  if (c.ranking.entries.size() >= 2) out += RankingMarkdown(c);
+  if (!c.families.empty()) {
+    out += "\n**Method families** (best algorithm of each, by IQM): ";
+    std::vector<std::string> parts;
+    for (const auto& f : c.families) {
+      parts.push_back(fmt::format("{}: {} {}", f.family, f.agent, FormatInterval(f.iqm, 3)));
+    }
+    out += fmt::format("{}\n", fmt::join(parts, "; "));
+  }
+  out += "\n";
+  return out;
+}
+
+// The section comparing rankings across cells ("" when there is nothing to compare).
+std::string CrossCategoryMarkdown(const Report& report) {
+  if (report.correlations.empty()) return "";
+  std::string out = fmt::format("## Across categories\n\nThe winner {} between cells.\n\n",
+                                report.winner_changes ? "changes" : "does not change");
+  out += "| cells | level | common | Kendall τ [95% CI] | winners |\n|---|---|---|---|---|\n";
+  for (const auto& r : report.correlations) {
+    out += fmt::format("| {} vs {} | {} | {} | {} | {} / {} |\n", r.a, r.b, r.level,
+                       r.common.size(), FormatInterval(r.tau, 2), r.winner_a, r.winner_b);
+  }
+  out += "\n";
+  return out;
+}
+
+}  // namespace
+
+std::string ToMarkdown(const Report& report) {
+  std::string out;
+  if (report.categories.empty()) out += "No runs in the database belong to the selected cells.\n";
+  for (const auto& c : report.categories) out += CellMarkdown(c);
+  out += CrossCategoryMarkdown(report);
+  out += "Scores are normalised final evaluations (normalisation below). " +
+         DescribeIntervals(report) + "\n";
+  if (!report.normalisation.empty()) {
+    out += "\nNormalisation: ";
+    std::vector<std::string> parts;
+    for (const auto& n : report.normalisation) {
+      parts.push_back(fmt::format("{} (x − {:g}) / ({:g} − {:g}) [{}{}]", n.task, n.norm.random,
+                                  n.norm.reference, n.norm.random, n.norm.source,
+                                  n.overridden ? ", override" : ""));
+    }
+    out += fmt::format("{}.\n", fmt::join(parts, "; "));
+  }
+  for (const auto& w : report.warnings) out += "\nwarning: " + w + "\n";
+  return out;
+}
+
+std::string ToCsv(const Report& report) {
+  std::string out =
+      "category,agent,suites,n_tasks,n_runs,n_failed,n_unfinished,metric,point,ci_lo,ci_hi,"
+      "family,n_imported,interval\n";
+  const std::string method = ToString(report.bootstrap.method);
+  for (const auto& c : report.categories) {
+    for (const auto& a : c.agents) {
+      for (int k = 0; k < 4; ++k) {
+        const char* name = AggregateName(k);
+        const Interval& iv = a.metrics.at(k);
+        // Names come from users and published tables ("DrQ, ε-greedy"): quoted as RFC 4180 says.
+        std::string prefix =
+            fmt::format("{},{},{},{},{},{},{},{},", CsvField(c.id), CsvField(a.agent),
+                        CsvField(fmt::format("{}", fmt::join(a.suites, "+"))), a.n_tasks, a.n_runs,
+                        a.n_failed, a.n_unfinished, name);
+        const std::string suffix =
+            fmt::format(",{},{},{}\n", CsvField(a.family), a.n_imported, method);
+        if (a.n_runs == 0) {
+          out += prefix + ",," + suffix;
+        } else if (!iv.has_ci) {  // no interval to give: empty bounds, as for a missing value
+          out += prefix + fmt::format("{:.6g},,", iv.point) + suffix;
+        } else {
+          out += prefix + fmt::format("{:.6g},{:.6g},{:.6g}", iv.point, iv.lo, iv.hi) + suffix;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace eh::reports

@@ -1,0 +1,254 @@
+// A run's lifecycle in the database: planning it (EnsureRun), claiming it, its episodes and
+// heartbeats while it runs, and its final status.
+#include <SQLiteCpp/SQLiteCpp.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "results_db/database.h"
+#include "results_db/database_internal.h"
+
+namespace eh::db {
+namespace {
+
+using internal::DbError;
+using internal::kRunColumns;
+using internal::ParseStatus;
+using internal::ReadRun;
+
+}  // namespace
+
+Result<int64_t> Database::EnsureRun(const RunSpec& s) {
+  const std::string hash = ConfigHash(s.config_json);
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement ins(*db_, fmt::format("INSERT OR IGNORE INTO runs ({}, created_at) "
+                                            "VALUES ({},?)",
+                                            internal::kRunSpecColumns, internal::kRunSpecValues));
+    const int next = internal::BindRunSpec(ins, 1, hash, s);
+    ins.bind(next, NowSeconds());
+    ins.exec();
+    SQLite::Statement sel(*db_,
+                          "SELECT id, config_json FROM runs WHERE config_hash = ? AND seed = ?");
+    sel.bind(1, hash);
+    sel.bind(2, static_cast<int64_t>(s.seed));
+    if (!sel.executeStep()) return Fail(ErrorCode::kInternal, "run row vanished after insert");
+    const int64_t id = sel.getColumn(0).getInt64();
+    if (sel.getColumn(1).getString() != s.config_json) {
+      return Fail(
+          ErrorCode::kInternal,
+          fmt::format("config hash collision on {} (run {}): stored settings differ", hash, id));
+    }
+    tx.commit();
+    return id;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("planning run", e));
+  }
+}
+
+Result<RunRecord> Database::GetRun(int64_t run_id) {
+  try {
+    SQLite::Statement q(*db_, fmt::format("SELECT {} FROM runs WHERE id = ?", kRunColumns));
+    q.bind(1, static_cast<int64_t>(run_id));
+    if (!q.executeStep()) {
+      return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", run_id));
+    }
+    return ReadRun(q);
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading run", e));
+  }
+}
+
+Result<std::vector<RunRecord>> Database::ListRuns() {
+  try {
+    SQLite::Statement q(*db_, fmt::format("SELECT {} FROM runs ORDER BY id", kRunColumns));
+    std::vector<RunRecord> out;
+    while (q.executeStep()) out.push_back(ReadRun(q));
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("listing runs", e));
+  }
+}
+
+Result<ClaimOutcome> Database::ClaimRun(int64_t run_id, const std::string& host, int64_t pid,
+                                        double stale_after_s, const OwnerAlive& alive,
+                                        const std::string& versions_json, int64_t threads) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement sel(*db_, "SELECT status, host, pid, heartbeat FROM runs WHERE id = ?");
+    sel.bind(1, static_cast<int64_t>(run_id));
+    if (!sel.executeStep()) {
+      return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", run_id));
+    }
+    const RunStatus status = ParseStatus(sel.getColumn(0).getString());
+    const std::string owner_host = sel.getColumn(1).getString();
+    const int64_t owner_pid = sel.getColumn(2).getInt64();
+    const double heartbeat = sel.getColumn(3).getDouble();
+    sel.reset();
+    if (status == RunStatus::kDone) return ClaimOutcome::kDone;
+    const double now = NowSeconds();
+    if (status == RunStatus::kRunning) {
+      const bool stale = now - heartbeat > stale_after_s;
+      const bool is_me = owner_host == host && owner_pid == pid;
+      if (!is_me && !stale && alive(owner_host, owner_pid)) return ClaimOutcome::kBusy;
+    }
+    SQLite::Statement up(*db_,
+                         "UPDATE runs SET status = 'running', error = '', host = ?, pid = ?, "
+                         "heartbeat = ?, started_at = CASE WHEN started_at = 0 THEN ? ELSE "
+                         "started_at END, ended_at = 0, attempts = attempts + 1, "
+                         "versions_json = ?, threads = ? WHERE id = ?");
+    up.bind(1, host);
+    up.bind(2, static_cast<int64_t>(pid));
+    up.bind(3, now);
+    up.bind(4, now);
+    up.bind(5, versions_json);
+    up.bind(6, static_cast<int64_t>(threads));
+    up.bind(7, static_cast<int64_t>(run_id));
+    up.exec();
+    tx.commit();
+    return ClaimOutcome::kClaimed;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("claiming run {}", run_id), e));
+  }
+}
+
+Status Database::DiscardEpisodes(int64_t run_id) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement del(*db_, "DELETE FROM episodes WHERE run_id = ?");
+    del.bind(1, static_cast<int64_t>(run_id));
+    del.exec();
+    // The checkpoints belong to the discarded attempt's learned state.
+    SQLite::Statement cp(*db_, "DELETE FROM checkpoints WHERE run_id = ?");
+    cp.bind(1, static_cast<int64_t>(run_id));
+    cp.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("discarding episodes of run {}", run_id), e));
+  }
+}
+
+Status CheckStorable(int64_t run_id, const EpisodeRecord& e) {
+  if (!std::isfinite(e.episode_return) || !std::isfinite(e.wall_s)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("run {} {} episode {}: return {} is not a finite number", run_id,
+                            e.phase, e.index, e.episode_return));
+  }
+  return {};
+}
+
+Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes) {
+  for (const auto& e : episodes) {
+    if (auto st = CheckStorable(run_id, e); !st) {
+      return Fail(st.error().code, st.error().message + "; nothing of this batch was stored");
+    }
+  }
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    if (!insert_episode_) {
+      insert_episode_ = std::make_unique<SQLite::Statement>(
+          *db_,
+          "INSERT INTO episodes (run_id, phase, idx, eval_step, env_steps, return, length, "
+          "wall_s) VALUES (?,?,?,?,?,?,?,?) ON CONFLICT (run_id, phase, idx) DO NOTHING");
+    }
+    if (!heartbeat_) {
+      heartbeat_ =
+          std::make_unique<SQLite::Statement>(*db_, "UPDATE runs SET heartbeat = ? WHERE id = ?");
+    }
+    SQLite::Statement& ins = *insert_episode_;
+    ins.reset();  // a statement left mid-step by an earlier failure starts over
+    ins.clearBindings();
+    for (const auto& e : episodes) {
+      internal::BindEpisode(ins, run_id, e);
+      ins.exec();
+      ins.reset();
+    }
+    SQLite::Statement& hb = *heartbeat_;
+    hb.reset();
+    hb.bind(1, NowSeconds());
+    hb.bind(2, static_cast<int64_t>(run_id));
+    hb.exec();
+    hb.reset();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("storing episodes of run {}", run_id), e));
+  }
+}
+
+Status Database::Heartbeat(int64_t run_id) {
+  try {
+    SQLite::Statement hb(*db_, "UPDATE runs SET heartbeat = ? WHERE id = ?");
+    hb.bind(1, NowSeconds());
+    hb.bind(2, static_cast<int64_t>(run_id));
+    hb.exec();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("heartbeat of run {}", run_id), e));
+  }
+}
+
+Status Database::FinishRun(int64_t run_id, RunStatus status, const std::string& error) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement up(*db_,
+                         "UPDATE runs SET status = ?, error = ?, ended_at = ?, heartbeat = ? "
+                         "WHERE id = ?");
+    const double now = NowSeconds();
+    up.bind(1, ToString(status));
+    up.bind(2, error);
+    up.bind(3, now);
+    up.bind(4, now);
+    up.bind(5, static_cast<int64_t>(run_id));
+    up.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("finishing run {}", run_id), e));
+  }
+}
+
+Result<std::vector<EpisodeRecord>> Database::Episodes(int64_t run_id) {
+  try {
+    SQLite::Statement q(*db_,
+                        "SELECT phase, idx, eval_step, env_steps, return, length, wall_s FROM "
+                        "episodes WHERE run_id = ? ORDER BY phase DESC, idx");
+    q.bind(1, static_cast<int64_t>(run_id));
+    std::vector<EpisodeRecord> out;
+    while (q.executeStep()) {
+      EpisodeRecord e;
+      e.run_id = run_id;
+      e.phase = q.getColumn(0).getString();
+      e.index = q.getColumn(1).getInt64();
+      e.eval_step = q.getColumn(2).isNull() ? -1 : q.getColumn(2).getInt64();
+      e.env_steps = q.getColumn(3).getInt64();
+      e.episode_return = q.getColumn(4).getDouble();
+      e.length = q.getColumn(5).getInt64();
+      e.wall_s = q.getColumn(6).getDouble();
+      out.push_back(std::move(e));
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("reading episodes of run {}", run_id), e));
+  }
+}
+
+Result<std::vector<std::pair<int64_t, int64_t>>> Database::TrainProgress() {
+  try {
+    SQLite::Statement q(*db_,
+                        "SELECT run_id, MAX(env_steps) FROM episodes WHERE phase = 'train' "
+                        "GROUP BY run_id");
+    std::vector<std::pair<int64_t, int64_t>> out;
+    while (q.executeStep()) out.emplace_back(q.getColumn(0).getInt64(), q.getColumn(1).getInt64());
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading progress", e));
+  }
+}
+
+}  // namespace eh::db
