@@ -2,8 +2,6 @@
 
 #include <fmt/format.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -15,6 +13,7 @@
 #include <map>
 #include <thread>
 
+#include "common/process.h"
 #include "harness/exit_codes.h"
 #include "results_db/database.h"
 #include "results_db/episode_journal.h"
@@ -35,20 +34,15 @@ std::string SelfExe() {
   return n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string("evalharness");
 }
 
-Result<pid_t> SpawnCell(const std::string& exe, const std::string& db_path, int64_t run_id) {
-  const std::string id = std::to_string(run_id);
-  const pid_t pid = fork();
-  if (pid < 0) return Fail(ErrorCode::kInternal, "fork failed");
-  if (pid == 0) {
-    // Die with the parent: `kill -9` of the command leaves no orphan writing to the database.
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    signal(SIGINT, SIG_DFL);
-    signal(SIGTERM, SIG_DFL);
-    execl(exe.c_str(), exe.c_str(), "run-cell", "--db", db_path.c_str(), "--run-id", id.c_str(),
-          "--quiet", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
+// One `run-cell` worker for `run_id`. It dies with the parent: `kill -9` of the command leaves
+// no orphan writing to the database. It stays in the command's process group, so a terminal's
+// Ctrl-C reaches it too.
+Result<Child> SpawnCell(const std::string& exe, const std::string& db_path, int64_t run_id) {
+  ChildSpec spec;
+  spec.argv = {exe, "run-cell", "--db", db_path, "--run-id", std::to_string(run_id), "--quiet"};
+  spec.die_with_parent = true;
+  spec.signals = ChildSignals::kStopDefault;
+  return Spawn(spec);
 }
 
 std::string Describe(db::Database& db, int64_t run_id) {
@@ -139,16 +133,54 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
   Progress progress(*db, run_ids, options.progress_bar);
   std::deque<std::pair<int64_t, Clock::time_point>> queue;
   for (int64_t id : run_ids) queue.emplace_back(id, Clock::now());
-  std::map<pid_t, int64_t> active;
+  std::map<pid_t, std::pair<int64_t, Child>> active;  // by pid: run id and its worker
   const int total = static_cast<int>(run_ids.size());
   auto finished = [&] { return summary.completed + summary.already_done + summary.failed; };
   auto last_draw = Clock::now() - std::chrono::seconds(1);
+
+  // What a worker's end means for its run.
+  auto on_worker_end = [&](int64_t id, const ExitStatus& status) {
+    const bool exited = status.exited();
+    const int code = exited ? status.code : -1;
+    if (exited && code == kExitBusy) {
+      queue.emplace_back(id, Clock::now() + std::chrono::seconds(2));
+      return;
+    }
+    if (exited && code == kExitOk) {
+      ++summary.completed;
+      if (!options.progress_bar) {
+        fmt::print(stderr, "[{}/{}] {} done\n", finished(), total, Describe(*db, id));
+      }
+      return;
+    }
+    // A worker that died (stopped, killed, crashed) may leave its last episodes in the run's
+    // journal only: they are stored now, so `status` and `report` count them before a resume.
+    // The file stays: only a run's owner removes it (another process may own the run now).
+    (void)db::FoldJournal(*db, options.db_path, id);
+    if (summary.interrupted) {
+      // Stopped on request: the run stays 'running' with a dead owner and resumes next time.
+      return;
+    }
+    ++summary.failed;
+    std::string reason;
+    if (auto r = db->GetRun(id); r && r->status == db::RunStatus::kFailed) {
+      reason = r->error;
+    } else {
+      reason = exited ? fmt::format("worker exited with code {}", code)
+                      : fmt::format("worker killed by signal {}", status.signal);
+      (void)db->FinishRun(id, db::RunStatus::kFailed, reason);
+    }
+    summary.failures.push_back(fmt::format("{}: {}", Describe(*db, id), reason));
+    if (!options.progress_bar) {
+      fmt::print(stderr, "[{}/{}] {} FAILED: {}\n", finished(), total, Describe(*db, id), reason);
+    }
+  };
 
   while (!queue.empty() || !active.empty()) {
     if (g_stop_signal.load() != 0 && !summary.interrupted) {
       summary.interrupted = true;
       queue.clear();
-      for (const auto& [pid, id] : active) kill(pid, SIGTERM);
+      for (auto& [pid, worker] : active) worker.second.Kill(SIGTERM);
     }
     // Start children up to the worker limit; runs waiting on another owner wait their turn.
     while (!summary.interrupted && static_cast<int>(active.size()) < options.workers &&
@@ -159,52 +191,29 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
         ++summary.already_done;
         continue;
       }
-      auto pid = SpawnCell(exe, options.db_path, id);
-      EH_TRY(pid);
-      active[*pid] = id;
-    }
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid > 0 && active.count(pid)) {
-      const int64_t id = active[pid];
-      active.erase(pid);
-      const bool exited = WIFEXITED(status);
-      const int code = exited ? WEXITSTATUS(status) : -1;
-      if (exited && code == kExitBusy) {
-        queue.emplace_back(id, Clock::now() + std::chrono::seconds(2));
+      auto child = SpawnCell(exe, options.db_path, id);
+      if (!child && child.error().code == ErrorCode::kInternal) {
+        return Fail(ErrorCode::kInternal, "fork failed");
+      }
+      if (!child) {
+        // The program could not be started: what a worker that exits 127 before running means.
+        on_worker_end(id, ExitStatus{127, 0});
         continue;
       }
-      if (exited && code == kExitOk) {
-        ++summary.completed;
-        if (!options.progress_bar) {
-          fmt::print(stderr, "[{}/{}] {} done\n", finished(), total, Describe(*db, id));
-        }
-        continue;
-      }
-      // A worker that died (stopped, killed, crashed) may leave its last episodes in the run's
-      // journal only: they are stored now, so `status` and `report` count them before a resume.
-      // The file stays: only a run's owner removes it (another process may own the run now).
-      (void)db::FoldJournal(*db, options.db_path, id);
-      if (summary.interrupted) {
-        // Stopped on request: the run stays 'running' with a dead owner and resumes next time.
-      } else {
-        ++summary.failed;
-        std::string reason;
-        if (auto r = db->GetRun(id); r && r->status == db::RunStatus::kFailed) {
-          reason = r->error;
-        } else {
-          reason = exited ? fmt::format("worker exited with code {}", code)
-                          : fmt::format("worker killed by signal {}", WTERMSIG(status));
-          (void)db->FinishRun(id, db::RunStatus::kFailed, reason);
-        }
-        summary.failures.push_back(fmt::format("{}: {}", Describe(*db, id), reason));
-        if (!options.progress_bar) {
-          fmt::print(stderr, "[{}/{}] {} FAILED: {}\n", finished(), total, Describe(*db, id),
-                     reason);
-        }
-      }
-      continue;
+      const pid_t pid = child->pid();
+      active.emplace(pid, std::make_pair(id, std::move(*child)));
     }
+    bool reaped = false;
+    for (auto it = active.begin(); it != active.end(); ++it) {
+      if (const auto status = it->second.second.Poll()) {
+        const int64_t id = it->second.first;
+        active.erase(it);
+        on_worker_end(id, *status);
+        reaped = true;
+        break;
+      }
+    }
+    if (reaped) continue;
     if (Clock::now() - last_draw > std::chrono::milliseconds(500)) {
       progress.Update(finished(), total);
       last_draw = Clock::now();

@@ -1,65 +1,22 @@
 #include "harness/slurm.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "common/files.h"
+#include "common/process.h"
 #include "harness/runner.h"
 #include "results_db/database.h"
 
-extern char** environ;
-
 namespace eh::harness::slurm {
 namespace {
-
-// Reads a whole file descriptor from its start.
-std::string ReadFd(int fd) {
-  std::string s;
-  char buf[8192];
-  off_t off = 0;
-  for (;;) {
-    const ssize_t n = pread(fd, buf, sizeof(buf), off);
-    if (n <= 0) break;
-    s.append(buf, static_cast<size_t>(n));
-    off += n;
-  }
-  return s;
-}
-
-// An unlinked temporary file, closed on destruction: program output that needs no cleanup.
-class TempOutput {
- public:
-  TempOutput() {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-slurm-XXXXXX";
-    fd_ = mkstemp(tmpl.data());
-    if (fd_ >= 0) unlink(tmpl.c_str());
-  }
-  ~TempOutput() {
-    if (fd_ >= 0) close(fd_);
-  }
-  TempOutput(const TempOutput&) = delete;
-  TempOutput& operator=(const TempOutput&) = delete;
-  int fd() const { return fd_; }
-
- private:
-  int fd_ = -1;
-};
 
 // Parses a non-negative decimal integer filling the whole of `s`.
 bool ParseIndex(const std::string& s, int64_t* out) {
@@ -294,55 +251,37 @@ Result<std::map<int64_t, TaskState>> ParseSqueue(const std::string& out,
 
 Result<ProgramOutput> RunProgram(const std::vector<std::string>& argv, double timeout_s) {
   if (argv.empty()) return Fail(ErrorCode::kInternal, "RunProgram without a program");
-  TempOutput out;
-  TempOutput err;
-  if (out.fd() < 0 || err.fd() < 0) {
+  ChildSpec spec;
+  spec.argv = argv;
+  spec.search_path = true;
+  spec.stdin_from = ChildInput::kNull;
+  spec.stdout_to = ChildOutput::kCapture;
+  spec.stderr_to = ChildOutput::kCapture;
+  auto r = RunToCompletion(spec, std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
+  if (!r && r.error().code == ErrorCode::kInternal) {
     return Fail(ErrorCode::kScheduler, "cannot create a temporary file for program output");
   }
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_adddup2(&actions, out.fd(), STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, err.fd(), STDERR_FILENO);
-  std::vector<std::string> copy = argv;
-  std::vector<char*> cargv;
-  for (auto& a : copy) cargv.push_back(a.data());
-  cargv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawnp(&pid, cargv[0], &actions, nullptr, cargv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    return Fail(ErrorCode::kScheduler,
-                fmt::format("cannot run '{}': {}{}", argv[0], std::strerror(rc),
-                            rc == ENOENT ? " (is Slurm installed, and on $PATH?)" : ""));
+  if (!r) {
+    return Fail(
+        ErrorCode::kScheduler,
+        fmt::format(
+            "cannot run '{}': {}{}", argv[0], r.error().message,
+            r.error().code == ErrorCode::kNotFound ? " (is Slurm installed, and on $PATH?)" : ""));
   }
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000));
-  int status = 0;
-  for (;;) {
-    const pid_t r = waitpid(pid, &status, WNOHANG);
-    if (r == pid) break;
-    if (r < 0 && errno != EINTR) {
-      return Fail(ErrorCode::kScheduler, fmt::format("waiting for '{}' failed", argv[0]));
-    }
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      return Fail(ErrorCode::kScheduler,
-                  fmt::format("'{}' did not answer within {:.0f} s (is slurmctld up?)", argv[0],
-                              timeout_s));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (r->timed_out) {
+    return Fail(
+        ErrorCode::kScheduler,
+        fmt::format("'{}' did not answer within {:.0f} s (is slurmctld up?)", argv[0], timeout_s));
   }
-  ProgramOutput po;
-  po.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  // posix_spawnp reports a missing program through the child's exit status 127 on some libcs.
-  if (po.exit_code == 127) {
+  // A program that exits 127 is a shell's "command not found" (env, or a wrapper script).
+  if (r->exit_code == 127) {
     return Fail(ErrorCode::kScheduler,
                 fmt::format("cannot run '{}' (is Slurm installed, and on $PATH?)", argv[0]));
   }
-  po.out = ReadFd(out.fd());
-  po.err = ReadFd(err.fd());
+  ProgramOutput po;
+  po.exit_code = r->exit_code;
+  po.out = std::move(r->out);
+  po.err = std::move(r->err);
   return po;
 }
 

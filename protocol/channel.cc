@@ -4,17 +4,14 @@
 #include <fmt/format.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
-#include <stdlib.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
-
-extern char** environ;
 
 namespace eh::protocol {
 namespace {
@@ -39,171 +36,68 @@ Error Garbage(const Error& e) {
 
 std::string Errno(const char* what) { return fmt::format("{}: {}", what, std::strerror(errno)); }
 
-// Posix-spawn attribute and file-action objects, destroyed on every path.
-struct SpawnSetup {
-  posix_spawn_file_actions_t actions;
-  posix_spawnattr_t attr;
-  SpawnSetup() {
-    posix_spawn_file_actions_init(&actions);
-    posix_spawnattr_init(&attr);
-  }
-  ~SpawnSetup() {
-    posix_spawn_file_actions_destroy(&actions);
-    posix_spawnattr_destroy(&attr);
-  }
-  SpawnSetup(const SpawnSetup&) = delete;
-  SpawnSetup& operator=(const SpawnSetup&) = delete;
-};
-
 }  // namespace
-
-UniqueFd& UniqueFd::operator=(UniqueFd&& o) noexcept {
-  if (this != &o) {
-    reset();
-    fd_ = o.release();
-  }
-  return *this;
-}
-
-int UniqueFd::release() {
-  const int fd = fd_;
-  fd_ = -1;
-  return fd;
-}
-
-void UniqueFd::reset() {
-  if (fd_ >= 0) close(fd_);
-  fd_ = -1;
-}
 
 Result<std::unique_ptr<Channel>> Channel::Spawn(const std::string& command,
                                                 const std::vector<std::string>& extra_env,
                                                 const Limits& limits) {
   if (command.empty()) return Fail(ErrorCode::kInvalidArgument, "empty command");
-  int sv[2];
-  if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) {
-    return Fail(ErrorCode::kInternal, Errno("socketpair"));
-  }
-  UniqueFd ours(sv[0]);
-  UniqueFd theirs(sv[1]);
-  // Larger socket buffers let a whole pixel observation go out in one write.
-  const int buf = 1 << 20;
-  for (int fd : sv) {
-    setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &buf, sizeof(buf));
-    setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buf, sizeof(buf));
-  }
-  // The child's end must not sit on fd 3 already (dup2 onto itself would keep close-on-exec).
-  if (theirs.get() <= kChildFd) {
-    UniqueFd moved(fcntl(theirs.get(), F_DUPFD_CLOEXEC, kChildFd + 1));
-    if (moved.get() < 0) return Fail(ErrorCode::kInternal, Errno("fcntl"));
-    theirs = std::move(moved);
-  }
-  char tmpl[] = "/tmp/evalharness-child-XXXXXX";
-  UniqueFd output(mkostemp(tmpl, O_CLOEXEC));
-  if (output.get() < 0) return Fail(ErrorCode::kInternal, Errno("mkostemp"));
-  unlink(tmpl);
-
-  std::vector<std::string> env_s;
-  const std::string fd_var = std::string(kFdVariable) + "=";
-  for (char** e = environ; e && *e; ++e) {
-    if (std::strncmp(*e, fd_var.c_str(), fd_var.size()) != 0) env_s.emplace_back(*e);
-  }
-  env_s.push_back(fd_var + std::to_string(kChildFd));
-  env_s.insert(env_s.end(), extra_env.begin(), extra_env.end());
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  std::string sh = "/bin/sh", dash_c = "-c", cmd = command;
-  char* argv[] = {sh.data(), dash_c.data(), cmd.data(), nullptr};
-
-  SpawnSetup setup;
-  posix_spawn_file_actions_addopen(&setup.actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_adddup2(&setup.actions, output.get(), STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&setup.actions, output.get(), STDERR_FILENO);
-  posix_spawn_file_actions_adddup2(&setup.actions, theirs.get(), kChildFd);
+  ChildSpec spec;
+  spec.argv = {"/bin/sh", "-c", command};
+  spec.env_remove = {kFdVariable};
+  spec.env_add = {std::string(kFdVariable) + "=" + std::to_string(kChildFd)};
+  spec.env_add.insert(spec.env_add.end(), extra_env.begin(), extra_env.end());
   // Its own process group, so a shell wrapper and everything it started die together; default
   // signal handling, since the harness may ignore signals the child should not.
-  sigset_t all;
-  sigfillset(&all);
-  sigset_t none;
-  sigemptyset(&none);
-  posix_spawnattr_setsigdefault(&setup.attr, &all);
-  posix_spawnattr_setsigmask(&setup.attr, &none);
-  posix_spawnattr_setpgroup(&setup.attr, 0);
-  posix_spawnattr_setflags(&setup.attr,
-                           POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, sh.c_str(), &setup.actions, &setup.attr, argv, envp.data());
-  if (rc != 0) {
+  spec.own_process_group = true;
+  spec.signals = ChildSignals::kAllDefault;
+  spec.stdin_from = ChildInput::kNull;
+  spec.stdout_to = ChildOutput::kCapture;
+  spec.stderr_to = ChildOutput::kToStdout;
+  spec.socket_fd = kChildFd;
+  // Larger socket buffers let a whole pixel observation go out in one write.
+  spec.socket_buffer_bytes = 1 << 20;
+  auto child = eh::Spawn(spec);
+  if (!child) {
+    if (child.error().code == ErrorCode::kInternal) return tl::unexpected(child.error());
     return Fail(ErrorCode::kAgent,
-                fmt::format("cannot start '{}': {}", command, std::strerror(rc)));
+                fmt::format("cannot start '{}': {}", command, child.error().message));
   }
-  std::unique_ptr<Channel> c(new Channel());
-  c->pid_ = pid;
-  c->sock_ = std::move(ours);
-  c->output_ = std::move(output);
+  UniqueFd sock = child->TakeSocket();
+  const int flags = fcntl(sock.get(), F_GETFL);
+  fcntl(sock.get(), F_SETFL, flags | O_NONBLOCK);
+  std::unique_ptr<Channel> c(new Channel(std::move(*child), std::move(sock)));
   c->limits_ = limits;
-  const int flags = fcntl(c->sock_.get(), F_GETFL);
-  fcntl(c->sock_.get(), F_SETFL, flags | O_NONBLOCK);
   return c;
 }
 
 Channel::~Channel() { Kill(); }
 
-bool Channel::Reap(bool block) {
-  if (reaped_ || pid_ <= 0) return true;
-  for (;;) {
-    const pid_t r = waitpid(pid_, &wait_status_, block ? 0 : WNOHANG);
-    if (r == pid_) {
-      reaped_ = true;
-      return true;
-    }
-    if (r < 0 && errno == EINTR) continue;
-    if (r < 0) {
-      reaped_ = true;  // ECHILD: someone else reaped it; nothing left to wait for
-      wait_status_ = 0;
-      return true;
-    }
-    return false;
-  }
-}
-
 void Channel::Kill() {
-  if (pid_ <= 0) return;
-  if (!reaped_) {
-    kill(-pid_, SIGKILL);
-    kill(pid_, SIGKILL);
-    Reap(/*block=*/true);
-  } else {
-    kill(-pid_, SIGKILL);  // whatever the shell left behind in the group
-  }
+  child_.Kill(SIGKILL);  // after reaping: whatever the shell left behind in the group
+  child_.Reap();
   sock_.reset();
 }
 
 void Channel::WaitBriefly() {
   // Give a crashing child a moment to be reaped, so the reason names its exit status.
-  const double until = Now() + 0.2;
-  while (!Reap(false) && Now() < until) {
-    timespec ts{0, 1'000'000};
-    nanosleep(&ts, nullptr);
-  }
+  child_.WaitFor(std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
 }
 
 std::string Channel::Close(double grace_s) {
   sock_.reset();
-  const double deadline = Now() + grace_s;
-  while (!Reap(false) && Now() < deadline) {
-    timespec ts{0, 2'000'000};
-    nanosleep(&ts, nullptr);
-  }
+  child_.WaitFor(std::chrono::steady_clock::now() +
+                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(std::max(grace_s, 0.0))));
   Kill();
   return ExitDescription();
 }
 
 std::string Channel::ExitDescription() {
-  if (!Reap(false)) return "still running";
-  if (WIFEXITED(wait_status_)) {
-    const int code = WEXITSTATUS(wait_status_);
+  const auto status = child_.Poll();
+  if (!status) return "still running";
+  if (status->exited()) {
+    const int code = status->code;
     // /bin/sh reports a command killed by signal N as status 128+N.
     if (code > 128 && code < 128 + NSIG) {
       return fmt::format("exited with status {}: its command was killed by signal {} ({})", code,
@@ -211,11 +105,7 @@ std::string Channel::ExitDescription() {
     }
     return fmt::format("exited with status {}", code);
   }
-  if (WIFSIGNALED(wait_status_)) {
-    const int sig = WTERMSIG(wait_status_);
-    return fmt::format("killed by signal {} ({})", sig, strsignal(sig));
-  }
-  return "ended";
+  return fmt::format("killed by signal {} ({})", status->signal, strsignal(status->signal));
 }
 
 std::string Channel::KillAndDescribeFailure(const std::string& who, const std::string& reason) {
@@ -230,13 +120,7 @@ std::string Channel::KillAndDescribeFailure(const std::string& who, const std::s
 }
 
 std::string Channel::OutputTail(size_t max_bytes) const {
-  if (output_.get() < 0) return "";
-  const off_t end = lseek(output_.get(), 0, SEEK_END);
-  if (end <= 0) return "";
-  const off_t start = end > static_cast<off_t>(max_bytes) ? end - static_cast<off_t>(max_bytes) : 0;
-  std::string s(static_cast<size_t>(end - start), '\0');
-  const ssize_t n = pread(output_.get(), s.data(), s.size(), start);
-  s.resize(n > 0 ? static_cast<size_t>(n) : 0);
+  std::string s = child_.Stdout(max_bytes);
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
   return s;
 }

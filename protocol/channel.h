@@ -10,8 +10,10 @@
 #include <initializer_list>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "common/process.h"
 #include "common/status.h"
 #include "protocol/codec.h"
 
@@ -22,29 +24,6 @@ inline constexpr const char* kFdVariable = "EVALHARNESS_PROTOCOL_FD";
 
 /// The descriptor number the child's end of the socket gets.
 inline constexpr int kChildFd = 3;
-
-/// An owned file descriptor, closed on destruction.
-class UniqueFd {
- public:
-  UniqueFd() = default;
-  /// Takes ownership of `fd` (-1 for none).
-  explicit UniqueFd(int fd) : fd_(fd) {}
-  UniqueFd(UniqueFd&& o) noexcept : fd_(o.release()) {}
-  UniqueFd& operator=(UniqueFd&& o) noexcept;
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-  ~UniqueFd() { reset(); }
-
-  /// The descriptor, or -1.
-  int get() const { return fd_; }
-  /// Gives up ownership without closing.
-  int release();
-  /// Closes the descriptor now.
-  void reset();
-
- private:
-  int fd_ = -1;
-};
 
 /// A piece of a payload (bytes that are sent without being copied first).
 struct Span {
@@ -99,19 +78,15 @@ class Channel {
   std::string KillAndDescribeFailure(const std::string& who, const std::string& reason);
 
   /// The child's process id (also its process group id).
-  pid_t pid() const { return pid_; }
+  pid_t pid() const { return child_.pid(); }
 
  private:
-  Channel() = default;
+  Channel(Child child, UniqueFd sock) : child_(std::move(child)), sock_(std::move(sock)) {}
   Status ReadExactly(uint8_t* p, size_t n, double deadline);
-  bool Reap(bool block);
   void WaitBriefly();
 
-  pid_t pid_ = -1;
-  bool reaped_ = false;
-  int wait_status_ = 0;
+  Child child_;
   UniqueFd sock_;
-  UniqueFd output_;
   Limits limits_;
   Message message_;
   std::vector<uint8_t> scratch_;

@@ -1,4 +1,6 @@
-add_executable(categories_tests categories_test.cc names_test.cc status_test.cc utf8_test.cc)
+# With the tests of eh_common's status, names and UTF-8 parts: its child-process tests (tests/common).
+add_executable(categories_tests categories_test.cc names_test.cc status_test.cc utf8_test.cc
+                                ../common/process_test.cc)
 target_link_libraries(categories_tests PRIVATE eh_categories GTest::gtest_main)
 evalharness_warnings(categories_tests)
 gtest_discover_tests(categories_tests)

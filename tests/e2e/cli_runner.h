@@ -2,22 +2,17 @@
 // hanging command fails its test instead of blocking CI.
 #pragma once
 
-#include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/types.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <chrono>
-#include <cstdlib>
-#include <cstring>
+#include <optional>
 #include <string>
-#include <thread>
+#include <utility>
 #include <vector>
 
-extern char** environ;
+#include "common/process.h"
 
 namespace e2e {
 
@@ -35,148 +30,100 @@ inline void BecomeSubreaper() {
   (void)done;
 }
 
-/// Returns an unlinked temporary file's descriptor (output capture that needs no cleanup).
-inline int AnonymousTempFile() {
-  const char* base = std::getenv("TMPDIR");
-  std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-e2e-out-XXXXXX";
-  const int fd = mkstemp(tmpl.data());
-  if (fd >= 0) unlink(tmpl.c_str());
-  return fd;
+/// The command `binary args...` in directory `cwd`, in its own process group, stdin from
+/// /dev/null and stdout and stderr captured. The environment is the test's, less the variables
+/// that would point the command at the user's own files ($EVALHARNESS_DB, $EVALHARNESS_AGENTS,
+/// $EVALHARNESS_TASKS, $EVALHARNESS_TORCH_MODULE), and with $XDG_CONFIG_HOME set to
+/// `cwd`/.config, so agents and tasks registered in the developer's ~/.config never leak into a
+/// test.
+inline eh::ChildSpec CommandSpec(const std::string& binary, const std::vector<std::string>& args,
+                                 const std::string& cwd) {
+  eh::ChildSpec spec;
+  spec.argv = {binary};
+  spec.argv.insert(spec.argv.end(), args.begin(), args.end());
+  spec.cwd = cwd;
+  spec.env_remove = {"EVALHARNESS_DB", "EVALHARNESS_AGENTS", "EVALHARNESS_TASKS",
+                     "EVALHARNESS_TORCH_MODULE", "XDG_CONFIG_HOME"};
+  spec.env_add = {"XDG_CONFIG_HOME=" + cwd + "/.config"};
+  spec.own_process_group = true;
+  spec.stdin_from = eh::ChildInput::kNull;
+  spec.stdout_to = eh::ChildOutput::kCapture;
+  spec.stderr_to = eh::ChildOutput::kCapture;
+  return spec;
 }
 
-/// Reads a whole file descriptor from offset 0.
-inline std::string ReadAll(int fd) {
-  std::string s;
-  char buf[65536];
-  off_t off = 0;
-  for (;;) {
-    const ssize_t n = pread(fd, buf, sizeof(buf), off);
-    if (n <= 0) break;
-    s.append(buf, static_cast<size_t>(n));
-    off += n;
+/// What a command that could not be started did: exit code 127 (126 for a missing directory),
+/// as a shell reports it, or -1 when no process was made; the reason on stderr.
+inline CommandResult NotStarted(const eh::Error& e) {
+  CommandResult r;
+  if (e.code == eh::ErrorCode::kInternal) {
+    r.exit_code = -1;
+  } else {
+    r.exit_code = e.message.rfind("chdir", 0) == 0 ? 126 : 127;
   }
-  return s;
+  r.err = e.message;
+  return r;
 }
 
-/// A started command in its own process group, its stdout and stderr going to temp files.
+/// A started command in its own process group (CommandSpec), its output captured.
 class Child {
  public:
-  /// Starts `binary args...` in directory `cwd`. The environment is the test's, less the
-  /// variables that would point the command at the user's own files ($EVALHARNESS_DB,
-  /// $EVALHARNESS_AGENTS, $EVALHARNESS_TASKS, $EVALHARNESS_TORCH_MODULE), and with $XDG_CONFIG_HOME
-  /// set to `cwd`/.config, so agents and tasks registered in the developer's ~/.config never leak
-  /// into a test.
+  /// Starts `binary args...` in directory `cwd` (see CommandSpec).
   Child(const std::string& binary, const std::vector<std::string>& args, const std::string& cwd) {
     BecomeSubreaper();
-    out_fd_ = AnonymousTempFile();
-    err_fd_ = AnonymousTempFile();
-    // Everything the child needs is prepared before fork: after it, only async-signal-safe calls.
-    std::vector<std::string> argv_s = {binary};
-    argv_s.insert(argv_s.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : argv_s) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    std::string config_home = "XDG_CONFIG_HOME=" + cwd + "/.config";
-    std::vector<char*> envp;
-    for (char** e = environ; e && *e; ++e) {
-      if (std::strncmp(*e, "EVALHARNESS_DB=", 15) == 0 ||
-          std::strncmp(*e, "EVALHARNESS_AGENTS=", 19) == 0 ||
-          std::strncmp(*e, "EVALHARNESS_TASKS=", 18) == 0 ||
-          std::strncmp(*e, "EVALHARNESS_TORCH_MODULE=", 25) == 0 ||
-          std::strncmp(*e, "XDG_CONFIG_HOME=", 16) == 0) {
-        continue;
-      }
-      envp.push_back(*e);
+    auto child = eh::Spawn(CommandSpec(binary, args, cwd));
+    if (child) {
+      child_.emplace(std::move(*child));
+    } else {
+      not_started_ = NotStarted(child.error());
     }
-    envp.push_back(config_home.data());
-    envp.push_back(nullptr);
-    const int null_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
-    pid_ = fork();
-    if (pid_ == 0) {
-      setpgid(0, 0);
-      if (chdir(cwd.c_str()) != 0) _exit(126);
-      dup2(null_fd, STDIN_FILENO);
-      dup2(out_fd_, STDOUT_FILENO);
-      dup2(err_fd_, STDERR_FILENO);
-      execve(binary.c_str(), argv.data(), envp.data());
-      _exit(127);
-    }
-    if (pid_ > 0) setpgid(pid_, pid_);  // also here, so the group exists before we return
-    if (null_fd >= 0) close(null_fd);
   }
 
   Child(const Child&) = delete;
   Child& operator=(const Child&) = delete;
 
-  /// Kills whatever is left of the command, so no test leaves processes behind.
-  ~Child() {
-    if (pid_ > 0 && !reaped_) KillGroup();
-    if (out_fd_ >= 0) close(out_fd_);
-    if (err_fd_ >= 0) close(err_fd_);
-  }
-
-  /// The child's pid, which is also its process group id.
-  pid_t pid() const { return pid_; }
+  /// The child's pid, which is also its process group id; -1 if it could not be started.
+  pid_t pid() const { return child_ ? child_->pid() : -1; }
 
   /// Whether the child has exited (reaping it if so); false while it runs.
-  bool Exited() {
-    if (reaped_ || pid_ <= 0) return true;
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) Reaped(status);
-    return reaped_;
-  }
+  bool Exited() { return !child_ || child_->Poll().has_value(); }
 
   /// Waits up to `timeout` for the child to exit; past it, kills its process group.
   CommandResult Wait(std::chrono::milliseconds timeout) {
+    if (!child_) return not_started_;
+    const eh::Completed c = child_->Finish(std::chrono::steady_clock::now() + timeout);
     CommandResult r;
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!Exited()) {
-      if (std::chrono::steady_clock::now() > deadline) {
-        KillGroup();
-        r.timed_out = true;
-        status_ = -1;
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    r.exit_code = pid_ > 0 ? status_ : -1;
-    r.out = ReadAll(out_fd_);
-    r.err = ReadAll(err_fd_);
+    r.exit_code = c.exit_code;
+    r.timed_out = c.timed_out;
+    r.out = c.out;
+    r.err = c.err;
     return r;
   }
 
   /// Sends SIGKILL to the whole process group (the command and its workers) and reaps them all.
   void KillGroup() {
-    if (pid_ <= 0) return;
-    kill(-pid_, SIGKILL);
-    int status = 0;
-    for (;;) {
-      const pid_t p = waitpid(-pid_, &status, 0);
-      if (p == pid_) Reaped(status);
-      if (p < 0 && errno != EINTR) break;  // ECHILD: nothing of the group is left
-    }
-    reaped_ = true;
+    if (!child_) return;
+    child_->Kill(SIGKILL);
+    child_->Reap();
   }
 
  private:
-  /// Records the exit status of the main child.
-  void Reaped(int status) {
-    reaped_ = true;
-    status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  }
-
-  pid_t pid_ = -1;
-  int out_fd_ = -1;
-  int err_fd_ = -1;
-  bool reaped_ = false;
-  int status_ = -1;
+  std::optional<eh::Child> child_;  ///< empty when it could not be started
+  CommandResult not_started_;
 };
 
 /// Runs a command to completion (or timeout) and returns its exit code and output.
 inline CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
                                 const std::string& cwd, std::chrono::milliseconds timeout) {
-  Child child(binary, args, cwd);
-  return child.Wait(timeout);
+  BecomeSubreaper();
+  auto c = eh::RunToCompletion(CommandSpec(binary, args, cwd), timeout);
+  if (!c) return NotStarted(c.error());
+  CommandResult r;
+  r.exit_code = c->exit_code;
+  r.timed_out = c->timed_out;
+  r.out = std::move(c->out);
+  r.err = std::move(c->err);
+  return r;
 }
 
 }  // namespace e2e

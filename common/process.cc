@@ -1,0 +1,393 @@
+#include "common/process.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+
+extern char** environ;
+
+namespace eh {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string Errno(const char* what) { return fmt::format("{}: {}", what, std::strerror(errno)); }
+
+ExitStatus Decode(int wait_status) {
+  ExitStatus s;
+  if (WIFSIGNALED(wait_status)) {
+    s.signal = WTERMSIG(wait_status);
+  } else {
+    s.code = WEXITSTATUS(wait_status);
+  }
+  return s;
+}
+
+// `fd` moved to a number >= `min_fd`, so the child's dup2 onto its low targets (0-2 and the
+// socket's number) never overwrites another source, and dup2 never meets its own source (which
+// would keep close-on-exec set).
+Result<UniqueFd> Above(UniqueFd fd, int min_fd) {
+  if (fd.get() < 0 || fd.get() >= min_fd) return fd;
+  UniqueFd moved(fcntl(fd.get(), F_DUPFD_CLOEXEC, min_fd));
+  if (moved.get() < 0) return Fail(ErrorCode::kInternal, Errno("fcntl"));
+  return moved;
+}
+
+// An unlinked temporary file: output the parent reads back, with nothing to drain or clean up.
+Result<UniqueFd> CaptureFile(int min_fd) {
+  const char* base = std::getenv("TMPDIR");
+  std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-child-XXXXXX";
+  UniqueFd fd(mkostemp(tmpl.data(), O_CLOEXEC));
+  if (fd.get() < 0) return Fail(ErrorCode::kInternal, Errno("mkostemp"));
+  unlink(tmpl.c_str());
+  return Above(std::move(fd), min_fd);
+}
+
+// Reads `fd` from offset `start` to its end, without moving the offset the child writes at.
+std::string ReadFrom(int fd, off_t start) {
+  std::string s;
+  char buf[65536];
+  for (off_t off = start;;) {
+    const ssize_t n = pread(fd, buf, sizeof(buf), off);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    s.append(buf, static_cast<size_t>(n));
+    off += n;
+  }
+  return s;
+}
+
+std::string ReadTail(const UniqueFd& fd, size_t max_bytes) {
+  if (fd.get() < 0) return "";
+  struct stat st {};
+  if (fstat(fd.get(), &st) != 0 || st.st_size <= 0) return "";
+  const auto size = static_cast<size_t>(st.st_size);
+  std::string s = ReadFrom(fd.get(), max_bytes < size ? static_cast<off_t>(size - max_bytes) : 0);
+  if (s.size() > max_bytes) s.erase(0, s.size() - max_bytes);
+  return s;
+}
+
+// The candidates execvp would try for `name`, computed before fork (getenv and allocation are
+// not async-signal-safe).
+std::vector<std::string> SearchPath(const std::string& name) {
+  if (name.find('/') != std::string::npos) return {name};
+  const char* path = std::getenv("PATH");
+  const std::string dirs = path ? path : "/bin:/usr/bin";
+  std::vector<std::string> out;
+  size_t begin = 0;
+  for (;;) {
+    const size_t end = dirs.find(':', begin);
+    const std::string dir = dirs.substr(begin, end == std::string::npos ? end : end - begin);
+    out.push_back((dir.empty() ? std::string(".") : dir) + "/" + name);
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  return out;
+}
+
+// What the child reports through the exec pipe when it cannot start the program.
+struct StartFailure {
+  int step;  // kChdirStep or kExecStep
+  int err;
+};
+constexpr int kChdirStep = 1;
+constexpr int kExecStep = 2;
+
+// In the child between fork and exec: async-signal-safe calls only.
+[[noreturn]] void ReportAndExit(int pipe_fd, int step, int err) {
+  const StartFailure f{step, err};
+  ssize_t n;
+  do {
+    n = write(pipe_fd, &f, sizeof(f));
+  } while (n < 0 && errno == EINTR);
+  _exit(127);
+}
+
+}  // namespace
+
+UniqueFd& UniqueFd::operator=(UniqueFd&& o) noexcept {
+  if (this != &o) {
+    reset();
+    fd_ = o.release();
+  }
+  return *this;
+}
+
+int UniqueFd::release() {
+  const int fd = fd_;
+  fd_ = -1;
+  return fd;
+}
+
+void UniqueFd::reset() {
+  if (fd_ >= 0) close(fd_);
+  fd_ = -1;
+}
+
+Child::Child(Child&& o) noexcept
+    : pid_(o.pid_),
+      own_group_(o.own_group_),
+      status_(o.status_),
+      socket_(std::move(o.socket_)),
+      stdout_(std::move(o.stdout_)),
+      stderr_(std::move(o.stderr_)) {
+  o.pid_ = -1;
+}
+
+Child& Child::operator=(Child&& o) noexcept {
+  if (this != &o) {
+    Release();
+    pid_ = o.pid_;
+    own_group_ = o.own_group_;
+    status_ = o.status_;
+    socket_ = std::move(o.socket_);
+    stdout_ = std::move(o.stdout_);
+    stderr_ = std::move(o.stderr_);
+    o.pid_ = -1;
+  }
+  return *this;
+}
+
+Child::~Child() { Release(); }
+
+void Child::Release() {
+  if (pid_ <= 0) return;
+  Kill(SIGKILL);
+  Reap();
+  pid_ = -1;
+}
+
+std::string Child::Stdout(size_t max_bytes) const { return ReadTail(stdout_, max_bytes); }
+
+std::string Child::Stderr(size_t max_bytes) const { return ReadTail(stderr_, max_bytes); }
+
+std::optional<ExitStatus> Child::WaitFor(Clock::time_point deadline) {
+  if (status_ || pid_ <= 0) return status_;
+  // Short sleeps first: most waits are for a child that is just ending.
+  auto step = std::chrono::milliseconds(1);
+  for (;;) {
+    int st = 0;
+    const pid_t r = waitpid(pid_, &st, WNOHANG);
+    if (r == pid_) {
+      status_ = Decode(st);
+      return status_;
+    }
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) {
+      status_ = ExitStatus{};  // ECHILD: someone else reaped it; nothing left to wait for
+      return status_;
+    }
+    const auto now = Clock::now();
+    if (now >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(std::min<Clock::duration>(step, deadline - now));
+    step = std::min(step * 2, std::chrono::milliseconds(5));
+  }
+}
+
+std::optional<ExitStatus> Child::Poll() { return WaitFor(Clock::time_point::min()); }
+
+void Child::Kill(int sig) {
+  if (pid_ <= 0) return;
+  if (own_group_) kill(-pid_, sig);
+  if (!status_) kill(pid_, sig);
+}
+
+ExitStatus Child::Reap() {
+  if (pid_ <= 0) return status_.value_or(ExitStatus{});
+  if (own_group_) {
+    // Every child of ours in the group: the child itself and, in a subreaper, the grandchildren
+    // it left behind; ECHILD once none is left.
+    for (;;) {
+      int st = 0;
+      const pid_t r = waitpid(-pid_, &st, 0);
+      if (r == pid_) status_ = Decode(st);
+      if (r < 0 && errno != EINTR) break;
+    }
+  }
+  while (!status_) {
+    int st = 0;
+    const pid_t r = waitpid(pid_, &st, 0);
+    if (r == pid_) {
+      status_ = Decode(st);
+    } else if (r < 0 && errno != EINTR) {
+      status_ = ExitStatus{};  // ECHILD: someone else reaped it
+    }
+  }
+  return *status_;
+}
+
+Completed Child::Finish(Clock::time_point deadline) {
+  Completed c;
+  if (const auto st = WaitFor(deadline)) {
+    c.exit_code = st->ShellCode();
+  } else {
+    Kill(SIGKILL);
+    Reap();
+    c.timed_out = true;
+  }
+  c.out = Stdout();
+  c.err = Stderr();
+  return c;
+}
+
+Result<Child> Spawn(const ChildSpec& spec) {
+  if (spec.argv.empty()) return Fail(ErrorCode::kInternal, "Spawn without a program");
+  if (spec.stdout_to == ChildOutput::kToStdout) {
+    return Fail(ErrorCode::kInternal, "Spawn: stdout cannot go to stdout");
+  }
+  if (spec.socket_fd >= 0 && spec.socket_fd <= STDERR_FILENO) {
+    return Fail(ErrorCode::kInternal, "Spawn: the socket cannot replace stdin, stdout or stderr");
+  }
+  const int min_fd = std::max(STDERR_FILENO + 1, spec.socket_fd + 1);
+  Child child;
+  child.own_group_ = spec.own_process_group;
+
+  // Everything the child needs is prepared here: after fork, only async-signal-safe calls.
+  UniqueFd null_in;
+  if (spec.stdin_from == ChildInput::kNull) {
+    UniqueFd fd(open("/dev/null", O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) return Fail(ErrorCode::kInternal, Errno("open /dev/null"));
+    EH_ASSIGN_OR_RETURN(null_in, Above(std::move(fd), min_fd));
+  }
+  if (spec.stdout_to == ChildOutput::kCapture) {
+    EH_ASSIGN_OR_RETURN(child.stdout_, CaptureFile(min_fd));
+  }
+  if (spec.stderr_to == ChildOutput::kCapture) {
+    EH_ASSIGN_OR_RETURN(child.stderr_, CaptureFile(min_fd));
+  }
+  UniqueFd theirs;
+  if (spec.socket_fd >= 0) {
+    int sv[2];
+    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) {
+      return Fail(ErrorCode::kInternal, Errno("socketpair"));
+    }
+    child.socket_ = UniqueFd(sv[0]);
+    theirs = UniqueFd(sv[1]);
+    if (spec.socket_buffer_bytes > 0) {
+      for (const int fd : sv) {
+        setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &spec.socket_buffer_bytes,
+                   sizeof(spec.socket_buffer_bytes));
+        setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &spec.socket_buffer_bytes,
+                   sizeof(spec.socket_buffer_bytes));
+      }
+    }
+    EH_ASSIGN_OR_RETURN(theirs, Above(std::move(theirs), min_fd));
+  }
+  const int stdout_fd = child.stdout_.get();
+  const int stderr_fd = spec.stderr_to == ChildOutput::kToStdout ? stdout_fd : child.stderr_.get();
+
+  std::vector<std::string> argv_s = spec.argv;
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::vector<std::string> env_s;
+  for (char** e = environ; e && *e; ++e) {
+    const bool removed =
+        std::any_of(spec.env_remove.begin(), spec.env_remove.end(), [&](const std::string& name) {
+          return std::strncmp(*e, name.c_str(), name.size()) == 0 && (*e)[name.size()] == '=';
+        });
+    if (!removed) env_s.emplace_back(*e);
+  }
+  env_s.insert(env_s.end(), spec.env_add.begin(), spec.env_add.end());
+  std::vector<char*> envp;
+  for (auto& e : env_s) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  const std::vector<std::string> programs =
+      spec.search_path ? SearchPath(spec.argv[0]) : std::vector<std::string>{spec.argv[0]};
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  sigset_t none;
+  sigemptyset(&none);
+
+  // The child reports a failed chdir or exec through this pipe; exec closes it (close-on-exec),
+  // which tells the parent the program runs.
+  int p[2];
+  if (pipe2(p, O_CLOEXEC) != 0) return Fail(ErrorCode::kInternal, Errno("pipe2"));
+  UniqueFd report_r(p[0]);
+  UniqueFd report_w_low(p[1]);
+  EH_ASSIGN_OR_RETURN(UniqueFd report_w, Above(std::move(report_w_low), min_fd));
+
+  // No signal handler of the parent may run in the child before exec: block everything across
+  // fork, reset dispositions in the child, then restore (or clear) the mask.
+  sigset_t all;
+  sigfillset(&all);
+  sigset_t old_mask;
+  pthread_sigmask(SIG_SETMASK, &all, &old_mask);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (spec.signals == ChildSignals::kAllDefault) {
+      for (int sig = 1; sig < NSIG; ++sig) sigaction(sig, &dfl, nullptr);
+    } else if (spec.signals == ChildSignals::kStopDefault) {
+      sigaction(SIGINT, &dfl, nullptr);
+      sigaction(SIGTERM, &dfl, nullptr);
+    }
+    if (spec.own_process_group) setpgid(0, 0);
+    if (spec.die_with_parent) prctl(PR_SET_PDEATHSIG, SIGKILL);
+    sigprocmask(SIG_SETMASK, spec.signals == ChildSignals::kAllDefault ? &none : &old_mask,
+                nullptr);
+    if (!spec.cwd.empty() && chdir(spec.cwd.c_str()) != 0) {
+      ReportAndExit(report_w.get(), kChdirStep, errno);
+    }
+    if (null_in.get() >= 0) dup2(null_in.get(), STDIN_FILENO);
+    if (stdout_fd >= 0) dup2(stdout_fd, STDOUT_FILENO);
+    if (stderr_fd >= 0) dup2(stderr_fd, STDERR_FILENO);
+    if (theirs.get() >= 0) dup2(theirs.get(), spec.socket_fd);
+    // execvp's rule: a permission problem anywhere on the path beats "not found".
+    int err = ENOENT;
+    bool denied = false;
+    for (const auto& program : programs) {
+      execve(program.c_str(), argv.data(), envp.data());
+      err = errno;
+      if (err == EACCES) {
+        denied = true;
+      } else if (err != ENOENT && err != ENOTDIR && err != ESTALE && err != ENODEV &&
+                 err != ETIMEDOUT) {
+        break;
+      }
+    }
+    ReportAndExit(report_w.get(), kExecStep, denied && err != EACCES ? EACCES : err);
+  }
+  const int fork_errno = errno;
+  pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+  if (pid < 0) return Fail(ErrorCode::kInternal, fmt::format("fork: {}", strerror(fork_errno)));
+  child.pid_ = pid;
+  // Also here, so the group exists before Spawn returns whatever the scheduler ran first (fails
+  // harmlessly once the child has exec'ed).
+  if (spec.own_process_group) setpgid(pid, pid);
+  report_w.reset();
+  StartFailure failure{};
+  ssize_t n;
+  do {
+    n = read(report_r.get(), &failure, sizeof(failure));
+  } while (n < 0 && errno == EINTR);
+  if (n == static_cast<ssize_t>(sizeof(failure))) {
+    child.Reap();
+    child.pid_ = -1;
+    const ErrorCode code = failure.err == ENOENT ? ErrorCode::kNotFound : ErrorCode::kUnavailable;
+    if (failure.step == kChdirStep) {
+      return Fail(code, fmt::format("chdir '{}': {}", spec.cwd, std::strerror(failure.err)));
+    }
+    return Fail(code, std::strerror(failure.err));
+  }
+  return child;
+}
+
+Result<Completed> RunToCompletion(const ChildSpec& spec, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  EH_ASSIGN_OR_RETURN(Child child, Spawn(spec));
+  return child.Finish(deadline);
+}
+
+}  // namespace eh
