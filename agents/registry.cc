@@ -90,6 +90,10 @@ std::vector<AgentInfo> MakeTable() {
                       "sac + SAC-AE's pixel decoder: reconstruction of the frames from the "
                       "latent, L2 latent penalty, decoder weight decay, SAC-AE's settings; pixels",
                       kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("baseline-reconstruction", "Reconstruction", "1",
+                      "baseline + a decoder of the next frames from the predicted latent P(s,a) "
+                      "(the paper's Baseline + Reconstruction); pixels",
+                      kC, sac::PresetConfig, CheckSac, false));
   // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a
   // small-angle rotation of every sample).
   t.push_back(Learner("der", "Baseline-v0", "3",

@@ -45,6 +45,12 @@ sac::Variant FlavourVariant(SacFlavour f) {
       v.reconstruction = true;
       return v;
     }
+    case SacFlavour::kReconstruction: {
+      // agent_sac_reconstruction.py ("Case 8"): transition, reward and next-frame decoder.
+      sac::Variant v{true, RewardHead::kAfterTransition};
+      v.next_frame_reconstruction = true;
+      return v;
+    }
   }
   return {};
 }
@@ -205,7 +211,6 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
     return Fail(ErrorCode::kInvalidArgument, "sac: needs a continuous action spec");
   }
   const bool curl = flavour == SacFlavour::kCurl;
-  const bool sac_ae = flavour == SacFlavour::kSacAe;
   sac::Hyper h = sac::HyperFor(flavour, env.task);
   EH_TRY(sac::ApplyConfig(ctx.config, &h));
   if (ctx.threads < 1) return Fail(ErrorCode::kInvalidArgument, "sac: threads must be >= 1");
@@ -233,10 +238,12 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
                 "curl: learns from pixels (its contrastive views are augmented images); this "
                 "task's observations are state vectors (plan with --observation pixels)");
   }
-  if (sac_ae && !shapes.pixels) {
+  const bool decodes = flavour == SacFlavour::kSacAe || flavour == SacFlavour::kReconstruction;
+  if (decodes && !shapes.pixels) {
     return Fail(ErrorCode::kInvalidArgument,
-                "sac-ae: learns from pixels (its decoder reconstructs images); this task's "
-                "observations are state vectors (plan with --observation pixels)");
+                fmt::format("{}: learns from pixels (its decoder reconstructs images); this task's "
+                            "observations are state vectors (plan with --observation pixels)",
+                            kSacFlavourNames.ToString(flavour)));
   }
   if (shapes.pixels &&
       (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers)) {

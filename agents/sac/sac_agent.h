@@ -22,18 +22,20 @@ enum class SacFlavour {
   kRewardStateActionNext,  ///< transition and R(s,a,s') beside it
   kCurl,                   ///< CURL: contrastive step, CURL's networks and settings (pixels only)
   kSacAe,                  ///< SAC-AE: pixel decoder and reconstruction step (pixels only)
+  kReconstruction,         ///< the Baseline + a decoder of s' from P(s, a) (pixels only)
 };
 
 /// The registry's agent name of each flavour.
-inline constexpr auto kSacFlavourNames =
-    MakeEnumNames<SacFlavour>("SAC agent", {{SacFlavour::kSac, "sac"},
-                                            {SacFlavour::kBaseline, "baseline"},
-                                            {SacFlavour::kNoReward, "baseline-no-reward"},
-                                            {SacFlavour::kNoTransition, "baseline-no-transition"},
-                                            {SacFlavour::kLinearReward, "baseline-linear-reward"},
-                                            {SacFlavour::kRewardStateActionNext, "baseline-rsas"},
-                                            {SacFlavour::kCurl, "curl"},
-                                            {SacFlavour::kSacAe, "sac-ae"}});
+inline constexpr auto kSacFlavourNames = MakeEnumNames<SacFlavour>(
+    "SAC agent", {{SacFlavour::kSac, "sac"},
+                  {SacFlavour::kBaseline, "baseline"},
+                  {SacFlavour::kNoReward, "baseline-no-reward"},
+                  {SacFlavour::kNoTransition, "baseline-no-transition"},
+                  {SacFlavour::kLinearReward, "baseline-linear-reward"},
+                  {SacFlavour::kRewardStateActionNext, "baseline-rsas"},
+                  {SacFlavour::kCurl, "curl"},
+                  {SacFlavour::kSacAe, "sac-ae"},
+                  {SacFlavour::kReconstruction, "baseline-reconstruction"}});
 
 /// Builds a SAC-family agent for `context` (pixels when the env has them, else state).
 /// Settings in context.config override the paper's hyperparameters (docs/agents.md).

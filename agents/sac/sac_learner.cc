@@ -3,6 +3,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <fmt/format.h>
 
+#include <array>
 #include <cmath>
 
 namespace eh::agents::sac {
@@ -119,6 +120,37 @@ torch::Tensor DecoderImpl::forward(torch::Tensor latent) {
   return deconvs->forward(x);
 }
 
+NextFrameDecoderImpl::NextFrameDecoderImpl(const Shapes& s, int latent) {
+  constexpr int64_t kFilters = 32;
+  // A stride-2 transposed 3×3 conv maps n to 2n + 1 + padding; walking back from the image,
+  // n = (m − 1) / 2 (floored) and padding = m − 2n − 1, in {0, 1}.
+  std::array<int64_t, 3> pad_h{}, pad_w{};
+  int64_t h = s.height, w = s.width;
+  for (int i = 2; i >= 0; --i) {
+    const int64_t nh = (h - 1) / 2, nw = (w - 1) / 2;
+    pad_h[static_cast<size_t>(i)] = h - 2 * nh - 1;
+    pad_w[static_cast<size_t>(i)] = w - 2 * nw - 1;
+    h = nh;
+    w = nw;
+  }
+  side_h = h;
+  side_w = w;
+  fc = register_module("fc", nn::Linear(latent, kFilters * side_h * side_w));
+  deconvs = nn::Sequential();
+  for (size_t i = 0; i < 3; ++i) {
+    const int64_t out = i == 2 ? s.channels : kFilters;
+    deconvs->push_back(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(kFilters, out, 3)
+                                               .stride(2)
+                                               .output_padding({pad_h[i], pad_w[i]})));
+    if (i < 2) deconvs->push_back(nn::ReLU());
+  }
+  register_module("deconvs", deconvs);
+}
+
+torch::Tensor NextFrameDecoderImpl::forward(torch::Tensor latent) {
+  return deconvs->forward(fc(latent).view({-1, 32, side_h, side_w}));
+}
+
 nn::Sequential Mlp(int in, int hidden, int out, int layers) {
   nn::Sequential s;
   int width = in;
@@ -163,6 +195,10 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
     decoder->fc->apply(InitLinear);
     decoder->deconvs->apply(InitConvDeltaOrthogonal);
   }
+  if (variant.next_frame_reconstruction) {
+    // libtorch's default initialisation: the reference applies no weight_init to this decoder.
+    next_frame_decoder = NextFrameDecoder(shapes, h.latent);
+  }
   if (variant.transition) {
     transition = Mlp(h.latent + a, h.transition_hidden, h.latent, h.transition_layers);
   }
@@ -188,6 +224,7 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
   if (reward) all.push_back(reward.get());
   if (actor_head) all.push_back(actor_head.get());
   if (decoder) all.push_back(decoder.get());
+  if (next_frame_decoder) all.push_back(next_frame_decoder.get());
   for (auto* m : all) m->to(device);
   if (W.defined()) W = W.to(device).set_requires_grad(true);
   Blend(*target_encoder, *encoder, 1.0);
@@ -232,6 +269,11 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
     }
     if (reward) {
       for (auto& p : reward->parameters()) head_params.push_back(p);
+    }
+    // The reference's obs_decoder_optimizer has the heads' learning rate and weight decay, and
+    // Adam is elementwise, so one Adam over heads and decoder takes the same steps as two.
+    if (next_frame_decoder) {
+      for (auto& p : next_frame_decoder->parameters()) head_params.push_back(p);
     }
     heads_opt_ = std::make_unique<torch::optim::Adam>(
         head_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
@@ -360,6 +402,14 @@ torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
     auto rl = torch::mse_loss(r_hat, b.reward);
     losses->reward = rl.item<double>();
     loss = loss + rl;
+  }
+  if (next_frame_decoder) {
+    // The target is s' as the replay holds it, in [0, 255]: the paper's code samples frames with
+    // .float() and no scaling (multistep_replay.py sample_multistep) and takes their squared
+    // error unweighted (agent_sac_reconstruction.py update_transition_model).
+    auto nl = torch::mse_loss(next_frame_decoder->forward(predicted), b.next_obs.to(torch::kFloat));
+    losses->next_frame = nl.item<double>();
+    loss = loss + nl;
   }
   return loss;
 }

@@ -45,6 +45,9 @@ struct Variant {
   /// latent (loss: squared error to the 5-bit dequantised frames + an L2 penalty on the latent),
   /// training the encoder on its own step after the critic's, actor's and targets'.
   bool reconstruction = false;
+  /// The paper's Baseline + Reconstruction: a deconvolutional decoder reconstructs s' from the
+  /// transition head's prediction P(s, a), its squared error added to the heads' loss.
+  bool next_frame_reconstruction = false;
 };
 
 /// The networks of `flavour`'s learner: its heads, and for pixels the paper's code's shape (the
@@ -75,6 +78,7 @@ struct Losses {
   double reward = 0;
   double contrastive = 0;
   double reconstruction = 0;
+  double next_frame = 0;  ///< the Baseline + Reconstruction's next-frame loss
 };
 
 /// Conv stack (pixels) or MLP (state) → linear → layer norm (→ tanh): the latent s.
@@ -123,6 +127,21 @@ struct DecoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(Decoder);
 
+/// The paper's next-frame decoder (agent_sac_reconstruction.py obs_dec_fc and
+/// multistep_utils.py conv_mlp_decoder, depth 2): linear → [32, s, s] without activation, then
+/// three transposed 3×3 convs of stride 2 (ReLU after the first two) to the observation's
+/// channels; s and the output paddings are solved from the image (84: 9 → 20 → 41 → 84, paddings
+/// 1, 0, 1 as the reference's).
+struct NextFrameDecoderImpl : torch::nn::Module {
+  NextFrameDecoderImpl(const Shapes& shapes, int latent);
+  torch::Tensor forward(torch::Tensor latent);
+
+  int64_t side_h, side_w;
+  torch::nn::Linear fc{nullptr};
+  torch::nn::Sequential deconvs{nullptr};
+};
+TORCH_MODULE(NextFrameDecoder);
+
 /// A ReLU MLP with `layers` linear layers (layers-1 hidden of width `hidden`).
 torch::nn::Sequential Mlp(int in, int hidden, int out, int layers);
 
@@ -160,7 +179,9 @@ class Learner {
   torch::Tensor CriticLoss(const Batch& b, Losses* losses);
 
   /// The Baseline's head losses on a fresh encoding of the batch (transition onto the detached
-  /// encoding of s', reward), filled into `losses`; 0 for plain SAC.
+  /// encoding of s', reward, and with Variant::next_frame_reconstruction the squared error of
+  /// the frames decoded from P(s, a) to s' in raw pixel values, as the paper's code computes it),
+  /// filled into `losses`; 0 for plain SAC.
   torch::Tensor AuxiliaryLoss(const Batch& b, Losses* losses);
 
   /// CURL's logits: z_a W z_posᵀ, each row minus its maximum (curl_sac.py compute_logits).
@@ -192,9 +213,10 @@ class Learner {
   torch::nn::Sequential actor{nullptr}, q1{nullptr}, q2{nullptr}, q1_target{nullptr},
       q2_target{nullptr};
   torch::nn::Sequential transition{nullptr}, reward{nullptr};
-  LatentHead actor_head{nullptr};  ///< Variant::actor_head only
-  torch::Tensor W;                 ///< CURL's bilinear similarity [latent, latent]
-  Decoder decoder{nullptr};        ///< Variant::reconstruction only
+  LatentHead actor_head{nullptr};                ///< Variant::actor_head only
+  torch::Tensor W;                               ///< CURL's bilinear similarity [latent, latent]
+  Decoder decoder{nullptr};                      ///< Variant::reconstruction only
+  NextFrameDecoder next_frame_decoder{nullptr};  ///< Variant::next_frame_reconstruction only
 
  private:
   /// Tanh-squashed Gaussian sample and its log-probability (with the tanh correction).

@@ -447,9 +447,10 @@ TEST_F(SacLearnerTest, PixelLearnersHaveThePapersNetworksAndStateOnesKeepTheirs)
   // agents/auxiliary_funcs.py of the paper's code: Actor and Critic encoders with
   // output_logits=True, actor.encoder.copy_conv_weights_from(critic.encoder), weight_init's
   // delta-orthogonal convs; for every continuous flavour, the heads untouched.
-  for (auto f : {SacFlavour::kSac, SacFlavour::kBaseline, SacFlavour::kNoReward,
-                 SacFlavour::kNoTransition, SacFlavour::kLinearReward,
-                 SacFlavour::kRewardStateActionNext, SacFlavour::kCurl, SacFlavour::kSacAe}) {
+  for (auto f :
+       {SacFlavour::kSac, SacFlavour::kBaseline, SacFlavour::kNoReward, SacFlavour::kNoTransition,
+        SacFlavour::kLinearReward, SacFlavour::kRewardStateActionNext, SacFlavour::kCurl,
+        SacFlavour::kSacAe, SacFlavour::kReconstruction}) {
     const Variant px = VariantFor(f, true, Hyper{});
     EXPECT_TRUE(px.actor_head);
     EXPECT_TRUE(px.delta_orthogonal_convs);
@@ -656,9 +657,86 @@ TEST_F(SacLearnerTest, SacAeAgentTrainsOnPixelsIsSeededAndRefusesState) {
   EXPECT_FALSE(VariantFor(SacFlavour::kSac, true, HyperFor(SacFlavour::kSac, "")).reconstruction);
 }
 
+TEST_F(SacLearnerTest, NextFrameDecoderHasThePapersShapeAndGivesBackTheFrames) {
+  // multistep_utils.py conv_mlp_decoder(depth 2) after obs_dec_fc: 9 → 20 → 41 → 84 with output
+  // paddings 1, 0, 1; other sides are solved the same way.
+  for (int side : {84, 16, 17}) {
+    Shapes s = SmallPixels();
+    s.height = side;
+    s.width = side == 84 ? 84 : side + 3;
+    Learner l(s, VariantFor(SacFlavour::kReconstruction, true, SmallHyper()), SmallHyper(),
+              torch::kCPU, 1);
+    ASSERT_TRUE(l.next_frame_decoder);
+    if (side == 84) {
+      EXPECT_EQ(l.next_frame_decoder->side_h, 9);
+      EXPECT_EQ(l.next_frame_decoder->fc->weight.size(0), 32 * 9 * 9);
+      std::vector<int64_t> pads;
+      for (const auto& m : l.next_frame_decoder->deconvs->children()) {
+        if (auto* d = m->as<torch::nn::ConvTranspose2d>()) {
+          pads.push_back(d->options.output_padding()->at(0));
+        }
+      }
+      EXPECT_EQ(pads, (std::vector<int64_t>{1, 0, 1}));
+    }
+    torch::NoGradGuard no_grad;
+    const auto z = torch::randn({3, SmallHyper().latent});
+    EXPECT_EQ(l.next_frame_decoder->forward(z).sizes(),
+              (std::vector<int64_t>{3, s.channels, s.height, s.width}))
+        << side;
+  }
+}
+
+TEST_F(SacLearnerTest, NextFrameLossIsTheRawPixelErrorOfTheDecodedPrediction) {
+  const Shapes s = SmallPixels();
+  Learner l(s, VariantFor(SacFlavour::kReconstruction, true, SmallHyper()), SmallHyper(),
+            torch::kCPU, 2);
+  const Batch b = FixedBatch(s, 6);
+  Losses losses;
+  const auto loss = l.AuxiliaryLoss(b, &losses);
+  torch::NoGradGuard no_grad;
+  const auto predicted =
+      l.transition->forward(torch::cat({l.encoder->forward(b.obs), b.action}, -1));
+  const double manual = (l.next_frame_decoder->forward(predicted) - b.next_obs.to(torch::kFloat))
+                            .pow(2)
+                            .mean()
+                            .item<double>();
+  EXPECT_NEAR(losses.next_frame, manual, 1e-3 * manual);
+  EXPECT_GT(losses.next_frame, 1000);  // pixel units, as the reference: frames in [0, 255]
+  EXPECT_NEAR(loss.item<double>(), losses.transition + losses.reward + losses.next_frame,
+              1e-4 * loss.item<double>());
+}
+
+TEST_F(SacLearnerTest, NextFrameStepTrainsDecoderAndEncoderAndTheLossFalls) {
+  const Shapes s = SmallPixels();
+  Learner l(s, VariantFor(SacFlavour::kReconstruction, true, SmallHyper()), SmallHyper(),
+            torch::kCPU, 3);
+  Batch b = FixedBatch(s, 8);
+  b.next_obs = torch::randint(0, 256, {8, s.channels, 1, 1}, torch::kUInt8)
+                   .expand({8, s.channels, s.height, s.width})
+                   .contiguous();
+  const auto dec0 = l.next_frame_decoder->fc->weight.clone();
+  const auto conv0 = l.encoder->trunk->parameters()[0].clone();
+  const double first = l.Update(b).next_frame;
+  EXPECT_FALSE(torch::equal(l.next_frame_decoder->fc->weight, dec0));
+  EXPECT_FALSE(torch::equal(l.encoder->trunk->parameters()[0], conv0));
+  // In pixel units the loss starts near the frames' second moment and first rises while the
+  // critic's steps move the encoder under the decoder; then it falls.
+  double early = first;
+  for (int i = 0; i < 10; ++i) early = std::max(early, l.Update(b).next_frame);
+  double last = early;
+  for (int i = 0; i < 190; ++i) last = l.Update(b).next_frame;
+  EXPECT_LT(last, 0.5 * early);
+  // Plain baseline has no such decoder.
+  Learner plain(s, VariantFor(SacFlavour::kBaseline, true, SmallHyper()), SmallHyper(), torch::kCPU,
+                3);
+  EXPECT_FALSE(plain.next_frame_decoder);
+  EXPECT_EQ(plain.Update(b).next_frame, 0);
+}
+
 TEST(SacRegistry, AllSacFlavoursAreRegistered) {
-  for (const char* name : {"sac", "baseline", "baseline-no-reward", "baseline-no-transition",
-                           "baseline-linear-reward", "baseline-rsas", "curl", "sac-ae"}) {
+  for (const char* name :
+       {"sac", "baseline", "baseline-no-reward", "baseline-no-transition", "baseline-linear-reward",
+        "baseline-rsas", "curl", "sac-ae", "baseline-reconstruction"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kContinuous));
@@ -668,6 +746,7 @@ TEST(SacRegistry, AllSacFlavoursAreRegistered) {
   }
   EXPECT_EQ((*LookupAgent("curl"))->family, "Contrastive");
   EXPECT_EQ((*LookupAgent("sac-ae"))->family, "Reconstruction");
+  EXPECT_EQ((*LookupAgent("baseline-reconstruction"))->family, "Reconstruction");
   EXPECT_TRUE(HasTorchAgents());
 }
 

@@ -49,7 +49,7 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     ctx.budget_steps = 100;
     ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
     auto made = a.make(ctx);
-    if (a.name == "curl" || a.name == "sac-ae") {
+    if (a.name == "curl" || a.name == "sac-ae" || a.name == "baseline-reconstruction") {
       // CURL and SAC-AE learn from images only: state is refused with the reason, small pixels
       // work.
       ASSERT_FALSE(made);
@@ -64,7 +64,7 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
-  EXPECT_EQ(learners, 10);
+  EXPECT_EQ(learners, 11);
   auto unknown = (*module)->make("no-such-learner", AgentContext{});
   ASSERT_FALSE(unknown);
   EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);

@@ -1149,8 +1149,10 @@ TEST_F(CliTest, SacTrainsEvaluatesAndRecordsDeviceAndThreads) {
 // command (one start-up for all): each trains on pixels, is stored under its family, and ends
 // done with its episodes.
 TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
-  const std::vector<std::pair<std::string, std::string>> kLearners = {{"curl", "Contrastive"},
-                                                                      {"sac-ae", "Reconstruction"}};
+  const std::vector<std::pair<std::string, std::string>> kLearners = {
+      {"curl", "Contrastive"},
+      {"sac-ae", "Reconstruction"},
+      {"baseline-reconstruction", "Reconstruction"}};
   auto agents = Eh({"list", "agents", "--format", "json"});
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
