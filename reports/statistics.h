@@ -1,7 +1,7 @@
 // Aggregate metrics over a runs × tasks score matrix, their stratified-bootstrap intervals,
-// performance profiles, probability of improvement, rankings and rank correlation (the rliable
-// semantics restated in shared/reference/statistics.md, with its known faults fixed: the seed
-// really fixes the results, BCa acceleration is per statistic, unequal run counts are kept).
+// performance profiles, probability of improvement, rankings and rank correlation (rliable's
+// semantics, restated in docs/reports.md, with its known faults fixed: the seed really fixes the
+// results, BCa acceleration is per statistic, unequal run counts are kept).
 #pragma once
 
 #include <array>

@@ -16,7 +16,7 @@ ScoresByTask FromRows(const std::vector<std::vector<double>>& rows) {
   return s;
 }
 
-// Fixtures from shared/reference/statistics.md (the reference library's own tests).
+// Small fixtures whose values follow from rliable's definitions by hand (docs/reports.md).
 TEST(Statistics, ReferenceFixtures) {
   const auto x = FromRows({{1, 2}, {2, 2}, {1, 1}, {2, 1}});
   EXPECT_DOUBLE_EQ(Median(x), 1.5);
