@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 
+#include "common/enum_names.h"
 #include "suites/mujoco/model.h"
 
 namespace eh::suites::mujoco {
@@ -64,60 +65,34 @@ json Axis(const mjtNum* xmat, int c) {
   return Vec(v, 3);
 }
 
-const char* GeomTypeName(int t) {
-  switch (t) {
-    case mjGEOM_PLANE:
-      return "plane";
-    case mjGEOM_HFIELD:
-      return "hfield";
-    case mjGEOM_SPHERE:
-      return "sphere";
-    case mjGEOM_CAPSULE:
-      return "capsule";
-    case mjGEOM_ELLIPSOID:
-      return "ellipsoid";
-    case mjGEOM_CYLINDER:
-      return "cylinder";
-    case mjGEOM_BOX:
-      return "box";
-    case mjGEOM_MESH:
-      return "mesh";
-    default:
-      return "other";
-  }
-}
+// The names the facts use for MuJoCo's geom, joint and camera-mode enums ("other" for values
+// the control suite never uses).
+constexpr auto kGeomTypeNames = MakeEnumNames<mjtGeom>("geom type",
+                                                       {{mjGEOM_PLANE, "plane"},
+                                                        {mjGEOM_HFIELD, "hfield"},
+                                                        {mjGEOM_SPHERE, "sphere"},
+                                                        {mjGEOM_CAPSULE, "capsule"},
+                                                        {mjGEOM_ELLIPSOID, "ellipsoid"},
+                                                        {mjGEOM_CYLINDER, "cylinder"},
+                                                        {mjGEOM_BOX, "box"},
+                                                        {mjGEOM_MESH, "mesh"}},
+                                                       "other");
+constexpr auto kJointTypeNames = MakeEnumNames<mjtJoint>(
+    "joint type",
+    {{mjJNT_FREE, "free"}, {mjJNT_BALL, "ball"}, {mjJNT_SLIDE, "slide"}, {mjJNT_HINGE, "hinge"}},
+    "other");
+constexpr auto kCameraModeNames =
+    MakeEnumNames<mjtCamLight>("camera mode",
+                               {{mjCAMLIGHT_FIXED, "fixed"},
+                                {mjCAMLIGHT_TRACK, "track"},
+                                {mjCAMLIGHT_TRACKCOM, "trackcom"},
+                                {mjCAMLIGHT_TARGETBODY, "targetbody"},
+                                {mjCAMLIGHT_TARGETBODYCOM, "targetbodycom"}},
+                               "other");
 
-const char* JointTypeName(int t) {
-  switch (t) {
-    case mjJNT_FREE:
-      return "free";
-    case mjJNT_BALL:
-      return "ball";
-    case mjJNT_SLIDE:
-      return "slide";
-    case mjJNT_HINGE:
-      return "hinge";
-    default:
-      return "other";
-  }
-}
-
-const char* CameraModeName(int t) {
-  switch (t) {
-    case mjCAMLIGHT_FIXED:
-      return "fixed";
-    case mjCAMLIGHT_TRACK:
-      return "track";
-    case mjCAMLIGHT_TRACKCOM:
-      return "trackcom";
-    case mjCAMLIGHT_TARGETBODY:
-      return "targetbody";
-    case mjCAMLIGHT_TARGETBODYCOM:
-      return "targetbodycom";
-    default:
-      return "other";
-  }
-}
+const char* GeomTypeName(int t) { return kGeomTypeNames.ToString(static_cast<mjtGeom>(t)); }
+const char* JointTypeName(int t) { return kJointTypeNames.ToString(static_cast<mjtJoint>(t)); }
+const char* CameraModeName(int t) { return kCameraModeNames.ToString(static_cast<mjtCamLight>(t)); }
 
 // The number of meaningful geom size entries for a geom type (the rest are padding).
 int SizeCount(int type) {
