@@ -94,6 +94,11 @@ std::vector<AgentInfo> MakeTable() {
                       "baseline + a decoder of the next frames from the predicted latent P(s,a) "
                       "(the paper's Baseline + Reconstruction); pixels",
                       kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("dbc", "State metric", "1",
+                      "sac + Deep Bisimulation for Control: latent distances matched to reward "
+                      "distance + discounted W2 of a Gaussian transition model's predictions, "
+                      "with its transition and reward models; pixels or state",
+                      kC, sac::PresetConfig, CheckSac, false));
   // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a
   // small-angle rotation of every sample).
   t.push_back(Learner("der", "Baseline-v0", "3",

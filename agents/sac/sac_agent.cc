@@ -51,6 +51,14 @@ sac::Variant FlavourVariant(SacFlavour f) {
       v.next_frame_reconstruction = true;
       return v;
     }
+    case SacFlavour::kDbc: {
+      // bisim_agent.py: the bisimulation and model losses in their own step; the encoder has no
+      // tanh (encoder.py PixelEncoder.forward returns the LayerNorm's output), which the pixel
+      // networks already give with DBC's latent_tanh = 0.
+      sac::Variant v;
+      v.bisimulation = true;
+      return v;
+    }
   }
   return {};
 }
@@ -282,6 +290,7 @@ sac::Variant sac::VariantFor(SacFlavour flavour, bool pixels, const Hyper& h) {
 sac::Hyper sac::HyperFor(SacFlavour flavour, const std::string& task) {
   if (flavour == SacFlavour::kCurl) return CurlDefaultsFor(task);
   if (flavour == SacFlavour::kSacAe) return SacAeDefaultsFor(task);
+  if (flavour == SacFlavour::kDbc) return DbcDefaultsFor(task);
   return DefaultsFor(task);
 }
 

@@ -1,6 +1,6 @@
 // The libtorch SAC agents: `sac` (Baseline-v0; RAD under a cell's augmentation), the paper's
-// Baseline with its ablations, `curl` (Contrastive) and `sac-ae` (Reconstruction). This header has
-// no torch dependency.
+// Baseline with its ablations, `curl` (Contrastive), `sac-ae` and `baseline-reconstruction`
+// (Reconstruction) and `dbc` (State metric). This header has no torch dependency.
 #pragma once
 
 #include <memory>
@@ -23,6 +23,7 @@ enum class SacFlavour {
   kCurl,                   ///< CURL: contrastive step, CURL's networks and settings (pixels only)
   kSacAe,                  ///< SAC-AE: pixel decoder and reconstruction step (pixels only)
   kReconstruction,         ///< the Baseline + a decoder of s' from P(s, a) (pixels only)
+  kDbc,                    ///< DBC: bisimulation loss, Gaussian transition and reward models
 };
 
 /// The registry's agent name of each flavour.
@@ -35,7 +36,8 @@ inline constexpr auto kSacFlavourNames = MakeEnumNames<SacFlavour>(
                   {SacFlavour::kRewardStateActionNext, "baseline-rsas"},
                   {SacFlavour::kCurl, "curl"},
                   {SacFlavour::kSacAe, "sac-ae"},
-                  {SacFlavour::kReconstruction, "baseline-reconstruction"}});
+                  {SacFlavour::kReconstruction, "baseline-reconstruction"},
+                  {SacFlavour::kDbc, "dbc"}});
 
 /// Builds a SAC-family agent for `context` (pixels when the env has them, else state).
 /// Settings in context.config override the paper's hyperparameters (docs/agents.md).

@@ -151,6 +151,20 @@ torch::Tensor NextFrameDecoderImpl::forward(torch::Tensor latent) {
   return deconvs->forward(fc(latent).view({-1, 32, side_h, side_w}));
 }
 
+GaussianTransitionImpl::GaussianTransitionImpl(int latent, int action_dim, int width) {
+  fc = register_module("fc", nn::Linear(latent + action_dim, width));
+  norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({width})));
+  fc_mu = register_module("fc_mu", nn::Linear(width, latent));
+  fc_sigma = register_module("fc_sigma", nn::Linear(width, latent));
+}
+
+std::pair<torch::Tensor, torch::Tensor> GaussianTransitionImpl::forward(torch::Tensor x) {
+  auto hidden = torch::relu(norm(fc(x)));
+  // σ in (kMinSigma, kMaxSigma): bounded below so the Gaussian loss's 1/σ stays finite.
+  auto sigma = kMinSigma + (kMaxSigma - kMinSigma) * torch::sigmoid(fc_sigma(hidden));
+  return {fc_mu(hidden), sigma};
+}
+
 nn::Sequential Mlp(int in, int hidden, int out, int layers) {
   nn::Sequential s;
   int width = in;
@@ -199,6 +213,15 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
     // libtorch's default initialisation: the reference applies no weight_init to this decoder.
     next_frame_decoder = NextFrameDecoder(shapes, h.latent);
   }
+  if (variant.bisimulation) {
+    // bisim_agent.py BisimAgent.__init__: the probabilistic transition model and the reward
+    // decoder linear → LayerNorm → ReLU → linear, both with PyTorch's default initialisation
+    // (the reference applies no weight_init to them).
+    dbc_transition = GaussianTransition(h.latent, a, h.transition_hidden);
+    reward_decoder = nn::Sequential(nn::Linear(h.latent, h.reward_hidden),
+                                    nn::LayerNorm(nn::LayerNormOptions({h.reward_hidden})),
+                                    nn::ReLU(), nn::Linear(h.reward_hidden, 1));
+  }
   if (variant.transition) {
     transition = Mlp(h.latent + a, h.transition_hidden, h.latent, h.transition_layers);
   }
@@ -225,6 +248,8 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
   if (actor_head) all.push_back(actor_head.get());
   if (decoder) all.push_back(decoder.get());
   if (next_frame_decoder) all.push_back(next_frame_decoder.get());
+  if (dbc_transition) all.push_back(dbc_transition.get());
+  if (reward_decoder) all.push_back(reward_decoder.get());
   for (auto* m : all) m->to(device);
   if (W.defined()) W = W.to(device).set_requires_grad(true);
   Blend(*target_encoder, *encoder, 1.0);
@@ -299,6 +324,19 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
                                                         torch::optim::AdamOptions(h.decoder_lr)
                                                             .betas({0.9, 0.999})
                                                             .weight_decay(h.decoder_weight_lambda));
+  }
+  // DBC's step (bisim_agent.py BisimAgent.__init__): encoder_optimizer over the critic's encoder
+  // at the encoder learning rate, decoder_optimizer over the reward decoder and the transition
+  // model at decoder_lr with weight_decay = decoder_weight_lambda; both default betas.
+  if (variant.bisimulation) {
+    dbc_encoder_opt_ = std::make_unique<torch::optim::Adam>(
+        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+    std::vector<torch::Tensor> model_params = reward_decoder->parameters();
+    for (auto& p : dbc_transition->parameters()) model_params.push_back(p);
+    dbc_model_opt_ = std::make_unique<torch::optim::Adam>(
+        model_params, torch::optim::AdamOptions(h.decoder_lr)
+                          .betas({0.9, 0.999})
+                          .weight_decay(h.decoder_weight_lambda));
   }
 }
 
@@ -453,6 +491,78 @@ torch::Tensor Learner::ReconstructionLoss(const Batch& b, Losses* losses) {
   return loss;
 }
 
+torch::Tensor Learner::BisimTarget(const torch::Tensor& r_i, const torch::Tensor& r_j,
+                                   const torch::Tensor& mu_i, const torch::Tensor& sigma_i,
+                                   const torch::Tensor& mu_j, const torch::Tensor& sigma_j,
+                                   double discount) {
+  namespace F = torch::nn::functional;
+  // The reference measures reward distances with smooth L1 (Huber, β = 1), not |r_i − r_j| as the
+  // paper's equation writes; the harness follows the code.
+  auto r_dist = F::smooth_l1_loss(r_i, r_j, F::SmoothL1LossFuncOptions().reduction(torch::kNone));
+  auto w2 = torch::sqrt((mu_i - mu_j).pow(2) + (sigma_i - sigma_j).pow(2));
+  return r_dist + discount * w2;
+}
+
+torch::Tensor Learner::BisimMatch(const torch::Tensor& z_i, const torch::Tensor& z_j,
+                                  const torch::Tensor& target) {
+  namespace F = torch::nn::functional;
+  auto z_dist = F::smooth_l1_loss(z_i, z_j, F::SmoothL1LossFuncOptions().reduction(torch::kNone));
+  return (z_dist - target).pow(2).mean();
+}
+
+torch::Tensor Learner::Permutation(int64_t n) {
+  return torch::randperm(n, gen_, torch::TensorOptions().dtype(torch::kLong)).to(device_);
+}
+
+torch::Tensor Learner::BisimulationLoss(const Batch& b, const torch::Tensor& perm, Losses* losses) {
+  return BisimulationLossOn(encoder->forward(b.obs), b, perm, losses);
+}
+
+torch::Tensor Learner::BisimulationLossOn(const torch::Tensor& z, const Batch& b,
+                                          const torch::Tensor& perm, Losses* losses) {
+  auto z_j = z.index_select(0, perm);
+  torch::Tensor target;
+  {
+    // bisim_agent.py update_encoder: the predicted next-latent Gaussians and the rewards are the
+    // target side, computed under no_grad; only the latent distance trains the encoder.
+    torch::NoGradGuard no_grad;
+    auto [mu, sigma] = dbc_transition->forward(torch::cat({z, b.action}, -1));
+    target = BisimTarget(b.reward, b.reward.index_select(0, perm), mu, sigma,
+                         mu.index_select(0, perm), sigma.index_select(0, perm), h_.discount);
+  }
+  auto loss = BisimMatch(z, z_j, target);
+  losses->bisimulation = loss.item<double>();
+  return loss;
+}
+
+torch::Tensor Learner::GaussianTransitionLoss(const torch::Tensor& mu, const torch::Tensor& sigma,
+                                              const torch::Tensor& target) {
+  auto diff = (mu - target) / sigma;
+  return (0.5 * diff.pow(2) + torch::log(sigma)).mean();
+}
+
+torch::Tensor Learner::DbcModelLoss(const Batch& b, Losses* losses) {
+  return DbcModelLossOn(encoder->forward(b.obs), b, losses);
+}
+
+torch::Tensor Learner::DbcModelLossOn(const torch::Tensor& z, const Batch& b, Losses* losses) {
+  auto za = torch::cat({z, b.action}, -1);
+  auto [mu, sigma] = dbc_transition->forward(za);
+  torch::Tensor next_z;
+  {
+    torch::NoGradGuard no_grad;  // the target: detached, as the reference's next_h.detach()
+    next_z = encoder->forward(b.next_obs);
+  }
+  auto tl = GaussianTransitionLoss(mu, sigma, next_z);
+  // transition_model.py sample_prediction: a reparameterised draw μ + σ·ε, so the reward loss
+  // reaches the transition model's mean and σ and the encoder through them.
+  auto eps = torch::randn(mu.sizes(), gen_, mu.options().device(torch::kCPU)).to(mu.device());
+  auto rl = torch::mse_loss(reward_decoder->forward(mu + sigma * eps), b.reward);
+  losses->transition = tl.item<double>();
+  losses->reward = rl.item<double>();
+  return tl + rl;
+}
+
 torch::Tensor Learner::ActorLoss(const torch::Tensor& obs, torch::Tensor* log_prob) {
   // Stop the actor's gradient at the latent (at the conv features, with an own head): only the
   // critic trains the encoder.
@@ -484,6 +594,20 @@ Losses Learner::Update(const Batch& b) {
     aux_loss.backward();
     aux_encoder_opt_->step();
     heads_opt_->step();
+  }
+  if (dbc_model_opt_) {
+    // bisim_agent.py update: both losses on the encoder after the critic's step, one backward,
+    // then the encoder's and the models' optimisers step. The reference encodes obs once per
+    // loss with the same weights; one encoding here gives the same values and gradients.
+    const auto z = encoder->forward(b.obs);
+    auto model_loss = DbcModelLossOn(z, b, &losses);
+    auto bisim_loss = BisimulationLossOn(z, b, Permutation(b.obs.size(0)), &losses);
+    auto total = h_.bisim_coef * bisim_loss + model_loss;
+    dbc_encoder_opt_->zero_grad();
+    dbc_model_opt_->zero_grad();
+    total.backward();
+    dbc_encoder_opt_->step();
+    dbc_model_opt_->step();
   }
 
   ++steps_;

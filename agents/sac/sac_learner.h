@@ -48,6 +48,10 @@ struct Variant {
   /// The paper's Baseline + Reconstruction: a deconvolutional decoder reconstructs s' from the
   /// transition head's prediction P(s, a), its squared error added to the heads' loss.
   bool next_frame_reconstruction = false;
+  /// DBC: a probabilistic transition model and a reward decoder on the critic encoder's latent,
+  /// and the bisimulation loss matching latent distances to reward distances plus γ times the
+  /// W₂ distance of the predicted next-latent Gaussians, in one step after the critic's.
+  bool bisimulation = false;
 };
 
 /// The networks of `flavour`'s learner: its heads, and for pixels the paper's code's shape (the
@@ -55,7 +59,7 @@ struct Variant {
 /// state inputs keep the MLP encoder with tanh and the critic's latent for the actor.
 Variant VariantFor(SacFlavour flavour, bool pixels, const Hyper& h);
 
-/// `flavour`'s default hyperparameters for `task`: CURL's and SAC-AE's own where their code
+/// `flavour`'s default hyperparameters for `task`: CURL's, SAC-AE's and DBC's own where their code
 /// differs from the paper's, the paper's for the others.
 Hyper HyperFor(SacFlavour flavour, const std::string& task);
 
@@ -78,7 +82,8 @@ struct Losses {
   double reward = 0;
   double contrastive = 0;
   double reconstruction = 0;
-  double next_frame = 0;  ///< the Baseline + Reconstruction's next-frame loss
+  double next_frame = 0;    ///< the Baseline + Reconstruction's next-frame loss
+  double bisimulation = 0;  ///< DBC's bisimulation loss (before bisim_coef)
 };
 
 /// Conv stack (pixels) or MLP (state) → linear → layer norm (→ tanh): the latent s.
@@ -142,6 +147,22 @@ struct NextFrameDecoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(NextFrameDecoder);
 
+/// DBC's probabilistic transition model (transition_model.py ProbabilisticTransitionModel):
+/// [z, a] → linear → LayerNorm → ReLU, then a linear mean and a linear σ through a sigmoid scaled
+/// to (kMinSigma, kMaxSigma).
+struct GaussianTransitionImpl : torch::nn::Module {
+  /// σ's bounds (transition_model.py's min_sigma and max_sigma defaults).
+  static constexpr double kMinSigma = 1e-4;
+  static constexpr double kMaxSigma = 10;  ///< see kMinSigma
+  GaussianTransitionImpl(int latent, int action_dim, int width);
+  /// The mean and σ of the next latent, each [N, latent].
+  std::pair<torch::Tensor, torch::Tensor> forward(torch::Tensor latent_action);
+
+  torch::nn::Linear fc{nullptr}, fc_mu{nullptr}, fc_sigma{nullptr};
+  torch::nn::LayerNorm norm{nullptr};
+};
+TORCH_MODULE(GaussianTransition);
+
 /// A ReLU MLP with `layers` linear layers (layers-1 hidden of width `hidden`).
 torch::nn::Sequential Mlp(int in, int hidden, int out, int layers);
 
@@ -163,7 +184,8 @@ class Learner {
   /// Baseline's heads and the encoder on their own optimisers; actor and α every
   /// actor_update_every; target EMA every target_update_every; then CURL's contrastive step
   /// (curl_sac.py's order) or SAC-AE's reconstruction step every decoder_update_every
-  /// (sac_ae.py's order).
+  /// (sac_ae.py's order). DBC's step (model and bisimulation losses on the encoder's and the
+  /// models' optimisers) comes right after the critic's, as bisim_agent.py update does.
   Losses Update(const Batch& b);
 
   /// Action in [-1, 1]^A for one observation batch (mean when deterministic), as float CPU.
@@ -202,6 +224,44 @@ class Learner {
   /// decoder_latent_lambda × mean(½‖z‖²). Filled into `losses`.
   torch::Tensor ReconstructionLoss(const Batch& b, Losses* losses);
 
+  /// DBC's bisimulation target per latent dimension: smooth-L1(r_i, r_j) + γ·sqrt((μ_i − μ_j)² +
+  /// (σ_i − σ_j)²), the rewards [N, 1] broadcast over the latent, as bisim_agent.py
+  /// update_encoder computes it (the W₂ distance of diagonal Gaussians, per dimension).
+  static torch::Tensor BisimTarget(const torch::Tensor& r_i, const torch::Tensor& r_j,
+                                   const torch::Tensor& mu_i, const torch::Tensor& sigma_i,
+                                   const torch::Tensor& mu_j, const torch::Tensor& sigma_j,
+                                   double discount);
+
+  /// DBC's matching term: mean((smooth-L1(z_i, z_j) − target)²) over the batch and the latent.
+  static torch::Tensor BisimMatch(const torch::Tensor& z_i, const torch::Tensor& z_j,
+                                  const torch::Tensor& target);
+
+  /// DBC's bisimulation loss on the batch with j = perm[i]: z = encoder(obs) carries the gradient
+  /// on both sides; the transition model's prediction from z runs without gradient, as in the
+  /// reference. Filled into `losses`.
+  torch::Tensor BisimulationLoss(const Batch& b, const torch::Tensor& perm, Losses* losses);
+
+  /// BisimulationLoss on a given encoding z = encoder(b.obs), so one encoder pass serves both of
+  /// DBC's losses.
+  torch::Tensor BisimulationLossOn(const torch::Tensor& z, const Batch& b,
+                                   const torch::Tensor& perm, Losses* losses);
+
+  /// DBC's Gaussian transition loss: mean(½((μ − target)/σ)² + log σ).
+  static torch::Tensor GaussianTransitionLoss(const torch::Tensor& mu, const torch::Tensor& sigma,
+                                              const torch::Tensor& target);
+
+  /// DBC's model loss (bisim_agent.py update_transition_reward_model): GaussianTransitionLoss of
+  /// the prediction from encoder(obs) against the detached encoder(next_obs), plus the squared
+  /// error of the reward decoder's output on a sample μ + σ·ε (ε from the learner's generator)
+  /// to the reward. Filled into `losses`.
+  torch::Tensor DbcModelLoss(const Batch& b, Losses* losses);
+
+  /// DbcModelLoss on a given encoding z = encoder(b.obs).
+  torch::Tensor DbcModelLossOn(const torch::Tensor& z, const Batch& b, Losses* losses);
+
+  /// A uniformly random permutation of 0..n−1 from the learner's generator, on its device.
+  torch::Tensor Permutation(int64_t n);
+
   /// The latent the actor reads for `obs`: its own head over the detached conv features
   /// (Variant::actor_head) or the critic's latent, detached.
   torch::Tensor ActorLatent(const torch::Tensor& obs);
@@ -213,10 +273,12 @@ class Learner {
   torch::nn::Sequential actor{nullptr}, q1{nullptr}, q2{nullptr}, q1_target{nullptr},
       q2_target{nullptr};
   torch::nn::Sequential transition{nullptr}, reward{nullptr};
-  LatentHead actor_head{nullptr};                ///< Variant::actor_head only
-  torch::Tensor W;                               ///< CURL's bilinear similarity [latent, latent]
-  Decoder decoder{nullptr};                      ///< Variant::reconstruction only
-  NextFrameDecoder next_frame_decoder{nullptr};  ///< Variant::next_frame_reconstruction only
+  LatentHead actor_head{nullptr};                 ///< Variant::actor_head only
+  torch::Tensor W;                                ///< CURL's bilinear similarity [latent, latent]
+  Decoder decoder{nullptr};                       ///< Variant::reconstruction only
+  NextFrameDecoder next_frame_decoder{nullptr};   ///< Variant::next_frame_reconstruction only
+  GaussianTransition dbc_transition{nullptr};     ///< Variant::bisimulation only
+  torch::nn::Sequential reward_decoder{nullptr};  ///< Variant::bisimulation only
 
  private:
   /// Tanh-squashed Gaussian sample and its log-probability (with the tanh correction).
@@ -240,6 +302,9 @@ class Learner {
   /// SAC-AE's step: one Adam over the encoder, one over the decoder with weight decay
   /// (sac_ae.py's encoder_optimizer and decoder_optimizer).
   std::unique_ptr<torch::optim::Adam> ae_encoder_opt_, decoder_opt_;
+  /// DBC's step: one Adam over the encoder, one over the transition model and the reward decoder
+  /// (bisim_agent.py's encoder_optimizer and decoder_optimizer).
+  std::unique_ptr<torch::optim::Adam> dbc_encoder_opt_, dbc_model_opt_;
 };
 
 }  // namespace eh::agents::sac

@@ -39,13 +39,15 @@ const SettingsTable<Hyper>& Settings() {
       {"log_std_max", &Hyper::log_std_max, -kInf, kInf, false, false,
        "upper bound of the actor's log standard deviation"},
       {"decoder_lr", &Hyper::decoder_lr, 0, kInf, true, false,
-       "sac-ae: Adam learning rate of the pixel decoder"},
+       "sac-ae: Adam learning rate of the pixel decoder; dbc: of the transition and reward models"},
       {"decoder_latent_lambda", &Hyper::decoder_latent_lambda, 0, kInf, false, false,
        "sac-ae: weight of the L2 penalty on the latent in the reconstruction loss"},
       {"decoder_weight_lambda", &Hyper::decoder_weight_lambda, 0, kInf, false, false,
-       "sac-ae: Adam weight decay of the decoder"},
+       "sac-ae: Adam weight decay of the decoder; dbc: of the transition and reward models"},
       {"decoder_update_every", &Hyper::decoder_update_every, 1, kInf, false, false,
        "sac-ae: updates between reconstruction steps"},
+      {"bisim_coef", &Hyper::bisim_coef, 0, kInf, false, false,
+       "dbc: weight of the bisimulation loss in the encoder's step"},
       {"batch_size", &Hyper::batch_size, 1, kInf, false, false, "transitions per update"},
       {"init_steps", &Hyper::init_steps, 0, kInf, false, false,
        "uniform-random agent steps before learning starts"},
@@ -90,6 +92,22 @@ Hyper SacAeDefaultsFor(const std::string& task) {
   h.tau = 0.01;          // pytorch_sac_ae train.py --critic_tau
   h.encoder_tau = 0.05;  // train.py --encoder_tau
   h.latent_tanh = 1;     // encoder.py PixelEncoder.forward: tanh of the LayerNorm's output
+  return h;
+}
+
+Hyper DbcDefaultsFor(const std::string& task) {
+  Hyper h = DefaultsFor(task);
+  // deep_bisim4control train.py's argument defaults (critic and encoder tau 0.005, lr 1e-3,
+  // betas 0.9, 4 x 32 convs, latent 50, discount 0.99 and 1000 random steps equal the paper's).
+  h.hidden = 256;               // --hidden_dim
+  h.batch_size = 512;           // --batch_size
+  h.init_temperature = 0.01;    // --init_temperature
+  h.alpha_lr = 1e-3;            // --alpha_lr
+  h.alpha_beta1 = 0.9;          // --alpha_beta
+  h.decoder_weight_lambda = 0;  // --decoder_weight_lambda
+  h.bisim_coef = 0.5;           // --bisim_coef
+  h.transition_hidden = 512;    // transition_model.py make_transition_model layer_width
+  h.reward_hidden = 512;        // bisim_agent.py reward_decoder's hidden width
   return h;
 }
 

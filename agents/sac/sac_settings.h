@@ -1,6 +1,6 @@
-// The SAC family's hyperparameters (sac, baseline and its ablations, curl, sac-ae): defaults, valid
-// ranges and presets, in one table. Torch-free, so the registry checks a run's settings without
-// loading the learners' module.
+// The SAC family's hyperparameters (sac, baseline and its ablations, curl, sac-ae, dbc): defaults,
+// valid ranges and presets, in one table. Torch-free, so the registry checks a run's settings
+// without loading the learners' module.
 #pragma once
 
 #include <cstdint>
@@ -42,6 +42,9 @@ struct Hyper {
   double decoder_latent_lambda = 1e-6;  ///< weight of the latent's L2 penalty
   double decoder_weight_lambda = 1e-7;  ///< the decoder's Adam weight decay
   int decoder_update_every = 1;
+  /// dbc: weight of the bisimulation loss beside the transition and reward losses in the
+  /// encoder's step (deep_bisim4control train.py --bisim_coef).
+  double bisim_coef = 0.5;
   // Agent-level settings (not used by the learner itself).
   int batch_size = 128;
   int64_t init_steps = 1000;  ///< uniform-random agent steps before learning starts
@@ -71,6 +74,12 @@ Hyper CurlDefaultsFor(const std::string& task);
 /// paper's: critic τ 0.01, encoder τ 0.05, tanh after the encoder's LayerNorm; cheetah-run keeps
 /// the paper's 2e-4).
 Hyper SacAeDefaultsFor(const std::string& task);
+
+/// DBC's defaults for `task` (deep_bisim4control train.py's arguments where they differ from the
+/// paper's: hidden 256, batch 512, initial α 0.01, α lr 1e-3 and β₁ 0.9, no decoder weight decay;
+/// the transition model's and reward decoder's width 512 as transition_model.py and
+/// bisim_agent.py fix them; cheetah-run keeps the paper's 2e-4).
+Hyper DbcDefaultsFor(const std::string& task);
 
 /// The agent settings a budget preset uses ("quick": small batch and warm-up; others: none).
 nlohmann::json PresetConfig(const std::string& preset);

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "agents/registry.h"
 #include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_learner.h"
@@ -450,7 +452,7 @@ TEST_F(SacLearnerTest, PixelLearnersHaveThePapersNetworksAndStateOnesKeepTheirs)
   for (auto f :
        {SacFlavour::kSac, SacFlavour::kBaseline, SacFlavour::kNoReward, SacFlavour::kNoTransition,
         SacFlavour::kLinearReward, SacFlavour::kRewardStateActionNext, SacFlavour::kCurl,
-        SacFlavour::kSacAe, SacFlavour::kReconstruction}) {
+        SacFlavour::kSacAe, SacFlavour::kReconstruction, SacFlavour::kDbc}) {
     const Variant px = VariantFor(f, true, Hyper{});
     EXPECT_TRUE(px.actor_head);
     EXPECT_TRUE(px.delta_orthogonal_convs);
@@ -733,10 +735,249 @@ TEST_F(SacLearnerTest, NextFrameStepTrainsDecoderAndEncoderAndTheLossFalls) {
   EXPECT_EQ(plain.Update(b).next_frame, 0);
 }
 
+// DBC (deep_bisim4control agent/bisim_agent.py).
+Variant DbcVariant() { return VariantFor(SacFlavour::kDbc, true, DbcDefaultsFor("")); }
+
+TEST_F(SacLearnerTest, DbcTargetIsTheRewardGapPlusTheDiscountedW2OfTheNextLatents) {
+  // Two transitions, a 2-number latent. Rewards 3 and 0.5: smooth L1 of the gap 2.5 is
+  // 2.5 − 0.5 = 2. Dimension 0: μ 1 vs 4, σ 0.5 vs 4.5, W₂ = sqrt(3² + 4²) = 5; dimension 1:
+  // equal Gaussians, W₂ = 0. With γ = 0.9 the targets are 2 + 4.5 = 6.5 and 2.
+  const auto r_i = torch::tensor({{3.0f}});
+  const auto r_j = torch::tensor({{0.5f}});
+  const auto mu_i = torch::tensor({{1.0f, 0.0f}});
+  const auto mu_j = torch::tensor({{4.0f, 0.0f}});
+  const auto sigma_i = torch::tensor({{0.5f, 1.0f}});
+  const auto sigma_j = torch::tensor({{4.5f, 1.0f}});
+  const auto t = Learner::BisimTarget(r_i, r_j, mu_i, sigma_i, mu_j, sigma_j, 0.9);
+  ASSERT_EQ(t.sizes(), (std::vector<int64_t>{1, 2}));
+  EXPECT_NEAR(t[0][0].item<double>(), 6.5, 1e-5);
+  EXPECT_NEAR(t[0][1].item<double>(), 2.0, 1e-5);
+  // A gap under 1 is in smooth L1's quadratic part: 0.4 → ½ · 0.16 = 0.08. With a one-number
+  // latent the per-dimension W₂ is the whole sqrt(‖μ_i − μ_j‖² + ‖σ_i − σ_j‖²).
+  const auto small = Learner::BisimTarget(torch::tensor({{0.2f}}), torch::tensor({{0.6f}}),
+                                          torch::tensor({{0.0f}}), torch::tensor({{1.0f}}),
+                                          torch::tensor({{0.6f}}), torch::tensor({{1.8f}}), 0.5);
+  EXPECT_NEAR(small.item<double>(), 0.08 + 0.5 * 1.0, 1e-5);
+}
+
+TEST_F(SacLearnerTest, DbcBisimLossIsZeroWhenLatentDistancesEqualTheTargets) {
+  // Smooth L1 per dimension of z_i − z_j: 7 → 6.5 and 2.5 → 2, the targets of the case above.
+  const auto target = torch::tensor({{6.5f, 2.0f}});
+  const auto z_i = torch::tensor({{0.0f, 0.0f}});
+  EXPECT_NEAR(Learner::BisimMatch(z_i, torch::tensor({{7.0f, 2.5f}}), target).item<double>(), 0,
+              1e-10);
+  // One dimension off by 1: mean of (1², 0²) = 0.5.
+  EXPECT_NEAR(Learner::BisimMatch(z_i, torch::tensor({{8.0f, 2.5f}}), target).item<double>(), 0.5,
+              1e-5);
+  // On a learner, j = i everywhere makes every distance and every target 0.
+  const Shapes s = SmallPixels();
+  Learner l(s, DbcVariant(), SmallHyper(), torch::kCPU, 1);
+  const Batch b = FixedBatch(s, 6);
+  Losses losses;
+  EXPECT_NEAR(l.BisimulationLoss(b, torch::arange(6), &losses).item<double>(), 0, 1e-10);
+}
+
+TEST_F(SacLearnerTest, DbcBisimLossMatchesItsPartsAndTrainsOnlyTheEncoder) {
+  const Shapes s = SmallPixels();
+  const Hyper h = SmallHyper();
+  Learner l(s, DbcVariant(), h, torch::kCPU, 2);
+  const Batch b = FixedBatch(s, 6);
+  const auto perm = torch::tensor({3, 0, 5, 1, 2, 4}, torch::kLong);
+  Losses losses;
+  const auto loss = l.BisimulationLoss(b, perm, &losses);
+  {
+    torch::NoGradGuard no_grad;
+    const auto z = l.encoder->forward(b.obs);
+    auto [mu, sigma] = l.dbc_transition->forward(torch::cat({z, b.action}, -1));
+    const auto target =
+        Learner::BisimTarget(b.reward, b.reward.index_select(0, perm), mu, sigma,
+                             mu.index_select(0, perm), sigma.index_select(0, perm), h.discount);
+    const double manual = Learner::BisimMatch(z, z.index_select(0, perm), target).item<double>();
+    EXPECT_NEAR(losses.bisimulation, manual, 1e-5 * manual);
+    EXPECT_GT(manual, 0);
+  }
+  loss.backward();
+  // The target side (the transition model's prediction, the rewards) is detached as in the
+  // reference: no gradient reaches the transition model or the reward decoder.
+  for (const auto& p : l.dbc_transition->parameters()) {
+    EXPECT_FALSE(p.grad().defined() && p.grad().abs().sum().item<double>() > 0);
+  }
+  for (const auto& p : l.reward_decoder->parameters()) {
+    EXPECT_FALSE(p.grad().defined() && p.grad().abs().sum().item<double>() > 0);
+  }
+  ASSERT_TRUE(l.encoder->fc->weight.grad().defined());
+  EXPECT_GT(l.encoder->fc->weight.grad().abs().sum().item<double>(), 0);
+  EXPECT_GT(l.encoder->trunk->parameters()[0].grad().abs().sum().item<double>(), 0);
+}
+
+TEST_F(SacLearnerTest, DbcTransitionLossIsTheGaussianNegativeLogLikelihoodOfTheNextLatent) {
+  // ½((1 − 3)/2)² + log 2 = 0.5 + 0.6931 and ½ · 0² + log 1 = 0: mean 0.59657.
+  const auto tl = Learner::GaussianTransitionLoss(
+      torch::tensor({{1.0f, 0.0f}}), torch::tensor({{2.0f, 1.0f}}), torch::tensor({{3.0f, 0.0f}}));
+  EXPECT_NEAR(tl.item<double>(), (0.5 + std::log(2.0)) / 2, 1e-5);
+  // σ is bounded to (1e-4, 10) by a scaled sigmoid (transition_model.py).
+  GaussianTransition model(4, 2, 8);
+  torch::NoGradGuard no_grad;
+  auto [mu, sigma] = model->forward(torch::randn({5, 6}) * 100);
+  EXPECT_EQ(mu.sizes(), (std::vector<int64_t>{5, 4}));
+  EXPECT_GE(sigma.min().item<double>(), 1e-4);
+  EXPECT_LE(sigma.max().item<double>(), 10);
+}
+
+TEST_F(SacLearnerTest, DbcModelLossReachesTheEncoderThroughSOnly) {
+  // The transition target is the detached encoding of s'; the reward decoder reads a sample of
+  // the predicted Gaussian.
+  Shapes s;
+  s.pixels = false;
+  s.state_dim = 5;
+  s.action_dim = 2;
+  Learner l(s, VariantFor(SacFlavour::kDbc, false, SmallHyper()), SmallHyper(), torch::kCPU, 3);
+  Batch b = StateBatchWithInputGradients(8, s.state_dim, s.action_dim);
+  Losses losses;
+  const auto loss = l.DbcModelLoss(b, &losses);
+  EXPECT_NEAR(loss.item<double>(), losses.transition + losses.reward, 1e-5);
+  EXPECT_GT(losses.reward, 0);
+  loss.backward();
+  ASSERT_TRUE(b.obs.grad().defined());
+  EXPECT_GT(b.obs.grad().abs().sum().item<double>(), 0);
+  EXPECT_FALSE(b.next_obs.grad().defined() && b.next_obs.grad().abs().sum().item<double>() > 0);
+  EXPECT_GT(l.dbc_transition->fc_sigma->weight.grad().abs().sum().item<double>(), 0);
+  EXPECT_GT(l.reward_decoder->parameters()[0].grad().abs().sum().item<double>(), 0);
+}
+
+TEST_F(SacLearnerTest, DbcStepMovesTheEncoderBeyondTheCriticsStepAndTheModels) {
+  // Plain SAC from the same seed starts with the same encoder and takes the same critic step,
+  // so after one update only DBC's step separates the two encoders.
+  const Shapes s = SmallPixels();
+  const Hyper h = SmallHyper();
+  const Batch b = FixedBatch(s, 8);
+  Learner dbc(s, DbcVariant(), h, torch::kCPU, 7);
+  Learner sac(s, VariantFor(SacFlavour::kSac, true, h), h, torch::kCPU, 7);
+  ASSERT_TRUE(torch::equal(dbc.encoder->fc->weight, sac.encoder->fc->weight));
+  const auto trans0 = dbc.dbc_transition->fc->weight.clone();
+  const auto rew0 = dbc.reward_decoder->parameters()[0].clone();
+  const Losses first = dbc.Update(b);
+  EXPECT_GT(first.bisimulation, 0);
+  EXPECT_GT(first.reward, 0);
+  EXPECT_FALSE(torch::equal(dbc.dbc_transition->fc->weight, trans0));
+  EXPECT_FALSE(torch::equal(dbc.reward_decoder->parameters()[0], rew0));
+  const Losses plain = sac.Update(b);
+  EXPECT_FALSE(torch::equal(dbc.encoder->fc->weight, sac.encoder->fc->weight));
+  EXPECT_FALSE(
+      torch::equal(dbc.encoder->trunk->parameters()[0], sac.encoder->trunk->parameters()[0]));
+  // Other flavours have no such models.
+  EXPECT_FALSE(sac.dbc_transition);
+  EXPECT_EQ(plain.bisimulation, 0);
+}
+
+TEST_F(SacLearnerTest, DbcLossesFallOnAFixedBatch) {
+  // State input keeps this fast; the losses are the same functions of the latent.
+  Shapes s;
+  s.pixels = false;
+  s.state_dim = 5;
+  s.action_dim = 2;
+  Hyper h = SmallHyper();
+  h.state_hidden = 16;
+  h.target_update_every = 1000;  // no EMA step during this test
+  Learner l(s, VariantFor(SacFlavour::kDbc, false, h), h, torch::kCPU, 4);
+  torch::manual_seed(5);
+  Batch b;
+  b.obs = torch::randn({16, s.state_dim});
+  b.next_obs = torch::randn({16, s.state_dim});
+  b.action = torch::rand({16, s.action_dim}) * 2 - 1;
+  b.reward = torch::rand({16, 1});
+  b.discount = torch::full({16, 1}, 0.99);
+  // The reward decoder reads a sample μ + σ·ε, so its loss is a noisy figure: compare means.
+  auto mean_reward = [&] {
+    torch::NoGradGuard no_grad;
+    double sum = 0;
+    for (int i = 0; i < 10; ++i) {
+      Losses probe;
+      l.DbcModelLoss(b, &probe);
+      sum += probe.reward;
+    }
+    return sum / 10;
+  };
+  const double reward0 = mean_reward();
+  const Losses first = l.Update(b);
+  Losses last;
+  for (int i = 0; i < 120; ++i) last = l.Update(b);
+  EXPECT_LT(last.transition, first.transition);
+  EXPECT_LT(mean_reward(), 0.7 * reward0) << reward0;
+  EXPECT_LT(last.bisimulation, first.bisimulation);
+}
+
+TEST_F(SacLearnerTest, DbcStateAgentIsSeeded) {
+  const auto spec = StateSpec();
+  auto a1 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
+  ASSERT_TRUE(a1) << a1.error().message;
+  const auto r1 = Play(**a1, spec, 2);
+  auto a2 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
+  ASSERT_TRUE(a2);
+  EXPECT_EQ(Play(**a2, spec, 2), r1);
+  auto a3 = MakeSacAgent(SmallContext(spec, 42), SacFlavour::kDbc);
+  ASSERT_TRUE(a3);
+  EXPECT_NE(Play(**a3, spec, 2), r1);
+}
+
+TEST_F(SacLearnerTest, DbcPixelAgentIsSeeded) {
+  auto spec = StateSpec();
+  spec.observation.has_pixels = true;
+  spec.observation.state_dim = 0;
+  spec.observation.frame_stack = 3;
+  spec.observation.channels = 9;
+  spec.observation.height = spec.observation.width = 16;
+  auto a1 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
+  ASSERT_TRUE(a1) << a1.error().message;
+  const auto r1 = Play(**a1, spec, 2);
+  auto a2 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
+  ASSERT_TRUE(a2);
+  EXPECT_EQ(Play(**a2, spec, 2), r1);
+  auto a3 = MakeSacAgent(SmallContext(spec, 42), SacFlavour::kDbc);
+  ASSERT_TRUE(a3);
+  EXPECT_NE(Play(**a3, spec, 2), r1);
+}
+
+TEST_F(SacLearnerTest, DbcDefaultsAreTrainPysArguments) {
+  // deep_bisim4control train.py's argument defaults, and the widths bisim_agent.py and
+  // transition_model.py fix.
+  const Hyper d = HyperFor(SacFlavour::kDbc, "dmc/walker-walk");
+  EXPECT_EQ(d.hidden, 256);
+  EXPECT_EQ(d.batch_size, 512);
+  EXPECT_EQ(d.latent, 50);
+  EXPECT_EQ(d.conv_layers, 4);
+  EXPECT_EQ(d.conv_filters, 32);
+  EXPECT_EQ(d.lr, 1e-3);
+  EXPECT_EQ(d.decoder_lr, 1e-3);
+  EXPECT_EQ(d.decoder_weight_lambda, 0);
+  EXPECT_EQ(d.bisim_coef, 0.5);
+  EXPECT_EQ(d.init_temperature, 0.01);
+  EXPECT_EQ(d.alpha_lr, 1e-3);
+  EXPECT_EQ(d.alpha_beta1, 0.9);
+  EXPECT_EQ(d.tau, 0.005);
+  EXPECT_EQ(d.encoder_tau, 0.005);
+  EXPECT_EQ(d.actor_update_every, 2);
+  EXPECT_EQ(d.target_update_every, 2);
+  EXPECT_EQ(d.discount, 0.99);
+  EXPECT_EQ(d.log_std_min, -10);
+  EXPECT_EQ(d.log_std_max, 2);
+  EXPECT_EQ(d.init_steps, 1000);
+  EXPECT_EQ(d.transition_hidden, 512);
+  EXPECT_EQ(d.reward_hidden, 512);
+  EXPECT_EQ(d.latent_tanh, 0);
+  EXPECT_EQ(HyperFor(SacFlavour::kDbc, "dmc/cheetah-run").lr, 2e-4);
+  const Variant v = VariantFor(SacFlavour::kDbc, true, d);
+  EXPECT_TRUE(v.bisimulation);
+  EXPECT_FALSE(v.latent_tanh);  // encoder.py: the LayerNorm's output, no tanh
+  EXPECT_FALSE(v.transition);
+  EXPECT_EQ(v.reward, RewardHead::kNone);
+  EXPECT_FALSE(VariantFor(SacFlavour::kSac, true, Hyper{}).bisimulation);
+}
+
 TEST(SacRegistry, AllSacFlavoursAreRegistered) {
   for (const char* name :
        {"sac", "baseline", "baseline-no-reward", "baseline-no-transition", "baseline-linear-reward",
-        "baseline-rsas", "curl", "sac-ae", "baseline-reconstruction"}) {
+        "baseline-rsas", "curl", "sac-ae", "baseline-reconstruction", "dbc"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kContinuous));
@@ -747,6 +988,8 @@ TEST(SacRegistry, AllSacFlavoursAreRegistered) {
   EXPECT_EQ((*LookupAgent("curl"))->family, "Contrastive");
   EXPECT_EQ((*LookupAgent("sac-ae"))->family, "Reconstruction");
   EXPECT_EQ((*LookupAgent("baseline-reconstruction"))->family, "Reconstruction");
+  EXPECT_EQ((*LookupAgent("dbc"))->family, "State metric");
+  EXPECT_EQ((*LookupAgent("dbc"))->version, "1");
   EXPECT_TRUE(HasTorchAgents());
 }
 

@@ -1152,7 +1152,8 @@ TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
   const std::vector<std::pair<std::string, std::string>> kLearners = {
       {"curl", "Contrastive"},
       {"sac-ae", "Reconstruction"},
-      {"baseline-reconstruction", "Reconstruction"}};
+      {"baseline-reconstruction", "Reconstruction"},
+      {"dbc", "State metric"}};
   auto agents = Eh({"list", "agents", "--format", "json"});
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
