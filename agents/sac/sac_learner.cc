@@ -177,6 +177,34 @@ nn::Sequential Mlp(int in, int hidden, int out, int layers) {
   return s;
 }
 
+namespace {
+
+// The module a holder holds, or null for an empty holder (a network the variant lacks).
+template <class Holder>
+nn::Module* ModuleOf(Holder& holder) {
+  return holder ? holder.get() : nullptr;
+}
+
+// The parameters of `modules`, in order, for one optimiser.
+std::vector<torch::Tensor> ParamsOf(std::initializer_list<nn::Module*> modules) {
+  std::vector<torch::Tensor> out;
+  for (const auto* m : modules) {
+    if (m == nullptr) continue;
+    for (auto& p : m->parameters()) out.push_back(p);
+  }
+  return out;
+}
+
+// Adam with the references' default β = (0.9, 0.999), as every optimiser here but α's uses.
+std::unique_ptr<torch::optim::Adam> MakeAdam(std::vector<torch::Tensor> params, double lr,
+                                             double weight_decay = 0) {
+  return std::make_unique<torch::optim::Adam>(
+      std::move(params),
+      torch::optim::AdamOptions(lr).betas({0.9, 0.999}).weight_decay(weight_decay));
+}
+
+}  // namespace
+
 Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, torch::Device device,
                  uint64_t seed)
     : shapes_(shapes),
@@ -184,159 +212,140 @@ Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, t
       h_(h),
       device_(device),
       gen_(at::make_generator<at::CPUGeneratorImpl>(seed ^ 0x9e3779b97f4a7c15ULL)) {
+  // The weights are a function of the seed: every network draws its initialisation from torch's
+  // global generator, in the order below.
   torch::manual_seed(seed);
-  const int a = shapes.action_dim;
-  encoder = Encoder(shapes, h, variant.latent_tanh);
-  target_encoder = Encoder(shapes, h, variant.latent_tanh);
-  actor = Mlp(h.latent, h.hidden, 2 * a, 3);
-  q1 = Mlp(h.latent + a, h.hidden, 1, 3);
-  q2 = Mlp(h.latent + a, h.hidden, 1, 3);
-  q1_target = Mlp(h.latent + a, h.hidden, 1, 3);
-  q2_target = Mlp(h.latent + a, h.hidden, 1, 3);
+  BuildSacNetworks();
+  BuildFamilyNetworks();
+  PlaceAndCopyTargets();
+  BuildOptimisers();
+}
+
+void Learner::BuildSacNetworks() {
+  const int a = shapes_.action_dim;
+  encoder = Encoder(shapes_, h_, variant_.latent_tanh);
+  target_encoder = Encoder(shapes_, h_, variant_.latent_tanh);
+  actor = Mlp(h_.latent, h_.hidden, 2 * a, 3);
+  q1 = Mlp(h_.latent + a, h_.hidden, 1, 3);
+  q2 = Mlp(h_.latent + a, h_.hidden, 1, 3);
+  q1_target = Mlp(h_.latent + a, h_.hidden, 1, 3);
+  q2_target = Mlp(h_.latent + a, h_.hidden, 1, 3);
   for (auto* m : {&actor, &q1, &q2}) (*m)->apply(InitLinear);
   encoder->fc->apply(InitLinear);
-  if (variant.delta_orthogonal_convs) encoder->trunk->apply(InitConvDeltaOrthogonal);
-  if (variant.actor_head) {
-    actor_head = LatentHead(encoder->feature_size(), h.latent, variant.latent_tanh);
+  if (variant_.delta_orthogonal_convs) encoder->trunk->apply(InitConvDeltaOrthogonal);
+  if (variant_.actor_head) {
+    actor_head = LatentHead(encoder->feature_size(), h_.latent, variant_.latent_tanh);
     actor_head->fc->apply(InitLinear);
   }
-  if (variant.contrastive) {
+}
+
+void Learner::BuildFamilyNetworks() {
+  const int a = shapes_.action_dim;
+  if (variant_.contrastive) {
     // curl_sac.py CURL.__init__: W = torch.rand(z_dim, z_dim), uniform on [0, 1).
-    W = torch::rand({h.latent, h.latent}, torch::TensorOptions().dtype(torch::kFloat));
+    W = torch::rand({h_.latent, h_.latent}, torch::TensorOptions().dtype(torch::kFloat));
   }
-  if (variant.reconstruction) {
-    decoder = Decoder(shapes, h, encoder->side_h, encoder->side_w);
+  if (variant_.reconstruction) {
+    decoder = Decoder(shapes_, h_, encoder->side_h, encoder->side_w);
     decoder->fc->apply(InitLinear);
     decoder->deconvs->apply(InitConvDeltaOrthogonal);
   }
-  if (variant.next_frame_reconstruction) {
+  if (variant_.next_frame_reconstruction) {
     // libtorch's default initialisation: the reference applies no weight_init to this decoder.
-    next_frame_decoder = NextFrameDecoder(shapes, h.latent);
+    next_frame_decoder = NextFrameDecoder(shapes_, h_.latent);
   }
-  if (variant.bisimulation) {
+  if (variant_.bisimulation) {
     // bisim_agent.py BisimAgent.__init__: the probabilistic transition model and the reward
     // decoder linear → LayerNorm → ReLU → linear, both with PyTorch's default initialisation
     // (the reference applies no weight_init to them).
-    dbc_transition = GaussianTransition(h.latent, a, h.transition_hidden);
-    reward_decoder = nn::Sequential(nn::Linear(h.latent, h.reward_hidden),
-                                    nn::LayerNorm(nn::LayerNormOptions({h.reward_hidden})),
-                                    nn::ReLU(), nn::Linear(h.reward_hidden, 1));
+    dbc_transition = GaussianTransition(h_.latent, a, h_.transition_hidden);
+    reward_decoder = nn::Sequential(nn::Linear(h_.latent, h_.reward_hidden),
+                                    nn::LayerNorm(nn::LayerNormOptions({h_.reward_hidden})),
+                                    nn::ReLU(), nn::Linear(h_.reward_hidden, 1));
   }
-  if (variant.transition) {
-    transition = Mlp(h.latent + a, h.transition_hidden, h.latent, h.transition_layers);
+  if (variant_.transition) {
+    transition = Mlp(h_.latent + a, h_.transition_hidden, h_.latent, h_.transition_layers);
   }
-  switch (variant.reward) {
+  switch (variant_.reward) {
     case RewardHead::kNone:
       break;
     case RewardHead::kAfterTransition:
-      reward = Mlp(h.latent, h.reward_hidden, 1, h.reward_layers);
+      reward = Mlp(h_.latent, h_.reward_hidden, 1, h_.reward_layers);
       break;
     case RewardHead::kLinearAfterTransition:
-      reward = Mlp(h.latent, h.reward_hidden, 1, 1);
+      reward = Mlp(h_.latent, h_.reward_hidden, 1, 1);
       break;
     case RewardHead::kStateAction:
-      reward = Mlp(h.latent + a, h.reward_hidden, 1, h.reward_layers);
+      reward = Mlp(h_.latent + a, h_.reward_hidden, 1, h_.reward_layers);
       break;
     case RewardHead::kStateActionNext:
-      reward = Mlp(2 * h.latent + a, h.reward_hidden, 1, h.reward_layers);
+      reward = Mlp(2 * h_.latent + a, h_.reward_hidden, 1, h_.reward_layers);
       break;
   }
-  std::vector<nn::Module*> all = {encoder.get(), target_encoder.get(), actor.get(),    q1.get(),
-                                  q2.get(),      q1_target.get(),      q2_target.get()};
-  if (transition) all.push_back(transition.get());
-  if (reward) all.push_back(reward.get());
-  if (actor_head) all.push_back(actor_head.get());
-  if (decoder) all.push_back(decoder.get());
-  if (next_frame_decoder) all.push_back(next_frame_decoder.get());
-  if (dbc_transition) all.push_back(dbc_transition.get());
-  if (reward_decoder) all.push_back(reward_decoder.get());
-  for (auto* m : all) m->to(device);
-  if (W.defined()) W = W.to(device).set_requires_grad(true);
+}
+
+void Learner::PlaceAndCopyTargets() {
+  for (nn::Module* m : std::initializer_list<nn::Module*>{
+           ModuleOf(encoder), ModuleOf(target_encoder), ModuleOf(actor), ModuleOf(q1), ModuleOf(q2),
+           ModuleOf(q1_target), ModuleOf(q2_target), ModuleOf(transition), ModuleOf(reward),
+           ModuleOf(actor_head), ModuleOf(decoder), ModuleOf(next_frame_decoder),
+           ModuleOf(dbc_transition), ModuleOf(reward_decoder)}) {
+    if (m != nullptr) m->to(device_);
+  }
+  if (W.defined()) W = W.to(device_).set_requires_grad(true);
   Blend(*target_encoder, *encoder, 1.0);
   Blend(*q1_target, *q1, 1.0);
   Blend(*q2_target, *q2, 1.0);
-  for (nn::Module* m :
-       std::initializer_list<nn::Module*>{target_encoder.get(), q1_target.get(), q2_target.get()}) {
-    for (auto& p : m->parameters()) p.set_requires_grad(false);
+  for (auto& p : ParamsOf({ModuleOf(target_encoder), ModuleOf(q1_target), ModuleOf(q2_target)})) {
+    p.set_requires_grad(false);
   }
-
-  log_alpha_ = torch::full({1}, std::log(h.init_temperature),
-                           torch::TensorOptions().dtype(torch::kFloat).device(device))
+  log_alpha_ = torch::full({1}, std::log(h_.init_temperature),
+                           torch::TensorOptions().dtype(torch::kFloat).device(device_))
                    .set_requires_grad(true);
-  target_entropy_ = -static_cast<double>(a);
+  target_entropy_ = -static_cast<double>(shapes_.action_dim);
+}
 
-  // The critic's optimiser holds the encoder and the Q heads; the actor's the actor MLP alone.
-  std::vector<torch::Tensor> critic_params;
-  for (auto* m : {static_cast<nn::Module*>(encoder.get()), static_cast<nn::Module*>(q1.get()),
-                  static_cast<nn::Module*>(q2.get())}) {
-    for (auto& p : m->parameters()) critic_params.push_back(p);
-  }
-  critic_opt_ = std::make_unique<torch::optim::Adam>(
-      critic_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
-  std::vector<torch::Tensor> actor_params = actor->parameters();
-  if (actor_head) {
-    for (auto& p : actor_head->parameters()) actor_params.push_back(p);
-  }
-  actor_opt_ = std::make_unique<torch::optim::Adam>(
-      actor_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+void Learner::BuildOptimisers() {
+  // The critic's optimiser holds the encoder and the Q heads; the actor's the actor MLP (and its
+  // own head over the convs).
+  critic_opt_ = MakeAdam(ParamsOf({ModuleOf(encoder), ModuleOf(q1), ModuleOf(q2)}), h_.lr);
+  actor_opt_ = MakeAdam(ParamsOf({ModuleOf(actor), ModuleOf(actor_head)}), h_.lr);
   alpha_opt_ = std::make_unique<torch::optim::Adam>(
       std::vector<torch::Tensor>{log_alpha_},
-      torch::optim::AdamOptions(h.alpha_lr).betas({h.alpha_beta1, 0.999}));
+      torch::optim::AdamOptions(h_.alpha_lr).betas({h_.alpha_beta1, 0.999}));
   // The Baseline's heads take their own step after the critic's, as the paper's code does
   // (agents/agent_sac_base.py:112-121, :179-185): one Adam over the encoder, one over the heads,
-  // both at the learning rate, default betas, no weight decay.
+  // both at the learning rate, default betas, no weight decay. The reference's
+  // obs_decoder_optimizer has the heads' learning rate and weight decay, and Adam is
+  // elementwise, so one Adam over heads and next-frame decoder takes the same steps as two.
   if (transition || reward) {
-    aux_encoder_opt_ = std::make_unique<torch::optim::Adam>(
-        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
-    std::vector<torch::Tensor> head_params;
-    if (transition) {
-      for (auto& p : transition->parameters()) head_params.push_back(p);
-    }
-    if (reward) {
-      for (auto& p : reward->parameters()) head_params.push_back(p);
-    }
-    // The reference's obs_decoder_optimizer has the heads' learning rate and weight decay, and
-    // Adam is elementwise, so one Adam over heads and decoder takes the same steps as two.
-    if (next_frame_decoder) {
-      for (auto& p : next_frame_decoder->parameters()) head_params.push_back(p);
-    }
-    heads_opt_ = std::make_unique<torch::optim::Adam>(
-        head_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+    aux_encoder_opt_ = MakeAdam(encoder->parameters(), h_.lr);
+    heads_opt_ = MakeAdam(
+        ParamsOf({ModuleOf(transition), ModuleOf(reward), ModuleOf(next_frame_decoder)}), h_.lr);
   }
   // CURL's contrastive step (curl_sac.py CurlSacAgent.__init__): encoder_optimizer over the
   // encoder and cpc_optimizer over the CURL module (W and the encoder; its key encoder never
   // gets a gradient), both Adam at the encoder learning rate with default betas.
-  if (variant.contrastive) {
-    curl_encoder_opt_ = std::make_unique<torch::optim::Adam>(
-        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+  if (variant_.contrastive) {
+    curl_encoder_opt_ = MakeAdam(encoder->parameters(), h_.lr);
     std::vector<torch::Tensor> cpc_params = {W};
     for (auto& p : encoder->parameters()) cpc_params.push_back(p);
-    cpc_opt_ = std::make_unique<torch::optim::Adam>(
-        cpc_params, torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
+    cpc_opt_ = MakeAdam(std::move(cpc_params), h_.lr);
   }
   // SAC-AE's reconstruction step (sac_ae.py SacAeAgent.__init__): encoder_optimizer over the
   // critic's encoder at the encoder learning rate, decoder_optimizer over the decoder with
   // weight_decay = decoder_weight_lambda; both default betas.
   if (decoder) {
-    ae_encoder_opt_ = std::make_unique<torch::optim::Adam>(
-        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
-    decoder_opt_ = std::make_unique<torch::optim::Adam>(decoder->parameters(),
-                                                        torch::optim::AdamOptions(h.decoder_lr)
-                                                            .betas({0.9, 0.999})
-                                                            .weight_decay(h.decoder_weight_lambda));
+    ae_encoder_opt_ = MakeAdam(encoder->parameters(), h_.lr);
+    decoder_opt_ = MakeAdam(decoder->parameters(), h_.decoder_lr, h_.decoder_weight_lambda);
   }
   // DBC's step (bisim_agent.py BisimAgent.__init__): encoder_optimizer over the critic's encoder
   // at the encoder learning rate, decoder_optimizer over the reward decoder and the transition
   // model at decoder_lr with weight_decay = decoder_weight_lambda; both default betas.
-  if (variant.bisimulation) {
-    dbc_encoder_opt_ = std::make_unique<torch::optim::Adam>(
-        encoder->parameters(), torch::optim::AdamOptions(h.lr).betas({0.9, 0.999}));
-    std::vector<torch::Tensor> model_params = reward_decoder->parameters();
-    for (auto& p : dbc_transition->parameters()) model_params.push_back(p);
-    dbc_model_opt_ = std::make_unique<torch::optim::Adam>(
-        model_params, torch::optim::AdamOptions(h.decoder_lr)
-                          .betas({0.9, 0.999})
-                          .weight_decay(h.decoder_weight_lambda));
+  if (variant_.bisimulation) {
+    dbc_encoder_opt_ = MakeAdam(encoder->parameters(), h_.lr);
+    dbc_model_opt_ = MakeAdam(ParamsOf({ModuleOf(reward_decoder), ModuleOf(dbc_transition)}),
+                              h_.decoder_lr, h_.decoder_weight_lambda);
   }
 }
 

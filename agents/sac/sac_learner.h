@@ -281,6 +281,15 @@ class Learner {
   torch::nn::Sequential reward_decoder{nullptr};  ///< Variant::bisimulation only
 
  private:
+  /// The encoders, actor and critics (and the actor's own head), initialised as SAC-AE / CURL.
+  void BuildSacNetworks();
+  /// The variant's own networks: CURL's W, the decoders, DBC's models, the Baseline's heads.
+  void BuildFamilyNetworks();
+  /// Moves every network to the device, copies the targets from the online networks and freezes
+  /// them, and makes the temperature.
+  void PlaceAndCopyTargets();
+  /// One Adam per parameter group, as each reference groups them.
+  void BuildOptimisers();
   /// Tanh-squashed Gaussian sample and its log-probability (with the tanh correction).
   std::pair<torch::Tensor, torch::Tensor> Sample(const torch::Tensor& latent);
   std::pair<torch::Tensor, torch::Tensor> MeanLogStd(const torch::Tensor& latent);
