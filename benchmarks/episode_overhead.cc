@@ -30,7 +30,7 @@ RunConfig BreakoutRun(int64_t episodes) {
   r.suite = "arcade";
   r.tasks = {"arcade/breakout"};
   r.agents = {"random"};
-  r.observation = "state";
+  r.observation = eh::suites::ObservationMode::kState;
   r.seeds = 1;
   r.steps = episodes * 10;  // random breakout: about 10 env steps an episode
   r.eval_every = 0;

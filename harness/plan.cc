@@ -149,11 +149,8 @@ Status CheckObservationSettings(const PlanRequest& req, const categories::Pipeli
   if (!req.agent_config.is_object()) {
     return Fail(ErrorCode::kInvalidArgument, "--agent-config must be a JSON object");
   }
-  if (req.observation != "pixels" && req.observation != "state") {
-    return Fail(ErrorCode::kInvalidArgument,
-                "--observation must be pixels or state, got '" + req.observation + "'");
-  }
-  if (req.observation == "state" && pipeline.augmentation != categories::Augmentation::kNone) {
+  if (req.observation == suites::ObservationMode::kState &&
+      pipeline.augmentation != categories::Augmentation::kNone) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("--observation state: category {} augments images ({})", req.category,
                             categories::ToString(pipeline.augmentation)));
@@ -267,7 +264,7 @@ struct PlanContext {
 // crop cells, as the crop cuts 84 from it), the cell's pipeline, distractor and arcade options.
 suites::EnvOptions EnvOptionsOf(const PlanContext& ctx) {
   suites::EnvOptions env;
-  env.pixels = ctx.req.observation == "pixels";
+  env.pixels = ctx.req.observation == suites::ObservationMode::kPixels;
   env.state = !env.pixels;
   env.render.name = ctx.req.render.value_or(ctx.preset.render);
   const int crop_size = ctx.pipeline.augmentation == categories::Augmentation::kCrop ? 100 : 84;

@@ -48,8 +48,9 @@ struct PlanRequest {
   /// Square pixel size; unset = 84, or 100 in crop cells (the crop cuts 84 from it).
   std::optional<int> size;
   int threads = 1;
-  std::string device = "cpu";          ///< compute device for libtorch agents ("cpu", "cuda:0")
-  std::string observation = "pixels";  ///< "pixels" or "state" (low-dimensional; sanity checks)
+  std::string device = "cpu";  ///< compute device for libtorch agents ("cpu", "cuda:0")
+  /// Pixels, or the low-dimensional state (sanity checks).
+  suites::ObservationMode observation = suites::ObservationMode::kPixels;
   /// Agent settings merged over the preset's (JSON merge patch); part of each run's settings.
   nlohmann::json agent_config = nlohmann::json::object();
   suites::DistractorOptions distractor;  ///< clips for natural-video cells

@@ -154,7 +154,7 @@ Schedule::Schedule(const RunConfig& config, const std::vector<db::EpisodeRecord>
       eval_episodes_(config.eval_episodes),
       next_eval_(config.eval_every > 0 ? config.eval_every : INT64_MAX) {
   for (const auto& e : stored) {
-    if (e.phase == "train") {
+    if (e.phase == db::Phase::kTrain) {
       train_[e.index] = e.length;
     } else {
       eval_[e.index] = e.eval_step;
@@ -188,7 +188,7 @@ Status Schedule::Walk() {
       ++lookups_;
       auto it = eval_.find(ei_);
       if (it == eval_.end()) {
-        next_ = ScheduledEpisode{"eval", ei_, block_at_};
+        next_ = ScheduledEpisode{db::Phase::kEval, ei_, block_at_};
         return {};
       }
       if (it->second != block_at_)
@@ -203,7 +203,7 @@ Status Schedule::Walk() {
         if (!eval_.empty() && std::prev(eval_.end())->first >= ei_) {
           return tl::unexpected(Mismatch("eval episodes stored ahead of training"));
         }
-        next_ = ScheduledEpisode{"train", ti_, -1};
+        next_ = ScheduledEpisode{db::Phase::kTrain, ti_, -1};
         return {};
       }
       FinishTrain(it->second);
@@ -225,7 +225,7 @@ Status Schedule::Walk() {
 
 Status Schedule::Advance(int64_t length) {
   if (!next_) return Fail(ErrorCode::kInternal, "Schedule::Advance past the end of the run");
-  if (next_->phase == "train") {
+  if (next_->phase == db::Phase::kTrain) {
     ++played_train_;
     FinishTrain(length);
   } else {
@@ -431,7 +431,7 @@ Result<std::vector<db::EpisodeRecord>> PrepareStore(RunState& st, const agents::
 int64_t TrainStepsOf(const std::vector<db::EpisodeRecord>& stored) {
   int64_t train_steps = 0;
   for (const auto& e : stored) {
-    if (e.phase == "train") train_steps = std::max(train_steps, e.env_steps);
+    if (e.phase == db::Phase::kTrain) train_steps = std::max(train_steps, e.env_steps);
   }
   return train_steps;
 }
@@ -448,7 +448,7 @@ struct Players {
 // it and stores the pending episodes when they are due.
 RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
                       const ScheduledEpisode& ep, int64_t* train_steps, db::EpisodeRecord* rec) {
-  const bool train = ep.phase == "train";
+  const bool train = ep.phase == db::Phase::kTrain;
   const auto idx = static_cast<uint64_t>(ep.index);
   const uint64_t env_seed =
       DeriveSeed(config.seed, train ? SeedStream::kTrainEnv : SeedStream::kEvalEnv, idx);
@@ -492,7 +492,7 @@ RunStep PlayRemaining(RunState& st, const RunConfig& config, const Players& p, S
   for (;;) {
     const std::optional<ScheduledEpisode>& next = schedule.next();
     if (p.checkpointing && block_played >= 0 &&
-        (!next || next->phase != "eval" || next->eval_step != block_played)) {
+        (!next || next->phase != db::Phase::kEval || next->eval_step != block_played)) {
       EH_TRY(StorePending(st));
       if (auto s = SaveCheckpoint(st.db, st.db_path, st.run_id, block_played, *p.checkpointing);
           !s) {
@@ -506,7 +506,7 @@ RunStep PlayRemaining(RunState& st, const RunConfig& config, const Players& p, S
     EH_TRY(played);
     if (!*played) return played;
     if (on_episode) on_episode(rec);
-    if (ep.phase != "train") block_played = ep.eval_step;
+    if (ep.phase != db::Phase::kTrain) block_played = ep.eval_step;
     if (auto s = schedule.Advance(rec.length); !s) return RunFault(s.error());
   }
 }

@@ -32,9 +32,9 @@ Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent
 
 /// One planned episode in a run's fixed schedule.
 struct ScheduledEpisode {
-  std::string phase;       ///< "train" or "eval"
-  int64_t index = 0;       ///< within its phase
-  int64_t eval_step = -1;  ///< eval only: train env steps at that evaluation
+  db::Phase phase = db::Phase::kTrain;  ///< train or eval
+  int64_t index = 0;                    ///< within its phase
+  int64_t eval_step = -1;               ///< eval only: train env steps at that evaluation
 };
 
 /// A run's fixed schedule, positioned after the episodes already stored: train episodes until

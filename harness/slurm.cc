@@ -381,44 +381,44 @@ db::RunKey KeyOfConfig(const RunConfig& config) {
   return db::RunKey{db::ConfigHash(spec.config_json), spec.seed};
 }
 
-const char* ToString(CellState s) { return kCellStateNames.ToString(s); }
+const char* ToString(RunState s) { return kRunStateNames.ToString(s); }
 
-CellStatus ClassifyStoredRun(const db::RunState* stored, double now, double stale_after_s) {
-  CellStatus c;
+ClassifiedRun ClassifyStoredRun(const db::RunState* stored, double now, double stale_after_s) {
+  ClassifiedRun c;
   const db::RunRecord* run = stored ? &stored->run : nullptr;
   if (!run) {
-    c.state = CellState::kPending;
+    c.state = RunState::kPending;
     c.detail = "not started";
   } else if (run->status == db::RunStatus::kDone) {
-    c.state = CellState::kDone;
+    c.state = RunState::kDone;
     c.detail = stored->where;
   } else if (run->status == db::RunStatus::kFailed) {
-    c.state = CellState::kFailed;
+    c.state = RunState::kFailed;
     c.detail = run->error;
   } else if (run->status == db::RunStatus::kRunning && now - run->heartbeat <= stale_after_s &&
              OwnerAlive(run->host, run->pid)) {
     // OwnerAlive answers for this host only (a killed task here is seen at once); on other
     // hosts the heartbeat decides.
-    c.state = CellState::kRunning;
+    c.state = RunState::kRunning;
     c.detail = fmt::format("on {} pid {}", run->host, run->pid);
   } else {
-    c.state = CellState::kPending;
+    c.state = RunState::kPending;
     c.detail = run->status == db::RunStatus::kRunning ? "interrupted (no heartbeat)" : "pending";
   }
   return c;
 }
 
-std::vector<CellStatus> ClassifyCells(const std::vector<RunConfig>& plan,
-                                      const std::vector<int64_t>& indices,
-                                      const std::map<db::RunKey, db::RunState>& states,
-                                      const std::map<int64_t, TaskState>* tasks, double now,
-                                      double stale_after_s) {
-  std::vector<CellStatus> out;
+std::vector<ClassifiedRun> ClassifyRuns(const std::vector<RunConfig>& plan,
+                                        const std::vector<int64_t>& indices,
+                                        const std::map<db::RunKey, db::RunState>& states,
+                                        const std::map<int64_t, TaskState>* tasks, double now,
+                                        double stale_after_s) {
+  std::vector<ClassifiedRun> out;
   for (const int64_t i : indices) {
-    CellStatus c;
+    ClassifiedRun c;
     c.index = i;
     if (i < 0 || static_cast<size_t>(i) >= plan.size()) {
-      c.state = CellState::kFailed;
+      c.state = RunState::kFailed;
       c.detail = fmt::format("index {} is outside the plan's {} runs", i, plan.size());
       out.push_back(c);
       continue;
@@ -426,18 +426,18 @@ std::vector<CellStatus> ClassifyCells(const std::vector<RunConfig>& plan,
     const auto it = states.find(KeyOfConfig(plan[static_cast<size_t>(i)]));
     const db::RunRecord* run = it == states.end() ? nullptr : &it->second.run;
     if (run && run->status == db::RunStatus::kDone) {
-      c.state = CellState::kDone;
+      c.state = RunState::kDone;
       c.detail = it->second.where;
     } else if (tasks) {
       const auto t = tasks->find(i);
       if (t != tasks->end() && t->second.phase == TaskPhase::kPending) {
-        c.state = CellState::kPending;
+        c.state = RunState::kPending;
         c.detail = t->second.state;
       } else if (t != tasks->end() && t->second.phase == TaskPhase::kRunning) {
-        c.state = CellState::kRunning;
+        c.state = RunState::kRunning;
         c.detail = t->second.state;
       } else {
-        c.state = CellState::kFailed;
+        c.state = RunState::kFailed;
         const std::string slurm_state =
             t == tasks->end() ? "ended (no longer listed by Slurm)" : "ended " + t->second.state;
         c.detail = run && run->status == db::RunStatus::kFailed
@@ -445,7 +445,7 @@ std::vector<CellStatus> ClassifyCells(const std::vector<RunConfig>& plan,
                        : slurm_state + " before its run was done";
       }
     } else {
-      const CellStatus stored =
+      const ClassifiedRun stored =
           ClassifyStoredRun(it == states.end() ? nullptr : &it->second, now, stale_after_s);
       c.state = stored.state;
       c.detail = stored.detail;

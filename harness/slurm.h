@@ -140,41 +140,41 @@ Result<std::vector<RunConfig>> LoadPlanFile(const std::string& path);
 /// The natural key of a planned run, as the database will store it.
 db::RunKey KeyOfConfig(const RunConfig& config);
 
-/// Where one planned run stands.
-enum class CellState { kDone, kRunning, kFailed, kPending };
+/// Where one planned run stands (a run, not a category × suite cell).
+enum class RunState { kDone, kRunning, kFailed, kPending };
 
-/// The text forms of cell states, as `status` prints them.
-inline constexpr auto kCellStateNames = MakeEnumNames<CellState>("cell state",
-                                                                 {{CellState::kDone, "done"},
-                                                                  {CellState::kRunning, "running"},
-                                                                  {CellState::kFailed, "failed"},
-                                                                  {CellState::kPending, "pending"}},
-                                                                 "pending");
+/// The text forms of run states, as `status` prints them.
+inline constexpr auto kRunStateNames = MakeEnumNames<RunState>("run state",
+                                                               {{RunState::kDone, "done"},
+                                                                {RunState::kRunning, "running"},
+                                                                {RunState::kFailed, "failed"},
+                                                                {RunState::kPending, "pending"}},
+                                                               "pending");
 
-/// Text form of a cell state ("done", "running", "failed", "pending").
-const char* ToString(CellState s);
+/// Text form of a run state ("done", "running", "failed", "pending").
+const char* ToString(RunState s);
 
 /// One planned run's state and why.
-struct CellStatus {
+struct ClassifiedRun {
   int64_t index = 0;
-  CellState state = CellState::kPending;
+  RunState state = RunState::kPending;
   std::string detail;  ///< where it is done, the failure, Slurm's state, "interrupted", ...
 };
 
 /// The state of one stored run (null: not stored anywhere) from its row alone: a running row
 /// whose heartbeat is older than `stale_after_s` at `now`, or whose owner on this host is dead,
 /// is pending (interrupted; a rerun resumes it).
-CellStatus ClassifyStoredRun(const db::RunState* stored, double now, double stale_after_s);
+ClassifiedRun ClassifyStoredRun(const db::RunState* stored, double now, double stale_after_s);
 
 /// Classifies plan entries `indices` from the stored runs (`states`, see db::CollectRunStates)
 /// and, when `tasks` is given, Slurm's view of the array they were submitted as. A done copy
 /// anywhere is done. With Slurm: a pending or running task is that; an ended task (or one Slurm
 /// forgot) whose run is not done failed. Without: a running row whose heartbeat is older than
 /// `stale_after_s` at `now` is pending (interrupted; a rerun resumes it).
-std::vector<CellStatus> ClassifyCells(const std::vector<RunConfig>& plan,
-                                      const std::vector<int64_t>& indices,
-                                      const std::map<db::RunKey, db::RunState>& states,
-                                      const std::map<int64_t, TaskState>* tasks, double now,
-                                      double stale_after_s);
+std::vector<ClassifiedRun> ClassifyRuns(const std::vector<RunConfig>& plan,
+                                        const std::vector<int64_t>& indices,
+                                        const std::map<db::RunKey, db::RunState>& states,
+                                        const std::map<int64_t, TaskState>* tasks, double now,
+                                        double stale_after_s);
 
 }  // namespace eh::harness::slurm

@@ -96,9 +96,9 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
     const auto it = states->find(slurm::KeyOfConfig(runs[i]));
     const auto c = slurm::ClassifyStoredRun(it == states->end() ? nullptr : &it->second, now,
                                             options.stale_after_s);
-    if (c.state == slurm::CellState::kDone) {
+    if (c.state == slurm::RunState::kDone) {
       ++out.already_done;
-    } else if (c.state == slurm::CellState::kRunning) {
+    } else if (c.state == slurm::RunState::kRunning) {
       ++out.running_elsewhere;
       note(fmt::format("{} is being written by a live task ({}, in '{}'); not resubmitted",
                        Describe(runs[i], static_cast<int64_t>(i)), c.detail, it->second.where));
@@ -154,11 +154,11 @@ Result<FollowSummary> FollowArray(const slurm::JobRecord& record,
     }
     auto states = db::CollectRunStates("", shards, quiet);
     EH_TRY(states);
-    const auto cells = slurm::ClassifyCells(runs, record.indices, *states, &*tasks,
-                                            db::NowSeconds(), stale_after_s);
+    const auto classified = slurm::ClassifyRuns(runs, record.indices, *states, &*tasks,
+                                                db::NowSeconds(), stale_after_s);
     int64_t n[4] = {0, 0, 0, 0};
-    for (const auto& c : cells) ++n[static_cast<int>(c.state)];
-    const int64_t total = static_cast<int64_t>(cells.size());
+    for (const auto& c : classified) ++n[static_cast<int>(c.state)];
+    const int64_t total = static_cast<int64_t>(classified.size());
     // squeue may not list a job for a moment after sbatch returns: no verdict in the first 10 s.
     const bool young = std::chrono::steady_clock::now() - start < std::chrono::seconds(10);
     const bool unseen = tasks->empty() && young && n[0] < total;
@@ -179,8 +179,8 @@ Result<FollowSummary> FollowArray(const slurm::JobRecord& record,
       FollowSummary s;
       s.done = n[0];
       s.failed = n[2];
-      for (const auto& c : cells) {
-        if (c.state != slurm::CellState::kFailed) continue;
+      for (const auto& c : classified) {
+        if (c.state != slurm::RunState::kFailed) continue;
         s.failures.push_back(
             fmt::format("{}: {}; log {}", Describe(runs[static_cast<size_t>(c.index)], c.index),
                         c.detail, slurm::TaskLogPath(record.log_dir, record.job_id, c.index)));

@@ -8,11 +8,19 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/status.h"
 #include "harness/run_config.h"
 #include "harness/slurm.h"
 
 namespace eh::harness {
+
+/// Where `run` executes its runs: worker processes on this machine, or one Slurm job array.
+enum class Backend { kLocal, kSlurm };
+
+/// The names `run --backend` takes.
+inline constexpr auto kBackendNames =
+    MakeEnumNames<Backend>("backend", {{Backend::kLocal, "local"}, {Backend::kSlurm, "slurm"}});
 
 /// How to submit.
 struct SlurmSubmission {

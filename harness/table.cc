@@ -6,6 +6,13 @@
 
 namespace eh::harness {
 
+std::vector<std::string> OutputFormatNames(std::initializer_list<OutputFormat> formats) {
+  std::vector<std::string> names;
+  names.reserve(formats.size());
+  for (OutputFormat f : formats) names.emplace_back(kOutputFormatNames.ToString(f));
+  return names;
+}
+
 std::string FormatAligned(const TextTable& t) {
   std::vector<size_t> width(t.header.size(), 0);
   auto measure = [&](const std::vector<std::string>& row) {

@@ -85,7 +85,7 @@ std::map<int64_t, double> EvalScores(const std::vector<db::EpisodeRecord>& episo
                                      const categories::Normalisation& norm) {
   std::map<int64_t, std::pair<double, int>> acc;
   for (const auto& e : episodes) {
-    if (e.phase != "eval") continue;
+    if (e.phase != db::Phase::kEval) continue;
     auto& [sum, n] = acc[e.eval_step];
     sum += norm.Apply(e.episode_return);
     ++n;

@@ -88,7 +88,7 @@ void BindTask(SQLite::Statement& q, const TaskRecord& t) {
 
 void BindEpisode(SQLite::Statement& q, int64_t run_id, const EpisodeRecord& e) {
   q.bind(1, static_cast<int64_t>(run_id));
-  q.bind(2, e.phase);
+  q.bind(2, ToString(e.phase));
   q.bind(3, static_cast<int64_t>(e.index));
   if (e.eval_step >= 0) {
     q.bind(4, static_cast<int64_t>(e.eval_step));
@@ -108,6 +108,8 @@ using internal::DbError;
 }  // namespace
 
 const char* ToString(RunStatus s) { return kRunStatusNames.ToString(s); }
+
+const char* ToString(Phase p) { return kPhaseNames.ToString(p); }
 
 int CurrentSchemaVersion() { return Migrations().back().version; }
 

@@ -137,7 +137,7 @@ Status CheckStorable(int64_t run_id, const EpisodeRecord& e) {
   if (!std::isfinite(e.episode_return) || !std::isfinite(e.wall_s)) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("run {} {} episode {}: return {} is not a finite number", run_id,
-                            e.phase, e.index, e.episode_return));
+                            ToString(e.phase), e.index, e.episode_return));
   }
   return {};
 }
@@ -223,7 +223,7 @@ Result<std::vector<EpisodeRecord>> Database::Episodes(int64_t run_id) {
     while (q.executeStep()) {
       EpisodeRecord e;
       e.run_id = run_id;
-      e.phase = q.getColumn(0).getString();
+      EH_ASSIGN_OR_RETURN(e.phase, kPhaseNames.Parse(q.getColumn(0).getString()));
       e.index = q.getColumn(1).getInt64();
       e.eval_step = q.getColumn(2).isNull() ? -1 : q.getColumn(2).getInt64();
       e.env_steps = q.getColumn(3).getInt64();

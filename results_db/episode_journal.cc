@@ -49,7 +49,7 @@ uint64_t Fnv1a(const unsigned char* p, size_t n) {
 Bytes Encode(const EpisodeRecord& e, int64_t run_id) {
   Bytes b{};
   Put(&b[0], kMagic, 4);
-  Put(&b[4], e.phase == "eval" ? 1 : 0, 4);
+  Put(&b[4], e.phase == Phase::kEval ? 1 : 0, 4);
   Put(&b[8], static_cast<uint64_t>(run_id), 8);
   Put(&b[16], static_cast<uint64_t>(e.index), 8);
   Put(&b[24], static_cast<uint64_t>(e.eval_step), 8);
@@ -158,7 +158,7 @@ Result<std::vector<EpisodeRecord>> ReadJournal(const std::string& path, int64_t 
     }
     EpisodeRecord e;
     e.run_id = run_id;
-    e.phase = Get(r + 4, 4) == 1 ? "eval" : "train";
+    e.phase = Get(r + 4, 4) == 1 ? Phase::kEval : Phase::kTrain;
     e.index = static_cast<int64_t>(Get(r + 16, 8));
     e.eval_step = static_cast<int64_t>(Get(r + 24, 8));
     e.env_steps = static_cast<int64_t>(Get(r + 32, 8));

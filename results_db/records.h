@@ -25,6 +25,16 @@ inline constexpr auto kRunStatusNames = MakeEnumNames<RunStatus>("run status",
 /// Text form stored in the runs.status column.
 const char* ToString(RunStatus s);
 
+/// Which part of a run's schedule an episode belongs to: training or evaluation.
+enum class Phase { kTrain, kEval };
+
+/// The text forms stored in the episodes.phase column (the schema's CHECK allows exactly these).
+inline constexpr auto kPhaseNames =
+    MakeEnumNames<Phase>("phase", {{Phase::kTrain, "train"}, {Phase::kEval, "eval"}});
+
+/// Text form stored in the episodes.phase column.
+const char* ToString(Phase p);
+
 /// A checkpoint an agent wrote when the runner asked, after an evaluation block.
 struct CheckpointRecord {
   int64_t run_id = 0;
@@ -91,7 +101,7 @@ struct RunRecord {
 /// all evaluation points, with eval_step the training env steps at which they were run.
 struct EpisodeRecord {
   int64_t run_id = 0;
-  std::string phase;  ///< "train" or "eval"
+  Phase phase = Phase::kTrain;  ///< train or eval
   int64_t index = 0;
   int64_t eval_step = -1;  ///< eval only; -1 for train
   int64_t env_steps = 0;   ///< training env steps completed when the episode ended

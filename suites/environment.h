@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "categories/properties.h"
+#include "common/enum_names.h"
 #include "common/status.h"
 
 namespace eh::suites {
@@ -91,6 +92,14 @@ struct ArcadeOptions {
   double sticky_action_prob = 0.1;
   bool difficulty_ramping = true;  ///< the published difficulty ramp (MinAtar's default)
 };
+
+/// What a planned run observes: rendered pixels, or the low-dimensional state alone (for sanity
+/// checks); EnvOptions records the choice as its pixels and state flags.
+enum class ObservationMode { kPixels, kState };
+
+/// The names `run --observation` takes.
+inline constexpr auto kObservationModeNames = MakeEnumNames<ObservationMode>(
+    "observation", {{ObservationMode::kPixels, "pixels"}, {ObservationMode::kState, "state"}});
 
 /// How to build an environment: observation mode, sizes, repeat, pipeline.
 struct EnvOptions {

@@ -48,7 +48,8 @@ class AgentsCommand final : public Command {
         ->check(CLI::PositiveNumber);
     reg_->add_flag("--force", force_, "Replace an existing registration of that name");
     list_ = app_->add_subcommand("list", "Built-in and registered agents");
-    list_->add_option("--format", format_, "table | json")->check(CLI::IsMember({"table", "json"}));
+    AddEnumOption(list_, "--format", &format_, kOutputFormatNames,
+                  OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}), "table | json");
     remove_ = app_->add_subcommand("remove", "Remove a registration");
     remove_->add_option("name", remove_name_, "Registered agent name")->required();
     for (auto* s : {reg_, list_, remove_}) s->fallthrough();  // global options after them too
@@ -138,7 +139,7 @@ class AgentsCommand final : public Command {
       t.rows.push_back({a.name, a.kind, a.family, a.version, Join(a.action_types),
                         a.kind == "plugin" ? a.plugin : a.command});
     }
-    if (format_ == "json") {
+    if (format_ == OutputFormat::kJson) {
       fmt::print("{}\n", ToJsonRows(t).dump(2));
     } else {
       fmt::print("{}", FormatAligned(t));
@@ -153,7 +154,7 @@ class AgentsCommand final : public Command {
   agents::ExternalAgentSpec spec_;
   std::string actions_;
   bool force_ = false;
-  std::string format_ = "table";
+  OutputFormat format_ = OutputFormat::kTable;
   std::string remove_name_;
 };
 

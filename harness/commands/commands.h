@@ -3,10 +3,14 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstddef>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "categories/category.h"
+#include "common/enum_names.h"
 #include "suites/external/task_registrations.h"
 
 namespace eh::harness {
@@ -44,6 +48,23 @@ class Command {
   CLI::App* app_ = nullptr;
 };
 
+/// Adds option `name` whose value must be one of `allowed` (names in `table`) and stores it
+/// parsed in `*value`. CLI11 checks the choice before the callback runs, so a bad value gets
+/// the same message as a plain string option with that check.
+template <class E, size_t N>
+CLI::Option* AddEnumOption(CLI::App* app, const std::string& name, E* value,
+                           const EnumNames<E, N>& table, std::vector<std::string> allowed,
+                           const std::string& help) {
+  return app
+      ->add_option_function<std::string>(
+          name,
+          [value, &table](const std::string& text) {
+            if (auto parsed = table.Find(text)) *value = *parsed;
+          },
+          help)
+      ->check(CLI::IsMember(std::move(allowed)));
+}
+
 /// The default database path: $EVALHARNESS_DB if set, else ./evalharness.db.
 std::string DefaultDbPath();
 
@@ -53,7 +74,7 @@ std::unique_ptr<Command> MakeListCommand(CLI::App& app, const CommonOptions& com
 std::unique_ptr<Command> MakeValidateCommand(CLI::App& app, const CommonOptions& common);
 /// `run --category C ...`.
 std::unique_ptr<Command> MakeRunCommand(CLI::App& app, const CommonOptions& common);
-/// `run-cell --run-id N | --plan FILE --index I`.
+/// `run-cell --run-id N | --plan FILE --index I`: executes one run (not a category × suite cell).
 std::unique_ptr<Command> MakeRunCellCommand(CLI::App& app, const CommonOptions& common);
 /// `report [--category C] [--format md|json|csv]`.
 std::unique_ptr<Command> MakeReportCommand(CLI::App& app, const CommonOptions& common);

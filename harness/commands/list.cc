@@ -21,7 +21,7 @@ namespace {
 struct ListOptions {
   std::string what;
   std::vector<std::string> where;
-  std::string format = "table";
+  OutputFormat format = OutputFormat::kTable;
 };
 
 std::string Join(const std::vector<std::string>& v, const char* sep = ",") {
@@ -132,8 +132,10 @@ class ListCommand final : public Command {
         ->required()
         ->check(CLI::IsMember({"tasks", "categories", "agents"}));
     app_->add_option("--where", opts_.where, "Keep rows whose column KEY has VALUE (key=value)");
-    app_->add_option("--format", opts_.format, "table | json | csv")
-        ->check(CLI::IsMember({"table", "json", "csv"}));
+    AddEnumOption(
+        app_, "--format", &opts_.format, kOutputFormatNames,
+        OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson, OutputFormat::kCsv}),
+        "table | json | csv");
   }
 
   int Execute() override {
@@ -141,9 +143,9 @@ class ListCommand final : public Command {
     if (!context) return ReportError(context.error());
     auto t = BuildTable(opts_, context->cells, context->tasks);
     if (!t) return ReportError(t.error());
-    if (opts_.format == "json") {
+    if (opts_.format == OutputFormat::kJson) {
       fmt::print("{}\n", ToJsonRows(*t).dump(2));
-    } else if (opts_.format == "csv") {
+    } else if (opts_.format == OutputFormat::kCsv) {
       fmt::print("{}", FormatCsv(*t));
     } else {
       // A learner's reason for being unavailable is long and the same for all: said once.

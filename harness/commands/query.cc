@@ -22,8 +22,10 @@ class QueryCommand final : public Command {
   QueryCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
     app_ = app.add_subcommand("query", "Run a read-only SQL query on the results database");
     app_->add_option("sql", sql_, "The SQL statement")->required();
-    app_->add_option("--format", format_, "table | csv | json")
-        ->check(CLI::IsMember({"table", "csv", "json"}));
+    AddEnumOption(
+        app_, "--format", &format_, kOutputFormatNames,
+        OutputFormatNames({OutputFormat::kTable, OutputFormat::kCsv, OutputFormat::kJson}),
+        "table | csv | json");
   }
 
   int Execute() override {
@@ -31,7 +33,7 @@ class QueryCommand final : public Command {
     if (!db) return ReportError(db.error());
     auto r = db->Query(sql_);
     if (!r) return ReportError(r.error());
-    if (format_ == "json") {
+    if (format_ == OutputFormat::kJson) {
       fmt::print("{}\n", db::RowsJson(*r).dump(2));
       return kExitOk;
     }
@@ -42,14 +44,14 @@ class QueryCommand final : public Command {
       for (const auto& c : row) cells.push_back(CellText(c));
       t.rows.push_back(std::move(cells));
     }
-    fmt::print("{}", format_ == "csv" ? FormatCsv(t) : FormatAligned(t));
+    fmt::print("{}", format_ == OutputFormat::kCsv ? FormatCsv(t) : FormatAligned(t));
     return kExitOk;
   }
 
  private:
   const CommonOptions& common_;
   std::string sql_;
-  std::string format_ = "table";
+  OutputFormat format_ = OutputFormat::kTable;
 };
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "common/files.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/table.h"
 #include "reports/html.h"
 #include "reports/import.h"
 #include "results_db/database.h"
@@ -27,8 +28,10 @@ class ReportCommand final : public Command {
         ->delimiter(',');
     app_->add_option("--agents", options_.agents, "Agents to include (comma-separated)")
         ->delimiter(',');
-    app_->add_option("--format", format_, "md | json | csv | html (self-contained, with plots)")
-        ->check(CLI::IsMember({"md", "json", "csv", "html"}));
+    AddEnumOption(app_, "--format", &format_, kOutputFormatNames,
+                  OutputFormatNames({OutputFormat::kMarkdown, OutputFormat::kJson,
+                                     OutputFormat::kCsv, OutputFormat::kHtml}),
+                  "md | json | csv | html (self-contained, with plots)");
     app_->add_option("--out", out_, "Write the report here instead of standard output");
     app_->add_option("--reps", options_.bootstrap.replications, "Bootstrap replications")
         ->check(CLI::Range(100, 10000000));
@@ -66,13 +69,13 @@ class ReportCommand final : public Command {
     auto report = reports::BuildReport(*db, *cells, options_);
     if (!report) return ReportError(report.error());
     std::string text;
-    if (format_ == "html") {
+    if (format_ == OutputFormat::kHtml) {
       auto html = reports::ToHtml(*report);
       if (!html) return ReportError(html.error());
       text = std::move(*html);
-    } else if (format_ == "json") {
+    } else if (format_ == OutputFormat::kJson) {
       text = reports::ToJson(*report).dump(2) + "\n";
-    } else if (format_ == "csv") {
+    } else if (format_ == OutputFormat::kCsv) {
       text = reports::ToCsv(*report);
     } else {
       text = reports::ToMarkdown(*report);
@@ -106,7 +109,7 @@ class ReportCommand final : public Command {
 
   const CommonOptions& common_;
   reports::ReportOptions options_;
-  std::string format_ = "md";
+  OutputFormat format_ = OutputFormat::kMarkdown;
   std::string out_;
   std::string interval_ = "percentile";
   std::string normalisation_file_;

@@ -53,9 +53,9 @@ class RunCommand final : public Command {
                      "Compute device of libtorch agents: cpu | cuda | cuda:N (recorded)");
     app_->add_option("--agent-config", agent_config_,
                      "Agent settings as a JSON object, over the preset's (recorded)");
-    app_->add_option("--observation", req_.observation,
-                     "pixels | state (low-dimensional state, for sanity checks)")
-        ->check(CLI::IsMember({"pixels", "state"}));
+    AddEnumOption(app_, "--observation", &req_.observation, suites::kObservationModeNames,
+                  suites::kObservationModeNames.Names(),
+                  "pixels | state (low-dimensional state, for sanity checks)");
     app_->add_option("--distractor-videos", req_.distractor.videos_dir,
                      "Folder of background clips for natural-video cells");
     app_->add_option("--distractor-eval-videos", req_.eval_videos_dir,
@@ -69,8 +69,9 @@ class RunCommand final : public Command {
                    "Arcade games: turn the published difficulty ramp off");
     app_->add_option("--workers", workers_, "Worker processes")->check(CLI::Range(1, 256));
     app_->add_flag("--dry-run", dry_run_, "Print the plan; write nothing");
-    app_->add_option("--format", format_, "Plan format for --dry-run: table | json")
-        ->check(CLI::IsMember({"table", "json"}));
+    AddEnumOption(app_, "--format", &format_, kOutputFormatNames,
+                  OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}),
+                  "Plan format for --dry-run: table | json");
     app_->add_option("--out", out_, "With --dry-run: write the plan to this file");
     app_->add_flag("--no-report", no_report_, "Do not print the cell's table at the end");
     app_->add_option("--agent-command", agent_command_,
@@ -81,9 +82,8 @@ class RunCommand final : public Command {
                      "Per-message reply timeout (s) for protocol agents (default 30)")
         ->check(CLI::PositiveNumber);
     app_->add_option("--plugin", plugins_, "C++ agent plugin(s) to load (shared libraries)");
-    app_->add_option("--backend", backend_,
-                     "local (worker processes here) | slurm (one job array, a task per run)")
-        ->check(CLI::IsMember({"local", "slurm"}));
+    AddEnumOption(app_, "--backend", &backend_, kBackendNames, kBackendNames.Names(),
+                  "local (worker processes here) | slurm (one job array, a task per run)");
     app_->add_option("--slurm-args", slurm_args_,
                      "Extra sbatch arguments, split like a shell would but never expanded "
                      "(e.g. \"--partition=gpu --gres=gpu:1 --time=12:00:00\")");
@@ -111,7 +111,7 @@ class RunCommand final : public Command {
                                  "--agent-config is not a JSON object: " + agent_config_});
       }
     }
-    const bool slurm = backend_ == "slurm";
+    const bool slurm = backend_ == Backend::kSlurm;
     if (!slurm && (!slurm_args_.empty() || array_max_ > 0 || wait_ || !shard_dir_.empty())) {
       return ReportError(Error{ErrorCode::kInvalidArgument,
                                "--slurm-args, --array-max, --wait and --shard-dir need "
@@ -227,7 +227,7 @@ class RunCommand final : public Command {
   }
 
   int PrintPlan(const Plan& plan) {
-    if (format_ == "json") {
+    if (format_ == OutputFormat::kJson) {
       const nlohmann::json doc = PlanJson(plan);
       if (!out_.empty()) {
         if (auto st = WriteFileAtomically(out_, doc.dump(2) + "\n", 0644, FolderPolicy::kMustExist);
@@ -268,14 +268,14 @@ class RunCommand final : public Command {
   bool dry_run_ = false;
   bool no_report_ = false;
   bool no_ramping_ = false;
-  std::string format_ = "table";
+  OutputFormat format_ = OutputFormat::kTable;
   std::string out_;
   std::string agent_command_;
   std::string agent_name_ = "external";
   std::optional<double> agent_timeout_;
   std::vector<std::string> plugins_;
   CLI::Option* workers_opt_ = nullptr;
-  std::string backend_ = "local";
+  Backend backend_ = Backend::kLocal;
   std::string slurm_args_;
   int array_max_ = 0;
   bool wait_ = false;

@@ -1,5 +1,6 @@
 // `evalharness run-cell`: executes one run in this process. The pool starts one per run; a
-// cluster scheduler can start them directly from an exported plan.
+// cluster scheduler can start them directly from an exported plan. The command keeps its name for
+// users, but it runs one run: "cell" elsewhere means a category × suite.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -22,7 +23,9 @@ namespace {
 class RunCellCommand final : public Command {
  public:
   RunCellCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
-    app_ = app.add_subcommand("run-cell", "Execute one planned run (resuming it if interrupted)");
+    app_ = app.add_subcommand("run-cell",
+                              "Execute one planned run, not a category × suite cell (resuming it "
+                              "if interrupted)");
     auto* id = app_->add_option("--run-id", run_id_, "A run already in the database");
     auto* plan =
         app_->add_option("--plan", plan_path_, "A plan from `run --dry-run --format json`");
@@ -53,7 +56,7 @@ class RunCellCommand final : public Command {
         db_path_, run_id_, me, stale_after_s_, &failure, [this](const db::EpisodeRecord& e) {
           if (!quiet_) {
             fmt::print("run {} {} episode {}: return {:.3f} over {} steps ({:.2f} s)\n", run_id_,
-                       e.phase, e.index, e.episode_return, e.length, e.wall_s);
+                       db::ToString(e.phase), e.index, e.episode_return, e.length, e.wall_s);
           }
         });
     if (!outcome) return ReportError(outcome.error());

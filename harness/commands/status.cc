@@ -28,7 +28,8 @@ class StatusCommand final : public Command {
                      "Slurm's view of each task");
     app_->add_option("--stale-after", stale_after_s_,
                      "Seconds without heartbeat after which a running run counts as interrupted");
-    app_->add_option("--format", format_, "table | json")->check(CLI::IsMember({"table", "json"}));
+    AddEnumOption(app_, "--format", &format_, kOutputFormatNames,
+                  OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}), "table | json");
   }
 
   int Execute() override {
@@ -56,7 +57,7 @@ class StatusCommand final : public Command {
     int counts[4] = {0, 0, 0, 0};
     nlohmann::json rows = nlohmann::json::array();
     auto add = [&](const std::string& label, const std::string& agent, const std::string& task,
-                   int64_t seed, slurm::CellState state, const std::string& detail) {
+                   int64_t seed, slurm::RunState state, const std::string& detail) {
       ++counts[static_cast<int>(state)];
       table.rows.push_back(
           {label, agent, task, std::to_string(seed), slurm::ToString(state), detail});
@@ -97,10 +98,10 @@ class StatusCommand final : public Command {
       auto states = db::CollectRunStates(have_db ? db_path : "", mine, warn);
       if (!states) return ReportError(states.error());
       for (const auto& c :
-           slurm::ClassifyCells(*plan, record->indices, *states, &*tasks, now, stale_after_s_)) {
+           slurm::ClassifyRuns(*plan, record->indices, *states, &*tasks, now, stale_after_s_)) {
         const auto& r = (*plan)[static_cast<size_t>(c.index)];
         std::string detail = c.detail;
-        if (c.state == slurm::CellState::kFailed) {
+        if (c.state == slurm::RunState::kFailed) {
           detail += "; log " + slurm::TaskLogPath(record->log_dir, job_id_, c.index);
         }
         add(std::to_string(c.index), r.agent, r.task, static_cast<int64_t>(r.seed), c.state,
@@ -122,7 +123,7 @@ class StatusCommand final : public Command {
       }
     }
     const int total = counts[0] + counts[1] + counts[2] + counts[3];
-    if (format_ == "json") {
+    if (format_ == OutputFormat::kJson) {
       const nlohmann::json doc = {{"done", counts[0]},   {"running", counts[1]},
                                   {"failed", counts[2]}, {"pending", counts[3]},
                                   {"total", total},      {"runs", rows}};
@@ -145,7 +146,7 @@ class StatusCommand final : public Command {
   std::string shard_dir_;
   std::string job_id_;
   double stale_after_s_ = 30;
-  std::string format_ = "table";
+  OutputFormat format_ = OutputFormat::kTable;
 };
 
 }  // namespace

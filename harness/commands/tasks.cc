@@ -82,7 +82,8 @@ class TasksCommand final : public Command {
         ->check(CLI::PositiveNumber);
     reg_->add_flag("--force", force_, "Replace an existing registration of that name");
     list_ = app_->add_subcommand("list", "Registered tasks (`list tasks` shows every task)");
-    list_->add_option("--format", format_, "table | json")->check(CLI::IsMember({"table", "json"}));
+    AddEnumOption(list_, "--format", &format_, kOutputFormatNames,
+                  OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}), "table | json");
     remove_ = app_->add_subcommand("remove", "Remove a registration");
     remove_->add_option("name", remove_name_, "Registered task name")->required();
     for (auto* s : {reg_, list_, remove_}) s->fallthrough();  // global options after them too
@@ -214,7 +215,7 @@ class TasksCommand final : public Command {
                        info->normalisation.reference),
            "distractor " + Join(r.distractors) + "; centring " + Join(r.centrings), r.command});
     }
-    if (format_ == "json") {
+    if (format_ == OutputFormat::kJson) {
       fmt::print("{}\n", ToJsonRows(t).dump(2));
     } else {
       fmt::print("{}", FormatAligned(t));
@@ -232,7 +233,7 @@ class TasksCommand final : public Command {
   std::vector<std::string> groups_, distractors_, centrings_;
   std::optional<double> random_, reference_;
   bool force_ = false;
-  std::string format_ = "table";
+  OutputFormat format_ = OutputFormat::kTable;
   std::string remove_name_;
 };
 

@@ -11,6 +11,7 @@
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 #include "harness/plan.h"
+#include "harness/table.h"
 #include "harness/tag_measure.h"
 #include "results_db/database.h"
 #include "suites/registry.h"
@@ -133,8 +134,9 @@ class ValidateCommand final : public Command {
     app_ = app.add_subcommand("validate", "Check that categories resolve and agents fit them");
     app_->add_option("--category", category_, "Check only this cell");
     app_->add_flag("--verbose", verbose_, "List every task under its line, with its reason");
-    app_->add_option("--format", format_, "text | json (json: every task's reason)")
-        ->check(CLI::IsMember({"text", "json"}));
+    AddEnumOption(app_, "--format", &format_, kOutputFormatNames,
+                  OutputFormatNames({OutputFormat::kText, OutputFormat::kJson}),
+                  "text | json (json: every task's reason)");
   }
 
   int Execute() override {
@@ -150,7 +152,7 @@ class ValidateCommand final : public Command {
       if (!c) return ReportError(c.error());
       selected.push_back(*c);
     }
-    const bool as_json = format_ == "json";
+    const bool as_json = format_ == OutputFormat::kJson;
     int problems = 0;
     json cells_json = json::array();
     for (const auto* c : selected) {
@@ -191,7 +193,7 @@ class ValidateCommand final : public Command {
   const CommonOptions& common_;
   std::string category_;
   bool verbose_ = false;
-  std::string format_ = "text";
+  OutputFormat format_ = OutputFormat::kText;
 };
 
 }  // namespace

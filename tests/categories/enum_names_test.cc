@@ -10,9 +10,12 @@
 #include "agents/der/der_agent.h"
 #include "categories/properties.h"
 #include "harness/slurm.h"
+#include "harness/slurm_backend.h"
+#include "harness/table.h"
 #include "reports/statistics.h"
 #include "results_db/records.h"
 #include "suites/arcade/game.h"
+#include "suites/environment.h"
 
 namespace eh {
 namespace {
@@ -111,13 +114,13 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
                                                            {RunStatus::kFailed, "failed"}});
   for (const auto& [s, name] : db::kRunStatusNames.entries()) EXPECT_EQ(db::ToString(s), name);
 
-  using harness::slurm::CellState;
-  ExpectRoundTrip(harness::slurm::kCellStateNames,
-                  Expected<CellState>{{CellState::kDone, "done"},
-                                      {CellState::kRunning, "running"},
-                                      {CellState::kFailed, "failed"},
-                                      {CellState::kPending, "pending"}});
-  for (const auto& [s, name] : harness::slurm::kCellStateNames.entries()) {
+  using harness::slurm::RunState;
+  ExpectRoundTrip(harness::slurm::kRunStateNames,
+                  Expected<RunState>{{RunState::kDone, "done"},
+                                     {RunState::kRunning, "running"},
+                                     {RunState::kFailed, "failed"},
+                                     {RunState::kPending, "pending"}});
+  for (const auto& [s, name] : harness::slurm::kRunStateNames.entries()) {
     EXPECT_EQ(harness::slurm::ToString(s), name);
   }
 
@@ -141,6 +144,39 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
   ExpectRoundTrip(agents::kDerFlavourNames,
                   Expected<DerFlavour>{{DerFlavour::kDer, "der"},
                                        {DerFlavour::kBaseline, "baseline-discrete"}});
+}
+
+TEST(EnumNames, PhaseObservationBackendAndFormatRoundTrip) {
+  using db::Phase;
+  ExpectRoundTrip(db::kPhaseNames,
+                  Expected<Phase>{{Phase::kTrain, "train"}, {Phase::kEval, "eval"}});
+  for (const auto& [p, name] : db::kPhaseNames.entries()) EXPECT_EQ(db::ToString(p), name);
+
+  using suites::ObservationMode;
+  ExpectRoundTrip(suites::kObservationModeNames,
+                  Expected<ObservationMode>{{ObservationMode::kPixels, "pixels"},
+                                            {ObservationMode::kState, "state"}});
+
+  using harness::Backend;
+  ExpectRoundTrip(harness::kBackendNames,
+                  Expected<Backend>{{Backend::kLocal, "local"}, {Backend::kSlurm, "slurm"}});
+
+  using harness::OutputFormat;
+  ExpectRoundTrip(harness::kOutputFormatNames,
+                  Expected<OutputFormat>{{OutputFormat::kTable, "table"},
+                                         {OutputFormat::kText, "text"},
+                                         {OutputFormat::kJson, "json"},
+                                         {OutputFormat::kCsv, "csv"},
+                                         {OutputFormat::kMarkdown, "md"},
+                                         {OutputFormat::kHtml, "html"}});
+  // A command's choices keep the order its help text lists them in.
+  EXPECT_EQ(harness::OutputFormatNames({OutputFormat::kMarkdown, OutputFormat::kJson,
+                                        OutputFormat::kCsv, OutputFormat::kHtml}),
+            (std::vector<std::string>{"md", "json", "csv", "html"}));
+
+  auto b = harness::kBackendNames.Parse("slrum");
+  ASSERT_FALSE(b);
+  EXPECT_EQ(b.error().message, "unknown backend 'slrum' (did you mean 'slurm'?)");
 }
 
 TEST(EnumNames, ErrorCodeNamesAreStable) {

@@ -189,16 +189,17 @@ TEST_F(RunnerOnFile, AKilledOwnersJournaledEpisodesAreStoredNotReplayed) {
   ASSERT_EQ(*db->ClaimRun(killed, HostName(), 999999, 30, dead, "{}", 1),
             db::ClaimOutcome::kClaimed);
   // In the order they were played: train 0, its evaluation (eval 0, 1), train 1, eval 2.
-  auto played_as = [&](const std::string& phase, int64_t index) {
+  auto played_as = [&](db::Phase phase, int64_t index) {
     for (const auto& e : full) {
       if (e.phase == phase && e.index == index) return e;
     }
-    ADD_FAILURE() << phase << " " << index << " not in the full run";
+    ADD_FAILURE() << db::ToString(phase) << " " << index << " not in the full run";
     return db::EpisodeRecord{};
   };
-  const std::vector<db::EpisodeRecord> order = {played_as("train", 0), played_as("eval", 0),
-                                                played_as("eval", 1), played_as("train", 1),
-                                                played_as("eval", 2)};
+  const std::vector<db::EpisodeRecord> order = {
+      played_as(db::Phase::kTrain, 0), played_as(db::Phase::kEval, 0),
+      played_as(db::Phase::kEval, 1), played_as(db::Phase::kTrain, 1),
+      played_as(db::Phase::kEval, 2)};
   ASSERT_TRUE(db->AppendEpisodes(killed, {order[0], order[1]}));
   const std::string journal = db::JournalPath(path, killed);
   {

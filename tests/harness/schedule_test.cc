@@ -32,10 +32,11 @@ std::string Walk(const RunConfig& c, int64_t episode_length) {
     e.index = (*next)->index;
     e.eval_step = (*next)->eval_step;
     e.length = episode_length;
-    if (e.phase == "train") steps += episode_length;
+    if (e.phase == db::Phase::kTrain) steps += episode_length;
     e.env_steps = steps;
-    out += (out.empty() ? "" : " ") + std::string(e.phase == "train" ? "t" : "e") +
-           std::to_string(e.index) + (e.phase == "eval" ? "@" + std::to_string(e.eval_step) : "");
+    out += (out.empty() ? "" : " ") + std::string(e.phase == db::Phase::kTrain ? "t" : "e") +
+           std::to_string(e.index) +
+           (e.phase == db::Phase::kEval ? "@" + std::to_string(e.eval_step) : "");
     done.push_back(e);
   }
   return out;
@@ -53,21 +54,22 @@ TEST(Schedule, EvaluatesEveryNStepsAndAtTheEnd) {
 
 TEST(Schedule, ResumesFromAnyPrefixAndRejectsForeignEpisodes) {
   const auto c = Config(2000, 1000, 2);
-  std::vector<db::EpisodeRecord> done = {{1, "train", 0, -1, 1000, 1.0, 1000, 0.1},
-                                         {1, "eval", 0, 1000, 1000, 1.0, 1000, 0.1}};
+  std::vector<db::EpisodeRecord> done = {{1, db::Phase::kTrain, 0, -1, 1000, 1.0, 1000, 0.1},
+                                         {1, db::Phase::kEval, 0, 1000, 1000, 1.0, 1000, 0.1}};
   auto next = NextEpisode(c, done);
   ASSERT_TRUE(next && *next);
-  EXPECT_EQ((*next)->phase, "eval");
+  EXPECT_EQ((*next)->phase, db::Phase::kEval);
   EXPECT_EQ((*next)->index, 1);
   EXPECT_EQ((*next)->eval_step, 1000);
   done[1].eval_step = 5000;  // not where this schedule evaluates
   EXPECT_FALSE(NextEpisode(c, done));
   done[1].eval_step = 1000;
-  done.push_back({1, "eval", 1, 1000, 1000, 1.0, 1000, 0.1});
-  done.push_back({1, "train", 7, -1, 1000, 1.0, 1000, 0.1});  // a gap in the train episodes
+  done.push_back({1, db::Phase::kEval, 1, 1000, 1000, 1.0, 1000, 0.1});
+  done.push_back(
+      {1, db::Phase::kTrain, 7, -1, 1000, 1.0, 1000, 0.1});  // a gap in the train episodes
   auto gap = NextEpisode(c, done);
   ASSERT_TRUE(gap && *gap);  // episode 1 is still to do
-  EXPECT_EQ((*gap)->phase, "train");
+  EXPECT_EQ((*gap)->phase, db::Phase::kTrain);
   EXPECT_EQ((*gap)->index, 1);
 }
 
@@ -79,7 +81,7 @@ std::vector<db::EpisodeRecord> PlayedRun(const RunConfig& c, int64_t length) {
   EXPECT_TRUE(s);
   while (s && s->next()) {
     const auto& n = *s->next();
-    const int64_t len = n.phase == "train" ? length : 0;
+    const int64_t len = n.phase == db::Phase::kTrain ? length : 0;
     done.push_back({1, n.phase, n.index, n.eval_step, s->train_steps() + len, 1.0, length, 0.0});
     EXPECT_TRUE(s->Advance(length));
   }
@@ -135,7 +137,7 @@ TEST(Schedule, RejectsEpisodesThatDoNotFit) {
   auto played = PlayedRun(c, 1000);
   ASSERT_EQ(played.size(), 4u);  // t0 e0@1000 t1 e1@2000
   auto extra = played;
-  extra.push_back({1, "eval", 2, 2000, 2000, 1.0, 1000, 0.0});
+  extra.push_back({1, db::Phase::kEval, 2, 2000, 2000, 1.0, 1000, 0.0});
   auto more = Schedule::Resume(c, extra);
   ASSERT_FALSE(more);
   EXPECT_NE(more.error().message.find("more episodes stored"), std::string::npos);

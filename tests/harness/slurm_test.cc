@@ -218,7 +218,7 @@ db::RunState Stored(const RunConfig& c, db::RunStatus status, double heartbeat,
   return s;
 }
 
-TEST(Slurm, CellsFromStoredRunsAndSlurmsView) {
+TEST(Slurm, RunStatesFromStoredRunsAndSlurmsView) {
   const auto runs = TwoRuns();
   ASSERT_EQ(runs.size(), 2u);
   const double now = 1000;
@@ -226,36 +226,37 @@ TEST(Slurm, CellsFromStoredRunsAndSlurmsView) {
   states[KeyOfConfig(runs[0])] = Stored(runs[0], db::RunStatus::kDone, 10, "a.db");
   // Without Slurm: seed 1 not stored is pending; running with a fresh heartbeat is running, with
   // an old one interrupted (pending); failed is failed.
-  auto cells = ClassifyCells(runs, {0, 1}, states, nullptr, now, 30);
-  ASSERT_EQ(cells.size(), 2u);
-  EXPECT_EQ(cells[0].state, CellState::kDone);
-  EXPECT_EQ(cells[0].detail, "a.db");
-  EXPECT_EQ(cells[1].state, CellState::kPending);
+  auto classified = ClassifyRuns(runs, {0, 1}, states, nullptr, now, 30);
+  ASSERT_EQ(classified.size(), 2u);
+  EXPECT_EQ(classified[0].state, RunState::kDone);
+  EXPECT_EQ(classified[0].detail, "a.db");
+  EXPECT_EQ(classified[1].state, RunState::kPending);
   states[KeyOfConfig(runs[1])] = Stored(runs[1], db::RunStatus::kRunning, 990, "b.db");
-  EXPECT_EQ(ClassifyCells(runs, {1}, states, nullptr, now, 30)[0].state, CellState::kRunning);
+  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunState::kRunning);
   states[KeyOfConfig(runs[1])] = Stored(runs[1], db::RunStatus::kRunning, 900, "b.db");
-  EXPECT_EQ(ClassifyCells(runs, {1}, states, nullptr, now, 30)[0].state, CellState::kPending);
+  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunState::kPending);
   states[KeyOfConfig(runs[1])] = Stored(runs[1], db::RunStatus::kFailed, 900, "b.db");
-  EXPECT_EQ(ClassifyCells(runs, {1}, states, nullptr, now, 30)[0].state, CellState::kFailed);
+  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunState::kFailed);
   // With Slurm: the task's phase decides until it ends; an ended task whose run is not done
   // failed, with the run's error; a done run is done whatever Slurm says.
   std::map<int64_t, TaskState> tasks;
   tasks[0] = {0, "RUNNING", TaskPhase::kRunning};
   tasks[1] = {1, "PENDING", TaskPhase::kPending};
-  cells = ClassifyCells(runs, {0, 1}, states, &tasks, now, 30);
-  EXPECT_EQ(cells[0].state, CellState::kDone);
-  EXPECT_EQ(cells[1].state, CellState::kPending);
+  classified = ClassifyRuns(runs, {0, 1}, states, &tasks, now, 30);
+  EXPECT_EQ(classified[0].state, RunState::kDone);
+  EXPECT_EQ(classified[1].state, RunState::kPending);
   tasks[1] = {1, "TIMEOUT", TaskPhase::kEnded};
-  cells = ClassifyCells(runs, {1}, states, &tasks, now, 30);
-  EXPECT_EQ(cells[0].state, CellState::kFailed);
-  EXPECT_NE(cells[0].detail.find("TIMEOUT"), std::string::npos) << cells[0].detail;
-  EXPECT_NE(cells[0].detail.find("agent exploded"), std::string::npos) << cells[0].detail;
+  classified = ClassifyRuns(runs, {1}, states, &tasks, now, 30);
+  EXPECT_EQ(classified[0].state, RunState::kFailed);
+  EXPECT_NE(classified[0].detail.find("TIMEOUT"), std::string::npos) << classified[0].detail;
+  EXPECT_NE(classified[0].detail.find("agent exploded"), std::string::npos) << classified[0].detail;
   tasks.erase(1);
   states.erase(KeyOfConfig(runs[1]));
-  cells = ClassifyCells(runs, {1, 5}, states, &tasks, now, 30);
-  EXPECT_EQ(cells[0].state, CellState::kFailed);
-  EXPECT_NE(cells[0].detail.find("no longer listed"), std::string::npos) << cells[0].detail;
-  EXPECT_EQ(cells[1].state, CellState::kFailed);  // index 5 is not in the plan
+  classified = ClassifyRuns(runs, {1, 5}, states, &tasks, now, 30);
+  EXPECT_EQ(classified[0].state, RunState::kFailed);
+  EXPECT_NE(classified[0].detail.find("no longer listed"), std::string::npos)
+      << classified[0].detail;
+  EXPECT_EQ(classified[1].state, RunState::kFailed);  // index 5 is not in the plan
   // The shard of a run is named by its natural key, whatever its index.
   EXPECT_EQ(ShardPath("/s", runs[1]), "/s/run-" + KeyOfConfig(runs[1]).config_hash + "-s1.db");
   EXPECT_NE(ShardPath("/s", runs[0]), ShardPath("/s", runs[1]));
@@ -270,7 +271,7 @@ void StoreDone(const std::string& path, const RunConfig& config) {
   const auto alive = [](const std::string&, int64_t) { return true; };
   ASSERT_TRUE(db->ClaimRun(*id, "node1", 1, 30, alive, "{}", 1));
   db::EpisodeRecord e;
-  e.phase = "eval";
+  e.phase = db::Phase::kEval;
   e.eval_step = config.budget_steps;
   e.env_steps = config.budget_steps;
   ASSERT_TRUE(db->AppendEpisodes(*id, {e}));
@@ -304,11 +305,11 @@ TEST_F(SlurmScriptTest, ResubmissionSkipsRunsDoneInTheDatabaseOrAShardAndMovesCo
   // The shard-only run counts as done for status too; the merged one from the database.
   auto states = db::CollectRunStates(s.db_path, *db::ListShards(s.shard_dir), [](auto&) {});
   ASSERT_TRUE(states);
-  const auto cells = ClassifyCells(runs, {0, 1}, *states, nullptr, db::NowSeconds(), 30);
-  EXPECT_EQ(cells[0].state, CellState::kDone);
-  EXPECT_EQ(cells[0].detail, s.db_path);
-  EXPECT_EQ(cells[1].state, CellState::kDone);
-  EXPECT_EQ(cells[1].detail, ShardPath(s.shard_dir, runs[1]));
+  const auto classified = ClassifyRuns(runs, {0, 1}, *states, nullptr, db::NowSeconds(), 30);
+  EXPECT_EQ(classified[0].state, RunState::kDone);
+  EXPECT_EQ(classified[0].detail, s.db_path);
+  EXPECT_EQ(classified[1].state, RunState::kDone);
+  EXPECT_EQ(classified[1].detail, ShardPath(s.shard_dir, runs[1]));
 }
 
 }  // namespace

@@ -30,10 +30,16 @@ int64_t AddRun(db::Database& db, const std::string& agent, const std::string& ta
   const int64_t id = *db.EnsureRun(s);
   std::vector<db::EpisodeRecord> eps;
   for (size_t i = 0; i < final_returns.size(); ++i) {
-    db::EpisodeRecord early{id, "eval", static_cast<int64_t>(i), 1000, 1000, 1000.0, 1000, 0.1};
-    db::EpisodeRecord last{id,   "eval", static_cast<int64_t>(i + final_returns.size()),
-                           2000, 2000,   final_returns[i],
-                           1000, 0.1};
+    db::EpisodeRecord early{id, db::Phase::kEval, static_cast<int64_t>(i), 1000, 1000, 1000.0, 1000,
+                            0.1};
+    db::EpisodeRecord last{id,
+                           db::Phase::kEval,
+                           static_cast<int64_t>(i + final_returns.size()),
+                           2000,
+                           2000,
+                           final_returns[i],
+                           1000,
+                           0.1};
     eps.push_back(early);
     eps.push_back(last);
   }
@@ -63,7 +69,7 @@ void AddRunWithEvals(db::Database& db, const std::string& agent, const std::stri
   std::vector<db::EpisodeRecord> eps;
   for (size_t i = 0; i < evals.size(); ++i) {
     const auto [step, ret] = evals[i];
-    eps.push_back({id, "eval", static_cast<int64_t>(i), step, step, ret, 100, 0.1});
+    eps.push_back({id, db::Phase::kEval, static_cast<int64_t>(i), step, step, ret, 100, 0.1});
   }
   EXPECT_TRUE(db.AppendEpisodes(id, eps));
   EXPECT_TRUE(db.FinishRun(id, db::RunStatus::kDone, ""));

@@ -31,7 +31,7 @@ RunSpec Spec(int64_t seed, const std::string& settings = R"({"budget":2000})") {
 
 EpisodeRecord Episode(const std::string& phase, int64_t idx, double ret) {
   EpisodeRecord e;
-  e.phase = phase;
+  e.phase = *kPhaseNames.Find(phase);
   e.index = idx;
   e.eval_step = phase == "eval" ? 1000 : -1;
   e.env_steps = 1000 * (idx + 1);
@@ -121,11 +121,11 @@ TEST(Database, EpisodesAreIdempotentAndOrdered) {
   auto eps = db->Episodes(id);
   ASSERT_TRUE(eps);
   ASSERT_EQ(eps->size(), 3u);
-  EXPECT_EQ((*eps)[0].phase, "train");
+  EXPECT_EQ((*eps)[0].phase, Phase::kTrain);
   EXPECT_DOUBLE_EQ((*eps)[0].episode_return, 10.0);
   EXPECT_EQ((*eps)[0].eval_step, -1);
   EXPECT_EQ((*eps)[1].index, 1);
-  EXPECT_EQ((*eps)[2].phase, "eval");
+  EXPECT_EQ((*eps)[2].phase, Phase::kEval);
   EXPECT_EQ((*eps)[2].eval_step, 1000);
   ASSERT_TRUE(db->DiscardEpisodes(id));
   EXPECT_TRUE(db->Episodes(id)->empty());
@@ -348,7 +348,7 @@ TEST(DatabaseImport, StoresDoneRunsWithOneEvalEpisodeAndTheFamily) {
   EXPECT_EQ((*runs)[0].spec.source, "import:paper");
   auto eps = db->Episodes((*runs)[1].id);
   ASSERT_EQ(eps->size(), 1u);
-  EXPECT_EQ((*eps)[0].phase, "eval");
+  EXPECT_EQ((*eps)[0].phase, Phase::kEval);
   EXPECT_DOUBLE_EQ((*eps)[0].episode_return, 4.0);
   auto agents = db->Agents();
   ASSERT_EQ(agents->size(), 1u);

@@ -29,7 +29,7 @@ class Journal : public ::testing::Test {
 
   static EpisodeRecord Episode(const std::string& phase, int64_t idx, double ret) {
     EpisodeRecord e;
-    e.phase = phase;
+    e.phase = *kPhaseNames.Find(phase);
     e.index = idx;
     e.eval_step = phase == "eval" ? 1000 : -1;
     e.env_steps = 500 * (idx + 1);

@@ -35,7 +35,7 @@ RunSpec Spec(int64_t seed) {
 
 EpisodeRecord Episode(const std::string& phase, int64_t idx, double ret) {
   EpisodeRecord e;
-  e.phase = phase;
+  e.phase = *kPhaseNames.Find(phase);
   e.index = idx;
   e.eval_step = phase == "eval" ? 2000 : -1;
   e.env_steps = phase == "eval" ? 2000 : 1000 * (idx + 1);
@@ -128,7 +128,7 @@ TEST_F(MergeTest, MergingTwiceChangesNothing) {
   auto episodes = target->Episodes((*runs)[1].id);
   ASSERT_TRUE(episodes);
   ASSERT_EQ(episodes->size(), 3u);
-  EXPECT_EQ((*episodes)[0].phase, "train");
+  EXPECT_EQ((*episodes)[0].phase, Phase::kTrain);
   EXPECT_DOUBLE_EQ((*episodes)[0].episode_return, 20);
 }
 
