@@ -15,7 +15,7 @@
 #include <cstring>
 #include <thread>
 
-extern char** environ;
+// environ: declared by <unistd.h> (_GNU_SOURCE, which g++ and clang++ define for libstdc++).
 
 namespace eh {
 namespace {

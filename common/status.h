@@ -57,10 +57,10 @@ inline tl::unexpected<Error> Fail(ErrorCode code, std::string message) {
   EH_ASSIGN_OR_RETURN_IMPL_(EH_STATUS_CONCAT_(eh_assign_result_, __LINE__), lhs, expr)
 #define EH_STATUS_CONCAT_INNER_(a, b) a##b
 #define EH_STATUS_CONCAT_(a, b) EH_STATUS_CONCAT_INNER_(a, b)
-#define EH_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr)                         \
-  auto tmp = (expr);                                                      \
-  if (!tmp) return ::tl::unexpected<::eh::Error>(std::move(tmp).error()); \
-  lhs = std::move(*tmp)
+#define EH_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr)                           \
+  auto tmp = (expr); /* NOLINT(bugprone-macro-parentheses): a name */       \
+  if (!(tmp)) return ::tl::unexpected<::eh::Error>(std::move(tmp).error()); \
+  lhs = std::move(*tmp)  // NOLINT(bugprone-macro-parentheses): a name; lhs may declare
 
 /// Returns a copy of `e` with `context` prefixed, for adding where-it-happened on the way up.
 Error WithContext(Error e, const std::string& context);

@@ -16,6 +16,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev            # libFuzzer targets (scripts/fuzz.sh)
   clang-format                        # CI's formatting check (.clang-format, Google base)
+  clang-tidy                          # CI's lint of changed files (.clang-tidy)
   libcairo2-dev                       # report figures (SVG via cairo)
   python3-numpy python3-scipy         # statistics agreement test and the bootstrap benchmark's numpy side
   chromium                            # the HTML report's end-to-end test (headless)

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build (GCC)
-# with every test, then one AddressSanitizer + UBSan build (clang) running, unless
-# SKIP_SANITIZE=1, every test but those labelled `slow` (training end to end, Chromium, the Slurm
-# cluster), `pipeline` (whole cells through rendering, video and the arcade) or `signals`
-# (kills, stops and timeouts of whole commands), and, unless
-# SKIP_FUZZ=1, a short libFuzzer run of every target. Each phase's wall time and the ten slowest tests of each
+# Installs the dependencies, builds, and runs the whole test suite: a RelWithDebInfo build (GCC),
+# clang-tidy on the C++ files the last commit changed, every test, then one AddressSanitizer + UBSan
+# build (clang) running, unless SKIP_SANITIZE=1, every test but those labelled `slow` (training end
+# to end, Chromium, the Slurm cluster), `pipeline` (whole cells through rendering, video and the
+# arcade) or `signals` (kills, stops and timeouts of whole commands), and, unless SKIP_FUZZ=1, a
+# short libFuzzer run of every target. Each phase's wall time and the ten slowest tests of each
 # ctest pass are printed, and a table of the phases at the end.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -72,17 +72,86 @@ phase "build release" bash "$root/scripts/build.sh" "$root/build" "${generator[@
   -DEVALHARNESS_WERROR=ON \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG" \
   "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 $debug_info -DNDEBUG"
+
+# clang-tidy (the checks in .clang-tidy, every finding an error) on the C++ files changed in
+# CLANG_TIDY_RANGE, any `git diff` range (`origin/main...HEAD`, `HEAD~3`; default `HEAD~1`, i.e.
+# the last commit plus any uncommitted edits; nothing where HEAD has no parent, as in a shallow
+# clone), with the release build's compile_commands.json (CMAKE_EXPORT_COMPILE_COMMANDS). A
+# changed header is checked through its own .cc, or the first .cc that includes it; findings in
+# the project's headers those files include count too. At most CLANG_TIDY_MAX_FILES files (16,
+# 8-11 s of CPU each; the rest are named), so the phase stays under about two minutes on two
+# cores.
+# CLANG_TIDY_BUILD=DIR takes another build folder's compile_commands.json.
+check_tidy() {
+  command -v clang-tidy >/dev/null || { echo "test.sh: clang-tidy is not installed" >&2; return 2; }
+  local build="${CLANG_TIDY_BUILD:-$root/build}" range="${CLANG_TIDY_RANGE:-}"
+  local db="$build/compile_commands.json"
+  [ -f "$db" ] || { echo "test.sh: $db is missing (the release build writes it)" >&2; return 2; }
+  if [ -z "$range" ]; then
+    if ! git -C "$root" rev-parse -q --verify 'HEAD~1^{commit}' >/dev/null; then
+      echo "clang-tidy: HEAD has no parent here (a shallow clone?); nothing to check"
+      return 0
+    fi
+    range="HEAD~1"
+  fi
+  local changed=() files=() torch=() f cc entry
+  # shellcheck disable=SC2086 # the range may be two arguments' worth ("A B") on purpose
+  mapfile -t changed < <(git -C "$root" diff --name-only --diff-filter=d $range -- '*.cc' '*.h')
+  for f in "${changed[@]}"; do
+    case "$f" in
+      *.cc) cc="$f" ;;
+      *.h)
+        cc="${f%.h}.cc"
+        if [ ! -f "$root/$cc" ]; then
+          # Included by its path from the root, or by its name from beside it.
+          cc="$({ git -C "$root" grep -l -F "#include \"$f\"" -- '*.cc'
+            git -C "$root" grep -l -F "#include \"${f##*/}\"" -- "${f%/*}/*.cc"; } |
+            sort | head -n 1 || true)"
+        fi ;;
+    esac
+    # Only what the release build compiles (not the fuzz targets, which need clang's libFuzzer).
+    [ -n "$cc" ] || continue
+    entry="$(grep -B 1 -F "\"file\": \"$root/$cc\"" "$db" || true)"
+    [ -n "$entry" ] || continue
+    # A libtorch translation unit costs clang-tidy about 90 s of CPU (the torch headers), the
+    # phase's whole budget: those only with CLANG_TIDY_TORCH=1.
+    if [ "${CLANG_TIDY_TORCH:-0}" != "1" ] && [[ "$entry" == *torch/csrc/api/include* ]]; then
+      torch+=("$cc")
+      continue
+    fi
+    files+=("$cc")
+  done
+  if [ ${#torch[@]} -gt 0 ]; then
+    echo "clang-tidy: not checking libtorch files (CLANG_TIDY_TORCH=1 does): $(printf '%s\n' "${torch[@]}" | sort -u | tr '\n' ' ')"
+  fi
+  if [ ${#files[@]} -eq 0 ]; then
+    echo "clang-tidy: no compiled C++ file changed in $range"
+    return 0
+  fi
+  mapfile -t files < <(printf '%s\n' "${files[@]}" | sort -u)
+  local max="${CLANG_TIDY_MAX_FILES:-16}"
+  if [ ${#files[@]} -gt "$max" ]; then
+    echo "clang-tidy: ${#files[@]} files changed; checking the first $max, not: ${files[*]:$max}"
+    files=("${files[@]:0:$max}")
+  fi
+  echo "clang-tidy: ${#files[@]} file(s) changed in $range: ${files[*]}"
+  (cd "$root" && printf '%s\0' "${files[@]}" |
+    xargs -0 -n 1 -P "$jobs" clang-tidy -p "$build" --quiet --warnings-as-errors='*')
+}
+phase "clang-tidy (changed files)" check_tidy
 phase "ctest release (all)" ctest_pass "$root/build" 300
 
 # One sanitized build (ASan + UBSan) serves the sanitized test pass and the fuzz targets: built
 # with clang, which compiles it about 1.7x faster than GCC at -O0, with libFuzzer's coverage
 # instrumentation in every library (EVALHARNESS_FUZZ). The release build above is GCC's, so both
-# compilers see every change.
+# compilers see every change, and both treat warnings as errors (EVALHARNESS_WERROR: clang's
+# take on the same -Wall -Wextra set stays clean too).
 if [ "${SKIP_SANITIZE:-0}" != "1" ] || [ "${SKIP_FUZZ:-0}" != "1" ]; then
   command -v clang++ >/dev/null || { echo "test.sh: clang++ is not installed" >&2; exit 2; }
   phase "build sanitized (clang)" env CC=clang CXX=clang++ BUILD_TYPE=Debug \
     bash "$root/scripts/build.sh" "$root/build-asan" "${generator[@]}" \
     -DEVALHARNESS_BUILD_TESTS=ON -DEVALHARNESS_BUILD_BENCHMARKS=OFF -DEVALHARNESS_FUZZ=ON \
+    -DEVALHARNESS_WERROR=ON \
     "-DCMAKE_CXX_FLAGS_DEBUG=$debug_info" "-DCMAKE_C_FLAGS_DEBUG=$debug_info"
 fi
 
