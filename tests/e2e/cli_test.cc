@@ -1159,11 +1159,13 @@ TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
   if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
   const auto listed = json::parse(agents.out);
   std::string names;
-  for (const auto& [name, family] : kLearners) {
+  for (const auto& learner : kLearners) {
+    // A structured binding cannot be captured in C++17 (clang refuses it): name the pair's parts.
+    const std::string& name = learner.first;
     const auto it = std::find_if(listed.begin(), listed.end(),
                                  [&](const json& a) { return a["name"] == name; });
     ASSERT_NE(it, listed.end()) << name;
-    EXPECT_EQ((*it)["family"], family) << name;
+    EXPECT_EQ((*it)["family"], learner.second) << name;
     names += (names.empty() ? "" : ",") + name;
   }
   // 1 000 env steps of cartpole = 125 agent steps: 25 updates of narrow networks per learner.
