@@ -22,7 +22,7 @@ add_subdirectory(external)
 # libeh_torch_agents.so over it, which the harness dlopens the first time a learner is made.
 if(EVALHARNESS_WITH_TORCH)
   target_compile_definitions(eh_agents PRIVATE EVALHARNESS_WITH_TORCH=1)
-  add_library(eh_agents_torch STATIC torch/acting_input.cc sac/sac_learner.cc sac/sac_agent.cc
+  add_library(eh_agents_torch STATIC torch/acting_input.cc torch/torch_setup.cc sac/sac_learner.cc sac/sac_agent.cc
                                      der/der_learner.cc der/der_agent.cc)
   target_link_libraries(eh_agents_torch PUBLIC eh_agents eh_agents_common ${TORCH_LIBRARIES})
   # Torch's headers are third-party: SYSTEM, so our warning flags skip them.

@@ -10,6 +10,7 @@
 #include "agents/common/replay.h"
 #include "agents/der/der_learner.h"
 #include "agents/torch/acting_input.h"
+#include "agents/torch/torch_setup.h"
 
 namespace eh::agents {
 namespace {
@@ -184,14 +185,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   }
   der::Hyper h;
   EH_TRY(der::ApplyConfig(ctx.config, &h));
-  if (ctx.threads < 1) return Fail(ErrorCode::kInvalidArgument, "der: threads must be >= 1");
-  torch::set_num_threads(ctx.threads);
-  torch::Device device(ctx.device);
-  if (device.is_cuda() && !torch::cuda::is_available()) {
-    return Fail(ErrorCode::kUnavailable,
-                "der: device '" + ctx.device +
-                    "' asked for, but this libtorch has no CUDA (see docs/agents.md)");
-  }
+  EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch("der", ctx));
 
   const auto& o = env.observation;
   der::Shapes shapes;

@@ -8,6 +8,7 @@
 #include "agents/common/replay.h"
 #include "agents/sac/sac_learner.h"
 #include "agents/torch/acting_input.h"
+#include "agents/torch/torch_setup.h"
 
 namespace eh::agents {
 namespace {
@@ -221,14 +222,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   const bool curl = flavour == SacFlavour::kCurl;
   sac::Hyper h = sac::HyperFor(flavour, env.task);
   EH_TRY(sac::ApplyConfig(ctx.config, &h));
-  if (ctx.threads < 1) return Fail(ErrorCode::kInvalidArgument, "sac: threads must be >= 1");
-  torch::set_num_threads(ctx.threads);
-  torch::Device device(ctx.device);
-  if (device.is_cuda() && !torch::cuda::is_available()) {
-    return Fail(ErrorCode::kUnavailable,
-                "sac: device '" + ctx.device +
-                    "' asked for, but this libtorch has no CUDA (see docs/agents.md)");
-  }
+  EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch("sac", ctx));
 
   const auto& o = env.observation;
   sac::Shapes shapes;
