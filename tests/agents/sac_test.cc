@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "agents/registry.h"
 #include "agents/sac/sac_agent.h"
@@ -291,6 +292,33 @@ AgentContext SmallContext(const suites::EnvSpec& spec, uint64_t seed) {
   return ctx;
 }
 
+// The state spec's actions and episode length with `side` px, three-frame pixel observations.
+suites::EnvSpec SmallPixelSpec(int side) {
+  auto spec = StateSpec();
+  spec.observation.has_pixels = true;
+  spec.observation.state_dim = 0;
+  spec.observation.frame_stack = 3;
+  spec.observation.channels = 9;
+  spec.observation.height = spec.observation.width = side;
+  return spec;
+}
+
+// Two `flavour` agents of `seed` play `episodes` with the same actions; with `other_seed`, an
+// agent of that seed plays other ones.
+void ExpectSeeded(const suites::EnvSpec& spec, SacFlavour flavour, uint64_t seed, int episodes,
+                  std::optional<uint64_t> other_seed) {
+  auto a1 = MakeSacAgent(SmallContext(spec, seed), flavour);
+  ASSERT_TRUE(a1) << a1.error().message;
+  const auto r1 = Play(**a1, spec, episodes);
+  auto a2 = MakeSacAgent(SmallContext(spec, seed), flavour);
+  ASSERT_TRUE(a2);
+  EXPECT_EQ(Play(**a2, spec, episodes), r1);
+  if (!other_seed) return;
+  auto a3 = MakeSacAgent(SmallContext(spec, *other_seed), flavour);
+  ASSERT_TRUE(a3);
+  EXPECT_NE(Play(**a3, spec, episodes), r1);
+}
+
 TEST_F(SacLearnerTest, StateAgentIsSeededAndStaysInTheActionBox) {
   const auto spec = StateSpec();
   auto a1 = MakeSacAgent(SmallContext(spec, 11), SacFlavour::kBaseline);
@@ -306,12 +334,7 @@ TEST_F(SacLearnerTest, StateAgentIsSeededAndStaysInTheActionBox) {
 }
 
 TEST_F(SacLearnerTest, PixelAgentCropsHundredToEightyFour) {
-  auto spec = StateSpec();
-  spec.observation.has_pixels = true;
-  spec.observation.state_dim = 0;
-  spec.observation.frame_stack = 3;
-  spec.observation.channels = 9;
-  spec.observation.height = spec.observation.width = 24;
+  auto spec = SmallPixelSpec(24);
   auto ctx = SmallContext(spec, 13);
   ctx.augmentation = categories::Augmentation::kCrop;
   ctx.config["conv_layers"] = 1;
@@ -498,17 +521,7 @@ TEST_F(SacLearnerTest, CurlActorTrainsItsOwnHeadButNotTheConvs) {
 TEST_F(SacLearnerTest, CurlAgentTrainsOnPixelsIsSeededAndRefusesState) {
   auto spec = StateSpec();
   EXPECT_FALSE(MakeSacAgent(SmallContext(spec, 1), SacFlavour::kCurl));  // state: refused
-  spec.observation.has_pixels = true;
-  spec.observation.state_dim = 0;
-  spec.observation.frame_stack = 3;
-  spec.observation.channels = 9;
-  spec.observation.height = spec.observation.width = 16;
-  auto a1 = MakeSacAgent(SmallContext(spec, 21), SacFlavour::kCurl);
-  ASSERT_TRUE(a1) << a1.error().message;
-  const auto r1 = Play(**a1, spec, 2);
-  auto a2 = MakeSacAgent(SmallContext(spec, 21), SacFlavour::kCurl);
-  ASSERT_TRUE(a2);
-  EXPECT_EQ(Play(**a2, spec, 2), r1);
+  ExpectSeeded(SmallPixelSpec(16), SacFlavour::kCurl, 21, 2, std::nullopt);
   EXPECT_EQ(CurlDefaultsFor("dmc/walker-walk").tau, 0.01);
   EXPECT_EQ(CurlDefaultsFor("dmc/walker-walk").encoder_tau, 0.05);
   EXPECT_EQ(CurlDefaultsFor("dmc/cheetah-run").lr, 2e-4);
@@ -626,20 +639,7 @@ TEST_F(SacLearnerTest, SacAeAgentTrainsOnPixelsIsSeededAndRefusesState) {
   auto state = MakeSacAgent(SmallContext(spec, 1), SacFlavour::kSacAe);
   ASSERT_FALSE(state);
   EXPECT_NE(state.error().message.find("sac-ae: learns from pixels"), std::string::npos);
-  spec.observation.has_pixels = true;
-  spec.observation.state_dim = 0;
-  spec.observation.frame_stack = 3;
-  spec.observation.channels = 9;
-  spec.observation.height = spec.observation.width = 16;
-  auto a1 = MakeSacAgent(SmallContext(spec, 31), SacFlavour::kSacAe);
-  ASSERT_TRUE(a1) << a1.error().message;
-  const auto r1 = Play(**a1, spec, 2);
-  auto a2 = MakeSacAgent(SmallContext(spec, 31), SacFlavour::kSacAe);
-  ASSERT_TRUE(a2);
-  EXPECT_EQ(Play(**a2, spec, 2), r1);
-  auto a3 = MakeSacAgent(SmallContext(spec, 32), SacFlavour::kSacAe);
-  ASSERT_TRUE(a3);
-  EXPECT_NE(Play(**a3, spec, 2), r1);
+  ExpectSeeded(SmallPixelSpec(16), SacFlavour::kSacAe, 31, 2, 32);
   // pytorch_sac_ae train.py's settings where they differ from the paper's.
   const Hyper d = HyperFor(SacFlavour::kSacAe, "dmc/walker-walk");
   EXPECT_EQ(d.tau, 0.01);
@@ -908,34 +908,11 @@ TEST_F(SacLearnerTest, DbcLossesFallOnAFixedBatch) {
 }
 
 TEST_F(SacLearnerTest, DbcStateAgentIsSeeded) {
-  const auto spec = StateSpec();
-  auto a1 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
-  ASSERT_TRUE(a1) << a1.error().message;
-  const auto r1 = Play(**a1, spec, 2);
-  auto a2 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
-  ASSERT_TRUE(a2);
-  EXPECT_EQ(Play(**a2, spec, 2), r1);
-  auto a3 = MakeSacAgent(SmallContext(spec, 42), SacFlavour::kDbc);
-  ASSERT_TRUE(a3);
-  EXPECT_NE(Play(**a3, spec, 2), r1);
+  ExpectSeeded(StateSpec(), SacFlavour::kDbc, 41, 2, 42);
 }
 
 TEST_F(SacLearnerTest, DbcPixelAgentIsSeeded) {
-  auto spec = StateSpec();
-  spec.observation.has_pixels = true;
-  spec.observation.state_dim = 0;
-  spec.observation.frame_stack = 3;
-  spec.observation.channels = 9;
-  spec.observation.height = spec.observation.width = 16;
-  auto a1 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
-  ASSERT_TRUE(a1) << a1.error().message;
-  const auto r1 = Play(**a1, spec, 2);
-  auto a2 = MakeSacAgent(SmallContext(spec, 41), SacFlavour::kDbc);
-  ASSERT_TRUE(a2);
-  EXPECT_EQ(Play(**a2, spec, 2), r1);
-  auto a3 = MakeSacAgent(SmallContext(spec, 42), SacFlavour::kDbc);
-  ASSERT_TRUE(a3);
-  EXPECT_NE(Play(**a3, spec, 2), r1);
+  ExpectSeeded(SmallPixelSpec(16), SacFlavour::kDbc, 41, 2, 42);
 }
 
 TEST_F(SacLearnerTest, DbcDefaultsAreTrainPysArguments) {
