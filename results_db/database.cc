@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cinttypes>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -54,7 +55,33 @@ RunRecord ReadRun(SQLite::Statement& q) {
   r.attempts = q.getColumn(21).getInt64();
   r.versions_json = q.getColumn(22).getString();
   r.threads = q.getColumn(23).getInt64();
+  r.warning = q.getColumn(24).getString();
   return r;
+}
+
+CheckpointRecord ReadCheckpoint(SQLite::Statement& q) {
+  CheckpointRecord c;
+  c.run_id = q.getColumn(0).getInt64();
+  c.env_steps = q.getColumn(1).getInt64();
+  c.path = q.getColumn(2).getString();
+  c.train_episodes = q.getColumn(3).getInt64();
+  c.eval_episodes = q.getColumn(4).getInt64();
+  c.bytes = q.getColumn(5).getInt64();
+  c.write_s = q.getColumn(6).getDouble();
+  c.created_at = q.getColumn(7).getDouble();
+  return c;
+}
+
+void BindCheckpoint(SQLite::Statement& q, int64_t run_id, const CheckpointRecord& c,
+                    double created_at) {
+  q.bind(1, static_cast<int64_t>(run_id));
+  q.bind(2, static_cast<int64_t>(c.env_steps));
+  q.bind(3, c.path);
+  q.bind(4, static_cast<int64_t>(c.train_episodes));
+  q.bind(5, static_cast<int64_t>(c.eval_episodes));
+  q.bind(6, static_cast<int64_t>(c.bytes));
+  q.bind(7, c.write_s);
+  q.bind(8, created_at);
 }
 
 int BindRunSpec(SQLite::Statement& q, int first, const std::string& config_hash, const RunSpec& s) {
@@ -227,36 +254,72 @@ Status Database::StoreMeasuredTags(const std::vector<MeasuredTag>& tags) {
   }
 }
 
-Status Database::RecordCheckpoint(const CheckpointRecord& c) {
+Result<std::vector<std::string>> Database::RecordCheckpoint(const CheckpointRecord& c) {
   try {
-    SQLite::Statement q(*db_,
-                        "INSERT OR REPLACE INTO checkpoints (run_id, eval_step, path, created_at) "
-                        "VALUES (?,?,?,?)");
-    q.bind(1, c.run_id);
-    q.bind(2, c.eval_step);
-    q.bind(3, c.path);
-    q.bind(4, NowSeconds());
-    q.exec();
-    return {};
+    // One transaction: a reader (or a crash) sees the old newest checkpoint or the new one,
+    // never none.
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement ins(*db_, fmt::format("INSERT OR REPLACE INTO checkpoints ({}) "
+                                            "VALUES (?,?,?,?,?,?,?,?)",
+                                            internal::kCheckpointColumns));
+    internal::BindCheckpoint(ins, c.run_id, c, NowSeconds());
+    ins.exec();
+    SQLite::Statement old(*db_, "SELECT path FROM checkpoints WHERE run_id = ? AND env_steps != ?");
+    old.bind(1, static_cast<int64_t>(c.run_id));
+    old.bind(2, static_cast<int64_t>(c.env_steps));
+    std::vector<std::string> dropped;
+    while (old.executeStep()) {
+      // A row of another env-steps count may name the same file (written over in place): the
+      // caller must not delete what the new row points at.
+      std::string path = old.getColumn(0).getString();
+      if (path != c.path) dropped.push_back(std::move(path));
+    }
+    SQLite::Statement del(*db_, "DELETE FROM checkpoints WHERE run_id = ? AND env_steps != ?");
+    del.bind(1, static_cast<int64_t>(c.run_id));
+    del.bind(2, static_cast<int64_t>(c.env_steps));
+    del.exec();
+    tx.commit();
+    return dropped;
   } catch (const std::exception& e) {
-    return tl::unexpected(DbError("recording a checkpoint", e));
+    return tl::unexpected(DbError(fmt::format("recording a checkpoint of run {}", c.run_id), e));
   }
 }
 
 Result<std::vector<CheckpointRecord>> Database::Checkpoints(int64_t run_id) {
   try {
-    SQLite::Statement q(*db_,
-                        "SELECT run_id, eval_step, path FROM checkpoints WHERE run_id = ? "
-                        "ORDER BY eval_step");
-    q.bind(1, run_id);
+    SQLite::Statement q(*db_, fmt::format("SELECT {} FROM checkpoints WHERE run_id = ? "
+                                          "ORDER BY env_steps",
+                                          internal::kCheckpointColumns));
+    q.bind(1, static_cast<int64_t>(run_id));
     std::vector<CheckpointRecord> out;
-    while (q.executeStep()) {
-      out.push_back(
-          {q.getColumn(0).getInt64(), q.getColumn(1).getInt64(), q.getColumn(2).getString()});
-    }
+    while (q.executeStep()) out.push_back(internal::ReadCheckpoint(q));
     return out;
   } catch (const std::exception& e) {
-    return tl::unexpected(DbError("reading checkpoints", e));
+    return tl::unexpected(DbError(fmt::format("reading checkpoints of run {}", run_id), e));
+  }
+}
+
+Result<std::optional<CheckpointRecord>> Database::LatestCheckpoint(int64_t run_id) {
+  try {
+    SQLite::Statement q(*db_, fmt::format("SELECT {} FROM checkpoints WHERE run_id = ? "
+                                          "ORDER BY env_steps DESC, created_at DESC LIMIT 1",
+                                          internal::kCheckpointColumns));
+    q.bind(1, static_cast<int64_t>(run_id));
+    if (!q.executeStep()) return std::optional<CheckpointRecord>();
+    return std::optional<CheckpointRecord>(internal::ReadCheckpoint(q));
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("reading the checkpoint of run {}", run_id), e));
+  }
+}
+
+Status Database::DropCheckpoints(int64_t run_id) {
+  try {
+    SQLite::Statement q(*db_, "DELETE FROM checkpoints WHERE run_id = ?");
+    q.bind(1, static_cast<int64_t>(run_id));
+    q.exec();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("dropping the checkpoints of run {}", run_id), e));
   }
 }
 

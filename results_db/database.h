@@ -3,6 +3,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -101,12 +102,28 @@ class Database {
   /// Stores measured tags, replacing earlier measurements of the same (task, key).
   Status StoreMeasuredTags(const std::vector<MeasuredTag>& tags);
 
-  /// Records that the run's agent wrote a checkpoint at `path` after the evaluation at
-  /// `eval_step` (replacing an earlier record of the same point, e.g. from a restarted run).
-  Status RecordCheckpoint(const CheckpointRecord& checkpoint);
+  /// Records `checkpoint` as its run's newest and drops the run's other checkpoint rows in the
+  /// same transaction (only the newest complete checkpoint of a run is kept). Returns the
+  /// dropped rows' paths, for the caller to delete.
+  Result<std::vector<std::string>> RecordCheckpoint(const CheckpointRecord& checkpoint);
 
-  /// The run's recorded checkpoints, in eval_step order.
+  /// The run's recorded checkpoints, in env_steps order (at most one once RecordCheckpoint has
+  /// run; older databases may hold several).
   Result<std::vector<CheckpointRecord>> Checkpoints(int64_t run_id);
+
+  /// The run's newest checkpoint (largest env_steps, then newest), if any.
+  Result<std::optional<CheckpointRecord>> LatestCheckpoint(int64_t run_id);
+
+  /// Resuming from a checkpoint: deletes the run's training episodes with index >=
+  /// `train_episodes` and its evaluation episodes with index >= `eval_episodes`, in one
+  /// transaction (episodes played after the checkpoint are played again, never stored twice).
+  Status TruncateEpisodes(int64_t run_id, int64_t train_episodes, int64_t eval_episodes);
+
+  /// Drops the run's checkpoint rows (e.g. one that could not be restored); the files stay.
+  Status DropCheckpoints(int64_t run_id);
+
+  /// Adds `warning` to the run's warnings ("; "-joined with earlier ones).
+  Status AddRunWarning(int64_t run_id, const std::string& warning);
 
   /// All measured tags, ordered by task and key.
   Result<std::vector<MeasuredTag>> MeasuredTags();
@@ -117,11 +134,12 @@ class Database {
   Result<int64_t> ImportRuns(const ImportRecord& import, const std::vector<ImportedRun>& runs);
 
   /// Folds done runs read from another database into this one, all in one transaction, keyed by
-  /// natural key (config hash + seed): a run new here is added with its episodes; a run stored
-  /// here but not done is replaced by the given one (its episodes too); a run done here is left
-  /// as it is, so merging the same runs twice changes nothing. Task and agent rows are added
-  /// where missing, imports rows unless an identical one is stored. Runs that are not done are
-  /// kInvalidArgument (the caller decides what to skip).
+  /// natural key (config hash + seed): a run new here is added with its episodes and checkpoint
+  /// rows; a run stored here but not done is replaced by the given one (its episodes and
+  /// checkpoint rows too); a run done here is left as it is, so merging the same runs twice
+  /// changes nothing. Task and agent rows are added where missing, imports rows unless an
+  /// identical one is stored. Runs that are not done are kInvalidArgument (the caller decides
+  /// what to skip).
   Result<MergeCounts> MergeRuns(const std::vector<TaskRecord>& tasks,
                                 const std::vector<AgentRecord>& agents,
                                 const std::vector<ImportRecord>& imports,

@@ -1,5 +1,6 @@
 // Bringing runs stored elsewhere into this database: `import` (scores from a file, each stored as
-// a done run with one eval episode) and `merge` (done runs of a shard, folded in by natural key).
+// a done run with one eval episode) and `merge` (done runs of a shard with their episodes and
+// checkpoint rows, folded in by natural key).
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <fmt/format.h>
 
@@ -96,27 +97,35 @@ struct RunMergeStatements {
       : find(db, "SELECT id, status, config_json FROM runs WHERE config_hash = ? AND seed = ?"),
         insert_run(db, fmt::format("INSERT INTO runs ({}, status, error, host, pid, heartbeat, "
                                    "created_at, started_at, ended_at, attempts, versions_json, "
-                                   "threads) VALUES ({},'done','',?,?,?,?,?,?,?,?,?)",
+                                   "threads, warning) VALUES ({},'done','',?,?,?,?,?,?,?,?,?,?)",
                                    internal::kRunSpecColumns, internal::kRunSpecValues)),
         update_run(db,
                    "UPDATE runs SET source = ?, status = 'done', error = '', "
                    "host = ?, pid = ?, heartbeat = ?, started_at = ?, ended_at = ?, "
-                   "attempts = ?, versions_json = ?, threads = ? WHERE id = ?"),
+                   "attempts = ?, versions_json = ?, threads = ?, warning = ? WHERE id = ?"),
         drop_episodes(db, "DELETE FROM episodes WHERE run_id = ?"),
+        drop_checkpoints(db, "DELETE FROM checkpoints WHERE run_id = ?"),
         episode(db,
                 "INSERT INTO episodes (run_id, phase, idx, eval_step, env_steps, "
                 "return, length, wall_s) VALUES (?,?,?,?,?,?,?,?) "
-                "ON CONFLICT (run_id, phase, idx) DO NOTHING") {}
+                "ON CONFLICT (run_id, phase, idx) DO NOTHING"),
+        checkpoint(db, fmt::format("INSERT OR REPLACE INTO checkpoints ({}) "
+                                   "VALUES (?,?,?,?,?,?,?,?)",
+                                   internal::kCheckpointColumns)) {}
 
-  SQLite::Statement find, insert_run, update_run, drop_episodes, episode;
+  SQLite::Statement find, insert_run, update_run, drop_episodes, drop_checkpoints, episode,
+      checkpoint;
 };
 
 // Replaces run `id`, stored here unfinished (pending, failed, interrupted), with the done run
-// `r` whole, so no episode of the unfinished attempt mixes with the finished one.
+// `r` whole, so no episode or checkpoint of the unfinished attempt mixes with the finished one.
 void ReplaceUnfinished(RunMergeStatements& st, int64_t id, const RunRecord& r) {
   st.drop_episodes.reset();
   st.drop_episodes.bind(1, id);
   st.drop_episodes.exec();
+  st.drop_checkpoints.reset();
+  st.drop_checkpoints.bind(1, id);
+  st.drop_checkpoints.exec();
   st.update_run.reset();
   st.update_run.bind(1, r.spec.source);
   st.update_run.bind(2, r.host);
@@ -127,7 +136,8 @@ void ReplaceUnfinished(RunMergeStatements& st, int64_t id, const RunRecord& r) {
   st.update_run.bind(7, static_cast<int64_t>(r.attempts));
   st.update_run.bind(8, r.versions_json);
   st.update_run.bind(9, static_cast<int64_t>(r.threads));
-  st.update_run.bind(10, id);
+  st.update_run.bind(10, r.warning);
+  st.update_run.bind(11, id);
   st.update_run.exec();
 }
 
@@ -145,13 +155,14 @@ int64_t InsertDoneRun(SQLite::Database& db, RunMergeStatements& st, const std::s
   q.bind(next++, r.ended_at);
   q.bind(next++, static_cast<int64_t>(r.attempts));
   q.bind(next++, r.versions_json);
-  q.bind(next, static_cast<int64_t>(r.threads));
+  q.bind(next++, static_cast<int64_t>(r.threads));
+  q.bind(next, r.warning);
   q.exec();
   return db.getLastInsertRowid();
 }
 
 // Folds one done run in by natural key (added, replacing an unfinished one, or left as it is
-// when done here) with its episodes, counting what it did in `counts`.
+// when done here) with its episodes and checkpoint rows, counting what it did in `counts`.
 Status MergeRun(SQLite::Database& db, RunMergeStatements& st, const MergedRun& m, double now,
                 MergeCounts& counts) {
   const RunRecord& r = m.run;
@@ -181,6 +192,13 @@ Status MergeRun(SQLite::Database& db, RunMergeStatements& st, const MergedRun& m
     st.episode.reset();
     internal::BindEpisode(st.episode, id, e);
     counts.episodes += st.episode.exec();
+  }
+  // The rows keep their paths (absolute, into the shard's folder) and times; only the run id is
+  // this database's.
+  for (const auto& c : m.checkpoints) {
+    st.checkpoint.reset();
+    internal::BindCheckpoint(st.checkpoint, id, c, c.created_at);
+    counts.checkpoints += st.checkpoint.exec();
   }
   return {};
 }

@@ -23,10 +23,23 @@ RunStatus ParseStatus(const std::string& s);
 inline constexpr const char* kRunColumns =
     "id, config_hash, seed, agent, agent_version, task, distractor, centring, augmentation, "
     "budget_steps, eval_every, eval_episodes, config_json, source, status, error, host, pid, "
-    "heartbeat, started_at, ended_at, attempts, versions_json, threads";
+    "heartbeat, started_at, ended_at, attempts, versions_json, threads, warning";
 
 /// Reads a row selected with kRunColumns.
 RunRecord ReadRun(SQLite::Statement& q);
+
+/// The columns of a whole checkpoints row, in the order ReadCheckpoint reads them and
+/// BindCheckpoint binds them.
+inline constexpr const char* kCheckpointColumns =
+    "run_id, env_steps, path, train_episodes, eval_episodes, bytes, write_s, created_at";
+
+/// Reads a row selected with kCheckpointColumns.
+CheckpointRecord ReadCheckpoint(SQLite::Statement& q);
+
+/// Binds a checkpoints row (kCheckpointColumns) as parameters 1 to 8, with `run_id` for the
+/// record's own (a merge stores it under the target's id) and `created_at` for its time.
+void BindCheckpoint(SQLite::Statement& q, int64_t run_id, const CheckpointRecord& c,
+                    double created_at);
 
 /// The runs columns a RunSpec fills (its natural key first), in the order BindRunSpec binds
 /// them; kRunSpecValues has one placeholder for each.

@@ -133,6 +133,41 @@ Status Database::DiscardEpisodes(int64_t run_id) {
   }
 }
 
+Status Database::TruncateEpisodes(int64_t run_id, int64_t train_episodes, int64_t eval_episodes) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement del(*db_,
+                          "DELETE FROM episodes WHERE run_id = ? AND ((phase = ? AND idx >= ?) OR "
+                          "(phase = ? AND idx >= ?))");
+    del.bind(1, static_cast<int64_t>(run_id));
+    del.bind(2, ToString(Phase::kTrain));
+    del.bind(3, static_cast<int64_t>(train_episodes));
+    del.bind(4, ToString(Phase::kEval));
+    del.bind(5, static_cast<int64_t>(eval_episodes));
+    del.exec();
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("truncating episodes of run {}", run_id), e));
+  }
+}
+
+Status Database::AddRunWarning(int64_t run_id, const std::string& warning) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement up(*db_,
+                         "UPDATE runs SET warning = CASE WHEN warning = '' THEN ?1 "
+                         "ELSE warning || '; ' || ?1 END WHERE id = ?2");
+    up.bind(1, warning);
+    up.bind(2, static_cast<int64_t>(run_id));
+    if (up.exec() == 0) return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", run_id));
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("adding a warning to run {}", run_id), e));
+  }
+}
+
 Status CheckStorable(int64_t run_id, const EpisodeRecord& e) {
   if (!std::isfinite(e.episode_return) || !std::isfinite(e.wall_s)) {
     return Fail(ErrorCode::kInvalidArgument,

@@ -104,7 +104,9 @@ Result<ShardContents> ReadShard(const std::string& path) {
     }
     auto episodes = db->Episodes(r.id);
     if (!episodes) return fail(episodes.error().message);
-    out.done.push_back(MergedRun{std::move(r), std::move(*episodes)});
+    auto checkpoints = db->Checkpoints(r.id);
+    if (!checkpoints) return fail(checkpoints.error().message);
+    out.done.push_back(MergedRun{std::move(r), std::move(*episodes), std::move(*checkpoints)});
   }
   return out;
 }
@@ -150,6 +152,7 @@ Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string
     summary.counts.replaced += counts->replaced;
     summary.counts.already_done += counts->already_done;
     summary.counts.episodes += counts->episodes;
+    summary.counts.checkpoints += counts->checkpoints;
     summary.counts.imports += counts->imports;
     ++summary.shards_merged;
   }

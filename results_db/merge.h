@@ -35,7 +35,7 @@ struct ShardContents {
   std::vector<TaskRecord> tasks;
   std::vector<AgentRecord> agents;
   std::vector<ImportRecord> imports;
-  std::vector<MergedRun> done;        ///< done runs with their episodes
+  std::vector<MergedRun> done;        ///< done runs with their episodes and checkpoint rows
   std::vector<RunRecord> unfinished;  ///< pending, running (a killed or live task) or failed
 };
 
@@ -58,10 +58,10 @@ struct MergeSummary {
   int64_t runs_unfinished = 0;  ///< runs in shards that are not done: not merged
 };
 
-/// Folds every shard's done runs into `target` (one transaction per shard, see
-/// Database::MergeRuns). A shard that cannot be read is skipped; runs not done (a task killed
-/// mid-run, a failed run) are skipped; `warn` gets one line for each. Errors writing `target`
-/// are returned.
+/// Folds every shard's done runs, with their episodes and checkpoint rows, into `target` (one
+/// transaction per shard, see Database::MergeRuns). A shard that cannot be read is skipped; runs
+/// not done (a task killed mid-run, a failed run) are skipped; `warn` gets one line for each.
+/// Errors writing `target` are returned.
 Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string>& shard_paths,
                                  const std::function<void(const std::string&)>& warn);
 

@@ -35,11 +35,17 @@ inline constexpr auto kPhaseNames =
 /// Text form stored in the episodes.phase column.
 const char* ToString(Phase p);
 
-/// A checkpoint an agent wrote when the runner asked, after an evaluation block.
+/// A checkpoint an agent wrote when the runner asked, between two episodes: the run resumes
+/// from it after its first `train_episodes` training and `eval_episodes` evaluation episodes.
 struct CheckpointRecord {
   int64_t run_id = 0;
-  int64_t eval_step = 0;  ///< training env steps at the evaluation it follows
-  std::string path;
+  int64_t env_steps = 0;        ///< training env steps when it was written
+  std::string path;             ///< absolute path of the file (or folder) the agent wrote
+  int64_t train_episodes = -1;  ///< training episodes before it (-1: a row from before resume)
+  int64_t eval_episodes = -1;   ///< evaluation episodes before it (-1 likewise)
+  int64_t bytes = 0;            ///< its size on disk
+  double write_s = 0;           ///< seconds the agent took to write it
+  double created_at = 0;        ///< unix seconds; filled when read
 };
 
 /// A task row: the tags it was registered with, so a database is self-describing.
@@ -95,6 +101,9 @@ struct RunRecord {
   int64_t attempts = 0;
   std::string versions_json = "{}";
   int64_t threads = 1;
+  /// What went wrong without failing the run (e.g. a checkpoint that could not be restored, so
+  /// the run started over), "; "-separated; kept across attempts.
+  std::string warning;
 };
 
 /// One finished episode. Train episodes are indexed 0.. in order; eval episodes likewise across
@@ -145,10 +154,13 @@ enum class ClaimOutcome {
   kBusy,     ///< a live process owns it
 };
 
-/// A run read from another database (a shard), with its episodes, for Database::MergeRuns.
+/// A run read from another database (a shard), with its episodes and checkpoint rows, for
+/// Database::MergeRuns.
 struct MergedRun {
   RunRecord run;
   std::vector<EpisodeRecord> episodes;
+  /// Copied as they are (paths stay absolute, into the shard's folder; run_id is the shard's).
+  std::vector<CheckpointRecord> checkpoints;
 };
 
 /// What Database::MergeRuns did with the runs it was given.
@@ -157,6 +169,7 @@ struct MergeCounts {
   int64_t replaced = 0;      ///< runs stored here unfinished, now the other database's done run
   int64_t already_done = 0;  ///< runs already done here: left as they are
   int64_t episodes = 0;      ///< episode rows written
+  int64_t checkpoints = 0;   ///< checkpoint rows written
   int64_t imports = 0;       ///< imports rows new to this database
 };
 

@@ -101,6 +101,18 @@ CREATE TABLE checkpoints (
   PRIMARY KEY (run_id, eval_step)
 ) WITHOUT ROWID;
 )sql"},
+      // Resuming from checkpoints: a checkpoint may be taken between any two episodes, not only
+      // after an evaluation, so it is keyed by env steps and says how many episodes of each phase
+      // precede it; rows written by version 4 get -1 counts (written before resume existed).
+      // runs.warning keeps what went wrong without failing the run, across attempts.
+      {5, R"sql(
+ALTER TABLE checkpoints RENAME COLUMN eval_step TO env_steps;
+ALTER TABLE checkpoints ADD COLUMN train_episodes INTEGER NOT NULL DEFAULT -1;
+ALTER TABLE checkpoints ADD COLUMN eval_episodes INTEGER NOT NULL DEFAULT -1;
+ALTER TABLE checkpoints ADD COLUMN bytes INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE checkpoints ADD COLUMN write_s REAL NOT NULL DEFAULT 0;
+ALTER TABLE runs ADD COLUMN warning TEXT NOT NULL DEFAULT '';
+)sql"},
   };
   return kMigrations;
 }

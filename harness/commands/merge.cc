@@ -1,5 +1,6 @@
 // `evalharness merge SHARD... --into DB`: folds shard databases (one per cluster task) into one
-// results database. Idempotent; unreadable shards and unfinished runs are skipped with a warning.
+// results database, done runs with their episodes and checkpoint rows. Idempotent; unreadable
+// shards and unfinished runs are skipped with a warning.
 #include "results_db/merge.h"
 
 #include <fmt/format.h>
@@ -55,10 +56,10 @@ class MergeCommand final : public Command {
     const auto& c = summary->counts;
     fmt::print(stderr,
                "evalharness: merged {} shard(s) into {}: {} run(s) added, {} replaced an "
-               "unfinished copy, {} already there; {} episode(s) written; {} shard(s) skipped, "
-               "{} unfinished run(s) left out\n",
+               "unfinished copy, {} already there; {} episode(s) and {} checkpoint(s) written; "
+               "{} shard(s) skipped, {} unfinished run(s) left out\n",
                summary->shards_merged, into_, c.added, c.replaced, c.already_done, c.episodes,
-               summary->shards_skipped, summary->runs_unfinished);
+               c.checkpoints, summary->shards_skipped, summary->runs_unfinished);
     return kExitOk;
   }
 

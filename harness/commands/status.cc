@@ -1,8 +1,13 @@
 // `evalharness status [--db DB] [--shard-dir DIR] [--slurm JOBID]`: how many runs are done,
-// running, failed and pending, read from the database, its shards and (with --slurm) squeue.
+// running, failed and pending, read from the database, its shards and (with --slurm) squeue,
+// with each run's newest checkpoint and its warnings.
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <functional>
+#include <map>
+#include <utility>
+#include <vector>
 
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
@@ -15,6 +20,44 @@ namespace eh::harness {
 namespace {
 
 namespace fs = std::filesystem;
+
+using Warn = std::function<void(const std::string&)>;
+
+// "12.3 MB": a checkpoint's size, in decimal units as `du --si` and `ls -lh --si` print them.
+std::string FormatBytes(int64_t bytes) {
+  const double b = static_cast<double>(bytes);
+  if (b >= 1e9) return fmt::format("{:.1f} GB", b / 1e9);
+  if (b >= 1e6) return fmt::format("{:.1f} MB", b / 1e6);
+  if (b >= 1e3) return fmt::format("{:.1f} kB", b / 1e3);
+  return fmt::format("{} B", bytes);
+}
+
+// The newest checkpoint of every stored run that has one, each read from the file its state came
+// from (the database or the run's shard). Each file is opened once and closed before the next,
+// so a folder of thousands of shards never holds thousands of descriptors. A file that cannot be
+// read is reported and its runs show no checkpoint: their states still stand.
+std::map<db::RunKey, db::CheckpointRecord> LatestCheckpoints(
+    const std::map<db::RunKey, db::RunState>& states, const Warn& warn) {
+  std::map<std::string, std::vector<std::pair<db::RunKey, int64_t>>> by_file;
+  for (const auto& [key, state] : states) by_file[state.where].emplace_back(key, state.run.id);
+  std::map<db::RunKey, db::CheckpointRecord> out;
+  for (const auto& [path, runs] : by_file) {
+    auto db = db::Database::Open(path, db::OpenMode::kReadOnly, 5000);
+    if (!db) {
+      warn(fmt::format("no checkpoints read from '{}': {}", path, db.error().message));
+      continue;
+    }
+    for (const auto& [key, id] : runs) {
+      auto latest = db->LatestCheckpoint(id);
+      if (!latest) {
+        warn(fmt::format("no checkpoints read from '{}': {}", path, latest.error().message));
+        break;
+      }
+      if (*latest) out.emplace(key, std::move(**latest));
+    }
+  }
+  return out;
+}
 
 class StatusCommand final : public Command {
  public:
@@ -56,17 +99,46 @@ class StatusCommand final : public Command {
     table.header = {"run", "agent", "task", "seed", "state", "detail"};
     int counts[4] = {0, 0, 0, 0};
     nlohmann::json rows = nlohmann::json::array();
+    // `checkpoint` and `warning` come from the run's stored row (none for a run stored nowhere);
+    // the table puts them after the detail, the JSON in fields of their own.
     auto add = [&](const std::string& label, const std::string& agent, const std::string& task,
-                   int64_t seed, slurm::RunState state, const std::string& detail) {
+                   int64_t seed, slurm::RunState state, const std::string& detail,
+                   const db::CheckpointRecord* checkpoint, const std::string& warning) {
       ++counts[static_cast<int>(state)];
+      std::string shown = detail;
+      auto also = [&shown](const std::string& more) {
+        shown += (shown.empty() ? "" : "; ") + more;
+      };
+      nlohmann::json cp = nullptr;
+      if (checkpoint) {
+        also(fmt::format("checkpoint at {} steps ({})", checkpoint->env_steps,
+                         FormatBytes(checkpoint->bytes)));
+        cp = {{"env_steps", checkpoint->env_steps},
+              {"path", checkpoint->path},
+              {"bytes", checkpoint->bytes},
+              {"write_s", checkpoint->write_s}};
+      }
+      if (!warning.empty()) also("warning: " + warning);
       table.rows.push_back(
-          {label, agent, task, std::to_string(seed), slurm::ToString(state), detail});
+          {label, agent, task, std::to_string(seed), slurm::ToString(state), shown});
       rows.push_back({{"run", label},
                       {"agent", agent},
                       {"task", task},
                       {"seed", seed},
                       {"state", slurm::ToString(state)},
-                      {"detail", detail}});
+                      {"detail", detail},
+                      {"checkpoint", cp},
+                      {"warning", warning}});
+    };
+    // The stored row's checkpoint and warning for `add`, where the run is stored.
+    std::map<db::RunKey, db::CheckpointRecord> checkpoints;
+    auto add_stored = [&](const std::string& label, const std::string& agent,
+                          const std::string& task, int64_t seed, slurm::RunState state,
+                          const std::string& detail, const db::RunKey& key,
+                          const db::RunState* stored) {
+      const auto cp = checkpoints.find(key);
+      add(label, agent, task, seed, state, detail, cp == checkpoints.end() ? nullptr : &cp->second,
+          stored ? stored->run.warning : "");
     };
     if (!job_id_.empty()) {
       if (job_id_.find_first_not_of("0123456789") != std::string::npos) {
@@ -97,6 +169,7 @@ class StatusCommand final : public Command {
       }
       auto states = db::CollectRunStates(have_db ? db_path : "", mine, warn);
       if (!states) return ReportError(states.error());
+      checkpoints = LatestCheckpoints(*states, warn);
       for (const auto& c :
            slurm::ClassifyRuns(*plan, record->indices, *states, &*tasks, now, stale_after_s_)) {
         const auto& r = (*plan)[static_cast<size_t>(c.index)];
@@ -104,8 +177,10 @@ class StatusCommand final : public Command {
         if (c.state == slurm::RunState::kFailed) {
           detail += "; log " + slurm::TaskLogPath(record->log_dir, job_id_, c.index);
         }
-        add(std::to_string(c.index), r.agent, r.task, static_cast<int64_t>(r.seed), c.state,
-            detail);
+        const db::RunKey key = slurm::KeyOfConfig(r);
+        const auto stored = states->find(key);
+        add_stored(std::to_string(c.index), r.agent, r.task, static_cast<int64_t>(r.seed), c.state,
+                   detail, key, stored == states->end() ? nullptr : &stored->second);
       }
     } else {
       if (!have_db && !have_shards) {
@@ -115,11 +190,12 @@ class StatusCommand final : public Command {
       }
       auto states = db::CollectRunStates(have_db ? db_path : "", shards, warn);
       if (!states) return ReportError(states.error());
+      checkpoints = LatestCheckpoints(*states, warn);
       for (const auto& [key, state] : *states) {
         const auto c = slurm::ClassifyStoredRun(&state, now, stale_after_s_);
         const auto& s = state.run.spec;
-        add(key.config_hash + "-s" + std::to_string(key.seed), s.agent, s.task, s.seed, c.state,
-            c.detail);
+        add_stored(key.config_hash + "-s" + std::to_string(key.seed), s.agent, s.task, s.seed,
+                   c.state, c.detail, key, &state);
       }
     }
     const int total = counts[0] + counts[1] + counts[2] + counts[3];

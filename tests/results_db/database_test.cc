@@ -1,6 +1,7 @@
 #include "results_db/database.h"
 
 #include <SQLiteCpp/SQLiteCpp.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,6 +10,8 @@
 #include <cstdlib>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "results_db/query_json.h"
 #include "results_db/schema.h"
@@ -56,27 +59,127 @@ TEST(Database, CreatesTheCurrentSchema) {
                                              "measured_tags", "meta", "runs", "tasks"}));
 }
 
-TEST(Database, CheckpointsAreRecordedPerEvaluationAndDroppedWithARestart) {
+// A checkpoint row as the runner records it.
+CheckpointRecord Checkpoint(int64_t run_id, int64_t env_steps, const std::string& path) {
+  CheckpointRecord c;
+  c.run_id = run_id;
+  c.env_steps = env_steps;
+  c.path = path;
+  c.train_episodes = env_steps / 100;
+  c.eval_episodes = 2;
+  c.bytes = 4096 + env_steps;
+  c.write_s = 0.5;
+  return c;
+}
+
+TEST(Database, RecordCheckpointKeepsOnlyTheNewestAndReturnsTheOldPaths) {
   auto db = Database::Open(":memory:");
   ASSERT_TRUE(db) << db.error().message;
-  RunSpec spec;
-  spec.agent = "py";
-  spec.agent_version = "1";
-  spec.task = "ext/game";
-  auto id = db->EnsureRun(spec);
-  ASSERT_TRUE(id) << id.error().message;
-  ASSERT_TRUE(db->RecordCheckpoint({*id, 400, "x.db.checkpoints/run-1/step-400"}));
-  ASSERT_TRUE(db->RecordCheckpoint({*id, 200, "old"}));
-  ASSERT_TRUE(db->RecordCheckpoint({*id, 200, "x.db.checkpoints/run-1/step-200"}));  // replaces
-  auto cps = db->Checkpoints(*id);
+  const int64_t id = *db->EnsureRun(Spec(0));
+  const int64_t other = *db->EnsureRun(Spec(1));
+  ASSERT_TRUE(db->RecordCheckpoint(Checkpoint(other, 100, "/cp/other")));
+  auto first = db->RecordCheckpoint(Checkpoint(id, 200, "/cp/step-200"));
+  ASSERT_TRUE(first) << first.error().message;
+  EXPECT_TRUE(first->empty());
+  auto second = db->RecordCheckpoint(Checkpoint(id, 400, "/cp/step-400"));
+  ASSERT_TRUE(second) << second.error().message;
+  EXPECT_EQ(*second, (std::vector<std::string>{"/cp/step-200"}));
+  // Recording the same point again replaces its row; a path the new row names is not returned.
+  auto again = db->RecordCheckpoint(Checkpoint(id, 400, "/cp/step-400"));
+  ASSERT_TRUE(again);
+  EXPECT_TRUE(again->empty());
+  auto cps = db->Checkpoints(id);
   ASSERT_TRUE(cps) << cps.error().message;
-  ASSERT_EQ(cps->size(), 2u);
-  EXPECT_EQ((*cps)[0].eval_step, 200);
-  EXPECT_EQ((*cps)[0].path, "x.db.checkpoints/run-1/step-200");
-  EXPECT_EQ((*cps)[1].eval_step, 400);
-  ASSERT_TRUE(db->DiscardEpisodes(*id));  // a restart from scratch forgets them
-  EXPECT_TRUE(db->Checkpoints(*id)->empty());
-  EXPECT_FALSE(db->RecordCheckpoint({*id + 99, 0, "no such run"}));  // foreign key
+  ASSERT_EQ(cps->size(), 1u);
+  const CheckpointRecord& c = (*cps)[0];
+  EXPECT_EQ(c.run_id, id);
+  EXPECT_EQ(c.env_steps, 400);
+  EXPECT_EQ(c.path, "/cp/step-400");
+  EXPECT_EQ(c.train_episodes, 4);
+  EXPECT_EQ(c.eval_episodes, 2);
+  EXPECT_EQ(c.bytes, 4496);
+  EXPECT_DOUBLE_EQ(c.write_s, 0.5);
+  EXPECT_GT(c.created_at, 0);
+  EXPECT_EQ(db->Checkpoints(other)->size(), 1u);  // another run's checkpoint is its own
+  ASSERT_TRUE(db->DiscardEpisodes(id));           // a restart from scratch forgets them
+  EXPECT_TRUE(db->Checkpoints(id)->empty());
+  EXPECT_EQ(db->Checkpoints(other)->size(), 1u);
+  EXPECT_FALSE(db->RecordCheckpoint(Checkpoint(id + 99, 0, "no such run")));  // foreign key
+}
+
+TEST(Database, LatestCheckpointIsTheOneWithTheMostEnvSteps) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  const int64_t id = *db->EnsureRun(Spec(0));
+  auto none = db->LatestCheckpoint(id);
+  ASSERT_TRUE(none) << none.error().message;
+  EXPECT_FALSE(none->has_value());
+  // Several rows, as a version-4 database (one per evaluation) holds them.
+  ASSERT_TRUE(db->Query(fmt::format(
+      "INSERT INTO checkpoints (run_id, env_steps, path, created_at) VALUES ({0}, 300, 'c', 1), "
+      "({0}, 100, 'a', 3), ({0}, 200, 'b', 2)",
+      id)));
+  auto latest = db->LatestCheckpoint(id);
+  ASSERT_TRUE(latest) << latest.error().message;
+  ASSERT_TRUE(latest->has_value());
+  EXPECT_EQ((*latest)->env_steps, 300);
+  EXPECT_EQ((*latest)->path, "c");
+  EXPECT_EQ((*latest)->train_episodes, -1);
+  EXPECT_DOUBLE_EQ((*latest)->created_at, 1);
+  auto all = db->Checkpoints(id);
+  ASSERT_EQ(all->size(), 3u);
+  EXPECT_EQ((*all)[0].path, "a");  // env_steps order
+  ASSERT_TRUE(db->DropCheckpoints(id));
+  EXPECT_FALSE(db->LatestCheckpoint(id)->has_value());
+}
+
+TEST(Database, TruncateEpisodesKeepsExactlyTheEpisodesBeforeTheCounts) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  const int64_t id = *db->EnsureRun(Spec(0));
+  const int64_t other = *db->EnsureRun(Spec(1));
+  std::vector<EpisodeRecord> eps;
+  for (int i = 0; i < 5; ++i) eps.push_back(Episode("train", i, i));
+  for (int i = 0; i < 4; ++i) eps.push_back(Episode("eval", i, 10 + i));
+  ASSERT_TRUE(db->AppendEpisodes(id, eps));
+  ASSERT_TRUE(db->AppendEpisodes(other, eps));
+  ASSERT_TRUE(db->TruncateEpisodes(id, 3, 2));
+  auto kept = db->Episodes(id);
+  ASSERT_TRUE(kept) << kept.error().message;
+  std::vector<std::pair<Phase, int64_t>> got;
+  for (const auto& e : *kept) got.emplace_back(e.phase, e.index);
+  EXPECT_EQ(got, (std::vector<std::pair<Phase, int64_t>>{{Phase::kTrain, 0},
+                                                         {Phase::kTrain, 1},
+                                                         {Phase::kTrain, 2},
+                                                         {Phase::kEval, 0},
+                                                         {Phase::kEval, 1}}));
+  EXPECT_EQ(db->Episodes(other)->size(), 9u);  // other runs are untouched
+  // Counts at or past what is stored delete nothing; zero counts delete everything.
+  ASSERT_TRUE(db->TruncateEpisodes(id, 3, 7));
+  EXPECT_EQ(db->Episodes(id)->size(), 5u);
+  ASSERT_TRUE(db->TruncateEpisodes(id, 0, 0));
+  EXPECT_TRUE(db->Episodes(id)->empty());
+}
+
+TEST(Database, RunWarningsAreJoinedAndKeptAcrossAttempts) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  const int64_t id = *db->EnsureRun(Spec(0));
+  EXPECT_EQ(db->GetRun(id)->warning, "");
+  ASSERT_TRUE(db->AddRunWarning(id, "checkpoint unreadable; started over"));
+  EXPECT_EQ(db->GetRun(id)->warning, "checkpoint unreadable; started over");
+  ASSERT_EQ(*db->ClaimRun(id, "h", 1, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  ASSERT_TRUE(db->AddRunWarning(id, "second"));
+  ASSERT_TRUE(db->FinishRun(id, RunStatus::kFailed, "boom"));
+  ASSERT_EQ(*db->ClaimRun(id, "h", 2, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  auto run = db->GetRun(id);
+  ASSERT_TRUE(run) << run.error().message;
+  EXPECT_EQ(run->error, "");  // the claim clears the error, not the warnings
+  EXPECT_EQ(run->warning, "checkpoint unreadable; started over; second");
+  EXPECT_EQ(db->ListRuns()->at(0).warning, run->warning);
+  auto missing = db->AddRunWarning(id + 99, "x");
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
 }
 
 TEST(Database, MeasuredTagsReplaceEarlierMeasurements) {
@@ -241,6 +344,68 @@ TEST_F(FileDatabase, MigratesAnOlderSchemaKeepingItsRows) {
   auto ro = Database::Open(path_, OpenMode::kReadOnly);
   ASSERT_FALSE(ro);
   EXPECT_NE(ro.error().message.find("schema version 1"), std::string::npos);
+}
+
+// The column names of `table`, in order.
+std::vector<std::string> Columns(Database& db, const std::string& table) {
+  std::vector<std::string> out;
+  auto r = db.Query("SELECT name FROM pragma_table_info('" + table + "')");
+  EXPECT_TRUE(r) << r.error().message;
+  if (r) {
+    for (const auto& row : r->rows) out.push_back(std::get<std::string>(row[0]));
+  }
+  return out;
+}
+
+TEST_F(FileDatabase, MigratesAVersion4CheckpointToEnvStepsWithUnknownEpisodeCounts) {
+  {
+    // A database as version 4 wrote it, with one run and the checkpoint after its evaluation.
+    SQLite::Database raw(path_, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    for (const auto& m : Migrations()) {
+      if (m.version > 4) break;
+      raw.exec(m.sql);
+    }
+    raw.exec("PRAGMA user_version = 4");
+    raw.exec(
+        "INSERT INTO runs (id, config_hash, seed, agent, agent_version, task, distractor, "
+        "centring, augmentation, budget_steps, eval_every, eval_episodes, config_json, "
+        "created_at) VALUES (1, 'abc', 0, 'py', '1', 'ext/game', 'none', 'centred', 'none', 400, "
+        "200, 1, '{}', 0)");
+    raw.exec(
+        "INSERT INTO checkpoints (run_id, eval_step, path, created_at) VALUES "
+        "(1, 200, '/x.db.checkpoints/run-1/step-200', 12.5)");
+  }
+  auto db = Database::Open(path_);
+  ASSERT_TRUE(db) << db.error().message;
+  EXPECT_EQ(*db->SchemaVersion(), CurrentSchemaVersion());
+  EXPECT_EQ(Columns(*db, "checkpoints"),
+            (std::vector<std::string>{"run_id", "env_steps", "path", "created_at", "train_episodes",
+                                      "eval_episodes", "bytes", "write_s"}));
+  EXPECT_EQ(Columns(*db, "runs").back(), "warning");
+  // A migrated file has the columns a new one has.
+  auto fresh = Database::Open(":memory:");
+  ASSERT_TRUE(fresh);
+  EXPECT_EQ(Columns(*db, "checkpoints"), Columns(*fresh, "checkpoints"));
+  EXPECT_EQ(Columns(*db, "runs"), Columns(*fresh, "runs"));
+  auto old = db->LatestCheckpoint(1);
+  ASSERT_TRUE(old) << old.error().message;
+  ASSERT_TRUE(old->has_value());
+  EXPECT_EQ((*old)->env_steps, 200);
+  EXPECT_EQ((*old)->path, "/x.db.checkpoints/run-1/step-200");
+  EXPECT_EQ((*old)->train_episodes, -1);
+  EXPECT_EQ((*old)->eval_episodes, -1);
+  EXPECT_EQ((*old)->bytes, 0);
+  EXPECT_DOUBLE_EQ((*old)->write_s, 0);
+  EXPECT_DOUBLE_EQ((*old)->created_at, 12.5);
+  EXPECT_EQ(db->GetRun(1)->warning, "");
+  // The next checkpoint replaces it, keyed by env steps.
+  auto dropped = db->RecordCheckpoint(Checkpoint(1, 400, "/x.db.checkpoints/run-1/step-400"));
+  ASSERT_TRUE(dropped) << dropped.error().message;
+  EXPECT_EQ(*dropped, (std::vector<std::string>{"/x.db.checkpoints/run-1/step-200"}));
+  // And a read-only connection reads the migrated file.
+  auto ro = Database::Open(path_, OpenMode::kReadOnly);
+  ASSERT_TRUE(ro) << ro.error().message;
+  EXPECT_EQ((*ro->LatestCheckpoint(1))->env_steps, 400);
 }
 
 TEST_F(FileDatabase, RefusesASchemaFromTheFuture) {

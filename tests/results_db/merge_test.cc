@@ -196,6 +196,71 @@ TEST_F(MergeTest, DoneShardReplacesAnUnfinishedRunWithoutDuplicates) {
   EXPECT_EQ(Count(*target, "SELECT COUNT(*) FROM episodes"), 3);
 }
 
+TEST_F(MergeTest, CheckpointRowsAndWarningsComeWithTheirRuns) {
+  const std::string path = dir_ + "/shard.db";
+  const std::string cp = dir_ + "/shard.db.checkpoints/run-1/step-2000";
+  {
+    auto db = Database::Open(path);
+    ASSERT_TRUE(db);
+    StoreRun(*db, 0, Complete(1), RunStatus::kDone);
+    CheckpointRecord c;
+    c.run_id = 1;
+    c.env_steps = 2000;
+    c.path = cp;
+    c.train_episodes = 2;
+    c.eval_episodes = 1;
+    c.bytes = 12345;
+    c.write_s = 0.25;
+    ASSERT_TRUE(db->RecordCheckpoint(c));
+    ASSERT_TRUE(db->AddRunWarning(1, "restore failed; started over"));
+  }
+  auto read = ReadShard(path);
+  ASSERT_TRUE(read) << read.error().message;
+  ASSERT_EQ(read->done.size(), 1u);
+  ASSERT_EQ(read->done[0].checkpoints.size(), 1u);
+  const double created_at = read->done[0].checkpoints[0].created_at;
+  auto target = Database::Open(dir_ + "/target.db");
+  ASSERT_TRUE(target);
+  // The target holds the run unfinished, with a checkpoint of that attempt (another id first, so
+  // the ids differ).
+  ASSERT_TRUE(target->EnsureRun(Spec(7)));
+  StoreRun(*target, 0, {Episode("train", 0, -7)}, RunStatus::kRunning);
+  const int64_t id = 2;
+  ASSERT_EQ(target->GetRun(id)->spec.seed, 0);
+  ASSERT_TRUE(target->RecordCheckpoint({id, 1000, dir_ + "/target.db.checkpoints/old"}));
+  auto s = MergeShards(*target, {path}, Collect());
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_EQ(s->counts.replaced, 1);
+  EXPECT_EQ(s->counts.checkpoints, 1);
+  auto cps = target->Checkpoints(id);
+  ASSERT_TRUE(cps) << cps.error().message;
+  ASSERT_EQ(cps->size(), 1u);  // the unfinished attempt's row is gone
+  const CheckpointRecord& c = (*cps)[0];
+  EXPECT_EQ(c.run_id, id);  // the target's id, not the shard's
+  EXPECT_EQ(c.env_steps, 2000);
+  EXPECT_EQ(c.path, cp);  // still the shard's file
+  EXPECT_EQ(c.train_episodes, 2);
+  EXPECT_EQ(c.eval_episodes, 1);
+  EXPECT_EQ(c.bytes, 12345);
+  EXPECT_DOUBLE_EQ(c.write_s, 0.25);
+  EXPECT_DOUBLE_EQ(c.created_at, created_at);  // the time it was written
+  EXPECT_EQ(target->GetRun(id)->warning, "restore failed; started over");
+  // A second merge finds the run done and writes nothing.
+  auto again = MergeShards(*target, {path}, Collect());
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->counts.checkpoints, 0);
+  EXPECT_EQ(Count(*target, "SELECT COUNT(*) FROM checkpoints"), 1);
+  // A run new to the target brings its checkpoint too.
+  auto fresh = Database::Open(":memory:");
+  ASSERT_TRUE(fresh);
+  auto added = MergeShards(*fresh, {path}, Collect());
+  ASSERT_TRUE(added);
+  EXPECT_EQ(added->counts.added, 1);
+  EXPECT_EQ(added->counts.checkpoints, 1);
+  EXPECT_EQ((*fresh->LatestCheckpoint(fresh->ListRuns()->at(0).id))->path, cp);
+  EXPECT_TRUE(warnings_.empty());
+}
+
 TEST_F(MergeTest, OnlyDoneRunsAreAcceptedByMergeRuns) {
   auto target = Database::Open(":memory:");
   ASSERT_TRUE(target);
