@@ -15,9 +15,11 @@ namespace eh::protocol {
 /// Protocol version spoken by this build; sent in the hello and checked against the peer's.
 inline constexpr int kProtocolVersion = 1;
 
-/// The minor version (1.1 added the runner's `checkpoint` requests): backward compatible, sent
-/// in the harness's hello as "protocol_minor" and never required of the other side.
-inline constexpr int kProtocolMinorVersion = 1;
+/// The minor version (1.1 added the runner's `checkpoint` requests; 1.2 the `restore` request,
+/// sent only to agents whose hello reply asks for it, and the hello's "run_key"): backward
+/// compatible, sent in the harness's hello as "protocol_minor" and never required of the other
+/// side.
+inline constexpr int kProtocolMinorVersion = 2;
 
 /// The four bytes every frame starts with ("EHP" + the frame format version 1).
 inline constexpr uint8_t kMagic[4] = {'E', 'H', 'P', '1'};

@@ -1,5 +1,6 @@
-// The protocol agent against real child processes: the Python random agent, and every way a
-// child can misbehave (each must become a kAgent error naming the cause, with the child reaped).
+// The protocol agent against real child processes: the Python random agent, every way a child
+// can misbehave (each must become a kAgent error naming the cause, with the child reaped), and
+// checkpoint restores (protocol 1.2) with the Python client and a scripted peer.
 #include "agents/external/external_agent.h"
 
 #include <gtest/gtest.h>
@@ -12,6 +13,9 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "agents/external/registrations.h"
 #include "protocol/channel.h"
@@ -167,6 +171,160 @@ TEST(ExternalAgent, MissingProgramFailsAtTheHandshake) {
   EXPECT_EQ(agent.error().code, ErrorCode::kAgent);
   EXPECT_NE(agent.error().message.find("exited with status 127"), std::string::npos)
       << agent.error().message;
+}
+
+// --- checkpoints and restores (protocol 1.1 and 1.2) ---
+
+std::string CheckpointingAgent(const std::string& mode) {
+  return kPython + " " + kSource + "/tests/e2e/agents/checkpointing_agent.py " + mode;
+}
+
+std::string RestorePeer(const std::string& mode) {
+  return kPython + " " + kSource + "/tests/protocol/restore_peer.py " + mode;
+}
+
+// The context of run 7 as the runner builds it, with its run key.
+AgentContext RunContext(const std::string& run_key = "f00d:11") {
+  auto ctx = PixelContext();
+  ctx.run_id = 7;
+  ctx.run_key = run_key;
+  return ctx;
+}
+
+Checkpointing& Checkpoints(Agent& agent) {
+  auto* c = dynamic_cast<Checkpointing*>(&agent);
+  EXPECT_NE(c, nullptr);
+  return *c;
+}
+
+// A fresh folder for one test's checkpoint files.
+std::string CheckpointDir(const std::string& name) {
+  const std::string dir =
+      ::testing::TempDir() + "/eh-restore-test-" + std::to_string(::getpid()) + "/" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in) << path;
+  return nlohmann::json::parse(in);
+}
+
+// Saves a checkpoint of run 7 after one explore step, the way the runner does: at a ".partial"
+// name, renamed to its final name once the agent has replied `ok`. Returns the final path.
+std::string SaveAfterOneStep(const std::string& dir) {
+  auto agent = MakeProtocolAgent(Spec(CheckpointingAgent("save")), RunContext());
+  EXPECT_TRUE(agent) << agent.error().message;
+  if (!agent) return "";
+  EXPECT_TRUE(OneStep(**agent));
+  const std::string final_path = dir + "/step-1";
+  auto saved = Checkpoints(**agent).Checkpoint(final_path + ".partial");
+  EXPECT_TRUE(saved && *saved);
+  std::filesystem::rename(final_path + ".partial", final_path);
+  return final_path;
+}
+
+TEST(ExternalAgentRestore, NotSentToAnAgentThatDidNotOfferIt) {
+  // A scripted 1.1 agent that answers a restore with an error (so one sent would turn the
+  // kUnavailable into a kAgent error), a Python 1.1 agent that saves, and a 1.0 one.
+  for (const auto& command :
+       {RestorePeer("silent"), CheckpointingAgent("save-only"),
+        kPython + " " + kSource + "/clients/python/examples/random_agent.py"}) {
+    auto agent = MakeProtocolAgent(Spec(command), RunContext());
+    ASSERT_TRUE(agent) << agent.error().message;
+    auto st = Checkpoints(**agent).Restore("/nonexistent/step-1");
+    ASSERT_FALSE(st) << command;
+    EXPECT_EQ(st.error().code, ErrorCode::kUnavailable) << st.error().message;
+    EXPECT_NE(st.error().message.find("does not restore"), std::string::npos) << st.error().message;
+    // Nothing went out: the agent's next reply is still the one to the next request.
+    EXPECT_TRUE((*agent)->BeginEpisode(1, Mode::kExplore)) << command;
+    EXPECT_TRUE((*agent)->EndEpisode()) << command;
+  }
+}
+
+TEST(ExternalAgentRestore, RestoresWhatTheCheckpointSavedIntoAFreshAgent) {
+  const std::string path = SaveAfterOneStep(CheckpointDir("round-trip"));
+  ASSERT_FALSE(path.empty());
+  EXPECT_EQ(ReadJson(path)["episodes"], 1);
+  auto agent = MakeProtocolAgent(Spec(CheckpointingAgent("save")), RunContext());
+  ASSERT_TRUE(agent) << agent.error().message;
+  auto st = Checkpoints(**agent).Restore(path);
+  ASSERT_TRUE(st) << st.error().message;
+  ASSERT_TRUE(OneStep(**agent));
+  // The next checkpoint continues the restored counts: 1 + 1 episodes, 1 + 1 transitions.
+  const std::string next = path + "-next";
+  auto saved = Checkpoints(**agent).Checkpoint(next);
+  ASSERT_TRUE(saved && *saved);
+  const auto j = ReadJson(next);
+  EXPECT_EQ(j["episodes"], 2) << j.dump();
+  EXPECT_EQ(j["observed"], 2) << j.dump();
+  EXPECT_EQ(j["restored"], 1) << j.dump();
+  EXPECT_EQ(j["run_key"], "f00d:11") << j.dump();  // the hello carried the run key
+}
+
+TEST(ExternalAgentRestore, UnsupportedIsUnavailableAndTheAgentGoesOn) {
+  const std::string path = SaveAfterOneStep(CheckpointDir("decline"));
+  ASSERT_FALSE(path.empty());
+  auto agent = MakeProtocolAgent(Spec(CheckpointingAgent("restore-decline")), RunContext());
+  ASSERT_TRUE(agent) << agent.error().message;
+  auto st = Checkpoints(**agent).Restore(path);
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, ErrorCode::kUnavailable) << st.error().message;
+  EXPECT_NE(st.error().message.find("declined"), std::string::npos) << st.error().message;
+  EXPECT_TRUE(OneStep(**agent));  // declining is not a failure: the run may start over with it
+}
+
+TEST(ExternalAgentRestore, AnErrorReplyIsAnAgentError) {
+  const std::string path = SaveAfterOneStep(CheckpointDir("error"));
+  ASSERT_FALSE(path.empty());
+  struct Case {
+    std::string command;
+    AgentContext ctx;
+    const char* reason;
+  };
+  const std::vector<Case> cases = {
+      {CheckpointingAgent("restore-fail"), RunContext(), "refusing to restore"},
+      // The checkpointing agent refuses a checkpoint of other settings (another run key).
+      {CheckpointingAgent("save"), RunContext("beef:11"), "was saved for run 7"}};
+  for (const auto& c : cases) {
+    auto agent = MakeProtocolAgent(Spec(c.command), c.ctx);
+    ASSERT_TRUE(agent) << agent.error().message;
+    auto st = Checkpoints(**agent).Restore(path);
+    ASSERT_FALSE(st) << c.command;
+    EXPECT_EQ(st.error().code, ErrorCode::kAgent);
+    EXPECT_NE(st.error().message.find("the agent reported an error"), std::string::npos)
+        << st.error().message;
+    EXPECT_NE(st.error().message.find(c.reason), std::string::npos) << st.error().message;
+  }
+}
+
+TEST(ExternalAgentRestore, ScriptedOkIsSuccessAndTheHelloIsProtocol12) {
+  auto agent = MakeProtocolAgent(Spec(RestorePeer("ok")), RunContext());
+  ASSERT_TRUE(agent) << agent.error().message;
+  auto st = Checkpoints(**agent).Restore("/some/checkpoint");
+  ASSERT_TRUE(st) << st.error().message;  // the peer replies an error if the hello was not 1.2
+  EXPECT_TRUE((*agent)->BeginEpisode(1, Mode::kExplore));
+}
+
+TEST(ExternalAgentRestore, WrongRepliesBreakTheAgent) {
+  const std::vector<std::pair<const char*, const char*>> cases = {
+      {"bogus", "expected 'ok' or 'unsupported' to a restore, got 'action'"},
+      {"bare-error", "the agent reported an error: (no message)"},
+      {"hang", "no reply within 1 s"}};
+  for (const auto& [mode, reason] : cases) {
+    auto agent = MakeProtocolAgent(Spec(RestorePeer(mode), 1.0), RunContext());
+    ASSERT_TRUE(agent) << agent.error().message;
+    auto st = Checkpoints(**agent).Restore("/some/checkpoint");
+    ASSERT_FALSE(st) << mode;
+    EXPECT_EQ(st.error().code, ErrorCode::kAgent) << mode;
+    EXPECT_NE(st.error().message.find(reason), std::string::npos) << st.error().message;
+    // Broken: later calls repeat the root cause without talking to the child.
+    auto again = (*agent)->BeginEpisode(1, Mode::kExplore);
+    ASSERT_FALSE(again);
+    EXPECT_EQ(again.error().message, st.error().message);
+  }
 }
 
 TEST(Registrations, RoundTripAndMissingFile) {

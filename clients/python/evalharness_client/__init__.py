@@ -2,7 +2,7 @@
 
 Agents: subclass nothing; give ``serve_agent`` a factory ``make(hello) -> agent`` whose agent
 has ``act(obs, mode)`` and optionally ``begin_episode``, ``observe``, ``end_episode``, ``save``,
-and a ``resumable`` attribute. Environments: give ``serve_environment`` a factory
+``restore`` and a ``resumable`` attribute. Environments: give ``serve_environment`` a factory
 ``make(hello) -> env`` with ``spec()``, ``reset(seed)`` and ``step(action)``.
 """
 

@@ -21,9 +21,13 @@ def serve_agent(make_agent):
     augmentation, seed, budget_steps, run_id, config, ...; see docs/protocol.md) and returns the
     agent. Returns when the harness closes the connection.
 
-    Checkpoint hook: an agent with ``save(path)`` is asked after every evaluation block to save
-    its state at ``path`` (a file or folder it creates, under ``<db>.checkpoints/run-<id>/``);
-    returning ``False`` declines that one."""
+    Checkpoint hooks: an agent with ``save(path)`` is asked after every evaluation block to save
+    its state at ``path`` (one file or folder it creates, under ``<db>.checkpoints/run-<id>/``;
+    the name ends in ``.partial`` and the harness renames it once ``save`` returns); returning
+    ``False`` declines that one. An agent with ``restore(path)`` is asked, right after the hello
+    of a resumed run, to load what ``save`` wrote at (the renamed) ``path``; returning ``False``
+    declines (the run starts over, without a warning), raising makes the harness start the run
+    over with a fresh agent and a warning."""
     sock = connect()
     try:
         hello, _ = recv(sock)
@@ -35,10 +39,12 @@ def serve_agent(make_agent):
         shape, state_dim = observation_layout(hello["observation_spec"])
         discrete = hello["action_spec"]["type"] == "discrete"
         agent = make_agent(hello)
-        # An agent with save(path) asks for the runner's checkpoint requests (protocol 1.1).
+        # An agent with save(path) asks for the runner's checkpoint requests (protocol 1.1),
+        # one with restore(path) for its restore requests (1.2).
         send(sock, {"type": "hello", "protocol": PROTOCOL_VERSION,
                     "resumable": bool(getattr(agent, "resumable", False)),
-                    "checkpoint": callable(getattr(agent, "save", None))})
+                    "checkpoint": callable(getattr(agent, "save", None)),
+                    "restore": callable(getattr(agent, "restore", None))})
         last_obs = None
         last_action = None
         while True:
@@ -76,6 +82,11 @@ def serve_agent(make_agent):
                 # save(path) may return False to decline this one (answered "unsupported").
                 saved = agent.save(header["path"]) if hasattr(agent, "save") else False
                 send(sock, {"type": "ok" if saved is not False else "unsupported"})
+            elif kind == "restore":
+                # restore(path) may return False to decline (answered "unsupported"); an
+                # exception is answered "error" like any other.
+                restored = agent.restore(header["path"]) if hasattr(agent, "restore") else False
+                send(sock, {"type": "ok" if restored is not False else "unsupported"})
             elif kind == "close":
                 return
             else:

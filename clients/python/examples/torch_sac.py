@@ -9,6 +9,10 @@ Settings come from the command line (--warmup 50 --batch 32 ...), then the run's
 (hello["config"]), over the defaults below. The cell's
 augmentation is honoured for "crop" (random crop to size-16 while learning, centre crop to act)
 and "shift" (pad 4 + random crop); others are applied as none.
+
+Checkpoints (save/restore) hold the whole training state, the filled part of the replay buffer
+included (up to 2 x buffer x C x H x W bytes of pixels), so an interrupted run resumes where
+the checkpoint left it.
 """
 
 import os
@@ -21,6 +25,10 @@ import torch.nn.functional as F
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from evalharness_client import serve_agent  # noqa: E402
+
+# What save() writes and restore() accepts (the first version saved the networks only).
+CHECKPOINT_FORMAT = "torch_sac/2"
+BUFFERS = ("obs", "next_obs", "actions", "rewards", "discounts")
 
 DEFAULTS = dict(batch=64, lr=3e-4, gamma=0.99, tau=0.01, warmup=1000, update_every=2,
                 buffer=20000, feature_dim=50, hidden=256, init_alpha=0.1)
@@ -86,6 +94,7 @@ class SAC:
         torch.manual_seed(hello["seed"] % (2 ** 63))
         torch.set_num_threads(max(1, int(hello.get("threads", 1))))
         self.rng = np.random.default_rng(hello["seed"])
+        self.run_key = hello.get("run_key", "")  # checkpoints of another run are refused
         self.low = np.asarray(spec["low"])
         self.high = np.asarray(spec["high"])
         self.dim = spec["shape"][0]
@@ -196,8 +205,49 @@ class SAC:
                     tp.mul_(1 - tau).add_(tau * p)
 
     def save(self, path):
-        torch.save({"encoder": self.encoder.state_dict(), "actor": self.actor.state_dict(),
-                    "critic": self.critic.state_dict()}, path)
+        # Everything later steps depend on, so a resumed run goes on as if it had never stopped:
+        # networks and targets, temperature, optimisers, the filled part of the replay buffer
+        # (as tensors: torch.save keeps their bytes out of the pickle), counters, and every
+        # random generator the agent draws from (its own, numpy's global one, torch's).
+        n = min(self.count, self.cfg["buffer"])
+        torch.save({"format": CHECKPOINT_FORMAT, "run_key": self.run_key,
+                    "encoder": self.encoder.state_dict(), "actor": self.actor.state_dict(),
+                    "critic": self.critic.state_dict(),
+                    "target_encoder": self.target_encoder.state_dict(),
+                    "target_critic": self.target_critic.state_dict(),
+                    "log_alpha": self.log_alpha.detach().clone(),
+                    "actor_opt": self.actor_opt.state_dict(),
+                    "critic_opt": self.critic_opt.state_dict(),
+                    "alpha_opt": self.alpha_opt.state_dict(),
+                    "buffer": {k: torch.from_numpy(getattr(self, k)[:n]) for k in BUFFERS},
+                    "count": self.count, "steps": self.steps,
+                    "rng": self.rng.bit_generator.state, "np_random": np.random.get_state(),
+                    "torch_rng": torch.get_rng_state()}, path)
+
+    def restore(self, path):
+        # The file is this agent's own checkpoint (numpy and generator states, not weights only).
+        state = torch.load(path, weights_only=False)
+        if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError("%s is not a %s checkpoint" % (path, CHECKPOINT_FORMAT))
+        if self.run_key and state["run_key"] != self.run_key:
+            raise ValueError("%s was saved for run %r, this is run %r"
+                             % (path, state["run_key"], self.run_key))
+        n = min(state["count"], self.cfg["buffer"])
+        for k in BUFFERS:
+            saved = state["buffer"][k].numpy()
+            if saved.shape != (n,) + getattr(self, k).shape[1:]:
+                raise ValueError("%s: replay buffer %s of shape %s does not fit this agent's %s"
+                                 % (path, k, saved.shape, getattr(self, k).shape))
+            getattr(self, k)[:n] = saved
+        for name in ("encoder", "actor", "critic", "target_encoder", "target_critic",
+                     "actor_opt", "critic_opt", "alpha_opt"):
+            getattr(self, name).load_state_dict(state[name])
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])  # the same tensor alpha_opt updates
+        self.count, self.steps = state["count"], state["steps"]
+        self.rng.bit_generator.state = state["rng"]
+        np.random.set_state(state["np_random"])
+        torch.set_rng_state(state["torch_rng"])
 
 
 def parse_args(argv):
