@@ -1,11 +1,13 @@
 # The Agent interface, the agent registry and the built-in agents. Depends on the suites'
 # spec types only; knows nothing of the database, categories' cells or the runner.
 
-# Augmentations and the replay buffer: no torch dependency, usable by any agent.
+# Augmentations, the replay buffer and checkpoint files: no torch dependency, usable by any
+# agent.
 add_library(eh_agents_common STATIC common/augment.cc common/replay.cc common/sum_tree.cc
-                                   common/prioritized.cc)
+                                   common/prioritized.cc common/state_file.cc)
 target_link_libraries(eh_agents_common PUBLIC eh_suites eh_categories eh_common
-                                              nlohmann_json::nlohmann_json fmt::fmt)
+                                              nlohmann_json::nlohmann_json fmt::fmt
+                                       PRIVATE ZLIB::ZLIB)
 evalharness_warnings(eh_agents_common)
 
 # The registry (metadata, settings tables and checks of every built-in agent), the random agent,
@@ -22,7 +24,8 @@ add_subdirectory(external)
 # libeh_torch_agents.so over it, which the harness dlopens the first time a learner is made.
 if(EVALHARNESS_WITH_TORCH)
   target_compile_definitions(eh_agents PRIVATE EVALHARNESS_WITH_TORCH=1)
-  add_library(eh_agents_torch STATIC torch/acting_input.cc torch/torch_setup.cc sac/sac_learner.cc sac/sac_agent.cc
+  add_library(eh_agents_torch STATIC torch/acting_input.cc torch/torch_setup.cc torch/torch_state.cc
+                                     sac/sac_learner.cc sac/sac_agent.cc
                                      der/der_learner.cc der/der_agent.cc)
   target_link_libraries(eh_agents_torch PUBLIC eh_agents eh_agents_common ${TORCH_LIBRARIES})
   # Torch's headers are third-party: SYSTEM, so our warning flags skip them.

@@ -29,6 +29,9 @@ struct AgentContext {
   std::string device = "cpu";             ///< compute device (libtorch agents)
   nlohmann::json config = nlohmann::json::object();  ///< agent-specific settings
   int64_t run_id = -1;  ///< the database run (-1 outside a database), told to external agents
+  /// The run's settings hash and seed ("<hash>:<seed>", "" outside a database): checkpoints carry
+  /// it, so a checkpoint written for another run or other settings is refused on restore.
+  std::string run_key;
 };
 
 /// One training transition; references are valid only during the Observe call.
@@ -65,8 +68,10 @@ class Agent {
   virtual bool ResumableAtEpisodeBoundary() const = 0;
 };
 
-/// Optional, beside Agent: an agent that can save its state when the runner asks (after each
-/// evaluation block). Kept out of Agent so plugins built against the Agent vtable stay valid.
+/// Optional, beside Agent: an agent that can save its complete training state when the runner
+/// asks (after each evaluation block and every --checkpoint-every env steps, always between
+/// episodes) and restore it when an interrupted run resumes. Kept out of Agent so plugins built
+/// against the Agent vtable stay valid.
 class Checkpointing {
  public:
   virtual ~Checkpointing() = default;
@@ -77,6 +82,13 @@ class Checkpointing {
   /// Asks the agent to save its state at `path` (a file or folder it creates). True if it
   /// did, false if it declined ("unsupported"); an error fails the run like any agent error.
   virtual Result<bool> Checkpoint(const std::string& path) = 0;
+
+  /// Restores the state a Checkpoint call saved at `path`, into an agent just made for the same
+  /// run (before its first episode); the run then continues after the checkpoint's episodes.
+  /// kUnavailable if the agent cannot restore (it only saves); any error makes the runner start
+  /// the run over with a fresh agent and a warning, so a failed restore may leave this agent in
+  /// any state.
+  virtual Status Restore(const std::string& path) = 0;
 };
 
 }  // namespace eh::agents

@@ -62,8 +62,9 @@ void BM_EpisodeOverhead(benchmark::State& state) {
     std::string failure;
     state.ResumeTiming();
     const auto start = std::chrono::steady_clock::now();
-    auto out = eh::harness::ExecuteRun(path, id, {eh::harness::HostName(), getpid(), "{}"}, 30,
-                                       &failure, [&](const eh::db::EpisodeRecord& e) {
+    auto out = eh::harness::ExecuteRun(path, id, {eh::harness::HostName(), getpid(), "{}"},
+                                       eh::harness::ExecuteOptions{}, &failure,
+                                       [&](const eh::db::EpisodeRecord& e) {
                                          played += e.wall_s;
                                          ++n;
                                        });

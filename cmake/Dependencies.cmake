@@ -11,6 +11,7 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tl-expected REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # CRC-32 of the learners' checkpoint files
 # OpenCV: the video module decodes clips (core, imgproc, videoio); the contact-sheet test reads
 # PNGs back (imgcodecs). Never highgui, which would bring GUI/GL toolkits.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio imgcodecs)

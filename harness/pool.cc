@@ -37,9 +37,11 @@ std::string SelfExe() {
 // One `run-cell` worker for `run_id`. It dies with the parent: `kill -9` of the command leaves
 // no orphan writing to the database. It stays in the command's process group, so a terminal's
 // Ctrl-C reaches it too.
-Result<Child> SpawnRun(const std::string& exe, const std::string& db_path, int64_t run_id) {
+Result<Child> SpawnRun(const std::string& exe, const std::string& db_path, int64_t run_id,
+                       const ExecuteOptions& execute) {
   ChildSpec spec;
   spec.argv = {exe, "run-cell", "--db", db_path, "--run-id", std::to_string(run_id), "--quiet"};
+  for (std::string& a : CheckpointArgs(execute)) spec.argv.push_back(std::move(a));
   spec.die_with_parent = true;
   spec.signals = ChildSignals::kStopDefault;
   return Spawn(spec);
@@ -191,7 +193,7 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
         ++summary.already_done;
         continue;
       }
-      auto child = SpawnRun(exe, options.db_path, id);
+      auto child = SpawnRun(exe, options.db_path, id, options.execute);
       if (!child && child.error().code == ErrorCode::kInternal) {
         return Fail(ErrorCode::kInternal, "fork failed");
       }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "harness/execute_options.h"
 
 namespace eh::harness {
 
@@ -16,6 +17,7 @@ struct PoolOptions {
   int workers = 1;
   bool progress_bar = false;  ///< a redrawn bar with ETA (terminal) instead of plain lines
   double stale_after_s = 30;
+  ExecuteOptions execute;  ///< passed on to every run-cell child (its checkpoint settings)
 };
 
 /// What happened to the runs.

@@ -1,5 +1,6 @@
 #include "harness/runner.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <signal.h>
 #include <unistd.h>
@@ -93,29 +94,99 @@ class HeartbeatThread {
 
 }  // namespace
 
-std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t eval_step) {
+std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t env_steps) {
   if (db::InMemoryDatabase(db_path)) return "";
-  return fmt::format("{}.checkpoints/run-{}/step-{}", db_path, run_id, eval_step);
+  std::error_code ec;
+  std::filesystem::path db = std::filesystem::absolute(db_path, ec);
+  if (ec) db = db_path;
+  return fmt::format("{}.checkpoints/run-{}/step-{}", db.lexically_normal().string(), run_id,
+                     env_steps);
 }
 
-Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_id,
-                      int64_t eval_step, agents::Checkpointing& agent) {
-  const std::string path = CheckpointPath(db_path, run_id, eval_step);
-  if (path.empty()) return {};  // an in-memory database has no folder to put them next to
+namespace {
+
+namespace fs = std::filesystem;
+
+// Bytes of a checkpoint: a file's size, or a folder's files' sizes summed (external agents may
+// write either).
+int64_t BytesOnDisk(const fs::path& path) {
   std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
+  if (fs::is_regular_file(path, ec)) return static_cast<int64_t>(fs::file_size(path, ec));
+  int64_t total = 0;
+  for (fs::recursive_directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->is_regular_file(ec)) total += static_cast<int64_t>(it->file_size(ec));
+  }
+  return total;
+}
+
+// fsync of a folder, so a rename in it survives a power cut.
+void SyncFolder(const fs::path& folder) {
+  const int fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  (void)::fsync(fd);
+  ::close(fd);
+}
+
+// A killed writer's half-written checkpoint (the agent's ".partial") is cut to half its size
+// here, as a crash in the middle of the write would leave it.
+void CutInHalf(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) fs::resize_file(path, fs::file_size(path, ec) / 2, ec);
+}
+
+}  // namespace
+
+Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_id,
+                      const CheckpointPoint& at, agents::Checkpointing& agent, FaultPlan* faults) {
+  const std::string path = CheckpointPath(db_path, run_id, at.env_steps);
+  if (path.empty()) return {};  // an in-memory database has no folder to put them next to
+  const fs::path final_path(path);
+  const fs::path partial(path + ".partial");
+  std::error_code ec;
+  fs::create_directories(final_path.parent_path(), ec);
   if (ec) {
-    return Fail(ErrorCode::kAgent,
+    return Fail(ErrorCode::kWrite,
                 fmt::format("cannot create the checkpoint folder of {}: {}", path, ec.message()));
   }
-  auto saved = agent.Checkpoint(path);
+  fs::remove_all(partial, ec);  // a dead writer's leftover
+  const auto start = Clock::now();
+  auto saved = agent.Checkpoint(partial.string());
   EH_TRY(saved);
-  if (!*saved) return {};  // the agent declined this one: allowed, nothing recorded
-  return db.RecordCheckpoint({run_id, eval_step, path});
+  if (!*saved) {  // the agent declined this one: allowed, nothing recorded
+    fs::remove_all(partial, ec);
+    return {};
+  }
+  const double write_s = std::chrono::duration<double>(Clock::now() - start).count();
+  if (faults && faults->Hit(FaultPoint::kCheckpointWrite)) {
+    CutInHalf(partial);
+    FaultPlan::Kill();
+  }
+  if (fs::is_directory(final_path, ec)) fs::remove_all(final_path, ec);  // rename needs it gone
+  fs::rename(partial, final_path, ec);
+  if (ec) {
+    return Fail(ErrorCode::kWrite, fmt::format("cannot move checkpoint {} into place: {}",
+                                               partial.string(), ec.message()));
+  }
+  SyncFolder(final_path.parent_path());
+  db::CheckpointRecord record;
+  record.run_id = run_id;
+  record.env_steps = at.env_steps;
+  record.path = path;
+  record.train_episodes = at.train_episodes;
+  record.eval_episodes = at.eval_episodes;
+  record.bytes = BytesOnDisk(final_path);
+  record.write_s = write_s;
+  auto dropped = db.RecordCheckpoint(record);
+  EH_TRY(dropped);
+  for (const std::string& old : *dropped) {
+    if (old != path) fs::remove_all(old, ec);  // best effort: a leftover file only costs disk
+  }
+  return {};
 }
 
 Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent, agents::Mode mode,
-                                  uint64_t env_seed, uint64_t agent_seed) {
+                                  uint64_t env_seed, uint64_t agent_seed,
+                                  const std::function<void()>& on_step) {
   const auto start = Clock::now();
   suites::TimeStep current, next;
   suites::Action action;
@@ -126,6 +197,7 @@ Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent
     EH_TRY(agent.Act(current.observation, mode, &action));
     EH_TRY(CheckAction(env.spec().action, action));
     EH_TRY(env.Step(action, &next));
+    if (on_step) on_step();
     if (mode == agents::Mode::kExplore) {
       const agents::Transition t{current.observation, action,      next.reward,
                                  next.discount,       next.last(), next.observation};
@@ -325,13 +397,17 @@ RunStep RunOk() { return RunStep(tl::in_place); }
 // kStoreEvery: a transaction costs more than a short episode. A database in memory has no
 // journal and gets a transaction per episode.
 struct RunState {
-  RunState(db::Database& database, const std::string& path, int64_t id, std::string* failed)
-      : db(database), db_path(path), run_id(id), failure(failed) {}
+  RunState(db::Database& database, const std::string& path, int64_t id, std::string* failed,
+           const ExecuteOptions& execute)
+      : db(database), db_path(path), run_id(id), failure(failed), options(execute) {}
 
   db::Database& db;
   const std::string& db_path;
   int64_t run_id;
   std::string* failure;
+  const ExecuteOptions& options;
+  FaultPlan faults = FaultPlan::FromEnvironment();
+  std::string run_key;  ///< AgentContext::run_key
   std::optional<db::EpisodeJournal> journal;
   std::vector<db::EpisodeRecord> pending;  // journaled, not yet in the database
   Clock::time_point last_store = Clock::now();
@@ -395,7 +471,7 @@ Result<RunEnvironments> MakeEnvironments(RunConfig& config) {
 
 // What the run's agent is made with.
 agents::AgentContext AgentContextOf(const RunConfig& config, const suites::Environment& env,
-                                    int64_t run_id) {
+                                    int64_t run_id, const std::string& run_key) {
   agents::AgentContext ctx;
   ctx.env = env.spec();
   ctx.augmentation = config.pipeline.augmentation;
@@ -405,18 +481,82 @@ agents::AgentContext AgentContextOf(const RunConfig& config, const suites::Envir
   ctx.device = config.device;
   ctx.config = config.agent_config;
   ctx.run_id = run_id;
+  ctx.run_key = run_key;
   return ctx;
 }
 
-// The stored episodes the run continues after (none when the agent cannot resume: its learned
-// state died with the last process, so the run starts over), with the run's journal opened.
-Result<std::vector<db::EpisodeRecord>> PrepareStore(RunState& st, const agents::Agent& agent) {
+// The run's agent, where it checkpoints (null otherwise).
+agents::Checkpointing* CheckpointingOf(agents::Agent& agent) {
+  auto* c = dynamic_cast<agents::Checkpointing*>(&agent);
+  return c && c->WantsCheckpoints() ? c : nullptr;
+}
+
+// Restores `agent` from the run's newest checkpoint and deletes the episodes stored after it.
+// True if it resumed. A checkpoint that cannot be restored (missing, truncated, damaged, of
+// another run) is dropped with a warning stored in the run, and `*agent` is remade by `remake`
+// (a failed restore may have left it half loaded); an agent that cannot restore at all
+// (kUnavailable) starts over without a warning.
+Result<bool> ResumeFromCheckpoint(
+    RunState& st, const std::vector<db::EpisodeRecord>& stored,
+    std::unique_ptr<agents::Agent>* agent,
+    const std::function<Result<std::unique_ptr<agents::Agent>>()>& remake) {
+  agents::Checkpointing* checkpointing = CheckpointingOf(**agent);
+  if (!checkpointing) return false;
+  auto latest = st.db.LatestCheckpoint(st.run_id);
+  EH_TRY(latest);
+  if (!*latest || (*latest)->train_episodes < 0) return false;
+  const db::CheckpointRecord& cp = **latest;
+  int64_t train = 0, eval = 0;
+  for (const auto& e : stored) (e.phase == db::Phase::kTrain ? train : eval)++;
+  Status restored = Fail(ErrorCode::kInvalidArgument,
+                         fmt::format("it follows {} training and {} evaluation episodes, the "
+                                     "database holds {} and {}",
+                                     cp.train_episodes, cp.eval_episodes, train, eval));
+  if (cp.train_episodes <= train && cp.eval_episodes <= eval) {
+    restored = checkpointing->Restore(cp.path);
+  }
+  if (restored) {
+    EH_TRY(st.db.TruncateEpisodes(st.run_id, cp.train_episodes, cp.eval_episodes));
+    return true;
+  }
+  if (restored.error().code != ErrorCode::kUnavailable) {
+    EH_TRY(st.db.AddRunWarning(
+        st.run_id, fmt::format("checkpoint at {} steps not restored ({}); the run started over",
+                               cp.env_steps, restored.error().message)));
+  }
+  EH_TRY(st.db.DropCheckpoints(st.run_id));
+  std::error_code ec;
+  std::filesystem::remove_all(cp.path, ec);
+  auto fresh = remake();
+  if (!fresh) return tl::unexpected(fresh.error());
+  *agent = std::move(*fresh);
+  return false;
+}
+
+// The stored episodes the run continues after, with the run's journal opened. An agent that
+// is not resumable at an episode boundary continues after its newest checkpoint (the episodes
+// stored after it are deleted); without one it starts over: its learned state died with the
+// last process. The outer error is the database's; the inner one the run's (a failed remake).
+Result<Result<std::vector<db::EpisodeRecord>>> PrepareStore(
+    RunState& st, std::unique_ptr<agents::Agent>* agent,
+    const std::function<Result<std::unique_ptr<agents::Agent>>()>& remake) {
+  using Inner = Result<std::vector<db::EpisodeRecord>>;
   auto stored = st.db.Episodes(st.run_id);
   EH_TRY(stored);
-  if (!stored->empty() && !agent.ResumableAtEpisodeBoundary()) {
-    EH_TRY(st.db.DiscardEpisodes(st.run_id));
+  if (!stored->empty() && !(*agent)->ResumableAtEpisodeBoundary()) {
+    auto resumed = ResumeFromCheckpoint(st, *stored, agent, remake);
+    if (!resumed && resumed.error().code != ErrorCode::kDatabase) {
+      return Inner(tl::unexpected(resumed.error()));
+    }
+    EH_TRY(resumed);
+    if (*resumed) {
+      stored = st.db.Episodes(st.run_id);
+      EH_TRY(stored);
+    } else {
+      EH_TRY(st.db.DiscardEpisodes(st.run_id));
+      stored->clear();
+    }
     EH_TRY(db::RemoveJournal(st.db_path, st.run_id));
-    stored->clear();
   }
   const std::string journal_path = db::JournalPath(st.db_path, st.run_id);
   if (!journal_path.empty()) {
@@ -424,7 +564,7 @@ Result<std::vector<db::EpisodeRecord>> PrepareStore(RunState& st, const agents::
     EH_TRY(opened);
     st.journal.emplace(std::move(*opened));
   }
-  return std::move(*stored);
+  return Inner(std::move(*stored));
 }
 
 // Train env steps of the stored episodes: the last stored train episode's count.
@@ -455,8 +595,11 @@ RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
   const uint64_t agent_seed =
       DeriveSeed(config.seed, train ? SeedStream::kTrainAgent : SeedStream::kEvalAgent, idx);
   suites::Environment& play_env = train || !p.eval_env ? p.env : *p.eval_env;
+  const auto on_step = [&st, train] {
+    if (!train && st.faults.Hit(FaultPoint::kEvalStep)) FaultPlan::Kill();
+  };
   auto result = PlayEpisode(play_env, p.agent, train ? agents::Mode::kExplore : agents::Mode::kEval,
-                            env_seed, agent_seed);
+                            env_seed, agent_seed, on_step);
   if (!result) return RunFault(result.error());
   if (train) *train_steps += result->length;
   rec->phase = ep.phase;
@@ -478,28 +621,46 @@ RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
   return RunOk();
 }
 
-// Walks the schedule to its end, playing each episode and asking for a checkpoint after each
-// evaluation block this process played (a checkpoint at a step implies its episodes are in the
-// database).
+// Stores the pending episodes and asks the agent for a checkpoint at the schedule's position.
+RunStep CheckpointHere(RunState& st, const Players& p, const Schedule& schedule,
+                       int64_t train_steps) {
+  EH_TRY(StorePending(st));
+  const CheckpointPoint at{train_steps, schedule.train_episodes(), schedule.eval_episodes()};
+  if (auto s = SaveCheckpoint(st.db, st.db_path, st.run_id, at, *p.checkpointing, &st.faults); !s) {
+    return RunFault(s.error());
+  }
+  return RunOk();
+}
+
+// Walks the schedule to its end, playing each episode. A checkpointing agent is asked for a
+// checkpoint after each evaluation block this process played and after a training episode
+// that ends checkpoint_every or more env steps after the last one, when no evaluation follows
+// (a checkpoint at a step implies its episodes are in the database).
 RunStep PlayRemaining(RunState& st, const RunConfig& config, const Players& p, Schedule& schedule,
                       int64_t train_steps,
                       const std::function<void(const db::EpisodeRecord&)>& on_episode) {
   // eval_step of the evaluation block whose episodes this process played (-1: none pending);
   // a plain integer, as std::optional trips GCC 12's -Wmaybe-uninitialized here.
   int64_t block_played = -1;
+  int64_t last_checkpoint = train_steps;
+  const int64_t every = st.options.checkpoint_every;
   db::EpisodeRecord rec;
   rec.run_id = st.run_id;
   for (;;) {
     const std::optional<ScheduledEpisode>& next = schedule.next();
-    if (p.checkpointing && block_played >= 0 &&
-        (!next || next->phase != db::Phase::kEval || next->eval_step != block_played)) {
-      EH_TRY(StorePending(st));
-      if (auto s = SaveCheckpoint(st.db, st.db_path, st.run_id, block_played, *p.checkpointing);
-          !s) {
-        return RunFault(s.error());
-      }
-      block_played = -1;
+    const bool train_next = next && next->phase == db::Phase::kTrain;
+    const bool block_over = block_played >= 0 && (!next || next->phase != db::Phase::kEval ||
+                                                  next->eval_step != block_played);
+    const bool step_due = every > 0 && train_next && train_steps - last_checkpoint >= every;
+    // After the final block the run is done: its checkpoint is only written to be kept.
+    const bool block_checkpoint = block_over && (next || st.options.keep_checkpoints);
+    if (p.checkpointing && (block_checkpoint || step_due)) {
+      auto saved = CheckpointHere(st, p, schedule, train_steps);
+      EH_TRY(saved);
+      if (!*saved) return saved;
+      last_checkpoint = train_steps;
     }
+    if (block_over) block_played = -1;
     if (!next) return RunOk();
     const ScheduledEpisode& ep = *next;
     auto played = PlayScheduled(st, config, p, ep, &train_steps, &rec);
@@ -522,36 +683,55 @@ Played Failed(RunState& st, const Error& e) {
   return *outcome;
 }
 
-// Makes the run's agent and environments, walks the schedule over the stored episodes once and
-// plays the rest.
+// Makes the run's agent and environments, restores the agent where the run continues from a
+// checkpoint, walks the schedule over the stored episodes once and plays the rest.
 Played PlayRun(RunState& st, RunConfig& config,
                const std::function<void(const db::EpisodeRecord&)>& on_episode) {
   auto info = ResolveRunAgent(config);
   if (!info) return Failed(st, info.error());
   auto envs = MakeEnvironments(config);
   if (!envs) return Failed(st, envs.error());
-  auto agent = info->make(AgentContextOf(config, *envs->train, st.run_id));
+  const agents::AgentContext context = AgentContextOf(config, *envs->train, st.run_id, st.run_key);
+  const auto make = [&info, &context] { return info->make(context); };
+  auto agent = make();
   if (!agent) return Failed(st, agent.error());
-  auto stored = PrepareStore(st, **agent);
+  auto stored = PrepareStore(st, &*agent, make);
   EH_TRY(stored);
-  auto schedule = Schedule::Resume(config, *stored);
+  if (!*stored) return Failed(st, stored->error());
+  auto schedule = Schedule::Resume(config, **stored);
   if (!schedule) return Failed(st, schedule.error());
-  const int64_t train_steps = TrainStepsOf(*stored);
-  stored->clear();
-  stored->shrink_to_fit();
-  auto* checkpointing = dynamic_cast<agents::Checkpointing*>(agent->get());
-  if (checkpointing && !checkpointing->WantsCheckpoints()) checkpointing = nullptr;
-  const Players players{**agent, *envs->train, envs->eval.get(), checkpointing};
+  const int64_t train_steps = TrainStepsOf(**stored);
+  (*stored)->clear();
+  (*stored)->shrink_to_fit();
+  const Players players{**agent, *envs->train, envs->eval.get(), CheckpointingOf(**agent)};
   auto played = PlayRemaining(st, config, players, *schedule, train_steps, on_episode);
   EH_TRY(played);
   if (!*played) return Failed(st, played->error());
   return std::nullopt;
 }
 
+// A done run's checkpoints: deleted (rows and folder) unless they are to be kept, since nothing
+// resumes a done run and a learner's checkpoint holds its replay buffer.
+Status TidyCheckpoints(RunState& st) {
+  if (st.options.keep_checkpoints) return {};
+  auto cps = st.db.Checkpoints(st.run_id);
+  EH_TRY(cps);
+  if (cps->empty()) return {};
+  EH_TRY(st.db.DropCheckpoints(st.run_id));
+  std::error_code ec;
+  for (const auto& cp : *cps) std::filesystem::remove_all(cp.path, ec);
+  // The run's folder, then `<db>.checkpoints` itself once no run has one (remove refuses a
+  // folder that is not empty).
+  const std::filesystem::path run_folder = std::filesystem::path(cps->front().path).parent_path();
+  std::filesystem::remove(run_folder, ec);
+  std::filesystem::remove(run_folder.parent_path(), ec);
+  return {};
+}
+
 }  // namespace
 
 Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const WorkerIdentity& me,
-                              double stale_after_s, std::string* failure,
+                              const ExecuteOptions& options, std::string* failure,
                               const std::function<void(const db::EpisodeRecord&)>& on_episode) {
   auto db = db::Database::Open(db_path);
   EH_TRY(db);
@@ -559,8 +739,8 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   EH_TRY(run);
   auto config = ConfigOfRun(*run);
   EH_TRY(config);
-  auto claim = db->ClaimRun(run_id, me.host, me.pid, stale_after_s, OwnerAlive, me.versions_json,
-                            config->threads);
+  auto claim = db->ClaimRun(run_id, me.host, me.pid, options.stale_after_s, OwnerAlive,
+                            me.versions_json, config->threads);
   EH_TRY(claim);
   if (*claim == db::ClaimOutcome::kDone) {
     // Its owner stored every episode before marking it done; a journal left is a leftover.
@@ -570,7 +750,8 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   if (*claim == db::ClaimOutcome::kBusy) return RunOutcome::kBusy;
 
   HeartbeatThread heartbeat(db_path, run_id);
-  RunState st(*db, db_path, run_id, failure);
+  RunState st(*db, db_path, run_id, failure, options);
+  st.run_key = fmt::format("{}:{}", run->config_hash, run->spec.seed);
   // A dead owner's last episodes may be in its journal only: they are stored before resuming.
   if (auto folded = db::FoldJournal(*db, db_path, run_id); !folded) {
     if (folded.error().code != ErrorCode::kDatabase) return tl::unexpected(folded.error());
@@ -587,6 +768,7 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   }
   EH_TRY(StorePending(st));
   EH_TRY(db->FinishRun(run_id, db::RunStatus::kDone, ""));
+  EH_TRY(TidyCheckpoints(st));
   st.journal.reset();
   EH_TRY(db::RemoveJournal(db_path, run_id));
   return RunOutcome::kCompleted;

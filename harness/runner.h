@@ -12,6 +12,8 @@
 #include "agents/registry.h"
 #include "categories/tasks.h"
 #include "common/status.h"
+#include "harness/execute_options.h"
+#include "harness/fault.h"
 #include "harness/run_config.h"
 #include "results_db/database.h"
 #include "suites/environment.h"
@@ -27,8 +29,10 @@ struct EpisodeResult {
 
 /// Plays one episode of `agent` in `env`. Explore mode feeds transitions to the agent.
 /// Actions are checked against the spec (shape, finite, in range): a bad action is kAgent.
+/// `on_step` (optional) runs after every environment step.
 Result<EpisodeResult> PlayEpisode(suites::Environment& env, agents::Agent& agent, agents::Mode mode,
-                                  uint64_t env_seed, uint64_t agent_seed);
+                                  uint64_t env_seed, uint64_t agent_seed,
+                                  const std::function<void()>& on_step = {});
 
 /// One planned episode in a run's fixed schedule.
 struct ScheduledEpisode {
@@ -55,6 +59,12 @@ class Schedule {
 
   /// Train env steps of the episodes walked so far.
   int64_t train_steps() const { return steps_; }
+
+  /// Training episodes walked so far (stored or played): the index of the next one.
+  int64_t train_episodes() const { return ti_; }
+
+  /// Evaluation episodes walked so far (stored or played): the index of the next one.
+  int64_t eval_episodes() const { return ei_; }
 
   /// Records that next() was played (`length` env steps, train episodes only) and walks on to
   /// the following episode not stored.
@@ -85,14 +95,25 @@ class Schedule {
 Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
                                                     const std::vector<db::EpisodeRecord>& done);
 
-/// Where the agent of run `run_id` is asked to checkpoint after the evaluation at `eval_step`:
-/// `<db>.checkpoints/run-<id>/step-<eval_step>`, next to the database; "" for an in-memory one.
-std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t eval_step);
+/// Where the agent of run `run_id` is asked to checkpoint at `env_steps` training env steps:
+/// `<db>.checkpoints/run-<id>/step-<env_steps>` beside the database, as an absolute path; "" for
+/// an in-memory database. The agent writes it under the same name plus ".partial" first.
+std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t env_steps);
 
-/// Asks `agent` for a checkpoint at CheckpointPath (creating its folder) and records the path
-/// in the database if the agent wrote one; "unsupported" is fine and records nothing.
+/// Where in a run a checkpoint is taken (always between episodes).
+struct CheckpointPoint {
+  int64_t env_steps = 0;       ///< training env steps so far
+  int64_t train_episodes = 0;  ///< training episodes played before it
+  int64_t eval_episodes = 0;   ///< evaluation episodes played before it
+};
+
+/// Asks `agent` for a checkpoint at CheckpointPath + ".partial", then renames it into place,
+/// syncs the folder, records it as the run's newest and deletes the run's older checkpoints
+/// (only the newest complete one is kept). An agent that declines ("unsupported") records
+/// nothing. `faults` (optional) may stop the process halfway through the write.
 Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_id,
-                      int64_t eval_step, agents::Checkpointing& agent);
+                      const CheckpointPoint& at, agents::Checkpointing& agent,
+                      FaultPlan* faults = nullptr);
 
 /// Process facts recorded with a claimed run.
 struct WorkerIdentity {
@@ -104,11 +125,14 @@ struct WorkerIdentity {
 /// How ExecuteRun ended.
 enum class RunOutcome { kCompleted, kAlreadyDone, kBusy, kFailed };
 
-/// Claims run `run_id` and plays its remaining episodes. Failures inside the run (environment,
-/// agent) mark it failed and return kFailed with the reason in `*failure`; database failures
-/// are returned as errors. `on_episode` (optional) sees every stored episode.
+/// Claims run `run_id` and plays its remaining episodes. A learner that checkpoints resumes
+/// from its newest checkpoint (the episodes stored after it are deleted and played again); one
+/// whose checkpoint cannot be restored starts over, with a warning stored in the run. Failures
+/// inside the run (environment, agent) mark it failed and return kFailed with the reason in
+/// `*failure`; database failures are returned as errors. `on_episode` (optional) sees every
+/// stored episode.
 Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const WorkerIdentity& me,
-                              double stale_after_s, std::string* failure,
+                              const ExecuteOptions& options, std::string* failure,
                               const std::function<void(const db::EpisodeRecord&)>& on_episode = {});
 
 /// The run's agent: the built-in of that name, or the external agent its settings describe

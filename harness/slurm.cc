@@ -166,7 +166,9 @@ std::string JobScript(const JobScriptSpec& spec) {
   s += "fi\n";
   s += "exec " + ShellQuote(spec.binary) + " run-cell --plan " + ShellQuote(spec.plan_path) +
        " --index \"$SLURM_ARRAY_TASK_ID\" --shard-dir " + ShellQuote(spec.shard_dir) +
-       " --stale-after 0 --quiet\n";
+       " --stale-after 0 --quiet";
+  for (const std::string& a : CheckpointArgs(spec.execute)) s += " " + ShellQuote(a);
+  s += "\n";
   return s;
 }
 

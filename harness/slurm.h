@@ -10,6 +10,7 @@
 
 #include "common/enum_names.h"
 #include "common/status.h"
+#include "harness/execute_options.h"
 #include "harness/run_config.h"
 #include "results_db/merge.h"
 
@@ -33,11 +34,12 @@ std::string ArraySpec(std::vector<int64_t> indices, int max_running);
 Result<std::vector<int64_t>> ParseArraySpec(const std::string& spec);
 
 /// What one array task executes: `binary run-cell --plan PLAN --index $SLURM_ARRAY_TASK_ID
-/// --shard-dir DIR --stale-after 0 --quiet`.
+/// --shard-dir DIR --stale-after 0 --quiet` and the checkpoint settings.
 struct JobScriptSpec {
-  std::string binary;     ///< absolute path of evalharness as the nodes see it
-  std::string plan_path;  ///< absolute path of the plan file
-  std::string shard_dir;  ///< absolute path of the folder of shard databases
+  std::string binary;      ///< absolute path of evalharness as the nodes see it
+  std::string plan_path;   ///< absolute path of the plan file
+  std::string shard_dir;   ///< absolute path of the folder of shard databases
+  ExecuteOptions execute;  ///< its checkpoint settings, passed to run-cell
 };
 
 /// The sh job script. User strings appear only as single-quoted arguments of one `exec` line,

@@ -115,7 +115,7 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
   auto self = SelfPath();
   EH_TRY(self);
   const std::string script_path = fmt::format("{}/job-{}.sh", shard_dir, plan_hash);
-  const std::string script = slurm::JobScript({*self, plan_path, shard_dir});
+  const std::string script = slurm::JobScript({*self, plan_path, shard_dir, options.execute});
   EH_TRY(WriteFileAtomically(script_path, script, 0755));
   slurm::SubmitRequest req;
   req.script_path = script_path;

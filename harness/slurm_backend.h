@@ -32,6 +32,7 @@ struct SlurmSubmission {
   bool progress_bar = false;
   std::string job_name = "evalharness";
   double stale_after_s = 30;  ///< a shard's running run with a fresher heartbeat is not resubmitted
+  ExecuteOptions execute;     ///< the array tasks' checkpoint settings
 };
 
 /// What SubmitPlan did.

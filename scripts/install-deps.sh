@@ -12,6 +12,7 @@ PACKAGES=(
   libopencv-dev opencv-doc            # video frames and images; opencv-doc ships real videos (distractors)
   libeigen3-dev
   libsqlite3-dev sqlite3 libsqlitecpp-dev
+  zlib1g-dev                          # CRC-32 of the learners' checkpoint files
   nlohmann-json3-dev libcli11-dev libfmt-dev libexpected-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev            # libFuzzer targets (scripts/fuzz.sh)

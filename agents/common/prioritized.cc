@@ -75,4 +75,21 @@ void PrioritySampler::Update(const ReplayBuffer& replay, const std::vector<int64
   }
 }
 
+void PrioritySampler::Save(StateWriter& out) const {
+  out.PutVector("priorities.tree", tree_.nodes());
+  out.PutValue("priorities.max", max_priority_);
+}
+
+Status PrioritySampler::Load(StateReader& in) {
+  std::vector<double> nodes;
+  EH_TRY(in.GetVector("priorities.tree", &nodes, static_cast<int64_t>(tree_.nodes().size())));
+  double max_priority = 0;
+  EH_TRY(in.GetValue("priorities.max", &max_priority));
+  if (!tree_.SetNodes(nodes)) {
+    return Fail(ErrorCode::kInvalidArgument, "priorities: the checkpoint's tree has another size");
+  }
+  max_priority_ = max_priority;
+  return {};
+}
+
 }  // namespace eh::agents

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "agents/common/replay.h"
+#include "agents/common/state_file.h"
 #include "agents/common/sum_tree.h"
 #include "common/status.h"
 
@@ -43,6 +44,12 @@ class PrioritySampler {
 
   /// The largest raw priority given so far (new transitions enter with it); starts at 1.
   double max_priority() const { return max_priority_; }
+
+  /// Writes the priorities (the whole tree) and the largest priority into a checkpoint.
+  void Save(StateWriter& out) const;
+
+  /// Reads what Save wrote into a sampler of the same capacity (kInvalidArgument otherwise).
+  Status Load(StateReader& in);
 
  private:
   int64_t SlotOf(const ReplayBuffer& replay, int64_t id) const {

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstring>
+#include <string_view>
 
 namespace eh::agents {
 
@@ -164,6 +166,93 @@ Status ReplayBuffer::Sample(int batch, int n_step, double gamma, std::mt19937_64
   auto ids = SampleIds(batch, rng);
   EH_TRY(ids);
   Gather(*ids, n_step, gamma, out);
+  return {};
+}
+
+namespace {
+
+// The options that shape the ring, as one comparable record.
+struct RingShape {
+  int64_t capacity;
+  int32_t frame_stack, frame_channels, height, width, state_dim, action_dim;
+};
+
+RingShape ShapeOf(const ReplayOptions& o) {
+  return {o.capacity, o.frame_stack, o.frame_channels, o.height,
+          o.width,    o.state_dim,   o.action_dim};
+}
+
+}  // namespace
+
+void ReplayBuffer::Save(StateWriter& out) const {
+  out.PutValue("replay.shape", ShapeOf(opt_));
+  out.PutValue("replay.written", written_);
+  out.PutValue("replay.count", count_);
+  // Slots fill from 0 up before the ring wraps: min(written, capacity) of them hold data.
+  const int64_t used = std::min(written_, opt_.capacity);
+  const auto n = static_cast<size_t>(used);
+  out.Put("replay.frames", frames_.data(), n * frame_bytes_);
+  out.Put("replay.states", states_.data(), n * static_cast<size_t>(opt_.state_dim) * sizeof(float));
+  out.Put("replay.actions", actions_.data(),
+          n * static_cast<size_t>(opt_.action_dim) * sizeof(float));
+  out.Put("replay.rewards", rewards_.data(), n * sizeof(float));
+  out.Put("replay.discounts", discounts_.data(), n * sizeof(float));
+  out.Put("replay.first", first_.data(), n);
+}
+
+Status ReplayBuffer::Load(StateReader& in) {
+  RingShape shape{};
+  EH_TRY(in.GetValue("replay.shape", &shape));
+  const RingShape mine = ShapeOf(opt_);
+  if (std::memcmp(&shape, &mine, sizeof(shape)) != 0) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("replay: the checkpoint's buffer has capacity {} and frames {}x{}x{}, "
+                            "this one {} and {}x{}x{}",
+                            shape.capacity, shape.frame_channels, shape.height, shape.width,
+                            mine.capacity, mine.frame_channels, mine.height, mine.width));
+  }
+  int64_t written = 0, count = 0;
+  EH_TRY(in.GetValue("replay.written", &written));
+  EH_TRY(in.GetValue("replay.count", &count));
+  if (written < 0 || count < 0 || count > written || count > opt_.capacity) {
+    return Fail(ErrorCode::kInvalidArgument, "replay: the checkpoint's counters are inconsistent");
+  }
+  const int64_t used = std::min(written, opt_.capacity);
+  // Every section is checked before any is copied in: a bad one leaves the buffer as made.
+  struct Section {
+    const char* tag;
+    void* dst;
+    size_t bytes;
+    std::string_view src;
+  };
+  const auto n = static_cast<size_t>(used);
+  Section sections[] = {
+      {"replay.frames", frames_.data(), n * frame_bytes_, {}},
+      {"replay.states",
+       states_.data(),
+       n * static_cast<size_t>(opt_.state_dim) * sizeof(float),
+       {}},
+      {"replay.actions",
+       actions_.data(),
+       n * static_cast<size_t>(opt_.action_dim) * sizeof(float),
+       {}},
+      {"replay.rewards", rewards_.data(), n * sizeof(float), {}},
+      {"replay.discounts", discounts_.data(), n * sizeof(float), {}},
+      {"replay.first", first_.data(), n, {}},
+  };
+  for (Section& sec : sections) {
+    EH_ASSIGN_OR_RETURN(sec.src, in.Get(sec.tag));
+    if (sec.src.size() != sec.bytes) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("replay: section {} holds {} bytes, expected {}", sec.tag,
+                              sec.src.size(), sec.bytes));
+    }
+  }
+  for (const Section& sec : sections) {
+    if (sec.bytes > 0) std::memcpy(sec.dst, sec.src.data(), sec.bytes);
+  }
+  written_ = written;
+  count_ = count;
   return {};
 }
 

@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "agents/common/state_file.h"
 #include "common/status.h"
 #include "suites/environment.h"
 
@@ -73,6 +74,14 @@ class ReplayBuffer {
 
   /// Bytes of one stored frame.
   size_t frame_bytes() const { return frame_bytes_; }
+
+  /// Writes the buffer's contents into a checkpoint: the slots written so far (not the untouched
+  /// rest of the ring), each frame once, as stored.
+  void Save(StateWriter& out) const;
+
+  /// Reads what Save wrote into a buffer made with the same options (kInvalidArgument if they
+  /// differ: another budget or observation layout), leaving it as the saved one was.
+  Status Load(StateReader& in);
 
  private:
   explicit ReplayBuffer(const ReplayOptions& options);

@@ -31,4 +31,10 @@ int64_t SumTree::Find(double mass) const {
   return static_cast<int64_t>(k - leaves);
 }
 
+bool SumTree::SetNodes(const std::vector<double>& nodes) {
+  if (nodes.size() != nodes_.size()) return false;
+  nodes_ = nodes;
+  return true;
+}
+
 }  // namespace eh::agents

@@ -32,6 +32,14 @@ class SumTree {
   /// Number of leaves.
   int64_t capacity() const { return capacity_; }
 
+  /// Every node, root to leaves (for checkpoints: restoring the sums as they were keeps the
+  /// floating-point rounding of the sums, so sampling continues bit for bit).
+  const std::vector<double>& nodes() const { return nodes_; }
+
+  /// Replaces every node with `nodes` (a nodes() of a tree of the same capacity); false if the
+  /// size differs.
+  bool SetNodes(const std::vector<double>& nodes);
+
  private:
   int64_t capacity_;
   int64_t leaves_;             ///< capacity rounded up to a power of two

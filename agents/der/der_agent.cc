@@ -8,6 +8,7 @@
 #include "agents/common/augment.h"
 #include "agents/common/prioritized.h"
 #include "agents/common/replay.h"
+#include "agents/common/state_file.h"
 #include "agents/der/der_learner.h"
 #include "agents/torch/acting_input.h"
 #include "agents/torch/torch_setup.h"
@@ -28,17 +29,18 @@ Status Guard(const char* what, F&& f) {
   }
 }
 
-class DerAgent final : public Agent {
+class DerAgent final : public Agent, public Checkpointing {
  public:
-  DerAgent(const AgentContext& ctx, const der::Hyper& h, const der::Shapes& shapes, bool heads,
-           torch::Device device, ReplayBuffer replay, const Augmenter& augmenter,
-           int64_t budget_agent_steps)
-      : spec_(ctx.env),
+  DerAgent(const AgentContext& ctx, DerFlavour flavour, const der::Hyper& h,
+           const der::Shapes& shapes, torch::Device device, ReplayBuffer replay,
+           const Augmenter& augmenter, int64_t budget_agent_steps)
+      : identity_{kDerFlavourNames.ToString(flavour), ctx.run_key},
+        spec_(ctx.env),
         h_(h),
         shapes_(shapes),
-        heads_(heads),
+        heads_(flavour == DerFlavour::kBaseline),
         device_(device),
-        learner_(shapes, heads, h, device, ctx.seed),
+        learner_(shapes, heads_, h, device, ctx.seed),
         sampler_(replay.options().capacity, h.priority_exponent),
         replay_(std::move(replay)),
         augmenter_(augmenter),
@@ -98,6 +100,42 @@ class DerAgent final : public Agent {
   Status EndEpisode() override { return {}; }
   bool ResumableAtEpisodeBoundary() const override { return false; }
 
+  bool WantsCheckpoints() const override { return true; }
+
+  // Everything the next episode depends on: the step count (warm-up and β's schedule), the
+  // replay buffer and its priorities, the agent's own generator and the learner's state.
+  Result<bool> Checkpoint(const std::string& path) override {
+    Status saved = Guard("checkpoint", [&]() -> Status {
+      EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
+      out.PutValue("agent.steps", steps_);
+      out.PutValue("agent.episode_started", static_cast<uint8_t>(episode_started_));
+      PutRng(out, "agent.rng", rng_);
+      replay_.Save(out);
+      sampler_.Save(out);
+      out.PutString("learner", learner_.SaveState());
+      EH_TRY(out.Finish());
+      return {};
+    });
+    EH_TRY(saved);
+    return true;
+  }
+
+  Status Restore(const std::string& path) override {
+    return Guard("restore", [&]() -> Status {
+      EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
+      uint8_t started = 0;
+      EH_TRY(in.GetValue("agent.steps", &steps_));
+      EH_TRY(in.GetValue("agent.episode_started", &started));
+      EH_TRY(GetRng(in, "agent.rng", &rng_));
+      EH_TRY(replay_.Load(in));
+      EH_TRY(sampler_.Load(in));
+      EH_ASSIGN_OR_RETURN(const std::string_view learner, in.Get("learner"));
+      learner_.LoadState(std::string(learner));
+      episode_started_ = started != 0;
+      return in.Finish();
+    });
+  }
+
  private:
   // β rises linearly from priority_weight at the first update to 1 at the end of the budget.
   double Beta() const {
@@ -153,6 +191,7 @@ class DerAgent final : public Agent {
     return {};
   }
 
+  CheckpointIdentity identity_;
   suites::EnvSpec spec_;
   der::Hyper h_;
   der::Shapes shapes_;
@@ -215,9 +254,9 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   ro.capacity = transitions + transitions / 4 + 2;
   auto replay = ReplayBuffer::Create(ro);
   EH_TRY(replay);
-  return std::unique_ptr<Agent>(std::make_unique<DerAgent>(
-      ctx, h, shapes, flavour == DerFlavour::kBaseline, device, std::move(*replay), augmenter,
-      budget_steps > 0 ? budget_steps : 100000));
+  return std::unique_ptr<Agent>(
+      std::make_unique<DerAgent>(ctx, flavour, h, shapes, device, std::move(*replay), augmenter,
+                                 budget_steps > 0 ? budget_steps : 100000));
 }
 
 }  // namespace

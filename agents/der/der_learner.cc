@@ -158,6 +158,22 @@ void Learner::CopyTarget() {
 
 void Learner::ResetNoise() { online->ResetNoise(gen_); }
 
+TorchParts Learner::Parts() {
+  TorchParts p;
+  p.modules = {{"online", online.ptr().get()},
+               {"target", target.ptr().get()},
+               {"transition", transition ? transition.ptr().get() : nullptr},
+               {"reward", reward ? reward.ptr().get() : nullptr}};
+  p.optimisers = {{"adam", opt_.get()}};
+  p.generators = {{"learner", &gen_}};
+  p.counters = {{"updates", &updates_}};
+  return p;
+}
+
+std::string Learner::SaveState() { return SaveTorchParts(Parts()); }
+
+void Learner::LoadState(const std::string& bytes) { LoadTorchParts(bytes, Parts()); }
+
 int Learner::Act(const torch::Tensor& obs, bool explore) {
   torch::NoGradGuard no_grad;
   if (!explore) online->eval();

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "agents/der/der_settings.h"
+#include "agents/torch/torch_state.h"
 #include "common/status.h"
 
 namespace eh::agents::der {
@@ -118,6 +119,14 @@ class Learner {
   /// The support z_1..z_atoms on the device.
   const torch::Tensor& support() const { return support_; }
 
+  /// The learner's complete state as checkpoint bytes: online and target networks (noise
+  /// included), the heads, Adam's moments, its generator (and torch's global one), the count.
+  std::string SaveState();
+
+  /// Restores SaveState's bytes into a learner built with the same arguments. Throws c10::Error
+  /// on a mismatch.
+  void LoadState(const std::string& bytes);
+
   Network online{nullptr}, target{nullptr};  ///< the learned network and its periodic copy
   /// The Baseline's heads (null for plain DER).
   torch::nn::Sequential transition{nullptr}, reward{nullptr};
@@ -130,6 +139,8 @@ class Learner {
   torch::Tensor support_;
   int64_t updates_ = 0;
   std::vector<torch::Tensor> params_;
+  /// What SaveState and LoadState hold, by name.
+  TorchParts Parts();
   std::unique_ptr<torch::optim::Adam> opt_;
 };
 

@@ -6,6 +6,7 @@
 
 #include "agents/common/augment.h"
 #include "agents/common/replay.h"
+#include "agents/common/state_file.h"
 #include "agents/sac/sac_learner.h"
 #include "agents/torch/acting_input.h"
 #include "agents/torch/torch_setup.h"
@@ -77,12 +78,13 @@ Status Guard(const char* what, F&& f) {
   }
 }
 
-class SacAgent final : public Agent {
+class SacAgent final : public Agent, public Checkpointing {
  public:
-  SacAgent(const AgentContext& ctx, const sac::Hyper& h, const sac::Shapes& shapes,
-           const sac::Variant& variant, torch::Device device, ReplayBuffer replay,
-           const Augmenter& augmenter)
-      : spec_(ctx.env),
+  SacAgent(const AgentContext& ctx, SacFlavour flavour, const sac::Hyper& h,
+           const sac::Shapes& shapes, const sac::Variant& variant, torch::Device device,
+           ReplayBuffer replay, const Augmenter& augmenter)
+      : identity_{kSacFlavourNames.ToString(flavour), ctx.run_key},
+        spec_(ctx.env),
         h_(h),
         shapes_(shapes),
         device_(device),
@@ -148,6 +150,40 @@ class SacAgent final : public Agent {
   Status EndEpisode() override { return {}; }
   bool ResumableAtEpisodeBoundary() const override { return false; }
 
+  bool WantsCheckpoints() const override { return true; }
+
+  // Everything the next episode depends on: the step count (warm-up), the replay buffer, the
+  // agent's own generator and the learner's state. The per-batch scratch is not state.
+  Result<bool> Checkpoint(const std::string& path) override {
+    Status saved = Guard("checkpoint", [&]() -> Status {
+      EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
+      out.PutValue("agent.steps", steps_);
+      out.PutValue("agent.episode_started", static_cast<uint8_t>(episode_started_));
+      PutRng(out, "agent.rng", rng_);
+      replay_.Save(out);
+      out.PutString("learner", learner_.SaveState());
+      EH_TRY(out.Finish());
+      return {};
+    });
+    EH_TRY(saved);
+    return true;
+  }
+
+  Status Restore(const std::string& path) override {
+    return Guard("restore", [&]() -> Status {
+      EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
+      uint8_t started = 0;
+      EH_TRY(in.GetValue("agent.steps", &steps_));
+      EH_TRY(in.GetValue("agent.episode_started", &started));
+      EH_TRY(GetRng(in, "agent.rng", &rng_));
+      EH_TRY(replay_.Load(in));
+      EH_ASSIGN_OR_RETURN(const std::string_view learner, in.Get("learner"));
+      learner_.LoadState(std::string(learner));
+      episode_started_ = started != 0;
+      return in.Finish();
+    });
+  }
+
  private:
   void Scale(int i, double unit, suites::Action* action) const {
     const auto k = static_cast<size_t>(i);
@@ -194,6 +230,7 @@ class SacAgent final : public Agent {
     return {};
   }
 
+  CheckpointIdentity identity_;
   suites::EnvSpec spec_;
   sac::Hyper h_;
   sac::Shapes shapes_;
@@ -260,9 +297,9 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   ro.capacity = budget_steps > 0 ? std::min(h.replay_capacity, budget_slots) : h.replay_capacity;
   auto replay = ReplayBuffer::Create(ro);
   EH_TRY(replay);
-  return std::unique_ptr<Agent>(
-      std::make_unique<SacAgent>(ctx, h, shapes, sac::VariantFor(flavour, shapes.pixels, h), device,
-                                 std::move(*replay), augmenter));
+  return std::unique_ptr<Agent>(std::make_unique<SacAgent>(
+      ctx, flavour, h, shapes, sac::VariantFor(flavour, shapes.pixels, h), device,
+      std::move(*replay), augmenter));
 }
 
 }  // namespace

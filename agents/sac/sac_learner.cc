@@ -349,6 +349,43 @@ void Learner::BuildOptimisers() {
   }
 }
 
+TorchParts Learner::Parts() {
+  TorchParts p;
+  p.modules = {{"encoder", ModuleOf(encoder)},
+               {"target_encoder", ModuleOf(target_encoder)},
+               {"actor", ModuleOf(actor)},
+               {"q1", ModuleOf(q1)},
+               {"q2", ModuleOf(q2)},
+               {"q1_target", ModuleOf(q1_target)},
+               {"q2_target", ModuleOf(q2_target)},
+               {"transition", ModuleOf(transition)},
+               {"reward", ModuleOf(reward)},
+               {"actor_head", ModuleOf(actor_head)},
+               {"decoder", ModuleOf(decoder)},
+               {"next_frame_decoder", ModuleOf(next_frame_decoder)},
+               {"dbc_transition", ModuleOf(dbc_transition)},
+               {"reward_decoder", ModuleOf(reward_decoder)}};
+  p.optimisers = {{"critic", critic_opt_.get()},
+                  {"actor", actor_opt_.get()},
+                  {"alpha", alpha_opt_.get()},
+                  {"aux_encoder", aux_encoder_opt_.get()},
+                  {"heads", heads_opt_.get()},
+                  {"curl_encoder", curl_encoder_opt_.get()},
+                  {"cpc", cpc_opt_.get()},
+                  {"ae_encoder", ae_encoder_opt_.get()},
+                  {"decoder", decoder_opt_.get()},
+                  {"dbc_encoder", dbc_encoder_opt_.get()},
+                  {"dbc_model", dbc_model_opt_.get()}};
+  p.tensors = {{"log_alpha", &log_alpha_}, {"W", &W}};
+  p.generators = {{"learner", &gen_}};
+  p.counters = {{"steps", &steps_}};
+  return p;
+}
+
+std::string Learner::SaveState() { return SaveTorchParts(Parts()); }
+
+void Learner::LoadState(const std::string& bytes) { LoadTorchParts(bytes, Parts()); }
+
 std::pair<torch::Tensor, torch::Tensor> Learner::MeanLogStd(const torch::Tensor& latent) {
   auto out = actor->forward(latent).chunk(2, -1);
   // Squash log σ into [min, max] smoothly, as SAC-AE does.

@@ -11,6 +11,7 @@
 
 #include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_settings.h"
+#include "agents/torch/torch_state.h"
 #include "common/status.h"
 
 namespace eh::agents::sac {
@@ -269,6 +270,14 @@ class Learner {
   /// The current temperature α.
   double alpha() const { return log_alpha_.exp().item<double>(); }
 
+  /// The learner's complete state as checkpoint bytes: every network and target, every
+  /// optimiser's moments, α, its generator (and torch's global one) and the update count.
+  std::string SaveState();
+
+  /// Restores SaveState's bytes into a learner built with the same arguments, so its next update
+  /// is the one the saved learner would have made. Throws c10::Error on a mismatch.
+  void LoadState(const std::string& bytes);
+
   Encoder encoder{nullptr}, target_encoder{nullptr};
   torch::nn::Sequential actor{nullptr}, q1{nullptr}, q2{nullptr}, q1_target{nullptr},
       q2_target{nullptr};
@@ -290,6 +299,8 @@ class Learner {
   void PlaceAndCopyTargets();
   /// One Adam per parameter group, as each reference groups them.
   void BuildOptimisers();
+  /// What SaveState and LoadState hold, by name.
+  TorchParts Parts();
   /// Tanh-squashed Gaussian sample and its log-probability (with the tanh correction).
   std::pair<torch::Tensor, torch::Tensor> Sample(const torch::Tensor& latent);
   std::pair<torch::Tensor, torch::Tensor> MeanLogStd(const torch::Tensor& latent);

@@ -94,6 +94,12 @@ class RunCommand final : public Command {
     app_->add_option("--shard-dir", shard_dir_,
                      "Slurm: folder for the plan, job script, logs and one shard database per "
                      "run (default <db>.shards; must be on a file system the nodes share)");
+    app_->add_option("--checkpoint-every", execute_.checkpoint_every,
+                     "Learners: training env steps between checkpoints, besides the one after "
+                     "each evaluation (0: only those); an interrupted run resumes from the newest")
+        ->check(CLI::NonNegativeNumber);
+    app_->add_flag("--keep-checkpoints", execute_.keep_checkpoints,
+                   "Keep a learner's last checkpoint (its final state) when its run is done");
     workers_opt_ = app_->get_option("--workers");
   }
 
@@ -153,6 +159,7 @@ class RunCommand final : public Command {
     pool.db_path = common_.db_path;
     pool.workers = workers_;
     pool.progress_bar = isatty(STDERR_FILENO) != 0;
+    pool.execute = execute_;
     auto summary = RunPool(ids, pool);
     if (!summary) return ReportError(summary.error());
     fmt::print(stderr, "evalharness: {} completed, {} already done, {} failed\n",
@@ -223,6 +230,7 @@ class RunCommand final : public Command {
     s.wait = wait_;
     s.progress_bar = isatty(STDERR_FILENO) != 0;
     s.job_name = "evalharness-" + plan.category;
+    s.execute = execute_;
     return RunOnSlurm(plan.runs, PlanJson(plan).dump(2) + "\n", s);
   }
 
@@ -279,6 +287,7 @@ class RunCommand final : public Command {
   std::string slurm_args_;
   int array_max_ = 0;
   bool wait_ = false;
+  ExecuteOptions execute_;  ///< --checkpoint-every, --keep-checkpoints
   std::string shard_dir_;
 };
 

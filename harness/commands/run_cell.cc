@@ -36,8 +36,14 @@ class RunCellCommand final : public Command {
         ->needs(plan);
     id->excludes(plan);
     app_->add_flag("--quiet", quiet_, "Print nothing but errors");
-    app_->add_option("--stale-after", stale_after_s_,
+    app_->add_option("--stale-after", options_.stale_after_s,
                      "Seconds without heartbeat after which another owner counts as dead");
+    app_->add_option("--checkpoint-every", options_.checkpoint_every,
+                     "Learners: training env steps between checkpoints, besides the one after "
+                     "each evaluation (0: only those)")
+        ->check(CLI::NonNegativeNumber);
+    app_->add_flag("--keep-checkpoints", options_.keep_checkpoints,
+                   "Keep a learner's last checkpoint when the run is done");
   }
 
   int Execute() override {
@@ -52,8 +58,8 @@ class RunCellCommand final : public Command {
     }
     WorkerIdentity me{HostName(), static_cast<int64_t>(getpid()), Versions().dump()};
     std::string failure;
-    auto outcome = ExecuteRun(
-        db_path_, run_id_, me, stale_after_s_, &failure, [this](const db::EpisodeRecord& e) {
+    auto outcome =
+        ExecuteRun(db_path_, run_id_, me, options_, &failure, [this](const db::EpisodeRecord& e) {
           if (!quiet_) {
             fmt::print("run {} {} episode {}: return {:.3f} over {} steps ({:.2f} s)\n", run_id_,
                        db::ToString(e.phase), e.index, e.episode_return, e.length, e.wall_s);
@@ -120,7 +126,7 @@ class RunCellCommand final : public Command {
   std::string plan_path_;
   int64_t index_ = -1;
   bool quiet_ = false;
-  double stale_after_s_ = 30;
+  ExecuteOptions options_;  ///< --stale-after, --checkpoint-every, --keep-checkpoints
 };
 
 }  // namespace

@@ -1,7 +1,9 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 
 #include "agents/der/der_agent.h"
 #include "agents/der/der_learner.h"
@@ -273,6 +275,39 @@ TEST_F(DerLearnerTest, StateAgentIsSeededAndLearnsABandit) {
     ASSERT_TRUE(a3);
     EXPECT_NE(Play(**a3, spec, 30), r1);
   }
+}
+
+// Checkpoints: an agent that plays, saves and plays on acts exactly as a fresh agent that
+// restores the file and plays the same episodes (noise, priorities, β's step count and the
+// online and target networks all came back), and both go on alike.
+TEST_F(DerLearnerTest, BothFlavoursResumeExactlyFromACheckpoint) {
+  const auto spec = StateSpec();
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("eh_der_ckpt_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  for (auto flavour : {DerFlavour::kDer, DerFlavour::kBaseline}) {
+    auto ctx = SmallContext(spec, 17);
+    ctx.run_key = "hash:17";
+    auto a = MakeDerAgent(ctx, flavour);
+    ASSERT_TRUE(a);
+    auto* ca = dynamic_cast<Checkpointing*>(a->get());
+    ASSERT_NE(ca, nullptr);
+    Play(**a, spec, 4);  // past init_steps and a target copy
+    const std::string path = (dir / kDerFlavourNames.ToString(flavour)).string();
+    ASSERT_TRUE(ca->Checkpoint(path));
+    const auto continued = Play(**a, spec, 4);
+    auto b = MakeDerAgent(ctx, flavour);
+    ASSERT_TRUE(b);
+    auto* cb = dynamic_cast<Checkpointing*>(b->get());
+    auto restored = cb->Restore(path);
+    ASSERT_TRUE(restored) << restored.error().message;
+    EXPECT_EQ(Play(**b, spec, 4), continued);
+    EXPECT_EQ(Play(**b, spec, 2), Play(**a, spec, 2));
+    auto wrong = cb->Restore(path + ".missing");
+    ASSERT_FALSE(wrong);
+    EXPECT_EQ(wrong.error().code, ErrorCode::kNotFound);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST_F(DerLearnerTest, PixelAgentTrainsUnderShiftAndIntensity) {

@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <optional>
 
+#include "agents/common/state_file.h"
 #include "agents/registry.h"
 #include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_learner.h"
@@ -968,6 +971,59 @@ TEST(SacRegistry, AllSacFlavoursAreRegistered) {
   EXPECT_EQ((*LookupAgent("dbc"))->family, "State metric");
   EXPECT_EQ((*LookupAgent("dbc"))->version, "1");
   EXPECT_TRUE(HasTorchAgents());
+}
+
+// Checkpoints: an agent that plays two episodes, saves, and plays three more acts exactly as a
+// fresh agent that restores the saved file and plays the same three (its weights, optimiser
+// moments, replay, generators and counters all came back), and both go on alike (two more
+// episodes: the same actions). Checkpoint bytes are not compared: libtorch's archive names
+// tensor storages by allocation order, which differs between a fresh and a restored learner.
+void ExpectExactResume(const suites::EnvSpec& spec, SacFlavour flavour) {
+  const std::string name = kSacFlavourNames.ToString(flavour);
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("eh_sac_ckpt_" + std::to_string(getpid()) + "_" + name);
+  std::filesystem::create_directories(dir);
+  auto ctx = SmallContext(spec, 31);
+  ctx.run_key = "hash:31";
+  auto a = MakeSacAgent(ctx, flavour);
+  ASSERT_TRUE(a) << a.error().message;
+  auto* ca = dynamic_cast<Checkpointing*>(a->get());
+  ASSERT_NE(ca, nullptr);
+  EXPECT_TRUE(ca->WantsCheckpoints());
+  Play(**a, spec, 2);
+  const std::string path = (dir / "step").string();
+  auto saved = ca->Checkpoint(path);
+  ASSERT_TRUE(saved) << saved.error().message;
+  EXPECT_TRUE(*saved);
+  const auto continued = Play(**a, spec, 3);
+
+  auto b = MakeSacAgent(ctx, flavour);
+  ASSERT_TRUE(b);
+  auto* cb = dynamic_cast<Checkpointing*>(b->get());
+  auto restored = cb->Restore(path);
+  ASSERT_TRUE(restored) << name << ": " << restored.error().message;
+  EXPECT_EQ(Play(**b, spec, 3), continued) << name;
+  EXPECT_EQ(Play(**b, spec, 2), Play(**a, spec, 2)) << name;
+
+  // Another run's file is refused before anything is loaded.
+  auto other_ctx = ctx;
+  other_ctx.run_key = "hash:32";
+  auto c = MakeSacAgent(other_ctx, flavour);
+  ASSERT_TRUE(c);
+  auto refused = dynamic_cast<Checkpointing*>(c->get())->Restore(path);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("written for run 'hash:31'"), std::string::npos)
+      << refused.error().message;
+  std::filesystem::remove_all(dir);
+}
+
+TEST_F(SacLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
+  for (const auto& [flavour, name] : kSacFlavourNames.entries()) {
+    const bool pixels_only = flavour == SacFlavour::kCurl || flavour == SacFlavour::kSacAe ||
+                             flavour == SacFlavour::kReconstruction;
+    if (!pixels_only) ExpectExactResume(StateSpec(), flavour);
+    ExpectExactResume(SmallPixelSpec(16), flavour);
+  }
 }
 
 }  // namespace

@@ -112,11 +112,15 @@ class Child {
   CommandResult not_started_;
 };
 
-/// Runs a command to completion (or timeout) and returns its exit code and output.
+/// Runs a command to completion (or timeout) and returns its exit code and output; `env` adds
+/// "NAME=value" variables to CommandSpec's environment.
 inline CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
-                                const std::string& cwd, std::chrono::milliseconds timeout) {
+                                const std::string& cwd, std::chrono::milliseconds timeout,
+                                const std::vector<std::string>& env = {}) {
   BecomeSubreaper();
-  auto c = eh::RunToCompletion(CommandSpec(binary, args, cwd), timeout);
+  eh::ChildSpec spec = CommandSpec(binary, args, cwd);
+  spec.env_add.insert(spec.env_add.end(), env.begin(), env.end());
+  auto c = eh::RunToCompletion(spec, timeout);
   if (!c) return NotStarted(c.error());
   CommandResult r;
   r.exit_code = c->exit_code;

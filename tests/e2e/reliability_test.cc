@@ -113,10 +113,12 @@ class Reliability : public ::testing::Test {
     return true;
   }
 
-  /// Runs evalharness with `args` in the test's directory; a timeout fails the test.
+  /// Runs evalharness with `args` (and "NAME=value" variables `env`) in the test's directory; a
+  /// timeout fails the test.
   e2e::CommandResult Eh(const std::vector<std::string>& args,
-                        std::chrono::milliseconds timeout = kTimeout) {
-    auto r = e2e::RunCommand(kBinary, args, dir_, timeout);
+                        std::chrono::milliseconds timeout = kTimeout,
+                        const std::vector<std::string>& env = {}) {
+    auto r = e2e::RunCommand(kBinary, args, dir_, timeout, env);
     EXPECT_FALSE(r.timed_out) << "timed out: " << args[0] << "\n" << r.err;
     return r;
   }
@@ -277,6 +279,159 @@ TEST_F(Reliability, RandomKillsOfTheCommandOrAWorkerLoseNothing) {
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_EQ(json::parse(a.out)["categories"], json::parse(b.out)["categories"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Learners: checkpoints and exact resume.
+
+/// A small `sac` run on cartpole's state (tiny networks): six training episodes of 1 000 env
+/// steps, an evaluation after the third and at the end, and a checkpoint after every training
+/// episode but the last (the one after the third follows its evaluation), so a kill early in
+/// the run leaves checkpoints and an evaluation ahead.
+std::vector<std::string> LearnerArgs(const std::string& db) {
+  return {"run",
+          "--agents",
+          "sac",
+          "--category",
+          "C8",
+          "--tasks",
+          "dmc/cartpole-swingup",
+          "--observation",
+          "state",
+          "--seeds",
+          "1",
+          "--steps",
+          "6000",
+          "--eval-every",
+          "3000",
+          "--eval-episodes",
+          "2",
+          "--checkpoint-every",
+          "1000",
+          "--workers",
+          "1",
+          "--threads",
+          "1",
+          "--agent-config",
+          R"({"batch_size": 8, "init_steps": 100, "hidden": 32, "latent": 16, "state_hidden": 32})",
+          "--db",
+          db};
+}
+
+/// Episodes LearnerArgs stores: six training and 2 × 2 evaluation episodes.
+constexpr int64_t kLearnerEpisodes = 10;
+
+class LearnerResume : public Reliability {
+ protected:
+  void SetUp() override {
+    Reliability::SetUp();
+    auto agents = Eh({"list", "agents", "--format", "json"});
+    if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
+  }
+
+  /// Starts the learner run and kills its process group once the database holds a checkpoint
+  /// taken after `min_train` training episodes, written after `newer_than` (unix seconds), and a
+  /// further training episode has begun (so the kill lands in an update: they take most of a
+  /// learner's time). Returns the newest checkpoint's time once the run is dead.
+  double KillAfterCheckpoint(int64_t min_train, double newer_than = 0) {
+    double created = 0;
+    e2e::Child cmd(kBinary, LearnerArgs(db_), dir_);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    bool seen = false;
+    while (!seen && !cmd.Exited() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (!fs::exists(db_)) continue;
+      auto conn = eh::db::Database::Open(db_, eh::db::OpenMode::kReadOnly, 2000);
+      if (!conn) continue;
+      auto runs = conn->ListRuns();
+      if (!runs || runs->empty()) continue;
+      auto cp = conn->LatestCheckpoint(runs->front().id);
+      seen = cp && *cp && (**cp).train_episodes >= min_train && (**cp).created_at > newer_than;
+      if (seen) created = (**cp).created_at;
+    }
+    EXPECT_TRUE(seen) << "no checkpoint after " << min_train << " training episodes";
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    EXPECT_FALSE(cmd.Exited()) << "the run ended before it could be killed";
+    cmd.KillGroup();
+    // A later checkpoint may have been written during the pause: the newest one counts.
+    auto rows = Query(db_, "SELECT MAX(created_at) AS t FROM checkpoints");
+    return rows.size() == 1 && rows[0]["t"].is_number() ? rows[0]["t"].get<double>() : created;
+  }
+
+  /// wall_s of the run's first training episode: a resumed run keeps the row, a restarted
+  /// one plays the episode again and stores a new time.
+  double FirstEpisodeWall() {
+    auto rows = Query(db_, "SELECT wall_s AS w FROM episodes WHERE phase = 'train' AND idx = 0");
+    return rows.size() == 1 ? rows[0]["w"].get<double>() : -1;
+  }
+
+  /// The run's returns against an uninterrupted run's, and every episode stored exactly once.
+  void ExpectAsIfNeverInterrupted() {
+    ExpectExactlyOnce(db_, 1, kLearnerEpisodes);
+    const std::string ref = dir_ + "/ref.db";
+    auto r = Eh(LearnerArgs(ref), std::chrono::seconds(300));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(Returns(db_), Returns(ref));
+  }
+};
+
+TEST_F(LearnerResume, KilledInAnUpdateInACheckpointAndInAnEvaluationItResumesExactly) {
+  // 1. SIGKILL of the command and its worker in the middle of training, after a checkpoint.
+  KillAfterCheckpoint(1);
+  const double first_wall = FirstEpisodeWall();
+  ASSERT_GT(first_wall, 0);
+  // 2. The worker dies halfway through writing its next checkpoint: the half-written file is
+  // never renamed into place, and the run resumes from the one before.
+  auto r2 =
+      Eh(LearnerArgs(db_), std::chrono::seconds(300), {"EVALHARNESS_FAULT=checkpoint-write:1"});
+  EXPECT_EQ(r2.exit_code, 1) << r2.err;
+  EXPECT_TRUE(Contains(r2.err, "worker killed by signal 9")) << r2.err;
+  // 3. The worker dies in the middle of an evaluation episode.
+  auto r3 = Eh(LearnerArgs(db_), std::chrono::seconds(300), {"EVALHARNESS_FAULT=eval-step:60"});
+  EXPECT_EQ(r3.exit_code, 1) << r3.err;
+  // 4. The last command finishes the run.
+  auto last = Eh(LearnerArgs(db_), std::chrono::seconds(300));
+  ASSERT_EQ(last.exit_code, 0) << last.err;
+  // Every resume continued from a checkpoint: the first episode was never played again.
+  EXPECT_EQ(FirstEpisodeWall(), first_wall);
+  auto runs = Query(db_, "SELECT warning, attempts FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["warning"], "");
+  EXPECT_EQ(runs[0]["attempts"], 4);
+  // A done run's checkpoints are gone (rows and files), as nothing resumes it.
+  EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM checkpoints"), 0);
+  EXPECT_FALSE(fs::exists(db_ + ".checkpoints/run-1"));
+  ExpectAsIfNeverInterrupted();
+}
+
+TEST_F(LearnerResume, ATruncatedOrDamagedCheckpointRestartsTheRunWithAWarning) {
+  const double written = KillAfterCheckpoint(1);
+  const double first_wall = FirstEpisodeWall();
+  auto cps = Query(db_, "SELECT path, bytes FROM checkpoints");
+  ASSERT_EQ(cps.size(), 1u);
+  std::string path = cps[0]["path"];
+  EXPECT_EQ(static_cast<uintmax_t>(cps[0]["bytes"].get<int64_t>()), fs::file_size(path));
+  fs::resize_file(path, fs::file_size(path) - 100);  // truncated
+  // The run starts over (warned), and is killed again after its new first checkpoint.
+  KillAfterCheckpoint(1, written);
+  EXPECT_NE(FirstEpisodeWall(), first_wall) << "a truncated checkpoint was restored";
+  cps = Query(db_, "SELECT path FROM checkpoints");
+  ASSERT_EQ(cps.size(), 1u);
+  path = cps[0]["path"];
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(path) / 2));
+    f.write("\x5a\xa5\x5a\xa5", 4);  // bytes flipped in the middle
+  }
+  auto last = Eh(LearnerArgs(db_), std::chrono::seconds(300));
+  ASSERT_EQ(last.exit_code, 0) << last.err;
+  auto runs = Query(db_, "SELECT warning FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  const std::string warning = runs[0]["warning"];
+  EXPECT_TRUE(Contains(warning, "truncated")) << warning;
+  EXPECT_TRUE(Contains(warning, "checksum mismatch")) << warning;
+  EXPECT_TRUE(Contains(warning, "the run started over")) << warning;
+  ExpectAsIfNeverInterrupted();
 }
 
 // ---------------------------------------------------------------------------------------------

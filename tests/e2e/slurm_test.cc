@@ -13,12 +13,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "cli_runner.h"
+#include "db_reader.h"
 #include "results_db/database.h"
 
 namespace {
@@ -177,6 +179,73 @@ class SlurmTest : public ::testing::Test {
     return j[0]["n"].get<int64_t>();
   }
 
+  /// Submits the one-run plan `args` (with --backend slurm) and cancels its task, as a
+  /// preemption would, once `ready(shard)` holds; returns when Slurm and the shard agree that
+  /// nothing is running any more.
+  void CancelMidRun(const std::vector<std::string>& args, const std::string& db,
+                    const std::function<bool(const std::string&)>& ready) {
+    // Each phase's time goes to stderr, so a run past ctest's timeout shows where it spent it.
+    const auto t0 = std::chrono::steady_clock::now();
+    auto phase = [&t0](const char* what) {
+      const std::chrono::duration<double> s = std::chrono::steady_clock::now() - t0;
+      std::fprintf(stderr, "[cancel test %6.1f s] %s\n", s.count(), what);
+    };
+    auto first = Eh(args);
+    ASSERT_EQ(first.exit_code, 0) << first.err;
+    const std::string job = first.out.substr(0, first.out.find('\n'));
+    phase("submitted");
+    std::string shard;
+    bool is_ready = false;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+    while (std::chrono::steady_clock::now() < deadline && !is_ready) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      if (!fs::exists(db + ".shards")) continue;
+      for (const auto& e : fs::directory_iterator(db + ".shards")) {
+        if (e.path().extension() == ".db") shard = e.path().string();
+      }
+      if (!shard.empty()) is_ready = ready(shard);
+    }
+    ASSERT_TRUE(is_ready) << "the task did not get far enough in time (shard \"" << shard << "\")";
+    phase("the shard is ready to be cancelled");
+    auto cancel = e2e::RunCommand("/usr/bin/scancel", {job}, work_, std::chrono::seconds(30));
+    ASSERT_EQ(cancel.exit_code, 0) << cancel.err;
+    // Waits below are bounded in wall-clock time, not in tries: each try is a CLI start, which
+    // costs a second or more (libtorch's start-up), and several under load.
+    json st;
+    for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+         std::chrono::steady_clock::now() < until;) {
+      auto s = Eh({"status", "--db", db, "--slurm", job, "--format", "json"});
+      st = json::parse(s.out, nullptr, false);
+      if (st.is_object() && st["failed"] == 1) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    phase("status says failed");
+    ASSERT_TRUE(st.is_object());
+    ASSERT_EQ(st["failed"], 1) << st.dump(2);
+    EXPECT_TRUE(Contains(st["runs"][0]["detail"].get<std::string>(), "CANCELLED")) << st.dump(2);
+    // Slurm may list the task as cancelled a moment before its process is gone: wait for that,
+    // as a resubmission leaves alone a run whose writer is alive.
+    for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+         std::chrono::steady_clock::now() < until;) {
+      auto s = Eh({"status", "--db", db, "--format", "json"});
+      const auto j = json::parse(s.out, nullptr, false);
+      if (j.is_object() && j["running"] == 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    phase("no run is running");
+  }
+
+  /// Resubmits `args` with --wait until its one task is done, then merges the shards into `db`.
+  void ResubmitAndMerge(std::vector<std::string> args, const std::string& db) {
+    args.push_back("--wait");
+    auto again = Eh(args, std::chrono::seconds(120));
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_TRUE(Contains(again.err, "1/1 done")) << again.err;
+    auto merge = Eh({"merge", db + ".shards", "--into", db});
+    ASSERT_EQ(merge.exit_code, 0) << merge.err;
+    EXPECT_TRUE(Contains(merge.err, "1 run(s) added")) << merge.err;
+  }
+
   std::string dir_;
   std::string work_;
 };
@@ -264,80 +333,89 @@ TEST_F(SlurmTest, CancelledTaskIsResubmittedAndContinuesWithoutDuplicates) {
   MiniCluster cluster(dir_);
   if (const std::string why = cluster.SkipReason(); !why.empty()) GTEST_SKIP() << why;
   const std::string db = work_ + "/c.db";
-  // Each phase's time goes to stderr, so a run past ctest's timeout shows where it spent it.
-  const auto t0 = std::chrono::steady_clock::now();
-  auto phase = [&t0](const char* what) {
-    const std::chrono::duration<double> s = std::chrono::steady_clock::now() - t0;
-    std::fprintf(stderr, "[cancel test %6.1f s] %s\n", s.count(), what);
-  };
   auto args = RunArgs(db);
   // One seed of 20 train episodes, so the task is still playing when it is cancelled.
   args[std::find(args.begin(), args.end(), "--seeds") - args.begin() + 1] = "1";
   args[std::find(args.begin(), args.end(), "--steps") - args.begin() + 1] = "20000";
   args.insert(args.end(), {"--backend", "slurm"});
-  auto first = Eh(args);
-  ASSERT_EQ(first.exit_code, 0) << first.err;
-  const std::string job = first.out.substr(0, first.out.find('\n'));
-  phase("submitted");
-  // Wait for the shard to hold a few episodes, then cancel the task as a preemption would.
-  std::string shard;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  int64_t stored = 0;
-  while (std::chrono::steady_clock::now() < deadline && stored < 3) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    for (const auto& e : fs::directory_iterator(db + ".shards")) {
-      if (e.path().extension() == ".db") shard = e.path().string();
-    }
-    if (!shard.empty()) stored = StoredEpisodes(shard);
-  }
-  ASSERT_GE(stored, 3) << "the task stored no episodes in time";
-  phase("the shard holds 3 episodes");
-  auto cancel = e2e::RunCommand("/usr/bin/scancel", {job}, work_, std::chrono::seconds(30));
-  ASSERT_EQ(cancel.exit_code, 0) << cancel.err;
-  // Waits below are bounded in wall-clock time, not in tries: each try is a CLI start, which
-  // costs a second or more (libtorch's start-up), and several under load.
-  json st;
-  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(90);
-       std::chrono::steady_clock::now() < until;) {
-    auto s = Eh({"status", "--db", db, "--slurm", job, "--format", "json"});
-    st = json::parse(s.out, nullptr, false);
-    if (st.is_object() && st["failed"] == 1) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  phase("status says failed");
-  ASSERT_TRUE(st.is_object());
-  ASSERT_EQ(st["failed"], 1) << st.dump(2);
-  EXPECT_TRUE(Contains(st["runs"][0]["detail"].get<std::string>(), "CANCELLED")) << st.dump(2);
-  // Slurm may list the task as cancelled a moment before its process is gone: wait for that, as
-  // a resubmission leaves alone a run whose writer is alive.
-  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(90);
-       std::chrono::steady_clock::now() < until;) {
-    auto s = Eh({"status", "--db", db, "--format", "json"});
-    const auto j = json::parse(s.out, nullptr, false);
-    if (j.is_object() && j["running"] == 0) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  phase("no run is running");
+  CancelMidRun(args, db, [](const std::string& shard) { return StoredEpisodes(shard) >= 3; });
+  if (HasFatalFailure()) return;
   // The half-done run is not merged; the resubmission runs it again in the same shard.
   auto early = Eh({"merge", db + ".shards", "--into", db});
   ASSERT_EQ(early.exit_code, 0) << early.err;
   // Either the run is still marked running, or the task died inside a commit (hot journal).
   EXPECT_TRUE(Contains(early.err, "its task was killed")) << early.err;
   EXPECT_TRUE(Contains(early.err, "0 run(s) added")) << early.err;
-  args.push_back("--wait");
-  phase("early merge done; resubmitting");
-  auto again = Eh(args, std::chrono::seconds(120));
-  ASSERT_EQ(again.exit_code, 0) << again.err;
-  EXPECT_TRUE(Contains(again.err, "1/1 done")) << again.err;
-  phase("the resubmitted task is done");
-  auto merge = Eh({"merge", db + ".shards", "--into", db});
-  ASSERT_EQ(merge.exit_code, 0) << merge.err;
-  EXPECT_TRUE(Contains(merge.err, "1 run(s) added")) << merge.err;
+  ResubmitAndMerge(args, db);
   // 20 train episodes and one eval episode, each once; the run was claimed twice.
   EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 20);
   EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
   EXPECT_EQ(Count(db, "SELECT attempts AS n FROM runs"), 2);
   EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM runs WHERE status = 'done'"), 1);
+}
+
+TEST_F(SlurmTest, CancelledLearnerTaskContinuesFromItsCheckpoint) {
+  auto agents = Eh({"list", "agents", "--format", "json"});
+  if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
+  MiniCluster cluster(dir_);
+  if (const std::string why = cluster.SkipReason(); !why.empty()) GTEST_SKIP() << why;
+  const std::string db = work_ + "/l.db";
+  // A small sac run on cartpole's state: six 1 000-step training episodes, a checkpoint after
+  // each (the shard's folder holds them), one evaluation at the end.
+  const std::vector<std::string> args = {
+      "run",
+      "--category",
+      "C8",
+      "--agents",
+      "sac",
+      "--tasks",
+      "dmc/cartpole-swingup",
+      "--observation",
+      "state",
+      "--seeds",
+      "1",
+      "--steps",
+      "6000",
+      "--eval-every",
+      "0",
+      "--eval-episodes",
+      "1",
+      "--checkpoint-every",
+      "1000",
+      "--threads",
+      "1",
+      "--agent-config",
+      R"({"batch_size": 8, "init_steps": 100, "hidden": 32, "latent": 16, "state_hidden": 32})",
+      "--db",
+      db,
+      "--backend",
+      "slurm"};
+  double first_wall = -1;
+  CancelMidRun(args, db, [&first_wall](const std::string& shard) {
+    auto conn = eh::db::Database::Open(shard, eh::db::OpenMode::kReadOnly, 2000);
+    if (!conn) return false;
+    auto runs = conn->ListRuns();
+    if (!runs || runs->empty()) return false;
+    auto cp = conn->LatestCheckpoint(runs->front().id);
+    if (!cp || !*cp || (**cp).train_episodes < 2) return false;
+    auto episodes = conn->Episodes(runs->front().id);
+    if (!episodes || episodes->empty()) return false;
+    first_wall = episodes->front().wall_s;
+    return true;
+  });
+  if (HasFatalFailure()) return;
+  ResubmitAndMerge(args, db);
+  EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 6);
+  EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
+  EXPECT_EQ(Count(db, "SELECT attempts AS n FROM runs"), 2);
+  // The resubmitted task restored the checkpoint: the first episode was not played again.
+  auto rows = e2e::ReadRows(db,
+                            "SELECT e.wall_s AS w, r.warning AS warning FROM episodes e "
+                            "JOIN runs r ON r.id = e.run_id WHERE e.phase = 'train' AND "
+                            "e.idx = 0");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0]["w"].get<double>(), first_wall);
+  EXPECT_EQ(rows[0]["warning"], "");
 }
 
 TEST_F(SlurmTest, MissingSbatchAndBadSlurmInputAreClearErrors) {

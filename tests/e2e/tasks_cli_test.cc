@@ -289,7 +289,7 @@ TEST_F(TasksCliTest, CrashingEnvironmentFailsItsRunOnly) {
   EXPECT_TRUE(Contains(error, "failing on purpose")) << error;  // the child's output tail
 }
 
-TEST_F(TasksCliTest, PythonAgentWritesACheckpointAfterEachEvaluationBlock) {
+TEST_F(TasksCliTest, PythonAgentWritesACheckpointAfterEachEvaluationBlockAndOnlyTheLastIsKept) {
   RegisterGame("ext/point-reach");
   const std::string agent = kPython + " " + kSource + "/tests/e2e/agents/checkpointing_agent.py";
   ASSERT_EQ(
@@ -300,31 +300,38 @@ TEST_F(TasksCliTest, PythonAgentWritesACheckpointAfterEachEvaluationBlock) {
                 "discrete"})
                 .exit_code,
             0);
-  // Two training episodes of 200 env steps with an evaluation after the first: two blocks.
-  auto run = Eh(RunArgs("ext/point-reach", "ckpt,ckpt-decline", "1", "400", "200"));
+  // Two training episodes of 200 env steps with an evaluation after the first: two blocks, a
+  // checkpoint after each (kept once the run is done, as --keep-checkpoints asks).
+  auto args = RunArgs("ext/point-reach", "ckpt,ckpt-decline", "1", "400", "200");
+  args.push_back("--keep-checkpoints");
+  auto run = Eh(args);
   ASSERT_EQ(run.exit_code, 0) << run.err;
   auto runs = Query("SELECT id, agent, status FROM runs ORDER BY agent");
   ASSERT_EQ(runs.size(), 2u);
   EXPECT_EQ(runs[0]["status"], "done");
   EXPECT_EQ(runs[1]["status"], "done");  // declining is fine
   const int64_t id = runs[0]["id"];
-  auto cps = Query("SELECT run_id, eval_step, path FROM checkpoints ORDER BY run_id, eval_step");
-  ASSERT_EQ(cps.size(), 2u) << cps.dump();  // nothing recorded for the declining agent
-  const std::vector<int64_t> steps = {200, 400};
-  for (size_t i = 0; i < cps.size(); ++i) {
-    EXPECT_EQ(cps[i]["run_id"], id);
-    EXPECT_EQ(cps[i]["eval_step"], steps[i]);
-    const std::string path = cps[i]["path"];
-    EXPECT_EQ(path,
-              db_ + ".checkpoints/run-" + std::to_string(id) + "/step-" + std::to_string(steps[i]));
-    std::ifstream in(path);
-    ASSERT_TRUE(in) << path;
-    json saved = json::parse(in);
-    EXPECT_EQ(saved["run_id"], id);
-    // After the first block: 1 training + 1 eval episode begun; after the last: 2 + 2.
-    EXPECT_EQ(saved["episodes"], 2 * (i + 1));
-    EXPECT_EQ(saved["observed"], 100 * (i + 1));  // 100 agent steps per training episode
-  }
+  // Only the newest checkpoint is kept: the one after the last block; none for the decliner.
+  auto cps = Query(
+      "SELECT run_id, env_steps, path, train_episodes, eval_episodes, bytes FROM checkpoints");
+  ASSERT_EQ(cps.size(), 1u) << cps.dump();
+  EXPECT_EQ(cps[0]["run_id"], id);
+  EXPECT_EQ(cps[0]["env_steps"], 400);
+  EXPECT_EQ(cps[0]["train_episodes"], 2);
+  EXPECT_EQ(cps[0]["eval_episodes"], 2);
+  const std::string path = cps[0]["path"];
+  const std::string folder =
+      fs::absolute(db_).lexically_normal().string() + ".checkpoints/run-" + std::to_string(id);
+  EXPECT_EQ(path, folder + "/step-400");
+  EXPECT_FALSE(fs::exists(folder + "/step-200"));
+  EXPECT_FALSE(fs::exists(path + ".partial"));
+  EXPECT_EQ(cps[0]["bytes"], static_cast<int64_t>(fs::file_size(path)));
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << path;
+  json saved = json::parse(in);
+  EXPECT_EQ(saved["run_id"], id);
+  EXPECT_EQ(saved["episodes"], 4);    // 2 training + 2 eval episodes begun
+  EXPECT_EQ(saved["observed"], 200);  // 100 agent steps per training episode
 }
 
 }  // namespace

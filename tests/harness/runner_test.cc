@@ -103,7 +103,7 @@ class RunnerOnFile : public ::testing::Test {
     *id_out = *id;
     std::string failure;
     WorkerIdentity me{HostName(), getpid(), "{}"};
-    auto out = ExecuteRun(path, *id, me, 30, &failure);
+    auto out = ExecuteRun(path, *id, me, ExecuteOptions{}, &failure);
     EXPECT_TRUE(out) << (out ? "" : out.error().message);
     EXPECT_EQ(*out, RunOutcome::kCompleted) << failure;
     return *db->Episodes(*id);
@@ -123,7 +123,8 @@ TEST_F(RunnerOnFile, StoresTheWholeScheduleAndFinishes) {
   EXPECT_EQ(run->attempts, 1);
   // A second execution finds it done and changes nothing.
   std::string failure;
-  auto again = ExecuteRun(dir_ + "/a.db", id, {HostName(), getpid(), "{}"}, 30, &failure);
+  auto again =
+      ExecuteRun(dir_ + "/a.db", id, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure);
   ASSERT_TRUE(again);
   EXPECT_EQ(*again, RunOutcome::kAlreadyDone);
   EXPECT_EQ(db->Episodes(id)->size(), 9u);
@@ -161,7 +162,7 @@ TEST_F(RunnerOnFile, AnInterruptedRunContinuesToTheSameEpisodes) {
   ASSERT_EQ(prefix.size(), 4u);  // train 0, 1 and eval 0, 1 (the evaluation at 1000)
   ASSERT_TRUE(db->AppendEpisodes(crashed, prefix));
   std::string failure;
-  auto out = ExecuteRun(path, crashed, {HostName(), getpid(), "{}"}, 30, &failure);
+  auto out = ExecuteRun(path, crashed, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure);
   ASSERT_TRUE(out) << out.error().message;
   EXPECT_EQ(*out, RunOutcome::kCompleted) << failure;
   const auto resumed = *db->Episodes(crashed);
@@ -210,7 +211,7 @@ TEST_F(RunnerOnFile, AKilledOwnersJournaledEpisodesAreStoredNotReplayed) {
   std::filesystem::resize_file(journal, std::filesystem::file_size(journal) - 20);
   std::string failure;
   int64_t played = 0;
-  auto out = ExecuteRun(path, killed, {HostName(), getpid(), "{}"}, 30, &failure,
+  auto out = ExecuteRun(path, killed, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure,
                         [&](const db::EpisodeRecord&) { ++played; });
   ASSERT_TRUE(out) << out.error().message;
   EXPECT_EQ(*out, RunOutcome::kCompleted) << failure;
@@ -235,7 +236,7 @@ TEST_F(RunnerOnFile, ADamagedJournalFailsTheRunAndIsKept) {
   std::filesystem::create_directories(std::filesystem::path(journal).parent_path());
   std::ofstream(journal, std::ios::binary) << std::string(72, 'x');
   std::string failure;
-  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, 30, &failure);
+  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure);
   ASSERT_TRUE(out) << out.error().message;
   EXPECT_EQ(*out, RunOutcome::kFailed);
   EXPECT_NE(failure.find("damaged at byte 0"), std::string::npos) << failure;
@@ -252,7 +253,7 @@ TEST_F(RunnerOnFile, ALiveOwnerKeepsItsRun) {
   ASSERT_EQ(*db->ClaimRun(id, HostName(), getppid(), 30, OwnerAlive, "{}", 1),
             db::ClaimOutcome::kClaimed);
   std::string failure;
-  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, 30, &failure);
+  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure);
   ASSERT_TRUE(out);
   EXPECT_EQ(*out, RunOutcome::kBusy);
 }

@@ -65,15 +65,18 @@ std::vector<std::string> SplitNul(const std::string& s) {
 }
 
 TEST_F(SlurmScriptTest, EveryUserStringReachesTheProgramAsOneUnexpandedArgument) {
-  const JobScriptSpec spec{ArgPrinter(), dir_ + "/plan " + kHostile + ".json", dir_ + "/shards"};
+  JobScriptSpec spec{ArgPrinter(), dir_ + "/plan " + kHostile + ".json", dir_ + "/shards", {}};
+  spec.execute.checkpoint_every = 2500;
+  spec.execute.keep_checkpoints = true;
   const std::string script_path = dir_ + "/job.sh";
   std::ofstream(script_path) << JobScript(spec);
   auto r = RunProgram({"env", "SLURM_ARRAY_TASK_ID=7", "/bin/sh", script_path}, 30);
   ASSERT_TRUE(r) << r.error().message;
   ASSERT_EQ(r->exit_code, 0) << r->err;
   const std::vector<std::string> expected = {
-      "run-cell",    "--plan",       spec.plan_path,  "--index", "7",
-      "--shard-dir", spec.shard_dir, "--stale-after", "0",       "--quiet"};
+      "run-cell",           "--plan",       spec.plan_path,      "--index", "7",
+      "--shard-dir",        spec.shard_dir, "--stale-after",     "0",       "--quiet",
+      "--checkpoint-every", "2500",         "--keep-checkpoints"};
   EXPECT_EQ(SplitNul(r->out), expected);
   // Nothing in the names ran: no file was touched anywhere near the script.
   for (const auto& e : fs::recursive_directory_iterator(root_)) {
@@ -90,7 +93,7 @@ TEST_F(SlurmScriptTest, EveryUserStringReachesTheProgramAsOneUnexpandedArgument)
 
 TEST_F(SlurmScriptTest, ScriptRefusesToRunOutsideAnArray) {
   const std::string script_path = dir_ + "/job.sh";
-  std::ofstream(script_path) << JobScript({ArgPrinter(), "/p.json", "/s"});
+  std::ofstream(script_path) << JobScript({ArgPrinter(), "/p.json", "/s", {}});
   auto r = RunProgram({"env", "-u", "SLURM_ARRAY_TASK_ID", "/bin/sh", script_path}, 30);
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->exit_code, 2);

@@ -1,0 +1,44 @@
+// Fault injection for the crash tests: $EVALHARNESS_FAULT names a point in a run's execution at
+// which the run-cell process kills itself with SIGKILL, so a test can stop a run exactly while a
+// checkpoint is being written or an evaluation is in flight (a kill from outside cannot aim that
+// well). Unset, it costs one comparison per point.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace eh::harness {
+
+/// The places a FaultPlan can stop a run.
+enum class FaultPoint {
+  kCheckpointWrite,  ///< a checkpoint half written (its temporary file cut to half its size)
+  kEvalStep,         ///< an environment step of an evaluation episode
+};
+
+/// Which point to stop at, and at which hit of it (counting from 1, in this process).
+class FaultPlan {
+ public:
+  /// No fault.
+  FaultPlan() = default;
+
+  /// Parses "checkpoint-write:N" or "eval-step:N"; anything else (or "") is no fault.
+  static FaultPlan Parse(const std::string& text);
+
+  /// The plan in $EVALHARNESS_FAULT.
+  static FaultPlan FromEnvironment();
+
+  /// Counts a hit of `point`; true when it is the planned one (the caller then calls Kill,
+  /// after doing the damage the point stands for).
+  bool Hit(FaultPoint point);
+
+  /// Kills this process with SIGKILL, as a crash or `kill -9` would.
+  [[noreturn]] static void Kill();
+
+ private:
+  bool armed_ = false;
+  FaultPoint point_ = FaultPoint::kEvalStep;
+  int64_t at_ = 0;
+  int64_t hits_ = 0;
+};
+
+}  // namespace eh::harness
