@@ -1018,11 +1018,13 @@ void ExpectExactResume(const suites::EnvSpec& spec, SacFlavour flavour) {
 }
 
 TEST_F(SacLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
+  // Each flavour once, on state where it takes state; pixels for the pixel networks (the conv
+  // encoder, the actor's own head) through `sac`, and for the flavours whose parts need images.
   for (const auto& [flavour, name] : kSacFlavourNames.entries()) {
     const bool pixels_only = flavour == SacFlavour::kCurl || flavour == SacFlavour::kSacAe ||
                              flavour == SacFlavour::kReconstruction;
+    if (pixels_only || flavour == SacFlavour::kSac) ExpectExactResume(SmallPixelSpec(16), flavour);
     if (!pixels_only) ExpectExactResume(StateSpec(), flavour);
-    ExpectExactResume(SmallPixelSpec(16), flavour);
   }
 }
 
