@@ -93,7 +93,7 @@ class MiniCluster {
 json Comparable(json j) {
   if (j.is_object()) {
     for (const char* k : {"database", "db", "generated_at", "created_at"}) j.erase(k);
-    for (auto& [k, v] : j.items()) v = Comparable(v);
+    for (const auto& [k, v] : j.items()) v = Comparable(v);
   } else if (j.is_array()) {
     for (auto& v : j) v = Comparable(v);
   }
