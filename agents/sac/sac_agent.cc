@@ -65,6 +65,19 @@ sac::Variant FlavourVariant(SacFlavour f) {
   return {};
 }
 
+// Why `f` learns from pixels only ("" when it learns from state vectors too).
+const char* PixelsOnlyBecause(SacFlavour f) {
+  switch (f) {
+    case SacFlavour::kCurl:
+      return "its contrastive views are augmented images";
+    case SacFlavour::kSacAe:
+    case SacFlavour::kReconstruction:
+      return "its decoder reconstructs images";
+    default:
+      return "";
+  }
+}
+
 // Runs `f`, turning libtorch's exceptions into the agent's error value.
 template <class F>
 Status Guard(const char* what, F&& f) {
@@ -256,7 +269,6 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
       env.action.high.size() != static_cast<size_t>(env.action.dim)) {
     return Fail(ErrorCode::kInvalidArgument, "sac: needs a continuous action spec");
   }
-  const bool curl = flavour == SacFlavour::kCurl;
   sac::Hyper h = sac::HyperFor(flavour, env.task);
   EH_TRY(sac::ApplyConfig(ctx.config, &h));
   EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch("sac", ctx));
@@ -272,17 +284,11 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   auto layout = LayoutInput("sac", o, augmenter, &ro);
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
-  if (curl && !shapes.pixels) {
+  if (const char* why = PixelsOnlyBecause(flavour); *why != '\0' && !shapes.pixels) {
     return Fail(ErrorCode::kInvalidArgument,
-                "curl: learns from pixels (its contrastive views are augmented images); this "
-                "task's observations are state vectors (plan with --observation pixels)");
-  }
-  const bool decodes = flavour == SacFlavour::kSacAe || flavour == SacFlavour::kReconstruction;
-  if (decodes && !shapes.pixels) {
-    return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("{}: learns from pixels (its decoder reconstructs images); this task's "
-                            "observations are state vectors (plan with --observation pixels)",
-                            kSacFlavourNames.ToString(flavour)));
+                fmt::format("{}: learns from pixels ({}); this task's observations are state "
+                            "vectors (plan with --observation pixels)",
+                            kSacFlavourNames.ToString(flavour), why));
   }
   if (shapes.pixels &&
       (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers)) {
