@@ -274,4 +274,23 @@ Status GetRng(StateReader& in, std::string_view tag, std::mt19937_64* rng) {
   return {};
 }
 
+void PutAgentCounters(StateWriter& out, const AgentCounters& c) {
+  out.PutValue("agent.steps", *c.steps);
+  out.PutValue("agent.episode_started", static_cast<uint8_t>(*c.episode_started));
+  PutRng(out, "agent.rng", *c.rng);
+}
+
+Status GetAgentCounters(StateReader& in, const AgentCounters& c) {
+  int64_t steps = 0;
+  uint8_t started = 0;
+  std::mt19937_64 rng;
+  EH_TRY(in.GetValue("agent.steps", &steps));
+  EH_TRY(in.GetValue("agent.episode_started", &started));
+  EH_TRY(GetRng(in, "agent.rng", &rng));
+  *c.steps = steps;
+  *c.episode_started = started != 0;
+  *c.rng = rng;
+  return {};
+}
+
 }  // namespace eh::agents

@@ -129,6 +129,20 @@ class StateReader {
   size_t end_;  ///< where the sections end (the trailer's offset)
 };
 
+/// What every built-in learner agent checkpoints beside its replay and learner: its step count
+/// (warm-up, schedules), whether a training episode is open, and its own generator.
+struct AgentCounters {
+  int64_t* steps;
+  bool* episode_started;
+  std::mt19937_64* rng;
+};
+
+/// Writes `c`'s values as three sections.
+void PutAgentCounters(StateWriter& out, const AgentCounters& c);
+
+/// Reads PutAgentCounters' sections into `c`.
+Status GetAgentCounters(StateReader& in, const AgentCounters& c);
+
 /// Writes `rng`'s state as a section (the standard's text form, which restores it exactly).
 void PutRng(StateWriter& out, std::string_view tag, const std::mt19937_64& rng);
 

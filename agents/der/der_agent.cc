@@ -107,9 +107,7 @@ class DerAgent final : public Agent, public Checkpointing {
   Result<bool> Checkpoint(const std::string& path) override {
     Status saved = Guard("checkpoint", [&]() -> Status {
       EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
-      out.PutValue("agent.steps", steps_);
-      out.PutValue("agent.episode_started", static_cast<uint8_t>(episode_started_));
-      PutRng(out, "agent.rng", rng_);
+      PutAgentCounters(out, Counters());
       replay_.Save(out);
       sampler_.Save(out);
       out.PutString("learner", learner_.SaveState());
@@ -123,20 +121,18 @@ class DerAgent final : public Agent, public Checkpointing {
   Status Restore(const std::string& path) override {
     return Guard("restore", [&]() -> Status {
       EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
-      uint8_t started = 0;
-      EH_TRY(in.GetValue("agent.steps", &steps_));
-      EH_TRY(in.GetValue("agent.episode_started", &started));
-      EH_TRY(GetRng(in, "agent.rng", &rng_));
+      EH_TRY(GetAgentCounters(in, Counters()));
       EH_TRY(replay_.Load(in));
       EH_TRY(sampler_.Load(in));
       EH_ASSIGN_OR_RETURN(const std::string_view learner, in.Get("learner"));
       learner_.LoadState(std::string(learner));
-      episode_started_ = started != 0;
       return in.Finish();
     });
   }
 
  private:
+  AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
+
   // β rises linearly from priority_weight at the first update to 1 at the end of the budget.
   double Beta() const {
     const double span = static_cast<double>(std::max<int64_t>(1, budget_ - h_.init_steps));
