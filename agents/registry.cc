@@ -99,6 +99,30 @@ std::vector<AgentInfo> MakeTable() {
                       "distance + discounted W2 of a Gaussian transition model's predictions, "
                       "with its transition and reward models; pixels or state",
                       kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("baseline-multistep", "Baseline", "1",
+                      "baseline with its transition and reward losses over a K-step latent rollout "
+                      "(horizon, default 3; the paper's multi-step dynamics)",
+                      kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("spr", "Non-contrastive", "1",
+                      "sac + the paper's SPR: 5-step latent rollout, projection and prediction "
+                      "heads, moving target encoder and projection, negative cosine loss",
+                      kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("spr-no-aug", "Non-contrastive", "1",
+                      "spr trained on unaugmented frames whatever the cell's augmentation (the "
+                      "paper's SPR**)",
+                      kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("baseline-contrastive", "Contrastive", "1",
+                      "baseline with the transition's squared error replaced by a hinge energy "
+                      "loss against the batch's other latents (the paper's Baseline + Contrastive)",
+                      kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("baseline-value-aware", "Baseline", "1",
+                      "baseline with a value-aware transition loss: the critic at P(s,a) matches "
+                      "the soft value at s'; reward head kept",
+                      kC, sac::PresetConfig, CheckSac, false));
+  t.push_back(Learner("baseline-value-aware-no-reward", "Baseline", "1",
+                      "the value-aware transition loss alone, no reward head (the paper's code's "
+                      "Baseline + Value Aware)",
+                      kC, sac::PresetConfig, CheckSac, false));
   // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a
   // small-angle rotation of every sample).
   t.push_back(Learner("der", "Baseline-v0", "3",

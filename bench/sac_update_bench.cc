@@ -69,6 +69,16 @@ int main(int argc, char** argv) {
     b.next_obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     b.action = torch::rand({batch, action_dim}) * 2 - 1;
     b.reward = torch::rand({batch, 1});
+    if (variant.horizon > 1) {
+      // The rollout learners' K future steps, laid out as the agent hands them over.
+      const int64_t k = variant.horizon;
+      b.future_obs = torch::randint(0, 256, {k, batch, 9, 84, 84}, torch::kUInt8);
+      b.future_action = torch::rand({k, batch, action_dim}) * 2 - 1;
+      b.future_reward = torch::rand({k, batch, 1});
+      b.next_obs = b.future_obs[0];
+      b.action = b.future_action[0];
+      b.reward = b.future_reward[0];
+    }
     b.discount = torch::full({batch, 1}, 0.99);
     if (variant.contrastive) b.obs_pos = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     // An update pair is one critic-only and one critic+actor+α+target step (both run every

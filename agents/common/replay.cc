@@ -76,10 +76,13 @@ void ReplayBuffer::Append(const float* action, float reward, float discount,
 // A sample id is the slot of the transition's first observation; the transition needs the next
 // slot (same episode) and, for pixels, frame_stack-1 older frames of the same episode unless the
 // episode starts within them (then its first frame repeats, as the environment's stack does).
-bool ReplayBuffer::Valid(int64_t id) const {
+// A sequence of `horizon` steps needs the slots id + 1 .. id + horizon, none starting an episode.
+bool ReplayBuffer::Valid(int64_t id, int horizon) const {
   const int64_t oldest = written_ - count_;
-  if (id < oldest || id + 1 >= written_) return false;
-  if (first_[static_cast<size_t>(Slot(id + 1))]) return false;
+  if (id < oldest || id + horizon >= written_) return false;
+  for (int64_t j = 1; j <= horizon; ++j) {
+    if (first_[static_cast<size_t>(Slot(id + j))]) return false;
+  }
   if (frame_bytes_ == 0) return true;
   for (int64_t back = 0; back < opt_.frame_stack - 1; ++back) {
     if (first_[static_cast<size_t>(Slot(id - back))]) return true;
@@ -88,16 +91,19 @@ bool ReplayBuffer::Valid(int64_t id) const {
   return true;
 }
 
-Result<std::vector<int64_t>> ReplayBuffer::SampleIds(int batch, std::mt19937_64* rng) const {
-  if (count_ < 2) return Fail(ErrorCode::kUnavailable, "replay: no transition stored yet");
-  std::uniform_int_distribution<int64_t> pick(written_ - count_, written_ - 2);
+Result<std::vector<int64_t>> ReplayBuffer::SampleIds(int batch, std::mt19937_64* rng,
+                                                     int horizon) const {
+  horizon = std::max(horizon, 1);
+  if (count_ < horizon + 1)
+    return Fail(ErrorCode::kUnavailable, "replay: no transition stored yet");
+  std::uniform_int_distribution<int64_t> pick(written_ - count_, written_ - 1 - horizon);
   std::vector<int64_t> ids;
   ids.reserve(static_cast<size_t>(batch));
   // Invalid ids (episode ends, overwritten stacks) are a small fraction: rejection is cheap.
   int64_t tries = 0;
   while (static_cast<int>(ids.size()) < batch) {
     const int64_t id = pick(*rng);
-    if (Valid(id)) ids.push_back(id);
+    if (Valid(id, horizon)) ids.push_back(id);
     if (++tries > 1000 * static_cast<int64_t>(batch) + 1000) {
       return Fail(ErrorCode::kUnavailable, "replay: no valid transition stored yet");
     }
@@ -157,6 +163,38 @@ void ReplayBuffer::Gather(const std::vector<int64_t>& ids, int n_step, double ga
     if (frame_bytes_ > 0) {
       StackInto(id, out->obs.data() + i * stack_bytes);
       StackInto(end, out->next_obs.data() + i * stack_bytes);
+    }
+  }
+}
+
+void ReplayBuffer::GatherSequence(const std::vector<int64_t>& ids, int horizon,
+                                  ReplayBatch* out) const {
+  const auto n = ids.size();
+  const auto k = static_cast<size_t>(horizon);
+  const size_t stack_bytes = frame_bytes_ * static_cast<size_t>(opt_.frame_stack);
+  const auto sd = static_cast<size_t>(opt_.state_dim);
+  const auto ad = static_cast<size_t>(opt_.action_dim);
+  out->horizon = horizon;
+  out->seq_obs.resize(k * n * stack_bytes);
+  out->seq_state.resize(k * n * sd);
+  out->seq_action.resize(k * n * ad);
+  out->seq_reward.resize(k * n);
+  for (size_t j = 0; j < k; ++j) {
+    for (size_t i = 0; i < n; ++i) {
+      // Step j of sample i led from slot id + j into slot id + j + 1, which holds its action,
+      // its reward and the observation after it.
+      const auto slot = static_cast<size_t>(Slot(ids[i] + static_cast<int64_t>(j) + 1));
+      const size_t row = j * n + i;
+      std::memcpy(out->seq_action.data() + row * ad, actions_.data() + slot * ad,
+                  sizeof(float) * ad);
+      out->seq_reward[row] = rewards_[slot];
+      if (sd > 0) {
+        std::memcpy(out->seq_state.data() + row * sd, states_.data() + slot * sd,
+                    sizeof(float) * sd);
+      }
+      if (frame_bytes_ > 0) {
+        StackInto(ids[i] + static_cast<int64_t>(j) + 1, out->seq_obs.data() + row * stack_bytes);
+      }
     }
   }
 }

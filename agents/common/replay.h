@@ -34,6 +34,13 @@ struct ReplayBatch {
   std::vector<float> reward;      ///< n-step discounted reward sum
   std::vector<float> discount;    ///< bootstrap factor: γ^m × env discounts (0 after termination)
   std::vector<int64_t> index;     ///< sample ids, for priority updates (prioritised replay)
+  /// GatherSequence's steps: the k-step latent rollouts of the multi-step learners read the
+  /// observations, actions and rewards of the horizon steps after each sample (0: none).
+  int horizon = 0;
+  std::vector<uint8_t> seq_obs;   ///< [horizon, size, frame_stack*channels, h, w]: o_{t+1..t+K}
+  std::vector<float> seq_state;   ///< [horizon, size, state_dim]: s_{t+1..t+K}
+  std::vector<float> seq_action;  ///< [horizon, size, action_dim]: a_t..a_{t+K-1}
+  std::vector<float> seq_reward;  ///< [horizon, size]: r_t..r_{t+K-1}
 };
 
 /// Ring of frames with per-step action, reward, discount and episode-start flags.
@@ -57,14 +64,20 @@ class ReplayBuffer {
   /// Bytes allocated for the ring and its per-step arrays.
   size_t MemoryBytes() const;
 
-  /// Whether a transition starting at sample id `id` can be sampled now.
-  bool Valid(int64_t id) const;
+  /// Whether a transition starting at sample id `id`, followed by horizon − 1 more steps of the
+  /// same episode, can be sampled now.
+  bool Valid(int64_t id, int horizon = 1) const;
 
-  /// Draws `batch` valid sample ids uniformly; kUnavailable while there are none.
-  Result<std::vector<int64_t>> SampleIds(int batch, std::mt19937_64* rng) const;
+  /// Draws `batch` sample ids uniformly among those Valid for `horizon`; kUnavailable while
+  /// there are none.
+  Result<std::vector<int64_t>> SampleIds(int batch, std::mt19937_64* rng, int horizon = 1) const;
 
   /// Assembles the n-step transitions starting at sample ids `ids` into `out`.
   void Gather(const std::vector<int64_t>& ids, int n_step, double gamma, ReplayBatch* out) const;
+
+  /// The `horizon` steps after each of `ids` (ids Valid for that horizon) into out's seq_
+  /// fields: the observations after each step, the actions taken and the rewards received.
+  void GatherSequence(const std::vector<int64_t>& ids, int horizon, ReplayBatch* out) const;
 
   /// SampleIds then Gather.
   Status Sample(int batch, int n_step, double gamma, std::mt19937_64* rng, ReplayBatch* out) const;

@@ -61,8 +61,42 @@ sac::Variant FlavourVariant(SacFlavour f) {
       v.bisimulation = true;
       return v;
     }
+    case SacFlavour::kMultistep:
+      // agent_sac_base.py's losses over the rollout that its update_transition_model unrolls
+      // (horizon from HyperFor).
+      return {true, RewardHead::kAfterTransition};
+    case SacFlavour::kSpr:
+    case SacFlavour::kSprNoAug: {
+      // agent_sac_SPR.py ("Case 8: Baseline + Non-Contrastive"): transition, no reward.
+      sac::Variant v{true, RewardHead::kNone};
+      v.spr = true;
+      return v;
+    }
+    case SacFlavour::kContrastiveTransition: {
+      // agent_sac_contrastive.py ("Case 7"): transition and reward, the energy loss.
+      sac::Variant v{true, RewardHead::kAfterTransition};
+      v.energy_contrastive = true;
+      return v;
+    }
+    case SacFlavour::kValueAware:
+    case SacFlavour::kValueAwareNoReward: {
+      // agent_sac_value.py ("Case 5: Baseline + Value Aware") has no reward loss; the paper
+      // also reports it with the Baseline's reward head, which kValueAware keeps.
+      sac::Variant v{
+          true, f == SacFlavour::kValueAware ? RewardHead::kAfterTransition : RewardHead::kNone};
+      v.value_aware = true;
+      return v;
+    }
   }
   return {};
+}
+
+// Whether `v`'s losses can run over a rollout of more than one step: those of P's squared error,
+// SPR's and the contrastive's (R(s, a, s'), the next-frame decoder and the value-aware loss are
+// one-step losses).
+bool RollsOut(const sac::Variant& v) {
+  return v.transition && !v.value_aware && !v.next_frame_reconstruction &&
+         v.reward != RewardHead::kStateActionNext;
 }
 
 // Why `f` learns from pixels only ("" when it learns from state vectors too).
@@ -102,6 +136,8 @@ class SacAgent final : public Agent, public Checkpointing {
         shapes_(shapes),
         device_(device),
         contrastive_(variant.contrastive),
+        horizon_(variant.horizon),
+        augment_training_(flavour != SacFlavour::kSprNoAug),
         learner_(shapes, variant, h, device, ctx.seed),
         replay_(std::move(replay)),
         augmenter_(augmenter),
@@ -201,28 +237,59 @@ class SacAgent final : public Agent, public Checkpointing {
     action->continuous[k] = lo + (unit + 1.0) * 0.5 * (hi - lo);
   }
 
+  // One batch into batch_: a transition per row, and for the rollout learners the horizon
+  // steps after it (multistep_replay.py sample_multistep: consecutive steps of one episode).
+  Status SampleBatch() {
+    if (horizon_ == 1) return replay_.Sample(h_.batch_size, 1, h_.discount, &rng_, &batch_);
+    EH_ASSIGN_OR_RETURN(const std::vector<int64_t> ids,
+                        replay_.SampleIds(h_.batch_size, &rng_, horizon_));
+    replay_.Gather(ids, 1, h_.discount, &batch_);
+    replay_.GatherSequence(ids, horizon_, &batch_);
+    return {};
+  }
+
+  // The training transform of `shape`'s frames; spr-no-aug trains on what acting sees (the
+  // evaluation transform: a centre crop in crop cells, the frames as they are elsewhere).
+  void TrainTransform(const uint8_t* in, const ImageShape& shape, std::vector<uint8_t>* out) {
+    out->resize(augmenter_.OutputShape(shape).bytes());
+    if (augment_training_) {
+      augmenter_.Train(in, shape, out->data(), &rng_);
+    } else {
+      augmenter_.Eval(in, shape, out->data());
+    }
+  }
+
   Status UpdateOnce() {
-    if (auto st = replay_.Sample(h_.batch_size, 1, h_.discount, &rng_, &batch_); !st) {
+    if (auto st = SampleBatch(); !st) {
       return st.error().code == ErrorCode::kUnavailable ? Status{} : st;
     }
     const int64_t n = batch_.size;
+    const int64_t k = horizon_;
     sac::Batch b;
     if (shapes_.pixels) {
       ImageShape s = raw_shape_;
       s.n = static_cast<int>(n);
-      const size_t out_bytes = augmenter_.OutputShape(s).bytes();
-      obs_aug_.resize(out_bytes);
-      next_aug_.resize(out_bytes);
-      augmenter_.Train(batch_.obs.data(), s, obs_aug_.data(), &rng_);
-      augmenter_.Train(batch_.next_obs.data(), s, next_aug_.data(), &rng_);
+      TrainTransform(batch_.obs.data(), s, &obs_aug_);
       const std::vector<int64_t> shape = {n, shapes_.channels, shapes_.height, shapes_.width};
       b.obs = torch::from_blob(obs_aug_.data(), shape, torch::kUInt8).to(device_);
-      b.next_obs = torch::from_blob(next_aug_.data(), shape, torch::kUInt8).to(device_);
+      if (k > 1) {
+        // Every step of the rollout is augmented on its own draw, next_obs being the first.
+        ImageShape seq = s;
+        seq.n = static_cast<int>(k * n);
+        TrainTransform(batch_.seq_obs.data(), seq, &seq_aug_);
+        b.future_obs =
+            torch::from_blob(seq_aug_.data(),
+                             {k, n, shapes_.channels, shapes_.height, shapes_.width}, torch::kUInt8)
+                .to(device_);
+        b.next_obs = b.future_obs[0];
+      } else {
+        TrainTransform(batch_.next_obs.data(), s, &next_aug_);
+        b.next_obs = torch::from_blob(next_aug_.data(), shape, torch::kUInt8).to(device_);
+      }
       if (contrastive_) {
         // CURL's positive: a second, independent draw of the augmentation of the same frames
         // (the anchor is obs itself, as in curl's sample_cpc).
-        pos_aug_.resize(out_bytes);
-        augmenter_.Train(batch_.obs.data(), s, pos_aug_.data(), &rng_);
+        TrainTransform(batch_.obs.data(), s, &pos_aug_);
         b.obs_pos = torch::from_blob(pos_aug_.data(), shape, torch::kUInt8).to(device_);
       }
     } else {
@@ -230,6 +297,18 @@ class SacAgent final : public Agent, public Checkpointing {
           torch::from_blob(batch_.state.data(), {n, shapes_.state_dim}, torch::kFloat).to(device_);
       b.next_obs = torch::from_blob(batch_.next_state.data(), {n, shapes_.state_dim}, torch::kFloat)
                        .to(device_);
+      if (k > 1) {
+        b.future_obs =
+            torch::from_blob(batch_.seq_state.data(), {k, n, shapes_.state_dim}, torch::kFloat)
+                .to(device_);
+      }
+    }
+    if (k > 1) {
+      b.future_action =
+          torch::from_blob(batch_.seq_action.data(), {k, n, shapes_.action_dim}, torch::kFloat)
+              .to(device_);
+      b.future_reward =
+          torch::from_blob(batch_.seq_reward.data(), {k, n, 1}, torch::kFloat).to(device_);
     }
     b.action =
         torch::from_blob(batch_.action.data(), {n, shapes_.action_dim}, torch::kFloat).to(device_);
@@ -245,6 +324,8 @@ class SacAgent final : public Agent, public Checkpointing {
   sac::Shapes shapes_;
   torch::Device device_;
   bool contrastive_;
+  int horizon_;            ///< rollout steps sampled per batch row (1: transitions only)
+  bool augment_training_;  ///< false for spr-no-aug: training batches get the eval transform
   sac::Learner learner_;
   ReplayBuffer replay_;
   Augmenter augmenter_;
@@ -254,7 +335,7 @@ class SacAgent final : public Agent, public Checkpointing {
   int64_t steps_ = 0;
   bool episode_started_ = false;
   ReplayBatch batch_;
-  std::vector<uint8_t> obs_aug_, next_aug_, pos_aug_;
+  std::vector<uint8_t> obs_aug_, next_aug_, pos_aug_, seq_aug_;
   std::vector<float> action_buf_;
 };
 
@@ -267,6 +348,14 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   }
   sac::Hyper h = sac::HyperFor(flavour, env.task);
   EH_TRY(sac::ApplyConfig(ctx.config, &h));
+  if (h.horizon > 1 && !RollsOut(FlavourVariant(flavour))) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: horizon {} needs a multi-step latent rollout, which this agent "
+                            "has not (agents with one: baseline, baseline-no-reward, "
+                            "baseline-linear-reward, baseline-multistep, spr, spr-no-aug, "
+                            "baseline-contrastive)",
+                            kSacFlavourNames.ToString(flavour), h.horizon));
+  }
   EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch("sac", ctx));
 
   const auto& o = env.observation;
@@ -317,6 +406,7 @@ sac::Variant sac::VariantFor(SacFlavour flavour, bool pixels, const Hyper& h) {
     variant.delta_orthogonal_convs = true;
     variant.latent_tanh = h.latent_tanh != 0;
   }
+  variant.horizon = h.horizon;
   return variant;
 }
 
@@ -324,7 +414,22 @@ sac::Hyper sac::HyperFor(SacFlavour flavour, const std::string& task) {
   if (flavour == SacFlavour::kCurl) return CurlDefaultsFor(task);
   if (flavour == SacFlavour::kSacAe) return SacAeDefaultsFor(task);
   if (flavour == SacFlavour::kDbc) return DbcDefaultsFor(task);
-  return DefaultsFor(task);
+  Hyper h = DefaultsFor(task);
+  // The paper's code: train.py --horizon 3 by default (cases 5 to 7; case 5 reads only its first
+  // step), and case 8 (SPR) sets horizon 5.
+  switch (flavour) {
+    case SacFlavour::kMultistep:
+    case SacFlavour::kContrastiveTransition:
+      h.horizon = 3;
+      break;
+    case SacFlavour::kSpr:
+    case SacFlavour::kSprNoAug:
+      h.horizon = 5;
+      break;
+    default:
+      break;
+  }
+  return h;
 }
 
 Result<std::unique_ptr<Agent>> MakeSacAgent(const AgentContext& context, SacFlavour flavour) {

@@ -1,5 +1,6 @@
 // The libtorch SAC agents: `sac` (Baseline-v0; RAD under a cell's augmentation), the paper's
-// Baseline with its ablations, `curl` (Contrastive), `sac-ae` and `baseline-reconstruction`
+// Baseline with its ablations and its multi-step, contrastive and value-aware losses, `curl`
+// (Contrastive), `spr` (Non-contrastive), `sac-ae` and `baseline-reconstruction`
 // (Reconstruction) and `dbc` (State metric). This header has no torch dependency.
 #pragma once
 
@@ -24,6 +25,12 @@ enum class SacFlavour {
   kSacAe,                  ///< SAC-AE: pixel decoder and reconstruction step (pixels only)
   kReconstruction,         ///< the Baseline + a decoder of s' from P(s, a) (pixels only)
   kDbc,                    ///< DBC: bisimulation loss, Gaussian transition and reward models
+  kMultistep,              ///< the Baseline's losses over a K-step latent rollout (K = 3)
+  kSpr,                    ///< the paper's SPR: rollout, projection, prediction, cosine loss
+  kSprNoAug,               ///< SPR trained on unaugmented frames (the paper's SPR**)
+  kContrastiveTransition,  ///< the Baseline with P's loss replaced by a hinge energy loss
+  kValueAware,             ///< the Baseline with P's loss replaced by a value-aware loss
+  kValueAwareNoReward,     ///< the value-aware loss alone, no reward head
 };
 
 /// The registry's agent name of each flavour.
@@ -37,7 +44,13 @@ inline constexpr auto kSacFlavourNames = MakeEnumNames<SacFlavour>(
                   {SacFlavour::kCurl, "curl"},
                   {SacFlavour::kSacAe, "sac-ae"},
                   {SacFlavour::kReconstruction, "baseline-reconstruction"},
-                  {SacFlavour::kDbc, "dbc"}});
+                  {SacFlavour::kDbc, "dbc"},
+                  {SacFlavour::kMultistep, "baseline-multistep"},
+                  {SacFlavour::kSpr, "spr"},
+                  {SacFlavour::kSprNoAug, "spr-no-aug"},
+                  {SacFlavour::kContrastiveTransition, "baseline-contrastive"},
+                  {SacFlavour::kValueAware, "baseline-value-aware"},
+                  {SacFlavour::kValueAwareNoReward, "baseline-value-aware-no-reward"}});
 
 /// Builds a SAC-family agent for `context` (pixels when the env has them, else state).
 /// Settings in context.config override the paper's hyperparameters (docs/agents.md).

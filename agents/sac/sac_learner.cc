@@ -266,6 +266,22 @@ void Learner::BuildFamilyNetworks() {
   if (variant_.transition) {
     transition = Mlp(h_.latent + a, h_.transition_hidden, h_.latent, h_.transition_layers);
   }
+  if (variant_.spr) {
+    // agent_sac_SPR.py PixelSacAgent.__init__: g = linear → LayerNorm → ReLU → linear →
+    // LayerNorm and q = linear → LayerNorm → ReLU → linear, width 128, PyTorch's default
+    // initialisation (no weight_init on them); the moving encoder and projection start as copies.
+    const auto head = [&](bool norm_out) {
+      nn::Sequential s(nn::Linear(h_.latent, h_.spr_hidden),
+                       nn::LayerNorm(nn::LayerNormOptions({h_.spr_hidden})), nn::ReLU(),
+                       nn::Linear(h_.spr_hidden, h_.latent));
+      if (norm_out) s->push_back(nn::LayerNorm(nn::LayerNormOptions({h_.latent})));
+      return s;
+    };
+    projection = head(true);
+    prediction = head(false);
+    target_projection = head(true);
+    spr_target_encoder = Encoder(shapes_, h_, variant_.latent_tanh);
+  }
   switch (variant_.reward) {
     case RewardHead::kNone:
       break;
@@ -289,8 +305,16 @@ void Learner::PlaceAndCopyTargets() {
            ModuleOf(encoder), ModuleOf(target_encoder), ModuleOf(actor), ModuleOf(q1), ModuleOf(q2),
            ModuleOf(q1_target), ModuleOf(q2_target), ModuleOf(transition), ModuleOf(reward),
            ModuleOf(actor_head), ModuleOf(decoder), ModuleOf(next_frame_decoder),
-           ModuleOf(dbc_transition), ModuleOf(reward_decoder)}) {
+           ModuleOf(dbc_transition), ModuleOf(reward_decoder), ModuleOf(projection),
+           ModuleOf(prediction), ModuleOf(target_projection), ModuleOf(spr_target_encoder)}) {
     if (m != nullptr) m->to(device_);
+  }
+  if (variant_.spr) {
+    Blend(*spr_target_encoder, *encoder, 1.0);
+    Blend(*target_projection, *projection, 1.0);
+    for (auto& p : ParamsOf({ModuleOf(spr_target_encoder), ModuleOf(target_projection)})) {
+      p.set_requires_grad(false);
+    }
   }
   if (W.defined()) W = W.to(device_).set_requires_grad(true);
   Blend(*target_encoder, *encoder, 1.0);
@@ -318,10 +342,16 @@ void Learner::BuildOptimisers() {
   // both at the learning rate, default betas, no weight decay. The reference's
   // obs_decoder_optimizer has the heads' learning rate and weight decay, and Adam is
   // elementwise, so one Adam over heads and next-frame decoder takes the same steps as two.
+  // SPR's decoder_optimizer holds g, q and the transition model; the contrastive's and the
+  // value-aware's hold the transition model (and the reward head); all at decoder_lr = 1e-3 with
+  // no weight decay in the paper's code (agent_sac_SPR.py, agent_sac_contrastive.py,
+  // agent_sac_value.py __init__), equal to the heads' settings here.
   if (transition || reward) {
     aux_encoder_opt_ = MakeAdam(encoder->parameters(), h_.lr);
-    heads_opt_ = MakeAdam(
-        ParamsOf({ModuleOf(transition), ModuleOf(reward), ModuleOf(next_frame_decoder)}), h_.lr);
+    heads_opt_ =
+        MakeAdam(ParamsOf({ModuleOf(transition), ModuleOf(reward), ModuleOf(next_frame_decoder),
+                           ModuleOf(projection), ModuleOf(prediction)}),
+                 h_.lr);
   }
   // CURL's contrastive step (curl_sac.py CurlSacAgent.__init__): encoder_optimizer over the
   // encoder and cpc_optimizer over the CURL module (W and the encoder; its key encoder never
@@ -364,7 +394,11 @@ TorchParts Learner::Parts() {
                {"decoder", ModuleOf(decoder)},
                {"next_frame_decoder", ModuleOf(next_frame_decoder)},
                {"dbc_transition", ModuleOf(dbc_transition)},
-               {"reward_decoder", ModuleOf(reward_decoder)}};
+               {"reward_decoder", ModuleOf(reward_decoder)},
+               {"projection", ModuleOf(projection)},
+               {"prediction", ModuleOf(prediction)},
+               {"target_projection", ModuleOf(target_projection)},
+               {"spr_target_encoder", ModuleOf(spr_target_encoder)}};
   p.optimisers = {{"critic", critic_opt_.get()},
                   {"actor", actor_opt_.get()},
                   {"alpha", alpha_opt_.get()},
@@ -449,20 +483,43 @@ torch::Tensor Learner::CriticLoss(const Batch& b, Losses* losses) {
   return loss;
 }
 
+torch::Tensor Learner::EncodeSteps(Encoder& enc, const torch::Tensor& steps) {
+  const int64_t k = steps.size(0), n = steps.size(1);
+  return enc->forward(steps.flatten(0, 1)).unflatten(0, {k, n});
+}
+
+torch::Tensor Learner::Rollout(const torch::Tensor& z0, const torch::Tensor& actions) {
+  std::vector<torch::Tensor> out;
+  torch::Tensor z = z0;
+  for (int64_t k = 0; k < actions.size(0); ++k) {
+    z = transition->forward(torch::cat({z, actions[k]}, -1));
+    out.push_back(z);
+  }
+  return torch::stack(out);
+}
+
 torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
   auto latent = encoder->forward(b.obs);
   auto sa = torch::cat({latent, b.action}, -1);
   auto loss = torch::zeros({}, latent.options());
+  // A rollout over K steps reads the batch's K future steps; one step, next_obs and the reward.
+  const bool rollout = variant_.horizon > 1;
+  const auto future_reward = rollout ? b.future_reward : b.reward;
   torch::Tensor next_latent;
-  if (variant_.transition || variant_.reward == RewardHead::kStateActionNext) {
-    next_latent = encoder->forward(b.next_obs);
-  }
-  torch::Tensor predicted;
-  if (variant_.transition) {
+  if (variant_.reward == RewardHead::kStateActionNext) {
+    next_latent = encoder->forward(b.next_obs);  // R(s, a, s') trains the encoder through s'
+  } else if (variant_.transition) {
     // The target is the online encoding of s', detached: only the prediction's side trains the
     // encoder, as in the paper's code (agents/agent_sac_base.py:166-167), which keeps the
     // latent from collapsing to make the transition trivially predictable.
-    predicted = transition->forward(sa);
+    torch::NoGradGuard no_grad;
+    next_latent = rollout ? EncodeSteps(encoder, b.future_obs) : encoder->forward(b.next_obs);
+  }
+  torch::Tensor predicted;
+  if (variant_.transition) {
+    // agent_sac_base.py update_transition_model: one MSE over every step, batch row and latent
+    // dimension of the rollout.
+    predicted = rollout ? Rollout(latent, b.future_action) : transition->forward(sa);
     auto tl = torch::mse_loss(predicted, next_latent.detach());
     losses->transition = tl.item<double>();
     loss = loss + tl;
@@ -483,7 +540,7 @@ torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
       break;
   }
   if (r_hat.defined()) {
-    auto rl = torch::mse_loss(r_hat, b.reward);
+    auto rl = torch::mse_loss(r_hat, future_reward);
     losses->reward = rl.item<double>();
     loss = loss + rl;
   }
@@ -496,6 +553,104 @@ torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
     loss = loss + nl;
   }
   return loss;
+}
+
+void Learner::SprFollow() {
+  Blend(*spr_target_encoder, *encoder, h_.spr_target_tau);
+  Blend(*target_projection, *projection, h_.spr_target_tau);
+}
+
+torch::Tensor Learner::SprLoss(const Batch& b, Losses* losses) {
+  const auto& steps = variant_.horizon > 1 ? b.future_obs : b.next_obs.unsqueeze(0);
+  const auto& actions = variant_.horizon > 1 ? b.future_action : b.action.unsqueeze(0);
+  auto predicted = Rollout(encoder->forward(b.obs), actions);
+  // agent_sac_SPR.py update_transition_model applies the prediction head first and the
+  // projection after it (online_projection(online_prediction(z))); the harness keeps that order.
+  auto y_hat = projection->forward(prediction->forward(predicted));
+  torch::Tensor y_target;
+  {
+    torch::NoGradGuard no_grad;
+    y_target = target_projection->forward(EncodeSteps(spr_target_encoder, steps));
+  }
+  namespace F = torch::nn::functional;
+  auto cos =
+      F::cosine_similarity(y_hat, y_target, F::CosineSimilarityFuncOptions().dim(-1).eps(1e-6));
+  // cosine_similarity_loss: minus the batch mean of each step's similarity, summed over steps.
+  auto loss = -cos.mean(1).sum();
+  losses->spr = loss.item<double>();
+  return loss;
+}
+
+torch::Tensor Learner::Energy(const torch::Tensor& x, const torch::Tensor& y) const {
+  const double norm = 0.5 / (h_.energy_sigma * h_.energy_sigma);
+  return norm * (x - y).pow(2).sum(1);
+}
+
+torch::Tensor Learner::EnergyContrastiveLoss(const torch::Tensor& z, const torch::Tensor& next_z,
+                                             const torch::Tensor& action,
+                                             const torch::Tensor& perm) {
+  auto positive = Energy(transition->forward(torch::cat({z, action}, -1)), next_z).mean();
+  auto negative = torch::relu(h_.energy_hinge - Energy(z, z.index_select(0, perm))).mean();
+  return positive + negative;
+}
+
+torch::Tensor Learner::ValueAwareLoss(const Batch& b, Losses* losses) {
+  auto z = encoder->forward(b.obs);
+  auto predicted = transition->forward(torch::cat({z, b.action}, -1));
+  torch::Tensor target, action2, log_prob2;
+  {
+    // agent_sac_value.py update: the soft value at s' from the online critic, under no_grad; the
+    // second policy sample enters the prediction detached (policy_action.detach()), and its
+    // log-probability reaches only the actor, whose optimiser this step does not hold.
+    torch::NoGradGuard no_grad;
+    const auto next_actor_latent = ActorLatent(b.next_obs);
+    auto [a1, lp1] = Sample(next_actor_latent);
+    auto sa1 = torch::cat({encoder->forward(b.next_obs), a1}, -1);
+    target = torch::min(q1->forward(sa1), q2->forward(sa1)) - log_alpha_.exp() * lp1;
+    std::tie(action2, log_prob2) = Sample(next_actor_latent);
+  }
+  auto sa2 = torch::cat({predicted, action2}, -1);
+  auto pred =
+      torch::min(q1->forward(sa2), q2->forward(sa2)) - log_alpha_.exp().detach() * log_prob2;
+  auto loss = torch::mse_loss(pred, target);
+  losses->value = loss.item<double>();
+  if (reward) {
+    auto rl = torch::mse_loss(reward->forward(predicted), b.reward);
+    losses->reward = rl.item<double>();
+    loss = loss + rl;
+  }
+  return loss;
+}
+
+void Learner::HeadsStep(const Batch& b, Losses* losses) {
+  torch::Tensor loss;
+  if (variant_.spr) {
+    SprFollow();
+    loss = SprLoss(b, losses);
+  } else if (variant_.energy_contrastive) {
+    // agent_sac_contrastive.py update: every step of the rollout encoded online with gradient
+    // (the targets are not detached in this file), the energy loss on the first step and the
+    // reward head R(ẑ_k) against r_{t+k} over the whole rollout.
+    const bool rollout = variant_.horizon > 1;
+    auto z = encoder->forward(b.obs);
+    auto next_z = rollout ? EncodeSteps(encoder, b.future_obs)[0] : encoder->forward(b.next_obs);
+    auto cl = EnergyContrastiveLoss(z, next_z, b.action, Permutation(z.size(0)));
+    losses->contrastive = cl.item<double>();
+    auto predicted = Rollout(z, rollout ? b.future_action : b.action.unsqueeze(0));
+    auto rl = torch::mse_loss(reward->forward(predicted),
+                              rollout ? b.future_reward : b.reward.unsqueeze(0));
+    losses->reward = rl.item<double>();
+    loss = cl + rl;
+  } else if (variant_.value_aware) {
+    loss = ValueAwareLoss(b, losses);
+  } else {
+    loss = AuxiliaryLoss(b, losses);
+  }
+  aux_encoder_opt_->zero_grad();
+  heads_opt_->zero_grad();
+  loss.backward();
+  aux_encoder_opt_->step();
+  heads_opt_->step();
 }
 
 torch::Tensor Learner::ContrastiveLogits(const torch::Tensor& z_anchor,
@@ -633,14 +788,10 @@ Losses Learner::Update(const Batch& b) {
   critic_loss.backward();
   critic_opt_->step();
 
-  if (heads_opt_) {
-    auto aux_loss = AuxiliaryLoss(b, &losses);
-    aux_encoder_opt_->zero_grad();
-    heads_opt_->zero_grad();
-    aux_loss.backward();
-    aux_encoder_opt_->step();
-    heads_opt_->step();
-  }
+  // The contrastive and value-aware files step their heads after the actor and the targets;
+  // the Baseline's and SPR's right after the critic (their update methods' orders).
+  const bool heads_last = variant_.energy_contrastive || variant_.value_aware;
+  if (heads_opt_ && !heads_last) HeadsStep(b, &losses);
   if (dbc_model_opt_) {
     // bisim_agent.py update: both losses on the encoder after the critic's step, one backward,
     // then the encoder's and the models' optimisers step. The reference encodes obs once per
@@ -672,6 +823,7 @@ Losses Learner::Update(const Batch& b) {
     losses.alpha = alpha_loss.item<double>();
   }
   if (steps_ % h_.target_update_every == 0) SoftUpdateTargets();
+  if (heads_opt_ && heads_last) HeadsStep(b, &losses);
   if (cpc_opt_) {
     auto cpc_loss = ContrastiveLoss(b, &losses);
     curl_encoder_opt_->zero_grad();

@@ -53,6 +53,22 @@ struct Variant {
   /// and the bisimulation loss matching latent distances to reward distances plus γ times the
   /// W₂ distance of the predicted next-latent Gaussians, in one step after the critic's.
   bool bisimulation = false;
+  /// Steps of the latent rollout that P's losses run over: ẑ_{k+1} = P(ẑ_k, a_{t+k}) from
+  /// ẑ_0 = f(s_t), against the encodings of s_{t+1..t+K} (and the reward head against
+  /// r_t..r_{t+K−1}); 1 is the one-step Baseline. Needs a transition head.
+  int horizon = 1;
+  /// The paper's SPR: projection g and prediction q heads, targets from a moving copy of the
+  /// encoder and of g, loss −Σ_k cos(g(q(ẑ_k)), ḡ(f̄(s_{t+k}))); replaces P's squared error
+  /// and has no reward head.
+  bool spr = false;
+  /// The paper's Baseline + Contrastive: P's squared error replaced by a hinge energy loss
+  /// (positive: 0.5/σ²·‖P(z, a) − f(s')‖²; negative: max(0, hinge − 0.5/σ²·‖z − z_perm‖²)),
+  /// the reward head kept over the rollout; its step comes after the actor's and the targets'.
+  bool energy_contrastive = false;
+  /// The paper's Baseline + Value-aware: P trained so that the critic at P(z, a) with a policy
+  /// action matches the soft value at s'; the reward head optional; its step comes after the
+  /// actor's and the targets'.
+  bool value_aware = false;
 };
 
 /// The networks of `flavour`'s learner: its heads, and for pixels the paper's code's shape (the
@@ -85,6 +101,8 @@ struct Losses {
   double reconstruction = 0;
   double next_frame = 0;    ///< the Baseline + Reconstruction's next-frame loss
   double bisimulation = 0;  ///< DBC's bisimulation loss (before bisim_coef)
+  double spr = 0;           ///< SPR's summed negative cosine similarity
+  double value = 0;         ///< the value-aware transition loss
 };
 
 /// Conv stack (pixels) or MLP (state) → linear → layer norm (→ tanh): the latent s.
@@ -168,9 +186,13 @@ TORCH_MODULE(GaussianTransition);
 torch::nn::Sequential Mlp(int in, int hidden, int out, int layers);
 
 /// One training batch on the learner's device: obs/next_obs uint8 pixels or float state;
-/// obs_pos, for Variant::contrastive, a second independently augmented view of obs.
+/// obs_pos, for Variant::contrastive, a second independently augmented view of obs. The
+/// rollout learners (Variant::horizon > 1) also get the K steps after obs: future_obs
+/// [K, N, ...] (future_obs[0] is next_obs), future_action [K, N, A] (future_action[0] is action)
+/// and future_reward [K, N, 1].
 struct Batch {
   torch::Tensor obs, action, reward, discount, next_obs, obs_pos;
+  torch::Tensor future_obs, future_action, future_reward;
 };
 
 /// Networks, optimisers and the update rule.
@@ -206,6 +228,31 @@ class Learner {
   /// the frames decoded from P(s, a) to s' in raw pixel values, as the paper's code computes it),
   /// filled into `losses`; 0 for plain SAC.
   torch::Tensor AuxiliaryLoss(const Batch& b, Losses* losses);
+
+  /// P rolled out from z0 [N, L] under actions [K, N, A]: the predictions ẑ_1..ẑ_K, [K, N, L].
+  torch::Tensor Rollout(const torch::Tensor& z0, const torch::Tensor& actions);
+
+  /// SPR's loss: −Σ_k mean_i cos(projection(prediction(ẑ_k)), target_projection(
+  /// target_encoder(s_{t+k}))), the target side without gradient (Variant::spr). Call after
+  /// SprFollow. Filled into `losses`.
+  torch::Tensor SprLoss(const Batch& b, Losses* losses);
+
+  /// SPR's moving copies: target ← (1 − spr_target_tau) target + spr_target_tau online for the
+  /// encoder and the projection (1, the reference's setting, copies them).
+  void SprFollow();
+
+  /// The contrastive energy 0.5/σ²·Σ_d (x − y)² per row, as agent_sac_contrastive.py energy.
+  torch::Tensor Energy(const torch::Tensor& x, const torch::Tensor& y) const;
+
+  /// The Baseline + Contrastive's loss on z = f(obs): Energy(P(z, a), f(s')) averaged, plus the
+  /// hinge on Energy(z, z[perm]) averaged; both sides carry gradient, as in the reference.
+  torch::Tensor EnergyContrastiveLoss(const torch::Tensor& z, const torch::Tensor& next_z,
+                                      const torch::Tensor& action, const torch::Tensor& perm);
+
+  /// The value-aware loss: MSE of min Q(P(f(s), a), a'') − α log π(a''|s') to the soft value
+  /// min Q(f(s'), a') − α log π(a'|s') (a', a'' two policy samples at s'; the target side and
+  /// the policy samples without gradient). Filled into `losses`.
+  torch::Tensor ValueAwareLoss(const Batch& b, Losses* losses);
 
   /// CURL's logits: z_a W z_posᵀ, each row minus its maximum (curl_sac.py compute_logits).
   torch::Tensor ContrastiveLogits(const torch::Tensor& z_anchor, const torch::Tensor& z_pos);
@@ -288,6 +335,11 @@ class Learner {
   NextFrameDecoder next_frame_decoder{nullptr};   ///< Variant::next_frame_reconstruction only
   GaussianTransition dbc_transition{nullptr};     ///< Variant::bisimulation only
   torch::nn::Sequential reward_decoder{nullptr};  ///< Variant::bisimulation only
+  /// Variant::spr only: the projection g, the prediction q and the moving copies of the encoder
+  /// and of g (agent_sac_SPR.py online_projection, online_prediction, moving_encoder,
+  /// moving_projection).
+  torch::nn::Sequential projection{nullptr}, prediction{nullptr}, target_projection{nullptr};
+  Encoder spr_target_encoder{nullptr};
 
  private:
   /// The encoders, actor and critics (and the actor's own head), initialised as SAC-AE / CURL.
@@ -301,6 +353,11 @@ class Learner {
   void BuildOptimisers();
   /// What SaveState and LoadState hold, by name.
   TorchParts Parts();
+  /// The encodings of the K future observations [K, N, ...] as [K, N, L].
+  torch::Tensor EncodeSteps(Encoder& enc, const torch::Tensor& steps);
+  /// The heads' step: the Baseline's, SPR's, the contrastive or the value-aware loss on the
+  /// encoder's and the heads' optimisers.
+  void HeadsStep(const Batch& b, Losses* losses);
   /// Tanh-squashed Gaussian sample and its log-probability (with the tanh correction).
   std::pair<torch::Tensor, torch::Tensor> Sample(const torch::Tensor& latent);
   std::pair<torch::Tensor, torch::Tensor> MeanLogStd(const torch::Tensor& latent);

@@ -45,6 +45,16 @@ struct Hyper {
   /// dbc: weight of the bisimulation loss beside the transition and reward losses in the
   /// encoder's step (deep_bisim4control train.py --bisim_coef).
   double bisim_coef = 0.5;
+  /// Latent rollout steps of the transition losses (the paper's code's --horizon): 1 for the
+  /// Baseline, 3 for baseline-multistep and baseline-contrastive, 5 for spr.
+  int horizon = 1;
+  /// spr: the moving encoder's and projection's step toward the online ones per update (1, the
+  /// reference's copy; below 1 an EMA).
+  double spr_target_tau = 1;
+  int spr_hidden = 128;  ///< spr: width of the projection and prediction heads
+  /// baseline-contrastive: the energy's σ and the hinge margin of the negative term.
+  double energy_sigma = 0.5;
+  double energy_hinge = 1;  ///< see energy_sigma
   // Agent-level settings (not used by the learner itself).
   int batch_size = 128;
   int64_t init_steps = 1000;  ///< uniform-random agent steps before learning starts

@@ -5,7 +5,7 @@ evalharness_warnings(agents_tests)
 gtest_discover_tests(agents_tests)
 
 if(EVALHARNESS_WITH_TORCH)
-  add_executable(torch_agents_tests sac_test.cc der_test.cc acting_input_test.cc
+  add_executable(torch_agents_tests sac_test.cc sac_rollout_test.cc der_test.cc acting_input_test.cc
                                     torch_module_test.cc)
   target_link_libraries(torch_agents_tests PRIVATE eh_agents eh_agents_torch GTest::gtest_main)
   target_compile_definitions(torch_agents_tests PRIVATE

@@ -1153,7 +1153,13 @@ TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
       {"curl", "Contrastive"},
       {"sac-ae", "Reconstruction"},
       {"baseline-reconstruction", "Reconstruction"},
-      {"dbc", "State metric"}};
+      {"dbc", "State metric"},
+      {"spr", "Non-contrastive"},
+      {"spr-no-aug", "Non-contrastive"},
+      {"baseline-contrastive", "Contrastive"},
+      {"baseline-multistep", "Baseline"},
+      {"baseline-value-aware", "Baseline"},
+      {"baseline-value-aware-no-reward", "Baseline"}};
   auto agents = Eh({"list", "agents", "--format", "json"});
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
