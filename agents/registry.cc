@@ -94,6 +94,15 @@ std::vector<AgentInfo> MakeTable() {
                       "baseline + a decoder of the next frames from the predicted latent P(s,a) "
                       "(the paper's Baseline + Reconstruction); pixels",
                       kC, sac::PresetConfig, CheckSac, false));
+  {
+    AgentInfo relevant = Learner(
+        "baseline-relevant-reconstruction", "Reconstruction", "1",
+        "baseline-reconstruction with the decoder's error on the task's pixels only (the exact "
+        "mask the environment renders beside the frames); pixels of control-suite tasks",
+        kC, sac::PresetConfig, CheckSac, false);
+    relevant.wants_mask = true;
+    t.push_back(std::move(relevant));
+  }
   t.push_back(Learner("dbc", "State metric", "1",
                       "sac + Deep Bisimulation for Control: latent distances matched to reward "
                       "distance + discounted W2 of a Gaussian transition model's predictions, "

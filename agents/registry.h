@@ -27,6 +27,9 @@ struct AgentInfo {
   std::function<Status(const nlohmann::json& config)> check_config = nullptr;
   /// Made by the libtorch module (libeh_torch_agents.so), loaded the first time one is made.
   bool in_torch_module = false;
+  /// Its pixel runs render the relevance mask beside the frames (suites::EnvOptions::mask);
+  /// other agents' runs do not pay for it.
+  bool wants_mask = false;
 
   /// Whether the agent can act in a task with this action type.
   bool Supports(categories::ActionType t) const;

@@ -306,6 +306,14 @@ Status AddRuns(const PlanContext& ctx, const categories::TaskInfo& t, const agen
   const int64_t a_eval_episodes = !req.eval_episodes && learner && preset.learner_eval_episodes
                                       ? preset.learner_eval_episodes
                                       : ctx.budget.eval_episodes;
+  if (a.wants_mask && env.pixels) {
+    // Its environment renders the relevance mask: a task that cannot fails the plan here.
+    suites::EnvOptions masked = env;
+    masked.mask = true;
+    if (auto ok = ctx.catalogue.CheckRunnable(t.name, masked); !ok) {
+      return tl::unexpected(WithContext(ok.error(), "agent " + a.name));
+    }
+  }
   for (int s = 0; s < a_seeds; ++s) {
     RunConfig c;
     c.agent = a.name;
@@ -317,6 +325,7 @@ Status AddRuns(const PlanContext& ctx, const categories::TaskInfo& t, const agen
     c.eval_every = ctx.budget.eval_every;
     c.eval_episodes = a_eval_episodes;
     c.env = env;
+    c.env.mask = a.wants_mask && env.pixels;
     c.threads = req.threads;
     c.device = req.device;
     if (a.preset_config) c.agent_config = a.preset_config(preset.name);

@@ -31,6 +31,8 @@ nlohmann::json SettingsJson(const RunConfig& c) {
       {"threads", c.threads},
       {"device", c.device},
   };
+  // Only runs whose agent asks for the relevance mask say so, so other runs keep their keys.
+  if (c.env.mask) j["observation"]["mask"] = true;
   // Only natural-video runs carry a distractor block, so other runs keep their keys. It lists
   // the clip files, so a changed video folder is a different run.
   if (c.pipeline.distractor == categories::Distractor::kNaturalVideo) {
@@ -93,6 +95,7 @@ Result<RunConfig> RunConfigFromJson(const nlohmann::json& j) {
     c.env.render.height = o.at("height").get<int>();
     c.env.frame_stack = o.at("frame_stack").get<int>();
     c.env.action_repeat = o.at("action_repeat").get<int>();
+    c.env.mask = o.value("mask", false);
     c.env.render.name = j.at("render").get<std::string>();
     c.threads = j.at("threads").get<int>();
     c.device = j.at("device").get<std::string>();

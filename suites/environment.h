@@ -33,12 +33,16 @@ struct ObservationSpec {
   int height = 84;
   int width = 84;
   int state_dim = 0;  ///< low-dimensional state length (0 when not provided)
+  /// Observations carry a relevance mask: one byte per pixel and stacked frame, frame_stack ×
+  /// height × width, 255 where the task's own bodies are drawn (EnvOptions::mask).
+  bool has_mask = false;
 };
 
 /// One observation: stacked frames and/or the low-dimensional state.
 struct Observation {
   std::vector<uint8_t> pixels;  ///< channels*height*width bytes, empty when has_pixels is false
   std::vector<double> state;    ///< state_dim values, empty when state_dim is 0
+  std::vector<uint8_t> mask;    ///< frame_stack*height*width bytes with has_mask, else empty
 };
 
 /// One agent-level action. Continuous actions are clipped to the spec by the environment.
@@ -105,6 +109,10 @@ inline constexpr auto kObservationModeNames = MakeEnumNames<ObservationMode>(
 struct EnvOptions {
   bool pixels = true;  ///< render pixel observations
   bool state = true;   ///< also provide the low-dimensional state
+  /// Also render each frame's relevance mask (the pixels of the task's bodies, not the world's
+  /// floor, rails or sky): one more segmentation pass per frame, for agents that ask for it
+  /// (AgentInfo::wants_mask). The control suite renders it; other suites refuse it.
+  bool mask = false;
   int frame_stack = 3;
   int action_repeat = 0;  ///< 0 = the task's default (cartpole 8, ...)
   RenderSettings render;

@@ -92,6 +92,11 @@ Status CheckRunnable(const std::string& task, const EnvOptions& options, Runnabl
   auto entry = FindTask(task);
   EH_TRY(entry);
   if (auto status = ValidateEnvOptions(options); !status) return status;
+  if (options.mask && entry->make_game) {
+    return Fail(ErrorCode::kInvalidArgument,
+                task + ": no relevance mask here (the control suite's segmentation renders one; "
+                       "the grid games have no bodies to segment)");
+  }
   // Grid games: no background or camera; sticky actions and ramping are their only settings.
   if (entry->make_game) return arcade::CheckArcadeOptions(task, options);
   // The videos folder is checked here (listing plus one decoded frame per clip at most), so a

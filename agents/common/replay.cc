@@ -12,7 +12,7 @@ Result<ReplayBuffer> ReplayBuffer::Create(const ReplayOptions& o) {
   const bool pixels = o.height > 0 || o.width > 0;
   if (o.capacity < 2 || o.frame_stack < 1 || o.frame_channels < 1 || o.action_dim < 1 ||
       o.state_dim < 0 || (pixels && (o.height < 1 || o.width < 1)) ||
-      (!pixels && o.state_dim == 0)) {
+      (!pixels && o.state_dim == 0) || (o.mask && !pixels)) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("replay: bad options (capacity {}, stack {}, {}x{}x{}, state {}, "
                             "action {})",
@@ -27,6 +27,8 @@ ReplayBuffer::ReplayBuffer(const ReplayOptions& o) : opt_(o) {
   frame_bytes_ = static_cast<size_t>(o.frame_channels) * static_cast<size_t>(o.height) *
                  static_cast<size_t>(o.width);
   frames_.resize(cap * frame_bytes_);
+  if (o.mask) mask_bytes_ = static_cast<size_t>(o.height) * static_cast<size_t>(o.width);
+  masks_.resize(cap * mask_bytes_);
   states_.resize(cap * static_cast<size_t>(o.state_dim));
   actions_.resize(cap * static_cast<size_t>(o.action_dim));
   rewards_.resize(cap);
@@ -35,7 +37,7 @@ ReplayBuffer::ReplayBuffer(const ReplayOptions& o) : opt_(o) {
 }
 
 size_t ReplayBuffer::MemoryBytes() const {
-  return frames_.capacity() + first_.capacity() +
+  return frames_.capacity() + masks_.capacity() + first_.capacity() +
          sizeof(float) * (states_.capacity() + actions_.capacity() + rewards_.capacity() +
                           discounts_.capacity());
 }
@@ -46,6 +48,10 @@ void ReplayBuffer::Store(const suites::Observation& obs, bool first) {
     // The newest frame is the last frame_bytes of the stack (oldest first).
     std::memcpy(frames_.data() + slot * frame_bytes_,
                 obs.pixels.data() + obs.pixels.size() - frame_bytes_, frame_bytes_);
+  }
+  if (mask_bytes_ > 0 && obs.mask.size() >= mask_bytes_) {
+    std::memcpy(masks_.data() + slot * mask_bytes_, obs.mask.data() + obs.mask.size() - mask_bytes_,
+                mask_bytes_);
   }
   for (int i = 0; i < opt_.state_dim; ++i) {
     states_[slot * static_cast<size_t>(opt_.state_dim) + static_cast<size_t>(i)] =
@@ -111,12 +117,13 @@ Result<std::vector<int64_t>> ReplayBuffer::SampleIds(int batch, std::mt19937_64*
   return ids;
 }
 
-void ReplayBuffer::StackInto(int64_t id, uint8_t* out) const {
+void ReplayBuffer::StackInto(int64_t id, const std::vector<uint8_t>& ring, size_t bytes,
+                             uint8_t* out) const {
   // Oldest frame first; frames before the episode start repeat its first frame.
   int64_t src = id;
   for (int k = opt_.frame_stack - 1; k >= 0; --k) {
-    std::memcpy(out + static_cast<size_t>(k) * frame_bytes_,
-                frames_.data() + static_cast<size_t>(Slot(src)) * frame_bytes_, frame_bytes_);
+    std::memcpy(out + static_cast<size_t>(k) * bytes,
+                ring.data() + static_cast<size_t>(Slot(src)) * bytes, bytes);
     if (!first_[static_cast<size_t>(Slot(src))]) --src;
   }
 }
@@ -136,6 +143,8 @@ void ReplayBuffer::Gather(const std::vector<int64_t>& ids, int n_step, double ga
   out->reward.resize(n);
   out->discount.resize(n);
   out->index = ids;
+  const size_t mask_stack = mask_bytes_ * static_cast<size_t>(opt_.frame_stack);
+  out->next_mask.resize(n * mask_stack);
   for (size_t i = 0; i < n; ++i) {
     const int64_t id = ids[i];
     // Walk up to n steps within the episode, stopping at a termination or the newest slot.
@@ -164,6 +173,7 @@ void ReplayBuffer::Gather(const std::vector<int64_t>& ids, int n_step, double ga
       StackInto(id, out->obs.data() + i * stack_bytes);
       StackInto(end, out->next_obs.data() + i * stack_bytes);
     }
+    if (mask_bytes_ > 0) StackInto(end, masks_, mask_bytes_, out->next_mask.data() + i * mask_stack);
   }
 }
 
@@ -236,6 +246,8 @@ void ReplayBuffer::Save(StateWriter& out) const {
   out.Put("replay.rewards", rewards_.data(), n * sizeof(float));
   out.Put("replay.discounts", discounts_.data(), n * sizeof(float));
   out.Put("replay.first", first_.data(), n);
+  // Only mask-storing buffers write this section, so other checkpoints keep their layout.
+  if (mask_bytes_ > 0) out.Put("replay.masks", masks_.data(), n * mask_bytes_);
 }
 
 Status ReplayBuffer::Load(StateReader& in) {
@@ -277,8 +289,10 @@ Status ReplayBuffer::Load(StateReader& in) {
       {"replay.rewards", rewards_.data(), n * sizeof(float), {}},
       {"replay.discounts", discounts_.data(), n * sizeof(float), {}},
       {"replay.first", first_.data(), n, {}},
+      {mask_bytes_ > 0 ? "replay.masks" : nullptr, masks_.data(), n * mask_bytes_, {}},
   };
   for (Section& sec : sections) {
+    if (sec.tag == nullptr) continue;
     EH_ASSIGN_OR_RETURN(sec.src, in.Get(sec.tag));
     if (sec.src.size() != sec.bytes) {
       return Fail(ErrorCode::kInvalidArgument,
@@ -287,7 +301,7 @@ Status ReplayBuffer::Load(StateReader& in) {
     }
   }
   for (const Section& sec : sections) {
-    if (sec.bytes > 0) std::memcpy(sec.dst, sec.src.data(), sec.bytes);
+    if (sec.tag != nullptr && sec.bytes > 0) std::memcpy(sec.dst, sec.src.data(), sec.bytes);
   }
   written_ = written;
   count_ = count;

@@ -21,6 +21,9 @@ struct ReplayOptions {
   int width = 0;
   int state_dim = 0;   ///< low-dimensional state length (0 = none stored)
   int action_dim = 1;  ///< floats per action (1 for a discrete action index)
+  /// Also store each frame's relevance mask (height × width bytes; pixels only), for learners
+  /// that weight their losses by it.
+  bool mask = false;
 };
 
 /// A sampled batch, laid out for direct use as tensors (row-major, batch first).
@@ -34,6 +37,7 @@ struct ReplayBatch {
   std::vector<float> reward;      ///< n-step discounted reward sum
   std::vector<float> discount;    ///< bootstrap factor: γ^m × env discounts (0 after termination)
   std::vector<int64_t> index;     ///< sample ids, for priority updates (prioritised replay)
+  std::vector<uint8_t> next_mask;  ///< with ReplayOptions::mask: [size, frame_stack, h, w]
   /// GatherSequence's steps: the k-step latent rollouts of the multi-step learners read the
   /// observations, actions and rewards of the horizon steps after each sample (0: none).
   int horizon = 0;
@@ -101,13 +105,18 @@ class ReplayBuffer {
 
   int64_t Slot(int64_t id) const { return id % opt_.capacity; }
   void Store(const suites::Observation& obs, bool first);
-  void StackInto(int64_t id, uint8_t* out) const;
+  /// The frame_stack frames (of `bytes` each, from `ring`) that make the observation at slot
+  /// id, oldest first.
+  void StackInto(int64_t id, const std::vector<uint8_t>& ring, size_t bytes, uint8_t* out) const;
+  void StackInto(int64_t id, uint8_t* out) const { StackInto(id, frames_, frame_bytes_, out); }
 
   ReplayOptions opt_;
   size_t frame_bytes_ = 0;
   int64_t written_ = 0;  ///< slots ever written; slot ids are 0..written_-1, the last count_ kept
   int64_t count_ = 0;
   std::vector<uint8_t> frames_;   ///< [capacity, channels, h, w]
+  size_t mask_bytes_ = 0;         ///< h × w with ReplayOptions::mask, else 0
+  std::vector<uint8_t> masks_;    ///< [capacity, h, w]
   std::vector<float> states_;     ///< [capacity, state_dim]
   std::vector<float> actions_;    ///< [capacity, action_dim]: the action that led into the slot
   std::vector<float> rewards_;    ///< reward of the step that led into the slot

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstring>
 #include <random>
 
 #include "agents/common/augment.h"
@@ -47,10 +48,13 @@ sac::Variant FlavourVariant(SacFlavour f) {
       v.reconstruction = true;
       return v;
     }
-    case SacFlavour::kReconstruction: {
-      // agent_sac_reconstruction.py ("Case 8"): transition, reward and next-frame decoder.
+    case SacFlavour::kReconstruction:
+    case SacFlavour::kRelevantReconstruction: {
+      // agent_sac_reconstruction.py ("Case 8"): transition, reward and next-frame decoder; the
+      // relevant-only variant weights the decoder's error by the environment's mask.
       sac::Variant v{true, RewardHead::kAfterTransition};
       v.next_frame_reconstruction = true;
+      v.relevant_only = f == SacFlavour::kRelevantReconstruction;
       return v;
     }
     case SacFlavour::kDbc: {
@@ -106,6 +110,7 @@ const char* PixelsOnlyBecause(SacFlavour f) {
       return "its contrastive views are augmented images";
     case SacFlavour::kSacAe:
     case SacFlavour::kReconstruction:
+    case SacFlavour::kRelevantReconstruction:
       return "its decoder reconstructs images";
     default:
       return "";
@@ -138,6 +143,7 @@ class SacAgent final : public Agent, public Checkpointing {
         contrastive_(variant.contrastive),
         horizon_(variant.horizon),
         augment_training_(flavour != SacFlavour::kSprNoAug),
+        masked_(variant.relevant_only),
         learner_(shapes, variant, h, device, ctx.seed),
         replay_(std::move(replay)),
         augmenter_(augmenter),
@@ -259,6 +265,47 @@ class SacAgent final : public Agent, public Checkpointing {
     }
   }
 
+  // next_obs and its mask through one draw of the augmentation: each sample's frames and mask
+  // planes side by side as one image of channels + frames planes, so a crop, shift, flip or
+  // turn moves both alike. Mask bytes are 255 or 0; intensity's scaling keeps them on their side
+  // of 127, where they are read back as 1 or 0.
+  void AugmentWithMask(const ImageShape& s, sac::Batch* b) {
+    const auto n = static_cast<size_t>(s.n);
+    const size_t plane = static_cast<size_t>(s.h) * static_cast<size_t>(s.w);
+    const size_t frame_bytes = static_cast<size_t>(s.c) * plane;
+    const auto frames = static_cast<size_t>(spec_.observation.frame_stack);
+    const size_t mask_bytes = frames * plane;
+    joint_.resize(n * (frame_bytes + mask_bytes));
+    for (size_t i = 0; i < n; ++i) {
+      uint8_t* row = joint_.data() + i * (frame_bytes + mask_bytes);
+      std::memcpy(row, batch_.next_obs.data() + i * frame_bytes, frame_bytes);
+      std::memcpy(row + frame_bytes, batch_.next_mask.data() + i * mask_bytes, mask_bytes);
+    }
+    ImageShape js = s;
+    js.c = s.c + static_cast<int>(frames);
+    TrainTransform(joint_.data(), js, &joint_aug_);
+    const ImageShape out = augmenter_.OutputShape(js);
+    const size_t out_plane = static_cast<size_t>(out.h) * static_cast<size_t>(out.w);
+    const size_t out_frame = static_cast<size_t>(s.c) * out_plane;
+    const size_t out_mask = frames * out_plane;
+    next_aug_.resize(n * out_frame);
+    mask_aug_.resize(n * out_mask);
+    for (size_t i = 0; i < n; ++i) {
+      const uint8_t* row = joint_aug_.data() + i * (out_frame + out_mask);
+      std::memcpy(next_aug_.data() + i * out_frame, row, out_frame);
+      std::memcpy(mask_aug_.data() + i * out_mask, row + out_frame, out_mask);
+    }
+    const auto rows = static_cast<int64_t>(n);
+    b->next_obs = torch::from_blob(next_aug_.data(), {rows, s.c, out.h, out.w}, torch::kUInt8)
+                      .to(device_);
+    b->next_mask = torch::from_blob(mask_aug_.data(),
+                                    {rows, static_cast<int64_t>(frames), out.h, out.w},
+                                    torch::kUInt8)
+                       .gt(127)
+                       .to(torch::kFloat)
+                       .to(device_);
+  }
+
   Status UpdateOnce() {
     if (auto st = SampleBatch(); !st) {
       return st.error().code == ErrorCode::kUnavailable ? Status{} : st;
@@ -282,6 +329,8 @@ class SacAgent final : public Agent, public Checkpointing {
                              {k, n, shapes_.channels, shapes_.height, shapes_.width}, torch::kUInt8)
                 .to(device_);
         b.next_obs = b.future_obs[0];
+      } else if (masked_) {
+        AugmentWithMask(s, &b);
       } else {
         TrainTransform(batch_.next_obs.data(), s, &next_aug_);
         b.next_obs = torch::from_blob(next_aug_.data(), shape, torch::kUInt8).to(device_);
@@ -326,6 +375,7 @@ class SacAgent final : public Agent, public Checkpointing {
   bool contrastive_;
   int horizon_;            ///< rollout steps sampled per batch row (1: transitions only)
   bool augment_training_;  ///< false for spr-no-aug: training batches get the eval transform
+  bool masked_;  ///< relevant-only reconstruction: next_obs comes with its mask
   sac::Learner learner_;
   ReplayBuffer replay_;
   Augmenter augmenter_;
@@ -336,6 +386,7 @@ class SacAgent final : public Agent, public Checkpointing {
   bool episode_started_ = false;
   ReplayBatch batch_;
   std::vector<uint8_t> obs_aug_, next_aug_, pos_aug_, seq_aug_;
+  std::vector<uint8_t> joint_, joint_aug_, mask_aug_;  ///< next_obs and its mask, augmented as one
   std::vector<float> action_buf_;
 };
 
@@ -374,6 +425,14 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
                 fmt::format("{}: learns from pixels ({}); this task's observations are state "
                             "vectors (plan with --observation pixels)",
                             kSacFlavourNames.ToString(flavour), why));
+  }
+  if (flavour == SacFlavour::kRelevantReconstruction) {
+    if (!o.has_mask) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "baseline-relevant-reconstruction: needs the relevance mask beside the frames "
+                  "(the harness renders it for this agent's runs of control-suite tasks)");
+    }
+    ro.mask = true;
   }
   if (shapes.pixels &&
       (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers)) {

@@ -31,6 +31,7 @@ enum class SacFlavour {
   kContrastiveTransition,  ///< the Baseline with P's loss replaced by a hinge energy loss
   kValueAware,             ///< the Baseline with P's loss replaced by a value-aware loss
   kValueAwareNoReward,     ///< the value-aware loss alone, no reward head
+  kRelevantReconstruction,  ///< baseline-reconstruction's loss on the task's pixels only
 };
 
 /// The registry's agent name of each flavour.
@@ -50,7 +51,8 @@ inline constexpr auto kSacFlavourNames = MakeEnumNames<SacFlavour>(
                   {SacFlavour::kSprNoAug, "spr-no-aug"},
                   {SacFlavour::kContrastiveTransition, "baseline-contrastive"},
                   {SacFlavour::kValueAware, "baseline-value-aware"},
-                  {SacFlavour::kValueAwareNoReward, "baseline-value-aware-no-reward"}});
+                  {SacFlavour::kValueAwareNoReward, "baseline-value-aware-no-reward"},
+                  {SacFlavour::kRelevantReconstruction, "baseline-relevant-reconstruction"}});
 
 /// Builds a SAC-family agent for `context` (pixels when the env has them, else state).
 /// Settings in context.config override the paper's hyperparameters (docs/agents.md).

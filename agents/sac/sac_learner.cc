@@ -548,11 +548,20 @@ torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
     // The target is s' as the replay holds it, in [0, 255]: the paper's code samples frames with
     // .float() and no scaling (multistep_replay.py sample_multistep) and takes their squared
     // error unweighted (agent_sac_reconstruction.py update_transition_model).
-    auto nl = torch::mse_loss(next_frame_decoder->forward(predicted), b.next_obs.to(torch::kFloat));
+    auto nl =
+        NextFrameLoss(next_frame_decoder->forward(predicted), b.next_obs.to(torch::kFloat), b.next_mask);
     losses->next_frame = nl.item<double>();
     loss = loss + nl;
   }
   return loss;
+}
+
+torch::Tensor Learner::NextFrameLoss(const torch::Tensor& decoded, const torch::Tensor& target,
+                                     const torch::Tensor& mask) const {
+  if (!variant_.relevant_only) return torch::mse_loss(decoded, target);
+  const int64_t per_frame = target.size(1) / mask.size(1);
+  const auto m = mask.repeat_interleave(per_frame, 1);
+  return ((decoded - target).pow(2) * m).sum() / m.sum().clamp_min(1.0);
 }
 
 void Learner::SprFollow() {

@@ -49,6 +49,10 @@ struct Variant {
   /// The paper's Baseline + Reconstruction: a deconvolutional decoder reconstructs s' from the
   /// transition head's prediction P(s, a), its squared error added to the heads' loss.
   bool next_frame_reconstruction = false;
+  /// With next_frame_reconstruction: the decoder's squared error counts only the task-relevant
+  /// pixels of s' (Batch::next_mask), averaged over them: the paper's relevant-only
+  /// reconstruction, with the exact mask the environment renders.
+  bool relevant_only = false;
   /// DBC: a probabilistic transition model and a reward decoder on the critic encoder's latent,
   /// and the bisimulation loss matching latent distances to reward distances plus γ times the
   /// W₂ distance of the predicted next-latent Gaussians, in one step after the critic's.
@@ -189,10 +193,12 @@ torch::nn::Sequential Mlp(int in, int hidden, int out, int layers);
 /// obs_pos, for Variant::contrastive, a second independently augmented view of obs. The
 /// rollout learners (Variant::horizon > 1) also get the K steps after obs: future_obs
 /// [K, N, ...] (future_obs[0] is next_obs), future_action [K, N, A] (future_action[0] is action)
-/// and future_reward [K, N, 1].
+/// and future_reward [K, N, 1]. next_mask, for Variant::relevant_only, is next_obs's relevance
+/// mask as floats in {0, 1}, one channel per stacked frame [N, frames, H, W].
 struct Batch {
   torch::Tensor obs, action, reward, discount, next_obs, obs_pos;
   torch::Tensor future_obs, future_action, future_reward;
+  torch::Tensor next_mask;
 };
 
 /// Networks, optimisers and the update rule.
@@ -253,6 +259,13 @@ class Learner {
   /// min Q(f(s'), a') − α log π(a'|s') (a', a'' two policy samples at s'; the target side and
   /// the policy samples without gradient). Filled into `losses`.
   torch::Tensor ValueAwareLoss(const Batch& b, Losses* losses);
+
+  /// The next-frame decoder's loss of `decoded` against the frames `target` (raw pixel values):
+  /// the mean squared error, or with Variant::relevant_only the squared error summed over the
+  /// pixels `mask` marks (each frame's mask covering its three colour channels) divided by
+  /// their count (at least 1).
+  torch::Tensor NextFrameLoss(const torch::Tensor& decoded, const torch::Tensor& target,
+                              const torch::Tensor& mask) const;
 
   /// CURL's logits: z_a W z_posᵀ, each row minus its maximum (curl_sac.py compute_logits).
   torch::Tensor ContrastiveLogits(const torch::Tensor& z_anchor, const torch::Tensor& z_pos);

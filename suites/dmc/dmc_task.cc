@@ -65,6 +65,11 @@ Result<std::unique_ptr<DmcTask>> DmcTask::Create(std::unique_ptr<DmcTaskDefiniti
   obs.height = options.pixels ? options.render.height : 0;
   obs.width = options.pixels ? options.render.width : 0;
   obs.state_dim = options.state ? env->task_->state_dim() : 0;
+  if (options.mask && !options.pixels) {
+    return Fail(ErrorCode::kInvalidArgument,
+                name + ": a relevance mask needs pixel observations (--observation pixels)");
+  }
+  obs.has_mask = options.mask;
 
   if (options.pixels) {
     // Camera and floor changes go into this environment's own model copy only.
@@ -90,6 +95,11 @@ Result<std::unique_ptr<DmcTask>> DmcTask::Create(std::unique_ptr<DmcTaskDefiniti
     if (!renderer) return tl::unexpected(WithContext(renderer.error(), name));
     env->renderer_ = std::move(*renderer);
     env->frames_.emplace(options.frame_stack, env->renderer_->frame_bytes());
+    if (options.mask) {
+      const size_t pixels = static_cast<size_t>(options.render.width) * options.render.height;
+      env->masks_.emplace(options.frame_stack, pixels);
+      env->geom_ids_.resize(pixels);
+    }
   }
   return env;
 }
@@ -173,6 +183,14 @@ Status DmcTask::Observe(bool first, TimeStep* out) {
     frames_->CopyTo(obs.pixels.data());
   } else {
     obs.pixels.clear();
+  }
+  if (masks_) {
+    EH_TRY(RenderRelevanceMask(masks_->NextSlot()));
+    if (first) masks_->FillWithNewest();
+    obs.mask.resize(masks_->stacked_bytes());
+    masks_->CopyTo(obs.mask.data());
+  } else {
+    obs.mask.clear();
   }
   return {};
 }
@@ -260,6 +278,18 @@ Status DmcTask::SetStateForTest(const std::vector<double>& qpos, const std::vect
   std::copy(qvel.begin(), qvel.end(), data_->qvel);
   ForwardWithoutActuation();
   return CheckPhysics("after setting the state");
+}
+
+Status DmcTask::RenderRelevanceMask(uint8_t* out) {
+  EH_TRY(renderer_->RenderSegmentation(*model_, data_.get(), geom_ids_.data()));
+  // The task's bodies are every body but the world's: the world body holds the floor, the rails
+  // and other decor; nothing drawn (-1) and scene elements that are not geoms (-2) are not the
+  // task's either.
+  for (size_t i = 0; i < geom_ids_.size(); ++i) {
+    const int g = geom_ids_[i];
+    out[i] = g >= 0 && model_->geom_bodyid[g] > 0 ? 255 : 0;
+  }
+  return {};
 }
 
 Status DmcTask::RenderSegmentationMask(std::vector<int>* geom_ids) {

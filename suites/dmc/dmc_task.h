@@ -119,6 +119,10 @@ class DmcTask final : public Environment {
  private:
   DmcTask(std::unique_ptr<DmcTaskDefinition> task, const EnvOptions& options);
 
+  /// The newest frame's relevance mask into `out` (width·height bytes, rows top-down as the
+  /// frames): 255 where a geom of any body but the world's is drawn, else 0.
+  Status RenderRelevanceMask(uint8_t* out);
+
   /// mj_forward with the actuation flag temporarily set, as dm_control's reset does.
   void ForwardWithoutActuation();
 
@@ -141,6 +145,8 @@ class DmcTask final : public Environment {
   mujoco::DataPtr data_;
   std::unique_ptr<render::Renderer> renderer_;
   std::optional<FrameStack> frames_;
+  std::optional<FrameStack> masks_;  ///< EnvOptions::mask: one byte per pixel and frame
+  std::vector<int> geom_ids_;        ///< scratch of the mask's segmentation render
   std::unique_ptr<const distractor::VideoLibrary> video_library_;  ///< before the player using it
   std::optional<distractor::VideoPlayer> video_player_;
   std::vector<uint8_t> background_mask_;

@@ -403,6 +403,74 @@ TEST_F(SacRolloutTest, ValueAwareWithRewardAddsTheRewardHeadsError) {
   EXPECT_LT(last.reward, first.reward);
 }
 
+// ---- baseline-relevant-reconstruction ----
+
+TEST_F(SacRolloutTest, RelevantLossIsTheMeanSquaredErrorOverTheMaskedPixelsOnly) {
+  const auto h = Small(1);
+  Learner l(PixelShapes(), VariantOf(SacFlavour::kRelevantReconstruction, true, h), h,
+            torch::kCPU, 14);
+  torch::manual_seed(5);
+  const auto decoded = torch::rand({2, 9, 16, 16}) * 255;
+  const auto target = torch::rand({2, 9, 16, 16}) * 255;
+  auto mask = torch::zeros({2, 3, 16, 16});
+  mask.index_put_({0, 1, torch::indexing::Slice(2, 6), torch::indexing::Slice(3, 9)}, 1.0);
+  mask.index_put_({1, 2, 0, 0}, 1.0);
+  // By hand: frame f's mask covers channels 3f..3f+2.
+  double sum = 0, count = 0;
+  for (int i = 0; i < 2; ++i) {
+    for (int c = 0; c < 9; ++c) {
+      const auto m = mask[i][c / 3];
+      sum += ((decoded[i][c] - target[i][c]).pow(2) * m).sum().item<double>();
+      count += m.sum().item<double>();
+    }
+  }
+  const double loss = l.NextFrameLoss(decoded, target, mask).item<double>();
+  EXPECT_NEAR(loss, sum / count, 1e-3 * sum / count);
+  // Pixels outside the mask do not count: change them all and the loss stays.
+  const auto outside = mask.repeat_interleave(3, 1).eq(0);
+  const auto other = torch::where(outside, torch::zeros_like(decoded), decoded);
+  EXPECT_NEAR(l.NextFrameLoss(other, target, mask).item<double>(), loss, 1e-3);
+  // An empty mask gives 0, not a division by zero.
+  EXPECT_EQ(l.NextFrameLoss(decoded, target, torch::zeros_like(mask)).item<double>(), 0.0);
+  // baseline-reconstruction's loss is the plain mean over every pixel.
+  Learner full(PixelShapes(), VariantOf(SacFlavour::kReconstruction, true, h), h, torch::kCPU, 14);
+  EXPECT_NEAR(full.NextFrameLoss(decoded, target, mask).item<double>(),
+              (decoded - target).pow(2).mean().item<double>(), 1e-2);
+}
+
+TEST(MultiStepReplay, MasksAreStoredOncePerFrameAndStackedWithTheNextObservation) {
+  ReplayOptions o;
+  o.capacity = 8;
+  o.frame_stack = 2;
+  o.frame_channels = 3;
+  o.height = o.width = 2;
+  o.mask = true;
+  auto r = ReplayBuffer::Create(o);
+  ASSERT_TRUE(r);
+  auto obs = [](uint8_t v) {
+    suites::Observation x;
+    x.pixels.assign(2 * 3 * 4, v);
+    x.mask.assign(2 * 4, 0);
+    x.mask[4 + v % 4] = 255;  // the newest frame's mask marks pixel v % 4
+    return x;
+  };
+  r->BeginEpisode(obs(0));
+  const float a = 0;
+  r->Append(&a, 1, 1, obs(1));
+  r->Append(&a, 1, 1, obs(2));
+  ReplayBatch b;
+  r->Gather({1}, 1, 0.99, &b);
+  // next_obs is the stack (obs 1, obs 2): masks of pixel 1 then pixel 2.
+  const std::vector<uint8_t> expected = {0, 255, 0, 0, 0, 0, 255, 0};
+  EXPECT_EQ(b.next_mask, expected);
+  EXPECT_FALSE(ReplayBuffer::Create([] {
+    ReplayOptions s;
+    s.state_dim = 2;
+    s.mask = true;  // a mask without pixels is refused
+    return s;
+  }()));
+}
+
 // ---- the agents ----
 
 TEST(SacRolloutRegistry, EachIsRegisteredWithItsFamilyAndDefaults) {
@@ -415,6 +483,7 @@ TEST(SacRolloutRegistry, EachIsRegisteredWithItsFamilyAndDefaults) {
     ASSERT_TRUE(info) << name;
     EXPECT_EQ((*info)->family, family) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kContinuous));
+    EXPECT_EQ((*info)->wants_mask, std::string(name) == "baseline-relevant-reconstruction");
   }
   // train.py --horizon 3; case 8 (SPR) sets 5; the value-aware file reads one step.
   EXPECT_EQ(HyperFor(SacFlavour::kMultistep, "").horizon, 3);

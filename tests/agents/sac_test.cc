@@ -255,6 +255,12 @@ std::vector<double> Play(Agent& agent, const suites::EnvSpec& spec, int episodes
   auto make = [&](int t, suites::Observation* o) {
     if (pixels) {
       o->pixels.assign(bytes, static_cast<uint8_t>(t * 7));
+      if (spec.observation.has_mask) {
+        // A relevance mask whose marked pixels move with the step.
+        const auto plane = static_cast<size_t>(spec.observation.height * spec.observation.width);
+        o->mask.assign(static_cast<size_t>(spec.observation.frame_stack) * plane, 0);
+        for (size_t i = static_cast<size_t>(t) % 5; i < o->mask.size(); i += 5) o->mask[i] = 255;
+      }
     } else {
       o->state = {0.1 * t, 1, -1, 0.5};
     }
@@ -1021,9 +1027,12 @@ TEST_F(SacLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
   // Each flavour once, on state where it takes state; pixels for the pixel networks (the conv
   // encoder, the actor's own head) through `sac`, and for the flavours whose parts need images.
   for (const auto& [flavour, name] : kSacFlavourNames.entries()) {
+    const bool masked = flavour == SacFlavour::kRelevantReconstruction;
     const bool pixels_only = flavour == SacFlavour::kCurl || flavour == SacFlavour::kSacAe ||
-                             flavour == SacFlavour::kReconstruction;
-    if (pixels_only || flavour == SacFlavour::kSac) ExpectExactResume(SmallPixelSpec(16), flavour);
+                             flavour == SacFlavour::kReconstruction || masked;
+    auto pixel_spec = SmallPixelSpec(16);
+    pixel_spec.observation.has_mask = masked;
+    if (pixels_only || flavour == SacFlavour::kSac) ExpectExactResume(pixel_spec, flavour);
     if (!pixels_only) ExpectExactResume(StateSpec(), flavour);
   }
 }

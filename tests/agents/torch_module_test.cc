@@ -49,7 +49,8 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     ctx.budget_steps = 100;
     ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
     auto made = a.make(ctx);
-    if (a.name == "curl" || a.name == "sac-ae" || a.name == "baseline-reconstruction") {
+    if (a.name == "curl" || a.name == "sac-ae" || a.name == "baseline-reconstruction" ||
+        a.name == "baseline-relevant-reconstruction") {
       // CURL and SAC-AE learn from images only: state is refused with the reason, small pixels
       // work.
       ASSERT_FALSE(made);
@@ -59,12 +60,13 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
       ctx.env.observation.frame_stack = 3;
       ctx.env.observation.channels = 9;
       ctx.env.observation.height = ctx.env.observation.width = 16;
+      ctx.env.observation.has_mask = a.wants_mask;
       ctx.config.update({{"conv_layers", 2}, {"conv_filters", 4}, {"latent", 4}});
       made = a.make(ctx);
     }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
-  EXPECT_EQ(learners, 18);
+  EXPECT_EQ(learners, 19);
   auto unknown = (*module)->make("no-such-learner", AgentContext{});
   ASSERT_FALSE(unknown);
   EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);

@@ -1159,7 +1159,8 @@ TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
       {"baseline-contrastive", "Contrastive"},
       {"baseline-multistep", "Baseline"},
       {"baseline-value-aware", "Baseline"},
-      {"baseline-value-aware-no-reward", "Baseline"}};
+      {"baseline-value-aware-no-reward", "Baseline"},
+      {"baseline-relevant-reconstruction", "Reconstruction"}};
   auto agents = Eh({"list", "agents", "--format", "json"});
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   if (!Contains(agents.out, "\"sac\"")) GTEST_SKIP() << "built without libtorch";
@@ -1207,6 +1208,12 @@ TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
   for (const auto& r : rows) EXPECT_EQ(r["status"], "done") << r.dump();
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"),
             static_cast<int64_t>(kLearners.size()));
+  // Only the agent that asks for the relevance mask has its environment render one, and its
+  // settings say so.
+  const auto masked = Query(
+      db_, "SELECT agent FROM runs WHERE json_extract(config_json, '$.observation.mask') = 1");
+  ASSERT_EQ(masked.size(), 1u);
+  EXPECT_EQ(masked[0]["agent"], "baseline-relevant-reconstruction");
 }
 
 }  // namespace

@@ -49,6 +49,27 @@ TEST(Plan, QuickC8RunsEveryAgentTaskAndSeed) {
   EXPECT_EQ(one->runs[0].task, "dmc/cartpole-swingup");
 }
 
+TEST(Plan, OnlyAnAgentThatAsksForTheRelevanceMaskHasItRendered) {
+  if (!agents::HasTorchAgents()) GTEST_SKIP() << "built without libtorch";
+  PlanRequest r;
+  r.category = "C8";
+  r.tasks = {"dmc/cartpole-swingup"};
+  r.agents = {"baseline-reconstruction", "baseline-relevant-reconstruction"};
+  r.seeds = 1;
+  auto plan = MakePlan(Cells(), r);
+  ASSERT_TRUE(plan) << plan.error().message;
+  ASSERT_EQ(plan->runs.size(), 2u);
+  for (const auto& run : plan->runs) {
+    const bool masked = run.agent == "baseline-relevant-reconstruction";
+    EXPECT_EQ(run.env.mask, masked) << run.agent;
+    // Part of the run's settings only where it is on, so other runs keep their keys.
+    EXPECT_EQ(SettingsJson(run)["observation"].contains("mask"), masked) << run.agent;
+    auto back = RunConfigFromJson(ToJson(run));
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->env.mask, masked);
+  }
+}
+
 TEST(Plan, FlagsOverrideThePreset) {
   PlanRequest r;
   r.category = "C8";

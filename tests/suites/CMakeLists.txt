@@ -10,6 +10,7 @@ add_executable(suites_tests
   registry_test.cc
   distractor_test.cc
   centring_test.cc
+  relevance_mask_test.cc
   conformance_test.cc
   mujoco_guard_main.cc)
 target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest mujoco::mujoco
