@@ -94,8 +94,9 @@ Status CheckRunnable(const std::string& task, const EnvOptions& options, Runnabl
   if (auto status = ValidateEnvOptions(options); !status) return status;
   if (options.mask && entry->make_game) {
     return Fail(ErrorCode::kInvalidArgument,
-                task + ": no relevance mask here (the control suite's segmentation renders one; "
-                       "the grid games have no bodies to segment)");
+                task +
+                    ": no relevance mask here (the control suite's segmentation renders one; "
+                    "the grid games have no bodies to segment)");
   }
   // Grid games: no background or camera; sticky actions and ramping are their only settings.
   if (entry->make_game) return arcade::CheckArcadeOptions(task, options);

@@ -173,7 +173,8 @@ void ReplayBuffer::Gather(const std::vector<int64_t>& ids, int n_step, double ga
       StackInto(id, out->obs.data() + i * stack_bytes);
       StackInto(end, out->next_obs.data() + i * stack_bytes);
     }
-    if (mask_bytes_ > 0) StackInto(end, masks_, mask_bytes_, out->next_mask.data() + i * mask_stack);
+    if (mask_bytes_ > 0)
+      StackInto(end, masks_, mask_bytes_, out->next_mask.data() + i * mask_stack);
   }
 }
 

@@ -296,14 +296,14 @@ class SacAgent final : public Agent, public Checkpointing {
       std::memcpy(mask_aug_.data() + i * out_mask, row + out_frame, out_mask);
     }
     const auto rows = static_cast<int64_t>(n);
-    b->next_obs = torch::from_blob(next_aug_.data(), {rows, s.c, out.h, out.w}, torch::kUInt8)
-                      .to(device_);
-    b->next_mask = torch::from_blob(mask_aug_.data(),
-                                    {rows, static_cast<int64_t>(frames), out.h, out.w},
-                                    torch::kUInt8)
-                       .gt(127)
-                       .to(torch::kFloat)
-                       .to(device_);
+    b->next_obs =
+        torch::from_blob(next_aug_.data(), {rows, s.c, out.h, out.w}, torch::kUInt8).to(device_);
+    b->next_mask =
+        torch::from_blob(mask_aug_.data(), {rows, static_cast<int64_t>(frames), out.h, out.w},
+                         torch::kUInt8)
+            .gt(127)
+            .to(torch::kFloat)
+            .to(device_);
   }
 
   Status UpdateOnce() {
@@ -375,7 +375,7 @@ class SacAgent final : public Agent, public Checkpointing {
   bool contrastive_;
   int horizon_;            ///< rollout steps sampled per batch row (1: transitions only)
   bool augment_training_;  ///< false for spr-no-aug: training batches get the eval transform
-  bool masked_;  ///< relevant-only reconstruction: next_obs comes with its mask
+  bool masked_;            ///< relevant-only reconstruction: next_obs comes with its mask
   sac::Learner learner_;
   ReplayBuffer replay_;
   Augmenter augmenter_;

@@ -15,22 +15,22 @@ namespace eh::agents {
 
 /// Which of the Baseline's auxiliary heads an agent name turns on.
 enum class SacFlavour {
-  kSac,                    ///< plain SAC (Baseline-v0)
-  kBaseline,               ///< transition P(s,a) and reward R(P(s,a)), MLPs
-  kNoReward,               ///< transition only
-  kNoTransition,           ///< reward R(s,a) only
-  kLinearReward,           ///< transition and a linear R(P(s,a))
-  kRewardStateActionNext,  ///< transition and R(s,a,s') beside it
-  kCurl,                   ///< CURL: contrastive step, CURL's networks and settings (pixels only)
-  kSacAe,                  ///< SAC-AE: pixel decoder and reconstruction step (pixels only)
-  kReconstruction,         ///< the Baseline + a decoder of s' from P(s, a) (pixels only)
-  kDbc,                    ///< DBC: bisimulation loss, Gaussian transition and reward models
-  kMultistep,              ///< the Baseline's losses over a K-step latent rollout (K = 3)
-  kSpr,                    ///< the paper's SPR: rollout, projection, prediction, cosine loss
-  kSprNoAug,               ///< SPR trained on unaugmented frames (the paper's SPR**)
-  kContrastiveTransition,  ///< the Baseline with P's loss replaced by a hinge energy loss
-  kValueAware,             ///< the Baseline with P's loss replaced by a value-aware loss
-  kValueAwareNoReward,     ///< the value-aware loss alone, no reward head
+  kSac,                     ///< plain SAC (Baseline-v0)
+  kBaseline,                ///< transition P(s,a) and reward R(P(s,a)), MLPs
+  kNoReward,                ///< transition only
+  kNoTransition,            ///< reward R(s,a) only
+  kLinearReward,            ///< transition and a linear R(P(s,a))
+  kRewardStateActionNext,   ///< transition and R(s,a,s') beside it
+  kCurl,                    ///< CURL: contrastive step, CURL's networks and settings (pixels only)
+  kSacAe,                   ///< SAC-AE: pixel decoder and reconstruction step (pixels only)
+  kReconstruction,          ///< the Baseline + a decoder of s' from P(s, a) (pixels only)
+  kDbc,                     ///< DBC: bisimulation loss, Gaussian transition and reward models
+  kMultistep,               ///< the Baseline's losses over a K-step latent rollout (K = 3)
+  kSpr,                     ///< the paper's SPR: rollout, projection, prediction, cosine loss
+  kSprNoAug,                ///< SPR trained on unaugmented frames (the paper's SPR**)
+  kContrastiveTransition,   ///< the Baseline with P's loss replaced by a hinge energy loss
+  kValueAware,              ///< the Baseline with P's loss replaced by a value-aware loss
+  kValueAwareNoReward,      ///< the value-aware loss alone, no reward head
   kRelevantReconstruction,  ///< baseline-reconstruction's loss on the task's pixels only
 };
 

@@ -484,8 +484,12 @@ torch::Tensor Learner::CriticLoss(const Batch& b, Losses* losses) {
 }
 
 torch::Tensor Learner::EncodeSteps(Encoder& enc, const torch::Tensor& steps) {
-  const int64_t k = steps.size(0), n = steps.size(1);
-  return enc->forward(steps.flatten(0, 1)).unflatten(0, {k, n});
+  // One batch per step, not the K·N frames at once: libtorch's CPU convolutions cost far more
+  // than linearly in the batch past its usual size (one K = 3 pass over 384 frames measured
+  // about ten times a pass over 128 on one thread).
+  std::vector<torch::Tensor> out;
+  for (int64_t k = 0; k < steps.size(0); ++k) out.push_back(enc->forward(steps[k]));
+  return torch::stack(out);
 }
 
 torch::Tensor Learner::Rollout(const torch::Tensor& z0, const torch::Tensor& actions) {
@@ -548,8 +552,8 @@ torch::Tensor Learner::AuxiliaryLoss(const Batch& b, Losses* losses) {
     // The target is s' as the replay holds it, in [0, 255]: the paper's code samples frames with
     // .float() and no scaling (multistep_replay.py sample_multistep) and takes their squared
     // error unweighted (agent_sac_reconstruction.py update_transition_model).
-    auto nl =
-        NextFrameLoss(next_frame_decoder->forward(predicted), b.next_obs.to(torch::kFloat), b.next_mask);
+    auto nl = NextFrameLoss(next_frame_decoder->forward(predicted), b.next_obs.to(torch::kFloat),
+                            b.next_mask);
     losses->next_frame = nl.item<double>();
     loss = loss + nl;
   }
@@ -637,12 +641,13 @@ void Learner::HeadsStep(const Batch& b, Losses* losses) {
     SprFollow();
     loss = SprLoss(b, losses);
   } else if (variant_.energy_contrastive) {
-    // agent_sac_contrastive.py update: every step of the rollout encoded online with gradient
-    // (the targets are not detached in this file), the energy loss on the first step and the
-    // reward head R(ẑ_k) against r_{t+k} over the whole rollout.
+    // agent_sac_contrastive.py update: the energy loss on the first step, its target f(s')
+    // encoded online with gradient (not detached in this file), and the reward head R(ẑ_k)
+    // against r_{t+k} over the whole rollout. The file encodes every step of the sequence but
+    // reads only the first; the others are not encoded here.
     const bool rollout = variant_.horizon > 1;
     auto z = encoder->forward(b.obs);
-    auto next_z = rollout ? EncodeSteps(encoder, b.future_obs)[0] : encoder->forward(b.next_obs);
+    auto next_z = encoder->forward(b.next_obs);
     auto cl = EnergyContrastiveLoss(z, next_z, b.action, Permutation(z.size(0)));
     losses->contrastive = cl.item<double>();
     auto predicted = Rollout(z, rollout ? b.future_action : b.action.unsqueeze(0));

@@ -407,8 +407,8 @@ TEST_F(SacRolloutTest, ValueAwareWithRewardAddsTheRewardHeadsError) {
 
 TEST_F(SacRolloutTest, RelevantLossIsTheMeanSquaredErrorOverTheMaskedPixelsOnly) {
   const auto h = Small(1);
-  Learner l(PixelShapes(), VariantOf(SacFlavour::kRelevantReconstruction, true, h), h,
-            torch::kCPU, 14);
+  Learner l(PixelShapes(), VariantOf(SacFlavour::kRelevantReconstruction, true, h), h, torch::kCPU,
+            14);
   torch::manual_seed(5);
   const auto decoded = torch::rand({2, 9, 16, 16}) * 255;
   const auto target = torch::rand({2, 9, 16, 16}) * 255;

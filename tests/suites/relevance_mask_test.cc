@@ -40,7 +40,8 @@ TEST(RelevanceMask, MarksExactlyThePixelsOfTheTasksBodiesInEveryStackedFrame) {
   ASSERT_TRUE((*env)->Reset(3, &ts));
   // An episode starts with frame_stack copies of its first mask, as of its first frame.
   ASSERT_EQ(ts.observation.mask.size(), 3 * plane);
-  for (size_t i = 0; i < plane; ++i) ASSERT_EQ(ts.observation.mask[i], ts.observation.mask[2 * plane + i]);
+  for (size_t i = 0; i < plane; ++i)
+    ASSERT_EQ(ts.observation.mask[i], ts.observation.mask[2 * plane + i]);
   std::vector<uint8_t> previous(ts.observation.mask.begin() + 2 * plane, ts.observation.mask.end());
   for (int step = 0; step < 4; ++step) {
     ASSERT_TRUE((*env)->Step(Push(step % 2 ? 1.0 : -1.0), &ts));
@@ -75,7 +76,8 @@ TEST(RelevanceMask, ARunThatDoesNotAskGetsNoneAndTheFramesAreTheSame) {
   ASSERT_TRUE((*without)->Reset(5, &b));
   for (int step = 0; step < 3; ++step) {
     EXPECT_TRUE(b.observation.mask.empty());
-    EXPECT_EQ(a.observation.pixels, b.observation.pixels) << step;  // the extra pass changes nothing
+    EXPECT_EQ(a.observation.pixels, b.observation.pixels)
+        << step;  // the extra pass changes nothing
     ASSERT_TRUE((*with)->Step(Push(0.5), &a));
     ASSERT_TRUE((*without)->Step(Push(0.5), &b));
   }
