@@ -91,4 +91,16 @@ class Checkpointing {
   virtual Status Restore(const std::string& path) = 0;
 };
 
+/// Optional, beside Agent (as Checkpointing): a learner that reports its training losses, so the
+/// runner keeps a loss curve beside the episodes (docs/agents.md, "Loss log").
+class TrainingStats {
+ public:
+  virtual ~TrainingStats() = default;
+
+  /// Each loss's mean over the updates since the last call ({"critic": 0.41, "actor": -3.2,
+  /// ...}, only the terms this learner has), and "updates": their count; an empty object when
+  /// there were none.
+  virtual nlohmann::json TakeTrainingStats() = 0;
+};
+
 }  // namespace eh::agents

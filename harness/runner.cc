@@ -94,13 +94,26 @@ class HeartbeatThread {
 
 }  // namespace
 
-std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t env_steps) {
-  if (db::InMemoryDatabase(db_path)) return "";
+namespace {
+
+// The database's path, absolute and normal, as the folders beside it are named from it.
+std::string AbsoluteDbPath(const std::string& db_path) {
   std::error_code ec;
   std::filesystem::path db = std::filesystem::absolute(db_path, ec);
   if (ec) db = db_path;
-  return fmt::format("{}.checkpoints/run-{}/step-{}", db.lexically_normal().string(), run_id,
-                     env_steps);
+  return db.lexically_normal().string();
+}
+
+}  // namespace
+
+std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t env_steps) {
+  if (db::InMemoryDatabase(db_path)) return "";
+  return fmt::format("{}.checkpoints/run-{}/step-{}", AbsoluteDbPath(db_path), run_id, env_steps);
+}
+
+std::string LossLogPath(const std::string& db_path, int64_t run_id) {
+  if (db::InMemoryDatabase(db_path)) return "";
+  return fmt::format("{}.losses/run-{}.jsonl", AbsoluteDbPath(db_path), run_id);
 }
 
 namespace {
@@ -411,6 +424,7 @@ struct RunState {
   std::optional<db::EpisodeJournal> journal;
   std::vector<db::EpisodeRecord> pending;  // journaled, not yet in the database
   Clock::time_point last_store = Clock::now();
+  bool loss_log_failed = false;  ///< the loss log's first write failure is already a warning
 };
 
 // Stores the pending episodes in one transaction.
@@ -582,7 +596,27 @@ struct Players {
   suites::Environment& env;
   suites::Environment* eval_env;  // null: evaluation plays `env`
   agents::Checkpointing* checkpointing;
+  agents::TrainingStats* stats;  // null: the agent reports no losses
 };
+
+// Appends the losses `p.stats` reports for the training episode `rec` to the run's loss log.
+// A log that cannot be written costs the curve, not the run: the first failure is a warning.
+void LogLosses(RunState& st, const Players& p, const db::EpisodeRecord& rec) {
+  if (!p.stats) return;
+  nlohmann::json losses = p.stats->TakeTrainingStats();
+  const std::string path = LossLogPath(st.db_path, st.run_id);
+  if (losses.empty() || path.empty()) return;
+  std::error_code ec;
+  fs::create_directories(fs::path(path).parent_path(), ec);
+  std::ofstream out(path, std::ios::app);
+  out << nlohmann::json{{"episode", rec.index}, {"env_steps", rec.env_steps}, {"losses", losses}}
+             .dump()
+      << '\n';
+  if (!out && !st.loss_log_failed) {
+    st.loss_log_failed = true;
+    (void)st.db.AddRunWarning(st.run_id, "the loss log " + path + " could not be written");
+  }
+}
 
 // Plays scheduled episode `ep` into `*rec` (counting train steps in `*train_steps`), journals
 // it and stores the pending episodes when they are due.
@@ -614,6 +648,7 @@ RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
   if (st.journal) {
     EH_TRY(st.journal->Append(*rec));
   }
+  if (train) LogLosses(st, p, *rec);
   if (!st.journal || st.pending.size() >= kStoreBatch ||
       Clock::now() - st.last_store >= kStoreEvery) {
     EH_TRY(StorePending(st));
@@ -703,7 +738,8 @@ Played PlayRun(RunState& st, RunConfig& config,
   const int64_t train_steps = TrainStepsOf(**stored);
   (*stored)->clear();
   (*stored)->shrink_to_fit();
-  const Players players{**agent, *envs->train, envs->eval.get(), CheckpointingOf(**agent)};
+  const Players players{**agent, *envs->train, envs->eval.get(), CheckpointingOf(**agent),
+                        dynamic_cast<agents::TrainingStats*>(agent->get())};
   auto played = PlayRemaining(st, config, players, *schedule, train_steps, on_episode);
   EH_TRY(played);
   if (!*played) return Failed(st, played->error());

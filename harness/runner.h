@@ -100,6 +100,12 @@ Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
 /// an in-memory database. The agent writes it under the same name plus ".partial" first.
 std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t env_steps);
 
+/// Where run `run_id`'s loss log goes: `<db>.losses/run-<id>.jsonl` beside the database, as an
+/// absolute path; "" for an in-memory database. One JSON line per training episode of a learner
+/// that reports losses (agents::TrainingStats): {"episode", "env_steps", "losses"}. Episodes
+/// replayed after a resume append their line again; readers keep the last line per episode.
+std::string LossLogPath(const std::string& db_path, int64_t run_id);
+
 /// Where in a run a checkpoint is taken (always between episodes).
 struct CheckpointPoint {
   int64_t env_steps = 0;       ///< training env steps so far

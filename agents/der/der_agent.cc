@@ -6,6 +6,7 @@
 #include <random>
 
 #include "agents/common/augment.h"
+#include "agents/common/loss_means.h"
 #include "agents/common/prioritized.h"
 #include "agents/common/replay.h"
 #include "agents/common/state_file.h"
@@ -29,7 +30,7 @@ Status Guard(const char* what, F&& f) {
   }
 }
 
-class DerAgent final : public Agent, public Checkpointing {
+class DerAgent final : public Agent, public Checkpointing, public TrainingStats {
  public:
   DerAgent(const AgentContext& ctx, DerFlavour flavour, const der::Hyper& h,
            const der::Shapes& shapes, torch::Device device, ReplayBuffer replay,
@@ -98,6 +99,8 @@ class DerAgent final : public Agent, public Checkpointing {
   }
 
   Status EndEpisode() override { return {}; }
+
+  nlohmann::json TakeTrainingStats() override { return loss_means_.Take(); }
   bool ResumableAtEpisodeBoundary() const override { return false; }
 
   bool WantsCheckpoints() const override { return true; }
@@ -184,6 +187,12 @@ class DerAgent final : public Agent, public Checkpointing {
     // from_blob tensors alias our buffers: Update finishes with them before they change.
     auto losses = learner_.Update(b);
     sampler_.Update(replay_, ids_, losses.priorities);
+    loss_means_.BeginUpdate();
+    loss_means_.Add("distributional", losses.distributional);
+    if (heads_) {
+      loss_means_.Add("transition", losses.transition);
+      loss_means_.Add("reward", losses.reward);
+    }
     return {};
   }
 
@@ -205,6 +214,7 @@ class DerAgent final : public Agent, public Checkpointing {
   bool episode_started_ = false;
   std::vector<int64_t> ids_;
   std::vector<float> weights_;
+  LossMeans loss_means_;  ///< the losses since the last TakeTrainingStats
   ReplayBatch batch_, batch1_;
   std::vector<uint8_t> obs_aug_, next_aug_, next1_aug_;
 };

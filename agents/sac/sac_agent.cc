@@ -6,6 +6,7 @@
 #include <random>
 
 #include "agents/common/augment.h"
+#include "agents/common/loss_means.h"
 #include "agents/common/replay.h"
 #include "agents/common/state_file.h"
 #include "agents/sac/sac_learner.h"
@@ -130,7 +131,7 @@ Status Guard(const char* what, F&& f) {
   }
 }
 
-class SacAgent final : public Agent, public Checkpointing {
+class SacAgent final : public Agent, public Checkpointing, public TrainingStats {
  public:
   SacAgent(const AgentContext& ctx, SacFlavour flavour, const sac::Hyper& h,
            const sac::Shapes& shapes, const sac::Variant& variant, torch::Device device,
@@ -204,6 +205,8 @@ class SacAgent final : public Agent, public Checkpointing {
 
   Status EndEpisode() override { return {}; }
   bool ResumableAtEpisodeBoundary() const override { return false; }
+
+  nlohmann::json TakeTrainingStats() override { return loss_means_.Take(); }
 
   bool WantsCheckpoints() const override { return true; }
 
@@ -363,8 +366,28 @@ class SacAgent final : public Agent, public Checkpointing {
         torch::from_blob(batch_.action.data(), {n, shapes_.action_dim}, torch::kFloat).to(device_);
     b.reward = torch::from_blob(batch_.reward.data(), {n, 1}, torch::kFloat).to(device_);
     b.discount = torch::from_blob(batch_.discount.data(), {n, 1}, torch::kFloat).to(device_);
-    learner_.Update(b);
+    RecordLosses(learner_.Update(b));
     return {};
+  }
+
+  // The update's loss terms into the running means; a term is 0 where the flavour has no such
+  // loss or did not compute it this update (the actor's every other one), and is then left out.
+  void RecordLosses(const sac::Losses& l) {
+    loss_means_.BeginUpdate();
+    const std::pair<const char*, double> terms[] = {{"critic", l.critic},
+                                                    {"actor", l.actor},
+                                                    {"alpha", l.alpha},
+                                                    {"transition", l.transition},
+                                                    {"reward", l.reward},
+                                                    {"contrastive", l.contrastive},
+                                                    {"reconstruction", l.reconstruction},
+                                                    {"next_frame", l.next_frame},
+                                                    {"bisimulation", l.bisimulation},
+                                                    {"spr", l.spr},
+                                                    {"value", l.value}};
+    for (const auto& [name, value] : terms) {
+      if (value != 0) loss_means_.Add(name, value);
+    }
   }
 
   CheckpointIdentity identity_;
@@ -388,6 +411,7 @@ class SacAgent final : public Agent, public Checkpointing {
   std::vector<uint8_t> obs_aug_, next_aug_, pos_aug_, seq_aug_;
   std::vector<uint8_t> joint_, joint_aug_, mask_aug_;  ///< next_obs and its mask, augmented as one
   std::vector<float> action_buf_;
+  LossMeans loss_means_;  ///< the losses since the last TakeTrainingStats
 };
 
 Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour) {

@@ -1,5 +1,6 @@
 # Augmentations and replay (no torch), then the libtorch agents when the build has them.
-add_executable(agents_tests augment_test.cc replay_test.cc sum_tree_test.cc state_file_test.cc)
+add_executable(agents_tests augment_test.cc replay_test.cc sum_tree_test.cc state_file_test.cc
+                            loss_means_test.cc)
 target_link_libraries(agents_tests PRIVATE eh_agents_common GTest::gtest_main)
 evalharness_warnings(agents_tests)
 gtest_discover_tests(agents_tests)

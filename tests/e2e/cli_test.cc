@@ -1208,6 +1208,33 @@ TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
   for (const auto& r : rows) EXPECT_EQ(r["status"], "done") << r.dump();
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"),
             static_cast<int64_t>(kLearners.size()));
+  // Each learner's loss log has a line per training episode after its warm-up, with its own
+  // method's term beside the critic's.
+  const std::map<std::string, std::string> kOwnTerm = {
+      {"curl", "contrastive"},
+      {"sac-ae", "reconstruction"},
+      {"baseline-reconstruction", "next_frame"},
+      {"dbc", "bisimulation"},
+      {"spr", "spr"},
+      {"spr-no-aug", "spr"},
+      {"baseline-contrastive", "contrastive"},
+      {"baseline-multistep", "transition"},
+      {"baseline-value-aware", "value"},
+      {"baseline-value-aware-no-reward", "value"},
+      {"baseline-relevant-reconstruction", "next_frame"}};
+  for (const auto& r : Query(db_, "SELECT id, agent FROM runs")) {
+    const std::string agent = r["agent"].get<std::string>();
+    std::ifstream log(db_ + ".losses/run-" + std::to_string(r["id"].get<int64_t>()) + ".jsonl");
+    ASSERT_TRUE(log) << agent;
+    int lines = 0;
+    for (std::string line; std::getline(log, line); ++lines) {
+      const auto j = json::parse(line);
+      EXPECT_GT(j["losses"]["updates"].get<int64_t>(), 0) << agent;
+      EXPECT_TRUE(j["losses"].contains("critic")) << agent << ": " << line;
+      EXPECT_TRUE(j["losses"].contains(kOwnTerm.at(agent))) << agent << ": " << line;
+    }
+    EXPECT_GE(lines, 1) << agent;
+  }
   // Only the agent that asks for the relevance mask has its environment render one, and its
   // settings say so.
   const auto masked = Query(
