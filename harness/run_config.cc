@@ -95,7 +95,7 @@ Result<RunConfig> RunConfigFromJson(const nlohmann::json& j) {
     c.env.render.height = o.at("height").get<int>();
     c.env.frame_stack = o.at("frame_stack").get<int>();
     c.env.action_repeat = o.at("action_repeat").get<int>();
-    c.env.mask = o.value("mask", false);
+    c.env.mask = o.contains("mask") && o.at("mask").get<bool>();
     c.env.render.name = j.at("render").get<std::string>();
     c.threads = j.at("threads").get<int>();
     c.device = j.at("device").get<std::string>();
