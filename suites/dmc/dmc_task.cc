@@ -172,7 +172,7 @@ Status DmcTask::Observe(bool first, TimeStep* out) {
     uint8_t* slot = frames_->NextSlot();
     // The video goes in before the frame joins the stack, so the stack only ever holds
     // composited frames.
-    const Status status =
+    Status status =
         video_player_ ? renderer_->RenderOverBackground(
                             *model_, data_.get(), render::ImageLayout::kChw,
                             video_player_->current(), slot, background_mask_.data())
