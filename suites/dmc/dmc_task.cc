@@ -172,11 +172,11 @@ Status DmcTask::Observe(bool first, TimeStep* out) {
     uint8_t* slot = frames_->NextSlot();
     // The video goes in before the frame joins the stack, so the stack only ever holds
     // composited frames.
-    Status status =
-        video_player_ ? renderer_->RenderOverBackground(
-                            *model_, data_.get(), render::ImageLayout::kChw,
-                            video_player_->current(), slot, background_mask_.data())
-                      : renderer_->Render(*model_, data_.get(), render::ImageLayout::kChw, slot);
+    Status status = video_player_
+                        ? renderer_->RenderOverBackground(
+                              *model_, data_.get(), render::ImageLayout::kChw,
+                              video_player_->current(), slot, background_mask_.data())
+                        : renderer_->Render(*model_, data_.get(), render::ImageLayout::kChw, slot);
     if (!status) return status;
     if (first) frames_->FillWithNewest();
     obs.pixels.resize(frames_->stacked_bytes());
