@@ -80,6 +80,10 @@ int main(int argc, char** argv) {
       b.reward = b.future_reward[0];
     }
     b.discount = torch::full({batch, 1}, 0.99);
+    if (variant.relevant_only) {
+      // A relevance mask per stacked frame, about a fifth of the pixels marked.
+      b.next_mask = torch::rand({batch, 3, 84, 84}).lt(0.2).to(torch::kFloat);
+    }
     if (variant.contrastive) b.obs_pos = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     // An update pair is one critic-only and one critic+actor+α+target step (both run every
     // other step), so a pair's half is the mean cost of one update.
