@@ -1,9 +1,12 @@
 #include "agents/sac/sac_agent.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cstring>
 #include <random>
+#include <string_view>
+#include <vector>
 
 #include "agents/common/augment.h"
 #include "agents/common/loss_means.h"
@@ -424,12 +427,16 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   sac::Hyper h = sac::HyperFor(flavour, env.task);
   EH_TRY(sac::ApplyConfig(ctx.config, &h));
   if (h.horizon > 1 && !RollsOut(FlavourVariant(flavour))) {
-    return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("{}: horizon {} needs a multi-step latent rollout, which this agent "
-                            "has not (agents with one: baseline, baseline-no-reward, "
-                            "baseline-linear-reward, baseline-multistep, spr, spr-no-aug, "
-                            "baseline-contrastive)",
-                            kSacFlavourNames.ToString(flavour), h.horizon));
+    // The agents that take a horizon, from the flavours themselves.
+    std::vector<std::string_view> rolling;
+    for (const auto& [f, name] : kSacFlavourNames.entries()) {
+      if (RollsOut(FlavourVariant(f))) rolling.push_back(name);
+    }
+    return Fail(
+        ErrorCode::kInvalidArgument,
+        fmt::format("{}: horizon {} needs a multi-step latent rollout, which this agent "
+                    "has not (agents with one: {})",
+                    kSacFlavourNames.ToString(flavour), h.horizon, fmt::join(rolling, ", ")));
   }
   EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch("sac", ctx));
 

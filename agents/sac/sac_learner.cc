@@ -203,6 +203,17 @@ std::unique_ptr<torch::optim::Adam> MakeAdam(std::vector<torch::Tensor> params, 
       torch::optim::AdamOptions(lr).betas({0.9, 0.999}).weight_decay(weight_decay));
 }
 
+// A batch's K future steps, each [K, N, ...]: its future fields, or a one-step batch's next_obs,
+// action and reward as its single step.
+struct Steps {
+  torch::Tensor obs, action, reward;
+};
+
+Steps FutureSteps(const Batch& b, int horizon) {
+  if (horizon > 1) return {b.future_obs, b.future_action, b.future_reward};
+  return {b.next_obs.unsqueeze(0), b.action.unsqueeze(0), b.reward.unsqueeze(0)};
+}
+
 }  // namespace
 
 Learner::Learner(const Shapes& shapes, const Variant& variant, const Hyper& h, torch::Device device,
@@ -574,16 +585,15 @@ void Learner::SprFollow() {
 }
 
 torch::Tensor Learner::SprLoss(const Batch& b, Losses* losses) {
-  const auto& steps = variant_.horizon > 1 ? b.future_obs : b.next_obs.unsqueeze(0);
-  const auto& actions = variant_.horizon > 1 ? b.future_action : b.action.unsqueeze(0);
-  auto predicted = Rollout(encoder->forward(b.obs), actions);
+  const Steps steps = FutureSteps(b, variant_.horizon);
+  auto predicted = Rollout(encoder->forward(b.obs), steps.action);
   // agent_sac_SPR.py update_transition_model applies the prediction head first and the
   // projection after it (online_projection(online_prediction(z))); the harness keeps that order.
   auto y_hat = projection->forward(prediction->forward(predicted));
   torch::Tensor y_target;
   {
     torch::NoGradGuard no_grad;
-    y_target = target_projection->forward(EncodeSteps(spr_target_encoder, steps));
+    y_target = target_projection->forward(EncodeSteps(spr_target_encoder, steps.obs));
   }
   namespace F = torch::nn::functional;
   auto cos =
@@ -616,9 +626,13 @@ torch::Tensor Learner::ValueAwareLoss(const Batch& b, Losses* losses) {
     // second policy sample enters the prediction detached (policy_action.detach()), and its
     // log-probability reaches only the actor, whose optimiser this step does not hold.
     torch::NoGradGuard no_grad;
-    const auto next_actor_latent = ActorLatent(b.next_obs);
+    // One conv pass over s' serves the critic's latent and the actor's (ActorLatent's two
+    // cases: its own head over the same features, or the critic's latent itself).
+    const auto features = encoder->features(b.next_obs);
+    const auto next_latent = encoder->head(features);
+    const auto next_actor_latent = actor_head ? actor_head->forward(features) : next_latent;
     auto [a1, lp1] = Sample(next_actor_latent);
-    auto sa1 = torch::cat({encoder->forward(b.next_obs), a1}, -1);
+    auto sa1 = torch::cat({next_latent, a1}, -1);
     target = torch::min(q1->forward(sa1), q2->forward(sa1)) - log_alpha_.exp() * lp1;
     std::tie(action2, log_prob2) = Sample(next_actor_latent);
   }
@@ -645,14 +659,13 @@ void Learner::HeadsStep(const Batch& b, Losses* losses) {
     // encoded online with gradient (not detached in this file), and the reward head R(ẑ_k)
     // against r_{t+k} over the whole rollout. The file encodes every step of the sequence but
     // reads only the first; the others are not encoded here.
-    const bool rollout = variant_.horizon > 1;
+    const Steps steps = FutureSteps(b, variant_.horizon);
     auto z = encoder->forward(b.obs);
     auto next_z = encoder->forward(b.next_obs);
     auto cl = EnergyContrastiveLoss(z, next_z, b.action, Permutation(z.size(0)));
     losses->contrastive = cl.item<double>();
-    auto predicted = Rollout(z, rollout ? b.future_action : b.action.unsqueeze(0));
-    auto rl = torch::mse_loss(reward->forward(predicted),
-                              rollout ? b.future_reward : b.reward.unsqueeze(0));
+    auto predicted = Rollout(z, steps.action);
+    auto rl = torch::mse_loss(reward->forward(predicted), steps.reward);
     losses->reward = rl.item<double>();
     loss = cl + rl;
   } else if (variant_.value_aware) {
