@@ -24,6 +24,7 @@
 #include <variant>
 #include <vector>
 
+#include "cli_fixture.h"
 #include "cli_runner.h"
 #include "db_reader.h"
 #include "results_db/database.h"
@@ -60,13 +61,6 @@ struct ExpectedEpisode {
   int64_t eval_step;
   int64_t env_steps;
 };
-
-/// Joins arguments with spaces for failure messages.
-std::string Join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& a : v) s += (s.empty() ? "" : " ") + a;
-  return s;
-}
 
 /// Whether `haystack` contains `needle`.
 bool Contains(const std::string& haystack, const std::string& needle) {
@@ -171,33 +165,9 @@ std::optional<std::tuple<int, int, int>> ParseSummary(const std::string& err) {
 }
 
 /// Per test: a fresh temporary directory (removed afterwards) holding the database.
-class CliTest : public ::testing::Test {
+class CliTest : public e2e::CliFixture {
  protected:
-  /// Creates the test's directory with mkdtemp.
-  void SetUp() override {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-e2e-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
-    db_ = dir_ + "/x.db";
-  }
-
-  /// Removes the test's directory and everything in it.
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  /// Runs evalharness with `args` (cwd: the test's directory) and fails the test on a timeout.
-  e2e::CommandResult Eh(const std::vector<std::string>& args,
-                        std::chrono::milliseconds timeout = kTimeout) {
-    auto r = e2e::RunCommand(kBinary, args, dir_, timeout);
-    EXPECT_FALSE(r.timed_out) << "timed out: evalharness " << Join(args) << "\nstderr:\n" << r.err;
-    return r;
-  }
-
-  /// The rows of `sql`, read from the database directly (QueryIsReadOnly tests the CLI's).
-  json Query(const std::string& db, const std::string& sql) { return e2e::ReadRows(db, sql); }
+  CliTest() : CliFixture("evalharness-e2e", kTimeout) {}
 
   /// Runs `query --format json` and returns its rows, failing the test if it does not work.
   json CliQuery(const std::string& db, const std::string& sql) {
@@ -206,16 +176,6 @@ class CliTest : public ::testing::Test {
     auto j = json::parse(r.out, nullptr, false);
     EXPECT_TRUE(j.is_array()) << r.out;
     return j.is_array() ? j : json::array();
-  }
-
-  /// The single integer a `SELECT COUNT(*) AS n ...` query returns.
-  int64_t Count(const std::string& db, const std::string& sql) {
-    auto rows = Query(db, sql);
-    if (rows.size() != 1 || !rows[0].contains("n")) {
-      ADD_FAILURE() << "not a count: " << sql << " -> " << rows.dump();
-      return -1;
-    }
-    return rows[0]["n"].get<int64_t>();
   }
 
   /// The `run` command line for this budget on `db` (cartpole in C8 unless told otherwise).
@@ -292,9 +252,6 @@ class CliTest : public ::testing::Test {
     }
     return out;
   }
-
-  std::string dir_;
-  std::string db_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -461,7 +418,7 @@ TEST_F(CliTest, ModelWritesTheCompiledModelAndItsFacts) {
            {"model", "--file", dir_ + "/missing.xml"},
            {"model", "--task", "dmc/walker-walk", "--centring", "sideways"}}) {
     auto r = Eh(args);
-    EXPECT_EQ(r.exit_code, 2) << Join(args) << "\n" << r.err;
+    EXPECT_EQ(r.exit_code, 2) << e2e::JoinArgs(args) << "\n" << r.err;
     EXPECT_FALSE(r.err.empty());
   }
   EXPECT_NE(Eh({"model", "--task", "dmc/walkr-walk"}).err.find("did you mean 'dmc/walker-walk'"),

@@ -2,66 +2,35 @@
 // (random, PyTorch SAC), the C++ plugin, and every child failure mode, each of which must fail
 // its own run with the reason while the other runs complete.
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
-#include <cerrno>
 #include <chrono>
-#include <cstring>
-#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "cli_runner.h"
-#include "db_reader.h"
+#include "cli_fixture.h"
 
 namespace {
 
 using nlohmann::json;
-namespace fs = std::filesystem;
 
-constexpr const char* kBinary = EVALHARNESS_BIN;
 constexpr const char* kPlugin = EVALHARNESS_EXAMPLE_PLUGIN;
 const std::string kSource = EVALHARNESS_SOURCE_DIR;
 const std::string kPython = "/usr/bin/python3";
 constexpr auto kTimeout = std::chrono::seconds(120);
 
-std::string Join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& a : v) s += (s.empty() ? "" : " ") + a;
-  return s;
-}
-
 bool Contains(const std::string& haystack, const std::string& needle) {
   return haystack.find(needle) != std::string::npos;
 }
 
-class ProtocolCliTest : public ::testing::Test {
+class ProtocolCliTest : public e2e::CliFixture {
  protected:
-  void SetUp() override {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-proto-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
-    db_ = dir_ + "/x.db";
-    agents_file_ = dir_ + "/agents.json";
-  }
-
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+  ProtocolCliTest() : CliFixture("evalharness-proto", kTimeout) {}
 
   // Every command gets this test's registrations file, never the user's.
-  e2e::CommandResult Eh(std::vector<std::string> args) {
-    args.insert(args.end(), {"--agents-file", agents_file_});
-    auto r = e2e::RunCommand(kBinary, args, dir_, kTimeout);
-    EXPECT_FALSE(r.timed_out) << "timed out: evalharness " << Join(args) << "\n" << r.err;
-    return r;
-  }
+  std::vector<std::string> CommonArgs() const override { return {"--agents-file", AgentsFile()}; }
 
-  // Rows of `sql`, read from the database directly (read-only).
-  json Query(const std::string& sql) { return e2e::ReadRows(db_, sql); }
+  std::string AgentsFile() const { return dir_ + "/agents.json"; }
 
   // One cartpole episode of training and one of evaluation per run.
   std::vector<std::string> RunArgs(const std::vector<std::string>& extra) {
@@ -105,8 +74,6 @@ class ProtocolCliTest : public ::testing::Test {
     // The test's directory as a tag, so the leftover-process check sees this test's children only.
     return kPython + " " + kSource + "/tests/e2e/agents/misbehaving_agent.py " + mode + " " + dir_;
   }
-
-  std::string dir_, db_, agents_file_;
 };
 
 TEST_F(ProtocolCliTest, RegisterListRemove) {

@@ -27,8 +27,7 @@
 #include <tuple>
 #include <vector>
 
-#include "cli_runner.h"
-#include "db_reader.h"
+#include "cli_fixture.h"
 #include "results_db/database.h"
 
 namespace {
@@ -83,20 +82,14 @@ std::vector<std::string> RunArgs(const std::string& db, int seeds, int64_t steps
 int64_t EpisodesPerRun(int64_t steps) { return steps / 1000 + 2; }
 
 /// Per test: a fresh temporary directory; file systems the test mounted are unmounted first.
-class Reliability : public ::testing::Test {
+class Reliability : public e2e::CliFixture {
  protected:
-  void SetUp() override {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-rel-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
-    db_ = dir_ + "/x.db";
-  }
+  Reliability() : CliFixture("evalharness-rel", kTimeout) {}
 
+  /// Unmounts the test's tmpfs mounts before the directory goes.
   void TearDown() override {
     for (auto it = mounts_.rbegin(); it != mounts_.rend(); ++it) umount2(it->c_str(), MNT_DETACH);
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
+    CliFixture::TearDown();
   }
 
   /// Mounts a tmpfs of `bytes` at dir_/name; false (with the reason) where that is not allowed.
@@ -111,29 +104,6 @@ class Reliability : public ::testing::Test {
     }
     mounts_.push_back(at);
     return true;
-  }
-
-  /// Runs evalharness with `args` (and "NAME=value" variables `env`) in the test's directory; a
-  /// timeout fails the test.
-  e2e::CommandResult Eh(const std::vector<std::string>& args,
-                        std::chrono::milliseconds timeout = kTimeout,
-                        const std::vector<std::string>& env = {}) {
-    auto r = e2e::RunCommand(kBinary, args, dir_, timeout, env);
-    EXPECT_FALSE(r.timed_out) << "timed out: " << args[0] << "\n" << r.err;
-    return r;
-  }
-
-  /// Rows of `sql`, read from the database directly (read-only).
-  json Query(const std::string& db, const std::string& sql) { return e2e::ReadRows(db, sql); }
-
-  /// The value of a `SELECT … AS n` query.
-  int64_t Count(const std::string& db, const std::string& sql) {
-    const auto rows = Query(db, sql);
-    if (rows.size() != 1 || !rows[0].contains("n")) {
-      ADD_FAILURE() << sql << " -> " << rows.dump();
-      return -1;
-    }
-    return rows[0]["n"].get<int64_t>();
   }
 
   /// (config hash, seed, phase, idx) -> return, for comparing databases episode by episode.
@@ -189,8 +159,6 @@ class Reliability : public ::testing::Test {
     return 0;
   }
 
-  std::string dir_;
-  std::string db_;
   std::vector<std::string> mounts_;
 };
 

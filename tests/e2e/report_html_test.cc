@@ -14,14 +14,13 @@
 #include <string>
 #include <vector>
 
-#include "cli_runner.h"
+#include "cli_fixture.h"
 
 namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-constexpr const char* kBinary = EVALHARNESS_BIN;
 constexpr auto kTimeout = std::chrono::seconds(90);
 
 std::string Slurp(const std::string& path) {
@@ -94,27 +93,16 @@ std::pair<double, size_t> InkAndColours(const std::string& png) {
   return {static_cast<double>(ink) / (static_cast<double>(w) * h), colours.size()};
 }
 
-class ReportE2e : public ::testing::Test {
+class ReportE2e : public e2e::CliFixture {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/eh_report_e2e_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    db_ = dir_ + "/eh.db";
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  e2e::CommandResult Eh(const std::vector<std::string>& args) {
-    return e2e::RunCommand(kBinary, args, dir_, kTimeout);
-  }
+  // In /tmp whatever $TMPDIR says, as Chromium reads the report from there.
+  ReportE2e() : CliFixture("eh_report_e2e", kTimeout, false, "eh.db") {}
+
   std::string Write(const std::string& name, const std::string& text) {
     const std::string path = dir_ + "/" + name;
     std::ofstream(path) << text;
     return path;
   }
-  std::string dir_, db_;
 };
 
 TEST_F(ReportE2e, ImportIsAtomicAndNamesBadLines) {

@@ -19,8 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "cli_runner.h"
-#include "db_reader.h"
+#include "cli_fixture.h"
 #include "results_db/database.h"
 
 namespace {
@@ -28,7 +27,6 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-constexpr const char* kBinary = EVALHARNESS_BIN;
 constexpr const char* kMiniCluster = EVALHARNESS_SOURCE_DIR "/tests/e2e/slurm/minicluster.sh";
 
 bool Contains(const std::string& haystack, const std::string& needle) {
@@ -100,27 +98,20 @@ json Comparable(json j) {
   return j;
 }
 
-class SlurmTest : public ::testing::Test {
+class SlurmTest : public e2e::CliFixture {
  protected:
+  // In /tmp whatever $TMPDIR says: the cluster's daemons run the job script from there.
+  SlurmTest() : CliFixture("evalharness-slurm-e2e", std::chrono::seconds(60), false) {}
+
   void SetUp() override {
-    std::string tmpl = "/tmp/evalharness-slurm-e2e-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
+    CliFixture::SetUp();
     // Paths a shell would act on: the job script must pass them through untouched.
     work_ = dir_ + "/my results 'quoted' $(touch PWNED) `id`";
     fs::create_directories(work_);
   }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
 
-  e2e::CommandResult Eh(const std::vector<std::string>& args,
-                        std::chrono::seconds timeout = std::chrono::seconds(60)) {
-    auto r = e2e::RunCommand(kBinary, args, work_, timeout);
-    EXPECT_FALSE(r.timed_out) << "timed out: " << args.at(0) << "\n" << r.err;
-    return r;
-  }
+  /// Commands run in the directory with the shell-hostile name.
+  std::string WorkDir() const override { return work_; }
 
   // The plan every run here uses: random agent, cartpole, 2 seeds, one 1000-step episode each.
   static std::vector<std::string> RunArgs(const std::string& db) {
@@ -171,7 +162,8 @@ class SlurmTest : public ::testing::Test {
     return n;
   }
 
-  int64_t Count(const std::string& db, const std::string& sql) {
+  /// The count a `query` command prints for `sql` (the CLI's own read path, as a user would).
+  int64_t CliCount(const std::string& db, const std::string& sql) {
     auto r = Eh({"query", "--db", db, "--format", "json", sql});
     EXPECT_EQ(r.exit_code, 0) << r.err;
     auto j = json::parse(r.out, nullptr, false);
@@ -246,8 +238,7 @@ class SlurmTest : public ::testing::Test {
     EXPECT_TRUE(Contains(merge.err, "1 run(s) added")) << merge.err;
   }
 
-  std::string dir_;
-  std::string work_;
+  std::string work_;  ///< where commands run: a folder in dir_ with a shell-hostile name
 };
 
 TEST_F(SlurmTest, JobArrayMergesToTheLocalReportAndResumesOnlyWhatIsMissing) {
@@ -291,8 +282,8 @@ TEST_F(SlurmTest, JobArrayMergesToTheLocalReportAndResumesOnlyWhatIsMissing) {
   EXPECT_TRUE(Contains(again.err, "0 run(s) added, 0 replaced an unfinished copy, 2 already"))
       << again.err;
   EXPECT_EQ(Report(merged), Report(local));
-  const int64_t episodes = Count(local, "SELECT COUNT(*) AS n FROM episodes");
-  EXPECT_EQ(Count(merged, "SELECT COUNT(*) AS n FROM episodes"), episodes);
+  const int64_t episodes = CliCount(local, "SELECT COUNT(*) AS n FROM episodes");
+  EXPECT_EQ(CliCount(merged, "SELECT COUNT(*) AS n FROM episodes"), episodes);
 
   // Resubmitting the same plan finds everything done and submits nothing.
   auto same = RunArgs(merged);
@@ -325,7 +316,7 @@ TEST_F(SlurmTest, JobArrayMergesToTheLocalReportAndResumesOnlyWhatIsMissing) {
   EXPECT_TRUE(Contains(resumed.err, "1/1 done")) << resumed.err;
   auto merged_other = Eh({"merge", other + ".shards", "--into", other});
   ASSERT_EQ(merged_other.exit_code, 0) << merged_other.err;
-  EXPECT_EQ(Count(other, "SELECT COUNT(*) AS n FROM episodes"), episodes);
+  EXPECT_EQ(CliCount(other, "SELECT COUNT(*) AS n FROM episodes"), episodes);
   EXPECT_EQ(Report(other), Report(local));
 }
 
@@ -348,10 +339,10 @@ TEST_F(SlurmTest, CancelledTaskIsResubmittedAndContinuesWithoutDuplicates) {
   EXPECT_TRUE(Contains(early.err, "0 run(s) added")) << early.err;
   ResubmitAndMerge(args, db);
   // 20 train episodes and one eval episode, each once; the run was claimed twice.
-  EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 20);
-  EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
-  EXPECT_EQ(Count(db, "SELECT attempts AS n FROM runs"), 2);
-  EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM runs WHERE status = 'done'"), 1);
+  EXPECT_EQ(CliCount(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 20);
+  EXPECT_EQ(CliCount(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
+  EXPECT_EQ(CliCount(db, "SELECT attempts AS n FROM runs"), 2);
+  EXPECT_EQ(CliCount(db, "SELECT COUNT(*) AS n FROM runs WHERE status = 'done'"), 1);
 }
 
 TEST_F(SlurmTest, CancelledLearnerTaskContinuesFromItsCheckpoint) {
@@ -405,9 +396,9 @@ TEST_F(SlurmTest, CancelledLearnerTaskContinuesFromItsCheckpoint) {
   });
   if (HasFatalFailure()) return;
   ResubmitAndMerge(args, db);
-  EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 6);
-  EXPECT_EQ(Count(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
-  EXPECT_EQ(Count(db, "SELECT attempts AS n FROM runs"), 2);
+  EXPECT_EQ(CliCount(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 6);
+  EXPECT_EQ(CliCount(db, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
+  EXPECT_EQ(CliCount(db, "SELECT attempts AS n FROM runs"), 2);
   // The resubmitted task restored the checkpoint: the first episode was not played again.
   auto rows = e2e::ReadRows(db,
                             "SELECT e.wall_s AS w, r.warning AS warning FROM episodes e "

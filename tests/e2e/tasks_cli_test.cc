@@ -3,27 +3,22 @@
 // environment failing its run only; attaching commands to ale/ games; and the runner's
 // checkpoint requests to a Python agent.
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "cli_runner.h"
-#include "db_reader.h"
+#include "cli_fixture.h"
 
 namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-constexpr const char* kBinary = EVALHARNESS_BIN;
 const std::string kSource = EVALHARNESS_SOURCE_DIR;
 const std::string kPython = "/usr/bin/python3";
 constexpr auto kTimeout = std::chrono::seconds(120);
@@ -32,32 +27,14 @@ bool Contains(const std::string& haystack, const std::string& needle) {
   return haystack.find(needle) != std::string::npos;
 }
 
-class TasksCliTest : public ::testing::Test {
+class TasksCliTest : public e2e::CliFixture {
  protected:
-  void SetUp() override {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-tasks-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
-    db_ = dir_ + "/x.db";
-  }
-
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+  TasksCliTest() : CliFixture("evalharness-tasks", kTimeout) {}
 
   // Every command gets this test's registration files, never the user's.
-  e2e::CommandResult Eh(std::vector<std::string> args) {
-    args.insert(args.end(),
-                {"--tasks-file", dir_ + "/tasks.json", "--agents-file", dir_ + "/agents.json"});
-    auto r = e2e::RunCommand(kBinary, args, dir_, kTimeout);
-    EXPECT_FALSE(r.timed_out) << "timed out: evalharness " << args[0] << "\n" << r.err;
-    return r;
+  std::vector<std::string> CommonArgs() const override {
+    return {"--tasks-file", dir_ + "/tasks.json", "--agents-file", dir_ + "/agents.json"};
   }
-
-  // Rows of `sql`, read from the database directly (read-only).
-  json Query(const std::string& sql) { return e2e::ReadRows(db_, sql); }
 
   std::string Env(const std::string& extra = "") {
     return kPython + " " + kSource + "/tests/e2e/envs/point_reach_env.py --discrete" + extra;
@@ -83,8 +60,6 @@ class TasksCliTest : public ::testing::Test {
             eval_every, "--eval-episodes", "1",    "--workers",
             "2",        "--no-report",     "--db", db_};
   }
-
-  std::string dir_, db_;
 };
 
 TEST_F(TasksCliTest, RegisterValidateListRemove) {
