@@ -142,12 +142,7 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
     for (const auto& a : c.agents) any_scored = any_scored || a.n_runs > 0;
     if (!any_scored) continue;
     if (c.ranking.entries.size() >= 2) {
-      h += c.ranking.p_order_holds
-               ? fmt::format(
-                     "<p><b>Ranking by IQM</b> (the whole order holds in {:.0f}% of bootstrap "
-                     "replications): ",
-                     100 * *c.ranking.p_order_holds)
-               : std::string("<p><b>Ranking by IQM</b> (how often the order holds: —): ");
+      h += "<p>" + RankingLead(c.ranking, "<b>", "</b>") + ": ";
       for (size_t i = 0; i < c.ranking.entries.size(); ++i) {
         const auto& e = c.ranking.entries[i];
         h +=

@@ -172,6 +172,12 @@ std::string FormatInterval(const Interval& interval, int precision);
 /// "0.97", or "—" when the probability is unavailable (nothing to resample).
 std::string FormatProbability(const std::optional<double>& probability);
 
+/// "Ranking by IQM (the whole order holds in 97% of bootstrap replications)", or "… (how often
+/// the order holds: —)" when nothing was resampled; the heading words go between `open` and
+/// `close`, each format's emphasis ("**" in Markdown, <b> in HTML).
+std::string RankingLead(const CellRanking& ranking, const std::string& open,
+                        const std::string& close);
+
 /// One sentence (plain text) saying which intervals use which method, resampling, replications
 /// and seed; the Markdown and HTML reports print it.
 std::string DescribeIntervals(const Report& report);

@@ -39,6 +39,14 @@ std::string DescribeIntervals(const Report& report) {
       b.seed, ToString(b.method), acceleration, b.replications, report.comparison_replications);
 }
 
+std::string RankingLead(const CellRanking& ranking, const std::string& open,
+                        const std::string& close) {
+  const std::string heading = open + "Ranking by IQM" + close;
+  if (!ranking.p_order_holds) return heading + " (how often the order holds: —)";
+  return fmt::format("{} (the whole order holds in {:.0f}% of bootstrap replications)", heading,
+                     100 * *ranking.p_order_holds);
+}
+
 namespace {
 
 // A cell's table of agents, then the agents' and the cell's warnings.
@@ -66,13 +74,7 @@ std::string AgentsMarkdown(const CategoryRow& c) {
 
 // A cell's ranking by IQM and its P(row > column) table (cells with two ranked agents or more).
 std::string RankingMarkdown(const CategoryRow& c) {
-  std::string out =
-      c.ranking.p_order_holds
-          ? fmt::format(
-                "\n\n**Ranking by IQM** (the whole order holds in {:.0f}% of bootstrap "
-                "replications): ",
-                100 * *c.ranking.p_order_holds)
-          : std::string("\n\n**Ranking by IQM** (how often the order holds: —): ");
+  std::string out = "\n\n" + RankingLead(c.ranking, "**", "**") + ": ";
   for (size_t i = 0; i < c.ranking.entries.size(); ++i) {
     const auto& e = c.ranking.entries[i];
     out += fmt::format("{}. {} ({:.3f}, P(best) {})", i + 1, e.agent, e.iqm.point,
