@@ -8,6 +8,15 @@
 
 namespace eh::agents {
 
+int64_t AgentSteps(int64_t env_steps, int action_repeat) {
+  const int64_t repeat = std::max(1, action_repeat);
+  return env_steps > 0 ? (env_steps + repeat - 1) / repeat : 0;
+}
+
+int64_t SlotsFor(int64_t transitions, int64_t episode_steps) {
+  return transitions + transitions / std::max<int64_t>(1, episode_steps) + 2;
+}
+
 Result<ReplayBuffer> ReplayBuffer::Create(const ReplayOptions& o) {
   const bool pixels = o.height > 0 || o.width > 0;
   if (o.capacity < 2 || o.frame_stack < 1 || o.frame_channels < 1 || o.action_dim < 1 ||

@@ -26,6 +26,15 @@ struct ReplayOptions {
   bool mask = false;
 };
 
+/// The agent steps (decisions) a budget of `env_steps` environment steps allows when each
+/// decision is repeated `action_repeat` times, rounded up; 0 (no budget) stays 0.
+int64_t AgentSteps(int64_t env_steps, int action_repeat);
+
+/// Ring slots that hold `transitions` transitions without overwriting any when every episode
+/// lasts at least `episode_steps` agent steps: one per transition, one per episode start, two
+/// spare.
+int64_t SlotsFor(int64_t transitions, int64_t episode_steps);
+
 /// A sampled batch, laid out for direct use as tensors (row-major, batch first).
 struct ReplayBatch {
   int size = 0;

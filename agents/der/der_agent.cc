@@ -249,15 +249,13 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
                             "stride-5 convolutions need at least 25x25)",
                             shapes.height, shapes.width));
   }
-  // replay_capacity counts transitions; each episode start costs one more slot, and arcade
-  // episodes can be short, so the ring gets a quarter more slots than the transitions it must
-  // hold: min(replay_capacity, budget) transitions are kept without overwriting as long as
-  // episodes average four steps or more (DER's memory is unbounded for its 100k budget).
-  const int64_t repeat = std::max(1, env.action_repeat);
-  const int64_t budget_steps = ctx.budget_steps > 0 ? (ctx.budget_steps + repeat - 1) / repeat : 0;
+  // replay_capacity counts transitions; arcade episodes can be short, so the ring holds
+  // min(replay_capacity, budget) transitions without overwriting as long as episodes average
+  // four steps or more (DER's memory is unbounded for its 100k budget).
+  const int64_t budget_steps = AgentSteps(ctx.budget_steps, env.action_repeat);
   const int64_t transitions =
       budget_steps > 0 ? std::min(h.replay_capacity, budget_steps) : h.replay_capacity;
-  ro.capacity = transitions + transitions / 4 + 2;
+  ro.capacity = SlotsFor(transitions, 4);
   auto replay = ReplayBuffer::Create(ro);
   EH_TRY(replay);
   return std::unique_ptr<Agent>(

@@ -469,13 +469,12 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
       (shapes.height < 3 + 2 * h.conv_layers || shapes.width < 3 + 2 * h.conv_layers)) {
     return Fail(ErrorCode::kInvalidArgument, "sac: images too small for the conv stack");
   }
-  // The ring never needs more slots than the budget can fill (one per step, one per episode
-  // start), so small budgets do not allocate the paper's 2 GB.
-  const int64_t repeat = std::max(1, env.action_repeat);
-  const int64_t per_episode = std::max<int64_t>(1, env.max_env_steps / repeat);
-  const int64_t budget_steps = ctx.budget_steps > 0 ? (ctx.budget_steps + repeat - 1) / repeat : 0;
-  const int64_t budget_slots = budget_steps + budget_steps / per_episode + 2;
-  ro.capacity = budget_steps > 0 ? std::min(h.replay_capacity, budget_slots) : h.replay_capacity;
+  // The ring never needs more slots than the budget can fill (the control suite's episodes
+  // have a fixed length), so small budgets do not allocate the paper's 2 GB.
+  const int64_t budget_steps = AgentSteps(ctx.budget_steps, env.action_repeat);
+  const int64_t per_episode = env.max_env_steps / std::max(1, env.action_repeat);
+  ro.capacity = budget_steps > 0 ? std::min(h.replay_capacity, SlotsFor(budget_steps, per_episode))
+                                 : h.replay_capacity;
   auto replay = ReplayBuffer::Create(ro);
   EH_TRY(replay);
   return std::unique_ptr<Agent>(std::make_unique<SacAgent>(

@@ -160,5 +160,17 @@ TEST(Replay, EmptyAndBadOptions) {
   EXPECT_FALSE(ReplayBuffer::Create(bad));
 }
 
+TEST(Replay, SizingFromTheBudget) {
+  // 100k env steps at repeat 8 are 12 500 decisions; a partial decision still counts.
+  EXPECT_EQ(AgentSteps(100000, 8), 12500);
+  EXPECT_EQ(AgentSteps(100001, 8), 12501);
+  EXPECT_EQ(AgentSteps(0, 8), 0);
+  EXPECT_EQ(AgentSteps(10, 0), 10);  // no repeat is a repeat of 1
+  // 12 500 transitions in episodes of 125: 100 episode starts and two spare slots.
+  EXPECT_EQ(SlotsFor(12500, 125), 12602);
+  EXPECT_EQ(SlotsFor(100, 4), 127);
+  EXPECT_EQ(SlotsFor(7, 0), 7 + 7 + 2);  // episodes of no length count as one step
+}
+
 }  // namespace
 }  // namespace eh::agents
