@@ -39,9 +39,18 @@ Status CheckSac(const nlohmann::json& config) {
   return sac::ApplyConfig(config, &h);
 }
 
-Status CheckDer(const nlohmann::json& config) {
-  der::Hyper h;
-  return der::ApplyConfig(config, &h);
+// A DER-family learner's entry: its flavour's defaults and presets.
+AgentInfo DerLearner(DerFlavour flavour, std::string family, std::string version,
+                     std::string description, bool in_default_set) {
+  return Learner(
+      kDerFlavourNames.ToString(flavour), std::move(family), std::move(version),
+      std::move(description), ActionType::kDiscrete,
+      [flavour](const std::string& preset) { return der::PresetConfig(flavour, preset); },
+      [flavour](const nlohmann::json& config) {
+        der::Hyper h = der::HyperFor(flavour);
+        return der::ApplyConfig(config, &h);
+      },
+      in_default_set);
 }
 
 std::vector<AgentInfo> MakeTable() {
@@ -56,7 +65,6 @@ std::vector<AgentInfo> MakeTable() {
   t.push_back(std::move(random));
   if (!HasTorchAgents()) return t;
   const auto kC = ActionType::kContinuous;
-  const auto kD = ActionType::kDiscrete;
   // Version 2 of every learner: RAD's flip probability, 0.2 (was 0.5), in the flip cell C6.
   // Version 3 of the continuous pixel learners: the actor's own linear + LayerNorm over the
   // critic's convs, delta-orthogonal convs and no tanh after the LayerNorm (the paper's code);
@@ -134,14 +142,23 @@ std::vector<AgentInfo> MakeTable() {
                       kC, sac::PresetConfig, CheckSac, false));
   // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a
   // small-angle rotation of every sample).
-  t.push_back(Learner("der", "Baseline-v0", "3",
-                      "data-efficient Rainbow (the paper's DER + Aug under a cell's augmentation); "
-                      "libtorch",
-                      kD, der::PresetConfig, CheckDer, true));
-  t.push_back(Learner(
-      "baseline-discrete", "Baseline", "3",
-      "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)", kD,
-      der::PresetConfig, CheckDer, true));
+  t.push_back(DerLearner(DerFlavour::kDer, "Baseline-v0", "3",
+                         "data-efficient Rainbow (the paper's DER + Aug under a cell's "
+                         "augmentation); libtorch",
+                         true));
+  t.push_back(DerLearner(
+      DerFlavour::kBaseline, "Baseline", "3",
+      "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)",
+      true));
+  t.push_back(DerLearner(DerFlavour::kOtr, "Baseline-v0", "1",
+                         "Overtrained Rainbow: epsilon-greedy C51 on the Nature DQN network, no "
+                         "noisy/dueling/double, 8 updates per step (Dopamine's OTRainbow settings)",
+                         false));
+  t.push_back(DerLearner(DerFlavour::kDrq, "Baseline-v0", "1",
+                         "DrQ(epsilon): double dueling DQN on the Nature DQN network, "
+                         "epsilon-greedy, uniform replay, n = 10 (DrQ itself under C2's shift + "
+                         "intensity)",
+                         false));
   return t;
 }
 

@@ -62,8 +62,14 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
     return Guard("act", [&]() -> Status {
       if (auto st = input_.Check(obs); !st) return st;
       // DER explores with the noisy layers alone: fresh noise every agent step, acting greedily
-      // under it; evaluation uses the layers' means.
+      // under it; evaluation uses the layers' means. Networks without noise act ε-greedily
+      // (ε is 0 for noisy ones), the draw from the agent's own seeded stream.
       const bool explore = mode == Mode::kExplore;
+      const double epsilon = der::Epsilon(h_, steps_, !explore);
+      if (epsilon > 0 && std::uniform_real_distribution<double>(0, 1)(rng_) < epsilon) {
+        action->discrete = std::uniform_int_distribution<int>(0, shapes_.num_actions - 1)(rng_);
+        return {};
+      }
       if (explore) learner_.ResetNoise();
       action->discrete = learner_.Act(input_.Tensor(obs, augmenter_), explore);
       return {};
@@ -136,8 +142,10 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
  private:
   AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
 
-  // β rises linearly from priority_weight at the first update to 1 at the end of the budget.
+  // β rises linearly from priority_weight at the first update to 1 at the end of the budget
+  // (or stays priority_weight without annealing).
   double Beta() const {
+    if (!h_.priority_anneal) return h_.priority_weight;
     const double span = static_cast<double>(std::max<int64_t>(1, budget_ - h_.init_steps));
     const double done = static_cast<double>(steps_ - h_.init_steps);
     return std::min(1.0, h_.priority_weight + (1.0 - h_.priority_weight) * done / span);
@@ -228,7 +236,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
                             "{} actions); use sac or baseline for continuous control",
                             name, env.task, categories::ToString(env.action.type)));
   }
-  der::Hyper h;
+  der::Hyper h = der::HyperFor(flavour);
   EH_TRY(der::ApplyConfig(ctx.config, &h));
   EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch("der", ctx));
 
@@ -243,11 +251,15 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   auto layout = LayoutInput("der", o, augmenter, &ro);
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
-  if (shapes.pixels && (shapes.height < 25 || shapes.width < 25)) {
+  // DER's two 5×5 stride-5 convolutions need 25 pixels a side; the Nature stack (8/4, 4/2, 3/1)
+  // needs 36.
+  const int min_side = h.nature_encoder ? 36 : 25;
+  if (shapes.pixels && (shapes.height < min_side || shapes.width < min_side)) {
     return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("der: images of {}x{} are too small for the DER encoder (two 5x5 "
-                            "stride-5 convolutions need at least 25x25)",
-                            shapes.height, shapes.width));
+                fmt::format("{}: images of {}x{} are too small for the {} encoder (at least "
+                            "{}x{})",
+                            name, shapes.height, shapes.width,
+                            h.nature_encoder ? "Nature DQN" : "DER", min_side, min_side));
   }
   // replay_capacity counts transitions; arcade episodes can be short, so the ring holds
   // min(replay_capacity, budget) transitions without overwriting as long as episodes average

@@ -1,6 +1,7 @@
-// The libtorch discrete-action agents: `der` (data-efficient Rainbow, Baseline-v0; the paper's
-// DER + Aug under a cell's augmentation) and `baseline-discrete` (the paper's Baseline on DER). No
-// torch here.
+// The libtorch discrete-action agents on the DER code: `der` (data-efficient Rainbow, Baseline-v0;
+// the paper's DER + Aug under a cell's augmentation), `baseline-discrete` (the paper's Baseline on
+// DER), `otr` (Overtrained Rainbow) and `drq` (DrQ(ε); DrQ itself under C2's shift + intensity).
+// No torch here.
 #pragma once
 
 #include <memory>
@@ -8,20 +9,9 @@
 #include <string>
 
 #include "agents/agent.h"
-#include "common/enum_names.h"
+#include "agents/der/der_settings.h"
 
 namespace eh::agents {
-
-/// Whether the Baseline's latent transition and reward heads train the encoder beside DER's loss.
-enum class DerFlavour {
-  kDer,       ///< plain data-efficient Rainbow
-  kBaseline,  ///< + transition P(z, a) → ẑ' and reward R(ẑ')
-};
-
-/// The registry's agent name of each flavour.
-inline constexpr auto kDerFlavourNames = MakeEnumNames<DerFlavour>(
-    "DER agent", {{DerFlavour::kDer, "der"}, {DerFlavour::kBaseline, "baseline-discrete"}},
-    "baseline-discrete");
 
 /// Builds a DER-family agent for `context` (pixels when the env has them, else state). Settings
 /// in context.config override DER's hyperparameters (docs/agents.md). Discrete actions only.

@@ -19,13 +19,21 @@ torch::Tensor ScaledNoise(int64_t n, at::Generator& gen) {
   return x.sign() * x.abs().sqrt();
 }
 
-// Side length after a 5×5, stride-5 convolution without padding.
-int Conv5(int side) { return (side - 5) / 5 + 1; }
+// Side length after a `k`×`k`, stride-`s` convolution without padding.
+int ConvSide(int side, int k, int s) { return (side - k) / s + 1; }
 
 }  // namespace
 
-NoisyLinearImpl::NoisyLinearImpl(int in, int out, double std0)
-    : in_features(in), out_features(out) {
+NoisyLinearImpl::NoisyLinearImpl(int in, int out, double std0, bool noisy_layer)
+    : in_features(in), out_features(out), noisy(noisy_layer) {
+  if (!noisy) {
+    // Dopamine's dense layers (jax/networks.py, feature_layer): Glorot-uniform weights, flax's
+    // zero bias.
+    const double bound = std::sqrt(6.0 / static_cast<double>(in + out));
+    weight_mu = register_parameter("weight_mu", torch::empty({out, in}).uniform_(-bound, bound));
+    bias_mu = register_parameter("bias_mu", torch::zeros({out}));
+    return;
+  }
   // Fortunato et al. 2018, factorised case: μ ~ U[−1/√p, 1/√p], σ = σ0/√p, p = inputs.
   const double bound = 1.0 / std::sqrt(static_cast<double>(in));
   weight_mu = register_parameter("weight_mu", torch::empty({out, in}).uniform_(-bound, bound));
@@ -37,12 +45,13 @@ NoisyLinearImpl::NoisyLinearImpl(int in, int out, double std0)
 }
 
 torch::Tensor NoisyLinearImpl::forward(const torch::Tensor& x) {
-  if (!is_training()) return torch::nn::functional::linear(x, weight_mu, bias_mu);
+  if (!noisy || !is_training()) return torch::nn::functional::linear(x, weight_mu, bias_mu);
   return torch::nn::functional::linear(x, weight_mu + weight_sigma * weight_eps,
                                        bias_mu + bias_sigma * bias_eps);
 }
 
 void NoisyLinearImpl::ResetNoise(at::Generator& gen) {
+  if (!noisy) return;
   torch::NoGradGuard no_grad;
   // Drawn on the CPU generator and copied into the buffers wherever they live, so the noise is
   // the same function of the seed on every device.
@@ -53,17 +62,31 @@ void NoisyLinearImpl::ResetNoise(at::Generator& gen) {
 }
 
 NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h)
-    : pixels(s.pixels), num_actions(s.num_actions), atoms(h.atoms) {
+    : pixels(s.pixels),
+      dueling(h.dueling != 0),
+      num_actions(s.num_actions),
+      atoms(h.distributional ? h.atoms : 1) {
   encoder = nn::Sequential();
   if (pixels) {
-    encoder->push_back(nn::Conv2d(nn::Conv2dOptions(s.channels, h.conv1_filters, 5).stride(5)));
-    encoder->push_back(nn::ReLU());
-    encoder->push_back(
-        nn::Conv2d(nn::Conv2dOptions(h.conv1_filters, h.conv2_filters, 5).stride(5)));
-    encoder->push_back(nn::ReLU());
+    // (filters, kernel, stride) of each convolution: DER's two (van Hasselt et al. 2019), or
+    // the Nature DQN stack of Dopamine's FullRainbowNetwork; torch's default conv initialisation
+    // is the variance-scaling(1/3, fan-in, uniform) one that network uses.
+    struct Conv {
+      int filters, kernel, stride;
+    };
+    const std::vector<Conv> convs =
+        h.nature_encoder ? std::vector<Conv>{{32, 8, 4}, {64, 4, 2}, {64, 3, 1}}
+                         : std::vector<Conv>{{h.conv1_filters, 5, 5}, {h.conv2_filters, 5, 5}};
+    int in = s.channels, height = s.height, width = s.width;
+    for (const Conv& c : convs) {
+      encoder->push_back(nn::Conv2d(nn::Conv2dOptions(in, c.filters, c.kernel).stride(c.stride)));
+      encoder->push_back(nn::ReLU());
+      in = c.filters;
+      height = ConvSide(height, c.kernel, c.stride);
+      width = ConvSide(width, c.kernel, c.stride);
+    }
     encoder->push_back(nn::Flatten());
-    feature_dim =
-        static_cast<int64_t>(h.conv2_filters) * Conv5(Conv5(s.height)) * Conv5(Conv5(s.width));
+    feature_dim = static_cast<int64_t>(in) * height * width;
   } else {
     encoder->push_back(nn::Linear(s.state_dim, h.state_hidden));
     encoder->push_back(nn::ReLU());
@@ -71,10 +94,14 @@ NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h)
   }
   register_module("encoder", encoder);
   const auto f = static_cast<int>(feature_dim);
-  value_hidden = register_module("value_hidden", NoisyLinear(f, h.hidden, h.noisy_std));
-  value_out = register_module("value_out", NoisyLinear(h.hidden, h.atoms, h.noisy_std));
-  adv_hidden = register_module("adv_hidden", NoisyLinear(f, h.hidden, h.noisy_std));
-  adv_out = register_module("adv_out", NoisyLinear(h.hidden, h.atoms * s.num_actions, h.noisy_std));
+  const bool noisy = h.noisy != 0;
+  if (dueling) {
+    value_hidden = register_module("value_hidden", NoisyLinear(f, h.hidden, h.noisy_std, noisy));
+    value_out = register_module("value_out", NoisyLinear(h.hidden, atoms, h.noisy_std, noisy));
+  }
+  adv_hidden = register_module("adv_hidden", NoisyLinear(f, h.hidden, h.noisy_std, noisy));
+  adv_out =
+      register_module("adv_out", NoisyLinear(h.hidden, atoms * s.num_actions, h.noisy_std, noisy));
 }
 
 torch::Tensor NetworkImpl::Features(torch::Tensor x) {
@@ -82,15 +109,21 @@ torch::Tensor NetworkImpl::Features(torch::Tensor x) {
   return encoder->forward(x);
 }
 
-torch::Tensor NetworkImpl::LogProbs(const torch::Tensor& features) {
-  auto v = value_out(torch::relu(value_hidden(features))).view({-1, 1, atoms});
+torch::Tensor NetworkImpl::Logits(const torch::Tensor& features) {
   auto a = adv_out(torch::relu(adv_hidden(features))).view({-1, num_actions, atoms});
-  return torch::log_softmax(v + a - a.mean(1, true), -1);
+  if (!dueling) return a;
+  auto v = value_out(torch::relu(value_hidden(features))).view({-1, 1, atoms});
+  return v + a - a.mean(1, true);
+}
+
+torch::Tensor NetworkImpl::LogProbs(const torch::Tensor& features) {
+  return torch::log_softmax(Logits(features), -1);
 }
 
 void NetworkImpl::ResetNoise(at::Generator& gen) {
-  for (auto* l : {value_hidden.get(), value_out.get(), adv_hidden.get(), adv_out.get()}) {
-    l->ResetNoise(gen);
+  // Without dueling there is no value stream (empty holders, which must not be dereferenced).
+  for (NoisyLinear* l : {&value_hidden, &value_out, &adv_hidden, &adv_out}) {
+    if (!l->is_empty()) (*l)->ResetNoise(gen);
   }
 }
 
@@ -138,7 +171,7 @@ Learner::Learner(const Shapes& shapes, bool heads, const Hyper& h, torch::Device
   CopyTarget();
   online->ResetNoise(gen_);
   target->ResetNoise(gen_);
-  support_ = torch::linspace(h.v_min, h.v_max, h.atoms,
+  support_ = torch::linspace(h.v_min, h.v_max, h.distributional ? h.atoms : 1,
                              torch::TensorOptions().dtype(torch::kFloat).device(device));
   params_ = online->parameters();
   if (heads) {
@@ -174,36 +207,65 @@ std::string Learner::SaveState() { return SaveTorchParts(Parts()); }
 
 void Learner::LoadState(const std::string& bytes) { LoadTorchParts(bytes, Parts()); }
 
+torch::Tensor Learner::Q(Network& net, const torch::Tensor& obs) {
+  auto logits = net->Logits(net->Features(obs));
+  if (!h_.distributional) return logits.squeeze(-1);
+  // exp(log-softmax), not softmax: the same operations as the loss's, bit for bit.
+  return (torch::log_softmax(logits, -1).exp() * support_.view({1, 1, -1})).sum(-1);
+}
+
 int Learner::Act(const torch::Tensor& obs, bool explore) {
   torch::NoGradGuard no_grad;
   if (!explore) online->eval();
-  auto log_p = online->forward(obs.to(device_));
+  auto q = Q(online, obs.to(device_));
   if (!explore) online->train();
-  auto q = (log_p.exp() * support_.view({1, 1, -1})).sum(-1);
   return static_cast<int>(q.argmax(1).item<int64_t>());
+}
+
+torch::Tensor Learner::Target(const Batch& b) {
+  torch::NoGradGuard no_grad;
+  const int64_t n = b.obs.size(0);
+  // The target network gets fresh noise (when it has any); with double Q the online network
+  // picks a* at the n-step successor and the target network values it.
+  target->ResetNoise(gen_);
+  auto target_logits = target->Logits(target->Features(b.next_obs));
+  torch::Tensor next_q;
+  if (h_.double_q) {
+    next_q = Q(online, b.next_obs);
+  } else if (h_.distributional) {
+    next_q = (torch::log_softmax(target_logits, -1).exp() * support_.view({1, 1, -1})).sum(-1);
+  } else {
+    next_q = target_logits.squeeze(-1);
+  }
+  auto best = next_q.argmax(1);
+  if (!h_.distributional) {
+    auto q_best = target_logits.squeeze(-1).gather(1, best.view({n, 1})).squeeze(1);
+    return b.reward + b.discount * q_best;
+  }
+  const int64_t k = target_logits.size(2);
+  auto next_p = torch::log_softmax(target_logits, -1).exp();
+  auto p_best = next_p.gather(1, best.view({n, 1, 1}).expand({n, 1, k})).squeeze(1);
+  return ProjectDistribution(p_best, b.reward, b.discount, h_.v_min, h_.v_max);
 }
 
 Losses Learner::Update(const Batch& b) {
   Losses losses;
   const int64_t n = b.obs.size(0);
-  const int64_t k = h_.atoms;
-  torch::Tensor target_dist;
-  {
-    torch::NoGradGuard no_grad;
-    // Double Q: the online network picks a* at the n-step successor, the target network (with
-    // fresh noise) gives its distribution.
-    auto next_q = (online->forward(b.next_obs).exp() * support_.view({1, 1, -1})).sum(-1);
-    auto best = next_q.argmax(1);
-    target->ResetNoise(gen_);
-    auto next_p = target->forward(b.next_obs).exp();
-    auto p_best = next_p.gather(1, best.view({n, 1, 1}).expand({n, 1, k})).squeeze(1);
-    target_dist = ProjectDistribution(p_best, b.reward, b.discount, h_.v_min, h_.v_max);
-  }
+  const torch::Tensor target_value = Target(b);
   auto features = online->Features(b.obs);
-  auto log_p = online->LogProbs(features);
-  auto log_p_a = log_p.gather(1, b.action.view({n, 1, 1}).expand({n, 1, k})).squeeze(1);
-  auto ce = -(target_dist * log_p_a).sum(1);
-  auto loss = (b.weight * ce).mean();
+  auto logits = online->Logits(features);
+  torch::Tensor per_sample;
+  if (h_.distributional) {
+    const int64_t k = logits.size(2);
+    auto log_p = torch::log_softmax(logits, -1);
+    auto log_p_a = log_p.gather(1, b.action.view({n, 1, 1}).expand({n, 1, k})).squeeze(1);
+    per_sample = -(target_value * log_p_a).sum(1);
+  } else {
+    // Dopamine's DQN loss (jax/losses.py huber_loss, δ = 1) on the chosen action's Q.
+    auto q_a = logits.squeeze(-1).gather(1, b.action.view({n, 1})).squeeze(1);
+    per_sample = torch::smooth_l1_loss(q_a, target_value, at::Reduction::None, 1.0);
+  }
+  auto loss = (b.weight * per_sample).mean();
   losses.distributional = loss.item<double>();
 
   if (transition) {
@@ -220,12 +282,12 @@ Losses Learner::Update(const Batch& b) {
   }
   opt_->zero_grad();
   loss.backward();
-  torch::nn::utils::clip_grad_norm_(params_, h_.max_grad_norm);
+  if (h_.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params_, h_.max_grad_norm);
   opt_->step();
   ++updates_;
   if (updates_ % h_.target_update_period == 0) CopyTarget();
 
-  auto pr = ce.detach().to(torch::kCPU).contiguous();
+  auto pr = per_sample.detach().to(torch::kCPU).contiguous();
   losses.priorities.assign(pr.data_ptr<float>(), pr.data_ptr<float>() + n);
   return losses;
 }

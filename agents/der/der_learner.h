@@ -1,7 +1,8 @@
 // Data-efficient Rainbow (van Hasselt et al. 2019) in libtorch: factorised-Gaussian noisy linear
 // layers, a dueling C51 head, n-step double-Q distributional targets and prioritised-replay
-// weights, with the Baseline's optional latent transition and reward heads. Internal to the torch
-// agents and their tests: it includes torch headers.
+// weights, with the Baseline's optional latent transition and reward heads. Each of noisy layers,
+// dueling, double Q and C51 can be switched off (OTR, DrQ), as Dopamine's full Rainbow agent
+// does. Internal to the torch agents and their tests: it includes torch headers.
 #pragma once
 
 #include <torch/torch.h>
@@ -28,30 +29,36 @@ struct Shapes {
 
 /// A linear layer y = (μ_w + σ_w ⊙ ε_w) x + μ_b + σ_b ⊙ ε_b with factorised Gaussian noise
 /// (Fortunato et al. 2018): ε_w = f(ε_out) f(ε_in)ᵀ, ε_b = f(ε_out), f(x) = sign(x)·√|x|.
-/// In eval mode (Module::eval()) it uses the means only.
+/// In eval mode (Module::eval()) it uses the means only. Built without noise it is a plain linear
+/// layer (Dopamine's dense layers: Glorot-uniform weights, zero bias) with no σ or ε at all.
 struct NoisyLinearImpl : torch::nn::Module {
-  /// A layer of `in` → `out` with σ0 = `std0`; μ from torch's global generator, ε zero.
-  NoisyLinearImpl(int in, int out, double std0);
+  /// A layer of `in` → `out` with σ0 = `std0`; μ from torch's global generator, ε zero. With
+  /// `noisy` false, a plain layer.
+  NoisyLinearImpl(int in, int out, double std0, bool noisy = true);
   /// Noisy weights in training mode, the means in eval mode.
   torch::Tensor forward(const torch::Tensor& x);
   /// Draws new ε from `gen` (a CPU generator, so the noise is a function of its seed).
   void ResetNoise(at::Generator& gen);
 
   int in_features, out_features;  ///< layer sizes
+  bool noisy;                     ///< false: a plain linear layer (σ and ε undefined)
   /// Learned means and scales (parameters) and the current noise (buffers, not trained).
   torch::Tensor weight_mu, weight_sigma, bias_mu, bias_sigma, weight_eps, bias_eps;
 };
 TORCH_MODULE(NoisyLinear);
 
-/// Encoder (DER conv stack or a state MLP) → dueling noisy streams → log-probabilities over
-/// atoms for every action, [batch, actions, atoms].
+/// Encoder (DER's or the Nature DQN conv stack, or a state MLP) → dueling (or one) noisy (or
+/// plain) streams → logits over atoms for every action, [batch, actions, atoms]; one "atom",
+/// Q itself, when not distributional.
 struct NetworkImpl : torch::nn::Module {
   /// The DER network for `shapes` with the widths of `h`.
   NetworkImpl(const Shapes& shapes, const Hyper& h);
   /// The encoder's output: the latent the Baseline's heads work on. Pixels are uint8 (divided by
   /// 255 here) or float; state is float.
   torch::Tensor Features(torch::Tensor x);
-  /// Dueling combination Q = V + A − mean(A) per atom, then log-softmax over atoms.
+  /// Dueling combination V + A − mean(A) per atom (or the one stream's output), [B, A, atoms].
+  torch::Tensor Logits(const torch::Tensor& features);
+  /// Log-softmax of Logits over atoms (distributional networks).
   torch::Tensor LogProbs(const torch::Tensor& features);
   /// LogProbs(Features(x)).
   torch::Tensor forward(torch::Tensor x) { return LogProbs(Features(std::move(x))); }
@@ -59,10 +66,12 @@ struct NetworkImpl : torch::nn::Module {
   void ResetNoise(at::Generator& gen);
 
   bool pixels;              ///< conv encoder on uint8 images, else an MLP on state
-  int num_actions, atoms;   ///< output shape per sample
+  bool dueling;             ///< value and advantage streams, else advantage_* alone gives Q
+  int num_actions, atoms;   ///< output shape per sample (atoms 1 when not distributional)
   int64_t feature_dim = 0;  ///< width of Features(): 576 for 84×84 pixels, state_hidden for state
   torch::nn::Sequential encoder{nullptr};  ///< conv stack or state MLP (not noisy)
-  /// The dueling streams: value F → hidden → atoms, advantage F → hidden → actions × atoms.
+  /// The dueling streams: value F → hidden → atoms, advantage F → hidden → actions × atoms
+  /// (without dueling, the advantage stream alone, and no value stream).
   NoisyLinear value_hidden{nullptr}, value_out{nullptr}, adv_hidden{nullptr}, adv_out{nullptr};
 };
 TORCH_MODULE(Network);
@@ -81,10 +90,11 @@ struct Batch {
 
 /// Loss values of one update and the new priorities of its samples.
 struct Losses {
-  double distributional = 0;  ///< IS-weighted mean cross-entropy to the projected target
+  /// IS-weighted mean cross-entropy to the projected target (C51), or Huber TD loss (DQN)
+  double distributional = 0;
   double transition = 0;
   double reward = 0;
-  std::vector<float> priorities;  ///< per-sample cross-entropy (before IS weighting)
+  std::vector<float> priorities;  ///< per-sample loss (before IS weighting)
 };
 
 /// Projects the distribution `probs` [B, atoms] on the fixed support, shifted to r + d·z, back
@@ -102,6 +112,14 @@ class Learner {
 
   /// One gradient step on `b`; the target network is copied every target_update_period updates.
   Losses Update(const Batch& b);
+
+  /// The n-step bootstrap target of `b` (no gradient): the projected C51 distribution [B, atoms]
+  /// of the next action's, or DQN's r + d·Q_target(s', a*) [B]; a* by the online network with
+  /// double Q, else by the target.
+  torch::Tensor Target(const Batch& b);
+
+  /// Q-values [B, actions]: the expectation over the support, or the DQN output.
+  torch::Tensor Q(Network& net, const torch::Tensor& obs);
 
   /// Greedy action under the expected Q: with the current noise when `explore`, else with the
   /// noisy layers' means.

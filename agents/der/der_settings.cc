@@ -1,5 +1,7 @@
 #include "agents/der/der_settings.h"
 
+#include <algorithm>
+
 namespace eh::agents::der {
 
 const SettingsTable<Hyper>& Settings() {
@@ -9,17 +11,27 @@ const SettingsTable<Hyper>& Settings() {
        "filters of the first 5x5 stride-5 conv"},
       {"conv2_filters", &Hyper::conv2_filters, 1, kInf, false, false,
        "filters of the second 5x5 stride-5 conv"},
+      {"nature_encoder", &Hyper::nature_encoder, 0, 1, false, false,
+       "1: the Nature DQN conv stack of Dopamine's Atari networks instead of DER's"},
       {"state_hidden", &Hyper::state_hidden, 1, kInf, false, false,
        "state mode: encoder MLP width instead of the conv stack"},
       {"hidden", &Hyper::hidden, 1, kInf, false, false,
-       "width of the noisy dueling value and advantage streams"},
+       "width of the hidden layer of each stream (value, advantage; or Q without dueling)"},
+      {"noisy", &Hyper::noisy, 0, 1, false, false,
+       "1: noisy linear layers explore; 0: plain layers and epsilon-greedy"},
+      {"dueling", &Hyper::dueling, 0, 1, false, false, "1: value and advantage streams"},
+      {"double_q", &Hyper::double_q, 0, 1, false, false,
+       "1: the online network picks the next action of the target"},
+      {"distributional", &Hyper::distributional, 0, 1, false, false,
+       "1: C51 over atoms; 0: one Q per action with a Huber loss (DQN)"},
       {"atoms", &Hyper::atoms, 2, kInf, false, false, "C51 support size"},
       {"v_min", &Hyper::v_min, -kInf, kInf, false, false, "lowest C51 support value"},
       {"v_max", &Hyper::v_max, -kInf, kInf, false, false, "highest C51 support value"},
       {"noisy_std", &Hyper::noisy_std, 0, kInf, false, false, "sigma0 of the noisy layers"},
       {"lr", &Hyper::lr, 0, kInf, true, false, "Adam learning rate"},
       {"adam_eps", &Hyper::adam_eps, 0, kInf, true, false, "Adam epsilon"},
-      {"max_grad_norm", &Hyper::max_grad_norm, 0, kInf, true, false, "gradient-norm clip"},
+      {"max_grad_norm", &Hyper::max_grad_norm, 0, kInf, false, false,
+       "gradient-norm clip; 0 = none"},
       {"n_step", &Hyper::n_step, 1, kInf, false, false, "n of the n-step returns"},
       {"discount", &Hyper::discount, 0, 1, false, false, "discount gamma"},
       {"target_update_period", &Hyper::target_update_period, 1, kInf, false, false,
@@ -42,8 +54,16 @@ const SettingsTable<Hyper>& Settings() {
        "prioritised replay exponent omega"},
       {"priority_weight", &Hyper::priority_weight, 0, 1, false, false,
        "importance-weight exponent beta at the first update, annealed to 1 at the budget"},
+      {"priority_anneal", &Hyper::priority_anneal, 0, 1, false, false,
+       "1: beta rises to 1 over the budget; 0: it stays priority_weight"},
       {"reward_clip", &Hyper::reward_clip, 0, kInf, false, false,
        "rewards clipped to [-c, c]; 0 = no clipping"},
+      {"epsilon_train", &Hyper::epsilon_train, 0, 1, false, false,
+       "epsilon-greedy rate after the decay (networks without noisy layers)"},
+      {"epsilon_eval", &Hyper::epsilon_eval, 0, 1, false, false,
+       "epsilon-greedy rate of evaluation episodes (networks without noisy layers)"},
+      {"epsilon_decay_steps", &Hyper::epsilon_decay_steps, 1, kInf, false, false,
+       "agent steps after init_steps over which epsilon falls from 1 to epsilon_train"},
   };
   return kTable;
 }
@@ -61,11 +81,76 @@ Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
 
 nlohmann::json ToJson(const Hyper& h) { return SettingsToJson(Settings(), h); }
 
-nlohmann::json PresetConfig(const std::string& preset) {
+Hyper HyperFor(DerFlavour flavour) {
+  Hyper h;
+  switch (flavour) {
+    case DerFlavour::kDer:
+    case DerFlavour::kBaseline:
+      break;
+    case DerFlavour::kOtr:
+      // Dopamine's labs/atari_100k/configs/OTRainbow.gin: C51 on the Nature network without
+      // noisy layers, dueling or double Q; n = 3; learning from 20 000 steps, 8 updates per
+      // step, the target every 500 steps (4 000 updates); ε 1 → 0.01 over 50 000 steps;
+      // prioritised replay with Dopamine's fixed importance exponent 0.5; Rainbow's Adam.
+      h.nature_encoder = 1;
+      h.hidden = 512;
+      h.noisy = 0;
+      h.dueling = 0;
+      h.double_q = 0;
+      h.n_step = 3;
+      h.init_steps = 20000;
+      h.updates_per_step = 8;
+      h.target_update_period = 4000;
+      h.epsilon_decay_steps = 50000;
+      h.lr = 6.25e-5;
+      h.max_grad_norm = 0;
+      h.priority_weight = 0.5;
+      h.priority_anneal = 0;
+      break;
+    case DerFlavour::kDrq:
+      // Dopamine's DrQ_eps.gin: double dueling DQN (no C51, no noisy layers) on the Nature
+      // network; n = 10; learning from 1 600 steps, one update per step, the target every update;
+      // ε 1 → 0.01 over 5 000 steps; uniform replay; DER's Adam.
+      h.nature_encoder = 1;
+      h.hidden = 512;
+      h.noisy = 0;
+      h.distributional = 0;
+      h.n_step = 10;
+      h.target_update_period = 1;
+      h.epsilon_decay_steps = 5000;
+      h.max_grad_norm = 0;
+      h.priority_exponent = 0;
+      h.priority_weight = 0;
+      h.priority_anneal = 0;
+      break;
+  }
+  return h;
+}
+
+double Epsilon(const Hyper& h, int64_t steps, bool eval) {
+  if (h.noisy) return 0;
+  if (eval) return h.epsilon_eval;
+  // Dopamine's linearly_decaying_epsilon (jax/agents/dqn/dqn_agent.py): the bonus above ε
+  // falls from 1 − ε at init_steps to 0 epsilon_decay_steps later.
+  const double left = static_cast<double>(h.epsilon_decay_steps + h.init_steps - steps);
+  const double bonus =
+      std::clamp((1.0 - h.epsilon_train) * left / static_cast<double>(h.epsilon_decay_steps), 0.0,
+                 1.0 - h.epsilon_train);
+  return h.epsilon_train + bonus;
+}
+
+nlohmann::json PresetConfig(DerFlavour flavour, const std::string& preset) {
   if (preset == "quick") {
     // The quick preset's 1 000 steps are shorter than DER's 1 600-step warm-up: learn from step
     // 200 on batches of 16 and copy the target every 100 updates, so the pipeline is exercised.
-    return {{"batch_size", 16}, {"init_steps", 200}, {"target_update_period", 100}};
+    nlohmann::json c = {{"batch_size", 16}, {"init_steps", 200}, {"target_update_period", 100}};
+    const Hyper h = HyperFor(flavour);
+    // OTR's eight updates per step would make the quick run eight times dearer, and its ε would
+    // not have left 1 by the end.
+    if (h.updates_per_step != 1) c["updates_per_step"] = 1;
+    if (!h.noisy) c["epsilon_decay_steps"] = 500;
+    if (h.target_update_period == 1) c.erase("target_update_period");
+    return c;
   }
   return nlohmann::json::object();
 }

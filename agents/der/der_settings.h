@@ -1,6 +1,6 @@
-// The DER family's hyperparameters (der, baseline-discrete): defaults, valid ranges and presets,
-// in one table. Torch-free, so the registry checks a run's settings without loading the
-// learners' module.
+// The DER family's flavours (der, baseline-discrete, otr, drq) and hyperparameters: defaults per
+// flavour, valid ranges and presets, in one table. Torch-free, so the registry checks a run's
+// settings without loading the learners' module.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +8,28 @@
 #include <string>
 
 #include "agents/settings_table.h"
+#include "common/enum_names.h"
 #include "common/status.h"
+
+namespace eh::agents {
+
+/// The discrete-action learners built on the DER code: one Rainbow-family update rule whose
+/// switches (noisy layers, dueling, double Q, C51, prioritisation, encoder) each flavour sets.
+enum class DerFlavour {
+  kDer,       ///< data-efficient Rainbow
+  kBaseline,  ///< DER + transition P(z, a) → ẑ' and reward R(ẑ') heads
+  kOtr,       ///< Overtrained Rainbow: ε-greedy C51 without noisy, dueling or double Q
+  kDrq,       ///< DrQ(ε): double dueling DQN with ε-greedy exploration, uniform replay
+};
+
+/// The registry's agent name of each flavour.
+inline constexpr auto kDerFlavourNames =
+    MakeEnumNames<DerFlavour>("DER agent", {{DerFlavour::kDer, "der"},
+                                            {DerFlavour::kBaseline, "baseline-discrete"},
+                                            {DerFlavour::kOtr, "otr"},
+                                            {DerFlavour::kDrq, "drq"}});
+
+}  // namespace eh::agents
 
 namespace eh::agents::der {
 
@@ -17,14 +38,21 @@ struct Hyper {
   int conv1_filters = 32;  ///< DER encoder: 5×5 stride 5, then
   int conv2_filters = 64;  ///< 5×5 stride 5 (84 → 16 → 3), ReLU
   int state_hidden = 256;  ///< state mode: encoder MLP width instead of the conv stack
+  /// 1: Dopamine's Atari network (Nature DQN: 8×8 stride 4, 4×4 stride 2, 3×3 stride 1 convs
+  /// of 32, 64, 64 filters) instead of DER's two 5×5 stride-5 convs
+  int nature_encoder = 0;
   int hidden = 256;        ///< width of the dueling value and advantage streams (noisy)
+  int noisy = 1;           ///< 1: noisy linear layers explore; 0: plain layers and ε-greedy
+  int dueling = 1;         ///< 1: value and advantage streams; 0: one stream of Q
+  int double_q = 1;        ///< 1: the online network picks the next action; 0: the target does
+  int distributional = 1;  ///< 1: C51 over `atoms`; 0: one Q per action, Huber loss (DQN)
   int atoms = 51;          ///< C51 support size
   double v_min = -10;
   double v_max = 10;
   double noisy_std = 0.1;  ///< σ0 of the noisy layers
   double lr = 1e-4;
   double adam_eps = 1.5e-4;
-  double max_grad_norm = 10;
+  double max_grad_norm = 10;  ///< gradient-norm clip; 0 = none
   int n_step = 20;
   double discount = 0.99;
   int target_update_period = 2000;  ///< updates between hard target copies
@@ -39,8 +67,22 @@ struct Hyper {
   int updates_per_step = 1;
   double priority_exponent = 0.5;  ///< ω
   double priority_weight = 0.4;    ///< β at the first update, annealed linearly to 1 at the budget
+  int priority_anneal = 1;         ///< 0: β stays priority_weight throughout
   double reward_clip = 1;          ///< rewards clipped to [−c, c]; 0 = no clipping
+  // ε-greedy exploration, for networks without noisy layers (noisy ones act greedily).
+  double epsilon_train = 0.01;         ///< ε once the decay is over
+  double epsilon_eval = 0.001;         ///< ε of evaluation episodes
+  int64_t epsilon_decay_steps = 2000;  ///< agent steps after init_steps over which ε falls from 1
 };
+
+/// The defaults of `flavour`: DER's for der and baseline-discrete, OTRainbow's and DrQ(ε)'s
+/// published Atari-100k settings for otr and drq (sources in docs/agents.md).
+Hyper HyperFor(DerFlavour flavour);
+
+/// The exploration rate after `steps` agent steps of training (Dopamine's linearly decaying ε:
+/// 1 until init_steps, then linear to epsilon_train over epsilon_decay_steps); epsilon_eval
+/// when `eval`; 0 for noisy networks, which explore through their noise.
+double Epsilon(const Hyper& h, int64_t steps, bool eval);
 
 /// Every setting of Hyper: key, field, range, doc.
 const SettingsTable<Hyper>& Settings();
@@ -52,8 +94,9 @@ Status ApplyConfig(const nlohmann::json& config, Hyper* h);
 /// Every hyperparameter as JSON (what a run used).
 nlohmann::json ToJson(const Hyper& h);
 
-/// The agent settings a budget preset uses ("quick": small batch, short warm-up and target
-/// period so a 1 000-step run learns at all; others: none).
-nlohmann::json PresetConfig(const std::string& preset);
+/// The agent settings a budget preset uses for `flavour` ("quick": small batch, short warm-up,
+/// target period and ε decay, one update per step, so a 1 000-step run learns at all; others:
+/// none).
+nlohmann::json PresetConfig(DerFlavour flavour, const std::string& preset);
 
 }  // namespace eh::agents::der

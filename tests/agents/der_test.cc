@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "agents/der/der_agent.h"
@@ -47,6 +48,9 @@ Batch FixedBatch(const Shapes& s, int n) {
   b.weight = torch::ones({n});
   return b;
 }
+
+constexpr DerFlavour kAllFlavours[] = {DerFlavour::kDer, DerFlavour::kBaseline, DerFlavour::kOtr,
+                                       DerFlavour::kDrq};
 
 class DerLearnerTest : public ::testing::Test {
  protected:
@@ -251,16 +255,26 @@ AgentContext SmallContext(const suites::EnvSpec& spec, uint64_t seed) {
   ctx.augmentation = categories::Augmentation::kNone;
   ctx.seed = seed;
   ctx.budget_steps = 300;
-  ctx.config = {{"conv1_filters", 4},  {"conv2_filters", 8}, {"state_hidden", 16},
-                {"hidden", 16},        {"atoms", 11},        {"transition_hidden", 16},
-                {"reward_hidden", 16}, {"batch_size", 8},    {"init_steps", 20},
-                {"n_step", 3},         {"lr", 1e-3},         {"target_update_period", 20}};
+  ctx.config = {{"conv1_filters", 4},
+                {"conv2_filters", 8},
+                {"state_hidden", 16},
+                {"hidden", 16},
+                {"atoms", 11},
+                {"transition_hidden", 16},
+                {"reward_hidden", 16},
+                {"batch_size", 8},
+                {"init_steps", 20},
+                {"n_step", 3},
+                {"lr", 1e-3},
+                {"target_update_period", 20},
+                {"epsilon_decay_steps", 50}};
   return ctx;
 }
 
 TEST_F(DerLearnerTest, StateAgentIsSeededAndLearnsABandit) {
   const auto spec = StateSpec();
-  for (auto flavour : {DerFlavour::kDer, DerFlavour::kBaseline}) {
+  for (auto flavour : kAllFlavours) {
+    SCOPED_TRACE(kDerFlavourNames.ToString(flavour));
     auto a1 = MakeDerAgent(SmallContext(spec, 11), flavour);
     ASSERT_TRUE(a1) << a1.error().message;
     EXPECT_FALSE((*a1)->ResumableAtEpisodeBoundary());
@@ -280,12 +294,13 @@ TEST_F(DerLearnerTest, StateAgentIsSeededAndLearnsABandit) {
 // Checkpoints: an agent that plays, saves and plays on acts exactly as a fresh agent that
 // restores the file and plays the same episodes (noise, priorities, β's step count and the
 // online and target networks all came back), and both go on alike.
-TEST_F(DerLearnerTest, BothFlavoursResumeExactlyFromACheckpoint) {
+TEST_F(DerLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
   const auto spec = StateSpec();
   const auto dir =
       std::filesystem::temp_directory_path() / ("eh_der_ckpt_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
-  for (auto flavour : {DerFlavour::kDer, DerFlavour::kBaseline}) {
+  for (auto flavour : kAllFlavours) {
+    SCOPED_TRACE(kDerFlavourNames.ToString(flavour));
     auto ctx = SmallContext(spec, 17);
     ctx.run_key = "hash:17";
     auto a = MakeDerAgent(ctx, flavour);
@@ -319,14 +334,21 @@ TEST_F(DerLearnerTest, PixelAgentTrainsUnderShiftAndIntensity) {
   spec.observation.height = spec.observation.width = 20;
   auto ctx = SmallContext(spec, 13);
   ctx.augmentation = categories::Augmentation::kShiftIntensity;
-  // 20 px is too small for the DER encoder...
+  // 20 px is too small for the DER encoder, 30 px for the Nature one...
   auto small = MakeDerAgent(ctx, DerFlavour::kDer);
   ASSERT_FALSE(small);
   EXPECT_NE(small.error().message.find("too small"), std::string::npos);
-  // ...30 px works, learning on shifted, intensity-scaled batches.
   spec.observation.height = spec.observation.width = 30;
   ctx.env = spec;
-  for (auto flavour : {DerFlavour::kDer, DerFlavour::kBaseline}) {
+  auto nature = MakeDerAgent(ctx, DerFlavour::kDrq);
+  ASSERT_FALSE(nature);
+  EXPECT_NE(nature.error().message.find("at least 36x36"), std::string::npos)
+      << nature.error().message;
+  // ...36 px works for every flavour, learning on shifted, intensity-scaled batches.
+  spec.observation.height = spec.observation.width = 36;
+  ctx.env = spec;
+  ctx.config["updates_per_step"] = 1;
+  for (auto flavour : kAllFlavours) {
     auto agent = MakeDerAgent(ctx, flavour);
     ASSERT_TRUE(agent) << agent.error().message;
     Play(**agent, spec, 4);
@@ -367,7 +389,7 @@ TEST_F(DerLearnerTest, BadSettingsAndContinuousTasksAreErrorValues) {
 }
 
 TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
-  for (const char* name : {"der", "baseline-discrete"}) {
+  for (const char* name : {"der", "baseline-discrete", "otr", "drq"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kDiscrete));
@@ -378,6 +400,204 @@ TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
   }
   EXPECT_EQ((*LookupAgent("der"))->family, "Baseline-v0");
   EXPECT_EQ((*LookupAgent("baseline-discrete"))->family, "Baseline");
+  EXPECT_EQ((*LookupAgent("otr"))->family, "Baseline-v0");
+  EXPECT_EQ((*LookupAgent("drq"))->family, "Baseline-v0");
+  // The quick preset keeps OTR at one update a step and lets ε leave 1 within its budget.
+  const auto otr_quick = (*LookupAgent("otr"))->preset_config("quick");
+  EXPECT_EQ(otr_quick["updates_per_step"], 1) << otr_quick.dump();
+  EXPECT_EQ(otr_quick["epsilon_decay_steps"], 500) << otr_quick.dump();
+  EXPECT_FALSE((*LookupAgent("der"))->preset_config("quick").contains("epsilon_decay_steps"));
+  // Settings are checked against the flavour's own defaults.
+  EXPECT_TRUE((*LookupAgent("drq"))->check_config({{"epsilon_train", 0.1}}));
+  EXPECT_FALSE((*LookupAgent("drq"))->check_config({{"epsilon_train", 1.5}}));
+}
+
+TEST(DerSettings, FlavourDefaultsAreThePublishedAtari100kConfigs) {
+  // Dopamine's labs/atari_100k/configs/OTRainbow.gin.
+  const Hyper otr = HyperFor(DerFlavour::kOtr);
+  EXPECT_EQ(otr.noisy, 0);
+  EXPECT_EQ(otr.dueling, 0);
+  EXPECT_EQ(otr.double_q, 0);
+  EXPECT_EQ(otr.distributional, 1);
+  EXPECT_EQ(otr.atoms, 51);
+  EXPECT_EQ(otr.v_max, 10);
+  EXPECT_EQ(otr.n_step, 3);
+  EXPECT_EQ(otr.init_steps, 20000);
+  EXPECT_EQ(otr.updates_per_step, 8);
+  EXPECT_EQ(otr.target_update_period, 500 * 8);  // 500 agent steps of 8 updates
+  EXPECT_EQ(otr.epsilon_train, 0.01);
+  EXPECT_EQ(otr.epsilon_eval, 0.001);
+  EXPECT_EQ(otr.epsilon_decay_steps, 50000);
+  EXPECT_EQ(otr.lr, 6.25e-5);
+  EXPECT_EQ(otr.adam_eps, 1.5e-4);
+  EXPECT_EQ(otr.priority_exponent, 0.5);
+  EXPECT_EQ(otr.priority_weight, 0.5);  // full_rainbow_agent.py: 1/sqrt(P), max-normalised
+  EXPECT_EQ(otr.priority_anneal, 0);
+  EXPECT_EQ(otr.nature_encoder, 1);
+  EXPECT_EQ(otr.hidden, 512);
+  // DrQ_eps.gin.
+  const Hyper drq = HyperFor(DerFlavour::kDrq);
+  EXPECT_EQ(drq.noisy, 0);
+  EXPECT_EQ(drq.dueling, 1);
+  EXPECT_EQ(drq.double_q, 1);
+  EXPECT_EQ(drq.distributional, 0);
+  EXPECT_EQ(drq.n_step, 10);
+  EXPECT_EQ(drq.init_steps, 1600);
+  EXPECT_EQ(drq.updates_per_step, 1);
+  EXPECT_EQ(drq.target_update_period, 1);
+  EXPECT_EQ(drq.epsilon_train, 0.01);
+  EXPECT_EQ(drq.epsilon_eval, 0.001);
+  EXPECT_EQ(drq.epsilon_decay_steps, 5000);
+  EXPECT_EQ(drq.lr, 1e-4);
+  EXPECT_EQ(drq.adam_eps, 1.5e-4);
+  EXPECT_EQ(drq.priority_exponent, 0);  // uniform replay
+  EXPECT_EQ(drq.nature_encoder, 1);
+  // DER and the Baseline keep DER's settings.
+  EXPECT_EQ(HyperFor(DerFlavour::kDer).noisy, 1);
+  EXPECT_EQ(HyperFor(DerFlavour::kBaseline).n_step, 20);
+}
+
+TEST(DerSettings, EpsilonFollowsDopaminesLinearDecay) {
+  Hyper h = HyperFor(DerFlavour::kOtr);  // init 20 000, decay 50 000, ε 0.01
+  EXPECT_DOUBLE_EQ(Epsilon(h, 0, false), 1.0);
+  EXPECT_DOUBLE_EQ(Epsilon(h, 20000, false), 1.0);
+  EXPECT_NEAR(Epsilon(h, 45000, false), 0.01 + 0.99 * 0.5, 1e-12);  // half way
+  EXPECT_NEAR(Epsilon(h, 70000, false), 0.01, 1e-12);
+  EXPECT_NEAR(Epsilon(h, 1000000, false), 0.01, 1e-12);
+  EXPECT_DOUBLE_EQ(Epsilon(h, 45000, true), 0.001);  // evaluation
+  // Noisy networks explore through their noise: ε is 0, in training and evaluation.
+  h = HyperFor(DerFlavour::kDer);
+  EXPECT_EQ(Epsilon(h, 0, false), 0);
+  EXPECT_EQ(Epsilon(h, 0, true), 0);
+}
+
+Shapes SmallState() {
+  Shapes s;
+  s.pixels = false;
+  s.state_dim = 4;
+  s.num_actions = 3;
+  return s;
+}
+
+Batch StateBatch(const Shapes& s, int n) {
+  torch::manual_seed(321);
+  Batch b;
+  b.obs = torch::randn({n, s.state_dim});
+  b.next_obs = torch::randn({n, s.state_dim});
+  b.action = torch::randint(0, s.num_actions, {n}, torch::kLong);
+  b.reward = torch::randn({n});
+  b.discount = torch::tensor({0.99f * 0.99f * 0.99f, 0.0f, 0.5f, 0.97f}).slice(0, 0, n);
+  b.weight = torch::ones({n});
+  return b;
+}
+
+Hyper SmallDqn(bool double_q) {
+  Hyper h = SmallHyper();
+  h.noisy = 0;
+  h.distributional = 0;
+  h.double_q = double_q ? 1 : 0;
+  return h;
+}
+
+// Makes the online network differ from the target, as it does between two target copies.
+void Perturb(Learner& l) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : l.online->parameters()) p.add_(torch::randn_like(p) * 0.5);
+}
+
+TEST_F(DerLearnerTest, DqnTargetIsTheNStepDoubleQValue) {
+  const Shapes s = SmallState();
+  const Batch b = StateBatch(s, 4);
+  Learner dbl(s, false, SmallDqn(true), torch::kCPU, 3);
+  Learner single(s, false, SmallDqn(false), torch::kCPU, 3);
+  Perturb(dbl);
+  Perturb(single);
+  torch::NoGradGuard no_grad;
+  for (Learner* l : {&dbl, &single}) {
+    // Q-values straight from the networks' layers, without the learner's helpers.
+    auto q_of = [](Network& net, const torch::Tensor& x) {
+      auto f = net->encoder->forward(x);
+      auto a = net->adv_out(torch::relu(net->adv_hidden(f)));
+      auto v = net->value_out(torch::relu(net->value_hidden(f)));
+      return v + a - a.mean(1, true);  // dueling, one "atom"
+    };
+    const auto q_online = q_of(l->online, b.next_obs);
+    const auto q_target = q_of(l->target, b.next_obs);
+    const auto pick = (l == &dbl ? q_online : q_target).argmax(1);
+    const auto want = b.reward + b.discount * q_target.gather(1, pick.view({4, 1})).squeeze(1);
+    const auto got = l->Target(b);
+    EXPECT_TRUE(torch::allclose(got, want, 1e-5, 1e-6)) << got << want;
+    // A terminal sample's target is its reward alone.
+    EXPECT_FLOAT_EQ(got[1].item<float>(), b.reward[1].item<float>());
+  }
+  // With online ≠ target the two rules pick differently somewhere in a larger batch.
+  Batch big = StateBatch(s, 4);
+  big.next_obs = torch::randn({256, s.state_dim});
+  big.reward = torch::zeros({256});
+  big.discount = torch::ones({256});
+  big.obs = torch::randn({256, s.state_dim});
+  Learner same_nets(s, false, SmallDqn(false), torch::kCPU, 3);
+  Perturb(same_nets);
+  EXPECT_FALSE(torch::allclose(dbl.Target(big), same_nets.Target(big)));
+}
+
+TEST_F(DerLearnerTest, DqnLossIsTheWeightedHuberLossOfTheChosenAction) {
+  const Shapes s = SmallState();
+  Batch b = StateBatch(s, 4);
+  b.weight = torch::tensor({1.0f, 0.5f, 0.25f, 2.0f});
+  Learner l(s, false, SmallDqn(true), torch::kCPU, 5);
+  torch::Tensor want;
+  {
+    torch::NoGradGuard no_grad;
+    const auto y = l.Target(b);
+    const auto q = l.Q(l.online, b.obs).gather(1, b.action.view({4, 1})).squeeze(1);
+    const auto d = (q - y).abs();
+    // Huber with δ = 1: ½d² inside, d − ½ outside.
+    const auto huber = torch::where(d <= 1, 0.5 * d * d, d - 0.5);
+    want = huber;
+  }
+  const auto losses = l.Update(b);
+  EXPECT_NEAR(losses.distributional, (b.weight * want).mean().item<double>(), 1e-5);
+  ASSERT_EQ(losses.priorities.size(), 4u);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(losses.priorities[i], want[i].item<float>(), 1e-5);
+  // The loss falls on a fixed batch.
+  double first = losses.distributional, last = first;
+  for (int i = 0; i < 150; ++i) last = l.Update(b).distributional;
+  EXPECT_LT(last, 0.5 * first);
+}
+
+TEST_F(DerLearnerTest, PlainLayersAndTheNatureEncoder) {
+  torch::manual_seed(2);
+  NoisyLinear plain(6, 4, 0.5, false);
+  EXPECT_FALSE(plain->weight_sigma.defined());
+  EXPECT_EQ(plain->parameters().size(), 2u);  // weight and bias, no σ
+  EXPECT_EQ(plain->buffers().size(), 0u);     // no ε
+  EXPECT_TRUE(torch::equal(plain->bias_mu, torch::zeros({4})));
+  const double glorot = std::sqrt(6.0 / 10.0);
+  EXPECT_LE(plain->weight_mu.abs().max().item<double>(), glorot);
+  const auto x = torch::randn({3, 6});
+  const auto y = plain(x);
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(1);
+  plain->ResetNoise(gen);  // nothing to reset
+  EXPECT_TRUE(torch::equal(plain(x), y));
+  EXPECT_TRUE(torch::allclose(y, torch::matmul(x, plain->weight_mu.t()) + plain->bias_mu));
+
+  // The Nature stack on 84×84: 20×20, 9×9, 7×7 of 64 filters; one stream of Q without dueling
+  // or C51.
+  Shapes s = SmallPixels();
+  s.height = s.width = 84;
+  Hyper h = HyperFor(DerFlavour::kOtr);
+  h.hidden = 16;
+  Network otr(s, h);
+  EXPECT_EQ(otr->feature_dim, 64 * 7 * 7);
+  EXPECT_TRUE(otr->value_hidden.is_empty());
+  const auto obs = torch::randint(0, 256, {2, 9, 84, 84}, torch::kUInt8);
+  EXPECT_EQ(otr->Logits(otr->Features(obs)).sizes(), (std::vector<int64_t>{2, 3, 51}));
+  h = HyperFor(DerFlavour::kDrq);
+  h.hidden = 16;
+  Network drq(s, h);
+  EXPECT_FALSE(drq->value_hidden.is_empty());
+  EXPECT_EQ(drq->Logits(drq->Features(obs)).sizes(), (std::vector<int64_t>{2, 3, 1}));
 }
 
 }  // namespace
