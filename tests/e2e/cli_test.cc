@@ -1212,32 +1212,34 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   if (!Contains(agents.out, "\"der\"")) GTEST_SKIP() << "built without libtorch";
   // 300 pixel steps: 200 updates of a narrow DER on batches of 8 (seconds on an idle machine).
-  auto args = [&](const std::string& category, const std::string& agent, const std::string& db) {
-    return std::vector<std::string>{
-        "run",
-        "--category",
-        category,
-        "--agents",
-        agent,
-        "--tasks",
-        "arcade/breakout",
-        "--seeds",
-        "1",
-        "--steps",
-        "300",
-        "--eval-every",
-        "0",
-        "--eval-episodes",
-        "1",
-        "--workers",
-        "1",
-        "--threads",
-        "1",
-        "--agent-config",
-        R"({"batch_size": 8, "init_steps": 100, "hidden": 32, "conv1_filters": 8, "conv2_filters": 16,
-              "target_update_period": 50})",
-        "--db",
-        db};
+  const std::string kNarrow =
+      R"({"batch_size": 8, "init_steps": 100, "hidden": 32, "conv1_filters": 8, "conv2_filters": 16,
+              "target_update_period": 50})";
+  auto args = [&](const std::string& category, const std::string& agent, const std::string& db,
+                  const std::string& config = "", const std::string& workers = "1") {
+    return std::vector<std::string>{"run",
+                                    "--category",
+                                    category,
+                                    "--agents",
+                                    agent,
+                                    "--tasks",
+                                    "arcade/breakout",
+                                    "--seeds",
+                                    "1",
+                                    "--steps",
+                                    "300",
+                                    "--eval-every",
+                                    "0",
+                                    "--eval-episodes",
+                                    "1",
+                                    "--workers",
+                                    workers,
+                                    "--threads",
+                                    "1",
+                                    "--agent-config",
+                                    config.empty() ? kNarrow : config,
+                                    "--db",
+                                    db};
   };
   constexpr auto kLearnerTimeout = std::chrono::seconds(240);
   auto run = Eh(args("C1", "der", db_), kLearnerTimeout);
@@ -1253,6 +1255,36 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   EXPECT_GE(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"), 1);
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
   // Same seed and threads, same returns: pinned by DerLearnerTest.SameSeedSameResults.
+
+  // OTR and DrQ(ε) on the Nature network, each with its own settings under the shared overrides
+  // (one update a step here: OTR's eight would make this test eight times dearer).
+  const std::string db2 = dir_ + "/dqn.db";
+  auto dqn = Eh(args("C1", "otr,drq", db2,
+                     R"({"batch_size": 8, "init_steps": 100, "hidden": 32,
+                         "updates_per_step": 1, "epsilon_decay_steps": 100})",
+                     "2"),
+                kLearnerTimeout);
+  ASSERT_EQ(dqn.exit_code, 0) << dqn.err;
+  const auto dqn_rows =
+      Query(db2, "SELECT id, agent, status, config_json FROM runs ORDER BY agent");
+  ASSERT_EQ(dqn_rows.size(), 2u);
+  for (const auto& r : dqn_rows) {
+    SCOPED_TRACE(r["agent"].get<std::string>());
+    EXPECT_EQ(r["status"], "done");
+    const auto c = json::parse(r["config_json"].get<std::string>());
+    EXPECT_EQ(c["agent_config"]["updates_per_step"], 1) << c.dump(2);
+    EXPECT_EQ(Count(db2, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval' AND run_id = " +
+                             std::to_string(r["id"].get<int64_t>())),
+              1);
+    // Each learned: its loss log has the TD loss of its updates.
+    std::ifstream log(db2 + ".losses/run-" + std::to_string(r["id"].get<int64_t>()) + ".jsonl");
+    std::string line, last;
+    while (std::getline(log, line)) last = line;
+    ASSERT_FALSE(last.empty()) << "no loss log";
+    EXPECT_TRUE(Contains(last, "\"distributional\"")) << last;
+  }
+  EXPECT_EQ(dqn_rows[0]["agent"], "drq");
+  EXPECT_EQ(dqn_rows[1]["agent"], "otr");
 
   // C2's shift+intensity, applied by baseline-discrete to its sampled batches.
   const std::string db3 = dir_ + "/c2.db";
