@@ -1,0 +1,112 @@
+// Times one update of a libtorch DER-family learner (`der`, `baseline-discrete`, `otr`, `drq`) at
+// the Atari-100k sizes: batch 32, 9×84×84 pixels, each flavour's networks and defaults as its
+// agent builds them, so the flavours' update costs compare in one table (docs/agents.md).
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include "agents/der/der_learner.h"
+#include "agents/der/der_settings.h"
+
+namespace {
+
+int Usage() {
+  fmt::print(stderr,
+             "usage: bench_der_update [--flavour NAME] [--threads N] [--batch N] [--updates N] "
+             "[--warmup N] [--actions N]\n  NAME: {}\n",
+             fmt::join(eh::agents::kDerFlavourNames.Names(), ", "));
+  return 2;
+}
+
+// This process's CPU time in milliseconds: on a shared machine, the figure that other users'
+// load does not inflate.
+double CpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) / 1e6;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string flavour = "der";
+  int threads = 1, batch = 32, updates = 20, warmup = 3, actions = 4;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string k = argv[i];
+    const int v = std::atoi(argv[i + 1]);
+    if (k == "--flavour") {
+      flavour = argv[i + 1];
+    } else if (k == "--threads") {
+      threads = v;
+    } else if (k == "--batch") {
+      batch = v;
+    } else if (k == "--updates") {
+      updates = v;
+    } else if (k == "--warmup") {
+      warmup = v;
+    } else if (k == "--actions") {
+      actions = v;
+    } else {
+      return Usage();
+    }
+  }
+  const auto parsed = eh::agents::kDerFlavourNames.Parse(flavour);
+  if (!parsed) {
+    fmt::print(stderr, "bench_der_update: {}\n", parsed.error().message);
+    return Usage();
+  }
+  if ((argc - 1) % 2 != 0 || threads < 1 || batch < 1 || updates < 1 || actions < 2) {
+    return Usage();
+  }
+  try {
+    torch::set_num_threads(threads);
+    namespace der = eh::agents::der;
+    der::Shapes shapes;
+    shapes.num_actions = actions;
+    const der::Hyper h = der::HyperFor(*parsed);
+    const bool heads = *parsed == eh::agents::DerFlavour::kBaseline;
+    der::Learner learner(shapes, heads, h, torch::kCPU, 0);
+    der::Batch b;
+    b.obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
+    b.next_obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
+    b.action = torch::randint(0, actions, {batch}, torch::kLong);
+    b.reward = torch::rand({batch});
+    b.discount = torch::full({batch}, 0.9);
+    b.weight = torch::ones({batch});
+    if (heads) {
+      b.next1_obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
+      b.reward1 = torch::rand({batch});
+    }
+    std::vector<double> ms, cpu_ms;
+    for (int i = 0; i < warmup + updates; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = CpuMs();
+      learner.Update(b);
+      const double c1 = CpuMs();
+      const auto t1 = std::chrono::steady_clock::now();
+      if (i >= warmup) {
+        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        cpu_ms.push_back(c1 - c0);
+      }
+    }
+    std::sort(ms.begin(), ms.end());
+    std::sort(cpu_ms.begin(), cpu_ms.end());
+    // Per agent step, a flavour pays its updates_per_step updates.
+    fmt::print(
+        "{{\"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, \"median_ms\": {:.2f}, "
+        "\"median_cpu_ms\": {:.2f}, \"updates_per_step\": {}, \"cpu_ms_per_agent_step\": {:.2f}, "
+        "\"updates\": {}}}\n",
+        flavour, threads, batch, ms[ms.size() / 2], cpu_ms[cpu_ms.size() / 2], h.updates_per_step,
+        cpu_ms[cpu_ms.size() / 2] * h.updates_per_step, updates);
+  } catch (const c10::Error& e) {
+    fmt::print(stderr, "bench_der_update: libtorch: {}\n", e.what_without_backtrace());
+    return 1;
+  }
+  return 0;
+}
