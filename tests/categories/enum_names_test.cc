@@ -143,7 +143,9 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
   using agents::DerFlavour;
   ExpectRoundTrip(agents::kDerFlavourNames,
                   Expected<DerFlavour>{{DerFlavour::kDer, "der"},
-                                       {DerFlavour::kBaseline, "baseline-discrete"}});
+                                       {DerFlavour::kBaseline, "baseline-discrete"},
+                                       {DerFlavour::kOtr, "otr"},
+                                       {DerFlavour::kDrq, "drq"}});
 }
 
 TEST(EnumNames, PhaseObservationBackendAndFormatRoundTrip) {
