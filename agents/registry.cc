@@ -159,6 +159,11 @@ std::vector<AgentInfo> MakeTable() {
                          "epsilon-greedy, uniform replay, n = 10 (DrQ itself under C2's shift + "
                          "intensity)",
                          false));
+  t.push_back(DerLearner(DerFlavour::kCurl, "Contrastive", "1",
+                         "CURL-Rainbow: der + InfoNCE between two augmentations of the frames, "
+                         "bilinear similarity, momentum key encoder (CURL-Rainbow's settings); "
+                         "pixels",
+                         false));
   return t;
 }
 

@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
     shapes.num_actions = actions;
     const der::Hyper h = der::HyperFor(*parsed);
     const bool heads = *parsed == eh::agents::DerFlavour::kBaseline;
-    der::Learner learner(shapes, heads, h, torch::kCPU, 0);
+    der::Learner learner(shapes, *parsed, h, torch::kCPU, 0);
     der::Batch b;
     b.obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     b.next_obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
@@ -79,6 +79,10 @@ int main(int argc, char** argv) {
     b.reward = torch::rand({batch});
     b.discount = torch::full({batch}, 0.9);
     b.weight = torch::ones({batch});
+    if (*parsed == eh::agents::DerFlavour::kCurl) {
+      b.view_q = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
+      b.view_k = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
+    }
     if (heads) {
       b.next1_obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
       b.reward1 = torch::rand({batch});

@@ -40,8 +40,9 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
         h_(h),
         shapes_(shapes),
         heads_(flavour == DerFlavour::kBaseline),
+        curl_(flavour == DerFlavour::kCurl),
         device_(device),
-        learner_(shapes, heads_, h, device, ctx.seed),
+        learner_(shapes, flavour, h, device, ctx.seed),
         sampler_(replay.options().capacity, h.priority_exponent),
         replay_(std::move(replay)),
         augmenter_(augmenter),
@@ -162,6 +163,17 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
         .to(device_);
   }
 
+  // Pixels of `raw` under the evaluation transform (identity, or the crop cell's centre crop).
+  torch::Tensor EvalImages(std::vector<uint8_t>& raw, std::vector<uint8_t>* out, int n) {
+    ImageShape s = raw_shape_;
+    s.n = n;
+    out->resize(augmenter_.OutputShape(s).bytes());
+    augmenter_.Eval(raw.data(), s, out->data());
+    return torch::from_blob(out->data(), {n, shapes_.channels, shapes_.height, shapes_.width},
+                            torch::kUInt8)
+        .to(device_);
+  }
+
   torch::Tensor States(std::vector<float>& v, int n) {
     return torch::from_blob(v.data(), {n, shapes_.state_dim}, torch::kFloat).to(device_);
   }
@@ -173,7 +185,14 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
     replay_.Gather(ids_, h_.n_step, h_.discount, &batch_);
     const int n = batch_.size;
     der::Batch b;
-    if (shapes_.pixels) {
+    if (curl_) {
+      // curl_rainbow's agent.py: the RL loss on the observations as stored, the contrastive
+      // loss on two independent augmentations of them.
+      b.obs = EvalImages(batch_.obs, &obs_aug_, n);
+      b.next_obs = EvalImages(batch_.next_obs, &next_aug_, n);
+      b.view_q = Images(batch_.obs, &view_q_, n);
+      b.view_k = Images(batch_.obs, &view_k_, n);
+    } else if (shapes_.pixels) {
       b.obs = Images(batch_.obs, &obs_aug_, n);
       b.next_obs = Images(batch_.next_obs, &next_aug_, n);
     } else {
@@ -201,6 +220,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
       loss_means_.Add("transition", losses.transition);
       loss_means_.Add("reward", losses.reward);
     }
+    if (curl_) loss_means_.Add("contrastive", losses.contrastive);
     return {};
   }
 
@@ -209,6 +229,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   der::Hyper h_;
   der::Shapes shapes_;
   bool heads_;
+  bool curl_;
   torch::Device device_;
   der::Learner learner_;
   PrioritySampler sampler_;
@@ -224,7 +245,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   std::vector<float> weights_;
   LossMeans loss_means_;  ///< the losses since the last TakeTrainingStats
   ReplayBatch batch_, batch1_;
-  std::vector<uint8_t> obs_aug_, next_aug_, next1_aug_;
+  std::vector<uint8_t> obs_aug_, next_aug_, next1_aug_, view_q_, view_k_;
 };
 
 Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour) {
@@ -251,6 +272,13 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   auto layout = LayoutInput("der", o, augmenter, &ro);
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
+  if (flavour == DerFlavour::kCurl && !shapes.pixels) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: learns from pixels (its contrastive loss compares two "
+                            "augmentations of an image); this task's observations are state "
+                            "vectors (plan with --observation pixels)",
+                            name));
+  }
   // DER's two 5×5 stride-5 convolutions need 25 pixels a side; the Nature stack (8/4, 4/2, 3/1)
   // needs 36.
   const int min_side = h.nature_encoder ? 36 : 25;

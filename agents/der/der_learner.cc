@@ -127,6 +127,33 @@ void NetworkImpl::ResetNoise(at::Generator& gen) {
   }
 }
 
+ContrastiveHeadImpl::ContrastiveHeadImpl(int64_t features, int hidden, int out) {
+  w_h = register_parameter("w_h", torch::rand({features, hidden}));
+  b_h = register_parameter("b_h", torch::zeros({hidden}));
+  w_c = register_parameter("w_c", torch::rand({hidden, out}));
+  b_c = register_parameter("b_c", torch::zeros({out}));
+  w = register_parameter("w", torch::rand({out, out}));
+}
+
+torch::Tensor ContrastiveHeadImpl::forward(const torch::Tensor& features) {
+  namespace F = torch::nn::functional;
+  // model.py builds a fresh nn.LayerNorm in every forward pass: its scale and shift are 1 and 0
+  // and never trained, which is a LayerNorm without parameters.
+  auto h = torch::matmul(features, w_h) + b_h;
+  h = torch::relu(F::layer_norm(h, F::LayerNormFuncOptions({h.size(1)})));
+  h = torch::matmul(h, w_c) + b_c;
+  return F::layer_norm(h, F::LayerNormFuncOptions({h.size(1)}));
+}
+
+torch::Tensor CurlLoss(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& w,
+                       double scale) {
+  // agent.py: logits = z_anch · (W · z_targetᵀ), less each row's maximum, times 0.1.
+  auto logits = torch::matmul(q, torch::matmul(w, k.t()));
+  logits = (logits - std::get<0>(logits.max(1, true))) * scale;
+  auto labels = torch::arange(logits.size(0), torch::TensorOptions().dtype(torch::kLong));
+  return torch::nn::functional::cross_entropy(logits, labels.to(logits.device()));
+}
+
 torch::Tensor ProjectDistribution(const torch::Tensor& probs, const torch::Tensor& reward,
                                   const torch::Tensor& discount, double v_min, double v_max) {
   const int64_t n = probs.size(0);
@@ -147,7 +174,7 @@ torch::Tensor ProjectDistribution(const torch::Tensor& probs, const torch::Tenso
   return m;
 }
 
-Learner::Learner(const Shapes& shapes, bool heads, const Hyper& h, torch::Device device,
+Learner::Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch::Device device,
                  uint64_t seed)
     : shapes_(shapes),
       h_(h),
@@ -157,6 +184,7 @@ Learner::Learner(const Shapes& shapes, bool heads, const Hyper& h, torch::Device
   online = Network(shapes, h);
   target = Network(shapes, h);
   const int64_t f = online->feature_dim;
+  const bool heads = flavour == DerFlavour::kBaseline;
   if (heads) {
     // The same shapes as `baseline`'s heads (sac::Mlp), on the DER latent and a one-hot action.
     transition = sac::Mlp(static_cast<int>(f) + shapes.num_actions, h.transition_hidden,
@@ -165,10 +193,23 @@ Learner::Learner(const Shapes& shapes, bool heads, const Hyper& h, torch::Device
     transition->to(device);
     reward->to(device);
   }
+  if (flavour == DerFlavour::kCurl) {
+    // agent.py: the momentum network starts as a copy of the online one (initialize_momentum_net)
+    // and is never trained by gradients.
+    curl_head = ContrastiveHead(f, h.hidden, h.curl_latent);
+    momentum = Network(shapes, h);
+    momentum_head = ContrastiveHead(f, h.hidden, h.curl_latent);
+    curl_head->to(device);
+    momentum->to(device);
+    momentum_head->to(device);
+    for (auto& p : momentum->parameters()) p.set_requires_grad(false);
+    for (auto& p : momentum_head->parameters()) p.set_requires_grad(false);
+  }
   online->to(device);
   target->to(device);
   for (auto& p : target->parameters()) p.set_requires_grad(false);
   CopyTarget();
+  if (curl_head) FollowMomentum(1.0);
   online->ResetNoise(gen_);
   target->ResetNoise(gen_);
   support_ = torch::linspace(h.v_min, h.v_max, h.distributional ? h.atoms : 1,
@@ -177,6 +218,9 @@ Learner::Learner(const Shapes& shapes, bool heads, const Hyper& h, torch::Device
   if (heads) {
     for (auto& p : transition->parameters()) params_.push_back(p);
     for (auto& p : reward->parameters()) params_.push_back(p);
+  }
+  if (curl_head) {
+    for (auto& p : curl_head->parameters()) params_.push_back(p);
   }
   opt_ = std::make_unique<torch::optim::Adam>(
       params_, torch::optim::AdamOptions(h.lr).eps(h.adam_eps).betas({0.9, 0.999}));
@@ -191,12 +235,28 @@ void Learner::CopyTarget() {
 
 void Learner::ResetNoise() { online->ResetNoise(gen_); }
 
+void Learner::FollowMomentum(double tau) {
+  torch::NoGradGuard no_grad;
+  auto follow = [tau](const std::vector<torch::Tensor>& dst,
+                      const std::vector<torch::Tensor>& src) {
+    for (size_t i = 0; i < dst.size(); ++i) {
+      auto d = dst[i];
+      d.mul_(1.0 - tau).add_(src[i], tau);
+    }
+  };
+  follow(momentum->parameters(), online->parameters());
+  follow(momentum_head->parameters(), curl_head->parameters());
+}
+
 TorchParts Learner::Parts() {
   TorchParts p;
   p.modules = {{"online", online.ptr().get()},
                {"target", target.ptr().get()},
                {"transition", transition ? transition.ptr().get() : nullptr},
-               {"reward", reward ? reward.ptr().get() : nullptr}};
+               {"reward", reward ? reward.ptr().get() : nullptr},
+               {"curl_head", curl_head ? curl_head.ptr().get() : nullptr},
+               {"momentum", momentum ? momentum.ptr().get() : nullptr},
+               {"momentum_head", momentum_head ? momentum_head.ptr().get() : nullptr}};
   p.optimisers = {{"adam", opt_.get()}};
   p.generators = {{"learner", &gen_}};
   p.counters = {{"updates", &updates_}};
@@ -267,6 +327,21 @@ Losses Learner::Update(const Batch& b) {
   }
   auto loss = (b.weight * per_sample).mean();
   losses.distributional = loss.item<double>();
+  if (curl_head) {
+    // agent.py: anchors from the online encoder and head on one augmentation, keys from the
+    // momentum copies on another; the weighted InfoNCE loss joins each sample's loss, so it is
+    // importance-weighted and part of the new priorities, as there.
+    auto zq = curl_head->forward(online->Features(b.view_q));
+    torch::Tensor zk;
+    {
+      torch::NoGradGuard no_grad;
+      zk = momentum_head->forward(momentum->Features(b.view_k));
+    }
+    auto contrastive = CurlLoss(zq, zk, curl_head->w, 0.1);
+    losses.contrastive = contrastive.item<double>();
+    per_sample = per_sample + h_.contrastive_weight * contrastive;
+    loss = (b.weight * per_sample).mean();
+  }
 
   if (transition) {
     // The Baseline's heads on the latent: gradients reach the encoder through z and z'.
@@ -285,6 +360,8 @@ Losses Learner::Update(const Batch& b) {
   if (h_.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params_, h_.max_grad_norm);
   opt_->step();
   ++updates_;
+  // main.py: the momentum update follows every learning step.
+  if (curl_head) FollowMomentum(h_.encoder_tau);
   if (updates_ % h_.target_update_period == 0) CopyTarget();
 
   auto pr = per_sample.detach().to(torch::kCPU).contiguous();

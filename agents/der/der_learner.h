@@ -76,6 +76,26 @@ struct NetworkImpl : torch::nn::Module {
 };
 TORCH_MODULE(Network);
 
+/// CURL-Rainbow's contrastive head on the encoder's features (aravindsrinivas/curl_rainbow,
+/// model.py): z = LN(relu(LN(x W_h + b_h)) W_c + b_c), LayerNorms without learned parameters, and
+/// the bilinear W of the similarity qᵀ W k. Weights start U[0, 1), biases 0, as there.
+struct ContrastiveHeadImpl : torch::nn::Module {
+  /// A head from `features` inputs through `hidden` to `out` (CURL-Rainbow: 576, 256, 128).
+  ContrastiveHeadImpl(int64_t features, int hidden, int out);
+  /// z for features [B, features]: [B, out].
+  torch::Tensor forward(const torch::Tensor& features);
+
+  torch::Tensor w_h, b_h, w_c, b_c;  ///< the two affine maps
+  torch::Tensor w;                   ///< bilinear similarity matrix, [out, out]
+};
+TORCH_MODULE(ContrastiveHead);
+
+/// CURL-Rainbow's InfoNCE loss between anchors `q` [B, D] and keys `k` [B, D] under the bilinear
+/// `w`: logits q W kᵀ, less each row's maximum, times `scale` (0.1 there), cross-entropy with the
+/// diagonal as the positives.
+torch::Tensor CurlLoss(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& w,
+                       double scale);
+
 /// One training batch on the learner's device.
 struct Batch {
   torch::Tensor obs;       ///< [B, ...] uint8 pixels or float state
@@ -86,6 +106,8 @@ struct Batch {
   torch::Tensor weight;    ///< [B] importance-sampling weights (ones without prioritisation)
   // The Baseline's heads only (undefined otherwise): the one-step successor and reward.
   torch::Tensor next1_obs, reward1;
+  // curl-discrete only: two independent augmentations of obs, the anchor's and the key's.
+  torch::Tensor view_q, view_k;
 };
 
 /// Loss values of one update and the new priorities of its samples.
@@ -94,6 +116,7 @@ struct Losses {
   double distributional = 0;
   double transition = 0;
   double reward = 0;
+  double contrastive = 0;         ///< curl-discrete: the InfoNCE loss (before its weight)
   std::vector<float> priorities;  ///< per-sample loss (before IS weighting)
 };
 
@@ -106,9 +129,11 @@ torch::Tensor ProjectDistribution(const torch::Tensor& probs, const torch::Tenso
 class Learner {
  public:
   /// Seeds torch's global generator with `seed` before building the networks (so weights are a
-  /// function of the seed) and keeps its own CPU generator for the noisy layers. `heads` adds
-  /// the Baseline's transition P(z, a) → ẑ' and reward R(ẑ') heads on the encoder's latent.
-  Learner(const Shapes& shapes, bool heads, const Hyper& h, torch::Device device, uint64_t seed);
+  /// function of the seed) and keeps its own CPU generator for the noisy layers. The Baseline
+  /// adds the transition P(z, a) → ẑ' and reward R(ẑ') heads on the encoder's latent; CURL its
+  /// contrastive head and a momentum copy of the network and head.
+  Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch::Device device,
+          uint64_t seed);
 
   /// One gradient step on `b`; the target network is copied every target_update_period updates.
   Losses Update(const Batch& b);
@@ -148,6 +173,13 @@ class Learner {
   Network online{nullptr}, target{nullptr};  ///< the learned network and its periodic copy
   /// The Baseline's heads (null for plain DER).
   torch::nn::Sequential transition{nullptr}, reward{nullptr};
+  /// curl-discrete: the online contrastive head, and the momentum (EMA) copies of the network
+  /// and head that encode the keys (null otherwise).
+  ContrastiveHead curl_head{nullptr}, momentum_head{nullptr};
+  Network momentum{nullptr};
+
+  /// momentum ← τ·online + (1 − τ)·momentum over the network and the head (CURL: τ = 0.001).
+  void FollowMomentum(double tau);
 
  private:
   Shapes shapes_;

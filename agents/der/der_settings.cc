@@ -43,6 +43,12 @@ const SettingsTable<Hyper>& Settings() {
       {"reward_layers", &Hyper::reward_layers, 1, kInf, false, false,
        "linear layers of the Baseline's reward head R"},
       {"reward_hidden", &Hyper::reward_hidden, 1, kInf, false, false, "width of the reward head"},
+      {"curl_latent", &Hyper::curl_latent, 1, kInf, false, false,
+       "curl-discrete: width of the contrastive embedding"},
+      {"contrastive_weight", &Hyper::contrastive_weight, 0, kInf, false, false,
+       "curl-discrete: weight of the InfoNCE loss beside the RL loss"},
+      {"encoder_tau", &Hyper::encoder_tau, 0, 1, false, false,
+       "curl-discrete: EMA rate of the momentum key network"},
       {"batch_size", &Hyper::batch_size, 1, kInf, false, false, "transitions per update"},
       {"init_steps", &Hyper::init_steps, 0, kInf, false, false,
        "agent steps stored before learning starts (min replay size)"},
@@ -86,6 +92,9 @@ Hyper HyperFor(DerFlavour flavour) {
   switch (flavour) {
     case DerFlavour::kDer:
     case DerFlavour::kBaseline:
+    case DerFlavour::kCurl:
+      // curl_rainbow's main.py defaults are DER's (data-efficient network, n 20, target 2 000,
+      // learning from 1 600 steps, lr 1e-4, Adam ε 1.5e-4, clip 10, σ0 0.1, ω 0.5, β 0.4 → 1).
       break;
     case DerFlavour::kOtr:
       // Dopamine's labs/atari_100k/configs/OTRainbow.gin: C51 on the Nature network without

@@ -20,6 +20,7 @@ enum class DerFlavour {
   kBaseline,  ///< DER + transition P(z, a) → ẑ' and reward R(ẑ') heads
   kOtr,       ///< Overtrained Rainbow: ε-greedy C51 without noisy, dueling or double Q
   kDrq,       ///< DrQ(ε): double dueling DQN with ε-greedy exploration, uniform replay
+  kCurl,      ///< CURL-Rainbow: DER + InfoNCE between two augmentations, momentum key encoder
 };
 
 /// The registry's agent name of each flavour.
@@ -27,7 +28,8 @@ inline constexpr auto kDerFlavourNames =
     MakeEnumNames<DerFlavour>("DER agent", {{DerFlavour::kDer, "der"},
                                             {DerFlavour::kBaseline, "baseline-discrete"},
                                             {DerFlavour::kOtr, "otr"},
-                                            {DerFlavour::kDrq, "drq"}});
+                                            {DerFlavour::kDrq, "drq"},
+                                            {DerFlavour::kCurl, "curl-discrete"}});
 
 }  // namespace eh::agents
 
@@ -60,6 +62,10 @@ struct Hyper {
   int transition_hidden = 128;
   int reward_layers = 3;  ///< the Baseline's R, as in `baseline`
   int reward_hidden = 512;
+  // curl-discrete's contrastive head (CURL-Rainbow).
+  int curl_latent = 128;          ///< width of the contrastive embedding z
+  double contrastive_weight = 1;  ///< weight of the InfoNCE loss beside the RL loss
+  double encoder_tau = 0.001;     ///< momentum (key) network EMA rate, 1 − MoCo's 0.999
   // Agent-level settings (not used by the learner itself).
   int batch_size = 32;
   int64_t init_steps = 1600;  ///< agent steps stored before learning starts (min replay size)

@@ -49,8 +49,21 @@ Batch FixedBatch(const Shapes& s, int n) {
   return b;
 }
 
+// The flavours that learn from state as well as pixels, and every flavour.
+constexpr DerFlavour kStateFlavours[] = {DerFlavour::kDer, DerFlavour::kBaseline, DerFlavour::kOtr,
+                                         DerFlavour::kDrq};
 constexpr DerFlavour kAllFlavours[] = {DerFlavour::kDer, DerFlavour::kBaseline, DerFlavour::kOtr,
-                                       DerFlavour::kDrq};
+                                       DerFlavour::kDrq, DerFlavour::kCurl};
+
+// A pixel version of a spec: 3 stacked RGB frames of `side` pixels.
+suites::EnvSpec WithPixels(suites::EnvSpec spec, int side) {
+  spec.observation.has_pixels = true;
+  spec.observation.state_dim = 0;
+  spec.observation.frame_stack = 3;
+  spec.observation.channels = 9;
+  spec.observation.height = spec.observation.width = side;
+  return spec;
+}
 
 class DerLearnerTest : public ::testing::Test {
  protected:
@@ -118,7 +131,7 @@ TEST_F(DerLearnerTest, LossesDecreaseOnAFixedBatch) {
   h.noisy_std = 0;
   h.lr = 1e-3;
   h.target_update_period = 1000;
-  Learner l(s, /*heads=*/true, h, torch::kCPU, 1);
+  Learner l(s, DerFlavour::kBaseline, h, torch::kCPU, 1);
   const Losses first = l.Update(b);
   Losses last;
   for (int i = 0; i < 150; ++i) last = l.Update(b);
@@ -129,7 +142,7 @@ TEST_F(DerLearnerTest, LossesDecreaseOnAFixedBatch) {
   ASSERT_EQ(last.priorities.size(), 16u);
   for (float p : last.priorities) EXPECT_GT(p, 0);
   // Plain DER has no heads and reports no head losses.
-  Learner plain(s, false, SmallHyper(), torch::kCPU, 1);
+  Learner plain(s, DerFlavour::kDer, SmallHyper(), torch::kCPU, 1);
   const Losses p0 = plain.Update(b);
   EXPECT_EQ(p0.transition, 0);
   EXPECT_EQ(p0.reward, 0);
@@ -139,8 +152,8 @@ TEST_F(DerLearnerTest, LossesDecreaseOnAFixedBatch) {
 TEST_F(DerLearnerTest, ImportanceWeightsScaleTheLoss) {
   const Shapes s = SmallPixels();
   Batch b = FixedBatch(s, 8);
-  Learner a(s, false, SmallHyper(), torch::kCPU, 2);
-  Learner c(s, false, SmallHyper(), torch::kCPU, 2);
+  Learner a(s, DerFlavour::kDer, SmallHyper(), torch::kCPU, 2);
+  Learner c(s, DerFlavour::kDer, SmallHyper(), torch::kCPU, 2);
   const Losses la = a.Update(b);
   b.weight = torch::full({8}, 0.5);
   const Losses lc = c.Update(b);
@@ -152,7 +165,7 @@ TEST_F(DerLearnerTest, TargetNetworkCopiesAtThePeriod) {
   const Shapes s = SmallPixels();
   Hyper h = SmallHyper();
   h.target_update_period = 3;
-  Learner l(s, false, h, torch::kCPU, 3);
+  Learner l(s, DerFlavour::kDer, h, torch::kCPU, 3);
   auto same = [&] {
     auto o = l.online->parameters();
     auto t = l.target->parameters();
@@ -181,7 +194,7 @@ TEST_F(DerLearnerTest, SameSeedSameResults) {
   const Shapes s = SmallPixels();
   const Batch b = FixedBatch(s, 8);
   auto run = [&](uint64_t seed) {
-    Learner l(s, true, SmallHyper(), torch::kCPU, seed);
+    Learner l(s, DerFlavour::kBaseline, SmallHyper(), torch::kCPU, seed);
     std::vector<double> out;
     for (int i = 0; i < 4; ++i) {
       l.ResetNoise();
@@ -273,7 +286,7 @@ AgentContext SmallContext(const suites::EnvSpec& spec, uint64_t seed) {
 
 TEST_F(DerLearnerTest, StateAgentIsSeededAndLearnsABandit) {
   const auto spec = StateSpec();
-  for (auto flavour : kAllFlavours) {
+  for (auto flavour : kStateFlavours) {
     SCOPED_TRACE(kDerFlavourNames.ToString(flavour));
     auto a1 = MakeDerAgent(SmallContext(spec, 11), flavour);
     ASSERT_TRUE(a1) << a1.error().message;
@@ -295,13 +308,18 @@ TEST_F(DerLearnerTest, StateAgentIsSeededAndLearnsABandit) {
 // restores the file and plays the same episodes (noise, priorities, β's step count and the
 // online and target networks all came back), and both go on alike.
 TEST_F(DerLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
-  const auto spec = StateSpec();
   const auto dir =
       std::filesystem::temp_directory_path() / ("eh_der_ckpt_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   for (auto flavour : kAllFlavours) {
     SCOPED_TRACE(kDerFlavourNames.ToString(flavour));
+    // CURL learns from pixels only; its momentum networks come back too.
+    const auto spec = flavour == DerFlavour::kCurl ? WithPixels(StateSpec(), 25) : StateSpec();
     auto ctx = SmallContext(spec, 17);
+    if (flavour == DerFlavour::kCurl) {
+      ctx.augmentation = categories::Augmentation::kShiftIntensity;
+      ctx.config["curl_latent"] = 8;
+    }
     ctx.run_key = "hash:17";
     auto a = MakeDerAgent(ctx, flavour);
     ASSERT_TRUE(a);
@@ -388,8 +406,79 @@ TEST_F(DerLearnerTest, BadSettingsAndContinuousTasksAreErrorValues) {
   EXPECT_FALSE((*agent)->Observe(Transition{o, a, 0.0, 1.0, false, o}));
 }
 
+TEST_F(DerLearnerTest, CurlLossHasItsPositivesOnTheDiagonal) {
+  // Orthonormal anchors equal to their keys under W = I: logits I, less the row maximum 1, times
+  // 0.1, so each row is 0 on the diagonal and −0.1 elsewhere; the loss is log(1 + (B − 1)e^−0.1).
+  const int64_t b = 4;
+  const auto q = torch::eye(b, 6);
+  const auto w = torch::eye(6);
+  const double want = std::log(1.0 + static_cast<double>(b - 1) * std::exp(-0.1));
+  EXPECT_NEAR(CurlLoss(q, q, w, 0.1).item<double>(), want, 1e-6);
+  // The loss is lower when the keys are the anchors than when they are shuffled.
+  torch::manual_seed(4);
+  const auto x = torch::randn({8, 6});
+  const auto w2 = torch::eye(6) * 5;
+  const auto aligned = CurlLoss(x, x, w2, 0.1).item<double>();
+  const auto shuffled = CurlLoss(x, x.roll(1, 0), w2, 0.1).item<double>();
+  EXPECT_LT(aligned, shuffled);
+  // The row maximum is taken out before the scale: adding a constant to a row changes nothing.
+  const auto logits_shift = CurlLoss(x * 2, x, w2, 0.1).item<double>();
+  EXPECT_TRUE(std::isfinite(logits_shift));
+}
+
+TEST_F(DerLearnerTest, CurlHeadAndMomentumNetworks) {
+  torch::manual_seed(3);
+  ContrastiveHead head(12, 10, 8);
+  EXPECT_EQ(head->parameters().size(), 5u);        // W_h, b_h, W_c, b_c and the bilinear W
+  EXPECT_GE(head->w_h.min().item<double>(), 0.0);  // U[0, 1), as torch.rand
+  EXPECT_LT(head->w_h.max().item<double>(), 1.0);
+  const auto z = head(torch::randn({5, 12}));
+  EXPECT_EQ(z.sizes(), (std::vector<int64_t>{5, 8}));
+  // A LayerNorm without parameters: each row has mean 0 and variance 1.
+  EXPECT_TRUE(torch::allclose(z.mean(1), torch::zeros({5}), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(z.var(1, false), torch::ones({5}), 1e-3, 1e-3));
+
+  const Shapes s = SmallPixels();
+  Hyper h = SmallHyper();
+  h.curl_latent = 8;
+  Learner l(s, DerFlavour::kCurl, h, torch::kCPU, 9);
+  ASSERT_FALSE(l.curl_head.is_empty());
+  // The momentum copies start equal to the online ones and take no gradients.
+  auto online = l.online->parameters();
+  auto momentum = l.momentum->parameters();
+  ASSERT_EQ(online.size(), momentum.size());
+  for (size_t i = 0; i < online.size(); ++i) {
+    EXPECT_TRUE(torch::equal(online[i], momentum[i]));
+    EXPECT_FALSE(momentum[i].requires_grad());
+  }
+  std::vector<torch::Tensor> before;
+  for (const auto& p : momentum) before.push_back(p.clone());
+  Batch b = FixedBatch(s, 8);
+  b.view_q = torch::randint(0, 256, b.obs.sizes(), torch::kUInt8);
+  b.view_k = torch::randint(0, 256, b.obs.sizes(), torch::kUInt8);
+  const auto losses = l.Update(b);
+  EXPECT_GT(losses.contrastive, 0);
+  // After one update: m ← 0.999 m + 0.001 θ.
+  online = l.online->parameters();
+  for (size_t i = 0; i < online.size(); ++i) {
+    const auto want = before[i] * 0.999 + online[i].detach() * 0.001;
+    EXPECT_TRUE(torch::allclose(momentum[i], want, 1e-6, 1e-7)) << i;
+  }
+  // The contrastive loss falls on a fixed batch, trained through the online encoder and head.
+  double last = losses.contrastive;
+  for (int i = 0; i < 60; ++i) last = l.Update(b).contrastive;
+  EXPECT_LT(last, losses.contrastive);
+}
+
+TEST_F(DerLearnerTest, CurlRefusesStateObservations) {
+  auto refused = MakeDerAgent(SmallContext(StateSpec(), 1), DerFlavour::kCurl);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("learns from pixels"), std::string::npos)
+      << refused.error().message;
+}
+
 TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
-  for (const char* name : {"der", "baseline-discrete", "otr", "drq"}) {
+  for (const char* name : {"der", "baseline-discrete", "otr", "drq", "curl-discrete"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kDiscrete));
@@ -402,6 +491,7 @@ TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
   EXPECT_EQ((*LookupAgent("baseline-discrete"))->family, "Baseline");
   EXPECT_EQ((*LookupAgent("otr"))->family, "Baseline-v0");
   EXPECT_EQ((*LookupAgent("drq"))->family, "Baseline-v0");
+  EXPECT_EQ((*LookupAgent("curl-discrete"))->family, "Contrastive");
   // The quick preset keeps OTR at one update a step and lets ε leave 1 within its budget.
   const auto otr_quick = (*LookupAgent("otr"))->preset_config("quick");
   EXPECT_EQ(otr_quick["updates_per_step"], 1) << otr_quick.dump();
@@ -508,8 +598,8 @@ void Perturb(Learner& l) {
 TEST_F(DerLearnerTest, DqnTargetIsTheNStepDoubleQValue) {
   const Shapes s = SmallState();
   const Batch b = StateBatch(s, 4);
-  Learner dbl(s, false, SmallDqn(true), torch::kCPU, 3);
-  Learner single(s, false, SmallDqn(false), torch::kCPU, 3);
+  Learner dbl(s, DerFlavour::kDer, SmallDqn(true), torch::kCPU, 3);
+  Learner single(s, DerFlavour::kDer, SmallDqn(false), torch::kCPU, 3);
   Perturb(dbl);
   Perturb(single);
   torch::NoGradGuard no_grad;
@@ -536,7 +626,7 @@ TEST_F(DerLearnerTest, DqnTargetIsTheNStepDoubleQValue) {
   big.reward = torch::zeros({256});
   big.discount = torch::ones({256});
   big.obs = torch::randn({256, s.state_dim});
-  Learner same_nets(s, false, SmallDqn(false), torch::kCPU, 3);
+  Learner same_nets(s, DerFlavour::kDer, SmallDqn(false), torch::kCPU, 3);
   Perturb(same_nets);
   EXPECT_FALSE(torch::allclose(dbl.Target(big), same_nets.Target(big)));
 }
@@ -545,7 +635,7 @@ TEST_F(DerLearnerTest, DqnLossIsTheWeightedHuberLossOfTheChosenAction) {
   const Shapes s = SmallState();
   Batch b = StateBatch(s, 4);
   b.weight = torch::tensor({1.0f, 0.5f, 0.25f, 2.0f});
-  Learner l(s, false, SmallDqn(true), torch::kCPU, 5);
+  Learner l(s, DerFlavour::kDer, SmallDqn(true), torch::kCPU, 5);
   torch::Tensor want;
   {
     torch::NoGradGuard no_grad;

@@ -64,9 +64,20 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
       ctx.config.update({{"conv_layers", 2}, {"conv_filters", 4}, {"latent", 4}});
       made = a.make(ctx);
     }
+    if (a.name == "curl-discrete") {
+      // CURL-Rainbow too, on images of at least the DER encoder's 25 pixels.
+      ASSERT_FALSE(made);
+      EXPECT_NE(made.error().message.find("learns from pixels"), std::string::npos);
+      ctx.env.observation.has_pixels = true;
+      ctx.env.observation.state_dim = 0;
+      ctx.env.observation.frame_stack = 3;
+      ctx.env.observation.channels = 9;
+      ctx.env.observation.height = ctx.env.observation.width = 25;
+      made = a.make(ctx);
+    }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
-  EXPECT_EQ(learners, 21);
+  EXPECT_EQ(learners, 22);
   auto unknown = (*module)->make("no-such-learner", AgentContext{});
   ASSERT_FALSE(unknown);
   EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);

@@ -145,7 +145,8 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
                   Expected<DerFlavour>{{DerFlavour::kDer, "der"},
                                        {DerFlavour::kBaseline, "baseline-discrete"},
                                        {DerFlavour::kOtr, "otr"},
-                                       {DerFlavour::kDrq, "drq"}});
+                                       {DerFlavour::kDrq, "drq"},
+                                       {DerFlavour::kCurl, "curl-discrete"}});
 }
 
 TEST(EnumNames, PhaseObservationBackendAndFormatRoundTrip) {

@@ -1256,10 +1256,11 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
   // Same seed and threads, same returns: pinned by DerLearnerTest.SameSeedSameResults.
 
-  // OTR and DrQ(ε) on the Nature network, each with its own settings under the shared overrides
-  // (one update a step here: OTR's eight would make this test eight times dearer).
+  // OTR and DrQ(ε) on the Nature network and CURL-Rainbow on DER's, each with its own settings
+  // under the shared overrides, in C2 (DrQ's shift + intensity; CURL's two views). One update a
+  // step here: OTR's eight would make this test eight times dearer.
   const std::string db2 = dir_ + "/dqn.db";
-  auto dqn = Eh(args("C1", "otr,drq", db2,
+  auto dqn = Eh(args("C2", "otr,drq,curl-discrete", db2,
                      R"({"batch_size": 8, "init_steps": 100, "hidden": 32,
                          "updates_per_step": 1, "epsilon_decay_steps": 100})",
                      "2"),
@@ -1267,24 +1268,27 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   ASSERT_EQ(dqn.exit_code, 0) << dqn.err;
   const auto dqn_rows =
       Query(db2, "SELECT id, agent, status, config_json FROM runs ORDER BY agent");
-  ASSERT_EQ(dqn_rows.size(), 2u);
+  ASSERT_EQ(dqn_rows.size(), 3u);
   for (const auto& r : dqn_rows) {
-    SCOPED_TRACE(r["agent"].get<std::string>());
+    const std::string agent = r["agent"].get<std::string>();
+    SCOPED_TRACE(agent);
     EXPECT_EQ(r["status"], "done");
     const auto c = json::parse(r["config_json"].get<std::string>());
     EXPECT_EQ(c["agent_config"]["updates_per_step"], 1) << c.dump(2);
     EXPECT_EQ(Count(db2, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval' AND run_id = " +
                              std::to_string(r["id"].get<int64_t>())),
               1);
-    // Each learned: its loss log has the TD loss of its updates.
+    // Each learned: its loss log has the RL loss of its updates (and CURL's its InfoNCE loss).
     std::ifstream log(db2 + ".losses/run-" + std::to_string(r["id"].get<int64_t>()) + ".jsonl");
     std::string line, last;
     while (std::getline(log, line)) last = line;
     ASSERT_FALSE(last.empty()) << "no loss log";
     EXPECT_TRUE(Contains(last, "\"distributional\"")) << last;
+    EXPECT_EQ(Contains(last, "\"contrastive\""), agent == "curl-discrete") << last;
   }
-  EXPECT_EQ(dqn_rows[0]["agent"], "drq");
-  EXPECT_EQ(dqn_rows[1]["agent"], "otr");
+  EXPECT_EQ(dqn_rows[0]["agent"], "curl-discrete");
+  EXPECT_EQ(dqn_rows[1]["agent"], "drq");
+  EXPECT_EQ(dqn_rows[2]["agent"], "otr");
 
   // C2's shift+intensity, applied by baseline-discrete to its sampled batches.
   const std::string db3 = dir_ + "/c2.db";
