@@ -164,6 +164,13 @@ std::vector<AgentInfo> MakeTable() {
                          "bilinear similarity, momentum key encoder (CURL-Rainbow's settings); "
                          "pixels",
                          false));
+  t.push_back(DerLearner(DerFlavour::kSpr, "Non-contrastive", "1",
+                         "SPR: noisy dueling double C51 on the SAME-padded Nature network with "
+                         "renormalised latents + K = 5 latent predictions of the target's "
+                         "projections, cosine loss weight 5 (Dopamine's SPR settings)",
+                         false));
+  t.push_back(DerLearner(DerFlavour::kSprNoAug, "Non-contrastive", "1",
+                         "spr-discrete trained on unaugmented batches (the paper's SPR**)", false));
   return t;
 }
 

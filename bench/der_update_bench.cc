@@ -1,4 +1,5 @@
-// Times one update of a libtorch DER-family learner (`der`, `baseline-discrete`, `otr`, `drq`) at
+// Times one update of a libtorch DER-family learner (`der`, `baseline-discrete`, `otr`, `drq`,
+// `curl-discrete`, `spr-discrete`, `spr-no-aug-discrete`) at
 // the Atari-100k sizes: batch 32, 9×84×84 pixels, each flavour's networks and defaults as its
 // agent builds them, so the flavours' update costs compare in one table (docs/agents.md).
 #include <fmt/format.h>
@@ -79,6 +80,13 @@ int main(int argc, char** argv) {
     b.reward = torch::rand({batch});
     b.discount = torch::full({batch}, 0.9);
     b.weight = torch::ones({batch});
+    if (h.jumps > 0 &&
+        (*parsed == eh::agents::DerFlavour::kSpr || *parsed == eh::agents::DerFlavour::kSprNoAug)) {
+      // SPR's K observations after each sample, their actions, all in the episode.
+      b.seq_obs = torch::randint(0, 256, {h.jumps, batch, 9, 84, 84}, torch::kUInt8);
+      b.seq_action = torch::randint(0, actions, {h.jumps, batch}, torch::kLong);
+      b.seq_mask = torch::ones({h.jumps, batch});
+    }
     if (*parsed == eh::agents::DerFlavour::kCurl) {
       b.view_q = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
       b.view_k = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);

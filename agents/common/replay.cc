@@ -199,11 +199,22 @@ void ReplayBuffer::GatherSequence(const std::vector<int64_t>& ids, int horizon,
   out->seq_state.resize(k * n * sd);
   out->seq_action.resize(k * n * ad);
   out->seq_reward.resize(k * n);
-  for (size_t j = 0; j < k; ++j) {
-    for (size_t i = 0; i < n; ++i) {
-      // Step j of sample i led from slot id + j into slot id + j + 1, which holds its action,
-      // its reward and the observation after it.
-      const auto slot = static_cast<size_t>(Slot(ids[i] + static_cast<int64_t>(j) + 1));
+  out->seq_mask.assign(k * n, 1.0f);
+  for (size_t i = 0; i < n; ++i) {
+    // Step j of sample i led from slot id + j into slot id + j + 1, which holds its action,
+    // its reward and the observation after it; past an episode start or the newest slot, the
+    // sample keeps its last step that is in the episode.
+    int64_t step = ids[i];
+    bool in_episode = true;
+    for (size_t j = 0; j < k; ++j) {
+      const int64_t next = ids[i] + static_cast<int64_t>(j) + 1;
+      in_episode = in_episode && next < written_ && !first_[static_cast<size_t>(Slot(next))];
+      if (in_episode) {
+        step = next;
+      } else {
+        out->seq_mask[j * n + i] = 0.0f;
+      }
+      const auto slot = static_cast<size_t>(Slot(step));
       const size_t row = j * n + i;
       std::memcpy(out->seq_action.data() + row * ad, actions_.data() + slot * ad,
                   sizeof(float) * ad);
@@ -212,9 +223,7 @@ void ReplayBuffer::GatherSequence(const std::vector<int64_t>& ids, int horizon,
         std::memcpy(out->seq_state.data() + row * sd, states_.data() + slot * sd,
                     sizeof(float) * sd);
       }
-      if (frame_bytes_ > 0) {
-        StackInto(ids[i] + static_cast<int64_t>(j) + 1, out->seq_obs.data() + row * stack_bytes);
-      }
+      if (frame_bytes_ > 0) StackInto(step, out->seq_obs.data() + row * stack_bytes);
     }
   }
 }

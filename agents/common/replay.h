@@ -54,6 +54,10 @@ struct ReplayBatch {
   std::vector<float> seq_state;   ///< [horizon, size, state_dim]: s_{t+1..t+K}
   std::vector<float> seq_action;  ///< [horizon, size, action_dim]: a_t..a_{t+K-1}
   std::vector<float> seq_reward;  ///< [horizon, size]: r_t..r_{t+K-1}
+  /// [horizon, size]: 1 where step k is in the sample's episode and stored; 0 where the episode
+  /// (or the buffer) ended first, and that step repeats the last one that was (SPR's
+  /// same-trajectory mask).
+  std::vector<float> seq_mask;
 };
 
 /// Ring of frames with per-step action, reward, discount and episode-start flags.
@@ -88,8 +92,10 @@ class ReplayBuffer {
   /// Assembles the n-step transitions starting at sample ids `ids` into `out`.
   void Gather(const std::vector<int64_t>& ids, int n_step, double gamma, ReplayBatch* out) const;
 
-  /// The `horizon` steps after each of `ids` (ids Valid for that horizon) into out's seq_
-  /// fields: the observations after each step, the actions taken and the rewards received.
+  /// The `horizon` steps after each of `ids` into out's seq_ fields: the observations after each
+  /// step, the actions taken and the rewards received. Ids need only be Valid for one step: a
+  /// step past the end of its episode (or of what is stored) repeats the sample's last step
+  /// that is not, with seq_mask 0.
   void GatherSequence(const std::vector<int64_t>& ids, int horizon, ReplayBatch* out) const;
 
   /// SampleIds then Gather.

@@ -41,6 +41,8 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
         shapes_(shapes),
         heads_(flavour == DerFlavour::kBaseline),
         curl_(flavour == DerFlavour::kCurl),
+        spr_(flavour == DerFlavour::kSpr || flavour == DerFlavour::kSprNoAug),
+        augment_(flavour != DerFlavour::kSprNoAug),
         device_(device),
         learner_(shapes, flavour, h, device, ctx.seed),
         sampler_(replay.options().capacity, h.priority_exponent),
@@ -152,8 +154,10 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
     return std::min(1.0, h_.priority_weight + (1.0 - h_.priority_weight) * done / span);
   }
 
-  // Pixels of `rb` as an (augmented) uint8 tensor; state as float.
+  // Pixels of `rb` as an augmented uint8 tensor (the evaluation transform for SPR**, which
+  // trains without augmentation); state as float.
   torch::Tensor Images(std::vector<uint8_t>& raw, std::vector<uint8_t>* aug, int n) {
+    if (!augment_) return EvalImages(raw, aug, n);
     ImageShape s = raw_shape_;
     s.n = n;
     aug->resize(augmenter_.OutputShape(s).bytes());
@@ -211,6 +215,24 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
           shapes_.pixels ? Images(batch1_.next_obs, &next1_aug_, n) : States(batch1_.next_state, n);
       b.reward1 = torch::from_blob(batch1_.reward.data(), {n}, torch::kFloat).to(device_);
     }
+    if (spr_) {
+      // The K observations after each sample, augmented each on its own draw, their actions and
+      // which of them are still in the sample's episode.
+      const int k = h_.jumps;
+      replay_.GatherSequence(ids_, k, &batch_);
+      if (shapes_.pixels) {
+        b.seq_obs = Images(batch_.seq_obs, &seq_aug_, k * n)
+                        .view({k, n, shapes_.channels, shapes_.height, shapes_.width});
+      } else {
+        b.seq_obs =
+            torch::from_blob(batch_.seq_state.data(), {k, n, shapes_.state_dim}, torch::kFloat)
+                .to(device_);
+      }
+      b.seq_action = torch::from_blob(batch_.seq_action.data(), {k, n}, torch::kFloat)
+                         .to(torch::kLong)
+                         .to(device_);
+      b.seq_mask = torch::from_blob(batch_.seq_mask.data(), {k, n}, torch::kFloat).to(device_);
+    }
     // from_blob tensors alias our buffers: Update finishes with them before they change.
     auto losses = learner_.Update(b);
     sampler_.Update(replay_, ids_, losses.priorities);
@@ -221,6 +243,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
       loss_means_.Add("reward", losses.reward);
     }
     if (curl_) loss_means_.Add("contrastive", losses.contrastive);
+    if (spr_) loss_means_.Add("spr", losses.spr);
     return {};
   }
 
@@ -230,6 +253,8 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   der::Shapes shapes_;
   bool heads_;
   bool curl_;
+  bool spr_;
+  bool augment_;  ///< training batches augmented (all but SPR**)
   torch::Device device_;
   der::Learner learner_;
   PrioritySampler sampler_;
@@ -245,7 +270,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   std::vector<float> weights_;
   LossMeans loss_means_;  ///< the losses since the last TakeTrainingStats
   ReplayBatch batch_, batch1_;
-  std::vector<uint8_t> obs_aug_, next_aug_, next1_aug_, view_q_, view_k_;
+  std::vector<uint8_t> obs_aug_, next_aug_, next1_aug_, view_q_, view_k_, seq_aug_;
 };
 
 Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour) {

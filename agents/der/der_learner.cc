@@ -22,6 +22,22 @@ torch::Tensor ScaledNoise(int64_t n, at::Generator& gen) {
 // Side length after a `k`×`k`, stride-`s` convolution without padding.
 int ConvSide(int side, int k, int s) { return (side - k) / s + 1; }
 
+// TensorFlow's SAME padding of a side `n` for a `k`×`k` kernel at stride `s`: the output has
+// ceil(n / s) cells; the padding before is half the total, rounded down.
+std::pair<int, int> SamePadding(int n, int k, int s) {
+  const int out = (n + s - 1) / s;
+  const int total = std::max((out - 1) * s + k - n, 0);
+  return {total / 2, total - total / 2};
+}
+
+// A convolution with flax's Glorot-uniform kernel and zero bias (spr_networks.py).
+nn::Conv2d GlorotConv(int in, int out, int k, int stride, int padding) {
+  nn::Conv2d conv(nn::Conv2dOptions(in, out, k).stride(stride).padding(padding));
+  nn::init::xavier_uniform_(conv->weight);
+  nn::init::zeros_(conv->bias);
+  return conv;
+}
+
 }  // namespace
 
 NoisyLinearImpl::NoisyLinearImpl(int in, int out, double std0, bool noisy_layer)
@@ -44,6 +60,10 @@ NoisyLinearImpl::NoisyLinearImpl(int in, int out, double std0, bool noisy_layer)
   bias_eps = register_buffer("bias_eps", torch::zeros({out}));
 }
 
+torch::Tensor NoisyLinearImpl::Mean(const torch::Tensor& x) {
+  return torch::nn::functional::linear(x, weight_mu, bias_mu);
+}
+
 torch::Tensor NoisyLinearImpl::forward(const torch::Tensor& x) {
   if (!noisy || !is_training()) return torch::nn::functional::linear(x, weight_mu, bias_mu);
   return torch::nn::functional::linear(x, weight_mu + weight_sigma * weight_eps,
@@ -61,13 +81,30 @@ void NoisyLinearImpl::ResetNoise(at::Generator& gen) {
   bias_eps.copy_(e_out);
 }
 
-NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h)
+NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h, bool spr_network)
     : pixels(s.pixels),
       dueling(h.dueling != 0),
+      spr(spr_network),
       num_actions(s.num_actions),
       atoms(h.distributional ? h.atoms : 1) {
   encoder = nn::Sequential();
-  if (pixels) {
+  if (pixels && spr) {
+    // RainbowCNN(padding='SAME'): 84 → 21 → 11 → 11, 64 channels (7 744 features), kept
+    // spatial for the transition model.
+    int in = s.channels, height = s.height, width = s.width;
+    for (const auto& [filters, kernel, stride] :
+         std::vector<std::tuple<int, int, int>>{{32, 8, 4}, {64, 4, 2}, {64, 3, 1}}) {
+      const auto [top, bottom] = SamePadding(height, kernel, stride);
+      const auto [left, right] = SamePadding(width, kernel, stride);
+      encoder->push_back(nn::ZeroPad2d(nn::ZeroPad2dOptions({left, right, top, bottom})));
+      encoder->push_back(GlorotConv(in, filters, kernel, stride, 0));
+      encoder->push_back(nn::ReLU());
+      in = filters;
+      height = (height + stride - 1) / stride;
+      width = (width + stride - 1) / stride;
+    }
+    feature_dim = static_cast<int64_t>(in) * height * width;
+  } else if (pixels) {
     // (filters, kernel, stride) of each convolution: DER's two (van Hasselt et al. 2019), or
     // the Nature DQN stack of Dopamine's FullRainbowNetwork; torch's default conv initialisation
     // is the variance-scaling(1/3, fan-in, uniform) one that network uses.
@@ -95,6 +132,18 @@ NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h)
   register_module("encoder", encoder);
   const auto f = static_cast<int>(feature_dim);
   const bool noisy = h.noisy != 0;
+  if (spr) {
+    // SPRNetwork: the projection is the Q head's one hidden layer, shared by the final-layer
+    // value and advantage heads.
+    adv_hidden = register_module("adv_hidden", NoisyLinear(f, h.spr_hidden, h.noisy_std, noisy));
+    adv_out = register_module("adv_out",
+                              NoisyLinear(h.spr_hidden, atoms * s.num_actions, h.noisy_std, noisy));
+    if (dueling) {
+      value_out =
+          register_module("value_out", NoisyLinear(h.spr_hidden, atoms, h.noisy_std, noisy));
+    }
+    return;
+  }
   if (dueling) {
     value_hidden = register_module("value_hidden", NoisyLinear(f, h.hidden, h.noisy_std, noisy));
     value_out = register_module("value_out", NoisyLinear(h.hidden, atoms, h.noisy_std, noisy));
@@ -104,12 +153,22 @@ NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h)
       register_module("adv_out", NoisyLinear(h.hidden, atoms * s.num_actions, h.noisy_std, noisy));
 }
 
-torch::Tensor NetworkImpl::Features(torch::Tensor x) {
+torch::Tensor NetworkImpl::Latent(torch::Tensor x) {
   if (pixels) x = x.to(torch::kFloat).div(255.0);
-  return encoder->forward(x);
+  auto latent = encoder->forward(x);
+  return spr ? Renormalize(latent) : latent;
 }
 
+torch::Tensor NetworkImpl::Features(torch::Tensor x) { return Latent(std::move(x)).flatten(1); }
+
 torch::Tensor NetworkImpl::Logits(const torch::Tensor& features) {
+  if (spr) {
+    auto x = torch::relu(adv_hidden(features));
+    auto a = adv_out(x).view({-1, num_actions, atoms});
+    if (!dueling) return a;
+    auto v = value_out(x).view({-1, 1, atoms});
+    return v + a - a.mean(1, true);
+  }
   auto a = adv_out(torch::relu(adv_hidden(features))).view({-1, num_actions, atoms});
   if (!dueling) return a;
   auto v = value_out(torch::relu(value_hidden(features))).view({-1, 1, atoms});
@@ -154,6 +213,20 @@ torch::Tensor CurlLoss(const torch::Tensor& q, const torch::Tensor& k, const tor
   return torch::nn::functional::cross_entropy(logits, labels.to(logits.device()));
 }
 
+torch::Tensor Renormalize(const torch::Tensor& x) {
+  auto flat = x.flatten(1);
+  auto lo = std::get<0>(flat.min(1, true));
+  auto hi = std::get<0>(flat.max(1, true));
+  return ((flat - lo) / (hi - lo + 1e-5)).view_as(x);
+}
+
+torch::Tensor SprLoss(const torch::Tensor& predictions, const torch::Tensor& targets,
+                      const torch::Tensor& mask) {
+  auto p = predictions / predictions.norm(2, -1, true);
+  auto t = targets / targets.norm(2, -1, true);
+  return ((p - t).pow(2).sum(-1) * mask).mean(0);
+}
+
 torch::Tensor ProjectDistribution(const torch::Tensor& probs, const torch::Tensor& reward,
                                   const torch::Tensor& discount, double v_min, double v_max) {
   const int64_t n = probs.size(0);
@@ -181,8 +254,9 @@ Learner::Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch
       device_(device),
       gen_(at::make_generator<at::CPUGeneratorImpl>(seed ^ 0x9e3779b97f4a7c15ULL)) {
   torch::manual_seed(seed);
-  online = Network(shapes, h);
-  target = Network(shapes, h);
+  const bool spr = flavour == DerFlavour::kSpr || flavour == DerFlavour::kSprNoAug;
+  online = Network(shapes, h, spr);
+  target = Network(shapes, h, spr);
   const int64_t f = online->feature_dim;
   const bool heads = flavour == DerFlavour::kBaseline;
   if (heads) {
@@ -192,6 +266,32 @@ Learner::Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch
     reward = sac::Mlp(static_cast<int>(f), h.reward_hidden, 1, h.reward_layers);
     transition->to(device);
     reward->to(device);
+  }
+  if (spr) {
+    // spr_networks.py ConvTMCell: [latent, one-hot action planes] → 3×3 conv → ReLU → 3×3 conv
+    // → ReLU (SAME, Glorot-uniform), renormalised; in state mode the same as linear layers.
+    spr_transition = nn::Sequential();
+    if (shapes.pixels) {
+      const int c = 64;  // RainbowCNN's last stack size, the latent's channels
+      spr_transition->push_back(GlorotConv(c + shapes.num_actions, c, 3, 1, 1));
+      spr_transition->push_back(nn::ReLU());
+      spr_transition->push_back(GlorotConv(c, c, 3, 1, 1));
+      spr_transition->push_back(nn::ReLU());
+    } else {
+      spr_transition->push_back(
+          nn::Linear(static_cast<int>(f) + shapes.num_actions, static_cast<int>(f)));
+      spr_transition->push_back(nn::ReLU());
+      spr_transition->push_back(nn::Linear(static_cast<int>(f), static_cast<int>(f)));
+      spr_transition->push_back(nn::ReLU());
+    }
+    // SPRNetwork's predictor, nn.Dense(512): flax's LeCun-normal kernel (variance 1/fan-in,
+    // here untruncated) and zero bias.
+    spr_predictor = nn::Linear(h.spr_hidden, h.spr_hidden);
+    nn::init::normal_(spr_predictor->weight, 0.0,
+                      1.0 / std::sqrt(static_cast<double>(h.spr_hidden)));
+    nn::init::zeros_(spr_predictor->bias);
+    spr_transition->to(device);
+    spr_predictor->to(device);
   }
   if (flavour == DerFlavour::kCurl) {
     // agent.py: the momentum network starts as a copy of the online one (initialize_momentum_net)
@@ -222,6 +322,10 @@ Learner::Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch
   if (curl_head) {
     for (auto& p : curl_head->parameters()) params_.push_back(p);
   }
+  if (spr_transition) {
+    for (auto& p : spr_transition->parameters()) params_.push_back(p);
+    for (auto& p : spr_predictor->parameters()) params_.push_back(p);
+  }
   opt_ = std::make_unique<torch::optim::Adam>(
       params_, torch::optim::AdamOptions(h.lr).eps(h.adam_eps).betas({0.9, 0.999}));
 }
@@ -234,6 +338,22 @@ void Learner::CopyTarget() {
 }
 
 void Learner::ResetNoise() { online->ResetNoise(gen_); }
+
+torch::Tensor Learner::SprRollout(const torch::Tensor& latent, const torch::Tensor& actions) {
+  std::vector<torch::Tensor> steps;
+  auto z = latent;
+  for (int64_t k = 0; k < actions.size(0); ++k) {
+    auto one_hot = torch::one_hot(actions[k], shapes_.num_actions).to(z.options());
+    if (z.dim() == 4) {
+      // The action as constant one-hot planes over the latent's cells (ConvTMCell's broadcast).
+      one_hot = one_hot.view({z.size(0), shapes_.num_actions, 1, 1})
+                    .expand({z.size(0), shapes_.num_actions, z.size(2), z.size(3)});
+    }
+    z = Renormalize(spr_transition->forward(torch::cat({z, one_hot}, 1)));
+    steps.push_back(z);
+  }
+  return torch::stack(steps);
+}
 
 void Learner::FollowMomentum(double tau) {
   torch::NoGradGuard no_grad;
@@ -256,7 +376,9 @@ TorchParts Learner::Parts() {
                {"reward", reward ? reward.ptr().get() : nullptr},
                {"curl_head", curl_head ? curl_head.ptr().get() : nullptr},
                {"momentum", momentum ? momentum.ptr().get() : nullptr},
-               {"momentum_head", momentum_head ? momentum_head.ptr().get() : nullptr}};
+               {"momentum_head", momentum_head ? momentum_head.ptr().get() : nullptr},
+               {"spr_transition", spr_transition ? spr_transition.ptr().get() : nullptr},
+               {"spr_predictor", spr_predictor ? spr_predictor.ptr().get() : nullptr}};
   p.optimisers = {{"adam", opt_.get()}};
   p.generators = {{"learner", &gen_}};
   p.counters = {{"updates", &updates_}};
@@ -312,7 +434,8 @@ Losses Learner::Update(const Batch& b) {
   Losses losses;
   const int64_t n = b.obs.size(0);
   const torch::Tensor target_value = Target(b);
-  auto features = online->Features(b.obs);
+  auto latent = online->Latent(b.obs);
+  auto features = latent.flatten(1);
   auto logits = online->Logits(features);
   torch::Tensor per_sample;
   if (h_.distributional) {
@@ -325,6 +448,9 @@ Losses Learner::Update(const Batch& b) {
     auto q_a = logits.squeeze(-1).gather(1, b.action.view({n, 1})).squeeze(1);
     per_sample = torch::smooth_l1_loss(q_a, target_value, at::Reduction::None, 1.0);
   }
+  // The priorities are the RL loss alone for SPR (spr_agent.py sets them from dqn_loss), the
+  // whole loss for CURL (agent.py).
+  torch::Tensor priorities = per_sample;
   auto loss = (b.weight * per_sample).mean();
   losses.distributional = loss.item<double>();
   if (curl_head) {
@@ -340,6 +466,25 @@ Losses Learner::Update(const Batch& b) {
     auto contrastive = CurlLoss(zq, zk, curl_head->w, 0.1);
     losses.contrastive = contrastive.item<double>();
     per_sample = per_sample + h_.contrastive_weight * contrastive;
+    priorities = per_sample;
+    loss = (b.weight * per_sample).mean();
+  }
+  if (spr_transition) {
+    // spr_agent.py: the online latent rolled out K steps under a_t..a_{t+K-1}, each step through
+    // the projection without noise and the predictor; the targets are the target network's
+    // projections (without noise) of o_{t+1..t+K}; the weighted SPR loss joins each sample's.
+    const int64_t k = b.seq_action.size(0);
+    auto rolled = SprRollout(latent, b.seq_action);
+    auto predictions = spr_predictor->forward(online->adv_hidden->Mean(rolled.flatten(2)));
+    torch::Tensor targets;
+    {
+      torch::NoGradGuard no_grad;
+      targets =
+          target->adv_hidden->Mean(target->Features(b.seq_obs.flatten(0, 1))).view({k, n, -1});
+    }
+    auto spr = SprLoss(predictions, targets, b.seq_mask);
+    losses.spr = spr.mean().item<double>();
+    per_sample = per_sample + h_.spr_weight * spr;
     loss = (b.weight * per_sample).mean();
   }
 
@@ -364,7 +509,7 @@ Losses Learner::Update(const Batch& b) {
   if (curl_head) FollowMomentum(h_.encoder_tau);
   if (updates_ % h_.target_update_period == 0) CopyTarget();
 
-  auto pr = per_sample.detach().to(torch::kCPU).contiguous();
+  auto pr = priorities.detach().to(torch::kCPU).contiguous();
   losses.priorities.assign(pr.data_ptr<float>(), pr.data_ptr<float>() + n);
   return losses;
 }

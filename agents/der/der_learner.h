@@ -39,6 +39,8 @@ struct NoisyLinearImpl : torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
   /// Draws new ε from `gen` (a CPU generator, so the noise is a function of its seed).
   void ResetNoise(at::Generator& gen);
+  /// The layer with its means only, whatever the mode (SPR's projections, `eval_mode=True`).
+  torch::Tensor Mean(const torch::Tensor& x);
 
   int in_features, out_features;  ///< layer sizes
   bool noisy;                     ///< false: a plain linear layer (σ and ε undefined)
@@ -51,10 +53,16 @@ TORCH_MODULE(NoisyLinear);
 /// plain) streams → logits over atoms for every action, [batch, actions, atoms]; one "atom",
 /// Q itself, when not distributional.
 struct NetworkImpl : torch::nn::Module {
-  /// The DER network for `shapes` with the widths of `h`.
-  NetworkImpl(const Shapes& shapes, const Hyper& h);
-  /// The encoder's output: the latent the Baseline's heads work on. Pixels are uint8 (divided by
-  /// 255 here) or float; state is float.
+  /// The DER network for `shapes` with the widths of `h`. `spr`: Dopamine's SPRNetwork instead
+  /// (spr_networks.py): the Nature stack with SAME padding and Glorot-uniform kernels, latents
+  /// renormalised to [0, 1] per sample, and one shared noisy projection (spr_hidden wide, the
+  /// projection SPR predicts through) under final-layer value and advantage heads.
+  NetworkImpl(const Shapes& shapes, const Hyper& h, bool spr = false);
+  /// The encoder's output before flattening: [B, C, H, W] for pixels (SPR's transition model
+  /// works on it), [B, F] for state; renormalised in the SPR network.
+  torch::Tensor Latent(torch::Tensor x);
+  /// The encoder's output, flattened: the latent the Baseline's heads work on. Pixels are uint8
+  /// (divided by 255 here) or float; state is float.
   torch::Tensor Features(torch::Tensor x);
   /// Dueling combination V + A − mean(A) per atom (or the one stream's output), [B, A, atoms].
   torch::Tensor Logits(const torch::Tensor& features);
@@ -67,6 +75,7 @@ struct NetworkImpl : torch::nn::Module {
 
   bool pixels;              ///< conv encoder on uint8 images, else an MLP on state
   bool dueling;             ///< value and advantage streams, else advantage_* alone gives Q
+  bool spr;                 ///< SPRNetwork: adv_hidden is the shared projection, no value_hidden
   int num_actions, atoms;   ///< output shape per sample (atoms 1 when not distributional)
   int64_t feature_dim = 0;  ///< width of Features(): 576 for 84×84 pixels, state_hidden for state
   torch::nn::Sequential encoder{nullptr};  ///< conv stack or state MLP (not noisy)
@@ -96,6 +105,15 @@ TORCH_MODULE(ContrastiveHead);
 torch::Tensor CurlLoss(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& w,
                        double scale);
 
+/// SPR's loss per sample (spr_agent.py): the mean over the K steps of ‖p/‖p‖ − t/‖t‖‖², each
+/// step times `mask` [K, B]; `predictions` and `targets` are [K, B, D].
+torch::Tensor SprLoss(const torch::Tensor& predictions, const torch::Tensor& targets,
+                      const torch::Tensor& mask);
+
+/// SPR's renormalisation (spr_networks.py `renormalize`): each sample's values mapped to [0, 1]
+/// by its own minimum and maximum (+1e-5 against a constant sample).
+torch::Tensor Renormalize(const torch::Tensor& x);
+
 /// One training batch on the learner's device.
 struct Batch {
   torch::Tensor obs;       ///< [B, ...] uint8 pixels or float state
@@ -108,6 +126,9 @@ struct Batch {
   torch::Tensor next1_obs, reward1;
   // curl-discrete only: two independent augmentations of obs, the anchor's and the key's.
   torch::Tensor view_q, view_k;
+  // spr-discrete only: the K observations after obs [K, B, ...], the actions a_t..a_{t+K-1}
+  // [K, B] and which steps are in the sample's episode [K, B].
+  torch::Tensor seq_obs, seq_action, seq_mask;
 };
 
 /// Loss values of one update and the new priorities of its samples.
@@ -117,6 +138,7 @@ struct Losses {
   double transition = 0;
   double reward = 0;
   double contrastive = 0;         ///< curl-discrete: the InfoNCE loss (before its weight)
+  double spr = 0;                 ///< spr-discrete: the SPR loss (before its weight)
   std::vector<float> priorities;  ///< per-sample loss (before IS weighting)
 };
 
@@ -180,6 +202,15 @@ class Learner {
 
   /// momentum ← τ·online + (1 − τ)·momentum over the network and the head (CURL: τ = 0.001).
   void FollowMomentum(double tau);
+
+  /// spr-discrete: the transition model's K latents from `latent` [B, ...] under `actions`
+  /// [K, B], each renormalised: [K, B, ...].
+  torch::Tensor SprRollout(const torch::Tensor& latent, const torch::Tensor& actions);
+
+  /// spr-discrete: the transition model (two 3×3 convolutions on the latent and the actions'
+  /// one-hot planes, or two linear layers in state mode) and the predictor (null otherwise).
+  torch::nn::Sequential spr_transition{nullptr};
+  torch::nn::Linear spr_predictor{nullptr};
 
  private:
   Shapes shapes_;

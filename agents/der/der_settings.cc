@@ -49,6 +49,12 @@ const SettingsTable<Hyper>& Settings() {
        "curl-discrete: weight of the InfoNCE loss beside the RL loss"},
       {"encoder_tau", &Hyper::encoder_tau, 0, 1, false, false,
        "curl-discrete: EMA rate of the momentum key network"},
+      {"jumps", &Hyper::jumps, 1, kInf, false, false,
+       "spr-discrete: latent steps K the transition model predicts"},
+      {"spr_weight", &Hyper::spr_weight, 0, kInf, false, false,
+       "spr-discrete: weight of the SPR loss beside the RL loss"},
+      {"spr_hidden", &Hyper::spr_hidden, 1, kInf, false, false,
+       "spr-discrete: width of the projection (the Q head's first layer) and the predictor"},
       {"batch_size", &Hyper::batch_size, 1, kInf, false, false, "transitions per update"},
       {"init_steps", &Hyper::init_steps, 0, kInf, false, false,
        "agent steps stored before learning starts (min replay size)"},
@@ -64,6 +70,8 @@ const SettingsTable<Hyper>& Settings() {
        "1: beta rises to 1 over the budget; 0: it stays priority_weight"},
       {"reward_clip", &Hyper::reward_clip, 0, kInf, false, false,
        "rewards clipped to [-c, c]; 0 = no clipping"},
+      {"noisy_epsilon", &Hyper::noisy_epsilon, 0, 1, false, false,
+       "1: epsilon-greedy on top of noisy layers (as Dopamine's SPR agent)"},
       {"epsilon_train", &Hyper::epsilon_train, 0, 1, false, false,
        "epsilon-greedy rate after the decay (networks without noisy layers)"},
       {"epsilon_eval", &Hyper::epsilon_eval, 0, 1, false, false,
@@ -132,12 +140,32 @@ Hyper HyperFor(DerFlavour flavour) {
       h.priority_weight = 0;
       h.priority_anneal = 0;
       break;
+    case DerFlavour::kSpr:
+    case DerFlavour::kSprNoAug:
+      // Dopamine's labs/atari_100k/configs/SPR.gin and spr_networks.py: noisy (σ0 0.5) dueling
+      // double C51 on the SAME-padded Nature network with renormalised latents; n = 10; learning
+      // from 2 000 steps, 2 updates per step, the target every step (2 updates); ε 1 → 0 over
+      // 2 001 steps on top of the noise, 0.001 in evaluation; K = 5, SPR weight 5; prioritised
+      // replay with the fixed exponent 0.5; DER's Adam, no clipping.
+      h.nature_encoder = 1;
+      h.noisy_std = 0.5;
+      h.n_step = 10;
+      h.init_steps = 2000;
+      h.updates_per_step = 2;
+      h.target_update_period = 2;
+      h.noisy_epsilon = 1;
+      h.epsilon_train = 0;
+      h.epsilon_decay_steps = 2001;
+      h.max_grad_norm = 0;
+      h.priority_weight = 0.5;
+      h.priority_anneal = 0;
+      break;
   }
   return h;
 }
 
 double Epsilon(const Hyper& h, int64_t steps, bool eval) {
-  if (h.noisy) return 0;
+  if (h.noisy && !h.noisy_epsilon) return 0;
   if (eval) return h.epsilon_eval;
   // Dopamine's linearly_decaying_epsilon (jax/agents/dqn/dqn_agent.py): the bonus above ε
   // falls from 1 − ε at init_steps to 0 epsilon_decay_steps later.
@@ -157,8 +185,9 @@ nlohmann::json PresetConfig(DerFlavour flavour, const std::string& preset) {
     // OTR's eight updates per step would make the quick run eight times dearer, and its ε would
     // not have left 1 by the end.
     if (h.updates_per_step != 1) c["updates_per_step"] = 1;
-    if (!h.noisy) c["epsilon_decay_steps"] = 500;
-    if (h.target_update_period == 1) c.erase("target_update_period");
+    if (!h.noisy || h.noisy_epsilon) c["epsilon_decay_steps"] = 500;
+    // The flavours whose target follows every agent step keep doing so.
+    if (h.target_update_period <= h.updates_per_step) c.erase("target_update_period");
     return c;
   }
   return nlohmann::json::object();

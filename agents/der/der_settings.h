@@ -21,6 +21,8 @@ enum class DerFlavour {
   kOtr,       ///< Overtrained Rainbow: ε-greedy C51 without noisy, dueling or double Q
   kDrq,       ///< DrQ(ε): double dueling DQN with ε-greedy exploration, uniform replay
   kCurl,      ///< CURL-Rainbow: DER + InfoNCE between two augmentations, momentum key encoder
+  kSpr,       ///< SPR: Rainbow + K-step latent predictions of the target's projections
+  kSprNoAug,  ///< SPR** (the paper's): SPR trained on unaugmented batches
 };
 
 /// The registry's agent name of each flavour.
@@ -29,7 +31,9 @@ inline constexpr auto kDerFlavourNames =
                                             {DerFlavour::kBaseline, "baseline-discrete"},
                                             {DerFlavour::kOtr, "otr"},
                                             {DerFlavour::kDrq, "drq"},
-                                            {DerFlavour::kCurl, "curl-discrete"}});
+                                            {DerFlavour::kCurl, "curl-discrete"},
+                                            {DerFlavour::kSpr, "spr-discrete"},
+                                            {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});
 
 }  // namespace eh::agents
 
@@ -66,6 +70,10 @@ struct Hyper {
   int curl_latent = 128;          ///< width of the contrastive embedding z
   double contrastive_weight = 1;  ///< weight of the InfoNCE loss beside the RL loss
   double encoder_tau = 0.001;     ///< momentum (key) network EMA rate, 1 − MoCo's 0.999
+  // spr-discrete's self-prediction (Dopamine's SPR agent).
+  int jumps = 5;          ///< K: latent steps the transition model predicts
+  double spr_weight = 5;  ///< weight of the SPR loss beside the RL loss
+  int spr_hidden = 512;   ///< width of the projection (the Q head's first layer) and predictor
   // Agent-level settings (not used by the learner itself).
   int batch_size = 32;
   int64_t init_steps = 1600;  ///< agent steps stored before learning starts (min replay size)
@@ -76,6 +84,7 @@ struct Hyper {
   int priority_anneal = 1;         ///< 0: β stays priority_weight throughout
   double reward_clip = 1;          ///< rewards clipped to [−c, c]; 0 = no clipping
   // ε-greedy exploration, for networks without noisy layers (noisy ones act greedily).
+  int noisy_epsilon = 0;               ///< 1: ε-greedy on top of noisy layers (Dopamine's SPR)
   double epsilon_train = 0.01;         ///< ε once the decay is over
   double epsilon_eval = 0.001;         ///< ε of evaluation episodes
   int64_t epsilon_decay_steps = 2000;  ///< agent steps after init_steps over which ε falls from 1
@@ -87,7 +96,7 @@ Hyper HyperFor(DerFlavour flavour);
 
 /// The exploration rate after `steps` agent steps of training (Dopamine's linearly decaying ε:
 /// 1 until init_steps, then linear to epsilon_train over epsilon_decay_steps); epsilon_eval
-/// when `eval`; 0 for noisy networks, which explore through their noise.
+/// when `eval`; 0 for noisy networks, which explore through their noise, unless noisy_epsilon.
 double Epsilon(const Hyper& h, int64_t steps, bool eval);
 
 /// Every setting of Hyper: key, field, range, doc.

@@ -49,6 +49,40 @@ Batch FixedBatch(const Shapes& s, int n) {
   return b;
 }
 
+Shapes SmallState() {
+  Shapes s;
+  s.pixels = false;
+  s.state_dim = 4;
+  s.num_actions = 3;
+  return s;
+}
+
+Batch StateBatch(const Shapes& s, int n) {
+  torch::manual_seed(321);
+  Batch b;
+  b.obs = torch::randn({n, s.state_dim});
+  b.next_obs = torch::randn({n, s.state_dim});
+  b.action = torch::randint(0, s.num_actions, {n}, torch::kLong);
+  b.reward = torch::randn({n});
+  b.discount = torch::tensor({0.99f * 0.99f * 0.99f, 0.0f, 0.5f, 0.97f}).slice(0, 0, n);
+  b.weight = torch::ones({n});
+  return b;
+}
+
+Hyper SmallDqn(bool double_q) {
+  Hyper h = SmallHyper();
+  h.noisy = 0;
+  h.distributional = 0;
+  h.double_q = double_q ? 1 : 0;
+  return h;
+}
+
+// Makes the online network differ from the target, as it does between two target copies.
+void Perturb(Learner& l) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : l.online->parameters()) p.add_(torch::randn_like(p) * 0.5);
+}
+
 // The flavours that learn from state as well as pixels, and every flavour.
 constexpr DerFlavour kStateFlavours[] = {DerFlavour::kDer, DerFlavour::kBaseline, DerFlavour::kOtr,
                                          DerFlavour::kDrq};
@@ -477,8 +511,97 @@ TEST_F(DerLearnerTest, CurlRefusesStateObservations) {
       << refused.error().message;
 }
 
+TEST_F(DerLearnerTest, SprLossIsTheMaskedNormalisedSquaredError) {
+  // K = 2 steps, B = 3 samples, D = 2.
+  const auto p = torch::tensor(
+      {{{1.0f, 0.0f}, {0.0f, 2.0f}, {3.0f, 4.0f}}, {{1.0f, 1.0f}, {0.0f, -1.0f}, {3.0f, 4.0f}}});
+  auto t = p.clone();
+  t[1][1] = torch::tensor({0.0f, 5.0f});  // opposite direction: ‖p̂ − t̂‖² = 4
+  const auto all = torch::ones({2, 3});
+  const auto loss = SprLoss(p, t, all);
+  ASSERT_EQ(loss.sizes(), (std::vector<int64_t>{3}));
+  // Identical directions give 0 whatever the lengths; the mean runs over the K steps.
+  EXPECT_NEAR(loss[0].item<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(loss[1].item<double>(), 4.0 / 2, 1e-6);
+  EXPECT_NEAR(loss[2].item<double>(), 0.0, 1e-6);
+  // A masked step counts 0 (still divided by K, as spr_agent.py's mean(0)).
+  auto mask = all.clone();
+  mask[1][1] = 0;
+  EXPECT_NEAR(SprLoss(p, t, mask)[1].item<double>(), 0.0, 1e-6);
+  // It is 2 − 2cos per step: orthogonal directions give 2.
+  const auto a = torch::tensor({{{1.0f, 0.0f}}});
+  const auto b = torch::tensor({{{0.0f, 3.0f}}});
+  EXPECT_NEAR(SprLoss(a, b, torch::ones({1, 1}))[0].item<double>(), 2.0, 1e-6);
+}
+
+TEST_F(DerLearnerTest, SprNetworkRenormalisesAndRollsOutItsLatent) {
+  const auto x = torch::tensor({{1.0f, 3.0f, 2.0f}, {-4.0f, -4.0f, 0.0f}});
+  const auto r = Renormalize(x);
+  EXPECT_TRUE(torch::allclose(r[0], torch::tensor({0.0f, 1.0f, 0.5f}), 1e-4, 1e-4)) << r;
+  EXPECT_TRUE(torch::allclose(r[1], torch::tensor({0.0f, 0.0f, 1.0f}), 1e-4, 1e-4)) << r;
+
+  Shapes s = SmallPixels();
+  s.height = s.width = 84;
+  Hyper h = HyperFor(DerFlavour::kSpr);
+  h.spr_hidden = 16;
+  Learner l(s, DerFlavour::kSpr, h, torch::kCPU, 4);
+  // SAME padding: 84 → 21 → 11 → 11, 64 channels.
+  EXPECT_EQ(l.online->feature_dim, 64 * 11 * 11);
+  EXPECT_TRUE(l.online->value_hidden.is_empty());  // the projection is shared
+  const auto obs = torch::randint(0, 256, {2, 9, 84, 84}, torch::kUInt8);
+  torch::NoGradGuard no_grad;
+  const auto latent = l.online->Latent(obs);
+  ASSERT_EQ(latent.sizes(), (std::vector<int64_t>{2, 64, 11, 11}));
+  EXPECT_GE(latent.min().item<double>(), 0.0);
+  EXPECT_LE(latent.max().item<double>(), 1.0);
+  EXPECT_EQ(l.online->Logits(latent.flatten(1)).sizes(), (std::vector<int64_t>{2, 3, 51}));
+  // The rollout feeds each step's latent back with the next action's one-hot planes.
+  const auto actions = torch::tensor({{0, 2}, {1, 1}, {2, 0}}, torch::kLong);
+  const auto rolled = l.SprRollout(latent, actions);
+  ASSERT_EQ(rolled.sizes(), (std::vector<int64_t>{3, 2, 64, 11, 11}));
+  auto z = latent;
+  for (int k = 0; k < 3; ++k) {
+    auto planes =
+        torch::one_hot(actions[k], 3).to(torch::kFloat).view({2, 3, 1, 1}).expand({2, 3, 11, 11});
+    z = Renormalize(l.spr_transition->forward(torch::cat({z, planes}, 1)));
+    EXPECT_TRUE(torch::allclose(rolled[k], z)) << k;
+  }
+}
+
+TEST_F(DerLearnerTest, SprStepTrainsThePredictionsAndNotTheTarget) {
+  const Shapes s = SmallState();
+  Hyper h = HyperFor(DerFlavour::kSpr);
+  h.state_hidden = 16;
+  h.spr_hidden = 16;
+  h.atoms = 11;
+  h.target_update_period = 1000000;  // hold the target still to see that nothing trains it
+  Learner l(s, DerFlavour::kSpr, h, torch::kCPU, 6);
+  Batch b = StateBatch(s, 4);
+  const int64_t k = 3;
+  torch::manual_seed(8);
+  b.seq_obs = torch::randn({k, 4, s.state_dim});
+  b.seq_action = torch::randint(0, s.num_actions, {k, 4}, torch::kLong);
+  b.seq_mask = torch::ones({k, 4});
+  std::vector<torch::Tensor> target_before;
+  for (const auto& p : l.target->parameters()) target_before.push_back(p.clone());
+  const auto first = l.Update(b);
+  EXPECT_GT(first.spr, 0);
+  double last = first.spr;
+  for (int i = 0; i < 100; ++i) last = l.Update(b).spr;
+  EXPECT_LT(last, 0.5 * first.spr);
+  const auto after = l.target->parameters();
+  for (size_t i = 0; i < after.size(); ++i) EXPECT_TRUE(torch::equal(after[i], target_before[i]));
+  // The priorities are the RL loss alone: unchanged by the SPR term's weight.
+  Learner a(s, DerFlavour::kSpr, h, torch::kCPU, 6);
+  Hyper h0 = h;
+  h0.spr_weight = 0;
+  Learner c(s, DerFlavour::kSpr, h0, torch::kCPU, 6);
+  EXPECT_EQ(a.Update(b).priorities, c.Update(b).priorities);
+}
+
 TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
-  for (const char* name : {"der", "baseline-discrete", "otr", "drq", "curl-discrete"}) {
+  for (const char* name : {"der", "baseline-discrete", "otr", "drq", "curl-discrete",
+                           "spr-discrete", "spr-no-aug-discrete"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
     EXPECT_TRUE((*info)->Supports(categories::ActionType::kDiscrete));
@@ -492,6 +615,8 @@ TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
   EXPECT_EQ((*LookupAgent("otr"))->family, "Baseline-v0");
   EXPECT_EQ((*LookupAgent("drq"))->family, "Baseline-v0");
   EXPECT_EQ((*LookupAgent("curl-discrete"))->family, "Contrastive");
+  EXPECT_EQ((*LookupAgent("spr-discrete"))->family, "Non-contrastive");
+  EXPECT_EQ((*LookupAgent("spr-no-aug-discrete"))->family, "Non-contrastive");
   // The quick preset keeps OTR at one update a step and lets ε leave 1 within its budget.
   const auto otr_quick = (*LookupAgent("otr"))->preset_config("quick");
   EXPECT_EQ(otr_quick["updates_per_step"], 1) << otr_quick.dump();
@@ -542,6 +667,28 @@ TEST(DerSettings, FlavourDefaultsAreThePublishedAtari100kConfigs) {
   EXPECT_EQ(drq.adam_eps, 1.5e-4);
   EXPECT_EQ(drq.priority_exponent, 0);  // uniform replay
   EXPECT_EQ(drq.nature_encoder, 1);
+  // SPR.gin and spr_networks.py.
+  const Hyper spr = HyperFor(DerFlavour::kSpr);
+  EXPECT_EQ(spr.noisy, 1);
+  EXPECT_EQ(spr.noisy_std, 0.5);  // NoisyNetwork's sigma_init: 0.5 / sqrt(inputs)
+  EXPECT_EQ(spr.dueling, 1);
+  EXPECT_EQ(spr.double_q, 1);
+  EXPECT_EQ(spr.distributional, 1);
+  EXPECT_EQ(spr.n_step, 10);
+  EXPECT_EQ(spr.init_steps, 2000);
+  EXPECT_EQ(spr.updates_per_step, 2);
+  EXPECT_EQ(spr.target_update_period, 2);  // every agent step of 2 updates
+  EXPECT_EQ(spr.noisy_epsilon, 1);
+  EXPECT_EQ(spr.epsilon_train, 0);
+  EXPECT_EQ(spr.epsilon_eval, 0.001);
+  EXPECT_EQ(spr.epsilon_decay_steps, 2001);
+  EXPECT_EQ(spr.jumps, 5);
+  EXPECT_EQ(spr.spr_weight, 5);
+  EXPECT_EQ(spr.spr_hidden, 512);
+  EXPECT_EQ(spr.priority_weight, 0.5);
+  EXPECT_EQ(spr.priority_anneal, 0);
+  EXPECT_EQ(spr.max_grad_norm, 0);
+  EXPECT_EQ(HyperFor(DerFlavour::kSprNoAug).jumps, 5);
   // DER and the Baseline keep DER's settings.
   EXPECT_EQ(HyperFor(DerFlavour::kDer).noisy, 1);
   EXPECT_EQ(HyperFor(DerFlavour::kBaseline).n_step, 20);
@@ -555,44 +702,16 @@ TEST(DerSettings, EpsilonFollowsDopaminesLinearDecay) {
   EXPECT_NEAR(Epsilon(h, 70000, false), 0.01, 1e-12);
   EXPECT_NEAR(Epsilon(h, 1000000, false), 0.01, 1e-12);
   EXPECT_DOUBLE_EQ(Epsilon(h, 45000, true), 0.001);  // evaluation
+  // SPR draws ε-greedy actions on top of its noise: 1 → 0 over 2 001 steps after 2 000.
+  h = HyperFor(DerFlavour::kSpr);
+  EXPECT_DOUBLE_EQ(Epsilon(h, 1000, false), 1.0);
+  EXPECT_NEAR(Epsilon(h, 3000, false), 1001.0 / 2001.0, 1e-12);
+  EXPECT_DOUBLE_EQ(Epsilon(h, 5000, false), 0.0);
+  EXPECT_DOUBLE_EQ(Epsilon(h, 5000, true), 0.001);
   // Noisy networks explore through their noise: ε is 0, in training and evaluation.
   h = HyperFor(DerFlavour::kDer);
   EXPECT_EQ(Epsilon(h, 0, false), 0);
   EXPECT_EQ(Epsilon(h, 0, true), 0);
-}
-
-Shapes SmallState() {
-  Shapes s;
-  s.pixels = false;
-  s.state_dim = 4;
-  s.num_actions = 3;
-  return s;
-}
-
-Batch StateBatch(const Shapes& s, int n) {
-  torch::manual_seed(321);
-  Batch b;
-  b.obs = torch::randn({n, s.state_dim});
-  b.next_obs = torch::randn({n, s.state_dim});
-  b.action = torch::randint(0, s.num_actions, {n}, torch::kLong);
-  b.reward = torch::randn({n});
-  b.discount = torch::tensor({0.99f * 0.99f * 0.99f, 0.0f, 0.5f, 0.97f}).slice(0, 0, n);
-  b.weight = torch::ones({n});
-  return b;
-}
-
-Hyper SmallDqn(bool double_q) {
-  Hyper h = SmallHyper();
-  h.noisy = 0;
-  h.distributional = 0;
-  h.double_q = double_q ? 1 : 0;
-  return h;
-}
-
-// Makes the online network differ from the target, as it does between two target copies.
-void Perturb(Learner& l) {
-  torch::NoGradGuard no_grad;
-  for (auto& p : l.online->parameters()) p.add_(torch::randn_like(p) * 0.5);
 }
 
 TEST_F(DerLearnerTest, DqnTargetIsTheNStepDoubleQValue) {

@@ -158,6 +158,22 @@ TEST(MultiStepReplay, GatherSequenceLaysOutTheStepsAfterEachSample) {
   EXPECT_EQ(b.reward[0], b.seq_reward[0]);
 }
 
+TEST(MultiStepReplay, StepsPastTheEpisodeAreMaskedAndRepeatTheLastOne) {
+  auto r = StateReplay(16);
+  FillTwoEpisodes(&r);
+  ReplayBatch b;
+  // Sample 0 (state 2) has two steps left in its episode; sample 1 (state 10) two before the
+  // newest slot; sample 2 (state 0) all four.
+  r.GatherSequence({2, 5, 0}, 4, &b);
+  const std::vector<float> mask = {1, 1, 1, 1, 1, 1, 0, 0, 1, 0, 0, 1};
+  EXPECT_EQ(b.seq_mask, mask);
+  const std::vector<float> states = {3, 11, 1, 4, 12, 2, 4, 12, 3, 4, 12, 4};
+  EXPECT_EQ(b.seq_state, states);
+  // Valid sequences are laid out as before, mask all ones.
+  r.GatherSequence({1, 0}, 3, &b);
+  EXPECT_EQ(b.seq_mask, std::vector<float>(6, 1.0f));
+}
+
 // ---- baseline-multistep ----
 
 TEST_F(SacRolloutTest, RolloutFeedsEachPredictionBackIntoTheTransition) {

@@ -146,7 +146,9 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
                                        {DerFlavour::kBaseline, "baseline-discrete"},
                                        {DerFlavour::kOtr, "otr"},
                                        {DerFlavour::kDrq, "drq"},
-                                       {DerFlavour::kCurl, "curl-discrete"}});
+                                       {DerFlavour::kCurl, "curl-discrete"},
+                                       {DerFlavour::kSpr, "spr-discrete"},
+                                       {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});
 }
 
 TEST(EnumNames, PhaseObservationBackendAndFormatRoundTrip) {
