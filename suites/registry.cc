@@ -70,8 +70,7 @@ Result<TaskEntry> FindTask(const std::string& task) {
     }
     if (!entry.make && !entry.make_game) {
       return Fail(ErrorCode::kUnavailable,
-                  "task '" + task +
-                      "' is registered but not implemented yet (the control-suite issue adds it)");
+                  "task '" + task + "' is registered but has no implementation in this build");
     }
     return entry;
   }
