@@ -407,6 +407,23 @@ TEST_F(DerLearnerTest, PixelAgentTrainsUnderShiftAndIntensity) {
   }
 }
 
+// SPR** differs from SPR in its training transform alone: without a cell augmentation the two
+// play alike, step for step; under shift + intensity they part.
+TEST_F(DerLearnerTest, SprNoAugDiffersFromSprOnlyUnderAugmentation) {
+  const auto spec = WithPixels(StateSpec(), 36);
+  auto ctx = SmallContext(spec, 21);
+  ctx.config["updates_per_step"] = 1;
+  ctx.config["jumps"] = 2;
+  auto play = [&](DerFlavour flavour) {
+    auto agent = MakeDerAgent(ctx, flavour);
+    EXPECT_TRUE(agent) << agent.error().message;
+    return agent ? Play(**agent, spec, 3) : std::vector<int>{};
+  };
+  EXPECT_EQ(play(DerFlavour::kSpr), play(DerFlavour::kSprNoAug));
+  ctx.augmentation = categories::Augmentation::kShiftIntensity;
+  EXPECT_NE(play(DerFlavour::kSpr), play(DerFlavour::kSprNoAug));
+}
+
 TEST_F(DerLearnerTest, BadSettingsAndContinuousTasksAreErrorValues) {
   const auto spec = StateSpec();
   auto ctx = SmallContext(spec, 1);
