@@ -38,7 +38,7 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
   ASSERT_TRUE(module) << module.error().message;
   EXPECT_EQ((*module)->header.abi, kTorchModuleAbi);
   EXPECT_STREQ((*module)->header.build, BuildId());
-  int learners = 0;
+  int learners = 0, pixel_only = 0;
   for (const auto& a : AllAgents()) {
     if (!a.in_torch_module) continue;
     ++learners;
@@ -49,35 +49,25 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     ctx.budget_steps = 100;
     ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
     auto made = a.make(ctx);
-    if (a.name == "curl" || a.name == "sac-ae" || a.name == "baseline-reconstruction" ||
-        a.name == "baseline-relevant-reconstruction") {
-      // CURL and SAC-AE learn from images only: state is refused with the reason, small pixels
-      // work.
-      ASSERT_FALSE(made);
-      EXPECT_NE(made.error().message.find("learns from pixels"), std::string::npos);
+    if (!made && made.error().message.find("learns from pixels") != std::string::npos) {
+      // The pixel-only learners (CURL, SAC-AE, the reconstructions, CURL-Rainbow) refuse state
+      // with the reason; small images work: 16 pixels for the SAC family's two convolutions,
+      // DER's encoder's 25 for the discrete ones.
+      ++pixel_only;
+      const bool discrete = a.Supports(categories::ActionType::kDiscrete);
       ctx.env.observation.has_pixels = true;
       ctx.env.observation.state_dim = 0;
       ctx.env.observation.frame_stack = 3;
       ctx.env.observation.channels = 9;
-      ctx.env.observation.height = ctx.env.observation.width = 16;
+      ctx.env.observation.height = ctx.env.observation.width = discrete ? 25 : 16;
       ctx.env.observation.has_mask = a.wants_mask;
-      ctx.config.update({{"conv_layers", 2}, {"conv_filters", 4}, {"latent", 4}});
-      made = a.make(ctx);
-    }
-    if (a.name == "curl-discrete") {
-      // CURL-Rainbow too, on images of at least the DER encoder's 25 pixels.
-      ASSERT_FALSE(made);
-      EXPECT_NE(made.error().message.find("learns from pixels"), std::string::npos);
-      ctx.env.observation.has_pixels = true;
-      ctx.env.observation.state_dim = 0;
-      ctx.env.observation.frame_stack = 3;
-      ctx.env.observation.channels = 9;
-      ctx.env.observation.height = ctx.env.observation.width = 25;
+      if (!discrete) ctx.config.update({{"conv_layers", 2}, {"conv_filters", 4}, {"latent", 4}});
       made = a.make(ctx);
     }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
   EXPECT_EQ(learners, 24);
+  EXPECT_EQ(pixel_only, 5);
   auto unknown = (*module)->make("no-such-learner", AgentContext{});
   ASSERT_FALSE(unknown);
   EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);
