@@ -1256,12 +1256,12 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
   // Same seed and threads, same returns: pinned by DerLearnerTest.SameSeedSameResults.
 
-  // OTR and DrQ(ε) on the Nature network, CURL-Rainbow on DER's and SPR on its own, each with
-  // its own settings under the shared overrides, in C2 (DrQ's shift + intensity; CURL's two
+  // OTR and DrQ(ε) on the Nature network, CURL-Rainbow on DER's, SPR and SPR** on their own, each
+  // with its own settings under the shared overrides, in C2 (DrQ's shift + intensity; CURL's two
   // views; SPR's augmented sequences). One update a step here: OTR's eight would make this test
   // eight times dearer.
   const std::string db2 = dir_ + "/dqn.db";
-  auto dqn = Eh(args("C2", "otr,drq,curl-discrete,spr-discrete", db2,
+  auto dqn = Eh(args("C2", "otr,drq,curl-discrete,spr-discrete,spr-no-aug-discrete", db2,
                      R"({"batch_size": 8, "init_steps": 100, "hidden": 32,
                          "updates_per_step": 1, "epsilon_decay_steps": 100, "jumps": 2})",
                      "2"),
@@ -1269,7 +1269,7 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   ASSERT_EQ(dqn.exit_code, 0) << dqn.err;
   const auto dqn_rows =
       Query(db2, "SELECT id, agent, status, config_json FROM runs ORDER BY agent");
-  ASSERT_EQ(dqn_rows.size(), 4u);
+  ASSERT_EQ(dqn_rows.size(), 5u);
   for (const auto& r : dqn_rows) {
     const std::string agent = r["agent"].get<std::string>();
     SCOPED_TRACE(agent);
@@ -1286,12 +1286,13 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
     ASSERT_FALSE(last.empty()) << "no loss log";
     EXPECT_TRUE(Contains(last, "\"distributional\"")) << last;
     EXPECT_EQ(Contains(last, "\"contrastive\""), agent == "curl-discrete") << last;
-    EXPECT_EQ(Contains(last, "\"spr\""), agent == "spr-discrete") << last;
+    EXPECT_EQ(Contains(last, "\"spr\""), agent.rfind("spr-", 0) == 0) << last;
   }
   EXPECT_EQ(dqn_rows[0]["agent"], "curl-discrete");
   EXPECT_EQ(dqn_rows[1]["agent"], "drq");
   EXPECT_EQ(dqn_rows[2]["agent"], "otr");
   EXPECT_EQ(dqn_rows[3]["agent"], "spr-discrete");
+  EXPECT_EQ(dqn_rows[4]["agent"], "spr-no-aug-discrete");
 
   // C2's shift+intensity, applied by baseline-discrete to its sampled batches.
   const std::string db3 = dir_ + "/c2.db";
