@@ -66,14 +66,15 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
       if (auto st = input_.Check(obs); !st) return st;
       // DER explores with the noisy layers alone: fresh noise every agent step, acting greedily
       // under it; evaluation uses the layers' means. Networks without noise act ε-greedily
-      // (ε is 0 for noisy ones), the draw from the agent's own seeded stream.
+      // (ε is 0 for noisy ones but SPR's), the draw from the agent's own seeded stream; the
+      // noise is still drawn anew on the steps ε picks, as Dopamine's agents do.
       const bool explore = mode == Mode::kExplore;
+      if (explore) learner_.ResetNoise();
       const double epsilon = der::Epsilon(h_, steps_, !explore);
       if (epsilon > 0 && std::uniform_real_distribution<double>(0, 1)(rng_) < epsilon) {
         action->discrete = std::uniform_int_distribution<int>(0, shapes_.num_actions - 1)(rng_);
         return {};
       }
-      if (explore) learner_.ResetNoise();
       action->discrete = learner_.Act(input_.Tensor(obs, augmenter_), explore);
       return {};
     });
