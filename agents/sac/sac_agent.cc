@@ -452,10 +452,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
   if (const char* why = PixelsOnlyBecause(flavour); *why != '\0' && !shapes.pixels) {
-    return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("{}: learns from pixels ({}); this task's observations are state "
-                            "vectors (plan with --observation pixels)",
-                            kSacFlavourNames.ToString(flavour), why));
+    return LearnsFromPixelsOnly(kSacFlavourNames.ToString(flavour), why);
   }
   if (flavour == SacFlavour::kRelevantReconstruction) {
     if (!o.has_mask) {

@@ -16,4 +16,11 @@ Result<torch::Device> PrepareTorch(const std::string& agent, const AgentContext&
   return device;
 }
 
+tl::unexpected<Error> LearnsFromPixelsOnly(const std::string& agent, const std::string& why) {
+  return Fail(ErrorCode::kInvalidArgument,
+              agent + ": learns from pixels (" + why +
+                  "); this task's observations are state vectors (plan with --observation "
+                  "pixels)");
+}
+
 }  // namespace eh::agents

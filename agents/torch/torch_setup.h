@@ -17,4 +17,8 @@ namespace eh::agents {
 /// throws its c10::Error, which the factories turn into their error value.
 Result<torch::Device> PrepareTorch(const std::string& agent, const AgentContext& context);
 
+/// The refusal of a pixel-only learner `agent` given state observations, `why` saying what needs
+/// images ("its decoder reconstructs images"): kInvalidArgument, pointing at --observation.
+tl::unexpected<Error> LearnsFromPixelsOnly(const std::string& agent, const std::string& why);
+
 }  // namespace eh::agents
