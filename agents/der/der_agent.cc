@@ -41,7 +41,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
         shapes_(shapes),
         heads_(flavour == DerFlavour::kBaseline),
         curl_(flavour == DerFlavour::kCurl),
-        spr_(flavour == DerFlavour::kSpr || flavour == DerFlavour::kSprNoAug),
+        spr_(UsesSpr(flavour)),
         augment_(flavour != DerFlavour::kSprNoAug),
         device_(device),
         learner_(shapes, flavour, h, device, ctx.seed),
@@ -155,28 +155,27 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
     return std::min(1.0, h_.priority_weight + (1.0 - h_.priority_weight) * done / span);
   }
 
-  // Pixels of `rb` as an augmented uint8 tensor (the evaluation transform for SPR**, which
-  // trains without augmentation); state as float.
-  torch::Tensor Images(std::vector<uint8_t>& raw, std::vector<uint8_t>* aug, int n) {
-    if (!augment_) return EvalImages(raw, aug, n);
+  // Pixels of `raw` as a uint8 tensor under the training transform (a draw of the cell's
+  // augmentation per sample), or under the evaluation one (identity, or the crop cell's centre
+  // crop) when `train` is false.
+  torch::Tensor Pixels(std::vector<uint8_t>& raw, std::vector<uint8_t>* out, int n, bool train) {
     ImageShape s = raw_shape_;
     s.n = n;
-    aug->resize(augmenter_.OutputShape(s).bytes());
-    augmenter_.Train(raw.data(), s, aug->data(), &rng_);
-    return torch::from_blob(aug->data(), {n, shapes_.channels, shapes_.height, shapes_.width},
+    out->resize(augmenter_.OutputShape(s).bytes());
+    if (train) {
+      augmenter_.Train(raw.data(), s, out->data(), &rng_);
+    } else {
+      augmenter_.Eval(raw.data(), s, out->data());
+    }
+    return torch::from_blob(out->data(), {n, shapes_.channels, shapes_.height, shapes_.width},
                             torch::kUInt8)
         .to(device_);
   }
 
-  // Pixels of `raw` under the evaluation transform (identity, or the crop cell's centre crop).
-  torch::Tensor EvalImages(std::vector<uint8_t>& raw, std::vector<uint8_t>* out, int n) {
-    ImageShape s = raw_shape_;
-    s.n = n;
-    out->resize(augmenter_.OutputShape(s).bytes());
-    augmenter_.Eval(raw.data(), s, out->data());
-    return torch::from_blob(out->data(), {n, shapes_.channels, shapes_.height, shapes_.width},
-                            torch::kUInt8)
-        .to(device_);
+  // A training batch's pixels: augmented, but for SPR**, which trains on the evaluation
+  // transform.
+  torch::Tensor Images(std::vector<uint8_t>& raw, std::vector<uint8_t>* out, int n) {
+    return Pixels(raw, out, n, augment_);
   }
 
   torch::Tensor States(std::vector<float>& v, int n) {
@@ -193,8 +192,8 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
     if (curl_) {
       // curl_rainbow's agent.py: the RL loss on the observations as stored, the contrastive
       // loss on two independent augmentations of them.
-      b.obs = EvalImages(batch_.obs, &obs_aug_, n);
-      b.next_obs = EvalImages(batch_.next_obs, &next_aug_, n);
+      b.obs = Pixels(batch_.obs, &obs_aug_, n, false);
+      b.next_obs = Pixels(batch_.next_obs, &next_aug_, n, false);
       b.view_q = Images(batch_.obs, &view_q_, n);
       b.view_k = Images(batch_.obs, &view_k_, n);
     } else if (shapes_.pixels) {
@@ -299,11 +298,8 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
   if (flavour == DerFlavour::kCurl && !shapes.pixels) {
-    return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("{}: learns from pixels (its contrastive loss compares two "
-                            "augmentations of an image); this task's observations are state "
-                            "vectors (plan with --observation pixels)",
-                            name));
+    return LearnsFromPixelsOnly(name,
+                                "its contrastive loss compares two augmentations of an image");
   }
   // DER's two 5×5 stride-5 convolutions need 25 pixels a side; the Nature stack (8/4, 4/2, 3/1)
   // needs 36.

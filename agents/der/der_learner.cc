@@ -88,41 +88,38 @@ NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h, bool spr_network)
       num_actions(s.num_actions),
       atoms(h.distributional ? h.atoms : 1) {
   encoder = nn::Sequential();
-  if (pixels && spr) {
-    // RainbowCNN(padding='SAME'): 84 → 21 → 11 → 11, 64 channels (7 744 features), kept
-    // spatial for the transition model.
-    int in = s.channels, height = s.height, width = s.width;
-    for (const auto& [filters, kernel, stride] :
-         std::vector<std::tuple<int, int, int>>{{32, 8, 4}, {64, 4, 2}, {64, 3, 1}}) {
-      const auto [top, bottom] = SamePadding(height, kernel, stride);
-      const auto [left, right] = SamePadding(width, kernel, stride);
-      encoder->push_back(nn::ZeroPad2d(nn::ZeroPad2dOptions({left, right, top, bottom})));
-      encoder->push_back(GlorotConv(in, filters, kernel, stride, 0));
-      encoder->push_back(nn::ReLU());
-      in = filters;
-      height = (height + stride - 1) / stride;
-      width = (width + stride - 1) / stride;
-    }
-    feature_dim = static_cast<int64_t>(in) * height * width;
-  } else if (pixels) {
-    // (filters, kernel, stride) of each convolution: DER's two (van Hasselt et al. 2019), or
-    // the Nature DQN stack of Dopamine's FullRainbowNetwork; torch's default conv initialisation
-    // is the variance-scaling(1/3, fan-in, uniform) one that network uses.
+  if (pixels) {
+    // (filters, kernel, stride) of each convolution: DER's two (van Hasselt et al. 2019), or the
+    // Nature DQN stack of Dopamine's FullRainbowNetwork and SPRNetwork's RainbowCNN.
     struct Conv {
       int filters, kernel, stride;
     };
     const std::vector<Conv> convs =
-        h.nature_encoder ? std::vector<Conv>{{32, 8, 4}, {64, 4, 2}, {64, 3, 1}}
-                         : std::vector<Conv>{{h.conv1_filters, 5, 5}, {h.conv2_filters, 5, 5}};
+        h.nature_encoder || spr
+            ? std::vector<Conv>{{32, 8, 4}, {64, 4, 2}, {64, 3, 1}}
+            : std::vector<Conv>{{h.conv1_filters, 5, 5}, {h.conv2_filters, 5, 5}};
     int in = s.channels, height = s.height, width = s.width;
     for (const Conv& c : convs) {
-      encoder->push_back(nn::Conv2d(nn::Conv2dOptions(in, c.filters, c.kernel).stride(c.stride)));
+      if (spr) {
+        // RainbowCNN(padding='SAME'), Glorot-uniform: 84 → 21 → 11 → 11.
+        const auto [top, bottom] = SamePadding(height, c.kernel, c.stride);
+        const auto [left, right] = SamePadding(width, c.kernel, c.stride);
+        encoder->push_back(nn::ZeroPad2d(nn::ZeroPad2dOptions({left, right, top, bottom})));
+        encoder->push_back(GlorotConv(in, c.filters, c.kernel, c.stride, 0));
+        height = (height + c.stride - 1) / c.stride;
+        width = (width + c.stride - 1) / c.stride;
+      } else {
+        // No padding; torch's default initialisation is the variance-scaling(1/3, fan-in,
+        // uniform) one Dopamine's network uses.
+        encoder->push_back(nn::Conv2d(nn::Conv2dOptions(in, c.filters, c.kernel).stride(c.stride)));
+        height = ConvSide(height, c.kernel, c.stride);
+        width = ConvSide(width, c.kernel, c.stride);
+      }
       encoder->push_back(nn::ReLU());
       in = c.filters;
-      height = ConvSide(height, c.kernel, c.stride);
-      width = ConvSide(width, c.kernel, c.stride);
     }
-    encoder->push_back(nn::Flatten());
+    // SPR's latent stays spatial for its transition model; Features flattens it.
+    if (!spr) encoder->push_back(nn::Flatten());
     feature_dim = static_cast<int64_t>(in) * height * width;
   } else {
     encoder->push_back(nn::Linear(s.state_dim, h.state_hidden));
@@ -162,16 +159,12 @@ torch::Tensor NetworkImpl::Latent(torch::Tensor x) {
 torch::Tensor NetworkImpl::Features(torch::Tensor x) { return Latent(std::move(x)).flatten(1); }
 
 torch::Tensor NetworkImpl::Logits(const torch::Tensor& features) {
-  if (spr) {
-    auto x = torch::relu(adv_hidden(features));
-    auto a = adv_out(x).view({-1, num_actions, atoms});
-    if (!dueling) return a;
-    auto v = value_out(x).view({-1, 1, atoms});
-    return v + a - a.mean(1, true);
-  }
-  auto a = adv_out(torch::relu(adv_hidden(features))).view({-1, num_actions, atoms});
+  const auto adv_in = torch::relu(adv_hidden(features));
+  auto a = adv_out(adv_in).view({-1, num_actions, atoms});
   if (!dueling) return a;
-  auto v = value_out(torch::relu(value_hidden(features))).view({-1, 1, atoms});
+  // SPRNetwork's value head reads the shared projection; DER's has its own hidden layer.
+  const auto value_in = spr ? adv_in : torch::relu(value_hidden(features));
+  auto v = value_out(value_in).view({-1, 1, atoms});
   return v + a - a.mean(1, true);
 }
 
@@ -254,7 +247,7 @@ Learner::Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch
       device_(device),
       gen_(at::make_generator<at::CPUGeneratorImpl>(seed ^ 0x9e3779b97f4a7c15ULL)) {
   torch::manual_seed(seed);
-  const bool spr = flavour == DerFlavour::kSpr || flavour == DerFlavour::kSprNoAug;
+  const bool spr = UsesSpr(flavour);
   online = Network(shapes, h, spr);
   target = Network(shapes, h, spr);
   const int64_t f = online->feature_dim;
@@ -389,11 +382,14 @@ std::string Learner::SaveState() { return SaveTorchParts(Parts()); }
 
 void Learner::LoadState(const std::string& bytes) { LoadTorchParts(bytes, Parts()); }
 
-torch::Tensor Learner::Q(Network& net, const torch::Tensor& obs) {
-  auto logits = net->Logits(net->Features(obs));
+torch::Tensor Learner::QOf(const torch::Tensor& logits) {
   if (!h_.distributional) return logits.squeeze(-1);
   // exp(log-softmax), not softmax: the same operations as the loss's, bit for bit.
   return (torch::log_softmax(logits, -1).exp() * support_.view({1, 1, -1})).sum(-1);
+}
+
+torch::Tensor Learner::Q(Network& net, const torch::Tensor& obs) {
+  return QOf(net->Logits(net->Features(obs)));
 }
 
 int Learner::Act(const torch::Tensor& obs, bool explore) {
@@ -411,15 +407,7 @@ torch::Tensor Learner::Target(const Batch& b) {
   // picks a* at the n-step successor and the target network values it.
   target->ResetNoise(gen_);
   auto target_logits = target->Logits(target->Features(b.next_obs));
-  torch::Tensor next_q;
-  if (h_.double_q) {
-    next_q = Q(online, b.next_obs);
-  } else if (h_.distributional) {
-    next_q = (torch::log_softmax(target_logits, -1).exp() * support_.view({1, 1, -1})).sum(-1);
-  } else {
-    next_q = target_logits.squeeze(-1);
-  }
-  auto best = next_q.argmax(1);
+  auto best = (h_.double_q ? Q(online, b.next_obs) : QOf(target_logits)).argmax(1);
   if (!h_.distributional) {
     auto q_best = target_logits.squeeze(-1).gather(1, best.view({n, 1})).squeeze(1);
     return b.reward + b.discount * q_best;
@@ -437,26 +425,24 @@ Losses Learner::Update(const Batch& b) {
   auto latent = online->Latent(b.obs);
   auto features = latent.flatten(1);
   auto logits = online->Logits(features);
-  torch::Tensor per_sample;
+  torch::Tensor td;  // each sample's RL (TD) loss
   if (h_.distributional) {
     const int64_t k = logits.size(2);
     auto log_p = torch::log_softmax(logits, -1);
     auto log_p_a = log_p.gather(1, b.action.view({n, 1, 1}).expand({n, 1, k})).squeeze(1);
-    per_sample = -(target_value * log_p_a).sum(1);
+    td = -(target_value * log_p_a).sum(1);
   } else {
     // Dopamine's DQN loss (jax/losses.py huber_loss, δ = 1) on the chosen action's Q.
     auto q_a = logits.squeeze(-1).gather(1, b.action.view({n, 1})).squeeze(1);
-    per_sample = torch::smooth_l1_loss(q_a, target_value, at::Reduction::None, 1.0);
+    td = torch::smooth_l1_loss(q_a, target_value, at::Reduction::None, 1.0);
   }
-  // The priorities are the RL loss alone for SPR (spr_agent.py sets them from dqn_loss), the
-  // whole loss for CURL (agent.py).
-  torch::Tensor priorities = per_sample;
-  auto loss = (b.weight * per_sample).mean();
-  losses.distributional = loss.item<double>();
+  losses.distributional = (b.weight * td).mean().item<double>();
+  // Each sample's whole loss: the RL loss and the flavour's own term, importance-weighted
+  // together as both references do.
+  torch::Tensor total = td;
   if (curl_head) {
     // agent.py: anchors from the online encoder and head on one augmentation, keys from the
-    // momentum copies on another; the weighted InfoNCE loss joins each sample's loss, so it is
-    // importance-weighted and part of the new priorities, as there.
+    // momentum copies on another.
     auto zq = curl_head->forward(online->Features(b.view_q));
     torch::Tensor zk;
     {
@@ -465,14 +451,12 @@ Losses Learner::Update(const Batch& b) {
     }
     auto contrastive = CurlLoss(zq, zk, curl_head->w, 0.1);
     losses.contrastive = contrastive.item<double>();
-    per_sample = per_sample + h_.contrastive_weight * contrastive;
-    priorities = per_sample;
-    loss = (b.weight * per_sample).mean();
+    total = total + h_.contrastive_weight * contrastive;
   }
   if (spr_transition) {
     // spr_agent.py: the online latent rolled out K steps under a_t..a_{t+K-1}, each step through
     // the projection without noise and the predictor; the targets are the target network's
-    // projections (without noise) of o_{t+1..t+K}; the weighted SPR loss joins each sample's.
+    // projections (without noise) of o_{t+1..t+K}.
     const int64_t k = b.seq_action.size(0);
     auto rolled = SprRollout(latent, b.seq_action);
     auto predictions = spr_predictor->forward(online->adv_hidden->Mean(rolled.flatten(2)));
@@ -484,9 +468,12 @@ Losses Learner::Update(const Batch& b) {
     }
     auto spr = SprLoss(predictions, targets, b.seq_mask);
     losses.spr = spr.mean().item<double>();
-    per_sample = per_sample + h_.spr_weight * spr;
-    loss = (b.weight * per_sample).mean();
+    total = total + h_.spr_weight * spr;
   }
+  auto loss = (b.weight * total).mean();
+  // The new priorities: the whole loss for CURL (agent.py), the RL loss alone otherwise
+  // (spr_agent.py sets SPR's from dqn_loss).
+  const torch::Tensor priorities = curl_head ? total : td;
 
   if (transition) {
     // The Baseline's heads on the latent: gradients reach the encoder through z and z'.

@@ -165,8 +165,12 @@ class Learner {
   /// double Q, else by the target.
   torch::Tensor Target(const Batch& b);
 
-  /// Q-values [B, actions]: the expectation over the support, or the DQN output.
+  /// Q-values [B, actions] of `net` at `obs`: the expectation over the support, or the DQN
+  /// output.
   torch::Tensor Q(Network& net, const torch::Tensor& obs);
+
+  /// Q-values [B, actions] from a network's Logits.
+  torch::Tensor QOf(const torch::Tensor& logits);
 
   /// Greedy action under the expected Q: with the current noise when `explore`, else with the
   /// noisy layers' means.

@@ -35,6 +35,11 @@ inline constexpr auto kDerFlavourNames =
                                             {DerFlavour::kSpr, "spr-discrete"},
                                             {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});
 
+/// Whether `flavour` learns SPR's self-predictions (SPR and SPR**).
+constexpr bool UsesSpr(DerFlavour flavour) {
+  return flavour == DerFlavour::kSpr || flavour == DerFlavour::kSprNoAug;
+}
+
 }  // namespace eh::agents
 
 namespace eh::agents::der {
