@@ -8,12 +8,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
-#include <ctime>
 #include <string>
 #include <vector>
 
 #include "agents/der/der_learner.h"
 #include "agents/der/der_settings.h"
+#include "cpu_time.h"
 
 namespace {
 
@@ -23,14 +23,6 @@ int Usage() {
              "[--warmup N] [--actions N]\n  NAME: {}\n",
              fmt::join(eh::agents::kDerFlavourNames.Names(), ", "));
   return 2;
-}
-
-// This process's CPU time in milliseconds: on a shared machine, the figure that other users'
-// load does not inflate.
-double CpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) / 1e6;
 }
 
 }  // namespace
@@ -80,8 +72,7 @@ int main(int argc, char** argv) {
     b.reward = torch::rand({batch});
     b.discount = torch::full({batch}, 0.9);
     b.weight = torch::ones({batch});
-    if (h.jumps > 0 &&
-        (*parsed == eh::agents::DerFlavour::kSpr || *parsed == eh::agents::DerFlavour::kSprNoAug)) {
+    if (eh::agents::UsesSpr(*parsed)) {
       // SPR's K observations after each sample, their actions, all in the episode.
       b.seq_obs = torch::randint(0, 256, {h.jumps, batch, 9, 84, 84}, torch::kUInt8);
       b.seq_action = torch::randint(0, actions, {h.jumps, batch}, torch::kLong);
@@ -98,9 +89,9 @@ int main(int argc, char** argv) {
     std::vector<double> ms, cpu_ms;
     for (int i = 0; i < warmup + updates; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = CpuMs();
+      const double c0 = eh::bench::ProcessCpuMs();
       learner.Update(b);
-      const double c1 = CpuMs();
+      const double c1 = eh::bench::ProcessCpuMs();
       const auto t1 = std::chrono::steady_clock::now();
       if (i >= warmup) {
         ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());

@@ -9,12 +9,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
-#include <ctime>
 #include <string>
 #include <vector>
 
 #include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_learner.h"
+#include "cpu_time.h"
 
 namespace {
 
@@ -90,17 +90,12 @@ int main(int argc, char** argv) {
     // Process CPU time is reported beside wall time: on a shared machine it is the figure that
     // other users' load does not inflate.
     std::vector<double> ms, cpu_ms;
-    auto cpu_now = [] {
-      timespec ts{};
-      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-      return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) / 1e6;
-    };
     for (int i = 0; i < warmup + pairs; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = cpu_now();
+      const double c0 = eh::bench::ProcessCpuMs();
       learner.Update(b);
       learner.Update(b);
-      const double c1 = cpu_now();
+      const double c1 = eh::bench::ProcessCpuMs();
       const auto t1 = std::chrono::steady_clock::now();
       if (i >= warmup) {
         ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count() / 2);
