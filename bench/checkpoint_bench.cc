@@ -17,6 +17,7 @@
 
 #include "agents/der/der_agent.h"
 #include "agents/sac/sac_agent.h"
+#include "bench_common.h"
 
 namespace {
 
@@ -59,6 +60,7 @@ eh::Result<std::unique_ptr<agents::Agent>> Make(const std::string& name,
 }  // namespace
 
 int main(int argc, char** argv) {
+  const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
   std::string agent = "sac", dir = std::filesystem::temp_directory_path().string();
   int64_t steps = 12500;
   int reps = 3;
@@ -153,7 +155,8 @@ int main(int argc, char** argv) {
   std::filesystem::remove(path);
   std::filesystem::remove(path + ".raw");
   const double save = Median(save_s), raw = Median(raw_s);
-  fmt::print("agent {}: {} agent steps stored, checkpoint {:.1f} MB\n", agent, steps, bytes / 1e6);
+  fmt::print("agent {}: {} agent steps stored, checkpoint {:.1f} MB (malloc: {})\n", agent, steps,
+             bytes / 1e6, malloc_setting);
   fmt::print("  write (serialise, checksum, write, fsync): median {:.2f} s of {}\n", save, reps);
   fmt::print("  the disk alone (same bytes, write + fsync): median {:.2f} s -> ratio {:.2f}\n", raw,
              save / raw);

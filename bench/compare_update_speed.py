@@ -7,7 +7,7 @@ Run with Debian's interpreter (it sees python3-torch):
 Prints one JSON line per measurement and a table of medians and the C++/Python ratio.
 
 Both sides run under the same glibc malloc settings (--malloc): by default the ones `evalharness`
-applies to itself (harness/allocator.h), given to both processes through glibc's MALLOC_*_
+applies to itself (common/allocator.h), given to both processes through glibc's MALLOC_*_
 variables, which glibc reads only at start-up: so the script re-executes itself once with them.
 """
 import argparse
@@ -180,7 +180,7 @@ def run_cpp(args, flavour):
     return json.loads(out.strip().splitlines()[-1])
 
 
-# The values of harness/allocator.h (kMmapThresholdBytes, kTrimThresholdBytes, kTopPadBytes).
+# The values of common/allocator.h (kMmapThresholdBytes, kTrimThresholdBytes, kTopPadBytes).
 EVALHARNESS_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(256 << 20),
                       "MALLOC_TRIM_THRESHOLD_": str(1 << 30),
                       "MALLOC_TOP_PAD_": str(64 << 20)}
@@ -192,9 +192,13 @@ def ensure_malloc_settings(choice):
     """Re-executes this script once so that it and the C++ binary start under `choice`."""
     if os.environ.get(REEXEC_MARK) == choice:
         return
-    env = {k: v for k, v in os.environ.items() if k not in MALLOC_VARS}
+    env = {k: v for k, v in os.environ.items()
+           if k not in MALLOC_VARS and k != "EVALHARNESS_MALLOC"}
     if choice == "evalharness":
         env.update(EVALHARNESS_MALLOC)
+    else:
+        # The C++ bench applies evalharness's settings itself unless told to keep glibc's.
+        env["EVALHARNESS_MALLOC"] = "glibc"
     env[REEXEC_MARK] = choice
     sys.stdout.flush()
     os.execve(sys.executable, [sys.executable] + sys.argv, env)

@@ -13,7 +13,7 @@
 
 #include "agents/der/der_learner.h"
 #include "agents/der/der_settings.h"
-#include "cpu_time.h"
+#include "bench_common.h"
 
 namespace {
 
@@ -28,6 +28,7 @@ int Usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
   std::string flavour = "der";
   int threads = 1, batch = 32, updates = 20, warmup = 3, actions = 4;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -104,9 +105,9 @@ int main(int argc, char** argv) {
     fmt::print(
         "{{\"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, \"median_ms\": {:.2f}, "
         "\"median_cpu_ms\": {:.2f}, \"updates_per_step\": {}, \"cpu_ms_per_agent_step\": {:.2f}, "
-        "\"updates\": {}}}\n",
+        "\"updates\": {}, \"malloc\": \"{}\"}}\n",
         flavour, threads, batch, ms[ms.size() / 2], cpu_ms[cpu_ms.size() / 2], h.updates_per_step,
-        cpu_ms[cpu_ms.size() / 2] * h.updates_per_step, updates);
+        cpu_ms[cpu_ms.size() / 2] * h.updates_per_step, updates, malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_der_update: libtorch: {}\n", e.what_without_backtrace());
     return 1;

@@ -14,7 +14,7 @@
 
 #include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_learner.h"
-#include "cpu_time.h"
+#include "bench_common.h"
 
 namespace {
 
@@ -29,6 +29,7 @@ int Usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
   std::string flavour = "sac";
   int threads = 1, batch = 128, pairs = 10, warmup = 2, action_dim = 6;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -106,8 +107,10 @@ int main(int argc, char** argv) {
     std::sort(cpu_ms.begin(), cpu_ms.end());
     fmt::print(
         "{{\"impl\": \"libtorch-cpp\", \"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, "
-        "\"median_ms\": {:.2f}, \"min_ms\": {:.2f}, \"median_cpu_ms\": {:.2f}, \"pairs\": {}}}\n",
-        flavour, threads, batch, ms[ms.size() / 2], ms.front(), cpu_ms[cpu_ms.size() / 2], pairs);
+        "\"median_ms\": {:.2f}, \"min_ms\": {:.2f}, \"median_cpu_ms\": {:.2f}, \"pairs\": {}, "
+        "\"malloc\": \"{}\"}}\n",
+        flavour, threads, batch, ms[ms.size() / 2], ms.front(), cpu_ms[cpu_ms.size() / 2], pairs,
+        malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_sac_update: libtorch: {}\n", e.what_without_backtrace());
     return 1;

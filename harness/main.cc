@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "agents/external/registrations.h"
-#include "harness/allocator.h"
+#include "common/allocator.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 
@@ -21,12 +21,12 @@ std::string DefaultDbPath() {
 
 int main(int argc, char** argv) {
   using namespace eh::harness;
-  // Before any command runs: training updates churn multi-MiB tensors (harness/allocator.h).
-  const EnvLookup env = ProcessEnv();
-  TuneAllocator(env);
-  if (!MallocChoiceIsValid(env)) {
+  // Before any command runs: training updates churn multi-MiB tensors (common/allocator.h).
+  const eh::EnvLookup env = eh::ProcessEnv();
+  eh::TuneAllocator(env);
+  if (!eh::MallocChoiceIsValid(env)) {
     std::fprintf(stderr, "evalharness: warning: %s=%s is not 'tuned' or 'glibc'; using 'tuned'\n",
-                 kMallocChoiceVariable, std::getenv(kMallocChoiceVariable));
+                 eh::kMallocChoiceVariable, std::getenv(eh::kMallocChoiceVariable));
   }
   CLI::App app{"evalharness: per-category evaluation of representation learning for pixel RL"};
   app.require_subcommand(1);

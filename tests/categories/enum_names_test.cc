@@ -9,6 +9,7 @@
 #include "agents/agent.h"
 #include "agents/der/der_agent.h"
 #include "categories/properties.h"
+#include "common/allocator.h"
 #include "harness/slurm.h"
 #include "harness/slurm_backend.h"
 #include "harness/table.h"
@@ -149,6 +150,11 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
                                        {DerFlavour::kCurl, "curl-discrete"},
                                        {DerFlavour::kSpr, "spr-discrete"},
                                        {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});
+
+  ExpectRoundTrip(kAllocatorTuningNames,
+                  Expected<AllocatorTuning>{{AllocatorTuning::kApplied, "tuned"},
+                                            {AllocatorTuning::kUserChoice, "environment"},
+                                            {AllocatorTuning::kUnsupported, "unsupported"}});
 }
 
 TEST(EnumNames, PhaseObservationBackendAndFormatRoundTrip) {

@@ -1,4 +1,4 @@
-#include "harness/allocator.h"
+#include "common/allocator.h"
 
 #include <cstdlib>
 
@@ -6,7 +6,7 @@
 #include <malloc.h>
 #endif
 
-namespace eh::harness {
+namespace eh {
 
 bool UserSetMallocOptions(const EnvLookup& env) {
   // The variables glibc itself reads at start-up (mallopt(3)); any one of them turns glibc's
@@ -46,4 +46,4 @@ EnvLookup ProcessEnv() {
   };
 }
 
-}  // namespace eh::harness
+}  // namespace eh

@@ -11,7 +11,9 @@
 #include <optional>
 #include <string>
 
-namespace eh::harness {
+#include "common/enum_names.h"
+
+namespace eh {
 
 /// What TuneAllocator did.
 enum class AllocatorTuning {
@@ -19,6 +21,12 @@ enum class AllocatorTuning {
   kUserChoice,  ///< glibc malloc options in the environment, or EVALHARNESS_MALLOC=glibc: left
   kUnsupported  ///< not glibc malloc (another libc, or a sanitizer's allocator)
 };
+
+/// AllocatorTuning's names, as the benches print them beside their timings.
+inline constexpr auto kAllocatorTuningNames = MakeEnumNames<AllocatorTuning>(
+    "allocator tuning", {{AllocatorTuning::kApplied, "tuned"},
+                         {AllocatorTuning::kUserChoice, "environment"},
+                         {AllocatorTuning::kUnsupported, "unsupported"}});
 
 /// The variable that chooses: "tuned" (the default) or "glibc" (glibc's own defaults, e.g. to
 /// measure what the settings buy).
@@ -48,4 +56,4 @@ AllocatorTuning TuneAllocator(const EnvLookup& env);
 /// The process environment, as an EnvLookup.
 EnvLookup ProcessEnv();
 
-}  // namespace eh::harness
+}  // namespace eh

@@ -1,4 +1,4 @@
-#include "harness/allocator.h"
+#include "common/allocator.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <malloc.h>
 #endif
 
-namespace eh::harness {
+namespace eh {
 namespace {
 
 EnvLookup FakeEnv(std::map<std::string, std::string> vars) {
@@ -98,4 +98,4 @@ TEST(Allocator, TheSpeedComparisonUsesTheSameSettings) {
 }
 
 }  // namespace
-}  // namespace eh::harness
+}  // namespace eh
