@@ -495,9 +495,11 @@ torch::Tensor Learner::CriticLoss(const Batch& b, Losses* losses) {
 }
 
 torch::Tensor Learner::EncodeSteps(Encoder& enc, const torch::Tensor& steps) {
-  // One batch per step, not the K·N frames at once: libtorch's CPU convolutions cost far more
-  // than linearly in the batch past its usual size (one K = 3 pass over 384 frames measured
-  // about ten times a pass over 128 on one thread).
+  // One batch per step, not the K·N frames at once: the same values and, under evalharness's
+  // malloc settings, the same CPU time (the four convolutions over 5 × 128 frames, one thread:
+  // 0.37-0.38 s either way), with a K-th of the intermediate activations alive at once. Under
+  // glibc's own settings the single pass costs 3.8 times as much, its large blocks faulted in
+  // again at every call.
   std::vector<torch::Tensor> out;
   for (int64_t k = 0; k < steps.size(0); ++k) out.push_back(enc->forward(steps[k]));
   return torch::stack(out);
