@@ -34,6 +34,8 @@ struct CellCheck {
   size_t tasks = 0;
   int runnable = 0;
   std::vector<std::string> agents;
+  /// The fitting agents by method family, families in the registry's order of first appearance.
+  std::vector<std::pair<std::string, std::vector<std::string>>> families;
   std::optional<std::string> report_only;  // why `run` refuses the cell, if it does
   std::vector<std::string> errors;
   std::vector<SuiteCheck> suites;
@@ -70,7 +72,12 @@ CellCheck Check(const categories::Category& c, const suites::TaskCatalogue& cata
   for (const auto& a : agents::AllAgents()) {
     bool fits = true;
     for (const auto* t : tasks) fits = fits && a.Supports(t->action_type);
-    if (fits) out.agents.push_back(a.name);
+    if (!fits) continue;
+    out.agents.push_back(a.name);
+    auto f = std::find_if(out.families.begin(), out.families.end(),
+                          [&](const auto& entry) { return entry.first == a.family; });
+    if (f == out.families.end()) f = out.families.insert(out.families.end(), {a.family, {}});
+    f->second.push_back(a.name);
   }
   if (out.agents.empty()) out.errors.push_back("no registered agent fits every task's action type");
   return out;
@@ -84,8 +91,14 @@ void PrintText(const CellCheck& c, bool verbose) {
     for (const auto& e : c.errors) fmt::print("{}: ERROR: {}\n", c.id, e);
     return;
   }
-  fmt::print("{}: ok: {} task(s), {} runnable here; agents: {}{}\n", c.id, c.tasks, c.runnable,
-             fmt::join(c.agents, ", "),
+  // The agents grouped by family ("Contrastive: curl, baseline-contrastive; ..."): the family is
+  // what a cell's comparison is about, and each agent is still named once.
+  std::vector<std::string> families;
+  for (const auto& [family, names] : c.families) {
+    families.push_back(fmt::format("{}: {}", family, fmt::join(names, ", ")));
+  }
+  fmt::print("{}: ok: {} task(s), {} runnable here; agents by family: {}{}\n", c.id, c.tasks,
+             c.runnable, fmt::join(families, "; "),
              c.report_only ? " (report-only: " + *c.report_only + ")" : "");
   for (const auto& s : c.suites) {
     if (s.runnable.empty()) continue;
@@ -122,10 +135,19 @@ json ToJson(const CellCheck& c) {
     }
     suites.push_back({{"suite", s.suite}, {"runnable", s.runnable}, {"not_runnable", groups}});
   }
-  return {{"id", c.id},         {"ok", c.errors.empty()},
-          {"tasks", c.tasks},   {"runnable", c.runnable},
-          {"agents", c.agents}, {"report_only", c.report_only ? json(*c.report_only) : json()},
-          {"errors", c.errors}, {"suites", suites}};
+  json families = json::array();
+  for (const auto& [family, names] : c.families) {
+    families.push_back({{"family", family}, {"agents", names}});
+  }
+  return {{"id", c.id},
+          {"ok", c.errors.empty()},
+          {"tasks", c.tasks},
+          {"runnable", c.runnable},
+          {"agents", c.agents},
+          {"families", families},
+          {"report_only", c.report_only ? json(*c.report_only) : json()},
+          {"errors", c.errors},
+          {"suites", suites}};
 }
 
 class ValidateCommand final : public Command {

@@ -465,6 +465,27 @@ TEST_F(CliTest, ValidateAndSuggestions) {
   EXPECT_EQ(cell["id"], "C1");
   EXPECT_EQ(cell["ok"], true);
   EXPECT_EQ(cell["runnable"], 4);
+  // Each fitting agent under its registered family, once (`list agents` says which that is);
+  // the text line groups them the same way.
+  auto listed = Eh({"list", "agents", "--format", "json"});
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  std::map<std::string, std::string> family_of;
+  for (const auto& a : json::parse(listed.out)) family_of[a["name"]] = a["family"];
+  size_t grouped = 0;
+  for (const auto& f : cell["families"]) {
+    std::vector<std::string> names;
+    for (const auto& a : f["agents"]) {
+      EXPECT_EQ(family_of[a.get<std::string>()], f["family"]) << a;
+      names.push_back(a.get<std::string>());
+      ++grouped;
+    }
+    std::string joined;
+    for (const auto& n : names) joined += (joined.empty() ? "" : ", ") + n;
+    EXPECT_TRUE(Contains(c1_text.out, f["family"].get<std::string>() + ": " + joined))
+        << c1_text.out;
+  }
+  EXPECT_EQ(grouped, cell["agents"].size()) << cell.dump(2);
+  EXPECT_TRUE(Contains(c1_text.out, "agents by family: none: random")) << c1_text.out;
   ASSERT_EQ(cell["suites"].size(), 2u) << cell.dump(2);
   EXPECT_EQ(cell["suites"][0]["suite"], "arcade");
   EXPECT_EQ(cell["suites"][0]["runnable"].size(), 4u);
