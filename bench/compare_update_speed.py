@@ -186,6 +186,8 @@ EVALHARNESS_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(256 << 20),
                       "MALLOC_TOP_PAD_": str(64 << 20)}
 MALLOC_VARS = tuple(EVALHARNESS_MALLOC) + ("MALLOC_MMAP_MAX_",)
 REEXEC_MARK = "EH_COMPARE_MALLOC"
+# common/allocator.h's kMallocChoiceVariable: "glibc" makes the C++ bench keep glibc's defaults.
+MALLOC_CHOICE_VAR = "EVALHARNESS_MALLOC"
 
 
 def ensure_malloc_settings(choice):
@@ -193,12 +195,12 @@ def ensure_malloc_settings(choice):
     if os.environ.get(REEXEC_MARK) == choice:
         return
     env = {k: v for k, v in os.environ.items()
-           if k not in MALLOC_VARS and k != "EVALHARNESS_MALLOC"}
+           if k not in MALLOC_VARS and k != MALLOC_CHOICE_VAR}
     if choice == "evalharness":
         env.update(EVALHARNESS_MALLOC)
     else:
         # The C++ bench applies evalharness's settings itself unless told to keep glibc's.
-        env["EVALHARNESS_MALLOC"] = "glibc"
+        env[MALLOC_CHOICE_VAR] = "glibc"
     env[REEXEC_MARK] = choice
     sys.stdout.flush()
     os.execve(sys.executable, [sys.executable] + sys.argv, env)

@@ -88,8 +88,6 @@ int main(int argc, char** argv) {
     if (variant.contrastive) b.obs_pos = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     // An update pair is one critic-only and one critic+actor+α+target step (both run every
     // other step), so a pair's half is the mean cost of one update.
-    // Process CPU time is reported beside wall time: on a shared machine it is the figure that
-    // other users' load does not inflate.
     std::vector<double> ms, cpu_ms;
     for (int i = 0; i < warmup + pairs; ++i) {
       const auto t0 = std::chrono::steady_clock::now();

@@ -473,14 +473,13 @@ TEST_F(CliTest, ValidateAndSuggestions) {
   for (const auto& a : json::parse(listed.out)) family_of[a["name"]] = a["family"];
   size_t grouped = 0;
   for (const auto& f : cell["families"]) {
-    std::vector<std::string> names;
+    std::string joined;
     for (const auto& a : f["agents"]) {
-      EXPECT_EQ(family_of[a.get<std::string>()], f["family"]) << a;
-      names.push_back(a.get<std::string>());
+      const auto name = a.get<std::string>();
+      EXPECT_EQ(family_of[name], f["family"]) << name;
+      joined += (joined.empty() ? "" : ", ") + name;
       ++grouped;
     }
-    std::string joined;
-    for (const auto& n : names) joined += (joined.empty() ? "" : ", ") + n;
     EXPECT_TRUE(Contains(c1_text.out, f["family"].get<std::string>() + ": " + joined))
         << c1_text.out;
   }
