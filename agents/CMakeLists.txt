@@ -13,7 +13,7 @@ evalharness_warnings(eh_agents_common)
 # The registry (metadata, settings tables and checks of every built-in agent), the random agent,
 # and the loader of the libtorch module: all torch-free, so commands that never train a learner
 # never map libtorch.
-add_library(eh_agents STATIC registry.cc random/random_agent.cc torch_module.cc
+add_library(eh_agents STATIC registry.cc precision.cc random/random_agent.cc torch_module.cc
                              sac/sac_settings.cc der/der_settings.cc)
 target_link_libraries(eh_agents PUBLIC eh_suites eh_categories eh_common nlohmann_json::nlohmann_json
                                        fmt::fmt)
@@ -24,7 +24,8 @@ add_subdirectory(external)
 # libeh_torch_agents.so over it, which the harness dlopens the first time a learner is made.
 if(EVALHARNESS_WITH_TORCH)
   target_compile_definitions(eh_agents PRIVATE EVALHARNESS_WITH_TORCH=1)
-  add_library(eh_agents_torch STATIC torch/acting_input.cc torch/torch_setup.cc torch/torch_state.cc
+  add_library(eh_agents_torch STATIC torch/acting_input.cc torch/autocast.cc torch/torch_setup.cc
+                                     torch/torch_state.cc
                                      sac/sac_learner.cc sac/sac_agent.cc
                                      der/der_learner.cc der/der_agent.cc)
   target_link_libraries(eh_agents_torch PUBLIC eh_agents eh_agents_common ${TORCH_LIBRARIES})

@@ -69,25 +69,28 @@ std::vector<AgentInfo> MakeTable() {
   // Version 3 of the continuous pixel learners: the actor's own linear + LayerNorm over the
   // critic's convs, delta-orthogonal convs and no tanh after the LayerNorm (the paper's code);
   // and rotate is RAD's quarter turns with p = 0.3.
-  t.push_back(Learner("sac", "Baseline-v0", "3",
+  // Version 4 (2 for the flavours added at version 3): critic tau 0.01 and encoder tau 0.05, as
+  // RAD's and the paper's code run (was the appendix's 0.005); curl, sac-ae and dbc already had
+  // their references' values and keep their versions.
+  t.push_back(Learner("sac", "Baseline-v0", "4",
                       "pixel SAC, SAC-AE style (RAD under a cell's augmentation); libtorch", kC,
                       sac::PresetConfig, CheckSac, true));
   // The continuous Baseline family's version 2 also detaches the transition target (the encoding
   // of s') and gives the heads their own optimiser step after the critic's (docs/agents.md).
   t.push_back(
-      Learner("baseline", "Baseline", "3",
+      Learner("baseline", "Baseline", "4",
               "sac + latent transition P(s,a) and reward R(P(s,a)) heads (the paper's Baseline)",
               kC, sac::PresetConfig, CheckSac, true));
-  t.push_back(Learner("baseline-no-reward", "Baseline", "3",
+  t.push_back(Learner("baseline-no-reward", "Baseline", "4",
                       "Baseline ablation: transition head only", kC, sac::PresetConfig, CheckSac,
                       false));
-  t.push_back(Learner("baseline-no-transition", "Baseline", "3",
+  t.push_back(Learner("baseline-no-transition", "Baseline", "4",
                       "Baseline ablation: reward head R(s,a) only", kC, sac::PresetConfig, CheckSac,
                       false));
-  t.push_back(Learner("baseline-linear-reward", "Baseline", "3",
+  t.push_back(Learner("baseline-linear-reward", "Baseline", "4",
                       "Baseline ablation: linear reward head after the transition", kC,
                       sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-rsas", "Baseline", "3",
+  t.push_back(Learner("baseline-rsas", "Baseline", "4",
                       "Baseline ablation: reward head R(s,a,s') beside the transition head", kC,
                       sac::PresetConfig, CheckSac, false));
   t.push_back(Learner("curl", "Contrastive", "1",
@@ -98,13 +101,13 @@ std::vector<AgentInfo> MakeTable() {
                       "sac + SAC-AE's pixel decoder: reconstruction of the frames from the "
                       "latent, L2 latent penalty, decoder weight decay, SAC-AE's settings; pixels",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-reconstruction", "Reconstruction", "1",
+  t.push_back(Learner("baseline-reconstruction", "Reconstruction", "2",
                       "baseline + a decoder of the next frames from the predicted latent P(s,a) "
                       "(the paper's Baseline + Reconstruction); pixels",
                       kC, sac::PresetConfig, CheckSac, false));
   {
     AgentInfo relevant = Learner(
-        "baseline-relevant-reconstruction", "Reconstruction", "1",
+        "baseline-relevant-reconstruction", "Reconstruction", "2",
         "baseline-reconstruction with the decoder's error on the task's pixels only (the exact "
         "mask the environment renders beside the frames); pixels of control-suite tasks",
         kC, sac::PresetConfig, CheckSac, false);
@@ -116,27 +119,27 @@ std::vector<AgentInfo> MakeTable() {
                       "distance + discounted W2 of a Gaussian transition model's predictions, "
                       "with its transition and reward models; pixels or state",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-multistep", "Baseline", "1",
+  t.push_back(Learner("baseline-multistep", "Baseline", "2",
                       "baseline with its transition and reward losses over a K-step latent rollout "
                       "(horizon, default 3; the paper's multi-step dynamics)",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("spr", "Non-contrastive", "1",
+  t.push_back(Learner("spr", "Non-contrastive", "2",
                       "sac + the paper's SPR: 5-step latent rollout, projection and prediction "
                       "heads, moving target encoder and projection, negative cosine loss",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("spr-no-aug", "Non-contrastive", "1",
+  t.push_back(Learner("spr-no-aug", "Non-contrastive", "2",
                       "spr trained on unaugmented frames whatever the cell's augmentation (the "
                       "paper's SPR**)",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-contrastive", "Contrastive", "1",
+  t.push_back(Learner("baseline-contrastive", "Contrastive", "2",
                       "baseline with the transition's squared error replaced by a hinge energy "
                       "loss against the batch's other latents (the paper's Baseline + Contrastive)",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-value-aware", "Baseline", "1",
+  t.push_back(Learner("baseline-value-aware", "Baseline", "2",
                       "baseline with a value-aware transition loss: the critic at P(s,a) matches "
                       "the soft value at s'; reward head kept",
                       kC, sac::PresetConfig, CheckSac, false));
-  t.push_back(Learner("baseline-value-aware-no-reward", "Baseline", "1",
+  t.push_back(Learner("baseline-value-aware-no-reward", "Baseline", "2",
                       "the value-aware transition loss alone, no reward head (the paper's code's "
                       "Baseline + Value Aware)",
                       kC, sac::PresetConfig, CheckSac, false));

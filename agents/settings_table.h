@@ -4,30 +4,34 @@
 #pragma once
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
+#include "agents/precision.h"
 #include "common/names.h"
 #include "common/status.h"
 
 namespace eh::agents {
 
 /// One hyperparameter: its key, the member of the settings struct `H` it sets, its valid range
-/// [lo, hi] (an end excluded when lo_open / hi_open), and one line of documentation.
+/// [lo, hi] (an end excluded when lo_open / hi_open; unused by a Precision row, whose values are
+/// kPrecisionNames'), and one line of documentation.
 template <class H>
 struct Setting {
-  const char* key;                                          ///< JSON key
-  std::variant<int H::*, int64_t H::*, double H::*> field;  ///< where it lives in H
-  double lo;                                                ///< smallest valid value
-  double hi;                                                ///< largest valid value
-  bool lo_open;                                             ///< lo itself is invalid
-  bool hi_open;                                             ///< hi itself is invalid
-  const char* doc;                                          ///< what it is, one line
+  const char* key;                                                          ///< JSON key
+  std::variant<int H::*, int64_t H::*, double H::*, Precision H::*> field;  ///< where in H
+  double lo;        ///< smallest valid value
+  double hi;        ///< largest valid value
+  bool lo_open;     ///< lo itself is invalid
+  bool hi_open;     ///< hi itself is invalid
+  const char* doc;  ///< what it is, one line
 };
 
 /// A learner's hyperparameters, one row each, in the order their docs table lists them.
@@ -40,6 +44,9 @@ inline constexpr double kUnbounded = 1e18;
 /// "[lo, hi]", "(lo, hi)", ">= lo", "> lo" or "any": the valid range, for messages and docs.
 template <class H>
 std::string RangeText(const Setting<H>& s) {
+  if (std::holds_alternative<Precision H::*>(s.field)) {
+    return fmt::format("one of {}", fmt::join(kPrecisionNames.Names(), ", "));
+  }
   const bool no_lo = s.lo <= -kUnbounded, no_hi = s.hi >= kUnbounded;
   if (no_lo && no_hi) return "any";
   if (no_hi) return fmt::format("{} {}", s.lo_open ? ">" : ">=", s.lo);
@@ -52,7 +59,15 @@ template <class H>
 nlohmann::json SettingsToJson(const SettingsTable<H>& table, const H& h) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& s : table) {
-    std::visit([&](auto member) { j[s.key] = h.*member; }, s.field);
+    std::visit(
+        [&](auto member) {
+          if constexpr (std::is_same_v<decltype(member), Precision H::*>) {
+            j[s.key] = kPrecisionNames.ToString(h.*member);
+          } else {
+            j[s.key] = h.*member;
+          }
+        },
+        s.field);
   }
   return j;
 }
@@ -78,6 +93,21 @@ Status ApplySettings(const char* agent, const SettingsTable<H>& table, const nlo
       return Fail(ErrorCode::kInvalidArgument,
                   fmt::format("{}: {}", agent, UnknownNameMessage("setting", key, names)));
     }
+    if (auto* choice = std::get_if<Precision H::*>(&row->field)) {
+      // The one setting that takes a name rather than a number.
+      if (!value.is_string()) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("{}: setting '{}' takes a name ({}), not {}", agent, key,
+                                fmt::join(kPrecisionNames.Names(), ", "), value.dump()));
+      }
+      auto parsed = kPrecisionNames.Parse(value.template get<std::string>());
+      if (!parsed) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("{}: setting '{}': {}", agent, key, parsed.error().message));
+      }
+      out.** choice = *parsed;
+      continue;
+    }
     if (!value.is_number()) {
       return Fail(ErrorCode::kInvalidArgument,
                   fmt::format("{}: setting '{}' is not a number", agent, key));
@@ -98,7 +128,7 @@ Status ApplySettings(const char* agent, const SettingsTable<H>& table, const nlo
     std::visit(
         [&](auto member) {
           using T = std::decay_t<decltype(out.*member)>;
-          out.*member = static_cast<T>(x);
+          if constexpr (!std::is_same_v<T, Precision>) out.*member = static_cast<T>(x);
         },
         row->field);
   }

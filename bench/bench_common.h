@@ -3,8 +3,12 @@
 // other users' load does not inflate).
 #pragma once
 
-#include <ctime>
+#include <fmt/format.h>
 
+#include <ctime>
+#include <string>
+
+#include "agents/precision.h"
 #include "common/allocator.h"
 
 namespace eh::bench {
@@ -22,6 +26,22 @@ inline double ProcessCpuMs() {
 /// update that a training run pays for.
 inline const char* TuneAllocatorAsEvalharness() {
   return kAllocatorTuningNames.ToString(TuneAllocator(ProcessEnv()));
+}
+
+/// Reads a `--precision` value into `out`: false (with the reason on stderr, `bench` naming the
+/// program) for an unknown name or a precision this host cannot run natively, as `run` refuses it.
+inline bool ParsePrecision(const char* bench, const std::string& value, agents::Precision* out) {
+  auto parsed = agents::kPrecisionNames.Parse(value);
+  if (!parsed) {
+    fmt::print(stderr, "{}: {}\n", bench, parsed.error().message);
+    return false;
+  }
+  if (auto why = agents::PrecisionUnsupportedBecause(*parsed); !why.empty()) {
+    fmt::print(stderr, "{}: {}\n", bench, why);
+    return false;
+  }
+  *out = *parsed;
+  return true;
 }
 
 }  // namespace eh::bench

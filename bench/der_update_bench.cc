@@ -20,7 +20,7 @@ namespace {
 int Usage() {
   fmt::print(stderr,
              "usage: bench_der_update [--flavour NAME] [--threads N] [--batch N] [--updates N] "
-             "[--warmup N] [--actions N]\n  NAME: {}\n",
+             "[--warmup N] [--actions N] [--precision fp32|bf16]\n  NAME: {}\n",
              fmt::join(eh::agents::kDerFlavourNames.Names(), ", "));
   return 2;
 }
@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
   std::string flavour = "der";
   int threads = 1, batch = 32, updates = 20, warmup = 3, actions = 4;
+  auto precision = eh::agents::Precision::kFp32;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     const int v = std::atoi(argv[i + 1]);
@@ -46,6 +47,8 @@ int main(int argc, char** argv) {
       warmup = v;
     } else if (k == "--actions") {
       actions = v;
+    } else if (k == "--precision") {
+      if (!eh::bench::ParsePrecision("bench_der_update", argv[i + 1], &precision)) return Usage();
     } else {
       return Usage();
     }
@@ -63,7 +66,8 @@ int main(int argc, char** argv) {
     namespace der = eh::agents::der;
     der::Shapes shapes;
     shapes.num_actions = actions;
-    const der::Hyper h = der::HyperFor(*parsed);
+    der::Hyper h = der::HyperFor(*parsed);
+    h.precision = precision;
     const bool heads = *parsed == eh::agents::DerFlavour::kBaseline;
     der::Learner learner(shapes, *parsed, h, torch::kCPU, 0);
     der::Batch b;
@@ -103,10 +107,12 @@ int main(int argc, char** argv) {
     std::sort(cpu_ms.begin(), cpu_ms.end());
     // Per agent step, a flavour pays its updates_per_step updates.
     fmt::print(
-        "{{\"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, \"median_ms\": {:.2f}, "
+        "{{\"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, \"precision\": \"{}\", "
+        "\"median_ms\": {:.2f}, "
         "\"median_cpu_ms\": {:.2f}, \"updates_per_step\": {}, \"cpu_ms_per_agent_step\": {:.2f}, "
         "\"updates\": {}, \"malloc\": \"{}\"}}\n",
-        flavour, threads, batch, ms[ms.size() / 2], cpu_ms[cpu_ms.size() / 2], h.updates_per_step,
+        flavour, threads, batch, eh::agents::kPrecisionNames.ToString(precision), ms[ms.size() / 2],
+        cpu_ms[cpu_ms.size() / 2], h.updates_per_step,
         cpu_ms[cpu_ms.size() / 2] * h.updates_per_step, updates, malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_der_update: libtorch: {}\n", e.what_without_backtrace());

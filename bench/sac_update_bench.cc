@@ -21,7 +21,7 @@ namespace {
 int Usage() {
   fmt::print(stderr,
              "usage: bench_sac_update [--flavour NAME] [--threads N] [--batch N] [--pairs N] "
-             "[--warmup N] [--action-dim N]\n  NAME: {}\n",
+             "[--warmup N] [--action-dim N] [--precision fp32|bf16]\n  NAME: {}\n",
              fmt::join(eh::agents::kSacFlavourNames.Names(), ", "));
   return 2;
 }
@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
   std::string flavour = "sac";
   int threads = 1, batch = 128, pairs = 10, warmup = 2, action_dim = 6;
+  auto precision = eh::agents::Precision::kFp32;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     const std::string v = argv[i + 1];
@@ -47,6 +48,8 @@ int main(int argc, char** argv) {
       warmup = std::atoi(v.c_str());
     } else if (k == "--action-dim") {
       action_dim = std::atoi(v.c_str());
+    } else if (k == "--precision") {
+      if (!eh::bench::ParsePrecision("bench_sac_update", v, &precision)) return Usage();
     } else {
       return Usage();
     }
@@ -62,7 +65,8 @@ int main(int argc, char** argv) {
     namespace sac = eh::agents::sac;
     sac::Shapes shapes;
     shapes.action_dim = action_dim;
-    const sac::Hyper h = sac::HyperFor(*parsed, "");
+    sac::Hyper h = sac::HyperFor(*parsed, "");
+    h.precision = precision;
     const sac::Variant variant = sac::VariantFor(*parsed, true, h);
     sac::Learner learner(shapes, variant, h, torch::kCPU, 0);
     eh::agents::sac::Batch b;
@@ -105,10 +109,11 @@ int main(int argc, char** argv) {
     std::sort(cpu_ms.begin(), cpu_ms.end());
     fmt::print(
         "{{\"impl\": \"libtorch-cpp\", \"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, "
-        "\"median_ms\": {:.2f}, \"min_ms\": {:.2f}, \"median_cpu_ms\": {:.2f}, \"pairs\": {}, "
-        "\"malloc\": \"{}\"}}\n",
-        flavour, threads, batch, ms[ms.size() / 2], ms.front(), cpu_ms[cpu_ms.size() / 2], pairs,
-        malloc_setting);
+        "\"precision\": \"{}\", \"median_ms\": {:.2f}, \"min_ms\": {:.2f}, \"median_cpu_ms\": "
+        "{:.2f}, "
+        "\"pairs\": {}, \"malloc\": \"{}\"}}\n",
+        flavour, threads, batch, eh::agents::kPrecisionNames.ToString(precision), ms[ms.size() / 2],
+        ms.front(), cpu_ms[cpu_ms.size() / 2], pairs, malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_sac_update: libtorch: {}\n", e.what_without_backtrace());
     return 1;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "agents/sac/sac_learner.h"
+#include "agents/torch/autocast.h"
 #include "common/names.h"
 
 namespace eh::agents::der {
@@ -86,7 +87,8 @@ NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h, bool spr_network)
       dueling(h.dueling != 0),
       spr(spr_network),
       num_actions(s.num_actions),
-      atoms(h.distributional ? h.atoms : 1) {
+      atoms(h.distributional ? h.atoms : 1),
+      precision(s.pixels ? h.precision : Precision::kFp32) {
   encoder = nn::Sequential();
   if (pixels) {
     // (filters, kernel, stride) of each convolution: DER's two (van Hasselt et al. 2019), or the
@@ -152,7 +154,7 @@ NetworkImpl::NetworkImpl(const Shapes& s, const Hyper& h, bool spr_network)
 
 torch::Tensor NetworkImpl::Latent(torch::Tensor x) {
   if (pixels) x = x.to(torch::kFloat).div(255.0);
-  auto latent = encoder->forward(x);
+  auto latent = RunInPrecision(encoder, x, precision);
   return spr ? Renormalize(latent) : latent;
 }
 

@@ -77,6 +77,7 @@ struct NetworkImpl : torch::nn::Module {
   bool dueling;             ///< value and advantage streams, else advantage_* alone gives Q
   bool spr;                 ///< SPRNetwork: adv_hidden is the shared projection, no value_hidden
   int num_actions, atoms;   ///< output shape per sample (atoms 1 when not distributional)
+  Precision precision;      ///< of the conv stack (always fp32 in state mode, which has none)
   int64_t feature_dim = 0;  ///< width of Features(): 576 for 84×84 pixels, state_hidden for state
   torch::nn::Sequential encoder{nullptr};  ///< conv stack or state MLP (not noisy)
   /// The dueling streams: value F → hidden → atoms, advantage F → hidden → actions × atoms

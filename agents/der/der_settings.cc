@@ -78,6 +78,9 @@ const SettingsTable<Hyper>& Settings() {
        "epsilon-greedy rate of evaluation episodes (networks without noisy layers)"},
       {"epsilon_decay_steps", &Hyper::epsilon_decay_steps, 1, kInf, false, false,
        "agent steps after init_steps over which epsilon falls from 1 to epsilon_train"},
+      {"precision", &Hyper::precision, 0, 0, false, false,
+       "convolutions in fp32 or under bf16 autocast; heads, losses, targets, "
+       "optimiser state and replay stay fp32"},
   };
   return kTable;
 }
@@ -88,6 +91,9 @@ Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
   if (!(out.v_min < out.v_max)) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("der: v_min ({}) must be below v_max ({})", out.v_min, out.v_max));
+  }
+  if (auto why = PrecisionUnsupportedBecause(out.precision); !why.empty()) {
+    return Fail(ErrorCode::kInvalidArgument, "der: " + why);
   }
   *h = out;
   return {};

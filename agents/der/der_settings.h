@@ -93,6 +93,8 @@ struct Hyper {
   double epsilon_train = 0.01;         ///< ε once the decay is over
   double epsilon_eval = 0.001;         ///< ε of evaluation episodes
   int64_t epsilon_decay_steps = 2000;  ///< agent steps after init_steps over which ε falls from 1
+  /// Convolutions in fp32 or under bf16 autocast (agents/precision.h).
+  Precision precision = Precision::kFp32;
 };
 
 /// The defaults of `flavour`: DER's for der and baseline-discrete, OTRainbow's and DrQ(ε)'s

@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 
+#include "agents/torch/autocast.h"
+
 namespace eh::agents::sac {
 namespace {
 
@@ -51,7 +53,7 @@ void Blend(nn::Module& to, const nn::Module& from, double tau) {
 }  // namespace
 
 EncoderImpl::EncoderImpl(const Shapes& s, const Hyper& h, bool tanh)
-    : pixels(s.pixels), tanh_out(tanh) {
+    : pixels(s.pixels), tanh_out(tanh), precision(s.pixels ? h.precision : Precision::kFp32) {
   trunk = nn::Sequential();
   if (pixels) {
     int in = s.channels;
@@ -76,28 +78,29 @@ EncoderImpl::EncoderImpl(const Shapes& s, const Hyper& h, bool tanh)
 
 torch::Tensor EncoderImpl::features(torch::Tensor x) {
   if (pixels) x = x.to(torch::kFloat).div(255.0);
-  return trunk->forward(x);
+  return RunInPrecision(trunk, x, precision);
 }
 
 torch::Tensor EncoderImpl::head(torch::Tensor f) {
-  auto z = norm(fc(f));
+  auto z = norm(RunInPrecision(fc, f, precision));
   return tanh_out ? torch::tanh(z) : z;
 }
 
 torch::Tensor EncoderImpl::forward(torch::Tensor x) { return head(features(x)); }
 
-LatentHeadImpl::LatentHeadImpl(int64_t in, int latent, bool tanh) : tanh_out(tanh) {
+LatentHeadImpl::LatentHeadImpl(int64_t in, int latent, bool tanh, Precision p)
+    : tanh_out(tanh), precision(p) {
   fc = register_module("fc", nn::Linear(in, latent));
   norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({latent})));
 }
 
 torch::Tensor LatentHeadImpl::forward(torch::Tensor f) {
-  auto z = norm(fc(f));
+  auto z = norm(RunInPrecision(fc, f, precision));
   return tanh_out ? torch::tanh(z) : z;
 }
 
 DecoderImpl::DecoderImpl(const Shapes& s, const Hyper& h, int64_t sh, int64_t sw)
-    : filters(h.conv_filters), side_h(sh), side_w(sw) {
+    : filters(h.conv_filters), side_h(sh), side_w(sw), precision(h.precision) {
   fc = register_module("fc", nn::Linear(h.latent, filters * side_h * side_w));
   deconvs = nn::Sequential();
   for (int i = 0; i < h.conv_layers - 1; ++i) {
@@ -117,10 +120,11 @@ DecoderImpl::DecoderImpl(const Shapes& s, const Hyper& h, int64_t sh, int64_t sw
 
 torch::Tensor DecoderImpl::forward(torch::Tensor latent) {
   auto x = torch::relu(fc(latent)).view({-1, filters, side_h, side_w});
-  return deconvs->forward(x);
+  return RunInPrecision(deconvs, x, precision);
 }
 
-NextFrameDecoderImpl::NextFrameDecoderImpl(const Shapes& s, int latent) {
+NextFrameDecoderImpl::NextFrameDecoderImpl(const Shapes& s, int latent, Precision p)
+    : precision(p) {
   constexpr int64_t kFilters = 32;
   // A stride-2 transposed 3×3 conv maps n to 2n + 1 + padding; walking back from the image,
   // n = (m − 1) / 2 (floored) and padding = m − 2n − 1, in {0, 1}.
@@ -148,7 +152,7 @@ NextFrameDecoderImpl::NextFrameDecoderImpl(const Shapes& s, int latent) {
 }
 
 torch::Tensor NextFrameDecoderImpl::forward(torch::Tensor latent) {
-  return deconvs->forward(fc(latent).view({-1, 32, side_h, side_w}));
+  return RunInPrecision(deconvs, fc(latent).view({-1, 32, side_h, side_w}), precision);
 }
 
 GaussianTransitionImpl::GaussianTransitionImpl(int latent, int action_dim, int width) {
@@ -245,7 +249,8 @@ void Learner::BuildSacNetworks() {
   encoder->fc->apply(InitLinear);
   if (variant_.delta_orthogonal_convs) encoder->trunk->apply(InitConvDeltaOrthogonal);
   if (variant_.actor_head) {
-    actor_head = LatentHead(encoder->feature_size(), h_.latent, variant_.latent_tanh);
+    actor_head =
+        LatentHead(encoder->feature_size(), h_.latent, variant_.latent_tanh, encoder->precision);
     actor_head->fc->apply(InitLinear);
   }
 }
@@ -263,7 +268,7 @@ void Learner::BuildFamilyNetworks() {
   }
   if (variant_.next_frame_reconstruction) {
     // libtorch's default initialisation: the reference applies no weight_init to this decoder.
-    next_frame_decoder = NextFrameDecoder(shapes_, h_.latent);
+    next_frame_decoder = NextFrameDecoder(shapes_, h_.latent, h_.precision);
   }
   if (variant_.bisimulation) {
     // bisim_agent.py BisimAgent.__init__: the probabilistic transition model and the reward

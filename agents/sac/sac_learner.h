@@ -123,6 +123,9 @@ struct EncoderImpl : torch::nn::Module {
 
   bool pixels;
   bool tanh_out;
+  /// Of the conv stack and the linear layer over its features (always fp32 in state mode, which
+  /// has no convs); the LayerNorm (and tanh) run in fp32.
+  Precision precision;
   int64_t flat = 0;
   int64_t side_h = 0, side_w = 0;  ///< pixels: the last conv layer's output height and width
   torch::nn::Sequential trunk{nullptr};
@@ -133,10 +136,11 @@ TORCH_MODULE(Encoder);
 
 /// The actor's own linear + layer norm (→ tanh) over an encoder's features (Variant::actor_head).
 struct LatentHeadImpl : torch::nn::Module {
-  LatentHeadImpl(int64_t in, int latent, bool tanh_out);
+  LatentHeadImpl(int64_t in, int latent, bool tanh_out, Precision precision = Precision::kFp32);
   torch::Tensor forward(torch::Tensor features);
 
   bool tanh_out;
+  Precision precision;  ///< of the linear layer (the encoder's: it reads the conv features)
   torch::nn::Linear fc{nullptr};
   torch::nn::LayerNorm norm{nullptr};
 };
@@ -150,6 +154,7 @@ struct DecoderImpl : torch::nn::Module {
   torch::Tensor forward(torch::Tensor latent);
 
   int64_t filters, side_h, side_w;
+  Precision precision;  ///< of the transposed convs
   torch::nn::Linear fc{nullptr};
   torch::nn::Sequential deconvs{nullptr};
 };
@@ -161,9 +166,10 @@ TORCH_MODULE(Decoder);
 /// channels; s and the output paddings are solved from the image (84: 9 → 20 → 41 → 84, paddings
 /// 1, 0, 1 as the reference's).
 struct NextFrameDecoderImpl : torch::nn::Module {
-  NextFrameDecoderImpl(const Shapes& shapes, int latent);
+  NextFrameDecoderImpl(const Shapes& shapes, int latent, Precision precision);
   torch::Tensor forward(torch::Tensor latent);
 
+  Precision precision;  ///< of the transposed convs
   int64_t side_h, side_w;
   torch::nn::Linear fc{nullptr};
   torch::nn::Sequential deconvs{nullptr};

@@ -65,6 +65,10 @@ const SettingsTable<Hyper>& Settings() {
        "replay size in transitions (capped at what the budget can fill)"},
       {"updates_per_step", &Hyper::updates_per_step, 0, kInf, false, false,
        "updates per agent step once learning has started"},
+      {"precision", &Hyper::precision, 0, 0, false, false,
+       "convolutions (encoders, decoders) and the encoders' projection to the latent in fp32 or "
+       "under bf16 autocast; LayerNorms, heads, losses, targets, optimiser state and replay stay "
+       "fp32"},
   };
   return kTable;
 }
@@ -76,6 +80,9 @@ Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("sac: log_std_min ({}) must be below log_std_max ({})", out.log_std_min,
                             out.log_std_max));
+  }
+  if (auto why = PrecisionUnsupportedBecause(out.precision); !why.empty()) {
+    return Fail(ErrorCode::kInvalidArgument, "sac: " + why);
   }
   *h = out;
   return {};
@@ -91,24 +98,23 @@ Hyper DefaultsFor(const std::string& task) {
 }
 
 Hyper CurlDefaultsFor(const std::string& task) {
-  Hyper h = DefaultsFor(task);
-  h.tau = 0.01;          // curl train.py --critic_tau
-  h.encoder_tau = 0.05;  // curl train.py --encoder_tau
-  return h;
+  // curl train.py's --critic_tau 0.01 and --encoder_tau 0.05 are the defaults already.
+  return DefaultsFor(task);
 }
 
 Hyper SacAeDefaultsFor(const std::string& task) {
+  // pytorch_sac_ae train.py's --critic_tau 0.01 and --encoder_tau 0.05 are the defaults already.
   Hyper h = DefaultsFor(task);
-  h.tau = 0.01;          // pytorch_sac_ae train.py --critic_tau
-  h.encoder_tau = 0.05;  // train.py --encoder_tau
-  h.latent_tanh = 1;     // encoder.py PixelEncoder.forward: tanh of the LayerNorm's output
+  h.latent_tanh = 1;  // encoder.py PixelEncoder.forward: tanh of the LayerNorm's output
   return h;
 }
 
 Hyper DbcDefaultsFor(const std::string& task) {
   Hyper h = DefaultsFor(task);
-  // deep_bisim4control train.py's argument defaults (critic and encoder tau 0.005, lr 1e-3,
-  // betas 0.9, 4 x 32 convs, latent 50, discount 0.99 and 1000 random steps equal the paper's).
+  // deep_bisim4control train.py's argument defaults (lr 1e-3, betas 0.9, 4 x 32 convs, latent 50,
+  // discount 0.99 and 1000 random steps equal the paper's code's).
+  h.tau = 0.005;                // --critic_tau
+  h.encoder_tau = 0.005;        // --encoder_tau
   h.hidden = 256;               // --hidden_dim
   h.batch_size = 512;           // --batch_size
   h.init_temperature = 0.01;    // --init_temperature

@@ -30,8 +30,10 @@ struct Hyper {
   double alpha_lr = 1e-4;
   double alpha_beta1 = 0.5;
   double init_temperature = 0.1;
-  double tau = 0.005;          ///< critic EMA
-  double encoder_tau = 0.005;  ///< target-encoder EMA
+  /// Critic EMA: 0.01 as RAD's and the paper's code run (train.py --critic_tau); the paper's
+  /// appendix says 0.005 (docs/agents.md says why the code wins).
+  double tau = 0.01;
+  double encoder_tau = 0.05;  ///< target-encoder EMA (train.py --encoder_tau; appendix 0.005)
   int target_update_every = 2;
   int actor_update_every = 2;
   double discount = 0.99;
@@ -60,6 +62,8 @@ struct Hyper {
   int64_t init_steps = 1000;  ///< uniform-random agent steps before learning starts
   int64_t replay_capacity = 100000;
   int updates_per_step = 1;
+  /// Convolutions (encoders, decoders) in fp32 or under bf16 autocast (agents/precision.h).
+  Precision precision = Precision::kFp32;
 };
 
 /// Every setting of Hyper: key, field, range, doc.
@@ -75,20 +79,20 @@ nlohmann::json ToJson(const Hyper& h);
 /// The defaults for `task` (the paper's one per-task exception: cheetah-run learns at 2e-4).
 Hyper DefaultsFor(const std::string& task);
 
-/// CURL's defaults for `task` (curl/train.py's arguments where they differ from the paper's:
-/// critic τ 0.01, encoder τ 0.05; batch 128 as curl/scripts/run.sh passes it; cheetah-run
-/// 2e-4 as curl/scripts/run_cheetah.sh).
+/// CURL's defaults for `task` (curl/train.py's arguments, which equal the paper's code's: critic τ
+/// 0.01, encoder τ 0.05; batch 128 as curl/scripts/run.sh passes it; cheetah-run 2e-4 as
+/// curl/scripts/run_cheetah.sh).
 Hyper CurlDefaultsFor(const std::string& task);
 
 /// SAC-AE's defaults for `task` (pytorch_sac_ae train.py's arguments where they differ from the
-/// paper's: critic τ 0.01, encoder τ 0.05, tanh after the encoder's LayerNorm; cheetah-run keeps
-/// the paper's 2e-4).
+/// paper's code's: tanh after the encoder's LayerNorm; its critic τ 0.01 and encoder τ 0.05 equal
+/// the code's; cheetah-run keeps the paper's 2e-4).
 Hyper SacAeDefaultsFor(const std::string& task);
 
 /// DBC's defaults for `task` (deep_bisim4control train.py's arguments where they differ from the
-/// paper's: hidden 256, batch 512, initial α 0.01, α lr 1e-3 and β₁ 0.9, no decoder weight decay;
-/// the transition model's and reward decoder's width 512 as transition_model.py and
-/// bisim_agent.py fix them; cheetah-run keeps the paper's 2e-4).
+/// paper's code's: critic and encoder τ 0.005, hidden 256, batch 512, initial α 0.01, α lr 1e-3 and
+/// β₁ 0.9, no decoder weight decay; the transition model's and reward decoder's width 512 as
+/// transition_model.py and bisim_agent.py fix them; cheetah-run keeps the paper's 2e-4).
 Hyper DbcDefaultsFor(const std::string& task);
 
 /// The agent settings a budget preset uses ("quick": small batch and warm-up; others: none).

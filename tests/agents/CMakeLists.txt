@@ -1,13 +1,13 @@
 # Augmentations and replay (no torch), then the libtorch agents when the build has them.
 add_executable(agents_tests augment_test.cc replay_test.cc sum_tree_test.cc state_file_test.cc
-                            loss_means_test.cc)
-target_link_libraries(agents_tests PRIVATE eh_agents_common GTest::gtest_main)
+                            loss_means_test.cc precision_test.cc)
+target_link_libraries(agents_tests PRIVATE eh_agents_common eh_agents GTest::gtest_main)
 evalharness_warnings(agents_tests)
 gtest_discover_tests(agents_tests)
 
 if(EVALHARNESS_WITH_TORCH)
   add_executable(torch_agents_tests sac_test.cc sac_rollout_test.cc der_test.cc acting_input_test.cc
-                                    torch_module_test.cc)
+                                    torch_module_test.cc autocast_test.cc)
   target_link_libraries(torch_agents_tests PRIVATE eh_agents eh_agents_torch GTest::gtest_main)
   target_compile_definitions(torch_agents_tests PRIVATE
     EVALHARNESS_TORCH_MODULE_PATH="$<TARGET_FILE:eh_torch_agents>")

@@ -377,6 +377,29 @@ TEST_F(DerLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
   std::filesystem::remove_all(dir);
 }
 
+TEST_F(DerLearnerTest, Bf16PixelAgentResumesExactlyFromACheckpoint) {
+  if (auto why = PrecisionUnsupportedBecause(Precision::kBf16); !why.empty()) GTEST_SKIP() << why;
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("eh_der_bf16_ckpt_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const auto spec = WithPixels(StateSpec(), 25);
+  auto ctx = SmallContext(spec, 17);
+  ctx.config["precision"] = "bf16";
+  ctx.run_key = "hash:17";
+  auto a = MakeDerAgent(ctx, DerFlavour::kDer);
+  ASSERT_TRUE(a) << a.error().message;
+  auto* ca = dynamic_cast<Checkpointing*>(a->get());
+  Play(**a, spec, 4);
+  const std::string path = (dir / "der").string();
+  ASSERT_TRUE(ca->Checkpoint(path));
+  const auto continued = Play(**a, spec, 4);
+  auto b = MakeDerAgent(ctx, DerFlavour::kDer);
+  ASSERT_TRUE(b);
+  ASSERT_TRUE(dynamic_cast<Checkpointing*>(b->get())->Restore(path));
+  EXPECT_EQ(Play(**b, spec, 4), continued);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_F(DerLearnerTest, PixelAgentTrainsUnderShiftAndIntensity) {
   auto spec = StateSpec();
   spec.observation.has_pixels = true;

@@ -984,12 +984,14 @@ TEST(SacRegistry, AllSacFlavoursAreRegistered) {
 // moments, replay, generators and counters all came back), and both go on alike (two more
 // episodes: the same actions). Checkpoint bytes are not compared: libtorch's archive names
 // tensor storages by allocation order, which differs between a fresh and a restored learner.
-void ExpectExactResume(const suites::EnvSpec& spec, SacFlavour flavour) {
+void ExpectExactResume(const suites::EnvSpec& spec, SacFlavour flavour,
+                       const nlohmann::json& extra = nlohmann::json::object()) {
   const std::string name = kSacFlavourNames.ToString(flavour);
   const auto dir = std::filesystem::temp_directory_path() /
                    ("eh_sac_ckpt_" + std::to_string(getpid()) + "_" + name);
   std::filesystem::create_directories(dir);
   auto ctx = SmallContext(spec, 31);
+  ctx.config.update(extra);
   ctx.run_key = "hash:31";
   auto a = MakeSacAgent(ctx, flavour);
   ASSERT_TRUE(a) << a.error().message;
@@ -1035,6 +1037,27 @@ TEST_F(SacLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
     if (pixels_only || flavour == SacFlavour::kSac) ExpectExactResume(pixel_spec, flavour);
     if (!pixels_only) ExpectExactResume(StateSpec(), flavour);
   }
+}
+
+TEST(SacSettings, DefaultsAreThePapersCodesArguments) {
+  // RAD's and the paper's code's train.py: --critic_tau 0.01, --encoder_tau 0.05,
+  // --init_steps 1000 (the appendix's 0.005 is not what produced the published curves), for sac
+  // and every Baseline flavour alike.
+  for (auto flavour : {SacFlavour::kSac, SacFlavour::kBaseline, SacFlavour::kMultistep,
+                       SacFlavour::kSpr, SacFlavour::kReconstruction}) {
+    const Hyper h = HyperFor(flavour, "dmc/cartpole-swingup");
+    EXPECT_EQ(h.tau, 0.01) << kSacFlavourNames.ToString(flavour);
+    EXPECT_EQ(h.encoder_tau, 0.05) << kSacFlavourNames.ToString(flavour);
+    EXPECT_EQ(h.init_steps, 1000);
+    EXPECT_EQ(h.precision, Precision::kFp32);
+  }
+}
+
+TEST_F(SacLearnerTest, Bf16ResumesExactlyFromACheckpoint) {
+  if (auto why = PrecisionUnsupportedBecause(Precision::kBf16); !why.empty()) GTEST_SKIP() << why;
+  // The conv encoder (sac) and the transposed-conv decoder (sac-ae) under bf16.
+  ExpectExactResume(SmallPixelSpec(16), SacFlavour::kSac, {{"precision", "bf16"}});
+  ExpectExactResume(SmallPixelSpec(16), SacFlavour::kSacAe, {{"precision", "bf16"}});
 }
 
 }  // namespace
