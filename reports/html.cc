@@ -118,16 +118,18 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
   for (const auto& c : report.categories) {
     h += fmt::format("<h2 id=\"{}\">{} ({}) — {}</h2>\n", Escape(c.Key()), Escape(c.id),
                      Escape(c.suite), Escape(c.description));
-    h += "<table><tr><th>agent</th><th>family</th><th>tasks</th><th>runs</th><th>failed</th>"
+    h += "<table><tr><th>agent</th><th>family</th><th>steps</th><th>tasks</th><th>runs</th>"
+         "<th>failed</th>"
          "<th>mean</th><th>median</th><th>IQM</th><th>optimality gap</th><th>imported</th></tr>\n";
     for (const auto& a : c.agents) {
       auto iv = [&](const Interval& i) { return a.n_runs ? Iv(i) : std::string("—"); };
       h += fmt::format(
           "<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-          "<td>{}</td><td>{}</td><td>{}</td></tr>\n",
+          "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
           Escape(a.agent), a.n_imported ? " <span class=imp>*</span>" : "", Escape(a.family),
-          a.n_tasks, a.n_runs, a.n_failed, iv(a.metrics.mean), iv(a.metrics.median),
-          iv(a.metrics.iqm), iv(a.metrics.optimality_gap),
+          a.budget_steps ? std::to_string(a.budget_steps) : "mixed", a.n_tasks, a.n_runs,
+          a.n_failed, iv(a.metrics.mean), iv(a.metrics.median), iv(a.metrics.iqm),
+          iv(a.metrics.optimality_gap),
           a.n_imported ? Escape(fmt::format("{} ({})", a.n_imported, fmt::join(a.sources, "; ")))
                        : "—");
     }

@@ -121,8 +121,11 @@ struct CurveAcc {
   bool all_final = true;                               // every run's final evaluation
 };
 
-// Everything collected for one agent in one cell before the statistics.
+// Everything collected for one variant of an agent in one cell before the statistics.
 struct Acc {
+  std::string name;                                   // the registered agent
+  VariantDims dims;                                   // the variant's settings
+  std::set<std::pair<std::string, int64_t>> seeds;    // (task and pipeline, seed) of every run
   std::map<std::string, std::vector<double>> scores;  // task -> final scores
   std::map<std::string, int> imported;                // task -> imported runs among them
   std::map<int64_t, CurveAcc> curve;                  // nominal step -> scores there
@@ -533,8 +536,21 @@ Result<Collected> CollectScores(db::Database& db, const categories::CategorySet&
   Collected acc;
   std::set<std::string> skipped_tasks;
   std::map<std::string, NormalisationEntry> norms;
+  std::vector<const db::RunRecord*> wanted;
   for (const auto& run : in.runs) {
-    if (!Wanted(options.agents, run.spec.agent)) continue;
+    if (Wanted(options.agents, run.spec.agent)) wanted.push_back(&run);
+  }
+  auto variants = VariantTable::Build(wanted, options.group_by);
+  EH_TRY(variants);
+  if (variants->pooled()) {
+    report->warnings.push_back(fmt::format(
+        "variants pooled over {} (--group-by): a row may hold runs of different settings, and "
+        "one task's seed more than once",
+        fmt::join(variants->group_by(), ", ")));
+  }
+  std::vector<std::string> repeated;  // runs left out as a second run of a row's (task, seed)
+  for (const auto* run_ptr : wanted) {
+    const db::RunRecord& run = *run_ptr;
     auto props = PropertiesOf(run, table, in.stored);
     if (!props) {
       skipped_tasks.insert(run.spec.task);
@@ -546,10 +562,33 @@ Result<Collected> CollectScores(db::Database& db, const categories::CategorySet&
     std::optional<std::map<int64_t, double>> evals;  // read once, only when needed
     for (const auto* cell : cells.CellsOf(*props)) {
       if (!Wanted(options.categories, cell->id)) continue;
-      Acc& a = acc[{cell->id, props->task->suite}][run.spec.agent];
+      const std::string& label = variants->LabelOf(run);
+      Acc& a = acc[{cell->id, props->task->suite}][label];
+      if (a.name.empty()) {
+        a.name = run.spec.agent;
+        a.dims = variants->DimsOfLabel(label);
+      }
+      // Runs that differ only in what never changes the method (threads, the evaluation
+      // schedule) are one variant: a row counts one run per (task, seed), the first visited. A
+      // cell that admits several pipelines keeps one run of each (as the cell's definition says).
+      const std::string where = fmt::format("{}|{}|{}|{}", run.spec.task, run.spec.distractor,
+                                            run.spec.centring, run.spec.augmentation);
+      if (!a.seeds.insert({where, run.spec.seed}).second && !variants->pooled()) {
+        repeated.push_back(
+            fmt::format("run {} ({} on {}, seed {})", run.id, label, run.spec.task, run.spec.seed));
+        continue;
+      }
       norms[run.spec.task] = {run.spec.task, norm, over != options.overrides.end()};
       EH_TRY(AddRun(db, run, norm, evals, a));
     }
+  }
+  if (!repeated.empty()) {
+    std::sort(repeated.begin(), repeated.end());
+    repeated.erase(std::unique(repeated.begin(), repeated.end()), repeated.end());
+    report->warnings.push_back(fmt::format(
+        "left out as a second run of a (task, seed) its variant already has, differing only in "
+        "settings that do not change the method (threads, evaluation schedule, image size): {}",
+        fmt::join(repeated, "; ")));
   }
   for (const auto& t : skipped_tasks) {
     report->warnings.push_back(fmt::format("runs of unregistered task '{}' were skipped", t));
@@ -605,7 +644,10 @@ AgentRow CountRuns(const std::string& agent, const Acc& a, const std::string& su
                    const std::map<std::string, std::string>& family_of, ScoresByTask* matrix) {
   AgentRow ar;
   ar.agent = agent;
-  if (auto f = family_of.find(agent); f != family_of.end()) ar.family = f->second;
+  ar.name = a.name;
+  ar.variant = a.dims;
+  if (a.budgets.size() == 1) ar.budget_steps = *a.budgets.begin();
+  if (auto f = family_of.find(a.name); f != family_of.end()) ar.family = f->second;
   ar.suites = {suite};
   ar.n_failed = a.failed;
   ar.n_unfinished = a.unfinished;
@@ -690,6 +732,23 @@ std::string NoVariationWarning(bool tasks_resampled) {
                "population of tasks)";
 }
 
+// The cell's warning when its scored rows trained for different budgets ("" when they agree):
+// a score at 500k env steps and one at 3k are not the same measurement.
+std::string BudgetsWarning(const CategoryRow& row) {
+  std::map<int64_t, std::vector<std::string>> by_budget;
+  for (const auto& a : row.agents) {
+    if (a.n_runs > 0) by_budget[a.budget_steps].push_back(a.agent);
+  }
+  if (by_budget.size() < 2) return "";
+  std::vector<std::string> parts;
+  for (const auto& [steps, agents] : by_budget) {
+    parts.push_back(fmt::format("{} at {}", fmt::join(agents, ", "),
+                                steps ? fmt::format("{} env steps", steps) : "mixed budgets"));
+  }
+  return fmt::format("rows trained for different budgets ({}): their scores are not comparable",
+                     fmt::join(parts, "; "));
+}
+
 // One report cell (`cell` restricted to `suite`): every agent's row, the warnings, and the
 // comparisons between its agents.
 CategoryRow BuildCell(const categories::Category& cell, const std::string& suite,
@@ -716,6 +775,7 @@ CategoryRow BuildCell(const categories::Category& cell, const std::string& suite
   }
   if (!row.within_task_variation) row.warnings.push_back(NoVariationWarning(tasks_resampled));
   SayWarnings(&row, pending);
+  if (auto w = BudgetsWarning(row); !w.empty()) row.warnings.push_back(w);
   CompareAgents(&row, options);
   return row;
 }

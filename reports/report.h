@@ -12,6 +12,7 @@
 #include "common/status.h"
 #include "reports/import.h"
 #include "reports/statistics.h"
+#include "reports/variants.h"
 #include "results_db/database.h"
 
 namespace eh::reports {
@@ -35,9 +36,15 @@ struct CurvePoint {
   Interval iqm;  ///< IQM with a percentile interval (comparison replications)
 };
 
-/// One agent in one cell (category × suite).
+/// One variant of an agent in one cell (category × suite).
 struct AgentRow {
+  /// The row's label: the agent's name, with what sets this variant apart from the agent's
+  /// others in the report ("sac [batch_size=128, precision=bf16]"); see reports/variants.h.
   std::string agent;
+  std::string name;     ///< the registered agent's name
+  VariantDims variant;  ///< the variant's settings (after --group-by pooling)
+  /// The runs' budget in env steps (0 when pooled runs have different budgets).
+  int64_t budget_steps = 0;
   std::string family;               ///< method family from the agents table ("" if unknown)
   std::vector<std::string> suites;  ///< suites its tasks come from (one per cell)
   int n_tasks = 0;
@@ -146,9 +153,12 @@ struct Report {
 struct ReportOptions {
   std::vector<std::string> categories;  ///< empty = every cell that has runs
   std::vector<std::string> agents;      ///< empty = all
-  BootstrapOptions bootstrap;           ///< aggregates (50 000 replications by default)
-  int comparison_replications = 2000;   ///< profiles, P(X > Y), learning curves
-  NormalisationOverrides overrides;     ///< per-task normalisation replacing the registry's
+  /// Variant dimensions to pool over (reports/variants.h): runs that differ only there share a
+  /// row, which may then hold one (task, seed) more than once; the report says so.
+  std::vector<std::string> group_by;
+  BootstrapOptions bootstrap;          ///< aggregates (50 000 replications by default)
+  int comparison_replications = 2000;  ///< profiles, P(X > Y), learning curves
+  NormalisationOverrides overrides;    ///< per-task normalisation replacing the registry's
   /// The task table runs are matched and normalised by: built-ins plus registered tasks (null =
   /// built-ins). A task in neither is read from the database's task row, stored when its run
   /// was planned, so a report still places runs of a registration removed since.

@@ -81,21 +81,15 @@ nlohmann::json AgentJson(const AgentRow& a) {
                      {"mean", p.mean},
                      {"iqm", IntervalJson(p.iqm)}});
   }
-  return {{"agent", a.agent},
-          {"family", a.family},
-          {"suites", a.suites},
-          {"n_tasks", a.n_tasks},
-          {"n_runs", a.n_runs},
-          {"n_failed", a.n_failed},
-          {"n_unfinished", a.n_unfinished},
-          {"n_invalid", a.n_invalid},
-          {"n_imported", a.n_imported},
-          {"sources", a.sources},
-          {"runs_per_task", {a.min_runs_per_task, a.max_runs_per_task}},
-          {"metrics", metrics},
-          {"tasks", tasks},
-          {"profile", profile},
-          {"curve", curve},
+  return {{"agent", a.agent},         {"name", a.name},
+          {"variant", a.variant},     {"budget_steps", a.budget_steps},
+          {"family", a.family},       {"suites", a.suites},
+          {"n_tasks", a.n_tasks},     {"n_runs", a.n_runs},
+          {"n_failed", a.n_failed},   {"n_unfinished", a.n_unfinished},
+          {"n_invalid", a.n_invalid}, {"n_imported", a.n_imported},
+          {"sources", a.sources},     {"runs_per_task", {a.min_runs_per_task, a.max_runs_per_task}},
+          {"metrics", metrics},       {"tasks", tasks},
+          {"profile", profile},       {"curve", curve},
           {"warnings", a.warnings}};
 }
 

@@ -53,13 +53,14 @@ namespace {
 std::string AgentsMarkdown(const CategoryRow& c) {
   std::string out;
   out +=
-      "| agent | suite | tasks | runs | mean [95% CI] | median | IQM | optimality gap | "
+      "| agent | suite | steps | tasks | runs | mean [95% CI] | median | IQM | optimality gap | "
       "family | imported |\n";
-  out += "|---|---|---|---|---|---|---|---|---|---|\n";
+  out += "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& a : c.agents) {
     auto iv = [&](const Interval& i) { return a.n_runs ? FormatInterval(i, 3) : std::string("—"); };
     out += fmt::format(
-        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", a.agent, fmt::join(a.suites, "+"),
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", a.agent,
+        fmt::join(a.suites, "+"), a.budget_steps ? std::to_string(a.budget_steps) : "mixed",
         a.n_tasks, a.n_runs, iv(a.metrics.mean), iv(a.metrics.median), iv(a.metrics.iqm),
         iv(a.metrics.optimality_gap), a.family.empty() ? "—" : a.family,
         a.n_imported ? fmt::format("{} ({})", a.n_imported, fmt::join(a.sources, "; "))
@@ -161,7 +162,7 @@ std::string ToMarkdown(const Report& report) {
 std::string ToCsv(const Report& report) {
   std::string out =
       "category,agent,suites,n_tasks,n_runs,n_failed,n_unfinished,metric,point,ci_lo,ci_hi,"
-      "family,n_imported,interval\n";
+      "family,n_imported,interval,budget_steps\n";
   const std::string method = ToString(report.bootstrap.method);
   for (const auto& c : report.categories) {
     for (const auto& a : c.agents) {
@@ -174,7 +175,7 @@ std::string ToCsv(const Report& report) {
                         CsvField(fmt::format("{}", fmt::join(a.suites, "+"))), a.n_tasks, a.n_runs,
                         a.n_failed, a.n_unfinished, name);
         const std::string suffix =
-            fmt::format(",{},{},{}\n", CsvField(a.family), a.n_imported, method);
+            fmt::format(",{},{},{},{}\n", CsvField(a.family), a.n_imported, method, a.budget_steps);
         if (a.n_runs == 0) {
           out += prefix + ",," + suffix;
         } else if (!iv.has_ci) {  // no interval to give: empty bounds, as for a missing value

@@ -28,6 +28,11 @@ class ReportCommand final : public Command {
         ->delimiter(',');
     app_->add_option("--agents", options_.agents, "Agents to include (comma-separated)")
         ->delimiter(',');
+    app_->add_option("--group-by", options_.group_by,
+                     "Pool variants over these settings (comma-separated: version, steps, "
+                     "source, render, observation or an agent_config key such as precision); "
+                     "by default every variant of an agent is its own row")
+        ->delimiter(',');
     AddEnumOption(app_, "--format", &format_, kOutputFormatNames,
                   OutputFormatNames({OutputFormat::kMarkdown, OutputFormat::kJson,
                                      OutputFormat::kCsv, OutputFormat::kHtml}),

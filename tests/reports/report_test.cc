@@ -118,7 +118,7 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
   EXPECT_NEAR(a["metrics"]["mean"]["point"].get<double>(), 0.3, 1e-12);
   EXPECT_EQ(a["metrics"]["mean"]["ci"].size(), 2u);
   EXPECT_TRUE(a["metrics"].contains("iqm"));
-  EXPECT_NE(ToMarkdown(*report).find("| random | dmc | 1 | 2 | 0.300"), std::string::npos);
+  EXPECT_NE(ToMarkdown(*report).find("| random | dmc | 2000 | 1 | 2 | 0.300"), std::string::npos);
   EXPECT_NE(ToCsv(*report).find("C8,random,dmc,1,2,1,1,mean,0.3,"), std::string::npos);
 
   o.categories = {"C8"};
@@ -431,7 +431,7 @@ TEST(Report, OneRunPerTaskClaimsNoCertainty) {
   EXPECT_NE(note.find("--task-bootstrap"), std::string::npos) << note;
 
   const std::string md = ToMarkdown(*report);
-  EXPECT_NE(md.find("| a | dmc | 3 | 3 | 0.750 [—] |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| a | dmc | 2000 | 3 | 3 | 0.750 [—] |"), std::string::npos) << md;
   EXPECT_NE(md.find("how often the order holds: —"), std::string::npos) << md;
   EXPECT_NE(md.find("P(best) —"), std::string::npos) << md;
   EXPECT_EQ(md.find("% of bootstrap"), std::string::npos) << md;

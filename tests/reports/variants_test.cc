@@ -1,0 +1,249 @@
+// Variants in reports: runs of one agent with different settings never share a row, rows are
+// labelled by what differs, and pooling over a setting is the user's explicit choice.
+#include "reports/variants.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "categories/category.h"
+#include "reports/report.h"
+
+namespace eh::reports {
+namespace {
+
+// One run's settings, set by chained calls: R().Seed(1).Ret(100).
+struct R {
+  std::string agent = "rs-linear";
+  nlohmann::json agent_config = nlohmann::json::object();
+  bool state = false;
+  int64_t seed = 0;
+  int64_t budget = 2000;
+  int64_t eval_every = 1000;
+  int threads = 1;
+  double ret = 500;  ///< the final evaluation's return
+
+  R& Agent(std::string a) {
+    agent = std::move(a);
+    return *this;
+  }
+  R& Config(nlohmann::json c) {
+    agent_config = std::move(c);
+    return *this;
+  }
+  R& State() {
+    state = true;
+    return *this;
+  }
+  R& Seed(int64_t s) {
+    seed = s;
+    return *this;
+  }
+  R& Budget(int64_t b) {
+    budget = b;
+    return *this;
+  }
+  R& EvalEvery(int64_t e) {
+    eval_every = e;
+    return *this;
+  }
+  R& Threads(int t) {
+    threads = t;
+    return *this;
+  }
+  R& Ret(double r) {
+    ret = r;
+    return *this;
+  }
+};
+
+// Stores a done C8 run as the harness would: its settings JSON has the agent_config, the
+// observation and render blocks, and settings that never change the method (threads).
+int64_t Add(db::Database& db, const R& r) {
+  db::RunSpec s;
+  s.agent = r.agent;
+  s.agent_version = "1";
+  s.task = "dmc/cartpole-swingup";
+  s.seed = r.seed;
+  s.budget_steps = r.budget;
+  s.eval_every = r.eval_every;
+  s.eval_episodes = 1;
+  const nlohmann::json j = {{"agent", r.agent},
+                            {"agent_config", r.agent_config},
+                            {"task", s.task},
+                            {"budget_steps", r.budget},
+                            {"eval_every", r.eval_every},
+                            {"observation", {{"pixels", !r.state}, {"state", r.state}}},
+                            {"render", "dmc"},
+                            {"threads", r.threads}};
+  s.config_json = j.dump();
+  const int64_t id = *db.EnsureRun(s);
+  EXPECT_TRUE(
+      db.AppendEpisodes(id, {{id, db::Phase::kEval, 0, r.budget, r.budget, r.ret, 1000, 0.1}}));
+  EXPECT_TRUE(db.FinishRun(id, db::RunStatus::kDone, ""));
+  return id;
+}
+
+Result<Report> Build(db::Database& db, std::vector<std::string> group_by = {}) {
+  ReportOptions o;
+  o.bootstrap.replications = 200;
+  o.comparison_replications = 100;
+  o.group_by = std::move(group_by);
+  static const auto cells = categories::CategorySet::Builtin();
+  return BuildReport(db, *cells, o);
+}
+
+const CategoryRow& C8(const Report& r) {
+  for (const auto& c : r.categories) {
+    if (c.id == "C8") return c;
+  }
+  ADD_FAILURE() << "no C8 row";
+  return r.categories.at(0);
+}
+
+std::vector<std::string> Labels(const CategoryRow& c) {
+  std::vector<std::string> out;
+  for (const auto& a : c.agents) out.push_back(a.agent);
+  return out;
+}
+
+TEST(Variants, DimsComeFromTheSpecAndTheStoredSettings) {
+  db::RunRecord run;
+  run.spec.agent = "sac";
+  run.spec.agent_version = "4";
+  run.spec.budget_steps = 100000;
+  run.spec.config_json =
+      R"({"agent_config":{"batch_size":128,"precision":"bf16"},"observation":{"pixels":false,)"
+      R"("state":true},"render":"fast","threads":2,"eval_every":1000})";
+  const VariantDims d = DimsOf(run);
+  EXPECT_EQ(d, (VariantDims{{"version", "4"},
+                            {"steps", "100000"},
+                            {"source", "harness"},
+                            {"render", "fast"},
+                            {"observation", "state"},
+                            {"batch_size", "128"},
+                            {"precision", "bf16"}}));
+  // An imported run names its origin; its settings JSON has no agent_config.
+  run.spec.source = "import:drq-paper";
+  run.spec.config_json = R"({"agent":"drq","steps":500000})";
+  EXPECT_EQ(DimsOf(run).at("source"), "drq-paper");
+  EXPECT_FALSE(DimsOf(run).count("observation"));
+}
+
+TEST(Variants, DifferentSettingsAreDifferentRowsLabelledByWhatDiffers) {
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  for (int64_t seed : {0, 1}) {
+    Add(*db, R().Seed(seed).Ret(100.0 + static_cast<double>(seed)));
+    Add(*db, R().Config({{"sigma", 0.05}}).Seed(seed).Ret(800));
+  }
+  auto report = Build(*db);
+  ASSERT_TRUE(report) << report.error().message;
+  const auto& c = C8(*report);
+  ASSERT_EQ(Labels(c), (std::vector<std::string>{"rs-linear", "rs-linear [sigma=0.05]"}));
+  for (const auto& a : c.agents) {
+    EXPECT_EQ(a.name, "rs-linear");
+    EXPECT_EQ(a.n_runs, 2) << a.agent;  // never four runs with seed 0 twice
+    EXPECT_EQ(a.budget_steps, 2000);
+  }
+  EXPECT_EQ(c.agents[1].variant.at("sigma"), "0.05");
+  EXPECT_FALSE(c.agents[0].variant.count("sigma"));
+  // The ranking, the family view and the JSON all speak of variants.
+  EXPECT_EQ(c.ranking.entries.at(0).agent, "rs-linear [sigma=0.05]");
+  const auto j = ToJson(*report);
+  bool found = false;
+  for (const auto& cell : j["categories"]) {
+    for (const auto& a : cell["agents"]) {
+      if (a["agent"] != "rs-linear [sigma=0.05]") continue;
+      found = true;
+      EXPECT_EQ(a["name"], "rs-linear");
+      EXPECT_EQ(a["variant"]["sigma"], "0.05");
+      EXPECT_EQ(a["budget_steps"], 2000);
+    }
+  }
+  EXPECT_TRUE(found);
+  EXPECT_NE(ToMarkdown(*report).find("| rs-linear [sigma=0.05] | dmc | 2000 | 1 | 2 |"),
+            std::string::npos);
+}
+
+TEST(Variants, ObservationModeIsAVariantAndALoneVariantKeepsTheBareName) {
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  Add(*db, R().Agent("sac"));
+  Add(*db, R().Agent("sac").State());
+  Add(*db, R().Agent("random"));
+  auto report = Build(*db);
+  ASSERT_TRUE(report) << report.error().message;
+  EXPECT_EQ(Labels(C8(*report)), (std::vector<std::string>{"random", "sac", "sac (state)"}));
+}
+
+TEST(Variants, GroupByPoolsDeliberatelyAndSaysSo) {
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  for (int64_t seed : {0, 1}) {
+    Add(*db, R().Config({{"precision", "fp32"}}).Seed(seed));
+    Add(*db, R().Config({{"precision", "bf16"}}).Seed(seed));
+  }
+  auto report = Build(*db, {"precision"});
+  ASSERT_TRUE(report) << report.error().message;
+  const auto& c = C8(*report);
+  ASSERT_EQ(Labels(c), (std::vector<std::string>{"rs-linear"}));
+  EXPECT_EQ(c.agents[0].n_runs, 4);
+  ASSERT_FALSE(report->warnings.empty());
+  EXPECT_NE(report->warnings[0].find("pooled over precision"), std::string::npos);
+
+  auto typo = Build(*db, {"precison"});
+  ASSERT_FALSE(typo);
+  EXPECT_NE(typo.error().message.find("did you mean 'precision'"), std::string::npos)
+      << typo.error().message;
+}
+
+TEST(Variants, ARowCountsOneRunPerTaskAndSeed) {
+  // Two runs that differ only in threads and the evaluation schedule are one variant: the
+  // second is left out, and the report names it.
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  const int64_t first = Add(*db, R().Seed(0).Threads(1).Ret(100));
+  const int64_t twin = Add(*db, R().Seed(0).EvalEvery(500).Threads(2).Ret(900));
+  auto report = Build(*db);
+  ASSERT_TRUE(report) << report.error().message;
+  const auto& c = C8(*report);
+  ASSERT_EQ(c.agents.size(), 1u);
+  EXPECT_EQ(c.agents[0].n_runs, 1);
+  // Which one is scored follows the report's fixed visiting order (seed, settings hash): the
+  // other is named.
+  int named = 0;
+  for (const auto& w : report->warnings) {
+    for (int64_t id : {first, twin}) {
+      named += w.find(fmt::format("run {} (rs-linear", id)) != std::string::npos ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(named, 1);
+}
+
+TEST(Variants, RowsAtDifferentBudgetsAreFlagged) {
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  Add(*db, R().Agent("a").Budget(3000));
+  Add(*db, R().Agent("b").Budget(500000));
+  auto report = Build(*db);
+  ASSERT_TRUE(report) << report.error().message;
+  const auto& c = C8(*report);
+  bool flagged = false;
+  for (const auto& w : c.warnings) {
+    flagged = flagged || (w.find("different budgets") != std::string::npos &&
+                          w.find("a at 3000 env steps") != std::string::npos &&
+                          w.find("b at 500000 env steps") != std::string::npos);
+  }
+  EXPECT_TRUE(flagged);
+  // A budget that differs within one agent makes two variants.
+  Add(*db, R().Agent("a").Budget(500000));
+  report = Build(*db);
+  ASSERT_TRUE(report);
+  EXPECT_EQ(Labels(C8(*report)),
+            (std::vector<std::string>{"a [steps=3000]", "a [steps=500000]", "b"}));
+}
+
+}  // namespace
+}  // namespace eh::reports
