@@ -19,108 +19,6 @@
 namespace eh::agents {
 namespace {
 
-using sac::RewardHead;
-
-sac::Variant FlavourVariant(SacFlavour f) {
-  switch (f) {
-    case SacFlavour::kSac:
-      return {false, RewardHead::kNone};
-    case SacFlavour::kBaseline:
-      return {true, RewardHead::kAfterTransition};
-    case SacFlavour::kNoReward:
-      return {true, RewardHead::kNone};
-    case SacFlavour::kNoTransition:
-      return {false, RewardHead::kStateAction};
-    case SacFlavour::kLinearReward:
-      return {true, RewardHead::kLinearAfterTransition};
-    case SacFlavour::kRewardStateActionNext:
-      return {true, RewardHead::kStateActionNext};
-    case SacFlavour::kCurl: {
-      // curl_sac.py: the InfoNCE step; encoders without tanh (output_logits=True); the actor's
-      // own linear + LayerNorm over the critic's convs; weight_init's delta-orthogonal convs.
-      sac::Variant v;
-      v.contrastive = true;
-      v.latent_tanh = false;
-      v.actor_head = true;
-      v.delta_orthogonal_convs = true;
-      return v;
-    }
-    case SacFlavour::kSacAe: {
-      // sac_ae.py: the decoder and its step; the encoder's tanh comes from SAC-AE's defaults
-      // (latent_tanh = 1) through VariantFor.
-      sac::Variant v;
-      v.reconstruction = true;
-      return v;
-    }
-    case SacFlavour::kReconstruction:
-    case SacFlavour::kRelevantReconstruction: {
-      // agent_sac_reconstruction.py ("Case 8"): transition, reward and next-frame decoder; the
-      // relevant-only variant weights the decoder's error by the environment's mask.
-      sac::Variant v{true, RewardHead::kAfterTransition};
-      v.next_frame_reconstruction = true;
-      v.relevant_only = f == SacFlavour::kRelevantReconstruction;
-      return v;
-    }
-    case SacFlavour::kDbc: {
-      // bisim_agent.py: the bisimulation and model losses in their own step; the encoder has no
-      // tanh (encoder.py PixelEncoder.forward returns the LayerNorm's output), which the pixel
-      // networks already give with DBC's latent_tanh = 0.
-      sac::Variant v;
-      v.bisimulation = true;
-      return v;
-    }
-    case SacFlavour::kMultistep:
-      // agent_sac_base.py's losses over the rollout that its update_transition_model unrolls
-      // (horizon from HyperFor).
-      return {true, RewardHead::kAfterTransition};
-    case SacFlavour::kSpr:
-    case SacFlavour::kSprNoAug: {
-      // agent_sac_SPR.py ("Case 8: Baseline + Non-Contrastive"): transition, no reward.
-      sac::Variant v{true, RewardHead::kNone};
-      v.spr = true;
-      return v;
-    }
-    case SacFlavour::kContrastiveTransition: {
-      // agent_sac_contrastive.py ("Case 7"): transition and reward, the energy loss.
-      sac::Variant v{true, RewardHead::kAfterTransition};
-      v.energy_contrastive = true;
-      return v;
-    }
-    case SacFlavour::kValueAware:
-    case SacFlavour::kValueAwareNoReward: {
-      // agent_sac_value.py ("Case 5: Baseline + Value Aware") has no reward loss; the paper
-      // also reports it with the Baseline's reward head, which kValueAware keeps.
-      sac::Variant v{
-          true, f == SacFlavour::kValueAware ? RewardHead::kAfterTransition : RewardHead::kNone};
-      v.value_aware = true;
-      return v;
-    }
-  }
-  return {};
-}
-
-// Whether `v`'s losses can run over a rollout of more than one step: those of P's squared error,
-// SPR's and the contrastive's (R(s, a, s'), the next-frame decoder and the value-aware loss are
-// one-step losses).
-bool RollsOut(const sac::Variant& v) {
-  return v.transition && !v.value_aware && !v.next_frame_reconstruction &&
-         v.reward != RewardHead::kStateActionNext;
-}
-
-// Why `f` learns from pixels only ("" when it learns from state vectors too).
-const char* PixelsOnlyBecause(SacFlavour f) {
-  switch (f) {
-    case SacFlavour::kCurl:
-      return "its contrastive views are augmented images";
-    case SacFlavour::kSacAe:
-    case SacFlavour::kReconstruction:
-    case SacFlavour::kRelevantReconstruction:
-      return "its decoder reconstructs images";
-    default:
-      return "";
-  }
-}
-
 // Runs `f`, turning libtorch's exceptions into the agent's error value.
 template <class F>
 Status Guard(const char* what, F&& f) {
@@ -426,11 +324,11 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   }
   sac::Hyper h = sac::HyperFor(flavour, env.task);
   EH_TRY(sac::ApplyConfig(ctx.config, &h));
-  if (h.horizon > 1 && !RollsOut(FlavourVariant(flavour))) {
+  if (h.horizon > 1 && !sac::RollsOut(sac::InfoOf(flavour).variant)) {
     // The agents that take a horizon, from the flavours themselves.
     std::vector<std::string_view> rolling;
     for (const auto& [f, name] : kSacFlavourNames.entries()) {
-      if (RollsOut(FlavourVariant(f))) rolling.push_back(name);
+      if (sac::RollsOut(sac::InfoOf(f).variant)) rolling.push_back(name);
     }
     return Fail(
         ErrorCode::kInvalidArgument,
@@ -451,7 +349,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
   auto layout = LayoutInput("sac", o, augmenter, &ro);
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
-  if (const char* why = PixelsOnlyBecause(flavour); *why != '\0' && !shapes.pixels) {
+  if (const char* why = sac::InfoOf(flavour).pixels_only_because; *why != '\0' && !shapes.pixels) {
     return LearnsFromPixelsOnly(kSacFlavourNames.ToString(flavour), why);
   }
   if (flavour == SacFlavour::kRelevantReconstruction) {
@@ -480,43 +378,6 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
 }
 
 }  // namespace
-
-sac::Variant sac::VariantFor(SacFlavour flavour, bool pixels, const Hyper& h) {
-  sac::Variant variant = FlavourVariant(flavour);
-  if (pixels) {
-    // The paper's code (agents/auxiliary_funcs.py, as RAD's and CURL's): the actor has its own
-    // linear + LayerNorm over the critic's conv layers (copy_conv_weights_from), trained by the
-    // actor loss with the convs detached; convs start delta-orthogonal (weight_init); the
-    // LayerNorm's output goes on without tanh unless latent_tanh asks for it.
-    variant.actor_head = true;
-    variant.delta_orthogonal_convs = true;
-    variant.latent_tanh = h.latent_tanh != 0;
-  }
-  variant.horizon = h.horizon;
-  return variant;
-}
-
-sac::Hyper sac::HyperFor(SacFlavour flavour, const std::string& task) {
-  if (flavour == SacFlavour::kCurl) return CurlDefaultsFor(task);
-  if (flavour == SacFlavour::kSacAe) return SacAeDefaultsFor(task);
-  if (flavour == SacFlavour::kDbc) return DbcDefaultsFor(task);
-  Hyper h = DefaultsFor(task);
-  // The paper's code: train.py --horizon 3 by default (cases 5 to 7; case 5 reads only its first
-  // step), and case 8 (SPR) sets horizon 5.
-  switch (flavour) {
-    case SacFlavour::kMultistep:
-    case SacFlavour::kContrastiveTransition:
-      h.horizon = 3;
-      break;
-    case SacFlavour::kSpr:
-    case SacFlavour::kSprNoAug:
-      h.horizon = 5;
-      break;
-    default:
-      break;
-  }
-  return h;
-}
 
 Result<std::unique_ptr<Agent>> MakeSacAgent(const AgentContext& context, SacFlavour flavour) {
   try {
