@@ -71,6 +71,15 @@ std::vector<AgentInfo> MakeTable() {
         },
         f.in_default_set);
     a.wants_mask = f.wants_mask;
+    if (f.flavour == SacFlavour::kDrq) {
+      // Before the continuous DrQ, `drq` named today's drq-discrete: a database's unfinished
+      // runs stored under that name on discrete tasks still resume with the learner they began
+      // with. New discrete runs are planned as drq-discrete (`drq` acts in continuous tasks).
+      a.make = [](const AgentContext& c) {
+        const bool discrete = c.env.action.type == ActionType::kDiscrete;
+        return MakeTorchAgent(discrete ? kDerFlavourNames.ToString(DerFlavour::kDrq) : "drq", c);
+      };
+    }
     t.push_back(std::move(a));
   }
   // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a

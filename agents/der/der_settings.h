@@ -30,7 +30,7 @@ inline constexpr auto kDerFlavourNames =
     MakeEnumNames<DerFlavour>("DER agent", {{DerFlavour::kDer, "der"},
                                             {DerFlavour::kBaseline, "baseline-discrete"},
                                             {DerFlavour::kOtr, "otr"},
-                                            {DerFlavour::kDrq, "drq"},
+                                            {DerFlavour::kDrq, "drq-discrete"},
                                             {DerFlavour::kCurl, "curl-discrete"},
                                             {DerFlavour::kSpr, "spr-discrete"},
                                             {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});

@@ -43,6 +43,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
         shapes_(shapes),
         device_(device),
         contrastive_(variant.contrastive),
+        drq_(variant.drq),
         horizon_(variant.horizon),
         augment_training_(flavour != SacFlavour::kSprNoAug),
         masked_(variant.relevant_only),
@@ -239,6 +240,14 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
         TrainTransform(batch_.next_obs.data(), s, &next_aug_);
         b.next_obs = torch::from_blob(next_aug_.data(), shape, torch::kUInt8).to(device_);
       }
+      if (drq_) {
+        // DrQ's second views: independent draws of the augmentation of the same s and s'
+        // (drq's replay_buffer.sample: obs_aug and next_obs_aug beside obs and next_obs).
+        TrainTransform(batch_.obs.data(), s, &obs_view2_);
+        b.obs_aug = torch::from_blob(obs_view2_.data(), shape, torch::kUInt8).to(device_);
+        TrainTransform(batch_.next_obs.data(), s, &next_view2_);
+        b.next_obs_aug = torch::from_blob(next_view2_.data(), shape, torch::kUInt8).to(device_);
+      }
       if (contrastive_) {
         // CURL's positive: a second, independent draw of the augmentation of the same frames
         // (the anchor is obs itself, as in curl's sample_cpc).
@@ -297,6 +306,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   sac::Shapes shapes_;
   torch::Device device_;
   bool contrastive_;
+  bool drq_;               ///< DrQ's second views of s and s' go into every batch
   int horizon_;            ///< rollout steps sampled per batch row (1: transitions only)
   bool augment_training_;  ///< false for spr-no-aug: training batches get the eval transform
   bool masked_;            ///< relevant-only reconstruction: next_obs comes with its mask
@@ -310,6 +320,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   bool episode_started_ = false;
   ReplayBatch batch_;
   std::vector<uint8_t> obs_aug_, next_aug_, pos_aug_, seq_aug_;
+  std::vector<uint8_t> obs_view2_, next_view2_;        ///< DrQ's second views of s and s'
   std::vector<uint8_t> joint_, joint_aug_, mask_aug_;  ///< next_obs and its mask, augmented as one
   std::vector<float> action_buf_;
   LossMeans loss_means_;  ///< the losses since the last TakeTrainingStats

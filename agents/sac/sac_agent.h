@@ -1,7 +1,8 @@
 // The libtorch SAC agents: `sac` (Baseline-v0; RAD under a cell's augmentation), the paper's
 // Baseline with its ablations and its multi-step, contrastive and value-aware losses, `curl`
 // (Contrastive), `spr` (Non-contrastive), `sac-ae` and `baseline-reconstruction`
-// (Reconstruction) and `dbc` (State metric). This header has no torch dependency.
+// (Reconstruction), `dbc` (State metric) and `drq` (Baseline-v0: DrQ's regularisers). This header
+// has no torch dependency.
 #pragma once
 
 #include <memory>
@@ -32,6 +33,7 @@ enum class SacFlavour {
   kValueAware,              ///< the Baseline with P's loss replaced by a value-aware loss
   kValueAwareNoReward,      ///< the value-aware loss alone, no reward head
   kRelevantReconstruction,  ///< baseline-reconstruction's loss on the task's pixels only
+  kDrq,                     ///< DrQ: SAC with K/M-averaged augmented targets and Q losses
 };
 
 /// The registry's agent name of each flavour.
@@ -52,7 +54,8 @@ inline constexpr auto kSacFlavourNames = MakeEnumNames<SacFlavour>(
                   {SacFlavour::kContrastiveTransition, "baseline-contrastive"},
                   {SacFlavour::kValueAware, "baseline-value-aware"},
                   {SacFlavour::kValueAwareNoReward, "baseline-value-aware-no-reward"},
-                  {SacFlavour::kRelevantReconstruction, "baseline-relevant-reconstruction"}});
+                  {SacFlavour::kRelevantReconstruction, "baseline-relevant-reconstruction"},
+                  {SacFlavour::kDrq, "drq"}});
 
 /// Builds a SAC-family agent for `context` (pixels when the env has them, else state).
 /// Settings in context.config override the paper's hyperparameters (docs/agents.md).

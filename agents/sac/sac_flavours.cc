@@ -132,6 +132,14 @@ std::vector<FlavourInfo> MakeFlavours() {
        "the value-aware transition loss alone, no reward head (the paper's code's Baseline + "
        "Value Aware)",
        false, "", false, With(Heads(true, kNoReward), &Variant::value_aware), DefaultsFor},
+      // drq.py DRQAgent: SAC whose target averages K = 2 augmentations of s' and whose critic
+      // loss sums M = 2 augmentations of s; the actor's own head over the critic's tied convs
+      // and delta-orthogonal convs are the pixel networks VariantFor gives every flavour.
+      {F::kDrq, "Baseline-v0", "1",
+       "DrQ: sac with the target averaged over 2 augmentations of s' and the Q loss over 2 of s "
+       "(DrQ's settings; the cell's shift augmentation is DrQ's own); pixels",
+       false, "its regularisers average over augmented images", false,
+       With(Variant{}, &Variant::drq), DrqDefaultsFor},
   };
 }
 

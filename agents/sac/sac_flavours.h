@@ -69,6 +69,10 @@ struct Variant {
   /// action matches the soft value at s'; the reward head optional; its step comes after the
   /// actor's and the targets'.
   bool value_aware = false;
+  /// DrQ's regularisers (denisyarats/drq, drq.py update_critic): the soft target averaged over
+  /// K = 2 augmentations of s' (Batch::next_obs, next_obs_aug), and the critic's squared error
+  /// summed over M = 2 augmentations of s (Batch::obs, obs_aug) against that one target.
+  bool drq = false;
 };
 
 /// One SAC-family flavour: everything about it but its loss code.

@@ -480,21 +480,30 @@ torch::Tensor Learner::Act(const torch::Tensor& obs, bool deterministic) {
   return a.to(torch::kCPU).contiguous();
 }
 
+torch::Tensor Learner::SoftTarget(const torch::Tensor& next_obs, const Batch& b) {
+  torch::NoGradGuard no_grad;
+  auto next_latent = ActorLatent(next_obs);
+  auto [next_action, next_log_prob] = Sample(next_latent);
+  auto next_target_latent = target_encoder->forward(next_obs);
+  auto sa = torch::cat({next_target_latent, next_action}, -1);
+  auto v =
+      torch::min(q1_target->forward(sa), q2_target->forward(sa)) - log_alpha_.exp() * next_log_prob;
+  return b.reward + b.discount * v;
+}
+
+torch::Tensor Learner::QLoss(const torch::Tensor& obs, const torch::Tensor& action,
+                             const torch::Tensor& target) {
+  auto sa = torch::cat({encoder->forward(obs), action}, -1);
+  return torch::mse_loss(q1->forward(sa), target) + torch::mse_loss(q2->forward(sa), target);
+}
+
 torch::Tensor Learner::CriticLoss(const Batch& b, Losses* losses) {
-  torch::Tensor target;
-  {
-    torch::NoGradGuard no_grad;
-    auto next_latent = ActorLatent(b.next_obs);
-    auto [next_action, next_log_prob] = Sample(next_latent);
-    auto next_target_latent = target_encoder->forward(b.next_obs);
-    auto sa = torch::cat({next_target_latent, next_action}, -1);
-    auto v = torch::min(q1_target->forward(sa), q2_target->forward(sa)) -
-             log_alpha_.exp() * next_log_prob;
-    target = b.reward + b.discount * v;
-  }
-  auto latent = encoder->forward(b.obs);
-  auto sa = torch::cat({latent, b.action}, -1);
-  auto loss = torch::mse_loss(q1->forward(sa), target) + torch::mse_loss(q2->forward(sa), target);
+  torch::Tensor target = SoftTarget(b.next_obs, b);
+  // DrQ: the target is the mean over the K = 2 views of s', and the loss the sum over the M = 2
+  // views of s (drq.py: (target_Q + target_Q_aug) / 2, critic_loss += the augmented terms).
+  if (variant_.drq) target = (target + SoftTarget(b.next_obs_aug, b)) / 2;
+  auto loss = QLoss(b.obs, b.action, target);
+  if (variant_.drq) loss = loss + QLoss(b.obs_aug, b.action, target);
   losses->critic = loss.item<double>();
   return loss;
 }

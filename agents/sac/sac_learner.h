@@ -136,6 +136,8 @@ torch::nn::Sequential Mlp(int in, int hidden, int out, int layers);
 /// mask as floats in {0, 1}, one channel per stacked frame [N, frames, H, W].
 struct Batch {
   torch::Tensor obs, action, reward, discount, next_obs, obs_pos;
+  /// Variant::drq: second, independent draws of the augmentation of obs and next_obs.
+  torch::Tensor obs_aug, next_obs_aug;
   torch::Tensor future_obs, future_action, future_reward;
   torch::Tensor next_mask;
 };
@@ -167,6 +169,12 @@ class Learner {
 
   /// The critic's loss (filled into `losses`).
   torch::Tensor CriticLoss(const Batch& b, Losses* losses);
+  /// The soft Bellman target r + γ (min Q̄(s', a') − α log π(a'|s')) with a' ~ π(·|s'), for the
+  /// view `next_obs` of the batch's s' (no gradient).
+  torch::Tensor SoftTarget(const torch::Tensor& next_obs, const Batch& b);
+  /// The critic's error on the view `obs` of s: MSE(Q1(s, a), target) + MSE(Q2(s, a), target).
+  torch::Tensor QLoss(const torch::Tensor& obs, const torch::Tensor& action,
+                      const torch::Tensor& target);
 
   /// The Baseline's head losses on a fresh encoding of the batch (transition onto the detached
   /// encoding of s', reward, and with Variant::next_frame_reconstruction the squared error of

@@ -127,6 +127,23 @@ Hyper DbcDefaultsFor(const std::string& task) {
   return h;
 }
 
+Hyper DrqDefaultsFor(const std::string& task) {
+  Hyper h = DefaultsFor(task);
+  // config.yaml: lr 1e-3 for all (no per-task exception), batch_size 512 ("please use a batch
+  // size of 512 to reproduce the results in the paper"), num_seed_steps 1000, critic_tau 0.01,
+  // actor_update_frequency 2, critic_target_update_frequency 2, init_temperature 0.1, hidden
+  // 1024 x 2, log_std_bounds [-10, 2], feature_dim 50, replay 100000; drq.py: four 3x3 convs of
+  // 32 filters (the first stride 2), log_alpha_optimizer Adam(lr) with default betas.
+  h.lr = 1e-3;
+  h.batch_size = 512;
+  h.tau = 0.01;
+  h.encoder_tau = 0.01;  // critic_target holds the encoder: soft_update_params(critic, ..., tau)
+  h.latent_tanh = 1;     // Encoder.output_logits = False: tanh after the LayerNorm
+  h.alpha_lr = 1e-3;
+  h.alpha_beta1 = 0.9;
+  return h;
+}
+
 nlohmann::json PresetConfig(const std::string& preset) {
   if (preset == "quick") {
     // Sized so a whole quick C4 run fits 15 minutes on two cores (docs/agents.md).

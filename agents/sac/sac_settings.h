@@ -95,6 +95,13 @@ Hyper SacAeDefaultsFor(const std::string& task);
 /// transition_model.py and bisim_agent.py fix them; cheetah-run keeps the paper's 2e-4).
 Hyper DbcDefaultsFor(const std::string& task);
 
+/// DrQ's defaults for `task` (denisyarats/drq config.yaml and drq.py where they differ from the
+/// paper's code's: batch 512 as the config's comment asks for the paper's results, critic and
+/// encoder τ 0.01 (one critic_tau for the whole target critic, encoder included), tanh after
+/// the encoder's LayerNorm (output_logits False), α's Adam at lr 1e-3 with β (0.9, 0.999), and
+/// one lr of 1e-3 for every task, cheetah-run included).
+Hyper DrqDefaultsFor(const std::string& task);
+
 /// The agent settings a budget preset uses ("quick": small batch and warm-up; others: none).
 nlohmann::json PresetConfig(const std::string& preset);
 

@@ -640,7 +640,7 @@ TEST_F(DerLearnerTest, SprStepTrainsThePredictionsAndNotTheTarget) {
 }
 
 TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
-  for (const char* name : {"der", "baseline-discrete", "otr", "drq", "curl-discrete",
+  for (const char* name : {"der", "baseline-discrete", "otr", "drq-discrete", "curl-discrete",
                            "spr-discrete", "spr-no-aug-discrete"}) {
     auto info = LookupAgent(name);
     ASSERT_TRUE(info) << name;
@@ -653,7 +653,7 @@ TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
   EXPECT_EQ((*LookupAgent("der"))->family, "Baseline-v0");
   EXPECT_EQ((*LookupAgent("baseline-discrete"))->family, "Baseline");
   EXPECT_EQ((*LookupAgent("otr"))->family, "Baseline-v0");
-  EXPECT_EQ((*LookupAgent("drq"))->family, "Baseline-v0");
+  EXPECT_EQ((*LookupAgent("drq-discrete"))->family, "Baseline-v0");
   EXPECT_EQ((*LookupAgent("curl-discrete"))->family, "Contrastive");
   EXPECT_EQ((*LookupAgent("spr-discrete"))->family, "Non-contrastive");
   EXPECT_EQ((*LookupAgent("spr-no-aug-discrete"))->family, "Non-contrastive");
@@ -663,8 +663,8 @@ TEST(DerRegistry, DiscreteAgentsAreRegisteredWithPresets) {
   EXPECT_EQ(otr_quick["epsilon_decay_steps"], 500) << otr_quick.dump();
   EXPECT_FALSE((*LookupAgent("der"))->preset_config("quick").contains("epsilon_decay_steps"));
   // Settings are checked against the flavour's own defaults.
-  EXPECT_TRUE((*LookupAgent("drq"))->check_config({{"epsilon_train", 0.1}}));
-  EXPECT_FALSE((*LookupAgent("drq"))->check_config({{"epsilon_train", 1.5}}));
+  EXPECT_TRUE((*LookupAgent("drq-discrete"))->check_config({{"epsilon_train", 0.1}}));
+  EXPECT_FALSE((*LookupAgent("drq-discrete"))->check_config({{"epsilon_train", 1.5}}));
 }
 
 TEST(DerSettings, FlavourDefaultsAreThePublishedAtari100kConfigs) {

@@ -1029,9 +1029,8 @@ TEST_F(SacLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
   // Each flavour once, on state where it takes state; pixels for the pixel networks (the conv
   // encoder, the actor's own head) through `sac`, and for the flavours whose parts need images.
   for (const auto& [flavour, name] : kSacFlavourNames.entries()) {
-    const bool masked = flavour == SacFlavour::kRelevantReconstruction;
-    const bool pixels_only = flavour == SacFlavour::kCurl || flavour == SacFlavour::kSacAe ||
-                             flavour == SacFlavour::kReconstruction || masked;
+    const bool masked = InfoOf(flavour).wants_mask;
+    const bool pixels_only = *InfoOf(flavour).pixels_only_because != '\0';
     auto pixel_spec = SmallPixelSpec(16);
     pixel_spec.observation.has_mask = masked;
     if (pixels_only || flavour == SacFlavour::kSac) ExpectExactResume(pixel_spec, flavour);
@@ -1051,6 +1050,73 @@ TEST(SacSettings, DefaultsAreThePapersCodesArguments) {
     EXPECT_EQ(h.init_steps, 1000);
     EXPECT_EQ(h.precision, Precision::kFp32);
   }
+}
+
+// DrQ's K/M averaging on a hand-built batch. A near-deterministic policy (σ ≈ 1e-9, α ≈ 1e-6)
+// makes each view's target a function of the weights alone, so the hand computation can repeat
+// it.
+TEST_F(SacLearnerTest, DrqTargetAveragesTwoViewsOfTheNextFrameAndTheLossSumsTwoViews) {
+  const Shapes s = SmallPixels();
+  Hyper h = SmallHyper();
+  h.log_std_min = -20;
+  h.log_std_max = -19.9;
+  h.init_temperature = 1e-6;
+  Batch b = FixedBatch(s, 8);
+  torch::manual_seed(77);
+  b.obs_aug = torch::randint(0, 256, b.obs.sizes(), torch::kUInt8);
+  b.next_obs_aug = torch::randint(0, 256, b.next_obs.sizes(), torch::kUInt8);
+  Learner drq(s, VariantFor(SacFlavour::kDrq, true, h), h, torch::kCPU, 5);
+  ASSERT_TRUE(VariantFor(SacFlavour::kDrq, true, h).drq);
+  Losses losses;
+  const double loss = drq.CriticLoss(b, &losses).item<double>();
+  const auto target = (drq.SoftTarget(b.next_obs, b) + drq.SoftTarget(b.next_obs_aug, b)) / 2;
+  const double by_hand =
+      (drq.QLoss(b.obs, b.action, target) + drq.QLoss(b.obs_aug, b.action, target)).item<double>();
+  EXPECT_NEAR(loss, by_hand, 1e-4 * std::abs(by_hand));
+  EXPECT_DOUBLE_EQ(losses.critic, loss);
+  // Each view's target is the one-view soft target: K = 1 and M = 1 give plain SAC's loss.
+  const double one_view = drq.QLoss(b.obs, b.action, drq.SoftTarget(b.next_obs, b)).item<double>();
+  EXPECT_GT(std::abs(loss - one_view), 1e-3 * std::abs(one_view));
+  // Identical views: the same target twice and the same error twice.
+  Batch same = b;
+  same.obs_aug = b.obs;
+  same.next_obs_aug = b.next_obs;
+  EXPECT_NEAR(drq.CriticLoss(same, &losses).item<double>(), 2 * one_view, 1e-4 * one_view);
+  // The critic trains through both views of s: the encoder's gradient differs from one view's.
+  drq.CriticLoss(b, &losses).backward();
+  const auto both = drq.encoder->parameters()[0].grad().clone();
+  for (auto& p : drq.encoder->parameters()) p.mutable_grad() = torch::Tensor();
+  drq.QLoss(b.obs, b.action, target).backward();
+  EXPECT_FALSE(torch::allclose(both, drq.encoder->parameters()[0].grad()));
+}
+
+TEST(SacSettings, DrqDefaultsAreDrqsConfig) {
+  const Hyper d = HyperFor(SacFlavour::kDrq, "dmc/cheetah-run");
+  EXPECT_EQ(d.batch_size, 512);
+  EXPECT_EQ(d.lr, 1e-3);  // one lr for every task, cheetah-run included
+  EXPECT_EQ(d.tau, 0.01);
+  EXPECT_EQ(d.encoder_tau, 0.01);
+  EXPECT_EQ(d.latent_tanh, 1);
+  EXPECT_EQ(d.alpha_lr, 1e-3);
+  EXPECT_EQ(d.alpha_beta1, 0.9);
+  EXPECT_EQ(d.init_steps, 1000);
+  EXPECT_EQ(d.init_temperature, 0.1);
+  EXPECT_EQ(d.actor_update_every, 2);
+  EXPECT_EQ(d.target_update_every, 2);
+  EXPECT_EQ(d.hidden, 1024);
+  EXPECT_EQ(d.latent, 50);
+  const auto& info = InfoOf(SacFlavour::kDrq);
+  EXPECT_STREQ(info.family, "Baseline-v0");
+  EXPECT_NE(std::string(info.pixels_only_because), "");
+}
+
+TEST_F(SacLearnerTest, DrqAgentTrainsOnPixelsIsSeededAndRefusesState) {
+  auto spec = SmallPixelSpec(16);
+  ExpectSeeded(spec, SacFlavour::kDrq, 3, 2, 4);
+  auto state = MakeSacAgent(SmallContext(StateSpec(), 1), SacFlavour::kDrq);
+  ASSERT_FALSE(state);
+  EXPECT_NE(state.error().message.find("augmented images"), std::string::npos)
+      << state.error().message;
 }
 
 TEST_F(SacLearnerTest, Bf16ResumesExactlyFromACheckpoint) {

@@ -66,8 +66,20 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
-  EXPECT_EQ(learners, 24);
-  EXPECT_EQ(pixel_only, 5);
+  EXPECT_EQ(learners, 25);
+  EXPECT_EQ(pixel_only, 6);
+  // A run stored as `drq` on a discrete task (before the continuous DrQ took the name) still
+  // gets the learner it began with, DrQ(epsilon), now registered as drq-discrete.
+  {
+    AgentContext ctx;
+    ctx.env = Spec(categories::ActionType::kDiscrete);
+    ctx.augmentation = categories::Augmentation::kNone;
+    ctx.budget_steps = 100;
+    ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
+    auto legacy = (*LookupAgent("drq"))->make(ctx);
+    EXPECT_TRUE(legacy) << legacy.error().message;
+    EXPECT_FALSE((*LookupAgent("drq"))->Supports(categories::ActionType::kDiscrete));
+  }
   auto unknown = (*module)->make("no-such-learner", AgentContext{});
   ASSERT_FALSE(unknown);
   EXPECT_EQ(unknown.error().code, ErrorCode::kInvalidArgument);

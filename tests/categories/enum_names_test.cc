@@ -146,7 +146,7 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
                   Expected<DerFlavour>{{DerFlavour::kDer, "der"},
                                        {DerFlavour::kBaseline, "baseline-discrete"},
                                        {DerFlavour::kOtr, "otr"},
-                                       {DerFlavour::kDrq, "drq"},
+                                       {DerFlavour::kDrq, "drq-discrete"},
                                        {DerFlavour::kCurl, "curl-discrete"},
                                        {DerFlavour::kSpr, "spr-discrete"},
                                        {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});

@@ -1281,7 +1281,7 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
   // views; SPR's augmented sequences). One update a step here: OTR's eight would make this test
   // eight times dearer.
   const std::string db2 = dir_ + "/dqn.db";
-  auto dqn = Eh(args("C2", "otr,drq,curl-discrete,spr-discrete,spr-no-aug-discrete", db2,
+  auto dqn = Eh(args("C2", "otr,drq-discrete,curl-discrete,spr-discrete,spr-no-aug-discrete", db2,
                      R"({"batch_size": 8, "init_steps": 100, "hidden": 32,
                          "updates_per_step": 1, "epsilon_decay_steps": 100, "jumps": 2})",
                      "2"),
@@ -1309,7 +1309,7 @@ TEST_F(CliTest, DerTrainsOnArcadeBreakoutAndRefusesContinuousTasks) {
     EXPECT_EQ(Contains(last, "\"spr\""), agent.rfind("spr-", 0) == 0) << last;
   }
   EXPECT_EQ(dqn_rows[0]["agent"], "curl-discrete");
-  EXPECT_EQ(dqn_rows[1]["agent"], "drq");
+  EXPECT_EQ(dqn_rows[1]["agent"], "drq-discrete");
   EXPECT_EQ(dqn_rows[2]["agent"], "otr");
   EXPECT_EQ(dqn_rows[3]["agent"], "spr-discrete");
   EXPECT_EQ(dqn_rows[4]["agent"], "spr-no-aug-discrete");
