@@ -89,6 +89,11 @@ int main(int argc, char** argv) {
       // A relevance mask per stacked frame, about a fifth of the pixels marked.
       b.next_mask = torch::rand({batch, 3, 84, 84}).lt(0.2).to(torch::kFloat);
     }
+    if (variant.drq) {
+      // DrQ's second views of s and s'.
+      b.obs_aug = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
+      b.next_obs_aug = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
+    }
     if (variant.contrastive) b.obs_pos = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     // An update pair is one critic-only and one critic+actor+α+target step (both run every
     // other step), so a pair's half is the mean cost of one update.

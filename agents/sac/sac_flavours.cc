@@ -71,8 +71,8 @@ std::vector<FlavourInfo> MakeFlavours() {
        "momentum key encoder), CURL's networks and settings; pixels",
        false, "its contrastive views are augmented images", false,
        [] {
-         Variant v = With(Variant{}, &Variant::contrastive, &Variant::actor_head,
-                          &Variant::delta_orthogonal_convs);
+         Variant v = With(Variant{}, &Variant::contrastive, &Variant::actor_head);
+         v.conv_init = ConvInit::kDeltaOrthogonal;
          v.latent_tanh = false;
          return v;
        }(),
@@ -133,13 +133,19 @@ std::vector<FlavourInfo> MakeFlavours() {
        "Value Aware)",
        false, "", false, With(Heads(true, kNoReward), &Variant::value_aware), DefaultsFor},
       // drq.py DRQAgent: SAC whose target averages K = 2 augmentations of s' and whose critic
-      // loss sums M = 2 augmentations of s; the actor's own head over the critic's tied convs
-      // and delta-orthogonal convs are the pixel networks VariantFor gives every flavour.
+      // loss sums M = 2 augmentations of s; the actor's own head over the critic's tied convs is
+      // the pixel network VariantFor gives every flavour; utils.py weight_init makes the whole
+      // conv kernel orthogonal (not only its centre tap, as RAD's and CURL's do).
       {F::kDrq, "Baseline-v0", "1",
        "DrQ: sac with the target averaged over 2 augmentations of s' and the Q loss over 2 of s "
        "(DrQ's settings; the cell's shift augmentation is DrQ's own); pixels",
        false, "its regularisers average over augmented images", false,
-       With(Variant{}, &Variant::drq), DrqDefaultsFor},
+       [] {
+         Variant v = With(Variant{}, &Variant::drq);
+         v.conv_init = ConvInit::kOrthogonal;
+         return v;
+       }(),
+       DrqDefaultsFor},
   };
 }
 
@@ -167,10 +173,11 @@ Variant VariantFor(SacFlavour flavour, bool pixels, const Hyper& h) {
   if (pixels) {
     // The paper's code (agents/auxiliary_funcs.py, as RAD's and CURL's): the actor has its own
     // linear + LayerNorm over the critic's conv layers (copy_conv_weights_from), trained by the
-    // actor loss with the convs detached; convs start delta-orthogonal (weight_init); the
+    // actor loss with the convs detached; convs start delta-orthogonal (weight_init) unless the
+    // flavour's reference initialises them otherwise; the
     // LayerNorm's output goes on without tanh unless latent_tanh asks for it.
     variant.actor_head = true;
-    variant.delta_orthogonal_convs = true;
+    if (variant.conv_init == ConvInit::kDefault) variant.conv_init = ConvInit::kDeltaOrthogonal;
     variant.latent_tanh = h.latent_tanh != 0;
   }
   variant.horizon = h.horizon;

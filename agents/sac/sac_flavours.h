@@ -21,6 +21,13 @@ enum class RewardHead {
   kStateActionNext,        ///< R(s, a, s') beside the transition head (ablation "rsas")
 };
 
+/// How a learner's conv weights are initialised.
+enum class ConvInit {
+  kDefault,          ///< libtorch's default (kaiming-uniform)
+  kDeltaOrthogonal,  ///< zero but an orthogonal centre tap, ReLU gain (CURL's, RAD's weight_init)
+  kOrthogonal,       ///< the whole [out, in·k·k] kernel orthogonal, ReLU gain (DrQ's weight_init)
+};
+
 /// Which auxiliary heads train the encoder beside the critic, and the networks' shape: all off
 /// (and tanh on) is plain SAC.
 struct Variant {
@@ -35,9 +42,9 @@ struct Variant {
   /// The actor reads its own linear + LayerNorm over the critic's conv features (gradient-
   /// stopped at the convs), as CURL's and RAD's actors do; else the critic's latent, detached.
   bool actor_head = false;
-  /// Conv weights initialised delta-orthogonally (zero but an orthogonal centre tap, ReLU gain)
-  /// as CURL's weight_init does; else libtorch's default.
-  bool delta_orthogonal_convs = false;
+  /// How the conv weights start (VariantFor gives pixel networks kDeltaOrthogonal unless the
+  /// flavour's row names another).
+  ConvInit conv_init = ConvInit::kDefault;
   /// SAC-AE: a deconvolutional decoder reconstructs the observation from the critic encoder's
   /// latent (loss: squared error to the 5-bit dequantised frames + an L2 penalty on the latent),
   /// training the encoder on its own step after the critic's, actor's and targets'.

@@ -40,6 +40,16 @@ void InitConvDeltaOrthogonal(nn::Module& m) {
   if (auto* deconv = m.as<nn::ConvTranspose2d>()) DeltaOrthogonal(deconv->weight, deconv->bias);
 }
 
+// The whole kernel of every conv orthogonal over [out, in·k·k] with ReLU's gain, biases zero
+// (DrQ's utils.py weight_init: nn.init.orthogonal_(m.weight.data, gain)).
+void InitConvOrthogonal(nn::Module& m) {
+  if (auto* conv = m.as<nn::Conv2d>()) {
+    torch::NoGradGuard no_grad;
+    nn::init::orthogonal_(conv->weight, std::sqrt(2.0));
+    nn::init::zeros_(conv->bias);
+  }
+}
+
 // Copies (tau = 1) or blends parameters of `from` into `to`, matched by registration order.
 void Blend(nn::Module& to, const nn::Module& from, double tau) {
   torch::NoGradGuard no_grad;
@@ -247,7 +257,11 @@ void Learner::BuildSacNetworks() {
   q2_target = Mlp(h_.latent + a, h_.hidden, 1, 3);
   for (auto* m : {&actor, &q1, &q2}) (*m)->apply(InitLinear);
   encoder->fc->apply(InitLinear);
-  if (variant_.delta_orthogonal_convs) encoder->trunk->apply(InitConvDeltaOrthogonal);
+  if (variant_.conv_init == ConvInit::kDeltaOrthogonal) {
+    encoder->trunk->apply(InitConvDeltaOrthogonal);
+  } else if (variant_.conv_init == ConvInit::kOrthogonal) {
+    encoder->trunk->apply(InitConvOrthogonal);
+  }
   if (variant_.actor_head) {
     actor_head =
         LatentHead(encoder->feature_size(), h_.latent, variant_.latent_tanh, encoder->precision);

@@ -379,7 +379,7 @@ Variant CurlVariant() {
   v.contrastive = true;
   v.latent_tanh = false;
   v.actor_head = true;
-  v.delta_orthogonal_convs = true;
+  v.conv_init = ConvInit::kDeltaOrthogonal;
   return v;
 }
 
@@ -487,7 +487,7 @@ TEST_F(SacLearnerTest, PixelLearnersHaveThePapersNetworksAndStateOnesKeepTheirs)
         SacFlavour::kSacAe, SacFlavour::kReconstruction, SacFlavour::kDbc}) {
     const Variant px = VariantFor(f, true, Hyper{});
     EXPECT_TRUE(px.actor_head);
-    EXPECT_TRUE(px.delta_orthogonal_convs);
+    EXPECT_EQ(px.conv_init, ConvInit::kDeltaOrthogonal);
     EXPECT_FALSE(px.latent_tanh);
     Hyper tanh_on;
     tanh_on.latent_tanh = 1;
@@ -1088,6 +1088,23 @@ TEST_F(SacLearnerTest, DrqTargetAveragesTwoViewsOfTheNextFrameAndTheLossSumsTwoV
   for (auto& p : drq.encoder->parameters()) p.mutable_grad() = torch::Tensor();
   drq.QLoss(b.obs, b.action, target).backward();
   EXPECT_FALSE(torch::allclose(both, drq.encoder->parameters()[0].grad()));
+}
+
+TEST_F(SacLearnerTest, DrqConvsStartWholeKernelOrthogonal) {
+  // utils.py weight_init: each conv's [out, in·k·k] kernel is orthogonal with ReLU's gain, every
+  // tap set (RAD's and CURL's delta-orthogonal init leaves all but the centre tap zero).
+  const Shapes s = SmallPixels();
+  const Hyper h = SmallHyper();
+  const Variant v = VariantFor(SacFlavour::kDrq, true, h);
+  ASSERT_EQ(v.conv_init, ConvInit::kOrthogonal);
+  Learner l(s, v, h, torch::kCPU, 2);
+  const auto w = l.encoder->parameters()[0].flatten(1);  // first conv: [8, 9·3·3]
+  const auto gram = torch::matmul(w, w.t());
+  EXPECT_TRUE(torch::allclose(gram, 2.0 * torch::eye(w.size(0)), 1e-4, 1e-4));
+  EXPECT_GT(w.ne(0).sum().item<int64_t>(), w.size(0) * 9);  // not only centre taps
+  Learner sac(s, VariantFor(SacFlavour::kSac, true, h), h, torch::kCPU, 2);
+  const auto centre_only = sac.encoder->parameters()[0].flatten(1);
+  EXPECT_EQ(centre_only.ne(0).sum().item<int64_t>(), centre_only.size(0) * 9);
 }
 
 TEST(SacSettings, DrqDefaultsAreDrqsConfig) {
