@@ -2,11 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <sstream>
 
 #include "categories/tasks.h"
@@ -62,8 +64,9 @@ struct RawRow {
   std::vector<std::string> errors;            ///< format-level problems (e.g. non-string JSON)
 };
 
-const std::vector<std::string> kColumns = {
-    "agent", "task", "seed", "score", "steps", "augmentation", "distractor", "centring", "family"};
+const std::vector<std::string> kColumns = {"agent",    "task",  "seed",         "score",
+                                           "steps",    "step",  "augmentation", "distractor",
+                                           "centring", "family"};
 
 // 1-based line on which each top-level array element starts, so JSON errors can name lines.
 std::vector<int64_t> JsonElementLines(const std::string& text) {
@@ -172,6 +175,25 @@ Result<std::vector<RawRow>> RowsFromJson(const std::string& text) {
   return rows;
 }
 
+// A learning curve's run once all its rows are in: points in step order, its score the last
+// point's, its budget the last step unless `steps` gave one, and evaluations every gcd of the
+// steps, so the report keys each point by its own step.
+void FinishCurve(db::ImportedRun* run) {
+  if (run->curve.empty()) return;
+  auto& c = run->curve;
+  std::sort(c.begin(), c.end());
+  run->score = c.back().second;
+  if (run->spec.budget_steps == 0) {
+    run->spec.budget_steps = c.back().first;
+    auto j = nlohmann::json::parse(run->spec.config_json);
+    j["steps"] = run->spec.budget_steps;
+    run->spec.config_json = j.dump();
+  }
+  int64_t every = 0;
+  for (const auto& [step, score] : c) every = std::gcd(every, step);
+  run->spec.eval_every = every > 0 ? every : run->spec.budget_steps;
+}
+
 }  // namespace
 
 Result<CsvTable> ParseCsv(const std::string& text) {
@@ -265,7 +287,10 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
 
   std::vector<std::string> errors;
   std::vector<db::ImportedRun> out;
-  std::map<std::string, int64_t> seen;  // natural key -> first line
+  std::map<std::string, int64_t> seen;  // natural key (with a curve row's step) -> first line
+  // natural key -> {index in `out`} of the run whose curve rows it collects; {} for a run
+  // imported as one final score.
+  std::map<std::string, std::vector<size_t>> curve_of;
   for (auto& r : *raw) {
     std::vector<std::string> bad = r.errors;
     auto field = [&](const char* name) {
@@ -291,6 +316,10 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
     if (!field("steps").empty() &&
         (!ParseInt(field("steps"), &run.spec.budget_steps) || run.spec.budget_steps < 0)) {
       bad.push_back(fmt::format("steps '{}' is not a non-negative integer", field("steps")));
+    }
+    int64_t step = -1;  // a learning-curve row's evaluation step; -1: a final score
+    if (!field("step").empty() && (!ParseInt(field("step"), &step) || step < 0)) {
+      bad.push_back(fmt::format("step '{}' is not a non-negative integer", field("step")));
     }
     if (!field("augmentation").empty()) {
       if (auto a = categories::ParseAugmentation(field("augmentation")); !a) {
@@ -324,9 +353,25 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
                                        {"imported_from", source}};
       run.spec.config_json = settings.dump();
       const std::string key = run.spec.config_json + "#" + std::to_string(run.spec.seed);
-      if (auto [it, fresh] = seen.emplace(key, r.line); !fresh) {
-        bad.push_back(fmt::format("duplicate of line {} (same agent, task, seed, pipeline, steps)",
-                                  it->second));
+      // A learning curve is several rows of one run, told apart by their step.
+      const std::string row_key = step < 0 ? key : key + "@" + std::to_string(step);
+      if (auto [it, fresh] = seen.emplace(row_key, r.line); !fresh) {
+        bad.push_back(
+            fmt::format("duplicate of line {} (same agent, task, seed, pipeline, steps{})",
+                        it->second, step < 0 ? "" : ", step"));
+      }
+      if (auto c = curve_of.find(key); c != curve_of.end() && (step < 0) != c->second.empty()) {
+        bad.push_back("a run's rows either all have a step (a learning curve) or none has");
+      }
+      if (bad.empty() && step >= 0) {
+        if (auto c = curve_of.find(key); c != curve_of.end() && !c->second.empty()) {
+          out[c->second.front()].curve.push_back({step, run.score});
+          continue;
+        }
+        curve_of[key] = {out.size()};
+        run.curve.push_back({step, run.score});
+      } else if (bad.empty()) {
+        curve_of[key] = {};
       }
     }
     if (!bad.empty()) {
@@ -335,10 +380,11 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
     }
     run.spec.agent_version = "imported";
     run.spec.source = "import:" + source;
-    run.spec.eval_every = run.spec.budget_steps;
+    run.spec.eval_every = run.spec.budget_steps;  // FinishCurve sets a curve's
     run.spec.eval_episodes = 1;
     out.push_back(std::move(run));
   }
+  for (auto& run : out) FinishCurve(&run);
   if (!errors.empty()) {
     std::string msg = fmt::format("{} bad row(s); nothing was imported:", errors.size());
     for (size_t i = 0; i < std::min(errors.size(), kMaxListedErrors); ++i)
@@ -360,7 +406,7 @@ Result<ImportSummary> ImportFile(db::Database& db, const std::string& path,
   auto runs = ParseImport(*text, format, source, tasks);
   if (!runs) return tl::unexpected(WithContext(runs.error(), path));
   ImportSummary s;
-  s.rows = static_cast<int64_t>(runs->size());
+  for (const auto& r : *runs) s.rows += std::max<int64_t>(1, static_cast<int64_t>(r.curve.size()));
   const auto first = text->find_first_not_of(" \t\r\n");
   s.format = format != "auto" ? format
              : first != std::string::npos && ((*text)[first] == '[' || (*text)[first] == '{')

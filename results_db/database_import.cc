@@ -225,7 +225,7 @@ Result<int64_t> Database::ImportRuns(const ImportRecord& import,
                                             internal::kRunSpecColumns, internal::kRunSpecValues));
     SQLite::Statement ep(*db_,
                          "INSERT INTO episodes (run_id, phase, idx, eval_step, env_steps, return, "
-                         "length, wall_s) VALUES (?, 'eval', 0, ?, ?, ?, 0, 0)");
+                         "length, wall_s) VALUES (?, 'eval', ?, ?, ?, ?, 0, 0)");
     SQLite::Statement agent(*db_,
                             "INSERT OR IGNORE INTO agents (name, version, family, config_json) "
                             "VALUES (?,?,?,'{}')");
@@ -243,12 +243,18 @@ Result<int64_t> Database::ImportRuns(const ImportRecord& import,
                                 r.line, s.agent, s.task, s.seed));
       }
       const int64_t run_id = db_->getLastInsertRowid();
-      ep.reset();
-      ep.bind(1, run_id);
-      ep.bind(2, static_cast<int64_t>(s.budget_steps));
-      ep.bind(3, static_cast<int64_t>(s.budget_steps));
-      ep.bind(4, r.score);
-      ep.exec();
+      // One evaluation per curve point, or the final score at the budget.
+      std::vector<std::pair<int64_t, double>> points = r.curve;
+      if (points.empty()) points.push_back({s.budget_steps, r.score});
+      for (size_t i = 0; i < points.size(); ++i) {
+        ep.reset();
+        ep.bind(1, run_id);
+        ep.bind(2, static_cast<int64_t>(i));
+        ep.bind(3, static_cast<int64_t>(points[i].first));
+        ep.bind(4, static_cast<int64_t>(points[i].first));
+        ep.bind(5, points[i].second);
+        ep.exec();
+      }
       if (!r.family.empty()) {
         agent.reset();
         agent.bind(1, s.agent);

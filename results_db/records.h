@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -145,6 +146,9 @@ struct ImportedRun {
   double score = 0.0;  ///< raw (unnormalised) score, stored as the eval episode's return
   std::string family;  ///< method family for the agents table ("" = leave as is)
   int64_t line = 0;    ///< line (CSV) or row number (JSON) in the file, for errors
+  /// A learning curve's (env step, raw score) points in step order, each stored as one
+  /// evaluation at that step (score is the last one's); empty for a single final score.
+  std::vector<std::pair<int64_t, double>> curve;
 };
 
 /// The result of trying to take ownership of a run.

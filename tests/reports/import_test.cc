@@ -118,6 +118,58 @@ TEST(Import, NothingIsHalfImported) {
   std::remove(path);
 }
 
+TEST(Import, LearningCurvesAreSeveralRowsOfOneRun) {
+  // DrQ's published CSV, mapped: one row per (seed, env step); a run per seed.
+  const std::string csv =
+      "agent,task,seed,step,score,augmentation\n"
+      "drq,dmc/cartpole-swingup,1,32000,300,shift\n"
+      "drq,dmc/cartpole-swingup,1,0,15,shift\n"
+      "drq,dmc/cartpole-swingup,1,16000,180,shift\n"
+      "drq,dmc/cartpole-swingup,2,16000,120,shift\n";
+  auto runs = ParseImport(csv, "csv", "drq-paper");
+  ASSERT_TRUE(runs) << runs.error().message;
+  ASSERT_EQ(runs->size(), 2u);
+  const auto& one = (*runs)[0];
+  EXPECT_EQ(one.spec.seed, 1);
+  EXPECT_EQ(one.curve,
+            (std::vector<std::pair<int64_t, double>>{{0, 15}, {16000, 180}, {32000, 300}}));
+  EXPECT_EQ(one.score, 300);                // the last point is the run's score
+  EXPECT_EQ(one.spec.budget_steps, 32000);  // the budget is the last step
+  EXPECT_EQ(one.spec.eval_every, 16000);    // every point keyed by its own step
+  EXPECT_NE(one.spec.config_json.find("\"steps\":32000"), std::string::npos);
+
+  // Stored: one evaluation per point, so the report's curves read them as a harness run's.
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  ASSERT_TRUE(db->ImportRuns({0, "drq-paper", "drq.csv", "csv", 4, 0.0}, *runs));
+  const auto stored = db->ListRuns();
+  ASSERT_EQ(stored->size(), 2u);
+  const auto eps = db->Episodes((*stored)[0].id);
+  ASSERT_TRUE(eps);
+  ASSERT_EQ(eps->size(), 3u);
+  EXPECT_EQ((*eps)[1].eval_step, 16000);
+  EXPECT_EQ((*eps)[1].episode_return, 180);
+
+  // A repeated step, and a run mixing curve rows with a final-score row, are refused.
+  auto dup = ParseImport(
+      "agent,task,seed,step,score\ndrq,dmc/cartpole-swingup,1,0,1\ndrq,dmc/"
+      "cartpole-swingup,1,0,2\n",
+      "csv", "x");
+  ASSERT_FALSE(dup);
+  EXPECT_NE(dup.error().message.find("duplicate of line 2"), std::string::npos)
+      << dup.error().message;
+  auto mixed = ParseImport(
+      "agent,task,seed,step,score\ndrq,dmc/cartpole-swingup,1,0,1\ndrq,dmc/cartpole-swingup,1,,2\n",
+      "csv", "x");
+  ASSERT_FALSE(mixed);
+  EXPECT_NE(mixed.error().message.find("all have a step"), std::string::npos)
+      << mixed.error().message;
+  auto negative =
+      ParseImport("agent,task,seed,step,score\ndrq,dmc/cartpole-swingup,1,-5,1\n", "csv", "x");
+  ASSERT_FALSE(negative);
+  EXPECT_NE(negative.error().message.find("step '-5'"), std::string::npos);
+}
+
 TEST(Import, NormalisationOverrides) {
   char path[] = "/tmp/eh_norm_test_XXXXXX";
   const int fd = mkstemp(path);
