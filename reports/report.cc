@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "categories/tasks.h"
+#include "common/names.h"
 
 namespace eh::reports {
 namespace {
@@ -506,9 +507,12 @@ void ScoreRun(Acc& a, const db::RunRecord& run, const std::map<int64_t, double>&
 
 // Counts or scores one run in its agent's accumulator of one cell. The run's evaluations are
 // read on first need only, into `evals`, which the run's other cells reuse.
+// With `at` (report --at), the run is scored at its last evaluation at or below that many env
+// steps, and `*too_short` says whether it has none there.
 Status AddRun(db::Database& db, const db::RunRecord& run, const categories::Normalisation& norm,
-              std::optional<std::map<int64_t, double>>& evals, Acc& a) {
-  a.budgets.insert(run.spec.budget_steps);
+              std::optional<int64_t> at, std::optional<std::map<int64_t, double>>& evals, Acc& a,
+              bool* too_short) {
+  a.budgets.insert(at ? std::min(*at, run.spec.budget_steps) : run.spec.budget_steps);
   if (run.status == db::RunStatus::kFailed) {
     ++a.failed;
     return {};
@@ -522,7 +526,16 @@ Status AddRun(db::Database& db, const db::RunRecord& run, const categories::Norm
     EH_TRY(episodes);
     evals = EvalScores(*episodes, norm);
   }
-  ScoreRun(a, run, *evals);
+  if (!at) {
+    ScoreRun(a, run, *evals);
+    return {};
+  }
+  std::map<int64_t, double> upto(evals->begin(), evals->upper_bound(*at));
+  if (upto.empty() && !evals->empty()) {
+    *too_short = true;
+    return {};
+  }
+  ScoreRun(a, run, upto);
   return {};
 }
 
@@ -537,8 +550,20 @@ Result<Collected> CollectScores(db::Database& db, const categories::CategorySet&
   std::set<std::string> skipped_tasks;
   std::map<std::string, NormalisationEntry> norms;
   std::vector<const db::RunRecord*> wanted;
+  std::set<std::string> stored_agents;
   for (const auto& run : in.runs) {
+    stored_agents.insert(run.spec.agent);
     if (Wanted(options.agents, run.spec.agent)) wanted.push_back(&run);
+  }
+  // An --agents name with no run is a typo or a wrong database: said, with the nearest name.
+  for (const auto& name : options.agents) {
+    if (!stored_agents.count(name)) {
+      return Fail(
+          ErrorCode::kInvalidArgument,
+          UnknownNameMessage("agent", name,
+                             std::vector<std::string>(stored_agents.begin(), stored_agents.end())) +
+              " among this database's runs");
+    }
   }
   auto variants = VariantTable::Build(wanted, options.group_by);
   EH_TRY(variants);
@@ -549,6 +574,7 @@ Result<Collected> CollectScores(db::Database& db, const categories::CategorySet&
         fmt::join(variants->group_by(), ", ")));
   }
   std::vector<std::string> repeated;  // runs left out as a second run of a row's (task, seed)
+  std::set<int64_t> short_runs;       // runs with no evaluation at or below --at
   for (const auto* run_ptr : wanted) {
     const db::RunRecord& run = *run_ptr;
     auto props = PropertiesOf(run, table, in.stored);
@@ -579,8 +605,20 @@ Result<Collected> CollectScores(db::Database& db, const categories::CategorySet&
         continue;
       }
       norms[run.spec.task] = {run.spec.task, norm, over != options.overrides.end()};
-      EH_TRY(AddRun(db, run, norm, evals, a));
+      bool too_short = false;
+      EH_TRY(AddRun(db, run, norm, options.at_steps, evals, a, &too_short));
+      if (too_short) short_runs.insert(run.id);
     }
+  }
+  if (!short_runs.empty()) {
+    report->warnings.push_back(fmt::format(
+        "{} run(s) with no evaluation at or below {} env steps (--at) were left out: run {}",
+        short_runs.size(), *options.at_steps, fmt::join(short_runs, ", run ")));
+  }
+  if (options.at_steps) {
+    report->warnings.push_back(
+        fmt::format("every run is scored at its last evaluation at or below {} env steps (--at)",
+                    *options.at_steps));
   }
   if (!repeated.empty()) {
     std::sort(repeated.begin(), repeated.end());

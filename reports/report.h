@@ -156,6 +156,9 @@ struct ReportOptions {
   /// Variant dimensions to pool over (reports/variants.h): runs that differ only there share a
   /// row, which may then hold one (task, seed) more than once; the report says so.
   std::vector<std::string> group_by;
+  /// Score every run at its last evaluation at or below this many env steps (the 100k and 500k
+  /// views of papers), its curve cut there too; unset: at its final evaluation.
+  std::optional<int64_t> at_steps;
   BootstrapOptions bootstrap;          ///< aggregates (50 000 replications by default)
   int comparison_replications = 2000;  ///< profiles, P(X > Y), learning curves
   NormalisationOverrides overrides;    ///< per-task normalisation replacing the registry's

@@ -245,5 +245,58 @@ TEST(Variants, RowsAtDifferentBudgetsAreFlagged) {
             (std::vector<std::string>{"a [steps=3000]", "a [steps=500000]", "b"}));
 }
 
+TEST(ReportAt, ScoresEveryRunAtItsLastEvaluationAtOrBelowTheStep) {
+  // A 3k-step run and a 500k-step table, compared at 3k: the long run's 3k point, not its end.
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  Add(*db, R().Agent("short").Budget(3000).Ret(300));
+  const int64_t long_run = Add(*db, R().Agent("long").Budget(500000).Ret(900));
+  ASSERT_TRUE(db->AppendEpisodes(
+      long_run, {{long_run, db::Phase::kEval, 1, 2000, 2000, 100, 1000, 0.1},
+                 {long_run, db::Phase::kEval, 2, 100000, 100000, 600, 1000, 0.1}}));
+  const int64_t late =
+      Add(*db, R().Agent("late").Budget(500000).Ret(50));  // evaluated at 500k only
+  ReportOptions o;
+  o.bootstrap.replications = 200;
+  o.comparison_replications = 100;
+  o.at_steps = 3000;
+  auto cells = categories::CategorySet::Builtin();
+  auto report = BuildReport(*db, *cells, o);
+  ASSERT_TRUE(report) << report.error().message;
+  const auto& c = C8(*report);
+  for (const auto& a : c.agents) {
+    EXPECT_EQ(a.budget_steps, 3000) << a.agent;  // every row at the same budget: no flag
+    if (a.agent == "long") {
+      ASSERT_EQ(a.n_runs, 1);
+      // cartpole-swingup normalises by 1000: the 2k evaluation's 100.
+      EXPECT_NEAR(a.tasks.at(0).scores.at(0), 0.1, 1e-9);
+      ASSERT_FALSE(a.curve.empty());
+      EXPECT_LE(a.curve.back().step, 3000);
+    }
+    if (a.agent == "late") {
+      EXPECT_EQ(a.n_runs, 0);
+    }
+  }
+  for (const auto& w : c.warnings) EXPECT_EQ(w.find("different budgets"), std::string::npos) << w;
+  bool said = false;
+  for (const auto& w : report->warnings) {
+    said = said || w.find(fmt::format("left out: run {}", late)) != std::string::npos;
+  }
+  EXPECT_TRUE(said);
+}
+
+TEST(ReportAt, AnAgentWithNoRunSuggestsTheNearest) {
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  Add(*db, R().Agent("random"));
+  ReportOptions o;
+  o.agents = {"randm"};
+  auto cells = categories::CategorySet::Builtin();
+  auto report = BuildReport(*db, *cells, o);
+  ASSERT_FALSE(report);
+  EXPECT_NE(report.error().message.find("did you mean 'random'"), std::string::npos)
+      << report.error().message;
+}
+
 }  // namespace
 }  // namespace eh::reports
