@@ -20,11 +20,20 @@ const std::vector<Preset>& Presets() {
       {"quick", 3, 10000, 5000, 5, "fast", 1, 1000, 3},
       // The paper's protocol: 5 seeds, 500k env steps, 10 eval episodes, the suite's look.
       {"paper", 5, 500000, 10000, 10, "dmc"},
+      // The 100k view of the data-efficient benchmarks (PlaNet's and DrQ's DMC-100k, Atari 100k):
+      // the paper's protocol cut at 100k env steps.
+      {"100k", 5, 100000, 10000, 10, "dmc"},
   };
   return kPresets;
 }
 
 }  // namespace
+
+std::vector<std::string> PresetNames() {
+  std::vector<std::string> names;
+  for (const auto& p : Presets()) names.push_back(p.name);
+  return names;
+}
 
 Result<Preset> LookupPreset(const std::string& name) {
   std::vector<std::string> names;

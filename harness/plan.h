@@ -13,7 +13,8 @@
 
 namespace eh::harness {
 
-/// Named budgets: "quick" (minutes on a laptop) and "paper" (the paper's protocol).
+/// Named budgets: "quick" (minutes on a laptop), "paper" (the paper's protocol) and "100k" (the
+/// paper's protocol cut at 100k env steps, the data-efficient benchmarks' budget).
 struct Preset {
   std::string name;
   int seeds;
@@ -27,6 +28,9 @@ struct Preset {
   int64_t learner_steps = 0;
   int64_t learner_eval_episodes = 0;
 };
+
+/// Every preset's name, in table order (for help texts).
+std::vector<std::string> PresetNames();
 
 /// The preset called `name`, or kInvalidArgument with a suggestion.
 Result<Preset> LookupPreset(const std::string& name);

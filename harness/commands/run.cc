@@ -1,6 +1,7 @@
 // `evalharness run --category C`: plans agent × task × seed, runs them in worker processes,
 // stores every episode, and prints the cell's table. Rerunning resumes.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -38,7 +39,8 @@ class RunCommand final : public Command {
     app_->add_option("--suite", req_.suite,
                      "Which suite's instance of the cell to run, e.g. arcade | ale (default: "
                      "the first one runnable here)");
-    app_->add_option("--preset", req_.preset, "quick | paper (sets the defaults below)");
+    app_->add_option("--preset", req_.preset,
+                     fmt::format("{} (sets the defaults below)", fmt::join(PresetNames(), " | ")));
     app_->add_option("--seeds", req_.seeds, "Runs per agent and task (seeds 0..N-1)");
     app_->add_option("--steps", req_.steps, "Training budget in environment steps");
     app_->add_option("--eval-every", req_.eval_every,

@@ -70,6 +70,23 @@ TEST(Plan, OnlyAnAgentThatAsksForTheRelevanceMaskHasItRendered) {
   }
 }
 
+TEST(Plan, TheHundredKPresetIsThePapersProtocolCutAt100k) {
+  EXPECT_EQ(PresetNames(), (std::vector<std::string>{"quick", "paper", "100k"}));
+  auto p = LookupPreset("100k");
+  ASSERT_TRUE(p);
+  auto paper = LookupPreset("paper");
+  ASSERT_TRUE(paper);
+  EXPECT_EQ(p->steps, 100000);
+  EXPECT_EQ(p->seeds, paper->seeds);
+  EXPECT_EQ(p->eval_every, paper->eval_every);
+  EXPECT_EQ(p->eval_episodes, paper->eval_episodes);
+  EXPECT_EQ(p->render, paper->render);
+  auto typo = LookupPreset("100K");
+  ASSERT_FALSE(typo);
+  EXPECT_NE(typo.error().message.find("did you mean '100k'"), std::string::npos)
+      << typo.error().message;
+}
+
 TEST(Plan, FlagsOverrideThePreset) {
   PlanRequest r;
   r.category = "C8";
