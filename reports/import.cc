@@ -196,6 +196,8 @@ void FinishCurve(db::ImportedRun* run) {
 
 }  // namespace
 
+const std::vector<std::string>& ImportColumns() { return kColumns; }
+
 Result<CsvTable> ParseCsv(const std::string& text) {
   CsvTable out;
   std::vector<std::string> row;

@@ -20,6 +20,10 @@ struct CsvTable {
   std::vector<int64_t> lines;  ///< 1-based line of each row (the header is line 1)
 };
 
+/// The columns (CSV) or fields (JSON) an import row may have: agent, task, seed and score are
+/// required; `step` makes rows the points of a learning curve.
+const std::vector<std::string>& ImportColumns();
+
 /// Parses RFC 4180 CSV (quoted fields, "" escapes, CRLF); blank lines and lines starting with
 /// '#' are skipped. Unterminated quotes are kInvalidArgument with the line.
 Result<CsvTable> ParseCsv(const std::string& text);

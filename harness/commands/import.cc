@@ -3,6 +3,7 @@
 #include "reports/import.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <map>
 
@@ -21,8 +22,9 @@ class ImportCommand final : public Command {
     app_ = app.add_subcommand(
         "import", "Store published/external results (CSV or JSON rows) as imported runs");
     app_->add_option("file", file_,
-                     "CSV or JSON file: agent, task, seed, score [, steps, "
-                     "augmentation, distractor, centring, family]")
+                     fmt::format("CSV or JSON file with rows of {} (agent, task, seed and score "
+                                 "required; rows with a step are the points of a learning curve)",
+                                 fmt::join(reports::ImportColumns(), ", ")))
         ->required();
     app_->add_option("--source", source_,
                      "Where the numbers come from (paper, table); shown in reports (default: "
