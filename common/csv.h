@@ -8,7 +8,8 @@
 namespace eh {
 
 /// `value` as one CSV field: unchanged when it holds no comma, quote or line break, else wrapped
-/// in double quotes with each quote doubled.
+/// in double quotes with each quote doubled. A value that is not a number and starts with =, +,
+/// -, @, tab or CR is prefixed with ' first, so a spreadsheet shows it instead of running it.
 std::string CsvField(std::string_view value);
 
 }  // namespace eh

@@ -49,6 +49,22 @@ std::string RankingLead(const CellRanking& ranking, const std::string& open,
 
 namespace {
 
+// A name as one Markdown table cell: `|` escaped and line breaks as spaces, so a user's name
+// (a hand-edited agents file, an imported table) cannot split or end the table.
+std::string MdCell(std::string_view name) {
+  std::string out;
+  for (char ch : name) {
+    if (ch == '|') {
+      out += "\\|";
+    } else if (ch == '\n' || ch == '\r') {
+      out += ' ';
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
 // A cell's table of agents, then the agents' and the cell's warnings.
 std::string AgentsMarkdown(const CategoryRow& c) {
   std::string out;
@@ -59,10 +75,10 @@ std::string AgentsMarkdown(const CategoryRow& c) {
   for (const auto& a : c.agents) {
     auto iv = [&](const Interval& i) { return a.n_runs ? FormatInterval(i, 3) : std::string("—"); };
     out += fmt::format(
-        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", a.agent,
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", MdCell(a.agent),
         fmt::join(a.suites, "+"), a.budget_steps ? std::to_string(a.budget_steps) : "mixed",
         a.n_tasks, a.n_runs, iv(a.metrics.mean), iv(a.metrics.median), iv(a.metrics.iqm),
-        iv(a.metrics.optimality_gap), a.family.empty() ? "—" : a.family,
+        iv(a.metrics.optimality_gap), a.family.empty() ? "—" : MdCell(a.family),
         a.n_imported ? fmt::format("{} ({})", a.n_imported, fmt::join(a.sources, "; "))
                      : std::string("—"));
   }
@@ -85,12 +101,12 @@ std::string RankingMarkdown(const CategoryRow& c) {
     }
   }
   out += "\n\n| P(row > column) |";
-  for (const auto& e : c.ranking.entries) out += " " + e.agent + " |";
+  for (const auto& e : c.ranking.entries) out += " " + MdCell(e.agent) + " |";
   out += "\n|---|";
   for (size_t i = 0; i < c.ranking.entries.size(); ++i) out += "---|";
   out += "\n";
   for (const auto& x : c.ranking.entries) {
-    out += "| " + x.agent + " |";
+    out += "| " + MdCell(x.agent) + " |";
     for (const auto& y : c.ranking.entries) {
       std::string cell = " — |";
       for (const auto& p : c.comparisons) {
@@ -129,8 +145,9 @@ std::string CrossCategoryMarkdown(const Report& report) {
                                 report.winner_changes ? "changes" : "does not change");
   out += "| cells | level | common | Kendall τ [95% CI] | winners |\n|---|---|---|---|---|\n";
   for (const auto& r : report.correlations) {
-    out += fmt::format("| {} vs {} | {} | {} | {} | {} / {} |\n", r.a, r.b, r.level,
-                       r.common.size(), FormatInterval(r.tau, 2), r.winner_a, r.winner_b);
+    out += fmt::format("| {} vs {} | {} | {} | {} | {} / {} |\n", MdCell(r.a), MdCell(r.b), r.level,
+                       r.common.size(), FormatInterval(r.tau, 2), MdCell(r.winner_a),
+                       MdCell(r.winner_b));
   }
   out += "\n";
   return out;

@@ -5,8 +5,23 @@
 
 #include <fstream>
 
+#include "common/csv.h"
+
 namespace eh::reports {
 namespace {
+
+TEST(Csv, FieldsThatASpreadsheetWouldRunAreText) {
+  EXPECT_EQ(CsvField("=HYPERLINK(\"x\")"), "\"'=HYPERLINK(\"\"x\"\")\"");
+  EXPECT_EQ(CsvField("+cmd"), "'+cmd");
+  EXPECT_EQ(CsvField("@SUM(A1)"), "'@SUM(A1)");
+  EXPECT_EQ(CsvField("-x"), "'-x");
+  EXPECT_EQ(CsvField("\tx"), "'\tx");
+  // Numbers, and text that merely contains the characters, are left alone.
+  EXPECT_EQ(CsvField("-1.5"), "-1.5");
+  EXPECT_EQ(CsvField("+3e-9"), "+3e-9");
+  EXPECT_EQ(CsvField("a=b"), "a=b");
+  EXPECT_EQ(CsvField(""), "");
+}
 
 TEST(Csv, QuotedFieldsEscapesAndLineNumbers) {
   auto t = ParseCsv("a,b\n# comment\n\n\"x,1\",\"say \"\"hi\"\"\"\r\n3,4\n");

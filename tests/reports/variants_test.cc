@@ -285,6 +285,20 @@ TEST(ReportAt, ScoresEveryRunAtItsLastEvaluationAtOrBelowTheStep) {
   EXPECT_TRUE(said);
 }
 
+TEST(ReportText, NamesCannotBreakTheMarkdownTableOrRunInASpreadsheet) {
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  Add(*db, R().Agent("a|b\nc"));
+  Add(*db, R().Agent("=cmd()"));
+  auto report = Build(*db);
+  ASSERT_TRUE(report) << report.error().message;
+  const std::string md = ToMarkdown(*report);
+  EXPECT_NE(md.find("| a\\|b c | dmc |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("\nc | dmc"), std::string::npos) << md;  // the row was not split
+  const std::string csv = ToCsv(*report);
+  EXPECT_NE(csv.find(",'=cmd(),"), std::string::npos) << csv;
+}
+
 TEST(ReportAt, AnAgentWithNoRunSuggestsTheNearest) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);
