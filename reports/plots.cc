@@ -326,23 +326,48 @@ Result<std::string> ProbabilityMatrixSvg(const CategoryRow& cell) {
   return c.Finish();
 }
 
+std::pair<int64_t, int64_t> CurveStepRange(const CategoryRow& cell) {
+  // The axis fits the harness's runs: a published curve to 500k beside 50k runs would squash
+  // them against 0. Imported points past the runs' last step are kept in the data, not drawn.
+  int64_t run_max = 0, all_max = 1;
+  for (const auto* a : Scored(cell)) {
+    for (const auto& p : a->curve) {
+      all_max = std::max(all_max, p.step);
+      if (a->n_imported < a->n_runs) run_max = std::max(run_max, p.step);
+    }
+  }
+  return {run_max > 0 ? run_max : all_max, all_max};
+}
+
 Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
   const auto agents = Scored(cell);
-  double smax = 1.0, ymax = 1.0, ymin = 0.0;
+  const auto [smax_steps, all_steps] = CurveStepRange(cell);
+  const double smax = static_cast<double>(smax_steps), all_max = static_cast<double>(all_steps);
+  double ymax = 1.0, ymin = 0.0;
+  std::vector<std::vector<CurvePoint>> curves;
   for (const auto* a : agents) {
+    std::vector<CurvePoint> shown;
     for (const auto& p : a->curve) {
-      smax = std::max(smax, static_cast<double>(p.step));
+      if (static_cast<double>(p.step) > smax) continue;
+      shown.push_back(p);
       ymax = std::max(ymax, Hi(p.iqm));
       ymin = std::min(ymin, Lo(p.iqm));
     }
+    curves.push_back(std::move(shown));
   }
   SvgCanvas c(620, 340);
   c.Text(CellTitle(cell) + ": learning curves (IQM over runs × tasks, 95% intervals)", 10, 16, 0,
          12, true);
+  if (all_max > smax) {
+    c.Text(fmt::format("imported curves go on to {:.0f} env steps; the axis ends at the runs' "
+                       "last evaluation",
+                       all_max),
+           60, 334, 0, 9);
+  }
   Axes ax{60, 34, 400, 256, 0, smax, ymin, ymax};
   DrawFrame(c, ax, true, true, "training environment steps", "IQM normalised score");
   for (size_t i = 0; i < agents.size(); ++i) {
-    const auto& p = agents[i]->curve;
+    const auto& p = curves[i];
     if (p.empty()) continue;
     const auto sx = [&](const CurvePoint& q) { return ax.X(static_cast<double>(q.step)); };
     const bool band =

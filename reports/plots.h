@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 
 #include "common/status.h"
 #include "reports/report.h"
@@ -20,6 +21,11 @@ Result<std::string> ProbabilityMatrixSvg(const CategoryRow& cell);
 
 /// Learning curves of one cell: IQM with CI band against training steps, per agent.
 Result<std::string> LearningCurvesSvg(const CategoryRow& cell);
+
+/// The learning-curve axis's last step and the cell's last curve point: the axis ends at the
+/// harness runs' last evaluation when the cell has any (imported points past it are not drawn,
+/// and the figure says how far they go), else at the imported curves' end.
+std::pair<int64_t, int64_t> CurveStepRange(const CategoryRow& cell);
 
 /// The paper's main figure as a heat-map: cells × method families, the family's best IQM.
 Result<std::string> FamilyHeatmapSvg(const Report& report);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "categories/category.h"
+#include "reports/plots.h"
 #include "reports/report.h"
 
 namespace eh::reports {
@@ -297,6 +298,35 @@ TEST(ReportText, NamesCannotBreakTheMarkdownTableOrRunInASpreadsheet) {
   EXPECT_EQ(md.find("\nc | dmc"), std::string::npos) << md;  // the row was not split
   const std::string csv = ToCsv(*report);
   EXPECT_NE(csv.find(",'=cmd(),"), std::string::npos) << csv;
+}
+
+// Curve points at these steps (values are not what the axis test checks).
+std::vector<CurvePoint> PointsAt(std::initializer_list<int64_t> steps) {
+  std::vector<CurvePoint> out;
+  for (int64_t s : steps) {
+    CurvePoint p;
+    p.step = s;
+    out.push_back(p);
+  }
+  return out;
+}
+
+TEST(ReportPlots, TheCurveAxisFitsTheRunsNotALongerImportedCurve) {
+  CategoryRow cell;
+  AgentRow run;
+  run.agent = "drq";
+  run.n_runs = 1;
+  run.curve = PointsAt({8000, 16000});
+  AgentRow published;
+  published.agent = "drq [source=paper]";
+  published.n_runs = 10;
+  published.n_imported = 10;
+  published.curve = PointsAt({16000, 96000, 500000});
+  cell.agents = {run, published};
+  EXPECT_EQ(CurveStepRange(cell), (std::pair<int64_t, int64_t>{16000, 500000}));
+  cell.agents = {published};  // imported alone: the whole curve
+  EXPECT_EQ(CurveStepRange(cell), (std::pair<int64_t, int64_t>{500000, 500000}));
+  EXPECT_TRUE(LearningCurvesSvg(cell));
 }
 
 TEST(ReportAt, AnAgentWithNoRunSuggestsTheNearest) {
