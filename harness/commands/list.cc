@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <map>
 
+#include "agents/precision.h"
 #include "agents/registry.h"
 #include "categories/category.h"
 #include "categories/tasks.h"
@@ -172,6 +173,12 @@ class ListCommand final : public Command {
       fmt::print("{}", FormatAligned(*t));
       if (!reason.empty()) {
         fmt::print(stderr, "evalharness: the libtorch learners are unavailable: {}\n", reason);
+      }
+      if (opts_.what == "agents" && agents::HasTorchAgents()) {
+        // Whether the learners' `precision: bf16` runs natively here, said once under the table.
+        const std::string why = agents::PrecisionUnsupportedBecause(agents::Precision::kBf16);
+        fmt::print("\nlearners' precision: fp32 (default); bf16 {}\n",
+                   why.empty() ? "native on this CPU" : "refused here: " + why);
       }
       for (const auto& g : GroupByReason(not_runnable)) {
         fmt::print(

@@ -1356,6 +1356,8 @@ TEST_F(CliTest, WithoutItsModuleTheLearnersAreUnavailableAndTheOtherAgentsRun) {
   }
   auto table = e2e::RunCommand(copy, {"list", "agents"}, dir_, kTimeout);
   EXPECT_TRUE(Contains(table.err, "the libtorch learners are unavailable")) << table.err;
+  // Whether bf16 runs natively here is said under the table, without loading the module.
+  EXPECT_TRUE(Contains(table.out, "learners' precision: fp32 (default); bf16 ")) << table.out;
   // A typo in the learners' settings is still caught at planning, without the module.
   auto typo = e2e::RunCommand(copy,
                               {"run", "--category", "C8", "--agents", "sac", "--tasks", kTask,
