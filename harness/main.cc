@@ -35,7 +35,16 @@ int main(int argc, char** argv) {
   common.db_path = DefaultDbPath();
   app.add_option("--db", common.db_path,
                  "Results database (default $EVALHARNESS_DB or ./evalharness.db)")
-      ->envname("EVALHARNESS_DB");
+      ->envname("EVALHARNESS_DB")
+      ->check(
+          [](const std::string& path) -> std::string {
+            // SQLite reads "file:..." as a URI (mode=memory, another vfs): a results
+            // database is a file the harness owns, named by its path.
+            return path.rfind("file:", 0) == 0 ? "--db takes a file path, not an SQLite URI ('" +
+                                                     path + "'); name the file itself"
+                                               : "";
+          },
+          "PATH");
   app.add_option("--categories-file", common.categories_file,
                  "JSON file with user-defined categories, added to C1..C8");
   common.agents_file = eh::agents::DefaultRegistrationsPath();

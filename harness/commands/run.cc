@@ -50,7 +50,8 @@ class RunCommand final : public Command {
     app_->add_option("--size", req_.size, "Pixel size, square (default 84; 100 in crop cells)")
         ->check(CLI::Range(16, 1024));
     threads_opt_ = app_->add_option("--threads", req_.threads,
-                                    "Compute threads per run (recorded; default cores / workers)");
+                                    "Compute threads per run (recorded; default cores / workers)")
+                       ->check(CLI::Range(1, 256));
     app_->add_option("--device", req_.device,
                      "Compute device of libtorch agents: cpu | cuda | cuda:N (recorded)");
     app_->add_option("--agent-config", agent_config_,

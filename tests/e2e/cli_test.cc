@@ -280,6 +280,20 @@ TEST_F(CliTest, AMisspeltMallocChoiceIsWarnedAboutAndTheCommandStillWorks) {
   EXPECT_EQ(r.err, "");
 }
 
+TEST_F(CliTest, AnSqliteUriAsDatabaseAndAbsurdThreadCountsAreRefused) {
+  // "file:...?mode=memory" would be a database nobody can read back; --db names a file.
+  auto uri = e2e::RunCommand(kBinary, {"--db", "file:x.db?mode=memory", "status"}, dir_, kTimeout);
+  EXPECT_EQ(uri.exit_code, 2) << uri.err;
+  EXPECT_NE(uri.err.find("not an SQLite URI"), std::string::npos) << uri.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/x.db"));
+  auto threads = e2e::RunCommand(kBinary,
+                                 {"--db", db_, "run", "--category", "C8", "--agents", "random",
+                                  "--threads", "100000", "--dry-run"},
+                                 dir_, kTimeout);
+  EXPECT_EQ(threads.exit_code, 2) << threads.err;
+  EXPECT_NE(threads.err.find("--threads"), std::string::npos) << threads.err;
+}
+
 // ---------------------------------------------------------------------------------------------
 // 1. Listings.
 
