@@ -49,6 +49,38 @@ std::string Label(const std::string& agent, const VariantDims& dims,
   return label;
 }
 
+// The labels of one group of an agent's variants under `name`: the bare name for a lone one,
+// else the name with the dimensions (but `skip`) whose value or absence differs in the group.
+std::map<VariantDims, std::string> LabelsOf(const std::string& name,
+                                            const std::set<VariantDims>& group,
+                                            const std::set<std::string>& skip) {
+  std::map<VariantDims, std::string> out;
+  if (group.size() == 1) {
+    out[*group.begin()] = name;
+    return out;
+  }
+  std::set<std::string> keys, differing;
+  for (const auto& v : group) {
+    for (const auto& [k, x] : v) {
+      if (!skip.count(k)) keys.insert(k);
+    }
+  }
+  for (const auto& k : keys) {
+    std::set<std::string> values;
+    for (const auto& v : group) {
+      const auto it = v.find(k);
+      values.insert(it == v.end() ? std::string(1, '\0') : it->second);  // absent: no value text
+    }
+    if (values.size() > 1) differing.insert(k);
+  }
+  const auto shown = LabelOrder(differing);
+  std::set<std::string> labels;
+  bool clash = false;
+  for (const auto& v : group) clash = clash || !labels.insert(Label(name, v, shown, false)).second;
+  for (const auto& v : group) out[v] = Label(name, v, shown, clash);
+  return out;
+}
+
 }  // namespace
 
 const std::vector<std::string>& FixedVariantDims() {
@@ -110,28 +142,22 @@ Result<VariantTable> VariantTable::Build(const std::vector<const db::RunRecord*>
   }
   std::map<std::string, std::map<VariantDims, std::string>> label_of;
   for (const auto& [agent, set] : variants) {
-    if (set.size() == 1) {
-      label_of[agent][*set.begin()] = agent;
-      continue;
-    }
-    // The dimensions whose value (or absence) is not the same in every variant of the agent.
-    std::set<std::string> keys, differing;
+    // Harness runs and imported ones are labelled apart: an import's version ("imported"), its
+    // missing render and observation blocks are how it was stored, not what differs between
+    // methods, so imported rows say where they come from and harness rows never mention it.
+    std::map<std::string, std::set<VariantDims>> by_source;
     for (const auto& v : set) {
-      for (const auto& [k, x] : v) keys.insert(k);
+      const auto src = v.find("source");
+      by_source[src == v.end() || src->second == "harness" ? "" : src->second].insert(v);
     }
-    for (const auto& k : keys) {
-      std::set<std::string> values;
-      for (const auto& v : set) {
-        const auto it = v.find(k);
-        values.insert(it == v.end() ? std::string(1, '\0') : it->second);  // absent: no value text
+    for (const auto& [source, group] : by_source) {
+      // One source alone (the usual published table) keeps the bare name.
+      const std::string name =
+          source.empty() || by_source.size() == 1 ? agent : agent + " (imported: " + source + ")";
+      for (const auto& [v, label] : LabelsOf(name, group, /*skip=*/{"source"})) {
+        label_of[agent][v] = label;
       }
-      if (values.size() > 1) differing.insert(k);
     }
-    const auto shown = LabelOrder(differing);
-    std::set<std::string> labels;
-    bool clash = false;
-    for (const auto& v : set) clash = clash || !labels.insert(Label(agent, v, shown, false)).second;
-    for (const auto& v : set) label_of[agent][v] = Label(agent, v, shown, clash);
   }
   for (const auto* run : runs) {
     const auto& d = dims_of_run[run->id];

@@ -36,7 +36,9 @@ class VariantTable {
                                     const std::vector<std::string>& group_by);
 
   /// The label of `run`'s variant: the agent's name alone when the report holds one variant of
-  /// it, else the name with what differs ("sac [batch_size=128, precision=bf16]", "sac (state)").
+  /// it, else the name with what differs ("sac [batch_size=128, precision=bf16]", "sac (state)");
+  /// imported runs are labelled apart from the harness's, by their source ("drq (imported:
+  /// DrQ's CSV)"), with what differs among that source's variants only.
   const std::string& LabelOf(const db::RunRecord& run) const;
   /// The dimensions of the variant `label` names (after pooling).
   const VariantDims& DimsOfLabel(const std::string& label) const;

@@ -168,6 +168,26 @@ TEST(Variants, DifferentSettingsAreDifferentRowsLabelledByWhatDiffers) {
             std::string::npos);
 }
 
+TEST(Variants, ImportedRowsSayTheirSourceAndHarnessRowsKeepTheirNames) {
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  Add(*db, R().Agent("drq").Config({{"batch_size", 128}}));
+  db::ImportedRun imported;
+  imported.spec.agent = "drq";
+  imported.spec.agent_version = "imported";
+  imported.spec.task = "dmc/cartpole-swingup";
+  imported.spec.budget_steps = 96000;
+  imported.spec.eval_every = 96000;
+  imported.spec.eval_episodes = 1;
+  imported.spec.source = "import:DrQ's CSV";
+  imported.spec.config_json = R"({"agent":"drq","steps":96000})";
+  imported.score = 759;
+  ASSERT_TRUE(db->ImportRuns({0, "DrQ's CSV", "drq.csv", "csv", 1, 0.0}, {imported}));
+  auto report = Build(*db);
+  ASSERT_TRUE(report) << report.error().message;
+  EXPECT_EQ(Labels(C8(*report)), (std::vector<std::string>{"drq", "drq (imported: DrQ's CSV)"}));
+}
+
 TEST(Variants, ObservationModeIsAVariantAndALoneVariantKeepsTheBareName) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);
