@@ -432,7 +432,7 @@ Result<std::string> FamilyHeatmapSvg(const Report& report) {
       cairo_rectangle(c.cr(), x, y, cell_w - 2, cell_h - 2);
       cairo_fill(c.cr());
       if (fb) {
-        const bool winner = !cat.families.empty() && &cat.families[0] == fb;
+        const bool winner = !cat.families.empty() && cat.families.data() == fb;
         c.Colour({0.05, 0.05, 0.05});
         c.Text(fmt::format("{:.3f}", fb->iqm.point), x + cell_w / 2, y + 17, 0.5, 11, winner);
         c.Text(fb->agent, x + cell_w / 2, y + 31, 0.5, 9);
