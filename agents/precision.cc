@@ -47,13 +47,19 @@ bool CpuInfoHasBf16(std::string_view cpuinfo) {
 
 std::string PrecisionUnsupportedBecause(Precision precision) {
   if (precision != Precision::kBf16) return "";
-  std::ifstream in("/proc/cpuinfo");
-  std::stringstream text;
-  text << in.rdbuf();
-  if (CpuInfoHasBf16(text.str())) return "";
-  return "precision bf16 needs a CPU with native bfloat16 instructions (x86 avx512_bf16 or "
-         "amx_bf16, Arm bf16), which /proc/cpuinfo does not list here; without them bf16 is "
-         "emulated and slower than fp32: use \"precision\": \"fp32\"";
+  // The host's CPU does not change while the process runs: /proc/cpuinfo is read once, not for
+  // every planned run that asks for bf16.
+  static const std::string kWhy = [] {
+    std::ifstream in("/proc/cpuinfo");
+    std::stringstream text;
+    text << in.rdbuf();
+    if (CpuInfoHasBf16(text.str())) return std::string();
+    return std::string(
+        "precision bf16 needs a CPU with native bfloat16 instructions (x86 avx512_bf16 or "
+        "amx_bf16, Arm bf16), which /proc/cpuinfo does not list here; without them bf16 is "
+        "emulated and slower than fp32: use \"precision\": \"fp32\"");
+  }();
+  return kWhy;
 }
 
 }  // namespace eh::agents

@@ -105,6 +105,11 @@ Status ApplySettings(const char* agent, const SettingsTable<H>& table, const nlo
         return Fail(ErrorCode::kInvalidArgument,
                     fmt::format("{}: setting '{}': {}", agent, key, parsed.error().message));
       }
+      // Refused where it is asked for, for every learner family alike: a precision this host
+      // would only emulate never reaches a learner.
+      if (auto why = PrecisionUnsupportedBecause(*parsed); !why.empty()) {
+        return Fail(ErrorCode::kInvalidArgument, fmt::format("{}: {}", agent, why));
+      }
       out.** choice = *parsed;
       continue;
     }

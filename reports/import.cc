@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include "categories/tasks.h"
@@ -290,9 +291,9 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
   std::vector<std::string> errors;
   std::vector<db::ImportedRun> out;
   std::map<std::string, int64_t> seen;  // natural key (with a curve row's step) -> first line
-  // natural key -> {index in `out`} of the run whose curve rows it collects; {} for a run
+  // natural key -> index in `out` of the run whose curve rows it collects; nullopt for a run
   // imported as one final score.
-  std::map<std::string, std::vector<size_t>> curve_of;
+  std::map<std::string, std::optional<size_t>> curve_of;
   for (auto& r : *raw) {
     std::vector<std::string> bad = r.errors;
     auto field = [&](const char* name) {
@@ -362,18 +363,19 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
             fmt::format("duplicate of line {} (same agent, task, seed, pipeline, steps{})",
                         it->second, step < 0 ? "" : ", step"));
       }
-      if (auto c = curve_of.find(key); c != curve_of.end() && (step < 0) != c->second.empty()) {
+      const auto earlier = curve_of.find(key);
+      if (earlier != curve_of.end() && (step >= 0) != earlier->second.has_value()) {
         bad.push_back("a run's rows either all have a step (a learning curve) or none has");
       }
       if (bad.empty() && step >= 0) {
-        if (auto c = curve_of.find(key); c != curve_of.end() && !c->second.empty()) {
-          out[c->second.front()].curve.push_back({step, run.score});
+        if (earlier != curve_of.end()) {
+          out[*earlier->second].curve.push_back({step, run.score});
           continue;
         }
-        curve_of[key] = {out.size()};
+        curve_of[key] = out.size();
         run.curve.push_back({step, run.score});
       } else if (bad.empty()) {
-        curve_of[key] = {};
+        curve_of[key] = std::nullopt;
       }
     }
     if (!bad.empty()) {
@@ -381,7 +383,7 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
       continue;
     }
     run.spec.agent_version = "imported";
-    run.spec.source = "import:" + source;
+    run.spec.source = db::ImportedSource(source);
     run.spec.eval_every = run.spec.budget_steps;  // FinishCurve sets a curve's
     run.spec.eval_episodes = 1;
     out.push_back(std::move(run));

@@ -100,8 +100,6 @@ bool Wanted(const std::vector<std::string>& filter, const std::string& name) {
   return filter.empty() || std::find(filter.begin(), filter.end(), name) != filter.end();
 }
 
-bool IsImported(const db::RunRecord& run) { return run.spec.source.rfind("import:", 0) == 0; }
-
 // A distinct, reproducible stream per purpose (cell, agent, statistic) from the user's seed.
 uint64_t SeedFor(uint64_t base, const std::string& what) {
   return base ^ std::stoull(db::ConfigHash(what), nullptr, 16);
@@ -499,9 +497,9 @@ void ScoreRun(Acc& a, const db::RunRecord& run, const std::map<int64_t, double>&
     c.by_task[run.spec.task].push_back(point.first);
     c.all_final = c.all_final && point.second;
   }
-  if (IsImported(run)) {
+  if (auto origin = db::ImportOrigin(run.spec)) {
     ++a.imported[run.spec.task];
-    a.sources.insert(run.spec.source.substr(7));
+    a.sources.insert(*origin);
   }
 }
 

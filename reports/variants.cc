@@ -50,10 +50,9 @@ std::string Label(const std::string& agent, const VariantDims& dims,
 }
 
 // The labels of one group of an agent's variants under `name`: the bare name for a lone one,
-// else the name with the dimensions (but `skip`) whose value or absence differs in the group.
+// else the name with the dimensions whose value or absence differs in the group.
 std::map<VariantDims, std::string> LabelsOf(const std::string& name,
-                                            const std::set<VariantDims>& group,
-                                            const std::set<std::string>& skip) {
+                                            const std::set<VariantDims>& group) {
   std::map<VariantDims, std::string> out;
   if (group.size() == 1) {
     out[*group.begin()] = name;
@@ -61,9 +60,7 @@ std::map<VariantDims, std::string> LabelsOf(const std::string& name,
   }
   std::set<std::string> keys, differing;
   for (const auto& v : group) {
-    for (const auto& [k, x] : v) {
-      if (!skip.count(k)) keys.insert(k);
-    }
+    for (const auto& [k, x] : v) keys.insert(k);
   }
   for (const auto& k : keys) {
     std::set<std::string> values;
@@ -93,8 +90,7 @@ VariantDims DimsOf(const db::RunRecord& run) {
   VariantDims d;
   if (!run.spec.agent_version.empty()) d["version"] = run.spec.agent_version;
   d["steps"] = std::to_string(run.spec.budget_steps);
-  const std::string& src = run.spec.source;
-  d["source"] = src.rfind("import:", 0) == 0 ? src.substr(7) : src;
+  d["source"] = db::ImportOrigin(run.spec).value_or(run.spec.source);
   const auto j = nlohmann::json::parse(run.spec.config_json, nullptr, /*allow_exceptions=*/false);
   if (!j.is_object()) return d;
   if (auto r = j.find("render"); r != j.end() && r->is_string())
@@ -145,6 +141,7 @@ Result<VariantTable> VariantTable::Build(const std::vector<const db::RunRecord*>
     // Harness runs and imported ones are labelled apart: an import's version ("imported"), its
     // missing render and observation blocks are how it was stored, not what differs between
     // methods, so imported rows say where they come from and harness rows never mention it.
+    // Within one source group the source is the same, so it never shows as a difference.
     std::map<std::string, std::set<VariantDims>> by_source;
     for (const auto& v : set) {
       const auto src = v.find("source");
@@ -154,7 +151,7 @@ Result<VariantTable> VariantTable::Build(const std::vector<const db::RunRecord*>
       // One source alone (the usual published table) keeps the bare name.
       const std::string name =
           source.empty() || by_source.size() == 1 ? agent : agent + " (imported: " + source + ")";
-      for (const auto& [v, label] : LabelsOf(name, group, /*skip=*/{"source"})) {
+      for (const auto& [v, label] : LabelsOf(name, group)) {
         label_of[agent][v] = label;
       }
     }

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -84,8 +85,19 @@ struct RunSpec {
   int64_t eval_every = 0;
   int64_t eval_episodes = 0;
   std::string config_json = "{}";
-  std::string source = "harness";  ///< "harness" (run here) or "import:<origin>"
+  std::string source = "harness";  ///< "harness" (run here) or ImportedSource(origin)
 };
+
+/// The `source` of a run imported from `origin` ("import:<origin>").
+inline std::string ImportedSource(const std::string& origin) { return "import:" + origin; }
+
+/// Where an imported run came from (the text `import --source` gave); nullopt for a run made
+/// here.
+inline std::optional<std::string> ImportOrigin(const RunSpec& spec) {
+  constexpr std::string_view kPrefix = "import:";
+  if (spec.source.rfind(kPrefix, 0) != 0) return std::nullopt;
+  return spec.source.substr(kPrefix.size());
+}
 
 /// A run row as stored.
 struct RunRecord {

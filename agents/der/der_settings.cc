@@ -92,9 +92,6 @@ Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("der: v_min ({}) must be below v_max ({})", out.v_min, out.v_max));
   }
-  if (auto why = PrecisionUnsupportedBecause(out.precision); !why.empty()) {
-    return Fail(ErrorCode::kInvalidArgument, "der: " + why);
-  }
   *h = out;
   return {};
 }

@@ -160,7 +160,7 @@ const FlavourInfo& InfoOf(SacFlavour flavour) {
   const auto& all = Flavours();
   const auto it = std::find_if(all.begin(), all.end(),
                                [&](const FlavourInfo& f) { return f.flavour == flavour; });
-  return *it;  // every flavour has a row: FlavourTable.EveryFlavourHasOneRow pins it
+  return *it;  // every flavour has a row: SacFlavourTable.EveryFlavourHasOneRow pins it
 }
 
 bool RollsOut(const Variant& v) {
@@ -174,8 +174,8 @@ Variant VariantFor(SacFlavour flavour, bool pixels, const Hyper& h) {
     // The paper's code (agents/auxiliary_funcs.py, as RAD's and CURL's): the actor has its own
     // linear + LayerNorm over the critic's conv layers (copy_conv_weights_from), trained by the
     // actor loss with the convs detached; convs start delta-orthogonal (weight_init) unless the
-    // flavour's reference initialises them otherwise; the
-    // LayerNorm's output goes on without tanh unless latent_tanh asks for it.
+    // flavour's reference initialises them otherwise; the LayerNorm's output goes on without
+    // tanh unless latent_tanh asks for it.
     variant.actor_head = true;
     if (variant.conv_init == ConvInit::kDefault) variant.conv_init = ConvInit::kDeltaOrthogonal;
     variant.latent_tanh = h.latent_tanh != 0;

@@ -81,9 +81,6 @@ Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
                 fmt::format("sac: log_std_min ({}) must be below log_std_max ({})", out.log_std_min,
                             out.log_std_max));
   }
-  if (auto why = PrecisionUnsupportedBecause(out.precision); !why.empty()) {
-    return Fail(ErrorCode::kInvalidArgument, "sac: " + why);
-  }
   *h = out;
   return {};
 }

@@ -30,11 +30,10 @@ class ConvAutocast {
 
 /// `x` under ConvAutocast(precision) through `net`, cast back to fp32: the one way the learners
 /// run a conv stack (or the projection of its features), so its output meets the fp32 layers
-/// after it whatever the precision. In bf16
-/// a 4-D input goes in channels-last: oneDNN's bf16 kernels work in that layout, and an NCHW
-/// input is reordered at every layer (measured: 4 convs of 32 filters on 256 9×84×84 frames,
-/// forward and backward, one thread, 0.28 s NCHW against 0.25 s channels-last; fp32 0.59 s).
-/// The values are the same in either layout.
+/// after it whatever the precision. In bf16 a 4-D input goes in channels-last: oneDNN's bf16
+/// kernels work in that layout, and an NCHW input is reordered at every layer (measured: 4 convs
+/// of 32 filters on 256 9×84×84 frames, forward and backward, one thread, 0.28 s NCHW against
+/// 0.25 s channels-last; fp32 0.59 s). The values are the same in either layout.
 template <class Net>
 torch::Tensor RunInPrecision(Net& net, const torch::Tensor& x, Precision precision) {
   if (precision == Precision::kFp32) return net->forward(x);

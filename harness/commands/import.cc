@@ -49,7 +49,7 @@ class ImportCommand final : public Command {
     std::map<std::string, int> per_cell;
     int nowhere = 0;
     for (const auto& r : *runs) {
-      if (r.spec.source != "import:" + source) continue;
+      if (db::ImportOrigin(r.spec) != source) continue;
       auto task = tasks.Find(r.spec.task);
       if (!task) continue;
       categories::RunProperties p;
