@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -96,28 +97,6 @@ class HeartbeatThread {
 
 namespace {
 
-// The database's path, absolute and normal, as the folders beside it are named from it.
-std::string AbsoluteDbPath(const std::string& db_path) {
-  std::error_code ec;
-  std::filesystem::path db = std::filesystem::absolute(db_path, ec);
-  if (ec) db = db_path;
-  return db.lexically_normal().string();
-}
-
-}  // namespace
-
-std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t env_steps) {
-  if (db::InMemoryDatabase(db_path)) return "";
-  return fmt::format("{}.checkpoints/run-{}/step-{}", AbsoluteDbPath(db_path), run_id, env_steps);
-}
-
-std::string LossLogPath(const std::string& db_path, int64_t run_id) {
-  if (db::InMemoryDatabase(db_path)) return "";
-  return fmt::format("{}.losses/run-{}.jsonl", AbsoluteDbPath(db_path), run_id);
-}
-
-namespace {
-
 namespace fs = std::filesystem;
 
 // Bytes of a checkpoint: a file's size, or a folder's files' sizes summed (external agents may
@@ -151,22 +130,20 @@ void CutInHalf(const fs::path& path) {
 
 Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_id,
                       const CheckpointPoint& at, agents::Checkpointing& agent, FaultPlan* faults) {
-  const std::string path = CheckpointPath(db_path, run_id, at.env_steps);
+  const std::string path = db::CheckpointPath(db_path, run_id, at.env_steps);
   if (path.empty()) return {};  // an in-memory database has no folder to put them next to
   const fs::path final_path(path);
   const fs::path partial(path + ".partial");
-  std::error_code ec;
-  fs::create_directories(final_path.parent_path(), ec);
-  if (ec) {
+  if (auto made = db::MakeOwnedFolder(db_path, final_path.parent_path()); !made) {
     return Fail(ErrorCode::kWrite,
-                fmt::format("cannot create the checkpoint folder of {}: {}", path, ec.message()));
+                fmt::format("cannot write checkpoint {}: {}", path, made.error().message));
   }
-  fs::remove_all(partial, ec);  // a dead writer's leftover
+  EH_TRY(db::RemoveOwned(db_path, partial));  // a dead writer's leftover
   const auto start = Clock::now();
   auto saved = agent.Checkpoint(partial.string());
   EH_TRY(saved);
   if (!*saved) {  // the agent declined this one: allowed, nothing recorded
-    fs::remove_all(partial, ec);
+    EH_TRY(db::RemoveOwned(db_path, partial));
     return {};
   }
   const double write_s = std::chrono::duration<double>(Clock::now() - start).count();
@@ -174,7 +151,10 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
     CutInHalf(partial);
     FaultPlan::Kill();
   }
-  if (fs::is_directory(final_path, ec)) fs::remove_all(final_path, ec);  // rename needs it gone
+  std::error_code ec;
+  if (fs::is_directory(fs::symlink_status(final_path, ec))) {
+    EH_TRY(db::RemoveOwned(db_path, path));  // rename needs it gone
+  }
   fs::rename(partial, final_path, ec);
   if (ec) {
     return Fail(ErrorCode::kWrite, fmt::format("cannot move checkpoint {} into place: {}",
@@ -191,8 +171,10 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
   record.write_s = write_s;
   auto dropped = db.RecordCheckpoint(record);
   EH_TRY(dropped);
-  for (const std::string& old : *dropped) {
-    if (old != path) fs::remove_all(old, ec);  // best effort: a leftover file only costs disk
+  // The older checkpoints' files are named from the layout, not from their rows (a row is
+  // informative only); failing to delete one only costs disk.
+  for (const int64_t steps : *dropped) {
+    (void)db::RemoveOwned(db_path, db::CheckpointPath(db_path, run_id, steps));
   }
   return {};
 }
@@ -526,8 +508,11 @@ Result<bool> ResumeFromCheckpoint(
                          fmt::format("it follows {} training and {} evaluation episodes, the "
                                      "database holds {} and {}",
                                      cp.train_episodes, cp.eval_episodes, train, eval));
+  // The checkpoint is read from where the layout puts it: the row's path is informative
+  // only, since a database is a file anyone may have edited.
+  const std::string path = db::CheckpointPath(st.db_path, st.run_id, cp.env_steps);
   if (cp.train_episodes <= train && cp.eval_episodes <= eval) {
-    restored = checkpointing->Restore(cp.path);
+    restored = checkpointing->Restore(path);
   }
   if (restored) {
     EH_TRY(st.db.TruncateEpisodes(st.run_id, cp.train_episodes, cp.eval_episodes));
@@ -539,8 +524,7 @@ Result<bool> ResumeFromCheckpoint(
                                cp.env_steps, restored.error().message)));
   }
   EH_TRY(st.db.DropCheckpoints(st.run_id));
-  std::error_code ec;
-  std::filesystem::remove_all(cp.path, ec);
+  (void)db::RemoveOwned(st.db_path, path);  // a leftover only costs disk
   auto fresh = remake();
   if (!fresh) return tl::unexpected(fresh.error());
   *agent = std::move(*fresh);
@@ -572,9 +556,8 @@ Result<Result<std::vector<db::EpisodeRecord>>> PrepareStore(
     }
     EH_TRY(db::RemoveJournal(st.db_path, st.run_id));
   }
-  const std::string journal_path = db::JournalPath(st.db_path, st.run_id);
-  if (!journal_path.empty()) {
-    auto opened = db::EpisodeJournal::Open(journal_path, st.run_id);
+  if (!db::InMemoryDatabase(st.db_path)) {
+    auto opened = db::EpisodeJournal::Open(st.db_path, st.run_id);
     EH_TRY(opened);
     st.journal.emplace(std::move(*opened));
   }
@@ -604,17 +587,26 @@ struct Players {
 void LogLosses(RunState& st, const Players& p, const db::EpisodeRecord& rec) {
   if (!p.stats) return;
   nlohmann::json losses = p.stats->TakeTrainingStats();
-  const std::string path = LossLogPath(st.db_path, st.run_id);
+  const std::string path = db::LossLogPath(st.db_path, st.run_id);
   if (losses.empty() || path.empty()) return;
-  std::error_code ec;
-  fs::create_directories(fs::path(path).parent_path(), ec);
-  std::ofstream out(path, std::ios::app);
-  out << nlohmann::json{{"episode", rec.index}, {"env_steps", rec.env_steps}, {"losses", losses}}
-             .dump()
-      << '\n';
-  if (!out && !st.loss_log_failed) {
+  const std::string line =
+      nlohmann::json{{"episode", rec.index}, {"env_steps", rec.env_steps}, {"losses", losses}}
+          .dump() +
+      '\n';
+  // Folder and file are made without following links: a planted one must not be appended to.
+  std::string why;
+  if (auto made = db::MakeOwnedFolder(st.db_path, fs::path(path).parent_path()); !made) {
+    why = made.error().message;
+  } else if (const int fd = db::OpenForAppendNoFollow(path); fd < 0) {
+    why = std::strerror(errno);
+  } else {
+    const ssize_t n = ::write(fd, line.data(), line.size());
+    if (n != static_cast<ssize_t>(line.size())) why = n < 0 ? std::strerror(errno) : "short write";
+    ::close(fd);
+  }
+  if (!why.empty() && !st.loss_log_failed) {
     st.loss_log_failed = true;
-    (void)st.db.AddRunWarning(st.run_id, "the loss log " + path + " could not be written");
+    (void)st.db.AddRunWarning(st.run_id, "the loss log " + path + " could not be written: " + why);
   }
 }
 
@@ -754,13 +746,11 @@ Status TidyCheckpoints(RunState& st) {
   EH_TRY(cps);
   if (cps->empty()) return {};
   EH_TRY(st.db.DropCheckpoints(st.run_id));
-  std::error_code ec;
-  for (const auto& cp : *cps) std::filesystem::remove_all(cp.path, ec);
-  // The run's folder, then `<db>.checkpoints` itself once no run has one (remove refuses a
-  // folder that is not empty).
-  const std::filesystem::path run_folder = std::filesystem::path(cps->front().path).parent_path();
-  std::filesystem::remove(run_folder, ec);
-  std::filesystem::remove(run_folder.parent_path(), ec);
+  // The run's whole folder goes (its files are named from the layout, never from the rows),
+  // then `<db>.checkpoints` itself once no run has one (rmdir refuses a folder not empty).
+  const std::string run_folder = db::RunCheckpointFolder(st.db_path, st.run_id);
+  (void)db::RemoveOwned(st.db_path, run_folder);
+  (void)::rmdir(fs::path(run_folder).parent_path().c_str());
   return {};
 }
 

@@ -16,6 +16,7 @@
 #include "harness/fault.h"
 #include "harness/run_config.h"
 #include "results_db/database.h"
+#include "results_db/layout.h"
 #include "suites/environment.h"
 
 namespace eh::harness {
@@ -95,17 +96,6 @@ class Schedule {
 Result<std::optional<ScheduledEpisode>> NextEpisode(const RunConfig& config,
                                                     const std::vector<db::EpisodeRecord>& done);
 
-/// Where the agent of run `run_id` is asked to checkpoint at `env_steps` training env steps:
-/// `<db>.checkpoints/run-<id>/step-<env_steps>` beside the database, as an absolute path; "" for
-/// an in-memory database. The agent writes it under the same name plus ".partial" first.
-std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t env_steps);
-
-/// Where run `run_id`'s loss log goes: `<db>.losses/run-<id>.jsonl` beside the database, as an
-/// absolute path; "" for an in-memory database. One JSON line per training episode of a learner
-/// that reports losses (agents::TrainingStats): {"episode", "env_steps", "losses"}. Episodes
-/// replayed after a resume append their line again; readers keep the last line per episode.
-std::string LossLogPath(const std::string& db_path, int64_t run_id);
-
 /// Where in a run a checkpoint is taken (always between episodes).
 struct CheckpointPoint {
   int64_t env_steps = 0;       ///< training env steps so far
@@ -113,7 +103,7 @@ struct CheckpointPoint {
   int64_t eval_episodes = 0;   ///< evaluation episodes played before it
 };
 
-/// Asks `agent` for a checkpoint at CheckpointPath + ".partial", then renames it into place,
+/// Asks `agent` for a checkpoint at db::CheckpointPath + ".partial", then renames it into place,
 /// syncs the folder, records it as the run's newest and deletes the run's older checkpoints
 /// (only the newest complete one is kept). An agent that declines ("unsupported") records
 /// nothing. `faults` (optional) may stop the process halfway through the write.

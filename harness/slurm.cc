@@ -351,8 +351,6 @@ std::string ShardPath(const std::string& shard_dir, const RunConfig& config) {
   return fmt::format("{}/run-{}-s{}.db", shard_dir, db::ConfigHash(spec.config_json), spec.seed);
 }
 
-std::string DefaultShardDir(const std::string& db_path) { return db_path + ".shards"; }
-
 std::string LogPattern(const std::string& log_dir) {
   return EscapeFilenamePattern(log_dir) + "/task-%A_%a.out";
 }

@@ -127,8 +127,6 @@ Result<JobRecord> ReadJobRecord(const std::string& shard_dir, const std::string&
 /// natural key so the same run always goes to the same file, whatever its plan index.
 std::string ShardPath(const std::string& shard_dir, const RunConfig& config);
 
-/// The default shard folder of a database path: "<db>.shards".
-std::string DefaultShardDir(const std::string& db_path);
 
 /// sbatch's --output pattern for logs in `log_dir`: "task-%A_%a.out" there, `log_dir` escaped.
 std::string LogPattern(const std::string& log_dir);

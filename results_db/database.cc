@@ -254,7 +254,7 @@ Status Database::StoreMeasuredTags(const std::vector<MeasuredTag>& tags) {
   }
 }
 
-Result<std::vector<std::string>> Database::RecordCheckpoint(const CheckpointRecord& c) {
+Result<std::vector<int64_t>> Database::RecordCheckpoint(const CheckpointRecord& c) {
   try {
     // One transaction: a reader (or a crash) sees the old newest checkpoint or the new one,
     // never none.
@@ -264,16 +264,12 @@ Result<std::vector<std::string>> Database::RecordCheckpoint(const CheckpointReco
                                             internal::kCheckpointColumns));
     internal::BindCheckpoint(ins, c.run_id, c, NowSeconds());
     ins.exec();
-    SQLite::Statement old(*db_, "SELECT path FROM checkpoints WHERE run_id = ? AND env_steps != ?");
+    SQLite::Statement old(*db_,
+                          "SELECT env_steps FROM checkpoints WHERE run_id = ? AND env_steps != ?");
     old.bind(1, static_cast<int64_t>(c.run_id));
     old.bind(2, static_cast<int64_t>(c.env_steps));
-    std::vector<std::string> dropped;
-    while (old.executeStep()) {
-      // A row of another env-steps count may name the same file (written over in place): the
-      // caller must not delete what the new row points at.
-      std::string path = old.getColumn(0).getString();
-      if (path != c.path) dropped.push_back(std::move(path));
-    }
+    std::vector<int64_t> dropped;
+    while (old.executeStep()) dropped.push_back(old.getColumn(0).getInt64());
     SQLite::Statement del(*db_, "DELETE FROM checkpoints WHERE run_id = ? AND env_steps != ?");
     del.bind(1, static_cast<int64_t>(c.run_id));
     del.bind(2, static_cast<int64_t>(c.env_steps));

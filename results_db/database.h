@@ -104,8 +104,9 @@ class Database {
 
   /// Records `checkpoint` as its run's newest and drops the run's other checkpoint rows in the
   /// same transaction (only the newest complete checkpoint of a run is kept). Returns the
-  /// dropped rows' paths, for the caller to delete.
-  Result<std::vector<std::string>> RecordCheckpoint(const CheckpointRecord& checkpoint);
+  /// dropped rows' env-steps counts: the caller deletes their files, named from the layout
+  /// (results_db/layout.h), never from the rows' paths.
+  Result<std::vector<int64_t>> RecordCheckpoint(const CheckpointRecord& checkpoint);
 
   /// The run's recorded checkpoints, in env_steps order (at most one once RecordCheckpoint has
   /// run; older databases may hold several).

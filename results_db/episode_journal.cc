@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "results_db/database.h"
+#include "results_db/layout.h"
 
 namespace eh::db {
 namespace {
@@ -70,19 +71,16 @@ Error NoSpaceAware(const std::string& what, const std::string& path, int err) {
 
 }  // namespace
 
-std::string JournalPath(const std::string& db_path, int64_t run_id) {
-  if (InMemoryDatabase(db_path)) return "";
-  return fmt::format("{}.journal/run-{}", db_path, run_id);
-}
-
-Result<EpisodeJournal> EpisodeJournal::Open(const std::string& path, int64_t run_id) {
+Result<EpisodeJournal> EpisodeJournal::Open(const std::string& db_path, int64_t run_id) {
+  const std::string path = JournalPath(db_path, run_id);
   // Another run's owner may remove the shared folder between our mkdir and open (RemoveJournal
   // takes it with the last journal): then make it again.
   for (int attempt = 0;; ++attempt) {
-    std::error_code ec;
-    std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
-    if (ec) return tl::unexpected(NoSpaceAware("create the folder of", path, ec.value()));
-    const int fd = open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+    if (auto made = MakeOwnedFolder(db_path, std::filesystem::path(path).parent_path()); !made) {
+      return tl::unexpected(Error{ErrorCode::kWrite, "episode journal: " + made.error().message});
+    }
+    // No O_NOFOLLOW-less open: a link planted at the journal's name must not be appended to.
+    const int fd = OpenForAppendNoFollow(path);
     if (fd >= 0) return EpisodeJournal(fd, path, run_id);
     if (errno != ENOENT || attempt == 10) return tl::unexpected(NoSpaceAware("open", path, errno));
   }
@@ -122,7 +120,7 @@ Status EpisodeJournal::Append(const EpisodeRecord& e) {
 
 Result<std::vector<EpisodeRecord>> ReadJournal(const std::string& path, int64_t run_id) {
   std::vector<EpisodeRecord> out;
-  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
   if (fd < 0) {
     if (errno == ENOENT) return out;
     return Fail(ErrorCode::kDatabase,

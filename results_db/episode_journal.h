@@ -14,22 +14,20 @@
 #include <vector>
 
 #include "common/status.h"
+#include "results_db/layout.h"
 #include "results_db/records.h"
 
 namespace eh::db {
 
 class Database;
 
-/// The journal file of run `run_id`: `<db_path>.journal/run-<id>`; "" for an in-memory database
-/// (nothing outlives its process, so episodes go straight to the database).
-std::string JournalPath(const std::string& db_path, int64_t run_id);
-
 /// An open journal, appended to by the run's owner. Move-only; closes its file.
 class EpisodeJournal {
  public:
-  /// Opens the journal at `path` for appending, creating its folder and the file (0644). A
-  /// failure to create either (read-only folder, full disk) is kWrite.
-  static Result<EpisodeJournal> Open(const std::string& path, int64_t run_id);
+  /// Opens run `run_id`'s journal beside database `db_path` (JournalPath) for appending,
+  /// creating its folder and the file (0644), never through a symbolic link. A failure to
+  /// create either (read-only folder, full disk, a planted link) is kWrite.
+  static Result<EpisodeJournal> Open(const std::string& db_path, int64_t run_id);
 
   EpisodeJournal(EpisodeJournal&& other) noexcept;
   EpisodeJournal& operator=(EpisodeJournal&& other) noexcept;

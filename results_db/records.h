@@ -42,7 +42,7 @@ const char* ToString(Phase p);
 struct CheckpointRecord {
   int64_t run_id = 0;
   int64_t env_steps = 0;        ///< training env steps when it was written
-  std::string path;             ///< absolute path of the file (or folder) the agent wrote
+  std::string path;             ///< where it was written; informative only (results_db/layout.h)
   int64_t train_episodes = -1;  ///< training episodes before it (-1: a row from before resume)
   int64_t eval_episodes = -1;   ///< evaluation episodes before it (-1 likewise)
   int64_t bytes = 0;            ///< its size on disk

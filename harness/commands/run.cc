@@ -20,6 +20,7 @@
 #include "harness/slurm.h"
 #include "harness/slurm_backend.h"
 #include "harness/table.h"
+#include "results_db/layout.h"
 #include "reports/report.h"
 #include "results_db/database.h"
 
@@ -227,7 +228,7 @@ class RunCommand final : public Command {
   int SubmitToSlurm(const Plan& plan) {
     SlurmSubmission s;
     s.db_path = common_.db_path;
-    s.shard_dir = shard_dir_.empty() ? slurm::DefaultShardDir(common_.db_path) : shard_dir_;
+    s.shard_dir = shard_dir_.empty() ? db::DefaultShardDir(common_.db_path) : shard_dir_;
     s.slurm_args = slurm_args_;
     s.array_max = array_max_;
     s.wait = wait_;

@@ -13,6 +13,7 @@
 #include "harness/exit_codes.h"
 #include "harness/slurm.h"
 #include "harness/table.h"
+#include "results_db/layout.h"
 #include "results_db/database.h"
 #include "results_db/merge.h"
 
@@ -83,7 +84,7 @@ class StatusCommand final : public Command {
       if (shard_dir_.empty()) shard_dir_ = db_path;
       db_path.clear();
     } else if (shard_dir_.empty()) {
-      shard_dir_ = slurm::DefaultShardDir(db_path);
+      shard_dir_ = db::DefaultShardDir(db_path);
     }
     const bool have_db = !db_path.empty() && fs::exists(db_path, ec);
     const bool have_shards = fs::is_directory(shard_dir_, ec);

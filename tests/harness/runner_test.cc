@@ -176,6 +176,67 @@ TEST_F(RunnerOnFile, AnInterruptedRunContinuesToTheSameEpisodes) {
   }
 }
 
+// A learner's checkpoint as the runner sees it: writes one small file where it is asked to.
+class FileCheckpointer final : public agents::Checkpointing {
+ public:
+  bool WantsCheckpoints() const override { return true; }
+  Result<bool> Checkpoint(const std::string& path) override {
+    std::ofstream(path) << "state";
+    return true;
+  }
+  Status Restore(const std::string&) override { return {}; }
+};
+
+// A folder that is not the harness's, with one file in it.
+std::string MakeVictim(const std::string& dir) {
+  const std::string victim = dir + "/victim";
+  std::filesystem::create_directory(victim);
+  std::ofstream(victim + "/keep") << "theirs";
+  return victim;
+}
+
+TEST_F(RunnerOnFile, ACheckpointRowNamingAnotherFolderNeverGetsItDeleted) {
+  const std::string path = dir_ + "/hostile.db";
+  const std::string victim = MakeVictim(dir_);
+  auto db = db::Database::Open(path);
+  ASSERT_TRUE(db);
+  const int64_t id = *RegisterRun(*db, Config());
+  // A hand-edited database: the run's checkpoint row points at someone else's folder.
+  ASSERT_TRUE(db->RecordCheckpoint({id, 1000, victim, 1, 2}));
+  // A newer checkpoint drops the old row: its file is named from the layout, not the row.
+  FileCheckpointer agent;
+  ASSERT_TRUE(SaveCheckpoint(*db, path, id, {2000, 2, 4}, agent));
+  EXPECT_TRUE(std::filesystem::exists(victim + "/keep"));
+  EXPECT_TRUE(std::filesystem::exists(db::CheckpointPath(path, id, 2000)));
+  ASSERT_TRUE(db->RecordCheckpoint({id, 2500, victim, 2, 4}));
+  // The run finishing tidies its checkpoints: the run's own folder goes, the victim stays.
+  std::string failure;
+  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure);
+  ASSERT_TRUE(out) << out.error().message;
+  EXPECT_EQ(*out, RunOutcome::kCompleted) << failure;
+  EXPECT_TRUE(std::filesystem::exists(victim + "/keep"));
+  EXPECT_FALSE(std::filesystem::exists(db::RunCheckpointFolder(path, id)));
+}
+
+TEST_F(RunnerOnFile, ACheckpointFolderPlantedAsALinkIsRefusedNotWrittenThrough) {
+  const std::string path = dir_ + "/linked.db";
+  const std::string victim = MakeVictim(dir_);
+  std::filesystem::create_directory_symlink(victim, path + ".checkpoints");
+  auto db = db::Database::Open(path);
+  ASSERT_TRUE(db);
+  const int64_t id = *RegisterRun(*db, Config());
+  FileCheckpointer agent;
+  auto saved = SaveCheckpoint(*db, path, id, {1000, 1, 2}, agent);
+  ASSERT_FALSE(saved);
+  EXPECT_EQ(saved.error().code, ErrorCode::kWrite);
+  EXPECT_NE(saved.error().message.find("symbolic link"), std::string::npos)
+      << saved.error().message;
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(victim),
+                          std::filesystem::directory_iterator{}),
+            1);
+  EXPECT_TRUE(db->Checkpoints(id)->empty());
+}
+
 TEST_F(RunnerOnFile, AKilledOwnersJournaledEpisodesAreStoredNotReplayed) {
   int64_t id = 0;
   const auto full = RunToEnd(dir_ + "/full.db", &id);
@@ -204,7 +265,7 @@ TEST_F(RunnerOnFile, AKilledOwnersJournaledEpisodesAreStoredNotReplayed) {
   ASSERT_TRUE(db->AppendEpisodes(killed, {order[0], order[1]}));
   const std::string journal = db::JournalPath(path, killed);
   {
-    auto j = db::EpisodeJournal::Open(journal, killed);
+    auto j = db::EpisodeJournal::Open(path, killed);
     ASSERT_TRUE(j);
     for (const auto& e : order) ASSERT_TRUE(j->Append(e));
   }

@@ -1,4 +1,4 @@
-add_executable(results_db_tests database_test.cc episode_journal_test.cc merge_test.cc)
+add_executable(results_db_tests database_test.cc episode_journal_test.cc layout_test.cc merge_test.cc)
 target_link_libraries(results_db_tests PRIVATE eh_results_db SQLiteCpp GTest::gtest_main)
 evalharness_warnings(results_db_tests)
 gtest_discover_tests(results_db_tests)

@@ -72,7 +72,7 @@ CheckpointRecord Checkpoint(int64_t run_id, int64_t env_steps, const std::string
   return c;
 }
 
-TEST(Database, RecordCheckpointKeepsOnlyTheNewestAndReturnsTheOldPaths) {
+TEST(Database, RecordCheckpointKeepsOnlyTheNewestAndReturnsTheOldSteps) {
   auto db = Database::Open(":memory:");
   ASSERT_TRUE(db) << db.error().message;
   const int64_t id = *db->EnsureRun(Spec(0));
@@ -83,8 +83,8 @@ TEST(Database, RecordCheckpointKeepsOnlyTheNewestAndReturnsTheOldPaths) {
   EXPECT_TRUE(first->empty());
   auto second = db->RecordCheckpoint(Checkpoint(id, 400, "/cp/step-400"));
   ASSERT_TRUE(second) << second.error().message;
-  EXPECT_EQ(*second, (std::vector<std::string>{"/cp/step-200"}));
-  // Recording the same point again replaces its row; a path the new row names is not returned.
+  EXPECT_EQ(*second, (std::vector<int64_t>{200}));
+  // Recording the same point again replaces its row and drops nothing.
   auto again = db->RecordCheckpoint(Checkpoint(id, 400, "/cp/step-400"));
   ASSERT_TRUE(again);
   EXPECT_TRUE(again->empty());
@@ -401,7 +401,7 @@ TEST_F(FileDatabase, MigratesAVersion4CheckpointToEnvStepsWithUnknownEpisodeCoun
   // The next checkpoint replaces it, keyed by env steps.
   auto dropped = db->RecordCheckpoint(Checkpoint(1, 400, "/x.db.checkpoints/run-1/step-400"));
   ASSERT_TRUE(dropped) << dropped.error().message;
-  EXPECT_EQ(*dropped, (std::vector<std::string>{"/x.db.checkpoints/run-1/step-200"}));
+  EXPECT_EQ(*dropped, (std::vector<int64_t>{200}));
   // And a read-only connection reads the migrated file.
   auto ro = Database::Open(path_, OpenMode::kReadOnly);
   ASSERT_TRUE(ro) << ro.error().message;

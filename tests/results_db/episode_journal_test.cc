@@ -58,7 +58,7 @@ TEST_F(Journal, RecordsComeBackBitForBitInOrder) {
                                               Episode("eval", 0, 1.0 / 3.0),
                                               Episode("train", 1, -123456.789e-300)};
   {
-    auto j = EpisodeJournal::Open(path, 7);
+    auto j = EpisodeJournal::Open(db_path_, 7);
     ASSERT_TRUE(j) << j.error().message;
     for (const auto& e : written) ASSERT_TRUE(j->Append(e));
   }
@@ -98,7 +98,7 @@ TEST_F(Journal, AMissingFileIsEmptyAndAnInMemoryDatabaseHasNone) {
 TEST_F(Journal, ACutLastWriteIsTheEpisodeInFlightAndIsDropped) {
   const std::string path = JournalPath(db_path_, 3);
   {
-    auto j = EpisodeJournal::Open(path, 3);
+    auto j = EpisodeJournal::Open(db_path_, 3);
     ASSERT_TRUE(j);
     ASSERT_TRUE(j->Append(Episode("train", 0, 1.0)));
     ASSERT_TRUE(j->Append(Episode("train", 1, 2.0)));
@@ -113,7 +113,7 @@ TEST_F(Journal, ACutLastWriteIsTheEpisodeInFlightAndIsDropped) {
 TEST_F(Journal, ADamagedOrForeignRecordIsAnErrorNamingItsOffset) {
   const std::string path = JournalPath(db_path_, 3);
   {
-    auto j = EpisodeJournal::Open(path, 3);
+    auto j = EpisodeJournal::Open(db_path_, 3);
     ASSERT_TRUE(j);
     ASSERT_TRUE(j->Append(Episode("train", 0, 1.0)));
     ASSERT_TRUE(j->Append(Episode("train", 1, 2.0)));
@@ -131,10 +131,11 @@ TEST_F(Journal, ADamagedOrForeignRecordIsAnErrorNamingItsOffset) {
   // The same bytes read as another run's journal: refused, not loaded.
   fs::remove(path);
   {
-    auto j = EpisodeJournal::Open(path, 4);
+    auto j = EpisodeJournal::Open(db_path_, 4);
     ASSERT_TRUE(j);
     ASSERT_TRUE(j->Append(Episode("train", 0, 1.0)));
   }
+  fs::rename(JournalPath(db_path_, 4), path);
   auto foreign = ReadJournal(path, 3);
   ASSERT_FALSE(foreign);
   EXPECT_NE(foreign.error().message.find("another run"), std::string::npos);
@@ -146,7 +147,7 @@ TEST_F(Journal, FoldingStoresEachEpisodeOnceAndKeepsWhatWasStored) {
   const int64_t id = NewRun(*db);
   ASSERT_TRUE(db->AppendEpisodes(id, {Episode("train", 0, 5.0)}));
   {
-    auto j = EpisodeJournal::Open(JournalPath(db_path_, id), id);
+    auto j = EpisodeJournal::Open(db_path_, id);
     ASSERT_TRUE(j);
     ASSERT_TRUE(j->Append(Episode("train", 0, 99.0)));  // already stored: the stored one stays
     ASSERT_TRUE(j->Append(Episode("train", 1, 6.0)));
@@ -173,14 +174,14 @@ TEST_F(Journal, AFolderThatCannotBeWrittenIsAWriteError) {
   if (geteuid() == 0) {
     // root ignores permission bits: a path through a regular file fails for everyone.
     std::ofstream(dir_ + "/file") << "x";
-    auto j = EpisodeJournal::Open(dir_ + "/file/x.db.journal/run-1", 1);
+    auto j = EpisodeJournal::Open(dir_ + "/file/x.db", 1);
     ASSERT_FALSE(j);
     EXPECT_EQ(j.error().code, ErrorCode::kWrite);
     return;
   }
   fs::create_directory(dir_ + "/ro");
   chmod((dir_ + "/ro").c_str(), 0555);
-  auto j = EpisodeJournal::Open(JournalPath(dir_ + "/ro/x.db", 1), 1);
+  auto j = EpisodeJournal::Open(dir_ + "/ro/x.db", 1);
   chmod((dir_ + "/ro").c_str(), 0755);
   ASSERT_FALSE(j);
   EXPECT_EQ(j.error().code, ErrorCode::kWrite);
@@ -188,4 +189,20 @@ TEST_F(Journal, AFolderThatCannotBeWrittenIsAWriteError) {
 }
 
 }  // namespace
+TEST_F(Journal, ALinkPlantedAtTheJournalIsNeverAppendedTo) {
+  const std::string victim = dir_ + "/victim";
+  std::ofstream(victim) << "theirs";
+  fs::create_directories(db_path_ + ".journal");
+  fs::create_symlink(victim, JournalPath(db_path_, 1));
+  auto j = EpisodeJournal::Open(db_path_, 1);
+  ASSERT_FALSE(j);
+  EXPECT_EQ(j.error().code, ErrorCode::kWrite);
+  EXPECT_EQ(fs::file_size(victim), 6u);
+  // A planted folder link is refused before anything is opened through it.
+  fs::create_directory(dir_ + "/elsewhere");
+  fs::create_directory_symlink(dir_ + "/elsewhere", dir_ + "/b.db.journal");
+  EXPECT_FALSE(EpisodeJournal::Open(dir_ + "/b.db", 1));
+  EXPECT_TRUE(fs::is_empty(dir_ + "/elsewhere"));
+}
+
 }  // namespace eh::db
