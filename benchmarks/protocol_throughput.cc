@@ -158,6 +158,9 @@ void BM_ProtocolPythonRandom(benchmark::State& state) {
   eh::agents::ExternalAgentSpec spec;
   spec.name = "py-random";
   const char* python = std::getenv("EVALHARNESS_BENCH_PYTHON");
+  // The example imports the client package: the source tree's copy, unless one is installed
+  // in the chosen interpreter (an existing PYTHONPATH is kept).
+  setenv("PYTHONPATH", EVALHARNESS_SOURCE_DIR "/clients/python", /*overwrite=*/0);
   spec.command = std::string(python && *python ? python : "/usr/bin/python3") + " " +
                  EVALHARNESS_SOURCE_DIR + "/clients/python/examples/random_agent.py";
   rusage before{};

@@ -13,3 +13,5 @@ add_subdirectory(agents)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/CMakeLists.txt)
   add_subdirectory(e2e)
 endif()
+# The Python client package: installed into a temporary venv, then its tests (/usr/bin/python3).
+add_subdirectory(python)

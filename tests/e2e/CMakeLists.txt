@@ -52,10 +52,14 @@ target_compile_definitions(protocol_e2e_tests PRIVATE
 add_dependencies(protocol_e2e_tests evalharness eh_sticky_random)
 evalharness_warnings(protocol_e2e_tests)
 # The Python SAC client trains with PyTorch: slow, like the built-in learners' e2e tests.
+# The examples import the client as an installed package; these tests run them with
+# /usr/bin/python3 on the source tree's copy instead (docs/python.md installs it).
 gtest_discover_tests(protocol_e2e_tests TEST_FILTER "ProtocolCliTest.OneOffTorchSac*"
-                     PROPERTIES LABELS e2e-slow TIMEOUT 180)
+                     PROPERTIES LABELS e2e-slow TIMEOUT 180
+                                ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python")
 gtest_discover_tests(protocol_e2e_tests TEST_FILTER "*-ProtocolCliTest.OneOffTorchSac*"
-                     PROPERTIES LABELS e2e TIMEOUT 180)
+                     PROPERTIES LABELS e2e TIMEOUT 180
+                                ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python")
 
 # `cmake --install` into a temporary prefix, and the installed binary and module from there.
 if(EVALHARNESS_WITH_TORCH)

@@ -5,4 +5,6 @@ target_link_libraries(protocol_tests PRIVATE eh_agents_external eh_suites_extern
                                              GTest::gtest_main)
 target_compile_definitions(protocol_tests PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 evalharness_warnings(protocol_tests)
-gtest_discover_tests(protocol_tests PROPERTIES TIMEOUT 120)
+# The Python examples import the client as a package: the source tree's copy here.
+gtest_discover_tests(protocol_tests PROPERTIES TIMEOUT 120
+                     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/clients/python")

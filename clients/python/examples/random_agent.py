@@ -1,16 +1,14 @@
 #!/usr/bin/env python3
 """Uniform-random agent over the protocol: the smallest complete evalharness agent.
 
-    evalharness agents register py-random --command "/usr/bin/python3 clients/python/examples/random_agent.py"
-"""
+    evalharness agents register py-random --command "/path/to/venv/bin/python clients/python/examples/random_agent.py"
 
-import os
-import sys
+The interpreter must see the installed client (`pip install ./clients/python`, docs/python.md).
+"""
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from evalharness_client import serve_agent  # noqa: E402
+from evalharness_client import serve_agent
 
 
 class RandomAgent:

@@ -3,7 +3,10 @@
 served over the evalharness protocol. Continuous actions only.
 
     evalharness agents register torch-sac --family SAC --actions continuous \
-        --command "/usr/bin/python3 clients/python/examples/torch_sac.py"
+        --command "/path/to/venv/bin/python clients/python/examples/torch_sac.py"
+
+The interpreter must see the installed client (`pip install ./clients/python`, docs/python.md)
+and PyTorch (a venv made with --system-site-packages sees Debian's python3-torch).
 
 Settings come from the command line (--warmup 50 --batch 32 ...), then the run's agent config
 (hello["config"]), over the defaults below. The cell's
@@ -15,7 +18,6 @@ included (up to 2 x buffer x C x H x W bytes of pixels), so an interrupted run r
 the checkpoint left it.
 """
 
-import os
 import sys
 
 import numpy as np
@@ -23,8 +25,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from evalharness_client import serve_agent  # noqa: E402
+from evalharness_client import serve_agent
 
 # What save() writes and restore() accepts (the first version saved the networks only).
 CHECKPOINT_FORMAT = "torch_sac/2"
