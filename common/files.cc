@@ -35,10 +35,11 @@ Status WriteFileAtomically(const std::string& path, const std::string& text, mod
                                                  path, ec.message()));
     }
   }
-  // The pid keeps two processes writing at once from sharing a temporary file.
-  const std::string tmp = fmt::format("{}.tmp.{}", path, getpid());
-  const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, mode);
-  if (fd < 0) return fail("cannot create " + tmp, errno);
+  // mkostemp makes a new file under an unpredictable name (O_EXCL: never an existing file, nor
+  // a link planted at the name), so nothing can redirect the write to another file.
+  std::string tmp = path + ".tmp.XXXXXX";
+  const int fd = mkostemp(tmp.data(), O_CLOEXEC);
+  if (fd < 0) return fail("cannot create a temporary file beside it", errno);
   size_t done = 0;
   while (done < text.size()) {
     const ssize_t n = write(fd, text.data() + done, text.size() - done);

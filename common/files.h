@@ -13,9 +13,11 @@ namespace eh {
 /// (outputs the user named: a typo in a folder name is an error, not a new folder).
 enum class FolderPolicy { kCreate, kMustExist };
 
-/// Writes `text` to `path` atomically (a temporary file in the same folder, fsync, then rename),
-/// so a reader never sees half a file and a failed write leaves the old one. The file gets
-/// permissions `mode`. Failures (full disk, read-only or missing folder) are kWrite.
+/// Writes `text` to `path` atomically (a new temporary file in the same folder, made with
+/// O_EXCL under a random name, fsync, then rename), so a reader never sees half a file, a
+/// failed write leaves the old one, and a link planted beside it cannot redirect the write (a
+/// link at `path` itself is replaced, its target untouched). The file gets permissions
+/// `mode`. Failures (full disk, read-only or missing folder) are kWrite.
 Status WriteFileAtomically(const std::string& path, const std::string& text, mode_t mode = 0644,
                            FolderPolicy folder = FolderPolicy::kCreate);
 

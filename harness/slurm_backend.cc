@@ -64,7 +64,7 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
     if (!ok) {
       // A task killed inside a commit leaves a hot journal that only a writing connection rolls
       // back (a read-only one cannot): let one try before calling the file corrupt.
-      if (auto rw = db::Database::Open(path, db::OpenMode::kReadWrite, 5000)) {
+      if (auto rw = db::Database::Open(path, db::OpenMode::kReadWrite, 5000, db::Links::kRefuse)) {
         ok = db::OpenShard(path);
       }
     }

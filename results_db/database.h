@@ -20,6 +20,10 @@ namespace eh::db {
 /// Whether a connection may write.
 enum class OpenMode { kReadWrite, kReadOnly };
 
+/// Whether a database path may be a symbolic link: kRefuse for files the harness names itself
+/// (a cluster shard), where a planted link would make SQLite create or write its target.
+enum class Links { kFollow, kRefuse };
+
 /// Decides whether the process that last claimed a run is still alive (host, pid).
 using OwnerAlive = std::function<bool(const std::string& host, int64_t pid)>;
 
@@ -38,8 +42,9 @@ class Database {
  public:
   /// Opens (creating if needed) and migrates to the current schema; ":memory:" for tests.
   /// kReadOnly opens with SQLITE_OPEN_READONLY and never migrates; an old schema is an error.
+  /// Links::kRefuse opens with SQLITE_OPEN_NOFOLLOW: a link at `path` is an error.
   static Result<Database> Open(const std::string& path, OpenMode mode = OpenMode::kReadWrite,
-                               int busy_timeout_ms = 60000);
+                               int busy_timeout_ms = 60000, Links links = Links::kFollow);
 
   Database(Database&&) noexcept;
   Database& operator=(Database&&) noexcept;

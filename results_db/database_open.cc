@@ -171,12 +171,23 @@ bool InMemoryDatabase(const std::string& path) {
   return path.empty() || path == ":memory:" || path.rfind("file::memory:", 0) == 0;
 }
 
-Result<Database> Database::Open(const std::string& path, OpenMode mode, int busy_timeout_ms) {
+Result<Database> Database::Open(const std::string& path, OpenMode mode, int busy_timeout_ms,
+                                Links links) {
   try {
     const bool ro = mode == OpenMode::kReadOnly;
     const FileFacts facts = StatDatabasePath(path);
     EH_TRY(CheckPath(path, ro, facts));
     int flags = ro ? SQLite::OPEN_READONLY : (SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    if (links == Links::kRefuse) {
+      struct stat st {};
+      if (lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
+        return Fail(ErrorCode::kDatabase,
+                    fmt::format("'{}' is a symbolic link; the harness opens the databases it "
+                                "names itself only as real files (remove the link)",
+                                path));
+      }
+      flags |= SQLITE_OPEN_NOFOLLOW;  // and SQLite checks again as it opens
+    }
     std::string target = path;
     if (ro && facts.read_only_fs) {
       // A WAL database is normally read through its -shm file, which cannot be created on a

@@ -66,7 +66,7 @@ Result<Database> OpenShard(const std::string& path) {
     return Fail(ErrorCode::kDatabase, fmt::format("shard '{}': {}{}", path, why, hint));
   };
   if (auto st = CheckHeader(path); !st) return fail(st.error().message);
-  auto db = Database::Open(path, OpenMode::kReadOnly, 5000);
+  auto db = Database::Open(path, OpenMode::kReadOnly, 5000, Links::kRefuse);
   if (!db) return fail(db.error().message);
   auto check = db->Query("PRAGMA quick_check");
   if (!check) return fail(check.error().message);

@@ -109,7 +109,9 @@ class RunCellCommand final : public Command {
       }
       db_path_ = slurm::ShardPath(shard_dir_, *config);
     }
-    auto db = db::Database::Open(db_path_);
+    // A shard's name is the harness's own: a link planted there is refused, never followed.
+    auto db = db::Database::Open(db_path_, db::OpenMode::kReadWrite, 60000,
+                                 shard_dir_.empty() ? db::Links::kFollow : db::Links::kRefuse);
     EH_TRY(db);
     if (!shard_dir_.empty()) {
       // Shards live on the cluster's shared file system and are read from the login node while

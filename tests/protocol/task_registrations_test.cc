@@ -69,7 +69,9 @@ TEST_F(TaskFileTest, RoundTripKeepsEveryField) {
   TaskRegistration game = Game();
   game.distractors = {categories::Distractor::kNone, categories::Distractor::kNaturalVideo};
   ASSERT_TRUE(SaveTaskRegistrations(path_, {game, Attached("ale/Pong")}));
-  EXPECT_FALSE(fs::exists(path_ + ".tmp." + std::to_string(getpid())));  // renamed into place
+  for (const auto& e : fs::directory_iterator(dir_)) {  // renamed into place, nothing left
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+  }
   auto back = LoadTaskRegistrations(path_);
   ASSERT_TRUE(back) << back.error().message;
   ASSERT_EQ(back->size(), 2u);

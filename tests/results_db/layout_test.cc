@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "results_db/database.h"
+
 namespace eh::db {
 namespace {
 
@@ -110,6 +112,20 @@ TEST_F(Layout, AppendingNeverFollowsALinkAtTheFileName) {
   const int fd = OpenForAppendNoFollow(LossLogPath(db_, 2));
   ASSERT_GE(fd, 0);
   close(fd);
+}
+
+TEST_F(Layout, AShardNamedByTheHarnessIsNeverOpenedThroughALink) {
+  // A dangling link at a shard's name: following it would make SQLite create its target.
+  const std::string target = dir_ + "/created-elsewhere.db";
+  const std::string shard = dir_ + "/run-abc-s0.db";
+  fs::create_symlink(target, shard);
+  auto db = Database::Open(shard, OpenMode::kReadWrite, 1000, Links::kRefuse);
+  ASSERT_FALSE(db);
+  EXPECT_EQ(db.error().code, ErrorCode::kDatabase);
+  EXPECT_NE(db.error().message.find("symbolic link"), std::string::npos) << db.error().message;
+  EXPECT_FALSE(fs::exists(target));
+  // A real file opens as ever.
+  EXPECT_TRUE(Database::Open(dir_ + "/real.db", OpenMode::kReadWrite, 1000, Links::kRefuse));
 }
 
 }  // namespace

@@ -1,0 +1,72 @@
+#include "common/files.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace eh {
+namespace {
+
+namespace fs = std::filesystem;
+
+class AtomicWrite : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/eh_files_test_XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+    victim_ = dir_ + "/victim";
+    std::ofstream(victim_) << "theirs";
+    chmod(victim_.c_str(), 0600);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  static std::string Text(const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+  std::string dir_, victim_;
+};
+
+TEST_F(AtomicWrite, WritesTheFileWithItsModeAndLeavesNoTemporary) {
+  const std::string out = dir_ + "/report.md";
+  ASSERT_TRUE(WriteFileAtomically(out, "hello", 0755));
+  EXPECT_EQ(Text(out), "hello");
+  EXPECT_EQ(fs::status(out).permissions() & fs::perms::all,
+            fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                fs::perms::others_read | fs::perms::others_exec);
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+  }
+}
+
+TEST_F(AtomicWrite, LinksPlantedAtTheOldTemporaryNameOrAtTheTargetNeverRedirectIt) {
+  const std::string out = dir_ + "/report.md";
+  // The name the temporary file once had (pid-based) and a link at the target itself.
+  fs::create_symlink(victim_, out + ".tmp." + std::to_string(getpid()));
+  fs::create_symlink(victim_, out);
+  ASSERT_TRUE(WriteFileAtomically(out, "ours", 0755));
+  EXPECT_EQ(Text(victim_), "theirs");
+  EXPECT_EQ(fs::status(victim_).permissions() & fs::perms::all,
+            fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_FALSE(fs::is_symlink(out));  // the link was replaced by the file, not written through
+  EXPECT_EQ(Text(out), "ours");
+}
+
+TEST_F(AtomicWrite, AMissingFolderIsAnErrorWhenItMustExist) {
+  auto st = WriteFileAtomically(dir_ + "/typo/report.md", "x", 0644, FolderPolicy::kMustExist);
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, ErrorCode::kWrite);
+  EXPECT_FALSE(fs::exists(dir_ + "/typo"));
+}
+
+}  // namespace
+}  // namespace eh
