@@ -4,11 +4,15 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "categories/tasks.h"
+#include "common/json_depth.h"
 #include "common/names.h"
+#include "common/utf8.h"
 
 namespace eh::embedded {
 extern const char kCategoriesJson[];
@@ -107,6 +111,9 @@ Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, s
   }
   Category c;
   c.id = j.at("id").get<std::string>();
+  if (auto named = CheckName("category id", c.id, NameKind::kIdentifier); !named) {
+    return Fail(ErrorCode::kInvalidArgument, here + ": " + named.error().message);
+  }
   c.origin = origin;
   here += " (" + c.id + ")";
   if (j.contains("description") && j.at("description").is_string()) {
@@ -271,6 +278,11 @@ Result<CategorySet> CategorySet::Builtin() { return Parse(embedded::kCategoriesJ
 
 Result<CategorySet> CategorySet::Parse(const std::string& json_text, const std::string& origin,
                                        const TaskTable& table) {
+  if (auto deep = JsonTooDeepAt(json_text)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: {}: nested more than {} levels deep (a categories file needs 4)",
+                            origin, DescribeOffset(json_text, *deep), kMaxJsonDepth));
+  }
   nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded()) {
     return Fail(ErrorCode::kInvalidArgument, origin + ": not valid JSON");
@@ -281,14 +293,18 @@ Result<CategorySet> CategorySet::Parse(const std::string& json_text, const std::
   }
   CategorySet set;
   const auto& cells = doc.at("categories");
+  if (cells.size() > kMaxCells) {
+    return Fail(
+        ErrorCode::kInvalidArgument,
+        fmt::format("{}: {} categories; a file holds at most {}", origin, cells.size(), kMaxCells));
+  }
+  std::set<std::string> ids;
   for (size_t i = 0; i < cells.size(); ++i) {
     auto c = ParseCell(cells[i], origin, i, table);
     EH_TRY(c);
-    for (const auto& existing : set.cells_) {
-      if (existing.id == c->id) {
-        return Fail(ErrorCode::kInvalidArgument,
-                    fmt::format("{}: category id '{}' defined twice", origin, c->id));
-      }
+    if (!ids.insert(c->id).second) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("{}: category id '{}' defined twice", origin, c->id));
     }
     set.cells_.push_back(std::move(*c));
   }
@@ -304,13 +320,13 @@ Result<CategorySet> CategorySet::FromFile(const std::string& path, const TaskTab
 }
 
 Status CategorySet::Merge(const CategorySet& other) {
+  std::map<std::string, const Category*> have;
+  for (const auto& c : cells_) have.emplace(c.id, &c);
   for (const auto& c : other.cells_) {
-    for (const auto& existing : cells_) {
-      if (existing.id == c.id) {
-        return Fail(ErrorCode::kInvalidArgument,
-                    fmt::format("{}: category id '{}' is already defined ({})", c.origin, c.id,
-                                existing.origin));
-      }
+    if (auto it = have.find(c.id); it != have.end()) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("{}: category id '{}' is already defined ({})", c.origin, c.id,
+                              it->second->origin));
     }
   }
   cells_.insert(cells_.end(), other.cells_.begin(), other.cells_.end());

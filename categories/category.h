@@ -72,6 +72,9 @@ struct Category {
   std::vector<const TaskInfo*> Tasks(const TaskTable& tasks = BuiltinTaskTable()) const;
 };
 
+/// The most cells one categories file may define (the paper needs 8; a sweep a few hundred).
+inline constexpr size_t kMaxCells = 10000;
+
 /// The built-in cells plus any user-defined ones, looked up by id.
 class CategorySet {
  public:

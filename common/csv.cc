@@ -39,4 +39,10 @@ std::string CsvField(std::string_view value) {
   return quoted + "\"";
 }
 
+std::string CsvLine(const std::vector<std::string>& fields) {
+  std::string out;
+  for (size_t i = 0; i < fields.size(); ++i) out += (i ? "," : "") + CsvField(fields[i]);
+  return out + "\n";
+}
+
 }  // namespace eh

@@ -4,6 +4,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace eh {
 
@@ -11,5 +12,8 @@ namespace eh {
 /// in double quotes with each quote doubled. A value that is not a number and starts with =, +,
 /// -, @, tab or CR is prefixed with ' first, so a spreadsheet shows it instead of running it.
 std::string CsvField(std::string_view value);
+
+/// One CSV record: the fields through CsvField, comma-separated, ending in a newline.
+std::string CsvLine(const std::vector<std::string>& fields);
 
 }  // namespace eh

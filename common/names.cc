@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
+
+#include "common/utf8.h"
 
 namespace eh {
 
@@ -24,6 +27,7 @@ int EditDistance(const std::string& a, const std::string& b) {
 
 std::optional<std::string> NearestName(const std::string& name,
                                        const std::vector<std::string>& candidates) {
+  if (name.size() > kMaxSuggestedName) return std::nullopt;
   for (const auto& c : candidates) {
     const auto slash = c.find('/');
     if (slash != std::string::npos && EditDistance(c.substr(slash + 1), name) == 0) return c;
@@ -44,9 +48,12 @@ std::optional<std::string> NearestName(const std::string& name,
   return std::nullopt;
 }
 
-std::string UnknownNameMessage(const std::string& kind, const std::string& name,
+std::string UnknownNameMessage(const std::string& kind, const std::string& raw_name,
                                const std::vector<std::string>& candidates) {
-  if (auto near = NearestName(name, candidates)) {
+  constexpr size_t kShown = 80;
+  std::string name = Printable(std::string_view(raw_name).substr(0, kShown));
+  if (raw_name.size() > kShown) name += fmt::format("... ({} bytes)", raw_name.size());
+  if (auto near = NearestName(raw_name, candidates)) {
     return fmt::format("unknown {} '{}' (did you mean '{}'?)", kind, name, *near);
   }
   std::string known;
@@ -55,6 +62,84 @@ std::string UnknownNameMessage(const std::string& kind, const std::string& name,
   }
   if (candidates.size() > 12) known += ", ...";
   return fmt::format("unknown {} '{}'; known: {}", kind, name, known);
+}
+
+namespace {
+
+// The rule of each kind, as the error message states it.
+const char* RuleOf(NameKind kind) {
+  switch (kind) {
+    case NameKind::kIdentifier:
+      return "1-64 characters of letters, digits, '-', '_' and '.'";
+    case NameKind::kTask:
+      return "1-64 characters of letters, digits, '-', '_', '.' and '/'";
+    case NameKind::kLabel:
+      return "1-64 bytes of text without control characters";
+    case NameKind::kText:
+      return "1-4096 bytes of text without control characters";
+  }
+  return "";
+}
+
+bool IdentifierChar(unsigned char c, NameKind kind) {
+  return std::isalnum(c) || c == '-' || c == '_' || c == '.' ||
+         (kind == NameKind::kTask && c == '/');
+}
+
+}  // namespace
+
+Status CheckName(std::string_view what, std::string_view name, NameKind kind) {
+  bool ok = !name.empty() && name.size() <= (kind == NameKind::kText ? 4096u : 64u);
+  if (ok && (kind == NameKind::kLabel || kind == NameKind::kText)) {
+    ok = Printable(name) == name;
+  } else if (ok) {
+    ok = std::all_of(name.begin(), name.end(), [kind](char c) {
+      return IdentifierChar(static_cast<unsigned char>(c), kind);
+    });
+  }
+  if (ok) return {};
+  std::string shown = Printable(name.substr(0, 80));
+  if (name.size() > 80) shown += fmt::format("... ({} bytes)", name.size());
+  return Fail(ErrorCode::kInvalidArgument,
+              fmt::format("{} '{}' is not valid: {} are {}", what, shown, what, RuleOf(kind)));
+}
+
+std::string Printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      out += fmt::format("\\x{:02x}", c);
+      ++i;
+      continue;
+    }
+    if (c < 0x80) {
+      out += static_cast<char>(c);
+      ++i;
+      continue;
+    }
+    // One UTF-8 sequence: its length from the lead byte, then validity from the checker.
+    const size_t len = c >= 0xf0 ? 4 : c >= 0xe0 ? 3 : c >= 0xc0 ? 2 : 1;
+    const std::string_view seq = text.substr(i, len);
+    if (seq.size() != len || len == 1 || FirstInvalidUtf8(seq)) {
+      out += fmt::format("\\x{:02x}", c);
+      ++i;
+      continue;
+    }
+    uint32_t cp = c & (0xff >> (len + 1));
+    for (size_t k = 1; k < len; ++k) cp = (cp << 6) | (static_cast<unsigned char>(seq[k]) & 0x3f);
+    const bool c1 = cp >= 0x80 && cp <= 0x9f;
+    const bool bidi = (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069);
+    if (c1 || bidi) {
+      out += fmt::format("\\u{:04x}", cp);
+    } else {
+      out += seq;
+    }
+    i += len;
+  }
+  return out;
 }
 
 }  // namespace eh

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/csv.h"
+#include "common/names.h"
 
 namespace eh::harness {
 
@@ -14,10 +15,13 @@ std::vector<std::string> OutputFormatNames(std::initializer_list<OutputFormat> f
 }
 
 std::string FormatAligned(const TextTable& t) {
+  // What reaches a terminal: stored names and values with their control characters escaped,
+  // measured after escaping so the columns stay aligned.
+  const auto shown = [](const std::string& cell) { return Printable(cell); };
   std::vector<size_t> width(t.header.size(), 0);
   auto measure = [&](const std::vector<std::string>& row) {
     for (size_t i = 0; i < row.size() && i < width.size(); ++i) {
-      width[i] = std::max(width[i], row[i].size());
+      width[i] = std::max(width[i], shown(row[i]).size());
     }
   };
   measure(t.header);
@@ -26,8 +30,9 @@ std::string FormatAligned(const TextTable& t) {
   auto emit = [&](const std::vector<std::string>& row) {
     std::string line;
     for (size_t i = 0; i < row.size(); ++i) {
-      line += row[i];
-      if (i + 1 < row.size()) line += std::string(width[i] - row[i].size() + 2, ' ');
+      const std::string cell = shown(row[i]);
+      line += cell;
+      if (i + 1 < row.size()) line += std::string(width[i] - cell.size() + 2, ' ');
     }
     out += line + "\n";
   };
@@ -37,13 +42,8 @@ std::string FormatAligned(const TextTable& t) {
 }
 
 std::string FormatCsv(const TextTable& t) {
-  std::string out;
-  auto emit = [&](const std::vector<std::string>& row) {
-    for (size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + CsvField(row[i]);
-    out += "\n";
-  };
-  emit(t.header);
-  for (const auto& r : t.rows) emit(r);
+  std::string out = CsvLine(t.header);
+  for (const auto& r : t.rows) out += CsvLine(r);
   return out;
 }
 

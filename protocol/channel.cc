@@ -252,9 +252,17 @@ Result<const Message*> Channel::Receive(double timeout_s) {
   auto payload_len = DecodePayloadLength(scratch_.data() + *header_len, limits_);
   if (!payload_len) return tl::unexpected(Garbage(payload_len.error()));
   message_.header = std::move(*header);
-  message_.payload.resize(static_cast<size_t>(*payload_len));
-  if (*payload_len) {
-    if (auto st = ReadExactly(message_.payload.data(), message_.payload.size(), deadline); !st) {
+  // The buffer grows as the bytes arrive (doubling from 1 MiB), so a header that claims a huge
+  // payload and sends nothing reserves nothing; a steady stream reuses the capacity it has.
+  constexpr size_t kFirstChunk = size_t{1} << 20;
+  const auto want = static_cast<size_t>(*payload_len);
+  message_.payload.clear();
+  while (message_.payload.size() < want) {
+    const size_t have = message_.payload.size();
+    const size_t next =
+        std::min(want, std::max({have * 2, kFirstChunk, message_.payload.capacity()}));
+    message_.payload.resize(next);
+    if (auto st = ReadExactly(message_.payload.data() + have, next - have, deadline); !st) {
       return tl::unexpected(timed_out(st.error()));
     }
   }

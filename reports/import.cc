@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "categories/tasks.h"
+#include "common/json_depth.h"
 #include "common/names.h"
 #include "common/utf8.h"
 
@@ -20,6 +21,10 @@ namespace eh::reports {
 namespace {
 
 constexpr size_t kMaxListedErrors = 50;
+
+// The largest |score| an import takes: far beyond any return a task gives, and far enough below
+// the double range that means, intervals and normalisations cannot overflow.
+constexpr double kMaxImportedScore = 1e9;
 
 Result<std::string> ReadFile(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -138,6 +143,11 @@ Result<std::vector<RawRow>> RowsFromCsv(const std::string& text) {
 }
 
 Result<std::vector<RawRow>> RowsFromJson(const std::string& text) {
+  if (auto deep = JsonTooDeepAt(text)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: nested more than {} levels deep (rows are flat objects)",
+                            DescribeOffset(text, *deep), kMaxJsonDepth));
+  }
   auto doc = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded()) {
     return Fail(ErrorCode::kInvalidArgument, "not valid JSON (expected an array of row objects)");
@@ -282,9 +292,7 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("{}: not UTF-8 (save the file as UTF-8)", DescribeOffset(text, *bad)));
   }
-  if (FirstInvalidUtf8(source)) {
-    return Fail(ErrorCode::kInvalidArgument, "the import source is not UTF-8");
-  }
+  EH_TRY(CheckName("import source", source, NameKind::kText));
   auto raw = fmt_name == "csv" ? RowsFromCsv(text) : RowsFromJson(text);
   EH_TRY(raw);
 
@@ -303,7 +311,13 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
     db::ImportedRun run;
     run.line = r.line;
     run.spec.agent = field("agent");
-    if (run.spec.agent.empty()) bad.push_back("missing agent");
+    // Published names carry '+', '*' and spaces ("SAC+AE", "SPR**"): a label, not an
+    // identifier, but never a control character (a NUL would show as a second "random").
+    if (run.spec.agent.empty()) {
+      bad.push_back("missing agent");
+    } else if (auto named = CheckName("agent", run.spec.agent, NameKind::kLabel); !named) {
+      bad.push_back(named.error().message);
+    }
     run.spec.task = field("task");
     if (run.spec.task.empty()) {
       bad.push_back("missing task");
@@ -315,6 +329,9 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
     }
     if (!ParseDouble(field("score"), &run.score)) {
       bad.push_back(fmt::format("score '{}' is not a finite number", field("score")));
+    } else if (std::fabs(run.score) > kMaxImportedScore) {
+      // Far beyond any return a task gives; the statistics of such a value overflow.
+      bad.push_back(fmt::format("score '{}' is outside ±{:g}", field("score"), kMaxImportedScore));
     }
     if (!field("steps").empty() &&
         (!ParseInt(field("steps"), &run.spec.budget_steps) || run.spec.budget_steps < 0)) {
@@ -346,6 +363,11 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
       }
     }
     run.family = field("family");
+    if (!run.family.empty()) {
+      if (auto named = CheckName("family", run.family, NameKind::kLabel); !named) {
+        bad.push_back(named.error().message);
+      }
+    }
     if (bad.empty()) {
       const nlohmann::json settings = {{"agent", run.spec.agent},
                                        {"task", run.spec.task},

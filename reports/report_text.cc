@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/csv.h"
+#include "common/names.h"
 #include "reports/report.h"
 
 namespace eh::reports {
@@ -53,11 +54,11 @@ namespace {
 // (a hand-edited agents file, an imported table) cannot split or end the table.
 std::string MdCell(std::string_view name) {
   std::string out;
-  for (char ch : name) {
+  // Control characters are escaped first (Printable turns a newline into "\x0a", so nothing
+  // breaks the row); a '|' would end the cell.
+  for (char ch : Printable(name)) {
     if (ch == '|') {
       out += "\\|";
-    } else if (ch == '\n' || ch == '\r') {
-      out += ' ';
     } else {
       out += ch;
     }
@@ -83,9 +84,12 @@ std::string AgentsMarkdown(const CategoryRow& c) {
                      : std::string("—"));
   }
   for (const auto& a : c.agents) {
-    for (const auto& w : a.warnings) out += fmt::format("\n> {}: {}", a.agent, w);
+    for (const auto& w : a.warnings) {
+      out += fmt::format("\n> {}: {}", Printable(a.agent), Printable(w));
+    }
   }
-  for (const auto& w : c.warnings) out += fmt::format("\n> {}", w);
+  // Warnings name agents and tasks: escaped like the cells, so a name cannot end the quote.
+  for (const auto& w : c.warnings) out += fmt::format("\n> {}", Printable(w));
   return out;
 }
 
@@ -172,7 +176,7 @@ std::string ToMarkdown(const Report& report) {
     }
     out += fmt::format("{}.\n", fmt::join(parts, "; "));
   }
-  for (const auto& w : report.warnings) out += "\nwarning: " + w + "\n";
+  for (const auto& w : report.warnings) out += "\nwarning: " + Printable(w) + "\n";
   return out;
 }
 

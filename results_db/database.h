@@ -158,7 +158,15 @@ class Database {
   Result<std::vector<AgentRecord>> Agents();
 
   /// Runs arbitrary SQL and returns its rows. On a read-only connection nothing can change.
-  Result<QueryResult> Query(const std::string& sql);
+  Result<QueryResult> Query(const std::string& sql, const QueryLimits& limits = {});
+
+  /// Runs one SQL statement, handing its column names to `on_columns` once and then each row
+  /// to `on_row` as SQLite produces it (nothing is held). A limit reached stops the statement
+  /// with kInvalidArgument saying which one and how to raise it; the rows handed over before
+  /// stay handed over.
+  Status QueryEach(const std::string& sql, const QueryLimits& limits,
+                   const std::function<void(const std::vector<std::string>&)>& on_columns,
+                   const std::function<void(std::vector<Cell>&&)>& on_row);
 
  private:
   explicit Database(std::unique_ptr<SQLite::Database> db);

@@ -12,15 +12,17 @@ nlohmann::json CellJson(const Cell& c) {
   return SanitizeUtf8(std::get<std::string>(c));
 }
 
+nlohmann::json RowJson(const std::vector<std::string>& columns, const std::vector<Cell>& row) {
+  nlohmann::json o = nlohmann::json::object();
+  for (size_t i = 0; i < row.size() && i < columns.size(); ++i) {
+    o[SanitizeUtf8(columns[i])] = CellJson(row[i]);
+  }
+  return o;
+}
+
 nlohmann::json RowsJson(const QueryResult& result) {
   nlohmann::json rows = nlohmann::json::array();
-  for (const auto& row : result.rows) {
-    nlohmann::json o = nlohmann::json::object();
-    for (size_t i = 0; i < row.size() && i < result.columns.size(); ++i) {
-      o[SanitizeUtf8(result.columns[i])] = CellJson(row[i]);
-    }
-    rows.push_back(std::move(o));
-  }
+  for (const auto& row : result.rows) rows.push_back(RowJson(result.columns, row));
   return rows;
 }
 

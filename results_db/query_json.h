@@ -12,6 +12,9 @@ namespace eh::db {
 /// U+FFFD, so any stored text can be printed).
 nlohmann::json CellJson(const Cell& cell);
 
+/// One row as an object keyed by column name (`columns` in the query's order).
+nlohmann::json RowJson(const std::vector<std::string>& columns, const std::vector<Cell>& row);
+
 /// Every row as an object keyed by column name, in row order.
 nlohmann::json RowsJson(const QueryResult& result);
 

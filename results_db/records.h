@@ -198,4 +198,12 @@ struct QueryResult {
   std::vector<std::vector<Cell>> rows;
 };
 
+/// Bounds on one query (0: none), so a runaway statement (a recursive CTE, a cross join) ends
+/// with a message instead of running or growing until killed.
+struct QueryLimits {
+  double timeout_s = 0;   ///< wall-clock seconds the statement may run
+  int64_t max_rows = 0;   ///< rows it may return
+  int64_t max_bytes = 0;  ///< bytes of cell values it may return (numbers count 8)
+};
+
 }  // namespace eh::db

@@ -17,12 +17,6 @@ namespace eh::harness {
 namespace {
 
 // Names go into databases, file names and command lines: keep them plain.
-bool ValidName(const std::string& n) {
-  return !n.empty() && n.size() <= 64 && std::all_of(n.begin(), n.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
-  });
-}
-
 std::string Join(const std::vector<categories::ActionType>& v) {
   std::vector<std::string> s;
   for (auto t : v) s.push_back(categories::ToString(t));
@@ -65,9 +59,11 @@ class AgentsCommand final : public Command {
 
  private:
   int Register(std::vector<agents::ExternalAgentSpec>& agents) {
-    if (!ValidName(spec_.name)) {
-      return ReportError({ErrorCode::kInvalidArgument,
-                          "agent names are 1-64 characters of letters, digits, '-', '_', '.'"});
+    if (auto named = CheckName("agent name", spec_.name, NameKind::kIdentifier); !named) {
+      return ReportError(named.error());
+    }
+    if (auto family = CheckName("family", spec_.family, NameKind::kLabel); !family) {
+      return ReportError(family.error());
     }
     if (agents::LookupAgent(spec_.name)) {
       return ReportError({ErrorCode::kInvalidArgument,

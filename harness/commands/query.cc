@@ -1,6 +1,9 @@
 // `evalharness query "SQL"`: the database opened read-only, so no query can change it.
 #include <fmt/format.h>
 
+#include <cstdio>
+
+#include "common/csv.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 #include "harness/table.h"
@@ -26,25 +29,66 @@ class QueryCommand final : public Command {
         app_, "--format", &format_, kOutputFormatNames,
         OutputFormatNames({OutputFormat::kTable, OutputFormat::kCsv, OutputFormat::kJson}),
         "table | csv | json");
+    app_->add_option("--timeout", limits_.timeout_s,
+                     "Seconds the query may run before it is stopped (0: no limit)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app_->add_option("--max-rows", limits_.max_rows, "Rows the query may return (0: no limit)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app_->add_option("--max-bytes", limits_.max_bytes,
+                     "Bytes of values the query may return (0: no limit)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
   }
 
   int Execute() override {
     auto db = db::Database::Open(common_.db_path, db::OpenMode::kReadOnly);
     if (!db) return ReportError(db.error());
-    auto r = db->Query(sql_);
-    if (!r) return ReportError(r.error());
-    if (format_ == OutputFormat::kJson) {
-      fmt::print("{}\n", db::RowsJson(*r).dump(2));
+    if (format_ == OutputFormat::kTable) {
+      // Aligned columns need every row first: the limits bound what is held.
+      auto r = db->Query(sql_, limits_);
+      if (!r) return ReportError(r.error());
+      TextTable t;
+      t.header = r->columns;
+      for (const auto& row : r->rows) {
+        std::vector<std::string> cells;
+        for (const auto& c : row) cells.push_back(CellText(c));
+        t.rows.push_back(std::move(cells));
+      }
+      fmt::print("{}", FormatAligned(t));
       return kExitOk;
     }
-    TextTable t;
-    t.header = r->columns;
-    for (const auto& row : r->rows) {
-      std::vector<std::string> cells;
-      for (const auto& c : row) cells.push_back(CellText(c));
-      t.rows.push_back(std::move(cells));
-    }
-    fmt::print("{}", format_ == OutputFormat::kCsv ? FormatCsv(t) : FormatAligned(t));
+    // CSV and JSON are written row by row as SQLite produces them.
+    std::vector<std::string> columns;
+    int64_t n = 0;
+    const bool json = format_ == OutputFormat::kJson;
+    auto done = db->QueryEach(
+        sql_, limits_,
+        [&](const std::vector<std::string>& names) {
+          columns = names;
+          if (!json) fmt::print("{}", CsvLine(names));
+        },
+        [&](std::vector<db::Cell>&& row) {
+          if (json) {
+            // The layout of the whole array dumped with indent 2, one row at a time.
+            std::string text = db::RowJson(columns, row).dump(2);
+            std::string indented = "  ";
+            for (const char c : text) {
+              indented += c;
+              if (c == '\n') indented += "  ";
+            }
+            fmt::print("{}{}", n == 0 ? "[\n" : ",\n", indented);
+          } else {
+            std::vector<std::string> cells;
+            for (const auto& c : row) cells.push_back(CellText(c));
+            fmt::print("{}", CsvLine(cells));
+          }
+          ++n;
+        });
+    if (json && done) fmt::print("{}\n", n == 0 ? "[]" : "\n]");
+    std::fflush(stdout);
+    if (!done) return ReportError(done.error());
     return kExitOk;
   }
 
@@ -52,6 +96,7 @@ class QueryCommand final : public Command {
   const CommonOptions& common_;
   std::string sql_;
   OutputFormat format_ = OutputFormat::kTable;
+  db::QueryLimits limits_{30.0, 1000000, int64_t{256} << 20};
 };
 
 }  // namespace

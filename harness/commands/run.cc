@@ -12,6 +12,8 @@
 #include "agents/external/registrations.h"
 #include "categories/category.h"
 #include "common/files.h"
+#include "common/json_depth.h"
+#include "common/names.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 #include "harness/plan.h"
@@ -20,9 +22,9 @@
 #include "harness/slurm.h"
 #include "harness/slurm_backend.h"
 #include "harness/table.h"
-#include "results_db/layout.h"
 #include "reports/report.h"
 #include "results_db/database.h"
+#include "results_db/layout.h"
 
 namespace eh::harness {
 namespace {
@@ -115,6 +117,11 @@ class RunCommand final : public Command {
     req_.arcade.difficulty_ramping = !no_ramping_;
     if (auto st = AddExternalAgents(); !st) return ReportError(st.error());
     if (!agent_config_.empty()) {
+      if (JsonTooDeepAt(agent_config_)) {
+        return ReportError(
+            Error{ErrorCode::kInvalidArgument,
+                  fmt::format("--agent-config is nested more than {} levels deep", kMaxJsonDepth)});
+      }
       req_.agent_config = nlohmann::json::parse(agent_config_, nullptr, false);
       if (req_.agent_config.is_discarded() || !req_.agent_config.is_object()) {
         return ReportError(Error{ErrorCode::kInvalidArgument,
@@ -198,6 +205,7 @@ class RunCommand final : public Command {
       req_.external_agents.push_back(spec);
     }
     if (!agent_command_.empty()) {
+      EH_TRY(CheckName("--agent-name", agent_name_, NameKind::kIdentifier));
       agents::ExternalAgentSpec spec;
       spec.name = agent_name_;
       spec.command = agent_command_;

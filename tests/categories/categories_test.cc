@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -169,6 +170,36 @@ TEST(Categories, UserFileAddsCellsAndRejectsBadOnes) {
   auto missing = CategorySet::Builtin()->Find("C9");
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.error().message.find("did you mean 'C"), std::string::npos);
+}
+
+TEST(Categories, HostileFilesAreRefusedQuicklyWithAReason) {
+  // 100 000 levels of nesting once overflowed the stack copying 'where': refused before parsing.
+  const std::string deep = R"({"categories":[{"id":"x","where":)" + std::string(100000, '[') +
+                           std::string(100000, ']') + "}]}";
+  auto nested = CategorySet::Parse(deep, "deep.json");
+  ASSERT_FALSE(nested);
+  EXPECT_NE(nested.error().message.find("nested more than 64 levels"), std::string::npos)
+      << nested.error().message;
+  // More cells than a file may hold; the count is checked before any cell is parsed.
+  std::string many = R"({"categories":[)";
+  for (size_t i = 0; i <= kMaxCells; ++i)
+    many += fmt::format(R"({}{{"id":"c{}"}})", i ? "," : "", i);
+  many += "]}";
+  auto too_many = CategorySet::Parse(many, "many.json");
+  ASSERT_FALSE(too_many);
+  EXPECT_NE(too_many.error().message.find("at most 10000"), std::string::npos);
+  // Ids are names: a terminal escape in one never reaches a table or a terminal.
+  auto escape = CategorySet::Parse(R"({"categories":[{"id":"C1\u001b]0;owned\u0007"}]})", "f");
+  ASSERT_FALSE(escape);
+  EXPECT_NE(escape.error().message.find("\\x1b"), std::string::npos) << escape.error().message;
+  EXPECT_EQ(escape.error().message.find('\x1b'), std::string::npos);
+  // A duplicate among many is found (with a set, not by comparing every pair).
+  std::string dup = R"({"categories":[)";
+  for (int i = 0; i < 5000; ++i) dup += fmt::format(R"({{"id":"c{}"}},)", i);
+  dup += R"({"id":"c17"}]})";
+  auto twice = CategorySet::Parse(dup, "dup.json");
+  ASSERT_FALSE(twice);
+  EXPECT_NE(twice.error().message.find("'c17' defined twice"), std::string::npos);
 }
 
 }  // namespace

@@ -157,6 +157,26 @@ INSTANTIATE_TEST_SUITE_P(
                       FailureCase{"bad_version", "speaks protocol version 42"}),
     [](const auto& p) { return std::string(p.param.mode); });
 
+// Bytes of this process's memory that are resident now (/proc/self/statm).
+int64_t ResidentBytes() {
+  std::ifstream statm("/proc/self/statm");
+  int64_t pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * sysconf(_SC_PAGESIZE);
+}
+
+TEST(ExternalAgent, AFrameClaimingAHugePayloadReservesNothingBeforeItsBytesArrive) {
+  const int64_t before = ResidentBytes();
+  auto agent = MakeProtocolAgent(Spec(Misbehaving("huge_claim"), 1.0), PixelContext());
+  ASSERT_TRUE(agent) << agent.error().message;
+  Status st = OneStep(**agent);
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("no reply within 1 s"), std::string::npos)
+      << st.error().message;
+  // The 200 MiB the header claimed were never allocated: the payload grows as bytes arrive.
+  EXPECT_LT(ResidentBytes() - before, int64_t{32} << 20);
+}
+
 TEST(ExternalAgent, OutputTailIsInTheReason) {
   auto agent = MakeProtocolAgent(Spec(Misbehaving("crash"), 2.0), PixelContext());
   ASSERT_TRUE(agent);

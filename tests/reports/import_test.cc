@@ -110,6 +110,30 @@ TEST(Import, BytesThatAreNotUtf8AreRefusedWithTheirPlace) {
   EXPECT_EQ((*good)[0].spec.agent, "d\xc3\xa4r");
 }
 
+TEST(Import, HostileNamesAndScoresAreRefusedWithTheirLine) {
+  const std::string text = std::string("agent,task,seed,score,family\n") +
+                           "random,ale/Pong,0,1,\n" +
+                           std::string("random\0,ale/Pong,1,1,\n", 22) +  // a second "random"
+                           "\x1b]0;owned\x07,ale/Pong,2,1,\n" +           // a window title
+                           "DER,ale/Pong,3,1.7e308,\n" +                  // overflows the stats
+                           "DER,ale/Pong,4,1,a\xe2\x80\xae"
+                           "b\n" +                                  // a bidi override
+                           "SAC+AE,ale/Pong,5,-21,State metric\n";  // a published name
+  auto r = ParseImport(text, "csv", "t");
+  ASSERT_FALSE(r);
+  const auto& m = r.error().message;
+  EXPECT_NE(m.find("4 bad row(s)"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 3: agent 'random\\x00' is not valid"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 4: agent '\\x1b]0;owned\\x07' is not valid"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 5: score '1.7e308' is outside"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 6: family 'a\\u202eb' is not valid"), std::string::npos) << m;
+  EXPECT_EQ(m.find('\x1b'), std::string::npos);  // the message is safe to print
+  EXPECT_FALSE(ParseImport("agent,task,seed,score\nDER,ale/Pong,0,1\n", "csv", "src\n"));
+  auto deep = ParseImport("[" + std::string(100000, '[') + std::string(100001, ']'), "json", "t");
+  ASSERT_FALSE(deep);
+  EXPECT_NE(deep.error().message.find("nested more than 64"), std::string::npos);
+}
+
 TEST(Import, NothingIsHalfImported) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);

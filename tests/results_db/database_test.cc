@@ -319,6 +319,44 @@ TEST_F(FileDatabase, ReadOnlyConnectionsCannotWrite) {
   EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
 }
 
+TEST_F(FileDatabase, ReadOnlyQueriesGetNoPointersAndStopAtTheirLimits) {
+  ASSERT_TRUE(Database::Open(path_));
+  auto ro = Database::Open(path_, OpenMode::kReadOnly);
+  ASSERT_TRUE(ro) << ro.error().message;
+  // fts3_tokenizer('simple') would hand out libsqlite3's address; load_extension runs a file.
+  for (const std::string sql : {"SELECT hex(fts3_tokenizer('simple'))",
+                                "SELECT fts3_tokenizer('simple', x'0000000000000000')",
+                                "SELECT load_extension('/nonexistent.so')"}) {
+    auto r = ro->Query(sql);
+    ASSERT_FALSE(r) << sql;
+    EXPECT_EQ(r.error().code, ErrorCode::kDatabase) << sql;
+  }
+  // A recursive CTE that would run until killed stops at the time limit, with a message.
+  const std::string forever =
+      "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n) SELECT max(i) FROM n";
+  auto slow = ro->Query(forever, {0.2, 0, 0});
+  ASSERT_FALSE(slow);
+  EXPECT_NE(slow.error().message.find("longer than 0.2 s"), std::string::npos)
+      << slow.error().message;
+  // Rows are handed over as they come, and the row and byte limits stop a query that goes on.
+  const std::string counting =
+      "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n) SELECT i, 'xxxxxxxx' FROM n";
+  int64_t seen = 0;
+  auto rows = ro->QueryEach(
+      counting, {10, 1000, 0}, [](const std::vector<std::string>&) {},
+      [&seen](std::vector<Cell>&&) { ++seen; });
+  ASSERT_FALSE(rows);
+  EXPECT_NE(rows.error().message.find("more than 1000 rows"), std::string::npos);
+  EXPECT_EQ(seen, 1000);
+  auto bytes = ro->Query(counting, {10, 0, 1600});
+  ASSERT_FALSE(bytes);
+  EXPECT_NE(bytes.error().message.find("more than 1600 bytes"), std::string::npos);
+  // Within its limits a query answers as ever.
+  auto ok = ro->Query("SELECT 1 + 1", {1, 1, 100});
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(std::get<int64_t>(ok->rows[0][0]), 2);
+}
+
 TEST_F(FileDatabase, MigratesAnOlderSchemaKeepingItsRows) {
   {
     // A database as the first release wrote it: migration 1 only.

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """A protocol agent that fails in one chosen way at its first act, for the failure-mode tests.
 
-    misbehaving_agent.py MODE    MODE: crash | segv | hang | garbage | wrong_shape | nan |
-                                       out_of_range | exception | bad_version
+    misbehaving_agent.py MODE    MODE: crash | segv | hang | garbage | huge_claim | wrong_shape |
+                                       nan | out_of_range | exception | bad_version
 """
 
 import os
@@ -36,6 +36,14 @@ class Misbehaving:
             time.sleep(3600)
         if MODE == "garbage":
             self.sock.socket.sendall(b"this is not a protocol frame at all\n" * 4)
+            time.sleep(3600)
+        if MODE == "huge_claim":
+            # A well-formed header whose payload length claims 200 MiB, then nothing.
+            import json
+            import struct
+            h = json.dumps({"type": "action"}).encode()
+            self.sock.socket.sendall(b"EHP1" + struct.pack("<I", len(h)) + h +
+                                     struct.pack("<Q", 200 << 20))
             time.sleep(3600)
         if MODE == "wrong_shape":
             return np.zeros(self.dim + 1)
