@@ -48,7 +48,9 @@ Result<UniqueFd> Above(UniqueFd fd, int min_fd) {
 Result<UniqueFd> CaptureFile(int min_fd) {
   const char* base = std::getenv("TMPDIR");
   std::string tmpl = std::string(base && *base ? base : "/tmp") + "/evalharness-child-XXXXXX";
-  UniqueFd fd(mkostemp(tmpl.data(), O_CLOEXEC));
+  // O_APPEND: the child's writes always go to the end, so the parent may cut the file short
+  // (TrimCapturedOutput) without leaving the child writing past a hole.
+  UniqueFd fd(mkostemp(tmpl.data(), O_CLOEXEC | O_APPEND));
   if (fd.get() < 0) return Fail(ErrorCode::kInternal, Errno("mkostemp"));
   unlink(tmpl.c_str());
   return Above(std::move(fd), min_fd);
@@ -171,6 +173,41 @@ void Child::Release() {
 std::string Child::Stdout(size_t max_bytes) const { return ReadTail(stdout_, max_bytes); }
 
 std::string Child::Stderr(size_t max_bytes) const { return ReadTail(stderr_, max_bytes); }
+
+namespace {
+
+// Bytes in `fd`'s file (0 without one).
+int64_t FileBytes(const UniqueFd& fd) {
+  struct stat st {};
+  return fd.get() >= 0 && fstat(fd.get(), &st) == 0 ? static_cast<int64_t>(st.st_size) : 0;
+}
+
+// Cuts `fd`'s file to its last `keep` bytes behind a note; the bytes cut.
+int64_t Trim(const UniqueFd& fd, size_t max_bytes, size_t keep) {
+  const int64_t size = FileBytes(fd);
+  if (size <= static_cast<int64_t>(max_bytes)) return 0;
+  const std::string tail = ReadTail(fd, keep);
+  const int64_t cut = size - static_cast<int64_t>(tail.size());
+  if (ftruncate(fd.get(), 0) != 0) return 0;
+  const std::string text =
+      fmt::format("[evalharness: {} earlier bytes of output cut]\n", cut) + tail;
+  // O_APPEND: this lands at the new end, which is 0.
+  for (size_t done = 0; done < text.size();) {
+    const ssize_t n = write(fd.get(), text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<size_t>(n);
+  }
+  return cut;
+}
+
+}  // namespace
+
+int64_t Child::TrimCapturedOutput(size_t max_bytes, size_t keep_bytes) {
+  return Trim(stdout_, max_bytes, keep_bytes) + Trim(stderr_, max_bytes, keep_bytes);
+}
+
+int64_t Child::CapturedBytes() const { return FileBytes(stdout_) + FileBytes(stderr_); }
 
 std::optional<ExitStatus> Child::WaitFor(Clock::time_point deadline) {
   if (status_ || pid_ <= 0) return status_;

@@ -138,6 +138,15 @@ class Child {
   /// The last `max_bytes` of what the child has written to its captured stderr so far.
   std::string Stderr(size_t max_bytes = std::string::npos) const;
 
+  /// Bounds the captured output files: one that has grown past `max_bytes` keeps only its last
+  /// `keep_bytes`, after a line saying how many bytes were cut, so a chatty child cannot fill
+  /// the temporary folder (the files are unlinked: nothing else would ever free them). Lines the
+  /// child writes while it is cut may be lost with the rest. Returns the bytes cut.
+  int64_t TrimCapturedOutput(size_t max_bytes, size_t keep_bytes);
+
+  /// Bytes now held in the captured stdout and stderr files together.
+  int64_t CapturedBytes() const;
+
   /// Waits until `deadline` for the child to end, reaping it; nullopt while it still runs. Once
   /// reaped, returns the same status every time.
   std::optional<ExitStatus> WaitFor(std::chrono::steady_clock::time_point deadline);

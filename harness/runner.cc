@@ -343,6 +343,14 @@ Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config,
 }
 
 Result<RunConfig> ConfigOfRun(const db::RunRecord& run) {
+  // The settings name the command an external agent runs: a row whose settings no longer match
+  // the hash they were stored under was edited after `run` planned it, and is not run.
+  if (db::ConfigHash(run.spec.config_json) != run.config_hash) {
+    return Fail(ErrorCode::kDatabase,
+                fmt::format("run {}: its stored settings do not match their hash {} (changed "
+                            "after they were planned); refusing to run them",
+                            run.id, run.config_hash));
+  }
   nlohmann::json j = nlohmann::json::parse(run.spec.config_json, nullptr, false);
   if (j.is_discarded()) {
     return Fail(ErrorCode::kDatabase, fmt::format("run {}: stored settings are not JSON", run.id));

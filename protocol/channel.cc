@@ -252,6 +252,9 @@ Result<const Message*> Channel::Receive(double timeout_s) {
   auto payload_len = DecodePayloadLength(scratch_.data() + *header_len, limits_);
   if (!payload_len) return tl::unexpected(Garbage(payload_len.error()));
   message_.header = std::move(*header);
+  // Every few hundred messages, the child's captured output is cut back to its tail: a chatty
+  // agent over a long run once left 200 MiB in an unlinked file nothing else frees.
+  if (++received_ % kTrimEvery == 0) child_.TrimCapturedOutput(kMaxCapturedBytes, kKeptBytes);
   // The buffer grows as the bytes arrive (doubling from 1 MiB), so a header that claims a huge
   // payload and sends nothing reserves nothing; a steady stream reuses the capacity it has.
   constexpr size_t kFirstChunk = size_t{1} << 20;

@@ -85,11 +85,18 @@ class Channel {
   Status ReadExactly(uint8_t* p, size_t n, double deadline);
   void WaitBriefly();
 
+  // The captured output's bound: past kMaxCapturedBytes it keeps its last kKeptBytes, checked
+  // every kTrimEvery received messages (an fstat each time).
+  static constexpr size_t kMaxCapturedBytes = size_t{16} << 20;
+  static constexpr size_t kKeptBytes = size_t{1} << 20;
+  static constexpr int64_t kTrimEvery = 256;
+
   Child child_;
   UniqueFd sock_;
   Limits limits_;
   Message message_;
   std::vector<uint8_t> scratch_;
+  int64_t received_ = 0;  ///< messages received, for the output trim
 };
 
 }  // namespace eh::protocol

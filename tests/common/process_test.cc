@@ -167,6 +167,31 @@ TEST(Process, MissingProgramIsAnErrorValue) {
   EXPECT_NE(d.error().message.find("chdir '/nonexistent-evalharness-dir'"), std::string::npos);
 }
 
+TEST(Process, CapturedOutputIsCutBackToItsTailWhileTheChildGoesOn) {
+  // A chatty child: 20 MB on stderr, then it keeps writing after the parent has cut the file.
+  auto child =
+      Spawn(Shell("head -c 20000000 /dev/zero | tr '\\0' x >&2; echo first-end >&2; "
+                  "sleep 0.3; echo after-the-cut >&2"));
+  ASSERT_TRUE(child) << child.error().message;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (child->CapturedBytes() < 20000000 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // "first-end" written
+  const int64_t cut = child->TrimCapturedOutput(1 << 20, 4096);
+  EXPECT_GT(cut, 19000000);
+  EXPECT_LT(child->CapturedBytes(), 8192);
+  EXPECT_EQ(child->TrimCapturedOutput(1 << 20, 4096), 0);  // below the bound: left alone
+  child->WaitFor(deadline);
+  const std::string err = child->Stderr();
+  EXPECT_EQ(err.rfind("[evalharness: ", 0), 0u) << err.substr(0, 80);
+  EXPECT_NE(err.find("earlier bytes of output cut]"), std::string::npos);
+  EXPECT_NE(err.find("first-end\n"), std::string::npos);
+  // The child's later writes land after the kept tail (O_APPEND), not past a hole.
+  EXPECT_NE(err.find("first-end\nafter-the-cut\n"), std::string::npos);
+  EXPECT_LT(err.size(), 8192u);
+}
+
 TEST(Process, PathSearchFindsPrograms) {
   ChildSpec spec;
   spec.argv = {"sh", "-c", "echo found"};

@@ -7,4 +7,6 @@ add_dependencies(harness_tests eh_video)
 gtest_discover_tests(harness_tests PROPERTIES ENVIRONMENT "${EVALHARNESS_TEST_ENV}")
 # cairo reads the contact sheet back (OpenCV's imgcodecs would map ~120 libraries per test).
 target_link_libraries(harness_tests PRIVATE PkgConfig::CAIRO)
+# The runner test edits a stored run behind the harness's back, with SQLite itself.
+target_link_libraries(harness_tests PRIVATE PkgConfig::SQLITE3)
 target_compile_definitions(harness_tests PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,6 +1,7 @@
 #include "harness/runner.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -235,6 +236,37 @@ TEST_F(RunnerOnFile, ACheckpointFolderPlantedAsALinkIsRefusedNotWrittenThrough) 
                           std::filesystem::directory_iterator{}),
             1);
   EXPECT_TRUE(db->Checkpoints(id)->empty());
+}
+
+TEST_F(RunnerOnFile, ARunWhoseStoredSettingsWereEditedIsNotRun) {
+  const std::string path = dir_ + "/edited.db";
+  int64_t id = 0;
+  {
+    auto db = db::Database::Open(path);
+    ASSERT_TRUE(db);
+    id = *RegisterRun(*db, Config());
+  }
+  // What `run-cell --run-id` would otherwise run: settings changed behind the planner's back
+  // (for an external agent, the command it starts).
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+  ASSERT_EQ(
+      sqlite3_exec(raw,
+                   "UPDATE runs SET config_json = replace(config_json, '\"eval_episodes\":2', "
+                   "'\"eval_episodes\":3')",
+                   nullptr, nullptr, nullptr),
+      SQLITE_OK);
+  EXPECT_EQ(sqlite3_changes(raw), 1);
+  sqlite3_close(raw);
+  std::string failure;
+  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure);
+  ASSERT_FALSE(out);
+  EXPECT_EQ(out.error().code, ErrorCode::kDatabase);
+  EXPECT_NE(out.error().message.find("do not match their hash"), std::string::npos)
+      << out.error().message;
+  auto db = db::Database::Open(path);
+  EXPECT_TRUE(db->Episodes(id)->empty());
+  EXPECT_EQ(db->GetRun(id)->status, db::RunStatus::kPending);
 }
 
 TEST_F(RunnerOnFile, AKilledOwnersJournaledEpisodesAreStoredNotReplayed) {
