@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
 
 namespace eh::harness {
@@ -14,16 +15,34 @@ FaultPlan FaultPlan::Parse(const std::string& text) {
   const std::string name = text.substr(0, colon);
   char* end = nullptr;
   const long long at = std::strtoll(text.c_str() + colon + 1, &end, 10);
-  if (end == nullptr || *end != '\0' || at < 1) return plan;
+  if (end == nullptr || at < 1) return plan;
+  int err = 0;
+  if (*end == ':') {
+    const std::string kind(end + 1);
+    if (kind == "ENOSPC") {
+      err = ENOSPC;
+    } else if (kind == "EIO") {
+      err = EIO;
+    } else {
+      return plan;
+    }
+  } else if (*end != '\0') {
+    return plan;
+  }
   if (name == "checkpoint-write") {
     plan.point_ = FaultPoint::kCheckpointWrite;
   } else if (name == "eval-step") {
     plan.point_ = FaultPoint::kEvalStep;
+  } else if (name == "journal-append") {
+    plan.point_ = FaultPoint::kJournalAppend;
+  } else if (name == "db-store") {
+    plan.point_ = FaultPoint::kDatabaseStore;
   } else {
     return plan;
   }
   plan.armed_ = true;
   plan.at_ = at;
+  plan.errno_ = err;
   return plan;
 }
 

@@ -1,7 +1,8 @@
-// Fault injection for the crash tests: $EVALHARNESS_FAULT names a point in a run's execution at
-// which the run-cell process kills itself with SIGKILL, so a test can stop a run exactly while a
-// checkpoint is being written or an evaluation is in flight (a kill from outside cannot aim that
-// well). Unset, it costs one comparison per point.
+// Fault injection for the crash and I/O-error tests: $EVALHARNESS_FAULT names a point in a run's
+// execution at which the run-cell process kills itself with SIGKILL, so a test can stop a run
+// exactly while a checkpoint is being written or an evaluation is in flight (a kill from
+// outside cannot aim that well), or at which a write fails as a full or failing disk makes it
+// fail (ENOSPC, EIO). Unset, it costs one comparison per point.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +14,8 @@ namespace eh::harness {
 enum class FaultPoint {
   kCheckpointWrite,  ///< a checkpoint half written (its temporary file cut to half its size)
   kEvalStep,         ///< an environment step of an evaluation episode
+  kJournalAppend,    ///< an episode appended to the run's journal
+  kDatabaseStore,    ///< journaled episodes stored in the database
 };
 
 /// Which point to stop at, and at which hit of it (counting from 1, in this process).
@@ -21,15 +24,20 @@ class FaultPlan {
   /// No fault.
   FaultPlan() = default;
 
-  /// Parses "checkpoint-write:N" or "eval-step:N"; anything else (or "") is no fault.
+  /// Parses "POINT:N" (a kill at the Nth hit) or "POINT:N:ENOSPC" / "POINT:N:EIO" (that write
+  /// fails with that error instead), POINT one of checkpoint-write, eval-step, journal-append,
+  /// db-store (an error at eval-step means nothing); anything else (or "") is no fault.
   static FaultPlan Parse(const std::string& text);
 
   /// The plan in $EVALHARNESS_FAULT.
   static FaultPlan FromEnvironment();
 
   /// Counts a hit of `point`; true when it is the planned one (the caller then calls Kill,
-  /// after doing the damage the point stands for).
+  /// after doing the damage the point stands for, or fails with error()).
   bool Hit(FaultPoint point);
+
+  /// The errno the planned write fails with; 0 when the plan is a kill.
+  int error() const { return errno_; }
 
   /// Kills this process with SIGKILL, as a crash or `kill -9` would.
   [[noreturn]] static void Kill();
@@ -39,6 +47,7 @@ class FaultPlan {
   FaultPoint point_ = FaultPoint::kEvalStep;
   int64_t at_ = 0;
   int64_t hits_ = 0;
+  int errno_ = 0;
 };
 
 }  // namespace eh::harness

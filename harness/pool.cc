@@ -165,7 +165,11 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
     }
     ++summary.failed;
     std::string reason;
-    if (auto r = db->GetRun(id); r && r->status == db::RunStatus::kFailed) {
+    auto r = db->GetRun(id);
+    if (r && (r->status == db::RunStatus::kFailed ||
+              (r->status == db::RunStatus::kPending && r->error.rfind("interrupted: ", 0) == 0))) {
+      // Failed by the worker itself, or interrupted by a write that failed (a full disk): the
+      // worker left the row saying so, resumable; it is not marked failed over it.
       reason = r->error;
     } else {
       reason = exited ? fmt::format("worker exited with code {}", code)

@@ -139,15 +139,29 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
                 fmt::format("cannot write checkpoint {}: {}", path, made.error().message));
   }
   EH_TRY(db::RemoveOwned(db_path, partial));  // a dead writer's leftover
+  // Whatever fails from here on leaves no partial file behind: on a full disk it is what
+  // fills it, and the next attempt would hit the same wall.
+  const auto failed = [&](const std::string& why) {
+    (void)db::RemoveOwned(db_path, partial);
+    return Fail(ErrorCode::kWrite, fmt::format("cannot write checkpoint {}: {}", path, why));
+  };
   const auto start = Clock::now();
   auto saved = agent.Checkpoint(partial.string());
-  EH_TRY(saved);
+  if (!saved) {
+    if (saved.error().code == ErrorCode::kWrite) return failed(saved.error().message);
+    (void)db::RemoveOwned(db_path, partial);
+    return tl::unexpected(saved.error());
+  }
   if (!*saved) {  // the agent declined this one: allowed, nothing recorded
     EH_TRY(db::RemoveOwned(db_path, partial));
     return {};
   }
   const double write_s = std::chrono::duration<double>(Clock::now() - start).count();
   if (faults && faults->Hit(FaultPoint::kCheckpointWrite)) {
+    if (faults->error() != 0) {
+      return failed(
+          fmt::format("{} (injected by EVALHARNESS_FAULT)", std::strerror(faults->error())));
+    }
     CutInHalf(partial);
     FaultPlan::Kill();
   }
@@ -156,10 +170,7 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
     EH_TRY(db::RemoveOwned(db_path, path));  // rename needs it gone
   }
   fs::rename(partial, final_path, ec);
-  if (ec) {
-    return Fail(ErrorCode::kWrite, fmt::format("cannot move checkpoint {} into place: {}",
-                                               partial.string(), ec.message()));
-  }
+  if (ec) return failed("moving it into place: " + ec.message());
   SyncFolder(final_path.parent_path());
   db::CheckpointRecord record;
   record.run_id = run_id;
@@ -420,6 +431,12 @@ struct RunState {
 // Stores the pending episodes in one transaction.
 Status StorePending(RunState& st) {
   if (st.pending.empty()) return {};
+  if (st.faults.Hit(FaultPoint::kDatabaseStore)) {
+    if (st.faults.error() == 0) FaultPlan::Kill();
+    return Fail(ErrorCode::kDatabase,
+                fmt::format("storing {} episode(s) of run {}: {} (injected by EVALHARNESS_FAULT)",
+                            st.pending.size(), st.run_id, std::strerror(st.faults.error())));
+  }
   if (auto s = st.db.AppendEpisodes(st.run_id, st.pending); !s) return s;
   st.pending.clear();
   st.last_store = Clock::now();
@@ -646,6 +663,14 @@ RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
   if (auto s = db::CheckStorable(st.run_id, *rec); !s) return RunFault(s.error());
   st.pending.push_back(*rec);
   if (st.journal) {
+    if (st.faults.Hit(FaultPoint::kJournalAppend)) {
+      if (st.faults.error() == 0) FaultPlan::Kill();
+      return Fail(
+          ErrorCode::kWrite,
+          fmt::format("cannot append to episode journal {}: {} (injected by "
+                      "EVALHARNESS_FAULT)",
+                      db::JournalPath(st.db_path, st.run_id), std::strerror(st.faults.error())));
+    }
     EH_TRY(st.journal->Append(*rec));
   }
   if (train) LogLosses(st, p, *rec);
@@ -662,7 +687,15 @@ RunStep CheckpointHere(RunState& st, const Players& p, const Schedule& schedule,
   EH_TRY(StorePending(st));
   const CheckpointPoint at{train_steps, schedule.train_episodes(), schedule.eval_episodes()};
   if (auto s = SaveCheckpoint(st.db, st.db_path, st.run_id, at, *p.checkpointing, &st.faults); !s) {
-    return RunFault(s.error());
+    if (s.error().code != ErrorCode::kWrite) return RunFault(s.error());
+    // A checkpoint that cannot be written (a full disk, most often) costs protection, not the
+    // run: the previous checkpoint still covers it, and the next one is tried as scheduled.
+    const std::string warning = fmt::format(
+        "checkpoint at {} env steps not written ({}); the run goes on from its "
+        "previous checkpoint's protection",
+        at.env_steps, s.error().message);
+    fmt::print(stderr, "evalharness: run {}: warning: {}\n", st.run_id, warning);
+    EH_TRY(st.db.AddRunWarning(st.run_id, warning));
   }
   return RunOk();
 }
@@ -762,6 +795,17 @@ Status TidyCheckpoints(RunState& st) {
   return {};
 }
 
+// The run could not go on for a reason outside it (its journal or the database could not be
+// written: a full disk, an I/O error). Nothing is lost (what was played is in the journal or
+// the database) and the run is left resumable: its row goes back to pending, saying why, when
+// the database can still take that; the error is returned for the process's exit code.
+Result<RunOutcome> Interrupted(RunState& st, const Error& e) {
+  st.journal.reset();  // closed, kept: the next owner folds it in
+  (void)st.db.FinishRun(st.run_id, db::RunStatus::kPending,
+                        fmt::format("interrupted: {}: {}", ErrorCodeName(e.code), e.message));
+  return tl::unexpected(e);
+}
+
 }  // namespace
 
 Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const WorkerIdentity& me,
@@ -795,12 +839,12 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   }
   try {
     auto played = PlayRun(st, *config, on_episode);
-    EH_TRY(played);
+    if (!played) return Interrupted(st, played.error());
     if (*played) return **played;
   } catch (const std::exception& e) {
     return FailRun(st, Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});
   }
-  EH_TRY(StorePending(st));
+  if (auto stored = StorePending(st); !stored) return Interrupted(st, stored.error());
   EH_TRY(db->FinishRun(run_id, db::RunStatus::kDone, ""));
   EH_TRY(TidyCheckpoints(st));
   st.journal.reset();

@@ -402,6 +402,24 @@ TEST_F(LearnerResume, ATruncatedOrDamagedCheckpointRestartsTheRunWithAWarning) {
   ExpectAsIfNeverInterrupted();
 }
 
+TEST_F(LearnerResume, ACheckpointThatCannotBeWrittenCostsAWarningNotTheRun) {
+  // The second checkpoint's write fails as a full disk makes it fail: the partial file goes,
+  // the run goes on (its first checkpoint still protects it) and finishes as if nothing happened.
+  auto r = Eh(LearnerArgs(db_), std::chrono::seconds(300),
+              {"EVALHARNESS_FAULT=checkpoint-write:2:ENOSPC"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "checkpoint at 2000 env steps not written")) << r.err;
+  auto runs = Query(db_, "SELECT status, warning FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["status"], "done");
+  const std::string warning = runs[0]["warning"];
+  EXPECT_TRUE(Contains(warning, "No space left on device")) << warning;
+  for (const auto& e : fs::recursive_directory_iterator(dir_)) {
+    EXPECT_FALSE(Contains(e.path().string(), ".partial")) << e.path();
+  }
+  ExpectAsIfNeverInterrupted();
+}
+
 // ---------------------------------------------------------------------------------------------
 // Concurrency.
 
@@ -575,6 +593,27 @@ TEST_F(Reliability, AFullDiskIsAClearErrorAndKeepsWhatWasStored) {
   auto again = Eh(RunArgs(db, 3, 2000, 1));
   EXPECT_EQ(again.exit_code, 0) << again.err;
   ExpectExactlyOnce(db, 3, EpisodesPerRun(2000));
+}
+
+TEST_F(Reliability, AJournalOrDatabaseWriteThatFailsLeavesTheRunResumable) {
+  // ENOSPC at the journal's 4th append, then EIO at the database's first store: each stops the
+  // run with the I/O exit code, its row back to pending saying why; the same command then
+  // finishes it with every episode stored once and the returns of an uninterrupted run.
+  const std::string ref = dir_ + "/ref.db";
+  ASSERT_EQ(Eh(RunArgs(ref, 1, 4000, 1)).exit_code, 0);
+  for (const std::string fault : {"journal-append:4:ENOSPC", "db-store:1:EIO"}) {
+    auto r = Eh(RunArgs(db_, 1, 4000, 1), kTimeout, {"EVALHARNESS_FAULT=" + fault});
+    EXPECT_NE(r.exit_code, 0) << fault;
+    EXPECT_TRUE(Contains(r.err, "injected by EVALHARNESS_FAULT")) << r.err;
+    auto runs = Query(db_, "SELECT status, error FROM runs");
+    ASSERT_EQ(runs.size(), 1u);
+    EXPECT_EQ(runs[0]["status"], "pending") << fault;
+    EXPECT_TRUE(Contains(runs[0]["error"], "interrupted: ")) << runs[0]["error"];
+  }
+  auto last = Eh(RunArgs(db_, 1, 4000, 1));
+  ASSERT_EQ(last.exit_code, 0) << last.err;
+  ExpectExactlyOnce(db_, 1, EpisodesPerRun(4000));
+  EXPECT_EQ(Returns(db_), Returns(ref));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -11,6 +12,7 @@
 #include "agents/sac/sac_settings.h"
 #include "agents/torch_module.h"
 #include "common/files.h"
+#include "harness/fault.h"
 #include "harness/plan.h"
 
 namespace eh::harness {
@@ -33,6 +35,24 @@ TEST(ExitCodes, AFailedWriteHasItsOwnCode) {
   EXPECT_NE(st.error().message.find("/proc/evalharness-no-such-dir/report.md"), std::string::npos);
   EXPECT_EQ(ExitCodeFor(st.error()), kExitWrite);
   EXPECT_NE(ExitCodeFor(st.error()), kExitUsage);
+}
+
+TEST(FaultPlan, NamesAPointAHitAndOptionallyTheErrorAWriteFailsWith) {
+  FaultPlan kill = FaultPlan::Parse("checkpoint-write:2");
+  EXPECT_FALSE(kill.Hit(FaultPoint::kCheckpointWrite));
+  EXPECT_FALSE(kill.Hit(FaultPoint::kEvalStep));  // another point does not count
+  EXPECT_TRUE(kill.Hit(FaultPoint::kCheckpointWrite));
+  EXPECT_EQ(kill.error(), 0);
+  FaultPlan full = FaultPlan::Parse("journal-append:1:ENOSPC");
+  EXPECT_TRUE(full.Hit(FaultPoint::kJournalAppend));
+  EXPECT_EQ(full.error(), ENOSPC);
+  EXPECT_EQ(FaultPlan::Parse("db-store:3:EIO").error(), EIO);
+  // Anything malformed is no fault at all.
+  for (const char* bad : {"", "db-store", "db-store:0", "db-store:1:EPERM", "nowhere:1",
+                          "db-store:x", "db-store:1:"}) {
+    FaultPlan none = FaultPlan::Parse(bad);
+    for (int i = 0; i < 3; ++i) EXPECT_FALSE(none.Hit(FaultPoint::kDatabaseStore)) << bad;
+  }
 }
 
 TEST(TorchModule, AMissingModuleIsAClearErrorForThatAgentOnly) {
