@@ -2,6 +2,7 @@
 // are not part of its settings hash. Shared by the runner, the worker pool and the Slurm backend.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -22,6 +23,10 @@ struct ExecuteOptions {
   /// Keep the run's last checkpoint once it is done (its final learned state); else it is
   /// deleted with the run's checkpoint folder, as nothing resumes a done run.
   bool keep_checkpoints = false;
+  /// Not a command-line setting: when non-null and non-zero (the signal a run-cell process was
+  /// asked to stop with), the run stops at the next episode boundary, a learner after writing
+  /// a checkpoint, and is left resumable (RunOutcome::kInterrupted).
+  const std::atomic<int>* stop_signal = nullptr;
 };
 
 /// The `run-cell` arguments that carry `options`' checkpoint settings to a worker process (the

@@ -13,8 +13,10 @@
 #include <map>
 #include <thread>
 
+#include "common/names.h"
 #include "common/process.h"
 #include "harness/exit_codes.h"
+#include "harness/stop_signal.h"
 #include "results_db/database.h"
 #include "results_db/episode_journal.h"
 
@@ -22,11 +24,6 @@ namespace eh::harness {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// The only process-wide state besides MuJoCo's error trap: set from the signal handler.
-std::atomic<int> g_stop_signal{0};
-
-void OnStopSignal(int sig) { g_stop_signal.store(sig); }
 
 std::string SelfExe() {
   char buf[PATH_MAX] = {0};
@@ -50,7 +47,9 @@ Result<Child> SpawnRun(const std::string& exe, const std::string& db_path, int64
 std::string Describe(db::Database& db, int64_t run_id) {
   auto r = db.GetRun(run_id);
   if (!r) return fmt::format("run {}", run_id);
-  return fmt::format("run {} ({} {} seed {})", run_id, r->spec.agent, r->spec.task, r->spec.seed);
+  // The names come from the database, which anyone may have edited: escaped for the terminal.
+  return fmt::format("run {} ({} {} seed {})", run_id, Printable(r->spec.agent),
+                     Printable(r->spec.task), r->spec.seed);
 }
 
 std::string FormatDuration(double s) {
@@ -122,14 +121,9 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
   auto db = db::Database::Open(options.db_path);
   EH_TRY(db);
   const std::string exe = SelfExe();
-  g_stop_signal.store(0);
-  struct sigaction sa {};
-  sa.sa_handler = OnStopSignal;
-  sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {
-  }, old_term{};
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
+  // Ctrl-C stops the workers (SIGTERM: each ends at an episode boundary, a learner after a
+  // checkpoint) and returns with `interrupted` set; the pool keeps waiting for them.
+  const StopSignalScope stop(/*second_ends=*/false);
 
   PoolSummary summary;
   Progress progress(*db, run_ids, options.progress_bar);
@@ -159,8 +153,9 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
     // journal only: they are stored now, so `status` and `report` count them before a resume.
     // The file stays: only a run's owner removes it (another process may own the run now).
     (void)db::FoldJournal(*db, options.db_path, id);
-    if (summary.interrupted) {
-      // Stopped on request: the run stays 'running' with a dead owner and resumes next time.
+    if (summary.interrupted || (exited && code == kExitInterrupted)) {
+      // Stopped on request: the worker left the run resumable (pending, or 'running' with a
+      // dead owner if it was killed), and it resumes next time.
       return;
     }
     ++summary.failed;
@@ -183,7 +178,7 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
   };
 
   while (!queue.empty() || !active.empty()) {
-    if (g_stop_signal.load() != 0 && !summary.interrupted) {
+    if (StopSignalScope::signal().load() != 0 && !summary.interrupted) {
       summary.interrupted = true;
       queue.clear();
       for (auto& [pid, worker] : active) worker.second.Kill(SIGTERM);
@@ -228,8 +223,6 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
   }
   progress.Update(finished(), total);
   progress.Finish();
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
   return summary;
 }
 

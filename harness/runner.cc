@@ -426,6 +426,7 @@ struct RunState {
   std::vector<db::EpisodeRecord> pending;  // journaled, not yet in the database
   Clock::time_point last_store = Clock::now();
   bool loss_log_failed = false;  ///< the loss log's first write failure is already a warning
+  int stopped_by = 0;            ///< the signal the run stopped at an episode boundary for
 };
 
 // Stores the pending episodes in one transaction.
@@ -730,6 +731,20 @@ RunStep PlayRemaining(RunState& st, const RunConfig& config, const Players& p, S
     }
     if (block_over) block_played = -1;
     if (!next) return RunOk();
+    // Asked to stop (a preempted Slurm job's SIGTERM): at this episode boundary, a learner first
+    // writes a checkpoint, so the resumed run loses nothing it learned. A learner stops before
+    // a training episode only, where its checkpoints are always taken (an evaluation block in
+    // progress is finished first: it is short).
+    const std::atomic<int>* stop = st.options.stop_signal;
+    if (stop && stop->load() != 0 && (train_next || !p.checkpointing)) {
+      if (p.checkpointing && train_steps > last_checkpoint) {
+        auto saved = CheckpointHere(st, p, schedule, train_steps);
+        EH_TRY(saved);
+        if (!*saved) return saved;
+      }
+      st.stopped_by = stop->load();
+      return RunOk();
+    }
     const ScheduledEpisode& ep = *next;
     auto played = PlayScheduled(st, config, p, ep, &train_steps, &rec);
     EH_TRY(played);
@@ -845,6 +860,16 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
     return FailRun(st, Error{ErrorCode::kInternal, std::string("exception: ") + e.what()});
   }
   if (auto stored = StorePending(st); !stored) return Interrupted(st, stored.error());
+  if (st.stopped_by != 0) {
+    // Every played episode is stored: the journal goes, the run waits for its next owner.
+    st.journal.reset();
+    EH_TRY(db::RemoveJournal(db_path, run_id));
+    EH_TRY(db->FinishRun(run_id, db::RunStatus::kPending,
+                         fmt::format("interrupted: stopped by signal {} at an episode boundary; "
+                                     "rerun to resume",
+                                     st.stopped_by)));
+    return RunOutcome::kInterrupted;
+  }
   EH_TRY(db->FinishRun(run_id, db::RunStatus::kDone, ""));
   EH_TRY(TidyCheckpoints(st));
   st.journal.reset();

@@ -119,7 +119,13 @@ struct WorkerIdentity {
 };
 
 /// How ExecuteRun ended.
-enum class RunOutcome { kCompleted, kAlreadyDone, kBusy, kFailed };
+enum class RunOutcome {
+  kCompleted,    ///< every episode played and stored; the run is done
+  kAlreadyDone,  ///< another process had finished it
+  kBusy,         ///< another live process owns it
+  kFailed,       ///< the run failed (its reason stored with it)
+  kInterrupted,  ///< stopped on request (ExecuteOptions::stop_signal) and left resumable
+};
 
 /// Claims run `run_id` and plays its remaining episodes. A learner that checkpoints resumes
 /// from its newest checkpoint (the episodes stored after it are deleted and played again); one

@@ -186,6 +186,10 @@ std::vector<std::string> SbatchArgv(const SubmitRequest& r) {
   if (!r.job_name.empty()) argv.push_back("--job-name=" + r.job_name);
   if (!r.output_pattern.empty()) argv.push_back("--output=" + r.output_pattern);
   argv.push_back(fmt::format("--cpus-per-task={}", std::max(1, r.cpus_per_task)));
+  // SIGTERM two minutes before the time limit: run-cell then stops at an episode boundary, a
+  // learner after a checkpoint, and the resubmitted task continues from it (preemption sends
+  // SIGTERM too). A user's own --signal comes later and wins.
+  argv.push_back(fmt::format("--signal=TERM@{}", kStopWarningSeconds));
   argv.insert(argv.end(), r.user_args.begin(), r.user_args.end());
   argv.push_back(r.script_path);
   return argv;

@@ -59,6 +59,9 @@ struct SubmitRequest {
 /// A path for sbatch's --output with '%' doubled, so Slurm reads it literally.
 std::string EscapeFilenamePattern(const std::string& path);
 
+/// Seconds before a job's time limit that Slurm is asked to send SIGTERM (`--signal`).
+inline constexpr int kStopWarningSeconds = 120;
+
 /// sbatch's argument vector (argv[0] = "sbatch"): --parsable, the array, name, log pattern,
 /// CPUs per task, the user's arguments, then the script.
 std::vector<std::string> SbatchArgv(const SubmitRequest& request);
@@ -126,7 +129,6 @@ Result<JobRecord> ReadJobRecord(const std::string& shard_dir, const std::string&
 /// The shard database of one run: `DIR/run-<settings hash>-s<seed>.db`, named by the run's
 /// natural key so the same run always goes to the same file, whatever its plan index.
 std::string ShardPath(const std::string& shard_dir, const RunConfig& config);
-
 
 /// sbatch's --output pattern for logs in `log_dir`: "task-%A_%a.out" there, `log_dir` escaped.
 std::string LogPattern(const std::string& log_dir);

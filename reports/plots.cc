@@ -53,6 +53,20 @@ cairo_status_t AppendToString(void* closure, const unsigned char* data, unsigned
   return CAIRO_STATUS_SUCCESS;
 }
 
+// The width `s` takes in DejaVu Sans at `size` points, measured on a scratch surface, so a
+// figure can be made wide enough for its title before its canvas exists.
+double TextWidth(const std::string& s, double size, bool bold) {
+  const std::unique_ptr<cairo_surface_t, SurfaceDeleter> scratch(
+      cairo_image_surface_create(CAIRO_FORMAT_A8, 1, 1));
+  const std::unique_ptr<cairo_t, ContextDeleter> cr(cairo_create(scratch.get()));
+  cairo_select_font_face(cr.get(), "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL,
+                         bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr.get(), size);
+  cairo_text_extents_t e;
+  cairo_text_extents(cr.get(), s.c_str(), &e);
+  return e.x_advance;
+}
+
 // An SVG surface writing into a string, with the cairo context that draws on it.
 class SvgCanvas {
  public:
@@ -406,9 +420,11 @@ Result<std::string> FamilyHeatmapSvg(const Report& report) {
   const double label_w = 90, cell_w = 120, cell_h = 40, top = 62;
   const double nf = static_cast<double>(std::max<size_t>(families.size(), 1));
   const double nc = static_cast<double>(std::max<size_t>(report.categories.size(), 1));
-  SvgCanvas c(label_w + cell_w * nf + 20, top + cell_h * nc + 20);
-  c.Text("Method families: best algorithm's IQM per cell (bold = cell winner)", 10, 16, 0, 12,
-         true);
+  // The title is wider than the grid of one or two families: the figure fits whichever is wider.
+  const std::string title = "Method families: best algorithm's IQM per cell (bold = cell winner)";
+  SvgCanvas c(std::max(label_w + cell_w * nf + 20, TextWidth(title, 12, true) + 20),
+              top + cell_h * nc + 20);
+  c.Text(title, 10, 16, 0, 12, true);
   double vmax = 1.0;
   for (const auto& cat : report.categories) {
     for (const auto& f : cat.families) vmax = std::max(vmax, f.iqm.point);

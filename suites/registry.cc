@@ -141,6 +141,11 @@ Result<mujoco::ModelPtr> CompileTaskModel(const std::string& task, categories::C
   return model;
 }
 
+bool RendersWithMujoco(const std::string& task) {
+  auto entry = FindTask(task);
+  return entry && entry->make != nullptr;
+}
+
 Result<std::string> TaskModelMjcf(const std::string& task, categories::Centring centring, int width,
                                   int height) {
   auto definition = ModelDefinition(task);

@@ -23,6 +23,10 @@ enum class RunnableCheck { kFull, kListing };
 Status CheckRunnable(const std::string& task, const EnvOptions& options,
                      RunnableCheck check = RunnableCheck::kFull);
 
+/// Whether `task` is drawn by the MuJoCo renderer, so the render setting (EnvOptions::render)
+/// means something for it: the control-suite tasks; not the arcade games nor registered ones.
+bool RendersWithMujoco(const std::string& task);
+
 /// The MJCF of a control-suite task's model as it is simulated: compiled, camera 0 moved for
 /// `centring` at a width×height render, and saved by MuJoCo (mj_saveLastXML). kInvalidArgument
 /// for an unknown task (with a suggestion) or one without a MuJoCo model (the arcade games).

@@ -25,6 +25,7 @@
 #include "reports/report.h"
 #include "results_db/database.h"
 #include "results_db/layout.h"
+#include "suites/registry.h"
 
 namespace eh::harness {
 namespace {
@@ -260,15 +261,24 @@ class RunCommand final : public Command {
       return kExitOk;
     }
     TextTable t;
-    t.header = {"index",        "agent", "task",       "seed",          "distractor",
-                "augmentation", "steps", "eval_every", "eval_episodes", "render"};
+    t.header = {"index",        "agent", "task",       "seed",         "distractor",
+                "augmentation", "steps", "eval_every", "eval_episodes"};
+    // The render setting only means something for tasks MuJoCo draws: no column for a plan of
+    // arcade games, "—" for such rows in a mixed plan.
+    const bool any_mujoco = std::any_of(plan.runs.begin(), plan.runs.end(), [](const RunConfig& r) {
+      return suites::RendersWithMujoco(r.task);
+    });
+    if (any_mujoco) t.header.emplace_back("render");
     for (size_t i = 0; i < plan.runs.size(); ++i) {
       const auto& r = plan.runs[i];
       t.rows.push_back({std::to_string(i), r.agent, r.task, std::to_string(r.seed),
                         categories::ToString(r.pipeline.distractor),
                         categories::ToString(r.pipeline.augmentation),
                         std::to_string(r.budget_steps), std::to_string(r.eval_every),
-                        std::to_string(r.eval_episodes), r.env.render.name});
+                        std::to_string(r.eval_episodes)});
+      if (any_mujoco) {
+        t.rows.back().push_back(suites::RendersWithMujoco(r.task) ? r.env.render.name : "—");
+      }
     }
     if (!out_.empty()) {
       if (auto st = WriteFileAtomically(out_, FormatAligned(t), 0644, FolderPolicy::kMustExist);

@@ -14,6 +14,7 @@
 #include "harness/run_config.h"
 #include "harness/runner.h"
 #include "harness/slurm.h"
+#include "harness/stop_signal.h"
 #include "harness/versions.h"
 #include "results_db/database.h"
 
@@ -57,6 +58,11 @@ class RunCellCommand final : public Command {
       run_id_ = *id;
     }
     WorkerIdentity me{HostName(), static_cast<int64_t>(getpid()), Versions().dump()};
+    // SIGTERM (what Slurm sends a preempted or timed-out job, what `run` sends its workers on
+    // Ctrl-C) and SIGINT stop the run at its next episode boundary, a learner after a
+    // checkpoint; a second signal ends the process at once.
+    const StopSignalScope stop_scope;
+    options_.stop_signal = &StopSignalScope::signal();
     std::string failure;
     auto outcome =
         ExecuteRun(db_path_, run_id_, me, options_, &failure, [this](const db::EpisodeRecord& e) {
@@ -76,6 +82,11 @@ class RunCellCommand final : public Command {
       case RunOutcome::kFailed:
         fmt::print(stderr, "evalharness: run {} failed: {}\n", run_id_, failure);
         return kExitRunsFailed;
+      case RunOutcome::kInterrupted:
+        fmt::print(stderr,
+                   "evalharness: run {} stopped by signal {}; it resumes where it left off\n",
+                   run_id_, options_.stop_signal->load());
+        return kExitInterrupted;
     }
     return kExitInternal;
   }

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +12,7 @@
 #include <sstream>
 
 #include "suites/mujoco/error_trap.h"
+#include "suites/mujoco/model_facts.h"
 
 namespace eh::suites::mujoco {
 namespace {
@@ -113,6 +115,27 @@ std::string WriteCameraPositions(const std::string& xml, const mjModel& m) {
   return out;
 }
 
+// The bodies' total mass.
+double TotalMass(const mjModel& m) {
+  double total = 0;
+  for (int b = 0; b < m.nbody; ++b) total += m.body_mass[b];
+  return total;
+}
+
+// MuJoCo 2.2's writer also drops <compiler settotalmass>: a document saved from a model
+// compiled with it reloads with its unscaled masses (cheetah: 21.18 kg, not 14). `xml` gets the
+// attribute back, with the total the model was scaled to.
+std::string WithTotalMass(const std::string& xml, double total) {
+  const std::string attribute = fmt::format(" settotalmass=\"{:.17g}\"", total);
+  std::string out = xml;
+  if (const size_t at = out.find("<compiler"); at != std::string::npos) {
+    out.insert(at + 9, attribute);
+  } else if (const size_t root = out.find("<mujoco"); root != std::string::npos) {
+    out.insert(out.find('>', root) + 1, "\n  <compiler" + attribute + "/>");
+  }
+  return out;
+}
+
 }  // namespace
 
 Result<ModelPtr> LoadModelFromString(const std::string& mjcf, const std::string& name) {
@@ -150,7 +173,7 @@ Result<std::string> SaveCompiledMjcf(const MjcfSource& source,
                 "model '" + what + "' could not be saved by MuJoCo: " + TrimMessage(error));
   }
   EH_TRY(scope.Check(ErrorCode::kSimulation, "saving model '" + what + "'"));
-  const std::string saved = WriteCameraPositions(text.str(), **model);
+  std::string saved = WriteCameraPositions(text.str(), **model);
   // The document must compile back to the cameras it was saved from; if MuJoCo's writer ever
   // orders cameras differently, this says so instead of writing a wrong model.
   auto again = LoadLocked(saved, "saved.xml");
@@ -162,6 +185,26 @@ Result<std::string> SaveCompiledMjcf(const MjcfSource& source,
                                             "': the saved cameras do not compile "
                                             "back to the model's");
     }
+  }
+  const double total = TotalMass(**model);
+  if (std::abs(TotalMass(**again) - total) > 1e-9 * std::max(1.0, total)) {
+    saved = WithTotalMass(saved, total);
+    again = LoadLocked(saved, "saved.xml");
+    EH_TRY(again);
+  }
+  // Whatever else the writer may drop, the document must compile to the model it was saved
+  // from: masses, inertias, geometry, options (ModelFacts). The writer keeps 6 significant
+  // digits, so the facts agree to about 1e-6, and a long rollout's would drift apart: it is
+  // left out.
+  auto saved_facts = ModelFacts(**again), model_facts = ModelFacts(**model);
+  saved_facts.erase("rollout");
+  model_facts.erase("rollout");
+  const auto differences = CompareFacts(saved_facts, model_facts, 1e-5);
+  if (!differences.empty()) {
+    return Fail(ErrorCode::kInternal,
+                fmt::format("model '{}': the saved document compiles to another model ({} "
+                            "difference(s), the first: {})",
+                            what, differences.size(), differences.front()));
   }
   return saved;
 }

@@ -907,6 +907,19 @@ TEST_F(CliTest, DryRunOutIsNotSilentlyIgnoredForTablePlans) {
   }
 }
 
+TEST_F(CliTest, DryRunShowsTheRenderSettingOnlyWhereMujocoDraws) {
+  // Arcade games are drawn by their own code: a render column ("dmc") would mean nothing there.
+  auto arcade = Eh({"run", "--category", "C1", "--agents", "random", "--tasks", "arcade/breakout",
+                    "--seeds", "1", "--steps", "1000", "--dry-run", "--db", db_});
+  ASSERT_EQ(arcade.exit_code, 0) << arcade.err;
+  EXPECT_TRUE(Contains(arcade.out, "eval_episodes")) << arcade.out;
+  EXPECT_FALSE(Contains(arcade.out, "render")) << arcade.out;
+  auto dmc = Eh({"run", "--category", "C8", "--agents", "random", "--tasks", "dmc/cartpole-swingup",
+                 "--seeds", "1", "--steps", "1000", "--dry-run", "--db", db_});
+  ASSERT_EQ(dmc.exit_code, 0) << dmc.err;
+  EXPECT_TRUE(Contains(dmc.out, "render")) << dmc.out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // 9. User-defined categories.
 

@@ -5,6 +5,7 @@
 // EVALHARNESS_SOAK_TRIALS (default 3) sets the number of random kills in the soak test;
 // scripts/kill_soak.sh runs it with 20 or more.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <sys/mount.h>
 #include <sys/stat.h>
@@ -399,6 +400,45 @@ TEST_F(LearnerResume, ATruncatedOrDamagedCheckpointRestartsTheRunWithAWarning) {
   EXPECT_TRUE(Contains(warning, "truncated")) << warning;
   EXPECT_TRUE(Contains(warning, "checksum mismatch")) << warning;
   EXPECT_TRUE(Contains(warning, "the run started over")) << warning;
+  ExpectAsIfNeverInterrupted();
+}
+
+TEST_F(LearnerResume, SigtermCheckpointsAtTheNextEpisodeAndTheRerunContinuesFromIt) {
+  // What a preempted Slurm job gets (and `kill PID` of `run`): SIGTERM. The worker ends its
+  // episode, writes a checkpoint there, leaves the run pending and exits 130; nothing learned
+  // is lost, and the rerun continues from that checkpoint to the returns of an uninterrupted run.
+  double first_wall = 0;
+  {
+    e2e::Child cmd(kBinary, LearnerArgs(db_), dir_);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    int64_t train = 0;
+    while (train < 2 && !cmd.Exited() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (!fs::exists(db_)) continue;
+      auto conn = eh::db::Database::Open(db_, eh::db::OpenMode::kReadOnly, 2000);
+      if (!conn) continue;  // not set up yet
+      auto n = conn->Query("SELECT COUNT(*) FROM episodes WHERE phase = 'train'");
+      if (n && !n->rows.empty()) train = std::get<int64_t>(n->rows[0][0]);
+    }
+    ASSERT_GE(train, 2) << "no training episodes before the deadline";
+    ASSERT_EQ(kill(cmd.pid(), SIGTERM), 0);  // the command only, as `kill PID` would
+    const auto r = cmd.Wait(std::chrono::seconds(120));
+    EXPECT_EQ(r.exit_code, 130) << r.err;
+    EXPECT_FALSE(Contains(r.err, "FAILED")) << r.err;
+    first_wall = FirstEpisodeWall();
+  }
+  auto runs = Query(db_, "SELECT status, error FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["status"], "pending");
+  EXPECT_TRUE(Contains(runs[0]["error"], "stopped by signal 15")) << runs[0]["error"];
+  // The checkpoint was taken where the worker stopped: it covers every stored training episode.
+  auto cp = Query(db_, "SELECT train_episodes AS t FROM checkpoints");
+  ASSERT_EQ(cp.size(), 1u);
+  EXPECT_EQ(cp[0]["t"].get<int64_t>(),
+            Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'"));
+  auto last = Eh(LearnerArgs(db_), std::chrono::seconds(300));
+  ASSERT_EQ(last.exit_code, 0) << last.err;
+  EXPECT_EQ(FirstEpisodeWall(), first_wall);  // resumed, not started over
   ExpectAsIfNeverInterrupted();
 }
 

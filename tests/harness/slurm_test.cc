@@ -144,10 +144,11 @@ TEST(Slurm, SbatchArgvPutsTheUsersArgumentsAfterOursAndTheScriptLast) {
   r.output_pattern = LogPattern("/s/100%/logs");
   r.cpus_per_task = 4;
   r.user_args = {"--partition=gpu", "--cpus-per-task=8"};
-  EXPECT_EQ(SbatchArgv(r), (std::vector<std::string>{
-                               "sbatch", "--parsable", "--array=0-3%2", "--job-name=evalharness-C8",
-                               "--output=/s/100%%/logs/task-%A_%a.out", "--cpus-per-task=4",
-                               "--partition=gpu", "--cpus-per-task=8", "/s/job one.sh"}));
+  EXPECT_EQ(SbatchArgv(r),
+            (std::vector<std::string>{
+                "sbatch", "--parsable", "--array=0-3%2", "--job-name=evalharness-C8",
+                "--output=/s/100%%/logs/task-%A_%a.out", "--cpus-per-task=4", "--signal=TERM@120",
+                "--partition=gpu", "--cpus-per-task=8", "/s/job one.sh"}));
   EXPECT_EQ(TaskLogPath("/s/100%/logs", "77", 3), "/s/100%/logs/task-77_3.out");
 }
 

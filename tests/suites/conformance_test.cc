@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "categories/tasks.h"
 #include "suites/dmc/ball_in_cup.h"
 #include "suites/dmc/cartpole.h"
 #include "suites/dmc/cheetah.h"
@@ -19,6 +20,7 @@
 #include "suites/dmc/walker.h"
 #include "suites/mujoco/model.h"
 #include "suites/mujoco/model_facts.h"
+#include "suites/registry.h"
 #include "tests/suites/dmc_test_support.h"
 
 namespace eh::suites::dmc {
@@ -117,6 +119,32 @@ TEST(ModelFacts, ASavedModelCompilesToTheSameFacts) {
   direct_facts.erase("rollout");
   const auto diffs = mujoco::CompareFacts(saved_facts, direct_facts, 1e-5);
   EXPECT_TRUE(diffs.empty()) << Listed(diffs);
+}
+
+TEST(ModelFacts, EveryTasksExportedModelCompilesToTheModelItSimulates) {
+  // `evalharness model --task T --out x.xml`, reloaded (`model --file x.xml --facts`), must be
+  // the model `model --task T --facts` describes: cheetah's exported file once weighed 21.18 kg
+  // where the simulated model weighs 14 (the writer drops <compiler settotalmass>).
+  int checked = 0;
+  for (const auto& task : categories::BuiltinTaskTable().all()) {
+    if (task.suite != "dmc") continue;
+    auto mjcf = TaskModelMjcf(task.name, categories::Centring::kCentred, 84, 84);
+    ASSERT_TRUE(mjcf) << task.name << ": " << mjcf.error().message;
+    auto exported = mujoco::LoadModelFromString(*mjcf, "exported.xml");
+    auto simulated = CompileTaskModel(task.name, categories::Centring::kCentred, 84, 84);
+    ASSERT_TRUE(exported && simulated) << task.name;
+    auto a = mujoco::ModelFacts(**exported), b = mujoco::ModelFacts(**simulated);
+    a.erase("rollout");  // 6-digit numbers in the file: see ASavedModelCompilesToTheSameFacts
+    b.erase("rollout");
+    const auto diffs = mujoco::CompareFacts(a, b, 1e-5);
+    EXPECT_TRUE(diffs.empty()) << task.name << ": " << Listed(diffs);
+    double exported_mass = 0, simulated_mass = 0;
+    for (int k = 0; k < (*exported)->nbody; ++k) exported_mass += (*exported)->body_mass[k];
+    for (int k = 0; k < (*simulated)->nbody; ++k) simulated_mass += (*simulated)->body_mass[k];
+    EXPECT_NEAR(exported_mass, simulated_mass, 1e-6 * simulated_mass) << task.name;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 7);
 }
 
 }  // namespace
