@@ -139,10 +139,16 @@ Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string
     }
     for (const auto& r : shard->unfinished) {
       ++summary.runs_unfinished;
-      const std::string why =
-          r.status == RunStatus::kRunning
-              ? "still running, or its task was killed"
-              : (r.status == RunStatus::kFailed ? "failed: " + r.error : "never started");
+      // A pending run with an error was stopped part way (a preempted or cancelled task, a
+      // failed write) and resumes when its task runs again.
+      std::string why = "never started";
+      if (r.status == RunStatus::kRunning) {
+        why = "still running, or its task was killed";
+      } else if (r.status == RunStatus::kFailed) {
+        why = "failed: " + r.error;
+      } else if (!r.error.empty()) {
+        why = r.error;
+      }
       warn(fmt::format("shard '{}': run {} / {} seed {} is {} ({}); not merged", path, r.spec.agent,
                        r.spec.task, r.spec.seed, ToString(r.status), why));
     }

@@ -334,8 +334,11 @@ TEST_F(SlurmTest, CancelledTaskIsResubmittedAndContinuesWithoutDuplicates) {
   // The half-done run is not merged; the resubmission runs it again in the same shard.
   auto early = Eh({"merge", db + ".shards", "--into", db});
   ASSERT_EQ(early.exit_code, 0) << early.err;
-  // Either the run is still marked running, or the task died inside a commit (hot journal).
-  EXPECT_TRUE(Contains(early.err, "its task was killed")) << early.err;
+  // scancel's SIGTERM stops the task at an episode boundary (the run pending, "interrupted");
+  // a task killed harder leaves it marked running, or dies inside a commit (hot journal).
+  EXPECT_TRUE(Contains(early.err, "interrupted: stopped by signal") ||
+              Contains(early.err, "its task was killed"))
+      << early.err;
   EXPECT_TRUE(Contains(early.err, "0 run(s) added")) << early.err;
   ResubmitAndMerge(args, db);
   // 20 train episodes and one eval episode, each once; the run was claimed twice.
