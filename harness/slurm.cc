@@ -407,7 +407,13 @@ ClassifiedRun ClassifyStoredRun(const db::RunState* stored, double now, double s
     c.detail = fmt::format("on {} pid {}", run->host, run->pid);
   } else {
     c.state = RunState::kPending;
-    c.detail = run->status == db::RunStatus::kRunning ? "interrupted (no heartbeat)" : "pending";
+    // A pending run with an error was stopped part way and left resumable ("interrupted: ..."
+    // by a signal or a failed write); one still marked running has lost its owner.
+    if (run->status == db::RunStatus::kRunning) {
+      c.detail = "interrupted (no heartbeat)";
+    } else {
+      c.detail = run->error.empty() ? "pending" : run->error;
+    }
   }
   return c;
 }

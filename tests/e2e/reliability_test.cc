@@ -649,6 +649,10 @@ TEST_F(Reliability, AJournalOrDatabaseWriteThatFailsLeavesTheRunResumable) {
     ASSERT_EQ(runs.size(), 1u);
     EXPECT_EQ(runs[0]["status"], "pending") << fault;
     EXPECT_TRUE(Contains(runs[0]["error"], "interrupted: ")) << runs[0]["error"];
+    // `status` says why the run waits, not "running".
+    auto status = Eh({"status", "--db", db_});
+    EXPECT_TRUE(Contains(status.out, "pending 1")) << status.out;
+    EXPECT_TRUE(Contains(status.out, "interrupted: ")) << status.out;
   }
   auto last = Eh(RunArgs(db_, 1, 4000, 1));
   ASSERT_EQ(last.exit_code, 0) << last.err;

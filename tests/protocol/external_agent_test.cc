@@ -165,15 +165,30 @@ int64_t ResidentBytes() {
   return resident * sysconf(_SC_PAGESIZE);
 }
 
-TEST(ExternalAgent, AFrameClaimingAHugePayloadReservesNothingBeforeItsBytesArrive) {
-  const int64_t before = ResidentBytes();
+TEST(ExternalAgent, AFrameClaimingAHugePayloadIsRefusedOrReservesNothingBeforeItsBytesArrive) {
+  // From an agent, a frame may carry an action: a 200 MiB claim is garbage at once.
   auto agent = MakeProtocolAgent(Spec(Misbehaving("huge_claim"), 1.0), PixelContext());
   ASSERT_TRUE(agent) << agent.error().message;
   Status st = OneStep(**agent);
   ASSERT_FALSE(st);
-  EXPECT_NE(st.error().message.find("no reply within 1 s"), std::string::npos)
+  EXPECT_NE(st.error().message.find("exceeds the limit of 1048576"), std::string::npos)
       << st.error().message;
-  // The 200 MiB the header claimed were never allocated: the payload grows as bytes arrive.
+  // Within a channel's limit (an environment's observations may take 256 MiB), the claimed
+  // 200 MiB are never allocated before they arrive: the payload grows with the bytes.
+  const std::string forge =
+      kPython +
+      " -c \"import json, os, socket, struct, time\n"
+      "s = socket.socket(fileno=int(os.environ['EVALHARNESS_PROTOCOL_FD']))\n"
+      "h = json.dumps({'type': 'obs'}).encode()\n"
+      "s.sendall(b'EHP1' + struct.pack('<I', len(h)) + h + struct.pack('<Q', 200 << 20))\n"
+      "time.sleep(60)\"";
+  const int64_t before = ResidentBytes();
+  auto channel = protocol::Channel::Spawn(forge);
+  ASSERT_TRUE(channel) << channel.error().message;
+  auto received = (*channel)->Receive(1.0);
+  ASSERT_FALSE(received);
+  EXPECT_NE(received.error().message.find("no reply within 1 s"), std::string::npos)
+      << received.error().message;
   EXPECT_LT(ResidentBytes() - before, int64_t{32} << 20);
 }
 
