@@ -49,7 +49,7 @@ uint64_t Fnv1a(const unsigned char* p, size_t n) {
 
 Bytes Encode(const EpisodeRecord& e, int64_t run_id) {
   Bytes b{};
-  Put(&b[0], kMagic, 4);
+  Put(b.data(), kMagic, 4);
   Put(&b[4], e.phase == Phase::kEval ? 1 : 0, 4);
   Put(&b[8], static_cast<uint64_t>(run_id), 8);
   Put(&b[16], static_cast<uint64_t>(e.index), 8);

@@ -35,7 +35,7 @@ fs::path AbsoluteDbPath(const std::string& db_path) {
 fs::path OwnedRootOf(const std::string& db_path, const fs::path& path, bool allow_root) {
   const fs::path db = AbsoluteDbPath(db_path);
   for (const char* suffix : kOwnedSuffixes) {
-    const fs::path root = db.string() + suffix;
+    fs::path root = db.string() + suffix;
     const fs::path rel = path.lexically_relative(root);
     if (rel.empty() || *rel.begin() == "..") continue;
     if (rel == "." && !allow_root) continue;

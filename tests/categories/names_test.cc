@@ -5,6 +5,9 @@
 namespace eh {
 namespace {
 
+// U+202E as UTF-8, built from bytes: in a string literal it would reverse the source's text.
+const std::string kRightToLeftOverride = {'\xe2', '\x80', '\xae'};
+
 TEST(EditDistance, CountsEditsCaseInsensitively) {
   EXPECT_EQ(EditDistance("kitten", "sitting"), 3);
   EXPECT_EQ(EditDistance("C8", "c8"), 0);
@@ -38,7 +41,7 @@ TEST(CheckName, OneRulePerKind) {
   }
   // Control characters, bidi overrides and bad UTF-8 are no label's.
   for (const std::string& bad :
-       {std::string("random\0", 7), std::string("\x1b[2J"), std::string("abc\xe2\x80\xae"),
+       {std::string("random\0", 7), std::string("\x1b[2J"), "abc" + kRightToLeftOverride,
         std::string("\xff"), std::string("tab\there")}) {
     auto st = CheckName("family", bad, NameKind::kLabel);
     ASSERT_FALSE(st);
@@ -52,8 +55,7 @@ TEST(Printable, EscapesWhatWouldControlATerminal) {
   EXPECT_EQ(Printable("plain text — é"), "plain text — é");
   EXPECT_EQ(Printable("\x1b]0;title\x07"), "\\x1b]0;title\\x07");  // OSC window title
   EXPECT_EQ(Printable("a\nb\r"), "a\\x0ab\\x0d");
-  EXPECT_EQ(Printable("x\xe2\x80\xae"
-                      "evil"),
+  EXPECT_EQ(Printable("x" + kRightToLeftOverride + "evil"),
             "x\\u202eevil");                       // right-to-left override
   EXPECT_EQ(Printable("\xc2\x9b"), "\\u009b");     // C1 control (CSI)
   EXPECT_EQ(Printable("\xff\xfe"), "\\xff\\xfe");  // not UTF-8

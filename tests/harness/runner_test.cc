@@ -190,7 +190,7 @@ class FileCheckpointer final : public agents::Checkpointing {
 
 // A folder that is not the harness's, with one file in it.
 std::string MakeVictim(const std::string& dir) {
-  const std::string victim = dir + "/victim";
+  std::string victim = dir + "/victim";
   std::filesystem::create_directory(victim);
   std::ofstream(victim + "/keep") << "theirs";
   return victim;

@@ -40,7 +40,7 @@ class SlurmScriptTest : public ::testing::Test {
 
   // A stand-in for evalharness that writes each argument it gets followed by a NUL.
   std::string ArgPrinter() {
-    const std::string path = dir_ + "/print args";
+    std::string path = dir_ + "/print args";
     std::ofstream(path) << "#!/bin/sh\nfor a in \"$@\"; do printf '%s\\0' \"$a\"; done\n";
     fs::permissions(path, fs::perms::owner_all);
     return path;

@@ -234,7 +234,7 @@ Checkpointing& Checkpoints(Agent& agent) {
 
 // A fresh folder for one test's checkpoint files.
 std::string CheckpointDir(const std::string& name) {
-  const std::string dir =
+  std::string dir =
       ::testing::TempDir() + "/eh-restore-test-" + std::to_string(::getpid()) + "/" + name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
@@ -254,7 +254,7 @@ std::string SaveAfterOneStep(const std::string& dir) {
   EXPECT_TRUE(agent) << agent.error().message;
   if (!agent) return "";
   EXPECT_TRUE(OneStep(**agent));
-  const std::string final_path = dir + "/step-1";
+  std::string final_path = dir + "/step-1";
   auto saved = Checkpoints(**agent).Checkpoint(final_path + ".partial");
   EXPECT_TRUE(saved && *saved);
   std::filesystem::rename(final_path + ".partial", final_path);

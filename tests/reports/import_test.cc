@@ -111,14 +111,13 @@ TEST(Import, BytesThatAreNotUtf8AreRefusedWithTheirPlace) {
 }
 
 TEST(Import, HostileNamesAndScoresAreRefusedWithTheirLine) {
-  const std::string text = std::string("agent,task,seed,score,family\n") +
-                           "random,ale/Pong,0,1,\n" +
-                           std::string("random\0,ale/Pong,1,1,\n", 22) +  // a second "random"
-                           "\x1b]0;owned\x07,ale/Pong,2,1,\n" +           // a window title
-                           "DER,ale/Pong,3,1.7e308,\n" +                  // overflows the stats
-                           "DER,ale/Pong,4,1,a\xe2\x80\xae"
-                           "b\n" +                                  // a bidi override
-                           "SAC+AE,ale/Pong,5,-21,State metric\n";  // a published name
+  const std::string text =
+      std::string("agent,task,seed,score,family\n") + "random,ale/Pong,0,1,\n" +
+      std::string("random\0,ale/Pong,1,1,\n", 22) +                         // a second "random"
+      "\x1b]0;owned\x07,ale/Pong,2,1,\n" +                                  // a window title
+      "DER,ale/Pong,3,1.7e308,\n" +                                         // overflows the stats
+      "DER,ale/Pong,4,1,a" + std::string{'\xe2', '\x80', '\xae'} + "b\n" +  // a bidi override
+      "SAC+AE,ale/Pong,5,-21,State metric\n";                               // a published name
   auto r = ParseImport(text, "csv", "t");
   ASSERT_FALSE(r);
   const auto& m = r.error().message;
