@@ -13,8 +13,8 @@
 #include "harness/exit_codes.h"
 #include "harness/slurm.h"
 #include "harness/table.h"
-#include "results_db/layout.h"
 #include "results_db/database.h"
+#include "results_db/layout.h"
 #include "results_db/merge.h"
 
 namespace eh::harness {

@@ -315,7 +315,7 @@ TEST(ReportText, NamesCannotBreakTheMarkdownTableOrRunInASpreadsheet) {
   ASSERT_TRUE(report) << report.error().message;
   const std::string md = ToMarkdown(*report);
   EXPECT_NE(md.find("| a\\|b\\x0ac | dmc |"), std::string::npos) << md;
-  EXPECT_EQ(md.find("\nc |"), std::string::npos) << md;  // the row was not split
+  EXPECT_EQ(md.find("\nc |"), std::string::npos) << md;              // the row was not split
   EXPECT_NE(md.find("=cmd(), a|b\\x0ac"), std::string::npos) << md;  // nor the warning
   const std::string csv = ToCsv(*report);
   EXPECT_NE(csv.find(",'=cmd(),"), std::string::npos) << csv;
