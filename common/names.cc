@@ -10,6 +10,18 @@
 
 namespace eh {
 
+namespace {
+
+// A name as a message shows it: escaped (Printable) and cut after 80 bytes, saying its length.
+std::string Shown(std::string_view name) {
+  constexpr size_t kShown = 80;
+  std::string shown = Printable(name.substr(0, kShown));
+  if (name.size() > kShown) shown += fmt::format("... ({} bytes)", name.size());
+  return shown;
+}
+
+}  // namespace
+
 int EditDistance(const std::string& a, const std::string& b) {
   std::vector<int> prev(b.size() + 1), cur(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) prev[j] = static_cast<int>(j);
@@ -50,9 +62,7 @@ std::optional<std::string> NearestName(const std::string& name,
 
 std::string UnknownNameMessage(const std::string& kind, const std::string& raw_name,
                                const std::vector<std::string>& candidates) {
-  constexpr size_t kShown = 80;
-  std::string name = Printable(std::string_view(raw_name).substr(0, kShown));
-  if (raw_name.size() > kShown) name += fmt::format("... ({} bytes)", raw_name.size());
+  const std::string name = Shown(raw_name);
   if (auto near = NearestName(raw_name, candidates)) {
     return fmt::format("unknown {} '{}' (did you mean '{}'?)", kind, name, *near);
   }
@@ -98,10 +108,8 @@ Status CheckName(std::string_view what, std::string_view name, NameKind kind) {
     });
   }
   if (ok) return {};
-  std::string shown = Printable(name.substr(0, 80));
-  if (name.size() > 80) shown += fmt::format("... ({} bytes)", name.size());
-  return Fail(ErrorCode::kInvalidArgument,
-              fmt::format("{} '{}' is not valid: {} are {}", what, shown, what, RuleOf(kind)));
+  return Fail(ErrorCode::kInvalidArgument, fmt::format("{} '{}' is not valid: {} are {}", what,
+                                                       Shown(name), what, RuleOf(kind)));
 }
 
 std::string Printable(std::string_view text) {

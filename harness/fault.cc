@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstdlib>
+#include <cstring>
 
 namespace eh::harness {
 
@@ -54,6 +55,16 @@ FaultPlan FaultPlan::FromEnvironment() {
 bool FaultPlan::Hit(FaultPoint point) {
   if (!armed_ || point != point_) return false;
   return ++hits_ == at_;
+}
+
+int FaultPlan::WriteFault(FaultPoint point) {
+  if (!Hit(point)) return 0;
+  if (errno_ == 0) Kill();
+  return errno_;
+}
+
+std::string FaultPlan::Injected(int err) {
+  return std::string(std::strerror(err)) + " (injected by EVALHARNESS_FAULT)";
 }
 
 void FaultPlan::Kill() {

@@ -39,6 +39,14 @@ class FaultPlan {
   /// The errno the planned write fails with; 0 when the plan is a kill.
   int error() const { return errno_; }
 
+  /// For a write site without damage of its own to do: counts a hit of `point` and, at the
+  /// planned one, kills the process (a kill plan) or returns the errno the write fails with;
+  /// 0 otherwise.
+  int WriteFault(FaultPoint point);
+
+  /// "<the error's text> (injected by EVALHARNESS_FAULT)", the reason an injected failure gives.
+  static std::string Injected(int err);
+
   /// Kills this process with SIGKILL, as a crash or `kill -9` would.
   [[noreturn]] static void Kill();
 

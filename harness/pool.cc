@@ -161,8 +161,7 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
     ++summary.failed;
     std::string reason;
     auto r = db->GetRun(id);
-    if (r && (r->status == db::RunStatus::kFailed ||
-              (r->status == db::RunStatus::kPending && r->error.rfind("interrupted: ", 0) == 0))) {
+    if (r && (r->status == db::RunStatus::kFailed || db::WasInterrupted(*r))) {
       // Failed by the worker itself, or interrupted by a write that failed (a full disk): the
       // worker left the row saying so, resumable; it is not marked failed over it.
       reason = r->error;

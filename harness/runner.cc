@@ -159,8 +159,7 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
   const double write_s = std::chrono::duration<double>(Clock::now() - start).count();
   if (faults && faults->Hit(FaultPoint::kCheckpointWrite)) {
     if (faults->error() != 0) {
-      return failed(
-          fmt::format("{} (injected by EVALHARNESS_FAULT)", std::strerror(faults->error())));
+      return failed(FaultPlan::Injected(faults->error()));
     }
     CutInHalf(partial);
     FaultPlan::Kill();
@@ -432,11 +431,10 @@ struct RunState {
 // Stores the pending episodes in one transaction.
 Status StorePending(RunState& st) {
   if (st.pending.empty()) return {};
-  if (st.faults.Hit(FaultPoint::kDatabaseStore)) {
-    if (st.faults.error() == 0) FaultPlan::Kill();
+  if (const int err = st.faults.WriteFault(FaultPoint::kDatabaseStore)) {
     return Fail(ErrorCode::kDatabase,
-                fmt::format("storing {} episode(s) of run {}: {} (injected by EVALHARNESS_FAULT)",
-                            st.pending.size(), st.run_id, std::strerror(st.faults.error())));
+                fmt::format("storing {} episode(s) of run {}: {}", st.pending.size(), st.run_id,
+                            FaultPlan::Injected(err)));
   }
   if (auto s = st.db.AppendEpisodes(st.run_id, st.pending); !s) return s;
   st.pending.clear();
@@ -664,13 +662,10 @@ RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
   if (auto s = db::CheckStorable(st.run_id, *rec); !s) return RunFault(s.error());
   st.pending.push_back(*rec);
   if (st.journal) {
-    if (st.faults.Hit(FaultPoint::kJournalAppend)) {
-      if (st.faults.error() == 0) FaultPlan::Kill();
-      return Fail(
-          ErrorCode::kWrite,
-          fmt::format("cannot append to episode journal {}: {} (injected by "
-                      "EVALHARNESS_FAULT)",
-                      db::JournalPath(st.db_path, st.run_id), std::strerror(st.faults.error())));
+    if (const int err = st.faults.WriteFault(FaultPoint::kJournalAppend)) {
+      return Fail(ErrorCode::kWrite,
+                  fmt::format("cannot append to episode journal {}: {}",
+                              db::JournalPath(st.db_path, st.run_id), FaultPlan::Injected(err)));
     }
     EH_TRY(st.journal->Append(*rec));
   }
@@ -810,14 +805,20 @@ Status TidyCheckpoints(RunState& st) {
   return {};
 }
 
+// Leaves the run pending for its next owner, its error saying why it stopped (after
+// db::kInterruptedPrefix).
+Status LeavePending(RunState& st, const std::string& why) {
+  return st.db.FinishRun(st.run_id, db::RunStatus::kPending,
+                         fmt::format("{}{}", db::kInterruptedPrefix, why));
+}
+
 // The run could not go on for a reason outside it (its journal or the database could not be
 // written: a full disk, an I/O error). Nothing is lost (what was played is in the journal or
 // the database) and the run is left resumable: its row goes back to pending, saying why, when
 // the database can still take that; the error is returned for the process's exit code.
 Result<RunOutcome> Interrupted(RunState& st, const Error& e) {
   st.journal.reset();  // closed, kept: the next owner folds it in
-  (void)st.db.FinishRun(st.run_id, db::RunStatus::kPending,
-                        fmt::format("interrupted: {}: {}", ErrorCodeName(e.code), e.message));
+  (void)LeavePending(st, fmt::format("{}: {}", ErrorCodeName(e.code), e.message));
   return tl::unexpected(e);
 }
 
@@ -864,10 +865,9 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
     // Every played episode is stored: the journal goes, the run waits for its next owner.
     st.journal.reset();
     EH_TRY(db::RemoveJournal(db_path, run_id));
-    EH_TRY(db->FinishRun(run_id, db::RunStatus::kPending,
-                         fmt::format("interrupted: stopped by signal {} at an episode boundary; "
-                                     "rerun to resume",
-                                     st.stopped_by)));
+    EH_TRY(LeavePending(st, fmt::format("stopped by signal {} at an episode boundary; rerun to "
+                                        "resume",
+                                        st.stopped_by)));
     return RunOutcome::kInterrupted;
   }
   EH_TRY(db->FinishRun(run_id, db::RunStatus::kDone, ""));

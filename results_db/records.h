@@ -119,6 +119,15 @@ struct RunRecord {
   std::string warning;
 };
 
+/// How `runs.error` starts for a run stopped part way and left pending to resume (a signal, a
+/// write that failed): `run` does not count such a run failed, `status` and `merge` say why.
+inline constexpr std::string_view kInterruptedPrefix = "interrupted: ";
+
+/// Whether `run` was stopped part way and left resumable (see kInterruptedPrefix).
+inline bool WasInterrupted(const RunRecord& run) {
+  return run.status == RunStatus::kPending && run.error.rfind(kInterruptedPrefix, 0) == 0;
+}
+
 /// One finished episode. Train episodes are indexed 0.. in order; eval episodes likewise across
 /// all evaluation points, with eval_step the training env steps at which they were run.
 struct EpisodeRecord {
