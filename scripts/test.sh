@@ -158,7 +158,10 @@ fi
 if [ "${SKIP_SANITIZE:-0}" != "1" ]; then
   # Mesa's llvmpipe keeps some allocations for the process lifetime; those are suppressed by
   # name in scripts/lsan.supp, everything else (our code, MuJoCo, SQLite) is checked.
-  export ASAN_OPTIONS="abort_on_error=0:detect_leaks=1"
+  # intercept_tls_get_addr=0: LeakSanitizer's exit scan otherwise reads a dlopen'ed module's
+  # dynamic TLS from a bogus range it recorded (a worker running the example plugin died with
+  # "Tracer caught signal 11" at DTLS 0x1fd8); dynamic TLS is then left out of the scan.
+  export ASAN_OPTIONS="abort_on_error=0:detect_leaks=1:intercept_tls_get_addr=0"
   export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
   # libtorch is only mapped by the processes that train a learner (the module is dlopen'ed on
