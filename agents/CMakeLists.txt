@@ -10,44 +10,21 @@ target_link_libraries(eh_agents_common PUBLIC eh_suites eh_categories eh_common
                                        PRIVATE ZLIB::ZLIB)
 evalharness_warnings(eh_agents_common)
 
-# The registry (metadata, settings tables and checks of every built-in agent), the random agent,
-# and the loader of the libtorch module: all torch-free, so commands that never train a learner
-# never map libtorch.
-add_library(eh_agents STATIC registry.cc precision.cc random/random_agent.cc torch_module.cc
-                             sac/sac_settings.cc sac/sac_flavours.cc der/der_settings.cc)
+# The registry (metadata, settings tables and checks of every built-in agent), the learner
+# families' torch-free descriptions (sac/, der/, dreamer/: flavours, settings, presets), the random
+# agent, and the loader of the libtorch module: all torch-free, so commands that never train a
+# learner never map libtorch.
+add_library(eh_agents STATIC registry.cc precision.cc random/random_agent.cc module_loader.cc
+                             sac/sac_settings.cc sac/sac_flavours.cc der/der_settings.cc
+                             dreamer/dreamer_settings.cc)
 target_link_libraries(eh_agents PUBLIC eh_suites eh_categories eh_common nlohmann_json::nlohmann_json
                                        fmt::fmt)
 evalharness_warnings(eh_agents)
 add_subdirectory(external)
 
-# The libtorch learners: a static library (their unit tests and benches link it) and the module
-# libeh_torch_agents.so over it, which the harness dlopens the first time a learner is made.
+# The libtorch learners: everything that includes torch lives in learners/ (scripts/test.sh
+# refuses a torch include anywhere else but the tests and benchmarks of it).
 if(EVALHARNESS_WITH_TORCH)
   target_compile_definitions(eh_agents PRIVATE EVALHARNESS_WITH_TORCH=1)
-  add_library(eh_agents_torch STATIC torch/acting_input.cc torch/autocast.cc torch/torch_setup.cc
-                                     torch/torch_state.cc
-                                     sac/sac_learner.cc sac/sac_agent.cc
-                                     der/der_learner.cc der/der_agent.cc)
-  target_link_libraries(eh_agents_torch PUBLIC eh_agents eh_agents_common ${TORCH_LIBRARIES})
-  # Torch's headers are third-party: SYSTEM, so our warning flags skip them.
-  target_include_directories(eh_agents_torch SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
-  evalharness_warnings(eh_agents_torch)
-  # torch/torch.h costs about 40 s of a 55 s compile: parsed once per target, not once per file.
-  target_precompile_headers(eh_agents_torch PRIVATE <torch/torch.h>)
-
-  add_library(eh_torch_agents MODULE torch/module.cc)
-  target_link_libraries(eh_torch_agents PRIVATE eh_agents_torch)
-  target_compile_definitions(eh_torch_agents PRIVATE EVALHARNESS_BUILD_ID="${EVALHARNESS_BUILD_ID}")
-  # Only the entry point is exported: the module's copies of the static libraries stay its own.
-  target_link_options(eh_torch_agents PRIVATE -Wl,--exclude-libs,ALL)
-  # INSTALL_RPATH_USE_LINK_PATH: an installed module still finds a libtorch outside the system
-  # folders (a CUDA build given with -DCMAKE_PREFIX_PATH).
-  set_target_properties(eh_torch_agents PROPERTIES CXX_VISIBILITY_PRESET hidden
-                                                   VISIBILITY_INLINES_HIDDEN ON
-                                                   INSTALL_RPATH_USE_LINK_PATH ON)
-  # Beside the binary in the build tree, the first place the loader looks.
-  set_target_properties(eh_torch_agents PROPERTIES LIBRARY_OUTPUT_DIRECTORY
-                                                   ${PROJECT_BINARY_DIR}/harness)
-  evalharness_warnings(eh_torch_agents)
-  install(TARGETS eh_torch_agents LIBRARY DESTINATION ${EVALHARNESS_INSTALL_MODULE_SUBDIR})
+  add_subdirectory(learners)
 endif()

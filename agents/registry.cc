@@ -3,9 +3,10 @@
 #include <algorithm>
 
 #include "agents/der/der_settings.h"
+#include "agents/dreamer/dreamer_settings.h"
+#include "agents/module_loader.h"
 #include "agents/random/random_agent.h"
 #include "agents/sac/sac_flavours.h"
-#include "agents/torch_module.h"
 #include "common/names.h"
 
 namespace eh::agents {
@@ -113,6 +114,22 @@ std::vector<AgentInfo> MakeTable() {
                          false));
   t.push_back(DerLearner(DerFlavour::kSprNoAug, "Non-contrastive", "1",
                          "spr-discrete trained on unaugmented batches (the paper's SPR**)", false));
+  // The world models, one entry per row of their flavour table; they act in both action types
+  // and render the 64x64 single frames their encoder and decoder are built for.
+  for (const auto& f : dreamer::Flavours()) {
+    AgentInfo a = Learner(
+        kDreamerFlavourNames.ToString(f.flavour), f.family, f.version, f.description,
+        ActionType::kContinuous, dreamer::PresetConfig,
+        [defaults = f.defaults, flavour = f.flavour](const nlohmann::json& config) {
+          dreamer::Hyper h = defaults();
+          return dreamer::ApplyConfig(config, &h, flavour);
+        },
+        false);
+    a.action_types = {ActionType::kContinuous, ActionType::kDiscrete};
+    a.frame_size = dreamer::kImageSize;
+    a.frame_stack = dreamer::kFrameStack;
+    t.push_back(std::move(a));
+  }
   return t;
 }
 

@@ -31,6 +31,12 @@ struct AgentInfo {
   /// other agents' runs do not pay for it.
   bool wants_mask = false;
 
+  /// The side of the square frames its pixel runs render and the frames per observation it
+  /// reads (0: the cell's, 84 (100 under crop) and 3): a world model built for 64×64 single
+  /// frames asks for those. The cell's pipeline still applies; --size overrides the side.
+  int frame_size = 0;
+  int frame_stack = 0;  ///< see frame_size
+
   /// Whether the agent can act in a task with this action type.
   bool Supports(categories::ActionType t) const;
 };

@@ -284,6 +284,20 @@ suites::EnvOptions EnvOptionsOf(const PlanContext& ctx) {
   return env;
 }
 
+// `env` with the frames agent `a` asks for (AgentInfo::frame_size and frame_stack), unless --size
+// names a size: in crop cells rendered larger by what the crop cuts (84 of 100), so the crop
+// still yields the agent's size.
+suites::EnvOptions ForAgent(const PlanContext& ctx, const agents::AgentInfo& a,
+                            suites::EnvOptions env) {
+  if (!env.pixels) return env;
+  if (a.frame_size > 0 && !ctx.req.size) {
+    const bool crop = ctx.pipeline.augmentation == categories::Augmentation::kCrop;
+    env.render.width = env.render.height = crop ? (a.frame_size * 100 + 42) / 84 : a.frame_size;
+  }
+  if (a.frame_stack > 0) env.frame_stack = a.frame_stack;
+  return env;
+}
+
 // Checks that `task` can play the separate evaluation clips, where the cell plays clips and the
 // request names some.
 Status CheckEvalVideos(const PlanContext& ctx, const std::string& task,
@@ -304,8 +318,9 @@ Status CheckEvalVideos(const PlanContext& ctx, const std::string& task,
 // preset's learner budget applies to learning agents. A settings typo fails the plan here,
 // before any worker starts (and without libtorch).
 Status AddRuns(const PlanContext& ctx, const categories::TaskInfo& t, const agents::AgentInfo& a,
-               const suites::EnvOptions& env, Plan* plan) {
+               const suites::EnvOptions& cell_env, Plan* plan) {
   const PlanRequest& req = ctx.req;
+  const suites::EnvOptions env = ForAgent(ctx, a, cell_env);
   const Preset& preset = ctx.preset;
   const bool learner = static_cast<bool>(a.preset_config);
   const int a_seeds =

@@ -25,7 +25,7 @@ PACKAGES=(
   python3-venv python3-pip            # the client as a package: pip install into a venv (tests/python)
   python3-setuptools python3-wheel    # its build backend, offline (pip --no-build-isolation)
   python3-pandas                      # the client's results module (DataFrames)
-  libtorch-dev python3-torch          # learning agents (libtorch 1.13, CPU); PyTorch for bench/
+  libtorch-dev python3-torch          # learning agents (libtorch 1.13, CPU); PyTorch for benchmarks/
   libopenblas0-openmp                 # BLAS for libtorch: Debian's default libblas3 is the reference
                                       # BLAS, 4x slower per update; the OpenMP build follows torch's
                                       # thread count (docs/agents.md)

@@ -65,6 +65,20 @@ check_format() {
   git -C "$root" ls-files -z '*.cc' '*.h' | (cd "$root" && xargs -0 clang-format --dry-run --Werror)
 }
 phase "check formatting" check_format
+# The torch boundary is a folder: libtorch's headers are included in agents/learners/ (the module's
+# sources) and in the tests and benchmarks of it, nowhere else, so the harness and every
+# torch-free library stay free of it.
+check_torch_boundary() {
+  local found
+  found=$(git -C "$root" grep -lE '#include <(torch|ATen|c10)/' -- '*.cc' '*.h' \
+    ':!agents/learners/' ':!tests/' ':!benchmarks/' || true)
+  if [ -n "$found" ]; then
+    echo "test.sh: libtorch included outside agents/learners/ (and its tests and benchmarks):" >&2
+    echo "$found" >&2
+    return 1
+  fi
+}
+phase "check torch boundary" check_torch_boundary
 
 # The release build treats warnings as errors (EVALHARNESS_WERROR): GCC's -Wall -Wextra set, as
 # in cmake/EvalharnessWarnings.cmake, stays clean.

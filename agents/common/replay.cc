@@ -199,6 +199,7 @@ void ReplayBuffer::GatherSequence(const std::vector<int64_t>& ids, int horizon,
   out->seq_state.resize(k * n * sd);
   out->seq_action.resize(k * n * ad);
   out->seq_reward.resize(k * n);
+  out->seq_discount.resize(k * n);
   out->seq_mask.assign(k * n, 1.0f);
   for (size_t i = 0; i < n; ++i) {
     // Step j of sample i led from slot id + j into slot id + j + 1, which holds its action,
@@ -219,6 +220,7 @@ void ReplayBuffer::GatherSequence(const std::vector<int64_t>& ids, int horizon,
       std::memcpy(out->seq_action.data() + row * ad, actions_.data() + slot * ad,
                   sizeof(float) * ad);
       out->seq_reward[row] = rewards_[slot];
+      out->seq_discount[row] = discounts_[slot];
       if (sd > 0) {
         std::memcpy(out->seq_state.data() + row * sd, states_.data() + slot * sd,
                     sizeof(float) * sd);

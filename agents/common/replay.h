@@ -50,10 +50,11 @@ struct ReplayBatch {
   /// GatherSequence's steps: the k-step latent rollouts of the multi-step learners read the
   /// observations, actions and rewards of the horizon steps after each sample (0: none).
   int horizon = 0;
-  std::vector<uint8_t> seq_obs;   ///< [horizon, size, frame_stack*channels, h, w]: o_{t+1..t+K}
-  std::vector<float> seq_state;   ///< [horizon, size, state_dim]: s_{t+1..t+K}
-  std::vector<float> seq_action;  ///< [horizon, size, action_dim]: a_t..a_{t+K-1}
-  std::vector<float> seq_reward;  ///< [horizon, size]: r_t..r_{t+K-1}
+  std::vector<uint8_t> seq_obs;     ///< [horizon, size, frame_stack*channels, h, w]: o_{t+1..t+K}
+  std::vector<float> seq_state;     ///< [horizon, size, state_dim]: s_{t+1..t+K}
+  std::vector<float> seq_action;    ///< [horizon, size, action_dim]: a_t..a_{t+K-1}
+  std::vector<float> seq_reward;    ///< [horizon, size]: r_t..r_{t+K-1}
+  std::vector<float> seq_discount;  ///< [horizon, size]: the env discounts of those steps
   /// [horizon, size]: 1 where step k is in the sample's episode and stored; 0 where the episode
   /// (or the buffer) ended first, and that step repeats the last one that was (SPR's
   /// same-trajectory mask).

@@ -7,7 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "agents/sac/sac_agent.h"
 #include "agents/sac/sac_settings.h"
 
 namespace eh::agents::sac {

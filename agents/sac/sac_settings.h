@@ -8,7 +8,55 @@
 #include <string>
 
 #include "agents/settings_table.h"
+#include "common/enum_names.h"
 #include "common/status.h"
+
+namespace eh::agents {
+
+/// Which of the Baseline's auxiliary heads an agent name turns on.
+enum class SacFlavour {
+  kSac,                     ///< plain SAC (Baseline-v0)
+  kBaseline,                ///< transition P(s,a) and reward R(P(s,a)), MLPs
+  kNoReward,                ///< transition only
+  kNoTransition,            ///< reward R(s,a) only
+  kLinearReward,            ///< transition and a linear R(P(s,a))
+  kRewardStateActionNext,   ///< transition and R(s,a,s') beside it
+  kCurl,                    ///< CURL: contrastive step, CURL's networks and settings (pixels only)
+  kSacAe,                   ///< SAC-AE: pixel decoder and reconstruction step (pixels only)
+  kReconstruction,          ///< the Baseline + a decoder of s' from P(s, a) (pixels only)
+  kDbc,                     ///< DBC: bisimulation loss, Gaussian transition and reward models
+  kMultistep,               ///< the Baseline's losses over a K-step latent rollout (K = 3)
+  kSpr,                     ///< the paper's SPR: rollout, projection, prediction, cosine loss
+  kSprNoAug,                ///< SPR trained on unaugmented frames (the paper's SPR**)
+  kContrastiveTransition,   ///< the Baseline with P's loss replaced by a hinge energy loss
+  kValueAware,              ///< the Baseline with P's loss replaced by a value-aware loss
+  kValueAwareNoReward,      ///< the value-aware loss alone, no reward head
+  kRelevantReconstruction,  ///< baseline-reconstruction's loss on the task's pixels only
+  kDrq,                     ///< DrQ: SAC with K/M-averaged augmented targets and Q losses
+};
+
+/// The registry's agent name of each flavour.
+inline constexpr auto kSacFlavourNames = MakeEnumNames<SacFlavour>(
+    "SAC agent", {{SacFlavour::kSac, "sac"},
+                  {SacFlavour::kBaseline, "baseline"},
+                  {SacFlavour::kNoReward, "baseline-no-reward"},
+                  {SacFlavour::kNoTransition, "baseline-no-transition"},
+                  {SacFlavour::kLinearReward, "baseline-linear-reward"},
+                  {SacFlavour::kRewardStateActionNext, "baseline-rsas"},
+                  {SacFlavour::kCurl, "curl"},
+                  {SacFlavour::kSacAe, "sac-ae"},
+                  {SacFlavour::kReconstruction, "baseline-reconstruction"},
+                  {SacFlavour::kDbc, "dbc"},
+                  {SacFlavour::kMultistep, "baseline-multistep"},
+                  {SacFlavour::kSpr, "spr"},
+                  {SacFlavour::kSprNoAug, "spr-no-aug"},
+                  {SacFlavour::kContrastiveTransition, "baseline-contrastive"},
+                  {SacFlavour::kValueAware, "baseline-value-aware"},
+                  {SacFlavour::kValueAwareNoReward, "baseline-value-aware-no-reward"},
+                  {SacFlavour::kRelevantReconstruction, "baseline-relevant-reconstruction"},
+                  {SacFlavour::kDrq, "drq"}});
+
+}  // namespace eh::agents
 
 namespace eh::agents::sac {
 

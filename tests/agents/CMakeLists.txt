@@ -6,8 +6,8 @@ evalharness_warnings(agents_tests)
 gtest_discover_tests(agents_tests)
 
 if(EVALHARNESS_WITH_TORCH)
-  add_executable(torch_agents_tests sac_test.cc sac_rollout_test.cc der_test.cc acting_input_test.cc
-                                    torch_module_test.cc autocast_test.cc)
+  add_executable(torch_agents_tests sac_test.cc sac_rollout_test.cc der_test.cc dreamer_test.cc acting_input_test.cc
+                                    module_loader_test.cc autocast_test.cc)
   target_link_libraries(torch_agents_tests PRIVATE eh_agents eh_agents_torch GTest::gtest_main)
   target_compile_definitions(torch_agents_tests PRIVATE
     EVALHARNESS_TORCH_MODULE_PATH="$<TARGET_FILE:eh_torch_agents>")

@@ -1,6 +1,6 @@
 // LayoutInput and ActingInput: the observation layout, the observation check and the acting tensor
 // shared by the libtorch agents.
-#include "agents/torch/acting_input.h"
+#include "agents/learners/common/acting_input.h"
 
 #include <gtest/gtest.h>
 

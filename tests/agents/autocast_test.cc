@@ -1,12 +1,12 @@
 // bf16 convolutions: the autocast scope, the conv stacks under it, and that learners in bf16
 // stay seeded and fp32 everywhere but inside their convs.
-#include "agents/torch/autocast.h"
+#include "agents/learners/common/autocast.h"
 
 #include <ATen/autocast_mode.h>
 #include <gtest/gtest.h>
 
-#include "agents/der/der_learner.h"
-#include "agents/sac/sac_learner.h"
+#include "agents/learners/der/der_learner.h"
+#include "agents/learners/sac/sac_learner.h"
 
 namespace eh::agents {
 namespace {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <filesystem>
 
-#include "agents/der/der_agent.h"
-#include "agents/der/der_learner.h"
+#include "agents/learners/der/der_agent.h"
+#include "agents/learners/der/der_learner.h"
 #include "agents/registry.h"
 
 namespace eh::agents::der {

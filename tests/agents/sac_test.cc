@@ -6,9 +6,9 @@
 #include <optional>
 
 #include "agents/common/state_file.h"
+#include "agents/learners/sac/sac_agent.h"
+#include "agents/learners/sac/sac_learner.h"
 #include "agents/registry.h"
-#include "agents/sac/sac_agent.h"
-#include "agents/sac/sac_learner.h"
 
 namespace eh::agents::sac {
 namespace {

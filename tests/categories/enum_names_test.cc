@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "agents/agent.h"
-#include "agents/der/der_agent.h"
+#include "agents/der/der_settings.h"
 #include "categories/properties.h"
 #include "common/allocator.h"
 #include "harness/slurm.h"

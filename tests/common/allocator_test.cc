@@ -82,10 +82,10 @@ TEST(Allocator, AppliesOnGlibcAndKeepsFreedBlocksInTheHeap) {
 }
 
 TEST(Allocator, TheSpeedComparisonUsesTheSameSettings) {
-  // bench/compare_update_speed.py hands these values to both of its sides; if they drift, its
+  // benchmarks/compare_update_speed.py hands these values to both of its sides; if they drift, its
   // default no longer measures what evalharness runs with.
-  std::ifstream in(EVALHARNESS_SOURCE_DIR "/bench/compare_update_speed.py");
-  ASSERT_TRUE(in) << "bench/compare_update_speed.py not found";
+  std::ifstream in(EVALHARNESS_SOURCE_DIR "/benchmarks/compare_update_speed.py");
+  ASSERT_TRUE(in) << "benchmarks/compare_update_speed.py not found";
   std::stringstream text;
   text << in.rdbuf();
   const std::string s = text.str();

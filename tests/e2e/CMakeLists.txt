@@ -21,7 +21,7 @@ evalharness_warnings(e2e_tests)
 #   they test process timing, the journal and resume code they reach is unit-tested under the
 #   sanitizers, and the sanitized pass leaves them out too (-LE "slow|pipeline|signals");
 # - everything else.
-set(E2E_TRAINING "CliTest.SacTrains*:CliTest.FamilyLearners*:CliTest.DerTrains*:ReportE2e.HtmlReport*")
+set(E2E_TRAINING "CliTest.SacTrains*:CliTest.FamilyLearners*:CliTest.WorldModels*:CliTest.DerTrains*:ReportE2e.HtmlReport*")
 set(E2E_PIPELINE "CliTest.NaturalVideoCell*:CliTest.AtariCell*:CliTest.SameCommandInFreshDatabases*:CliTest.UserCategoriesFile")
 set(E2E_TIMED "Reliability.*:CliTest.Concurrent*")
 set(E2E_SIGNALS "Reliability.AKilledWorker*:Reliability.RandomKills*:LearnerResume.*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*")

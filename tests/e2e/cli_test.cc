@@ -1247,6 +1247,84 @@ TEST_F(CliTest, FamilyLearnersTrainOnPixelsAndAreStoredWithTheirFamilies) {
   EXPECT_EQ(masked[0]["agent"], "baseline-relevant-reconstruction");
 }
 
+// The world models on both suites in small versions: each trains on the 64x64 single frames it
+// asks for (its run's settings record them), logs its world-model losses, ends done, and is
+// stored under its family.
+TEST_F(CliTest, WorldModelsTrainOnBothSuitesWithTheFramesTheyAskFor) {
+  auto agents = Eh({"list", "agents", "--format", "json"});
+  ASSERT_EQ(agents.exit_code, 0) << agents.err;
+  if (!Contains(agents.out, "\"dreamer\"")) GTEST_SKIP() << "built without libtorch";
+  const std::string small =
+      R"({"cnn_depth": 4, "deter": 16, "stoch": 4, "hidden": 16, "units": 32, "batch_size": 4,
+          "batch_length": 8, "prefill": 300, "train_every": 200, "train_steps": 2, "pretrain": 2,
+          "horizon": 4, "disen_cnn_depth": 4, "disen_deter": 16, "disen_stoch": 4,
+          "num_reward_opt_iters": 2})";
+  auto run = Eh({"run", "--category",      "C8", "--agents",       "dreamer,tia", "--tasks",
+                 kTask, "--seeds",         "1",  "--steps",        "1000",        "--eval-every",
+                 "0",   "--eval-episodes", "1",  "--render",       "fast",        "--workers",
+                 "1",   "--threads",       "1",  "--agent-config", small,         "--db",
+                 db_},
+                std::chrono::seconds(200));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  auto arcade = Eh({"run",
+                    "--category",
+                    "C1",
+                    "--agents",
+                    "dreamer",
+                    "--tasks",
+                    "arcade/breakout",
+                    "--seeds",
+                    "1",
+                    "--steps",
+                    "1000",
+                    "--eval-every",
+                    "0",
+                    "--eval-episodes",
+                    "1",
+                    "--workers",
+                    "1",
+                    "--threads",
+                    "1",
+                    "--agent-config",
+                    small,
+                    "--db",
+                    db_},
+                   std::chrono::seconds(200));
+  ASSERT_EQ(arcade.exit_code, 0) << arcade.err;
+  const auto rows = Query(
+      db_,
+      "SELECT id, agent, task, status, json_extract(config_json, '$.observation.width') AS w, "
+      "json_extract(config_json, '$.observation.frame_stack') AS k FROM runs ORDER BY id");
+  ASSERT_EQ(rows.size(), 3u);
+  for (const auto& r : rows) {
+    EXPECT_EQ(r["status"], "done") << r.dump();
+    EXPECT_EQ(r["w"], 64) << r.dump();
+    EXPECT_EQ(r["k"], 1) << r.dump();
+    const std::string agent = r["agent"].get<std::string>();
+    std::ifstream log(db_ + ".losses/run-" + std::to_string(r["id"].get<int64_t>()) + ".jsonl");
+    ASSERT_TRUE(log) << agent;
+    int with_updates = 0;
+    for (std::string line; std::getline(log, line);) {
+      const auto j = json::parse(line);
+      if (!j["losses"].contains("updates") || j["losses"]["updates"].get<int64_t>() == 0) {
+        continue;
+      }
+      ++with_updates;
+      EXPECT_TRUE(j["losses"].contains("image") && j["losses"].contains("kl")) << line;
+      if (agent == "tia") {
+        EXPECT_TRUE(j["losses"].contains("disen_image")) << line;
+      }
+    }
+    EXPECT_GE(with_updates, 1) << agent << " on " << r["task"];
+  }
+  auto listed = json::parse(agents.out);
+  for (const auto& a : listed) {
+    if (a["name"] == "dreamer" || a["name"] == "tia") {
+      EXPECT_EQ(a["family"], "Reconstruction");
+    }
+  }
+}
+
 }  // namespace
 
 namespace {

@@ -8,9 +8,10 @@
 #include <stdexcept>
 
 #include "agents/der/der_settings.h"
+#include "agents/dreamer/dreamer_settings.h"
+#include "agents/module_loader.h"
 #include "agents/registry.h"
 #include "agents/sac/sac_settings.h"
-#include "agents/torch_module.h"
 #include "common/files.h"
 #include "harness/fault.h"
 #include "harness/plan.h"
@@ -99,7 +100,7 @@ TEST(TorchModule, SettingsTyposFailThePlanWithASuggestion) {
 }
 
 TEST(SettingsTables, EverySettingIsDocumented) {
-  // docs/agents.md's hyperparameter tables name every key of both families' settings tables,
+  // docs/agents.md's hyperparameter tables name every key of every family's settings tables,
   // so a new row cannot land undocumented.
   std::ifstream in(std::string(EVALHARNESS_SOURCE_DIR) + "/docs/agents.md");
   ASSERT_TRUE(in);
@@ -109,6 +110,9 @@ TEST(SettingsTables, EverySettingIsDocumented) {
     EXPECT_NE(doc.str().find(std::string("`") + s.key + "`"), std::string::npos) << s.key;
   }
   for (const auto& s : agents::der::Settings()) {
+    EXPECT_NE(doc.str().find(std::string("`") + s.key + "`"), std::string::npos) << s.key;
+  }
+  for (const auto& s : agents::dreamer::Settings()) {
     EXPECT_NE(doc.str().find(std::string("`") + s.key + "`"), std::string::npos) << s.key;
   }
 }

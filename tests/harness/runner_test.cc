@@ -9,8 +9,8 @@
 #include <fstream>
 #include <random>
 
+#include "agents/module_loader.h"
 #include "agents/registry.h"
-#include "agents/torch_module.h"
 #include "harness/plan.h"
 #include "results_db/episode_journal.h"
 #include "suites/registry.h"

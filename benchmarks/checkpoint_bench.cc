@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "agents/der/der_agent.h"
-#include "agents/sac/sac_agent.h"
+#include "agents/learners/der/der_agent.h"
+#include "agents/learners/sac/sac_agent.h"
 #include "bench_common.h"
 
 namespace {

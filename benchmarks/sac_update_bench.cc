@@ -1,8 +1,8 @@
 // Times one update of a libtorch SAC-family learner (`sac`, `baseline`, its ablations, `curl`,
 // `sac-ae`, `baseline-reconstruction`, `dbc`; paper sizes: batch 128, 9×84×84 pixels, 1024-wide
 // MLPs, each flavour's pixel networks and defaults as its agent builds them) for the comparison
-// with the same networks in PyTorch (bench/compare_update_speed.py runs both in one go) and between
-// flavours.
+// with the same networks in PyTorch (benchmarks/compare_update_speed.py runs both in one go) and
+// between flavours.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "agents/sac/sac_agent.h"
-#include "agents/sac/sac_learner.h"
+#include "agents/learners/sac/sac_agent.h"
+#include "agents/learners/sac/sac_learner.h"
 #include "bench_common.h"
 
 namespace {

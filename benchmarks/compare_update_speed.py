@@ -3,7 +3,7 @@
 same networks and update rule in PyTorch-Python, same thread count, measured in one run.
 
 Run with Debian's interpreter (it sees python3-torch):
-    /usr/bin/python3 bench/compare_update_speed.py --cpp build/bench/bench_sac_update --threads 2
+    /usr/bin/python3 benchmarks/compare_update_speed.py --cpp build/benchmarks/bench_sac_update --threads 2
 Prints one JSON line per measurement and a table of medians and the C++/Python ratio.
 
 Both sides run under the same glibc malloc settings (--malloc): by default the ones `evalharness`
@@ -39,7 +39,7 @@ def mlp(inp, hidden, out, layers):
 
 
 class Encoder(nn.Module):
-    """agents/sac/sac_learner.cc EncoderImpl: conv stack -> linear -> layer norm -> tanh."""
+    """agents/learners/sac/sac_learner.cc EncoderImpl: conv stack -> linear -> layer norm -> tanh."""
 
     def __init__(self, channels=9, size=84):
         super().__init__()
@@ -58,7 +58,7 @@ class Encoder(nn.Module):
 
 
 class Learner:
-    """agents/sac/sac_learner.cc Learner::Update, line for line."""
+    """agents/learners/sac/sac_learner.cc Learner::Update, line for line."""
 
     def __init__(self, action_dim, baseline):
         a = action_dim

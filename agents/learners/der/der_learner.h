@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "agents/der/der_settings.h"
-#include "agents/torch/torch_state.h"
+#include "agents/learners/common/torch_state.h"
 #include "common/status.h"
 
 namespace eh::agents::der {

@@ -9,10 +9,10 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "agents/sac/sac_agent.h"
+#include "agents/learners/common/torch_state.h"
+#include "agents/learners/sac/sac_agent.h"
 #include "agents/sac/sac_flavours.h"
 #include "agents/sac/sac_settings.h"
-#include "agents/torch/torch_state.h"
 #include "common/status.h"
 
 namespace eh::agents::sac {

@@ -1,4 +1,4 @@
-#include "agents/sac/sac_agent.h"
+#include "agents/learners/sac/sac_agent.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -12,25 +12,12 @@
 #include "agents/common/loss_means.h"
 #include "agents/common/replay.h"
 #include "agents/common/state_file.h"
-#include "agents/sac/sac_learner.h"
-#include "agents/torch/acting_input.h"
-#include "agents/torch/torch_setup.h"
+#include "agents/learners/common/acting_input.h"
+#include "agents/learners/common/torch_setup.h"
+#include "agents/learners/sac/sac_learner.h"
 
 namespace eh::agents {
 namespace {
-
-// Runs `f`, turning libtorch's exceptions into the agent's error value.
-template <class F>
-Status Guard(const char* what, F&& f) {
-  try {
-    return f();
-  } catch (const c10::Error& e) {
-    return Fail(ErrorCode::kAgent,
-                fmt::format("sac {}: libtorch: {}", what, e.what_without_backtrace()));
-  } catch (const std::exception& e) {
-    return Fail(ErrorCode::kAgent, fmt::format("sac {}: {}", what, e.what()));
-  }
-}
 
 class SacAgent final : public Agent, public Checkpointing, public TrainingStats {
  public:
@@ -64,7 +51,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   }
 
   Status Act(const suites::Observation& obs, Mode mode, suites::Action* action) override {
-    return Guard("act", [&]() -> Status {
+    return GuardTorch("sac", "act", [&]() -> Status {
       action->continuous.resize(static_cast<size_t>(spec_.action.dim));
       if (mode == Mode::kExplore && steps_ < h_.init_steps) {
         std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -80,7 +67,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   }
 
   Status Observe(const Transition& t) override {
-    return Guard("observe", [&]() -> Status {
+    return GuardTorch("sac", "observe", [&]() -> Status {
       if (!episode_started_) {
         if (auto st = input_.Check(t.observation); !st) return st;
         replay_.BeginEpisode(t.observation);
@@ -115,7 +102,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   // Everything the next episode depends on: the step count (warm-up), the replay buffer, the
   // agent's own generator and the learner's state. The per-batch scratch is not state.
   Result<bool> Checkpoint(const std::string& path) override {
-    Status saved = Guard("checkpoint", [&]() -> Status {
+    Status saved = GuardTorch("sac", "checkpoint", [&]() -> Status {
       EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
       PutAgentCounters(out, Counters());
       replay_.Save(out);
@@ -128,7 +115,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   }
 
   Status Restore(const std::string& path) override {
-    return Guard("restore", [&]() -> Status {
+    return GuardTorch("sac", "restore", [&]() -> Status {
       EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
       EH_TRY(GetAgentCounters(in, Counters()));
       EH_TRY(replay_.Load(in));

@@ -1,4 +1,4 @@
-#include "agents/torch_module.h"
+#include "agents/module_loader.h"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "agents/torch/acting_input.h"
+#include "agents/learners/common/acting_input.h"
 
 #include <fmt/format.h>
 

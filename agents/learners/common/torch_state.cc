@@ -1,4 +1,4 @@
-#include "agents/torch/torch_state.h"
+#include "agents/learners/common/torch_state.h"
 
 #include <ATen/CPUGeneratorImpl.h>
 

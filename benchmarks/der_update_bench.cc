@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "agents/der/der_learner.h"
 #include "agents/der/der_settings.h"
+#include "agents/learners/der/der_learner.h"
 #include "bench_common.h"
 
 namespace {

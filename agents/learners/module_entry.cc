@@ -3,9 +3,10 @@
 // copies of the static libraries never interpose on the harness's.
 #include <exception>
 
-#include "agents/der/der_agent.h"
-#include "agents/sac/sac_agent.h"
-#include "agents/torch_module.h"
+#include "agents/learners/der/der_agent.h"
+#include "agents/learners/dreamer/dreamer_agent.h"
+#include "agents/learners/sac/sac_agent.h"
+#include "agents/module_loader.h"
 
 namespace eh::agents {
 namespace {
@@ -14,6 +15,7 @@ Result<std::unique_ptr<Agent>> Make(const std::string& name, const AgentContext&
   try {
     if (auto sac = kSacFlavourNames.Find(name)) return MakeSacAgent(context, *sac);
     if (auto der = kDerFlavourNames.Find(name)) return MakeDerAgent(context, *der);
+    if (auto world = kDreamerFlavourNames.Find(name)) return MakeDreamerAgent(context, *world);
   } catch (const std::exception& e) {
     // The factories catch their own; this keeps any other escape from crossing dlopen's boundary.
     return Fail(ErrorCode::kAgent, name + ": " + e.what());

@@ -1,15 +1,32 @@
-// What every libtorch learner checks and sets before it builds its networks: its thread count
-// and its device, said once for the sac and der families.
+// What every libtorch learner checks and sets before it builds its networks (its thread count and
+// its device) and its agent's one exception boundary, said once for every family.
 #pragma once
 
+#include <fmt/format.h>
 #include <torch/torch.h>
 
+#include <exception>
 #include <string>
+#include <string_view>
 
 #include "agents/agent.h"
 #include "common/status.h"
 
 namespace eh::agents {
+
+/// Runs `f` (returning Status), turning libtorch's and the standard library's exceptions into
+/// kAgent errors "<agent> <what>: ...", so none crosses the agent's interface.
+template <class F>
+Status GuardTorch(std::string_view agent, std::string_view what, F&& f) {
+  try {
+    return f();
+  } catch (const c10::Error& e) {
+    return Fail(ErrorCode::kAgent,
+                fmt::format("{} {}: libtorch: {}", agent, what, e.what_without_backtrace()));
+  } catch (const std::exception& e) {
+    return Fail(ErrorCode::kAgent, fmt::format("{} {}: {}", agent, what, e.what()));
+  }
+}
 
 /// Checks the context's thread count (kInvalidArgument below 1) and device (kUnavailable for a
 /// CUDA device on a libtorch without CUDA), sets libtorch's intra-op threads, and returns the

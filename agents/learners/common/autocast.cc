@@ -1,4 +1,4 @@
-#include "agents/torch/autocast.h"
+#include "agents/learners/common/autocast.h"
 
 #include <ATen/autocast_mode.h>
 

@@ -1,12 +1,12 @@
-#include "agents/der/der_learner.h"
+#include "agents/learners/der/der_learner.h"
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <fmt/format.h>
 
 #include <cmath>
 
-#include "agents/sac/sac_learner.h"
-#include "agents/torch/autocast.h"
+#include "agents/learners/common/autocast.h"
+#include "agents/learners/sac/sac_learner.h"
 #include "common/names.h"
 
 namespace eh::agents::der {

@@ -1,4 +1,4 @@
-#include "agents/sac/sac_learner.h"
+#include "agents/learners/sac/sac_learner.h"
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <fmt/format.h>
@@ -6,7 +6,7 @@
 #include <array>
 #include <cmath>
 
-#include "agents/torch/autocast.h"
+#include "agents/learners/common/autocast.h"
 
 namespace eh::agents::sac {
 namespace {

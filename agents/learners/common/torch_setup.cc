@@ -1,4 +1,4 @@
-#include "agents/torch/torch_setup.h"
+#include "agents/learners/common/torch_setup.h"
 
 namespace eh::agents {
 

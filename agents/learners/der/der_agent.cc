@@ -1,4 +1,4 @@
-#include "agents/der/der_agent.h"
+#include "agents/learners/der/der_agent.h"
 
 #include <fmt/format.h>
 
@@ -10,25 +10,12 @@
 #include "agents/common/prioritized.h"
 #include "agents/common/replay.h"
 #include "agents/common/state_file.h"
-#include "agents/der/der_learner.h"
-#include "agents/torch/acting_input.h"
-#include "agents/torch/torch_setup.h"
+#include "agents/learners/common/acting_input.h"
+#include "agents/learners/common/torch_setup.h"
+#include "agents/learners/der/der_learner.h"
 
 namespace eh::agents {
 namespace {
-
-// Runs `f`, turning libtorch's exceptions into the agent's error value.
-template <class F>
-Status Guard(const char* what, F&& f) {
-  try {
-    return f();
-  } catch (const c10::Error& e) {
-    return Fail(ErrorCode::kAgent,
-                fmt::format("der {}: libtorch: {}", what, e.what_without_backtrace()));
-  } catch (const std::exception& e) {
-    return Fail(ErrorCode::kAgent, fmt::format("der {}: {}", what, e.what()));
-  }
-}
 
 class DerAgent final : public Agent, public Checkpointing, public TrainingStats {
  public:
@@ -62,7 +49,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   }
 
   Status Act(const suites::Observation& obs, Mode mode, suites::Action* action) override {
-    return Guard("act", [&]() -> Status {
+    return GuardTorch("der", "act", [&]() -> Status {
       if (auto st = input_.Check(obs); !st) return st;
       // DER explores with the noisy layers alone: fresh noise every agent step, acting greedily
       // under it; evaluation uses the layers' means. Networks without noise act ε-greedily
@@ -81,7 +68,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   }
 
   Status Observe(const Transition& t) override {
-    return Guard("observe", [&]() -> Status {
+    return GuardTorch("der", "observe", [&]() -> Status {
       if (!episode_started_) {
         if (auto st = input_.Check(t.observation); !st) return st;
         replay_.BeginEpisode(t.observation);
@@ -118,7 +105,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   // Everything the next episode depends on: the step count (warm-up and β's schedule), the
   // replay buffer and its priorities, the agent's own generator and the learner's state.
   Result<bool> Checkpoint(const std::string& path) override {
-    Status saved = Guard("checkpoint", [&]() -> Status {
+    Status saved = GuardTorch("der", "checkpoint", [&]() -> Status {
       EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
       PutAgentCounters(out, Counters());
       replay_.Save(out);
@@ -132,7 +119,7 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   }
 
   Status Restore(const std::string& path) override {
-    return Guard("restore", [&]() -> Status {
+    return GuardTorch("der", "restore", [&]() -> Status {
       EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
       EH_TRY(GetAgentCounters(in, Counters()));
       EH_TRY(replay_.Load(in));

@@ -1,6 +1,6 @@
 // The libtorch module as the harness loads it: every learner the registry names is made through
 // the module's entry point, and the settings tables agree with what the learners read.
-#include "agents/torch_module.h"
+#include "agents/module_loader.h"
 
 #include <gtest/gtest.h>
 
@@ -48,11 +48,14 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
     ctx.augmentation = categories::Augmentation::kNone;
     ctx.budget_steps = 100;
     ctx.config = {{"hidden", 16}, {"state_hidden", 16}, {"batch_size", 4}, {"init_steps", 5}};
+    // The world models (their own settings; one frame of the size they ask for).
+    const bool world_model = a.frame_size > 0;
+    if (world_model) ctx.config = {{"cnn_depth", 2}, {"deter", 8}, {"stoch", 4}, {"units", 8}};
     auto made = a.make(ctx);
     if (!made && made.error().message.find("learns from pixels") != std::string::npos) {
-      // The pixel-only learners (CURL, SAC-AE, the reconstructions, CURL-Rainbow) refuse state
-      // with the reason; small images work: 16 pixels for the SAC family's two convolutions,
-      // DER's encoder's 25 for the discrete ones.
+      // The pixel-only learners (CURL, SAC-AE, the reconstructions, CURL-Rainbow, the world
+      // models) refuse state with the reason; small images work: 16 pixels for the SAC family's
+      // two convolutions, DER's encoder's 25 for the discrete ones, the world models' own size.
       ++pixel_only;
       const bool discrete = a.Supports(categories::ActionType::kDiscrete);
       ctx.env.observation.has_pixels = true;
@@ -61,13 +64,19 @@ TEST(TorchModule, EveryRegisteredLearnerIsMadeThroughTheLoadedModule) {
       ctx.env.observation.channels = 9;
       ctx.env.observation.height = ctx.env.observation.width = discrete ? 25 : 16;
       ctx.env.observation.has_mask = a.wants_mask;
-      if (!discrete) ctx.config.update({{"conv_layers", 2}, {"conv_filters", 4}, {"latent", 4}});
+      if (world_model) {
+        ctx.env.observation.frame_stack = a.frame_stack;
+        ctx.env.observation.channels = 3 * a.frame_stack;
+        ctx.env.observation.height = ctx.env.observation.width = a.frame_size;
+      } else if (!discrete) {
+        ctx.config.update({{"conv_layers", 2}, {"conv_filters", 4}, {"latent", 4}});
+      }
       made = a.make(ctx);
     }
     EXPECT_TRUE(made) << a.name << ": " << made.error().message;
   }
-  EXPECT_EQ(learners, 25);
-  EXPECT_EQ(pixel_only, 6);
+  EXPECT_EQ(learners, 27);
+  EXPECT_EQ(pixel_only, 8);
   // A run stored as `drq` on a discrete task (before the continuous DrQ took the name) still
   // gets the learner it began with, DrQ(epsilon), now registered as drq-discrete.
   {

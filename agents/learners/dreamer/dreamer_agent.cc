@@ -1,0 +1,324 @@
+#include "agents/learners/dreamer/dreamer_agent.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+#include <string_view>
+#include <vector>
+
+#include "agents/common/augment.h"
+#include "agents/common/loss_means.h"
+#include "agents/common/replay.h"
+#include "agents/common/state_file.h"
+#include "agents/learners/common/acting_input.h"
+#include "agents/learners/common/torch_setup.h"
+#include "agents/learners/dreamer/dreamer_learner.h"
+
+namespace eh::agents {
+namespace {
+
+class DreamerAgent final : public Agent, public Checkpointing, public TrainingStats {
+ public:
+  DreamerAgent(const AgentContext& ctx, DreamerFlavour flavour, const dreamer::Hyper& h,
+               const dreamer::Shapes& shapes, torch::Device device, ReplayBuffer replay,
+               const Augmenter& augmenter)
+      : name_(kDreamerFlavourNames.ToString(flavour)),
+        identity_{name_, ctx.run_key},
+        spec_(ctx.env),
+        h_(h),
+        shapes_(shapes),
+        device_(device),
+        repeat_(std::max(1, ctx.env.action_repeat)),
+        learner_(shapes, flavour, h, device, ctx.seed),
+        replay_(std::move(replay)),
+        augmenter_(augmenter),
+        input_(name_, ctx.env.observation, true, 0, augmenter),
+        rng_(ctx.seed) {
+    const auto& o = spec_.observation;
+    raw_frame_ = ImageShape{1, o.channels, o.height, o.width};
+    action_buf_.resize(static_cast<size_t>(shapes_.discrete ? 1 : shapes_.action_dim));
+    ResetLatent();
+  }
+
+  Status BeginEpisode(uint64_t, Mode mode) override {
+    // The recurrent state starts from zeros in every episode (dreamer.py resets it with the
+    // environment); learning state spans episodes.
+    ResetLatent();
+    if (mode == Mode::kExplore) episode_started_ = false;
+    return {};
+  }
+
+  Status Act(const suites::Observation& obs, Mode mode, suites::Action* action) override {
+    return GuardTorch(name_, "act", [&]() -> Status {
+      EH_TRY(input_.Check(obs));
+      const bool explore = mode == Mode::kExplore;
+      if (explore && steps_ * repeat_ < h_.prefill) return RandomAction(action);
+      auto a = learner_.Act(input_.Tensor(obs, augmenter_), prev_action_, explore, &latent_);
+      if (explore) a = learner_.Explore(a, dreamer::ExplorationAmount(h_, steps_ * repeat_));
+      prev_action_ = a.detach().to(torch::kCPU).contiguous();
+      WriteAction(prev_action_, action);
+      return {};
+    });
+  }
+
+  Status Observe(const Transition& t) override {
+    return GuardTorch(name_, "observe", [&]() -> Status {
+      if (!episode_started_) {
+        EH_TRY(input_.Check(t.observation));
+        replay_.BeginEpisode(t.observation);
+        episode_started_ = true;
+      }
+      EH_TRY(input_.Check(t.next_observation));
+      if (shapes_.discrete) {
+        if (t.action.discrete < 0 || t.action.discrete >= shapes_.action_dim) {
+          return Fail(ErrorCode::kAgent, fmt::format("{}: action {} outside 0..{}", name_,
+                                                     t.action.discrete, shapes_.action_dim - 1));
+        }
+        action_buf_[0] = static_cast<float>(t.action.discrete);
+      } else {
+        for (size_t k = 0; k < action_buf_.size(); ++k) {
+          const double lo = spec_.action.low[k], hi = spec_.action.high[k];
+          action_buf_[k] =
+              static_cast<float>(2.0 * (t.action.continuous[k] - lo) / (hi - lo) - 1.0);
+        }
+      }
+      replay_.Append(action_buf_.data(), static_cast<float>(t.reward),
+                     static_cast<float>(t.discount), t.next_observation);
+      if (t.last) episode_started_ = false;
+      ++steps_;
+      return MaybeTrain();
+    });
+  }
+
+  Status EndEpisode() override { return {}; }
+  bool ResumableAtEpisodeBoundary() const override { return false; }
+  nlohmann::json TakeTrainingStats() override { return loss_means_.Take(); }
+  bool WantsCheckpoints() const override { return true; }
+
+  // Everything the next episode depends on: the step and training-round counters, the replay
+  // buffer, the agent's generator and the learner. The recurrent acting state is reset at every
+  // episode start, and checkpoints are taken between episodes.
+  Result<bool> Checkpoint(const std::string& path) override {
+    Status saved = GuardTorch(name_, "checkpoint", [&]() -> Status {
+      EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
+      PutAgentCounters(out, Counters());
+      out.PutValue("rounds", rounds_);
+      out.PutValue("last_train", last_train_);
+      replay_.Save(out);
+      out.PutString("learner", learner_.SaveState());
+      EH_TRY(out.Finish());
+      return {};
+    });
+    EH_TRY(saved);
+    return true;
+  }
+
+  Status Restore(const std::string& path) override {
+    return GuardTorch(name_, "restore", [&]() -> Status {
+      EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
+      EH_TRY(GetAgentCounters(in, Counters()));
+      EH_TRY(in.GetValue("rounds", &rounds_));
+      EH_TRY(in.GetValue("last_train", &last_train_));
+      EH_TRY(replay_.Load(in));
+      EH_ASSIGN_OR_RETURN(const std::string_view learner, in.Get("learner"));
+      learner_.LoadState(std::string(learner));
+      return in.Finish();
+    });
+  }
+
+ private:
+  AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
+
+  void ResetLatent() {
+    latent_ = learner_.InitialState();
+    prev_action_ = torch::zeros({1, shapes_.action_dim});
+  }
+
+  // Uniform-random actions while the replay is prefilled (dreamer.py's random agent).
+  Status RandomAction(suites::Action* action) {
+    if (shapes_.discrete) {
+      action->discrete = std::uniform_int_distribution<int>(0, shapes_.action_dim - 1)(rng_);
+      return {};
+    }
+    std::uniform_real_distribution<float> u(-1.0F, 1.0F);
+    auto a = torch::empty({1, shapes_.action_dim});
+    for (int i = 0; i < shapes_.action_dim; ++i) a[0][i] = u(rng_);
+    WriteAction(a, action);
+    return {};
+  }
+
+  // An action in [-1, 1]^A (or one-hot) into the environment's units.
+  void WriteAction(const torch::Tensor& a, suites::Action* action) const {
+    if (shapes_.discrete) {
+      action->discrete = static_cast<int>(a.argmax(-1).item<int64_t>());
+      return;
+    }
+    const float* p = a.data_ptr<float>();
+    action->continuous.resize(static_cast<size_t>(shapes_.action_dim));
+    for (size_t k = 0; k < action->continuous.size(); ++k) {
+      const double lo = spec_.action.low[k], hi = spec_.action.high[k];
+      action->continuous[k] = lo + (static_cast<double>(p[k]) + 1.0) * 0.5 * (hi - lo);
+    }
+  }
+
+  // dreamer.py's schedule in environment steps: after the prefill, a round every train_every
+  // steps (the first as soon as the prefill ends), pretrain updates in the first, train_steps in
+  // the others. A round waits while no stored episode holds a whole sequence.
+  Status MaybeTrain() {
+    const int64_t env_steps = steps_ * repeat_;
+    if (env_steps < h_.prefill) return {};
+    if (rounds_ > 0 && env_steps - last_train_ < h_.train_every) return {};
+    const int updates = rounds_ == 0 ? h_.pretrain : h_.train_steps;
+    for (int u = 0; u < updates; ++u) {
+      EH_ASSIGN_OR_RETURN(const bool updated, UpdateOnce());
+      if (!updated) return {};
+    }
+    last_train_ = env_steps;
+    ++rounds_;
+    return {};
+  }
+
+  // One batch of sequences and one update; false while there is no whole sequence to sample.
+  Result<bool> UpdateOnce() {
+    auto ids = replay_.SampleIds(h_.batch_size, &rng_, h_.batch_length);
+    if (!ids) return false;
+    const int n = h_.batch_size, len = h_.batch_length;
+    replay_.GatherSequence(*ids, len, &batch_);
+    // Sequence-major [n, len·C, h, w], so the augmentation draws one transform per sequence and
+    // applies it to all of its frames alike.
+    const size_t fb = raw_frame_.bytes();
+    seq_major_.resize(static_cast<size_t>(n) * static_cast<size_t>(len) * fb);
+    for (int j = 0; j < len; ++j) {
+      for (int i = 0; i < n; ++i) {
+        std::memcpy(seq_major_.data() + (static_cast<size_t>(i) * len + j) * fb,
+                    batch_.seq_obs.data() + (static_cast<size_t>(j) * n + i) * fb, fb);
+      }
+    }
+    const ImageShape in{n, len * raw_frame_.c, raw_frame_.h, raw_frame_.w};
+    const ImageShape out = augmenter_.OutputShape(in);
+    aug_.resize(out.bytes());
+    augmenter_.Train(seq_major_.data(), in, aug_.data(), &rng_);
+    dreamer::Batch b;
+    const int64_t s = shapes_.size;
+    b.obs = torch::from_blob(aug_.data(), {n, len, shapes_.channels, s, s}, torch::kUInt8)
+                .permute({1, 0, 2, 3, 4})
+                .contiguous()
+                .to(device_);
+    auto actions =
+        torch::from_blob(batch_.seq_action.data(),
+                         {len, n, static_cast<int64_t>(action_buf_.size())}, torch::kFloat);
+    b.action = shapes_.discrete
+                   ? torch::one_hot(actions.squeeze(-1).to(torch::kLong), shapes_.action_dim)
+                         .to(torch::kFloat)
+                         .to(device_)
+                   : actions.clone().to(device_);
+    b.reward =
+        torch::from_blob(batch_.seq_reward.data(), {len, n}, torch::kFloat).clone().to(device_);
+    b.discount =
+        torch::from_blob(batch_.seq_discount.data(), {len, n}, torch::kFloat).clone().to(device_);
+    RecordLosses(learner_.Update(b));
+    return true;
+  }
+
+  void RecordLosses(const dreamer::Losses& l) {
+    loss_means_.BeginUpdate();
+    const std::pair<const char*, double> terms[] = {{"model", l.model},
+                                                    {"kl", l.kl},
+                                                    {"image", l.image},
+                                                    {"reward", l.reward},
+                                                    {"pcont", l.pcont},
+                                                    {"actor", l.actor},
+                                                    {"value", l.value},
+                                                    {"disen_kl", l.disen_kl},
+                                                    {"disen_image", l.disen_image},
+                                                    {"disen_reward", l.disen_reward}};
+    for (const auto& [name, value] : terms) {
+      if (value != 0) loss_means_.Add(name, value);
+    }
+  }
+
+  std::string name_;
+  CheckpointIdentity identity_;
+  suites::EnvSpec spec_;
+  dreamer::Hyper h_;
+  dreamer::Shapes shapes_;
+  torch::Device device_;
+  int64_t repeat_;  ///< environment steps per agent step: the references count steps in those
+  dreamer::Learner learner_;
+  ReplayBuffer replay_;
+  Augmenter augmenter_;
+  ActingInput input_;
+  std::mt19937_64 rng_;
+  ImageShape raw_frame_;
+  int64_t steps_ = 0;       ///< agent steps of training
+  int64_t rounds_ = 0;      ///< training rounds done
+  int64_t last_train_ = 0;  ///< environment steps at the last round
+  bool episode_started_ = false;
+  dreamer::LatentState latent_;
+  torch::Tensor prev_action_;
+  ReplayBatch batch_;
+  std::vector<uint8_t> seq_major_, aug_;
+  std::vector<float> action_buf_;
+  LossMeans loss_means_;
+};
+
+Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DreamerFlavour flavour) {
+  const std::string name(kDreamerFlavourNames.ToString(flavour));
+  dreamer::Hyper h = dreamer::InfoOf(flavour).defaults();
+  EH_TRY(dreamer::ApplyConfig(ctx.config, &h, flavour));
+  EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch(name, ctx));
+  const auto& env = ctx.env;
+  const auto& o = env.observation;
+  if (!o.has_pixels) return LearnsFromPixelsOnly(name, "its world model reconstructs images");
+  AugmentSpec aug_spec;
+  aug_spec.kind = ctx.augmentation;
+  aug_spec.crop_size = dreamer::kImageSize;
+  Augmenter augmenter(aug_spec);
+  const bool discrete = env.action.type == categories::ActionType::kDiscrete;
+  ReplayOptions ro;
+  ro.action_dim = discrete ? 1 : env.action.dim;
+  EH_ASSIGN_OR_RETURN(const InputLayout layout, LayoutInput(name, o, augmenter, &ro));
+  if (o.frame_stack != dreamer::kFrameStack || o.channels != 3) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: needs one RGB frame per observation (got {} channels in a stack "
+                            "of {})",
+                            name, o.channels, o.frame_stack));
+  }
+  if (layout.height != dreamer::kImageSize || layout.width != dreamer::kImageSize) {
+    return Fail(
+        ErrorCode::kInvalidArgument,
+        fmt::format("{}: needs {}x{} frames after the augmentation (got {}x{}); leave "
+                    "--size unset and the cell renders them at that size",
+                    name, dreamer::kImageSize, dreamer::kImageSize, layout.width, layout.height));
+  }
+  dreamer::Shapes shapes;
+  shapes.channels = 3;
+  shapes.discrete = discrete;
+  shapes.action_dim = discrete ? env.action.num_actions : env.action.dim;
+  const int64_t budget = AgentSteps(ctx.budget_steps, env.action_repeat);
+  const int64_t per_episode = env.max_env_steps / std::max(1, env.action_repeat);
+  ro.capacity =
+      budget > 0 ? std::min(h.replay_capacity, SlotsFor(budget, per_episode)) : h.replay_capacity;
+  EH_ASSIGN_OR_RETURN(ReplayBuffer replay, ReplayBuffer::Create(ro));
+  return std::unique_ptr<Agent>(std::make_unique<DreamerAgent>(ctx, flavour, h, shapes, device,
+                                                               std::move(replay), augmenter));
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Agent>> MakeDreamerAgent(const AgentContext& context,
+                                                DreamerFlavour flavour) {
+  try {
+    return Make(context, flavour);
+  } catch (const c10::Error& e) {
+    return Fail(ErrorCode::kAgent, std::string(kDreamerFlavourNames.ToString(flavour)) +
+                                       ": libtorch: " + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    return Fail(ErrorCode::kAgent,
+                std::string(kDreamerFlavourNames.ToString(flavour)) + ": " + e.what());
+  }
+}
+
+}  // namespace eh::agents

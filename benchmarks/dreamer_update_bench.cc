@@ -1,0 +1,111 @@
+// Times one update of a world-model learner (`dreamer`, `tia`) at its reference's sizes: batch 50
+// sequences of 50 64×64 RGB frames (2 500 frames through encoder and decoder), horizon 15 from
+// every posterior state, the flavour's networks and defaults, so its cost sits beside the sac and
+// der benches' (docs/agents.md).
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "agents/dreamer/dreamer_settings.h"
+#include "agents/learners/dreamer/dreamer_learner.h"
+#include "bench_common.h"
+
+namespace {
+
+int Usage() {
+  fmt::print(stderr,
+             "usage: bench_dreamer_update [--flavour NAME] [--threads N] [--batch N] "
+             "[--length N] [--updates N] [--warmup N] [--precision fp32|bf16]\n  NAME: {}\n",
+             fmt::join(eh::agents::kDreamerFlavourNames.Names(), ", "));
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
+  std::string flavour = "dreamer";
+  namespace dreamer = eh::agents::dreamer;
+  int threads = 1, batch = 50, length = 50, updates = 3, warmup = 1;
+  auto precision = eh::agents::Precision::kFp32;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string k = argv[i];
+    const int v = std::atoi(argv[i + 1]);
+    if (k == "--flavour") {
+      flavour = argv[i + 1];
+    } else if (k == "--threads") {
+      threads = v;
+    } else if (k == "--batch") {
+      batch = v;
+    } else if (k == "--length") {
+      length = v;
+    } else if (k == "--updates") {
+      updates = v;
+    } else if (k == "--warmup") {
+      warmup = v;
+    } else if (k == "--precision") {
+      if (!eh::bench::ParsePrecision("bench_dreamer_update", argv[i + 1], &precision)) {
+        return Usage();
+      }
+    } else {
+      return Usage();
+    }
+  }
+  const auto parsed = eh::agents::kDreamerFlavourNames.Parse(flavour);
+  if (!parsed) {
+    fmt::print(stderr, "bench_dreamer_update: {}\n", parsed.error().message);
+    return Usage();
+  }
+  if ((argc - 1) % 2 != 0 || threads < 1 || batch < 1 || length < 2 || updates < 1) {
+    return Usage();
+  }
+  try {
+    torch::set_num_threads(threads);
+    dreamer::Shapes shapes;
+    shapes.action_dim = 1;  // cartpole's
+    dreamer::Hyper h = dreamer::InfoOf(*parsed).defaults();
+    h.precision = precision;
+    h.batch_size = batch;
+    h.batch_length = length;
+    dreamer::Learner learner(shapes, *parsed, h, torch::kCPU, 0);
+    dreamer::Batch b;
+    b.obs = torch::randint(0, 256, {length, batch, 3, 64, 64}, torch::kUInt8);
+    b.action = torch::rand({length, batch, 1}) * 2 - 1;
+    b.reward = torch::rand({length, batch});
+    b.discount = torch::ones({length, batch});
+    std::vector<double> ms, cpu_ms;
+    for (int i = 0; i < warmup + updates; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = eh::bench::ProcessCpuMs();
+      learner.Update(b);
+      const double c1 = eh::bench::ProcessCpuMs();
+      const auto t1 = std::chrono::steady_clock::now();
+      if (i >= warmup) {
+        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        cpu_ms.push_back(c1 - c0);
+      }
+    }
+    std::sort(ms.begin(), ms.end());
+    std::sort(cpu_ms.begin(), cpu_ms.end());
+    // Per environment step, a run pays train_steps updates every train_every steps.
+    const double per_env_step =
+        cpu_ms[cpu_ms.size() / 2] * h.train_steps / static_cast<double>(h.train_every);
+    fmt::print(
+        "{{\"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, \"length\": {}, "
+        "\"precision\": \"{}\", \"median_ms\": {:.1f}, \"median_cpu_ms\": {:.1f}, "
+        "\"cpu_ms_per_env_step\": {:.1f}, \"parameters\": {}, \"updates\": {}, "
+        "\"malloc\": \"{}\"}}\n",
+        flavour, threads, batch, length, eh::agents::kPrecisionNames.ToString(precision),
+        ms[ms.size() / 2], cpu_ms[cpu_ms.size() / 2], per_env_step, learner.ParameterCount(),
+        updates, malloc_setting);
+  } catch (const c10::Error& e) {
+    fmt::print(stderr, "bench_dreamer_update: libtorch: {}\n", e.what_without_backtrace());
+    return 1;
+  }
+  return 0;
+}
