@@ -20,7 +20,8 @@ namespace {
 int Usage() {
   fmt::print(stderr,
              "usage: bench_dreamer_update [--flavour NAME] [--threads N] [--batch N] "
-             "[--length N] [--updates N] [--warmup N] [--precision fp32|bf16]\n  NAME: {}\n",
+             "[--length N] [--updates N] [--warmup N] [--precision fp32|bf16] [--config JSON]\n"
+             "  NAME: {}\n",
              fmt::join(eh::agents::kDreamerFlavourNames.Names(), ", "));
   return 2;
 }
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   namespace dreamer = eh::agents::dreamer;
   int threads = 1, batch = 50, length = 50, updates = 3, warmup = 1;
   auto precision = eh::agents::Precision::kFp32;
+  std::string config = "{}";  // more settings, as --agent-config gives them
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     const int v = std::atoi(argv[i + 1]);
@@ -48,6 +50,8 @@ int main(int argc, char** argv) {
       updates = v;
     } else if (k == "--warmup") {
       warmup = v;
+    } else if (k == "--config") {
+      config = argv[i + 1];
     } else if (k == "--precision") {
       if (!eh::bench::ParsePrecision("bench_dreamer_update", argv[i + 1], &precision)) {
         return Usage();
@@ -72,6 +76,11 @@ int main(int argc, char** argv) {
     h.precision = precision;
     h.batch_size = batch;
     h.batch_length = length;
+    const auto extra = nlohmann::json::parse(config, nullptr, false);
+    if (auto st = dreamer::ApplyConfig(extra, &h, *parsed); !st) {
+      fmt::print(stderr, "bench_dreamer_update: --config: {}\n", st.error().message);
+      return Usage();
+    }
     dreamer::Learner learner(shapes, *parsed, h, torch::kCPU, 0);
     dreamer::Batch b;
     b.obs = torch::randint(0, 256, {length, batch, 3, 64, 64}, torch::kUInt8);
@@ -96,13 +105,13 @@ int main(int argc, char** argv) {
     const double per_env_step =
         cpu_ms[cpu_ms.size() / 2] * h.train_steps / static_cast<double>(h.train_every);
     fmt::print(
-        "{{\"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, \"length\": {}, "
+        "{{\"flavour\": \"{}\", \"config\": {}, \"threads\": {}, \"batch\": {}, \"length\": {}, "
         "\"precision\": \"{}\", \"median_ms\": {:.1f}, \"median_cpu_ms\": {:.1f}, "
         "\"cpu_ms_per_env_step\": {:.1f}, \"parameters\": {}, \"updates\": {}, "
         "\"malloc\": \"{}\"}}\n",
-        flavour, threads, batch, length, eh::agents::kPrecisionNames.ToString(precision),
-        ms[ms.size() / 2], cpu_ms[cpu_ms.size() / 2], per_env_step, learner.ParameterCount(),
-        updates, malloc_setting);
+        flavour, extra.dump(), threads, batch, length,
+        eh::agents::kPrecisionNames.ToString(precision), ms[ms.size() / 2],
+        cpu_ms[cpu_ms.size() / 2], per_env_step, learner.ParameterCount(), updates, malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_dreamer_update: libtorch: {}\n", e.what_without_backtrace());
     return 1;

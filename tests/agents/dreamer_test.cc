@@ -172,6 +172,16 @@ TEST(DreamerNetworks, EncoderAndDecoderHaveTheReferenceGeometry) {
   EXPECT_EQ(mask_dec(torch::zeros({1, 230})).sizes(), (std::vector<int64_t>{1, 6, 64, 64}));
 }
 
+TEST(DreamerNetworks, TheDecodersFirstLayerAsAProductIsItsTransposedConvolution) {
+  // forward() computes the first transposed conv (on a 1×1 image) as a matrix product; the
+  // stack's own layers give the same image.
+  torch::manual_seed(8);
+  ConvDecoder dec(20, 4, 3, Precision::kFp32);
+  auto f = torch::randn({5, 20});
+  auto reference = dec->deconvs->forward(dec->fc(f).view({5, 32 * 4, 1, 1}));
+  EXPECT_TRUE(torch::allclose(dec(f), reference, 1e-5, 1e-5));
+}
+
 TEST(DreamerNetworks, RssmStepsKeepShapesAndThePosteriorSharesThePriorsDeterministicState) {
   torch::manual_seed(2);
   Rssm rssm(30, 200, 200, 6, 1024);

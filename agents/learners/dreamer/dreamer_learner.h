@@ -112,7 +112,8 @@ struct ConvDecoderImpl : torch::nn::Module {
   int depth;
   Precision precision;
   torch::nn::Linear fc{nullptr};
-  torch::nn::Sequential deconvs{nullptr};
+  torch::nn::Sequential deconvs{nullptr};  ///< the whole stack, as the reference's layers
+  torch::nn::Sequential rest{nullptr};  ///< deconvs after the first and its ReLU (not registered)
 };
 TORCH_MODULE(ConvDecoder);
 
