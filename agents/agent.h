@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "categories/properties.h"
 #include "common/enum_names.h"
@@ -101,6 +102,27 @@ class TrainingStats {
   /// ...}, only the terms this learner has), and "updates": their count; an empty object when
   /// there were none.
   virtual nlohmann::json TakeTrainingStats() = 0;
+};
+
+/// One row of a world model's views: an image per frame shown to it, channels-first uint8.
+struct ModelView {
+  std::string name;  ///< what the row shows ("reconstruction", "task", "distractor", "mask", ...)
+  int channels = 3;
+  int height = 0;
+  int width = 0;
+  std::vector<std::vector<uint8_t>> images;  ///< one per frame, channels × height × width bytes
+};
+
+/// Optional, beside Agent (as Checkpointing): a learner with a world model that shows what the
+/// model makes of frames, for a person to look at (`render --run`).
+class ModelViews {
+ public:
+  virtual ~ModelViews() = default;
+
+  /// The model's rows of images for `frames`, observed in order after `actions` (actions[t] led
+  /// to frames[t]; actions[0] is ignored), one image per frame in every row.
+  virtual Result<std::vector<ModelView>> Views(const std::vector<suites::Observation>& frames,
+                                               const std::vector<suites::Action>& actions) = 0;
 };
 
 }  // namespace eh::agents

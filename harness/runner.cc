@@ -824,6 +824,37 @@ Result<RunOutcome> Interrupted(RunState& st, const Error& e) {
 
 }  // namespace
 
+Result<RestoredRun> RestoreRunFromCheckpoint(const std::string& db_path, int64_t run_id) {
+  EH_ASSIGN_OR_RETURN(db::Database db, db::Database::Open(db_path, db::OpenMode::kReadOnly));
+  EH_ASSIGN_OR_RETURN(const db::RunRecord run, db.GetRun(run_id));
+  RestoredRun out;
+  EH_ASSIGN_OR_RETURN(out.config, ConfigOfRun(run));
+  EH_ASSIGN_OR_RETURN(const std::optional<db::CheckpointRecord> latest,
+                      db.LatestCheckpoint(run_id));
+  if (!latest) {
+    return Fail(ErrorCode::kNotFound,
+                fmt::format("run {} has no checkpoint (a done run's are deleted unless it ran "
+                            "with --keep-checkpoints)",
+                            run_id));
+  }
+  EH_ASSIGN_OR_RETURN(const agents::AgentInfo info, ResolveRunAgent(out.config));
+  EH_ASSIGN_OR_RETURN(RunEnvironments envs, MakeEnvironments(out.config));
+  const std::string run_key = fmt::format("{}:{}", run.config_hash, run.spec.seed);
+  EH_ASSIGN_OR_RETURN(out.agent,
+                      info.make(AgentContextOf(out.config, *envs.train, run_id, run_key)));
+  auto* checkpointing = CheckpointingOf(*out.agent);
+  if (!checkpointing) {
+    return Fail(
+        ErrorCode::kInvalidArgument,
+        fmt::format("agent {} of run {} does not restore checkpoints", out.config.agent, run_id));
+  }
+  // Read from where the layout puts it, as a resuming run does.
+  EH_TRY(checkpointing->Restore(db::CheckpointPath(db_path, run_id, latest->env_steps)));
+  out.env = std::move(envs.train);
+  out.env_steps = latest->env_steps;
+  return out;
+}
+
 Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const WorkerIdentity& me,
                               const ExecuteOptions& options, std::string* failure,
                               const std::function<void(const db::EpisodeRecord&)>& on_episode) {

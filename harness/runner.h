@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -145,6 +146,20 @@ Result<agents::AgentInfo> ResolveAgent(const RunConfig& config);
 /// The task's tags and normalisation come from `tasks` (built-ins plus registered tasks).
 Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config,
                             const categories::TaskTable& tasks = categories::BuiltinTaskTable());
+
+/// A run's agent restored from the run's newest checkpoint, beside an environment made with the
+/// run's settings: what `render --run` shows a world model's views with.
+struct RestoredRun {
+  RunConfig config;
+  std::unique_ptr<suites::Environment> env;
+  std::unique_ptr<agents::Agent> agent;
+  int64_t env_steps = 0;  ///< the checkpoint's training steps
+};
+
+/// Restores run `run_id` of the database at `db_path` (opened read-only; nothing is written)
+/// from its newest checkpoint: kNotFound when it has none (a done run's are deleted unless it ran
+/// with --keep-checkpoints), kInvalidArgument when the agent cannot restore one.
+Result<RestoredRun> RestoreRunFromCheckpoint(const std::string& db_path, int64_t run_id);
 
 /// Rebuilds a run's config from its database row (settings JSON + seed).
 Result<RunConfig> ConfigOfRun(const db::RunRecord& run);

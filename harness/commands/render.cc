@@ -1,10 +1,14 @@
-// `evalharness render --task T --out sheet.png`: a contact sheet of what the agent sees.
+// `evalharness render --task T --out sheet.png`: a contact sheet of what the agent sees; with
+// --run N instead, what a world-model learner's model makes of it (restored from the run's newest
+// checkpoint).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "categories/properties.h"
 #include "harness/commands/commands.h"
 #include "harness/contact_sheet.h"
 #include "harness/exit_codes.h"
+#include "harness/model_sheet.h"
 
 namespace eh::harness {
 namespace {
@@ -13,7 +17,13 @@ class RenderCommand final : public Command {
  public:
   RenderCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
     app_ = app.add_subcommand("render", "Write a contact sheet of a task's pixel observations");
-    app_->add_option("--task", req_.task, "Task to render")->required();
+    auto* task = app_->add_option("--task", req_.task, "Task to render");
+    auto* run = app_->add_option("--run", run_,
+                                 "A world-model learner's run (of --db): its model's views of one "
+                                 "evaluation episode, from the run's newest checkpoint")
+                    ->check(CLI::PositiveNumber);
+    task->excludes(run);
+    run->excludes(task);
     app_->add_option("--distractor", distractor_, "none | natural-video");
     app_->add_option("--centring", centring_, "centred | off-centre | zoomed-out");
     app_->add_option("--render", req_.env.render.name, "Render setting: dmc | fast");
@@ -31,6 +41,10 @@ class RenderCommand final : public Command {
   }
 
   int Execute() override {
+    if (run_ > 0) return ExecuteRun();
+    if (req_.task.empty()) {
+      return ReportError(Error{ErrorCode::kInvalidArgument, "render needs --task or --run"});
+    }
     auto d = categories::ParseDistractor(distractor_);
     if (!d) return ReportError(d.error());
     auto c = categories::ParseCentring(centring_);
@@ -50,7 +64,25 @@ class RenderCommand final : public Command {
   }
 
  private:
+  // The run's own task and pipeline: --task's options do not apply.
+  int ExecuteRun() {
+    ModelSheetRequest r;
+    r.db_path = common_.db_path;
+    r.run_id = run_;
+    r.seed = req_.seed;
+    r.steps = req_.steps;
+    r.frames = req_.frames;
+    auto sheet = RenderModelSheet(r);
+    if (!sheet) return ReportError(sheet.error());
+    if (auto st = WritePng(sheet->image, out_); !st) return ReportError(st.error());
+    fmt::print("wrote {} ({}x{}): run {} at {} training steps; rows: {}\n", out_,
+               sheet->image.width, sheet->image.height, run_, sheet->env_steps,
+               fmt::join(sheet->rows, ", "));
+    return kExitOk;
+  }
+
   ContactSheetRequest req_;
+  int64_t run_ = 0;
   std::string distractor_ = "none";
   const CommonOptions& common_;
   std::string centring_ = "centred";

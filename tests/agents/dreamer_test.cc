@@ -316,6 +316,28 @@ TEST_F(DreamerLearnerTest, TiaTrainsBothStreamsAndTheAdversarialHead) {
   EXPECT_GT(l.ParameterCount(), d.ParameterCount());
 }
 
+TEST_F(DreamerLearnerTest, ViewsDecodeEveryFrameOfASequence) {
+  // Dreamer shows its reconstruction, TIA the joint image, its halves, the mask and the
+  // distractor alone: one [T, 3, 64, 64] uint8 image stack each.
+  const Shapes s = Continuous();
+  const Hyper h = SmallHyper();
+  const Batch b = FixedBatch(s, 5, 1, 6);
+  Learner d(s, DreamerFlavour::kDreamer, h, torch::kCPU, 1);
+  auto dv = d.Views(b.obs, b.action);
+  ASSERT_EQ(dv.size(), 1u);
+  EXPECT_EQ(dv[0].first, "reconstruction");
+  EXPECT_EQ(dv[0].second.sizes(), (std::vector<int64_t>{5, 3, 64, 64}));
+  EXPECT_EQ(dv[0].second.scalar_type(), torch::kUInt8);
+  Learner t(s, DreamerFlavour::kTia, h, torch::kCPU, 1);
+  std::vector<std::string> names;
+  for (const auto& [name, images] : t.Views(b.obs, b.action)) {
+    names.push_back(name);
+    EXPECT_EQ(images.sizes(), (std::vector<int64_t>{5, 3, 64, 64})) << name;
+  }
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"joint", "task", "distractor", "mask", "distractor alone"}));
+}
+
 TEST_F(DreamerLearnerTest, DiscreteActionsAreOneHotAndExploreEpsilonGreedily) {
   Shapes s;
   s.discrete = true;

@@ -1259,13 +1259,31 @@ TEST_F(CliTest, WorldModelsTrainOnBothSuitesWithTheFramesTheyAskFor) {
           "batch_length": 8, "prefill": 300, "train_every": 200, "train_steps": 2, "pretrain": 2,
           "horizon": 4, "disen_cnn_depth": 4, "disen_deter": 16, "disen_stoch": 4,
           "num_reward_opt_iters": 2})";
-  auto run = Eh({"run", "--category",      "C8", "--agents",       "dreamer,tia", "--tasks",
-                 kTask, "--seeds",         "1",  "--steps",        "1000",        "--eval-every",
-                 "0",   "--eval-episodes", "1",  "--render",       "fast",        "--workers",
-                 "1",   "--threads",       "1",  "--agent-config", small,         "--db",
-                 db_},
+  auto run = Eh({"run",         "--category",
+                 "C8",          "--agents",
+                 "dreamer,tia", "--tasks",
+                 kTask,         "--seeds",
+                 "1",           "--steps",
+                 "1000",        "--eval-every",
+                 "0",           "--eval-episodes",
+                 "1",           "--render",
+                 "fast",        "--workers",
+                 "1",           "--threads",
+                 "1",           "--agent-config",
+                 small,         "--keep-checkpoints",
+                 "--db",        db_},
                 std::chrono::seconds(200));
   ASSERT_EQ(run.exit_code, 0) << run.err;
+  // A kept checkpoint shows what the model makes of an evaluation episode: for tia, the joint
+  // image, its task and distractor halves, the mask and the distractor alone.
+  const auto tia_id = Query(db_, "SELECT id FROM runs WHERE agent = 'tia'").at(0)["id"];
+  auto sheet = Eh({"render", "--run", std::to_string(tia_id.get<int64_t>()), "--db", db_,
+                   "--frames", "4", "--out", dir_ + "/tia.png"});
+  ASSERT_EQ(sheet.exit_code, 0) << sheet.err;
+  EXPECT_TRUE(Contains(sheet.out, "rows: observation, joint, task, distractor, mask")) << sheet.out;
+  EXPECT_TRUE(std::filesystem::exists(dir_ + "/tia.png"));
+  auto both = Eh({"render", "--run", "1", "--task", kTask, "--db", db_, "--out", dir_ + "/x.png"});
+  EXPECT_EQ(both.exit_code, 2) << both.err;
   auto arcade = Eh({"run",
                     "--category",
                     "C1",
@@ -1291,6 +1309,13 @@ TEST_F(CliTest, WorldModelsTrainOnBothSuitesWithTheFramesTheyAskFor) {
                     db_},
                    std::chrono::seconds(200));
   ASSERT_EQ(arcade.exit_code, 0) << arcade.err;
+  // Its checkpoints were not kept: nothing to show, and the message says why.
+  const auto breakout_id =
+      Query(db_, "SELECT id FROM runs WHERE task = 'arcade/breakout'").at(0)["id"];
+  auto none = Eh({"render", "--run", std::to_string(breakout_id.get<int64_t>()), "--db", db_,
+                  "--out", dir_ + "/none.png"});
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_TRUE(Contains(none.err, "--keep-checkpoints")) << none.err;
   const auto rows = Query(
       db_,
       "SELECT id, agent, task, status, json_extract(config_json, '$.observation.width') AS w, "

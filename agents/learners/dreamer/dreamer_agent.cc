@@ -19,7 +19,10 @@
 namespace eh::agents {
 namespace {
 
-class DreamerAgent final : public Agent, public Checkpointing, public TrainingStats {
+class DreamerAgent final : public Agent,
+                           public Checkpointing,
+                           public TrainingStats,
+                           public ModelViews {
  public:
   DreamerAgent(const AgentContext& ctx, DreamerFlavour flavour, const dreamer::Hyper& h,
                const dreamer::Shapes& shapes, torch::Device device, ReplayBuffer replay,
@@ -71,19 +74,7 @@ class DreamerAgent final : public Agent, public Checkpointing, public TrainingSt
         episode_started_ = true;
       }
       EH_TRY(input_.Check(t.next_observation));
-      if (shapes_.discrete) {
-        if (t.action.discrete < 0 || t.action.discrete >= shapes_.action_dim) {
-          return Fail(ErrorCode::kAgent, fmt::format("{}: action {} outside 0..{}", name_,
-                                                     t.action.discrete, shapes_.action_dim - 1));
-        }
-        action_buf_[0] = static_cast<float>(t.action.discrete);
-      } else {
-        for (size_t k = 0; k < action_buf_.size(); ++k) {
-          const double lo = spec_.action.low[k], hi = spec_.action.high[k];
-          action_buf_[k] =
-              static_cast<float>(2.0 * (t.action.continuous[k] - lo) / (hi - lo) - 1.0);
-        }
-      }
+      EH_TRY(StoredAction(t.action, action_buf_.data()));
       replay_.Append(action_buf_.data(), static_cast<float>(t.reward),
                      static_cast<float>(t.discount), t.next_observation);
       if (t.last) episode_started_ = false;
@@ -128,8 +119,74 @@ class DreamerAgent final : public Agent, public Checkpointing, public TrainingSt
     });
   }
 
+  // The frames through the acting view (the centre crop under crop), the actions as the replay
+  // stores them (one-hot for discrete ones), and the learner's decoded rows.
+  Result<std::vector<ModelView>> Views(const std::vector<suites::Observation>& frames,
+                                       const std::vector<suites::Action>& actions) override {
+    std::vector<ModelView> rows;
+    Status made = GuardTorch(name_, "views", [&]() -> Status {
+      if (frames.empty() || actions.size() != frames.size()) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("{}: views need one action per frame ({} frames, {} actions)",
+                                name_, frames.size(), actions.size()));
+      }
+      const auto t = static_cast<int64_t>(frames.size());
+      const int64_t side = shapes_.size;
+      auto obs = torch::empty({t, 1, shapes_.channels, side, side}, torch::kUInt8);
+      auto act = torch::zeros({t, 1, shapes_.action_dim});
+      for (int64_t i = 0; i < t; ++i) {
+        const auto k = static_cast<size_t>(i);
+        EH_TRY(input_.Check(frames[k]));
+        obs[i].copy_(input_.Tensor(frames[k], augmenter_));
+        if (i == 0) continue;
+        EH_TRY(StoredAction(actions[k], action_buf_.data()));
+        if (shapes_.discrete) {
+          act[i][0][static_cast<int64_t>(action_buf_[0])] = 1.0F;
+        } else {
+          for (int64_t a = 0; a < shapes_.action_dim; ++a) {
+            act[i][0][a] = action_buf_[static_cast<size_t>(a)];
+          }
+        }
+      }
+      for (const auto& [name, images] : learner_.Views(obs, act)) {
+        ModelView row{name,
+                      static_cast<int>(images.size(1)),
+                      static_cast<int>(images.size(2)),
+                      static_cast<int>(images.size(3)),
+                      {}};
+        const auto bytes = static_cast<size_t>(images[0].numel());
+        for (int64_t i = 0; i < t; ++i) {
+          const auto* p = images[i].contiguous().data_ptr<uint8_t>();
+          row.images.emplace_back(p, p + bytes);
+        }
+        rows.push_back(std::move(row));
+      }
+      return {};
+    });
+    EH_TRY(made);
+    return rows;
+  }
+
  private:
   AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
+
+  // `a` as the replay stores it: the action's index for discrete actions, else each component
+  // scaled to [-1, 1] from the spec's box.
+  Status StoredAction(const suites::Action& a, float* out) const {
+    if (shapes_.discrete) {
+      if (a.discrete < 0 || a.discrete >= shapes_.action_dim) {
+        return Fail(ErrorCode::kAgent, fmt::format("{}: action {} outside 0..{}", name_, a.discrete,
+                                                   shapes_.action_dim - 1));
+      }
+      out[0] = static_cast<float>(a.discrete);
+      return {};
+    }
+    for (size_t k = 0; k < static_cast<size_t>(shapes_.action_dim); ++k) {
+      const double lo = spec_.action.low[k], hi = spec_.action.high[k];
+      out[k] = static_cast<float>(2.0 * (a.continuous[k] - lo) / (hi - lo) - 1.0);
+    }
+    return {};
+  }
 
   void ResetLatent() {
     latent_ = learner_.InitialState();

@@ -553,6 +553,36 @@ Losses Learner::Update(const Batch& batch) {
   return out;
 }
 
+std::vector<std::pair<std::string, torch::Tensor>> Learner::Views(const torch::Tensor& obs,
+                                                                  const torch::Tensor& actions) {
+  torch::NoGradGuard no_grad;
+  const int64_t t_len = obs.size(0), batch = obs.size(1), c = shapes_.channels;
+  auto frames = Preprocess(obs.flatten(0, 1));
+  auto action = actions.to(device_);
+  Observed main = Observe(rssm_, encoder_(frames).view({t_len, batch, -1}), action, gen_);
+  auto feat = Features(main.post).flatten(0, 1);
+  // Decoded means are in the frames' [−0.5, 0.5] scale.
+  const auto image = [](const torch::Tensor& x) {
+    return ((x + 0.5).clamp(0, 1) * 255).round().to(torch::kUInt8).to(torch::kCPU);
+  };
+  if (flavour_ != DreamerFlavour::kTia) return {{"reconstruction", image(decoder_(feat))}};
+  Observed dis =
+      Observe(disen_.rssm, disen_.encoder(frames).view({t_len, batch, -1}), action, gen_);
+  auto dfeat = Features(dis.post).flatten(0, 1);
+  auto main_out = decoder_(feat);
+  auto dis_out = disen_.mask_decoder(dfeat);
+  auto mask = torch::sigmoid(
+      disen_.mask_conv(torch::cat({main_out.slice(1, c, 2 * c), dis_out.slice(1, c, 2 * c)}, 1)));
+  auto task = main_out.slice(1, 0, c), distractor = dis_out.slice(1, 0, c);
+  return {
+      {"joint", image(ComposeMasked(task, distractor, mask))},
+      {"task", image(task)},
+      {"distractor", image(distractor)},
+      {"mask",
+       (mask * 255).round().to(torch::kUInt8).expand({-1, 3, -1, -1}).contiguous().to(torch::kCPU)},
+      {"distractor alone", image(disen_.only_decoder(dfeat))}};
+}
+
 TorchParts Learner::Parts() {
   TorchParts p;
   p.modules = {{"encoder", encoder_.get()}, {"rssm", rssm_.get()},   {"decoder", decoder_.get()},

@@ -209,6 +209,13 @@ class Learner {
   /// the value's from the stopped returns on detached features (public for tests).
   std::pair<torch::Tensor, torch::Tensor> BehaviourLosses(const LatentState& start);
 
+  /// What the world model makes of a sequence: frames [T, 1, C, H, W] uint8 observed after
+  /// actions [T, 1, A], decoded from the posteriors, as named [T, 3, H, W] uint8 images (dreamer:
+  /// the reconstruction; tia: the joint image, the task and distractor halves, the mask, the
+  /// distractor-only reconstruction).
+  std::vector<std::pair<std::string, torch::Tensor>> Views(const torch::Tensor& frames,
+                                                           const torch::Tensor& actions);
+
   /// The learner's whole state (networks, optimisers, generator) as bytes, and back into a
   /// learner made with the same shapes, flavour and settings (throws c10::Error on mismatch).
   std::string SaveState();
