@@ -283,10 +283,9 @@ Result<CategorySet> CategorySet::Parse(const std::string& json_text, const std::
                 fmt::format("{}: {}: nested more than {} levels deep (a categories file needs 4)",
                             origin, DescribeOffset(json_text, *deep), kMaxJsonDepth));
   }
-  nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) {
-    return Fail(ErrorCode::kInvalidArgument, origin + ": not valid JSON");
-  }
+  auto parsed = ParseJsonText(json_text);
+  if (!parsed) return Fail(ErrorCode::kInvalidArgument, origin + ": " + parsed.error().message);
+  nlohmann::json doc = std::move(*parsed);
   if (!doc.is_object() || !doc.contains("categories") || !doc.at("categories").is_array()) {
     return Fail(ErrorCode::kInvalidArgument,
                 origin + ": expected an object with a 'categories' list");

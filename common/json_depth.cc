@@ -1,5 +1,11 @@
 #include "common/json_depth.h"
 
+#include <fmt/format.h>
+
+#include <string>
+
+#include "common/utf8.h"
+
 namespace eh {
 
 std::optional<size_t> JsonTooDeepAt(std::string_view text, int max_depth) {
@@ -22,6 +28,29 @@ std::optional<size_t> JsonTooDeepAt(std::string_view text, int max_depth) {
     }
   }
   return std::nullopt;
+}
+
+Result<nlohmann::json> ParseJsonText(std::string_view text) {
+  if (auto deep = JsonTooDeepAt(text)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: nested more than {} levels deep", DescribeOffset(text, *deep),
+                            kMaxJsonDepth));
+  }
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // "[json.exception.parse_error.101] parse error at line 3, column 14: syntax error while
+    // parsing object - unexpected '}'; expected string literal": the part after the position.
+    std::string why = e.what();
+    const auto at = why.find(" at line ");
+    if (at != std::string::npos) why = why.substr(at + 4);
+    const auto syntax = why.find(": syntax error while parsing ");
+    if (syntax != std::string::npos) {
+      const auto dash = why.find(" - ", syntax);
+      if (dash != std::string::npos) why = why.substr(0, syntax) + ": " + why.substr(dash + 3);
+    }
+    return Fail(ErrorCode::kInvalidArgument, "not valid JSON: " + why);
+  }
 }
 
 }  // namespace eh

@@ -148,10 +148,12 @@ Result<std::vector<RawRow>> RowsFromJson(const std::string& text) {
                 fmt::format("{}: nested more than {} levels deep (rows are flat objects)",
                             DescribeOffset(text, *deep), kMaxJsonDepth));
   }
-  auto doc = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) {
-    return Fail(ErrorCode::kInvalidArgument, "not valid JSON (expected an array of row objects)");
+  auto parsed = ParseJsonText(text);
+  if (!parsed) {
+    return Fail(ErrorCode::kInvalidArgument,
+                parsed.error().message + " (expected an array of row objects)");
   }
+  auto doc = std::move(*parsed);
   if (doc.is_object() && doc.contains("rows")) doc = doc["rows"];
   if (!doc.is_array()) {
     return Fail(ErrorCode::kInvalidArgument,

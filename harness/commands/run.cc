@@ -123,8 +123,13 @@ class RunCommand final : public Command {
             Error{ErrorCode::kInvalidArgument,
                   fmt::format("--agent-config is nested more than {} levels deep", kMaxJsonDepth)});
       }
-      req_.agent_config = nlohmann::json::parse(agent_config_, nullptr, false);
-      if (req_.agent_config.is_discarded() || !req_.agent_config.is_object()) {
+      auto parsed = ParseJsonText(agent_config_);
+      if (!parsed) {
+        return ReportError(
+            Error{ErrorCode::kInvalidArgument, "--agent-config: " + parsed.error().message});
+      }
+      req_.agent_config = std::move(*parsed);
+      if (!req_.agent_config.is_object()) {
         return ReportError(Error{ErrorCode::kInvalidArgument,
                                  "--agent-config is not a JSON object: " + agent_config_});
       }

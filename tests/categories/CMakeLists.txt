@@ -2,7 +2,7 @@
 # tests (tests/common).
 add_executable(categories_tests categories_test.cc names_test.cc status_test.cc utf8_test.cc
                                 ../common/process_test.cc ../common/allocator_test.cc
-                                ../common/files_test.cc)
+                                ../common/files_test.cc ../common/json_text_test.cc)
 target_link_libraries(categories_tests PRIVATE eh_categories GTest::gtest_main)
 evalharness_warnings(categories_tests)
 target_compile_definitions(categories_tests PRIVATE EVALHARNESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
