@@ -2,9 +2,11 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 
 namespace eh::agents {
 
@@ -19,6 +21,15 @@ class LossMeans {
     auto& s = sums_[name];
     s.first += value;
     ++s.second;
+  }
+
+  /// One update's terms at once: BeginUpdate, then Add for each term that is not 0 (a 0 is a
+  /// term the learner has not, or did not compute in this update, and is left out).
+  void AddUpdate(std::initializer_list<std::pair<const char*, double>> terms) {
+    BeginUpdate();
+    for (const auto& [name, value] : terms) {
+      if (value != 0) Add(name, value);
+    }
   }
 
   /// {"updates": n, name: mean, ...} since the last call, then starts over; {} without updates.

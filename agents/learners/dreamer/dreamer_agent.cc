@@ -280,20 +280,16 @@ class DreamerAgent final : public Agent,
   }
 
   void RecordLosses(const dreamer::Losses& l) {
-    loss_means_.BeginUpdate();
-    const std::pair<const char*, double> terms[] = {{"model", l.model},
-                                                    {"kl", l.kl},
-                                                    {"image", l.image},
-                                                    {"reward", l.reward},
-                                                    {"pcont", l.pcont},
-                                                    {"actor", l.actor},
-                                                    {"value", l.value},
-                                                    {"disen_kl", l.disen_kl},
-                                                    {"disen_image", l.disen_image},
-                                                    {"disen_reward", l.disen_reward}};
-    for (const auto& [name, value] : terms) {
-      if (value != 0) loss_means_.Add(name, value);
-    }
+    loss_means_.AddUpdate({{"model", l.model},
+                           {"kl", l.kl},
+                           {"image", l.image},
+                           {"reward", l.reward},
+                           {"pcont", l.pcont},
+                           {"actor", l.actor},
+                           {"value", l.value},
+                           {"disen_kl", l.disen_kl},
+                           {"disen_image", l.disen_image},
+                           {"disen_reward", l.disen_reward}});
   }
 
   std::string name_;

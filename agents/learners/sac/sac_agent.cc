@@ -270,21 +270,17 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   // The update's loss terms into the running means; a term is 0 where the flavour has no such
   // loss or did not compute it this update (the actor's every other one), and is then left out.
   void RecordLosses(const sac::Losses& l) {
-    loss_means_.BeginUpdate();
-    const std::pair<const char*, double> terms[] = {{"critic", l.critic},
-                                                    {"actor", l.actor},
-                                                    {"alpha", l.alpha},
-                                                    {"transition", l.transition},
-                                                    {"reward", l.reward},
-                                                    {"contrastive", l.contrastive},
-                                                    {"reconstruction", l.reconstruction},
-                                                    {"next_frame", l.next_frame},
-                                                    {"bisimulation", l.bisimulation},
-                                                    {"spr", l.spr},
-                                                    {"value", l.value}};
-    for (const auto& [name, value] : terms) {
-      if (value != 0) loss_means_.Add(name, value);
-    }
+    loss_means_.AddUpdate({{"critic", l.critic},
+                           {"actor", l.actor},
+                           {"alpha", l.alpha},
+                           {"transition", l.transition},
+                           {"reward", l.reward},
+                           {"contrastive", l.contrastive},
+                           {"reconstruction", l.reconstruction},
+                           {"next_frame", l.next_frame},
+                           {"bisimulation", l.bisimulation},
+                           {"spr", l.spr},
+                           {"value", l.value}});
   }
 
   CheckpointIdentity identity_;
