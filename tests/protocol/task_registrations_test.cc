@@ -97,7 +97,7 @@ TEST_F(TaskFileTest, MalformedFilesAreErrorsNamingTheFile) {
     const char* text;
     const char* message;
   } cases[] = {
-      {"{not json", "not an evalharness tasks file"},
+      {"{not json", "not valid JSON: line 1, column 3"},
       {R"({"format":"evalharness-agents","version":1,"agents":[]})", "not an evalharness tasks"},
       {R"({"format":"evalharness-tasks","version":9,"tasks":[]})", "format version 9"},
       {R"({"format":"evalharness-tasks","version":1,"tasks":[{"name":"ext/a"}]})",
