@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 
+#include "agents/external/registrations.h"
 #include "agents/precision.h"
 #include "agents/registry.h"
 #include "categories/category.h"
@@ -23,6 +25,8 @@ struct ListOptions {
   std::string what;
   std::vector<std::string> where;
   OutputFormat format = OutputFormat::kTable;
+  /// `list agents`: the registered external agents (--agents-file), listed after the built-ins.
+  std::vector<agents::ExternalAgentSpec> registered;
 };
 
 std::string Join(const std::vector<std::string>& v, const char* sep = ",") {
@@ -89,6 +93,17 @@ Result<TextTable> BuildTable(const ListOptions& o, const categories::CategorySet
       t.rows.push_back({a.name, a.family, a.version, Join(Names(a.action_types)),
                         agents::Availability(a), a.description});
     }
+    // Registered agents are in `run`'s default set too; a plugin whose file is gone is not
+    // available (a command's program is only found when it starts).
+    for (const auto& a : o.registered) {
+      const bool plugin = a.kind == "plugin";
+      const bool present = !plugin || std::filesystem::exists(a.plugin);
+      const std::string how = plugin ? "plugin " + a.plugin : "command: " + a.command;
+      t.rows.push_back({a.name, a.family, a.version, Join(Names(a.action_types)),
+                        present ? "yes" : "no: plugin file " + a.plugin + " is missing",
+                        a.description.empty() ? "registered; " + how
+                                              : a.description + " (registered; " + how + ")"});
+    }
   }
   // --where key=value keeps rows whose column `key` equals value or lists it (comma-separated);
   // "runnable=yes" matches the "yes" rows and "runnable=no" the rest.
@@ -142,6 +157,11 @@ class ListCommand final : public Command {
   int Execute() override {
     auto context = LoadTaskContext(common_);
     if (!context) return ReportError(context.error());
+    if (opts_.what == "agents") {
+      auto registered = agents::LoadRegistrations(common_.agents_file);
+      if (!registered) return ReportError(registered.error());
+      opts_.registered = std::move(*registered);
+    }
     auto t = BuildTable(opts_, context->cells, context->tasks);
     if (!t) return ReportError(t.error());
     if (opts_.format == OutputFormat::kJson) {
@@ -154,7 +174,9 @@ class ListCommand final : public Command {
       const auto col = std::find(t->header.begin(), t->header.end(), "available");
       if (opts_.what == "agents" && col != t->header.end()) {
         const auto i = static_cast<size_t>(col - t->header.begin());
-        for (auto& row : t->rows) {
+        const size_t builtins = agents::AllAgents().size();
+        for (size_t r = 0; r < builtins && r < t->rows.size(); ++r) {
+          auto& row = t->rows[r];
           if (row[i].rfind("no: ", 0) == 0) reason = row[i].substr(4), row[i] = "no";
         }
       }

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "agents/external/registrations.h"
 #include "agents/registry.h"
 #include "categories/category.h"
 #include "categories/tasks.h"
@@ -43,7 +44,8 @@ struct CellCheck {
 
 std::string Tasks(size_t n) { return fmt::format("{} task{}", n, n == 1 ? "" : "s"); }
 
-CellCheck Check(const categories::Category& c, const suites::TaskCatalogue& catalogue) {
+CellCheck Check(const categories::Category& c, const suites::TaskCatalogue& catalogue,
+                const std::vector<agents::ExternalAgentSpec>& registered) {
   CellCheck out;
   out.id = c.id;
   const auto tasks = c.Tasks(catalogue.table());
@@ -69,16 +71,20 @@ CellCheck Check(const categories::Category& c, const suites::TaskCatalogue& cata
       in->not_runnable.push_back({t->name, ok.error().message});
     }
   }
-  for (const auto& a : agents::AllAgents()) {
-    bool fits = true;
-    for (const auto* t : tasks) fits = fits && a.Supports(t->action_type);
-    if (!fits) continue;
-    out.agents.push_back(a.name);
+  // The built-ins, then the registered agents (which `run` plans by default too).
+  const auto add = [&](const std::string& name, const std::string& family,
+                       const std::vector<categories::ActionType>& types) {
+    for (const auto* t : tasks) {
+      if (std::find(types.begin(), types.end(), t->action_type) == types.end()) return;
+    }
+    out.agents.push_back(name);
     auto f = std::find_if(out.families.begin(), out.families.end(),
-                          [&](const auto& entry) { return entry.first == a.family; });
-    if (f == out.families.end()) f = out.families.insert(out.families.end(), {a.family, {}});
-    f->second.push_back(a.name);
-  }
+                          [&](const auto& entry) { return entry.first == family; });
+    if (f == out.families.end()) f = out.families.insert(out.families.end(), {family, {}});
+    f->second.push_back(name);
+  };
+  for (const auto& a : agents::AllAgents()) add(a.name, a.family, a.action_types);
+  for (const auto& a : registered) add(a.name, a.family, a.action_types);
   if (out.agents.empty()) out.errors.push_back("no registered agent fits every task's action type");
   return out;
 }
@@ -174,11 +180,13 @@ class ValidateCommand final : public Command {
       if (!c) return ReportError(c.error());
       selected.push_back(*c);
     }
+    auto registered = agents::LoadRegistrations(common_.agents_file);
+    if (!registered) return ReportError(registered.error());
     const bool as_json = format_ == OutputFormat::kJson;
     int problems = 0;
     json cells_json = json::array();
     for (const auto* c : selected) {
-      const CellCheck check = Check(*c, catalogue);
+      const CellCheck check = Check(*c, catalogue, *registered);
       problems += !check.errors.empty();
       if (as_json) {
         cells_json.push_back(ToJson(check));

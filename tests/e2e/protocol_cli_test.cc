@@ -125,6 +125,21 @@ TEST_F(ProtocolCliTest, RegisteredPythonAgentRunsAndReportsLikeABuiltIn) {
   auto again = Eh(RunArgs({"--agents", "py-random"}));
   EXPECT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM runs")[0]["n"], 2);
+  // `list agents` and `validate` know it as `run` does: after the built-ins, under its family.
+  auto listed = Eh({"list", "agents", "--format", "json"});
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  bool found = false;
+  for (const auto& row : json::parse(listed.out)) {
+    if (row["name"] != "py-random") continue;
+    found = true;
+    EXPECT_EQ(row["family"], "none");
+    EXPECT_EQ(row["available"], "yes");
+    EXPECT_TRUE(Contains(row["description"].get<std::string>(), "random_agent.py")) << row.dump();
+  }
+  EXPECT_TRUE(found) << listed.out;
+  auto validated = Eh({"validate", "--category", "C8"});
+  ASSERT_EQ(validated.exit_code, 0) << validated.err;
+  EXPECT_TRUE(Contains(validated.out, "none: random, py-random")) << validated.out;
 }
 
 TEST_F(ProtocolCliTest, OneOffTorchSacAgent) {
