@@ -1,6 +1,7 @@
 #include "categories/category.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <fstream>
@@ -297,15 +298,29 @@ Result<CategorySet> CategorySet::Parse(const std::string& json_text, const std::
         ErrorCode::kInvalidArgument,
         fmt::format("{}: {} categories; a file holds at most {}", origin, cells.size(), kMaxCells));
   }
+  // Every cell is checked, so one pass over a hand-written file shows all its mistakes.
   std::set<std::string> ids;
+  std::vector<Error> errors;
   for (size_t i = 0; i < cells.size(); ++i) {
     auto c = ParseCell(cells[i], origin, i, table);
-    EH_TRY(c);
-    if (!ids.insert(c->id).second) {
-      return Fail(ErrorCode::kInvalidArgument,
-                  fmt::format("{}: category id '{}' defined twice", origin, c->id));
+    if (!c) {
+      errors.push_back(c.error());
+    } else if (!ids.insert(c->id).second) {
+      errors.push_back({ErrorCode::kInvalidArgument,
+                        fmt::format("{}: category id '{}' defined twice", origin, c->id)});
+    } else {
+      set.cells_.push_back(std::move(*c));
     }
-    set.cells_.push_back(std::move(*c));
+  }
+  if (errors.size() == 1) return tl::unexpected(errors.front());
+  if (!errors.empty()) {
+    constexpr size_t kShown = 20;
+    std::vector<std::string> lines;
+    for (size_t i = 0; i < errors.size() && i < kShown; ++i) lines.push_back(errors[i].message);
+    if (errors.size() > kShown)
+      lines.push_back(fmt::format("... and {} more", errors.size() - kShown));
+    return Fail(errors.front().code, fmt::format("{} errors in {}:\n  {}", errors.size(), origin,
+                                                 fmt::join(lines, "\n  ")));
   }
   return set;
 }
@@ -321,12 +336,15 @@ Result<CategorySet> CategorySet::FromFile(const std::string& path, const TaskTab
 Status CategorySet::Merge(const CategorySet& other) {
   std::map<std::string, const Category*> have;
   for (const auto& c : cells_) have.emplace(c.id, &c);
+  std::vector<std::string> taken;
   for (const auto& c : other.cells_) {
     if (auto it = have.find(c.id); it != have.end()) {
-      return Fail(ErrorCode::kInvalidArgument,
-                  fmt::format("{}: category id '{}' is already defined ({})", c.origin, c.id,
-                              it->second->origin));
+      taken.push_back(fmt::format("{}: category id '{}' is already defined ({})", c.origin, c.id,
+                                  it->second->origin));
     }
+  }
+  if (!taken.empty()) {
+    return Fail(ErrorCode::kInvalidArgument, fmt::format("{}", fmt::join(taken, "\n")));
   }
   cells_.insert(cells_.end(), other.cells_.begin(), other.cells_.end());
   return {};

@@ -172,6 +172,39 @@ TEST(Categories, UserFileAddsCellsAndRejectsBadOnes) {
   EXPECT_NE(missing.error().message.find("did you mean 'C"), std::string::npos);
 }
 
+TEST(Categories, EveryMistakeOfAFileIsReportedAtOnce) {
+  // Three bad cells and a duplicate id: one message lists all four, in file order, each with its
+  // own place; the good cell between them is not an error.
+  auto r = CategorySet::Parse(
+      R"({"categories":[{"id":"A","where":{"sute":"dmc"}},
+                        {"id":"B","where":{"suite":"dmc"}},
+                        {"id":"C","where":{"distractor":"video"}},
+                        {"id":"B","where":{"suite":"dmc"}},
+                        {"id":"D","where":{"tasks":["dmc/nope"]}}]})",
+      "mine.json");
+  ASSERT_FALSE(r);
+  const std::string& m = r.error().message;
+  EXPECT_EQ(m.rfind("4 errors in mine.json:\n  ", 0), 0u) << m;
+  const auto a = m.find("did you mean 'suite'"), c = m.find("video"),
+             b = m.find("category id 'B' defined twice"), d = m.find("dmc/nope");
+  ASSERT_NE(a, std::string::npos) << m;
+  ASSERT_NE(b, std::string::npos) << m;
+  ASSERT_NE(c, std::string::npos) << m;
+  ASSERT_NE(d, std::string::npos) << m;
+  EXPECT_TRUE(a < c && c < b && b < d) << m;
+  // One mistake keeps its one-line message.
+  auto one = CategorySet::Parse(R"({"categories":[{"id":"A","where":{"sute":"dmc"}}]})", "f");
+  ASSERT_FALSE(one);
+  EXPECT_EQ(one.error().message.find("errors in"), std::string::npos) << one.error().message;
+  // Merging over the built-ins names every id taken.
+  auto clash = CategorySet::Parse(R"({"categories":[{"id":"C1"},{"id":"C8"}]})", "f");
+  ASSERT_TRUE(clash);
+  auto merged = CategorySet::Builtin()->Merge(*clash);
+  ASSERT_FALSE(merged);
+  EXPECT_NE(merged.error().message.find("'C1'"), std::string::npos) << merged.error().message;
+  EXPECT_NE(merged.error().message.find("'C8'"), std::string::npos) << merged.error().message;
+}
+
 TEST(Categories, HostileFilesAreRefusedQuicklyWithAReason) {
   // 100 000 levels of nesting once overflowed the stack copying 'where': refused before parsing.
   const std::string deep = R"({"categories":[{"id":"x","where":)" + std::string(100000, '[') +
