@@ -3,9 +3,11 @@
 // with each run's newest checkpoint and its warnings.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -31,6 +33,72 @@ std::string FormatBytes(int64_t bytes) {
   if (b >= 1e6) return fmt::format("{:.1f} MB", b / 1e6);
   if (b >= 1e3) return fmt::format("{:.1f} kB", b / 1e3);
   return fmt::format("{} B", bytes);
+}
+
+// "3h 20m", "12m", "45s": a rough duration for an estimate.
+std::string FormatDuration(double seconds) {
+  const auto s = static_cast<int64_t>(seconds + 0.5);
+  if (s >= 3600) return fmt::format("{}h {}m", s / 3600, (s % 3600) / 60);
+  if (s >= 60) return fmt::format("{}m", s / 60);
+  return fmt::format("{}s", s);
+}
+
+// How far an unfinished run is: the training steps its stored episodes reached, of its budget,
+// and the time those episodes took (training and evaluation alike), which the estimate of the
+// rest extrapolates at the same pace.
+struct Progress {
+  int64_t steps = 0;
+  int64_t budget = 0;
+  double wall_s = 0;
+
+  // The seconds left at the pace so far; none before the first training episode is stored.
+  std::optional<double> EtaSeconds() const {
+    if (steps <= 0 || budget <= 0 || wall_s <= 0) return std::nullopt;
+    return wall_s * static_cast<double>(std::max<int64_t>(0, budget - steps)) /
+           static_cast<double>(steps);
+  }
+
+  // "12000/100000 steps (12%), about 3h 20m left".
+  std::string Text() const {
+    std::string out = fmt::format(
+        "{}/{} steps ({:.0f}%)", steps, budget,
+        budget > 0 ? 100.0 * static_cast<double>(steps) / static_cast<double>(budget) : 0.0);
+    if (auto eta = EtaSeconds()) out += ", about " + FormatDuration(*eta) + " left";
+    return out;
+  }
+};
+
+// The progress of every stored run that is not done, each read from its own file (opened once,
+// as LatestCheckpoints does). A file that cannot be read is reported; its runs show none.
+std::map<db::RunKey, Progress> UnfinishedProgress(const std::map<db::RunKey, db::RunState>& states,
+                                                  const Warn& warn) {
+  std::map<std::string, std::vector<std::pair<db::RunKey, const db::RunState*>>> by_file;
+  for (const auto& [key, state] : states) {
+    if (state.run.status != db::RunStatus::kDone) by_file[state.where].emplace_back(key, &state);
+  }
+  std::map<db::RunKey, Progress> out;
+  for (const auto& [path, runs] : by_file) {
+    auto db = db::Database::Open(path, db::OpenMode::kReadOnly, 5000);
+    if (!db) {
+      warn(fmt::format("no progress read from '{}': {}", path, db.error().message));
+      continue;
+    }
+    for (const auto& [key, state] : runs) {
+      auto episodes = db->Episodes(state->run.id);
+      if (!episodes) {
+        warn(fmt::format("no progress read from '{}': {}", path, episodes.error().message));
+        break;
+      }
+      Progress p;
+      p.budget = state->run.spec.budget_steps;
+      for (const auto& e : *episodes) {
+        if (e.phase == db::Phase::kTrain) p.steps = std::max(p.steps, e.env_steps);
+        p.wall_s += e.wall_s;
+      }
+      out.emplace(key, p);
+    }
+  }
+  return out;
 }
 
 // The newest checkpoint of every stored run that has one, each read from the file its state came
@@ -104,12 +172,26 @@ class StatusCommand final : public Command {
     // the table puts them after the detail, the JSON in fields of their own.
     auto add = [&](const std::string& label, const std::string& agent, const std::string& task,
                    int64_t seed, slurm::RunState state, const std::string& detail,
-                   const db::CheckpointRecord* checkpoint, const std::string& warning) {
+                   const db::CheckpointRecord* checkpoint, const std::string& warning,
+                   const Progress* progress) {
       ++counts[static_cast<int>(state)];
       std::string shown = detail;
       auto also = [&shown](const std::string& more) {
         shown += (shown.empty() ? "" : "; ") + more;
       };
+      // A running run's steps of its budget and the time left; a waiting one's steps so far.
+      nlohmann::json pj = nullptr;
+      if (progress && (state == slurm::RunState::kRunning || progress->steps > 0)) {
+        if (state == slurm::RunState::kRunning) {
+          also(progress->Text());
+        } else {
+          also(fmt::format("{}/{} steps stored", progress->steps, progress->budget));
+        }
+        const auto eta = progress->EtaSeconds();
+        pj = {{"env_steps", progress->steps},
+              {"budget_steps", progress->budget},
+              {"eta_s", eta ? nlohmann::json(*eta) : nlohmann::json()}};
+      }
       nlohmann::json cp = nullptr;
       if (checkpoint) {
         also(fmt::format("checkpoint at {} steps ({})", checkpoint->env_steps,
@@ -129,17 +211,20 @@ class StatusCommand final : public Command {
                       {"state", slurm::ToString(state)},
                       {"detail", detail},
                       {"checkpoint", cp},
+                      {"progress", pj},
                       {"warning", warning}});
     };
     // The stored row's checkpoint and warning for `add`, where the run is stored.
     std::map<db::RunKey, db::CheckpointRecord> checkpoints;
+    std::map<db::RunKey, Progress> progress;
     auto add_stored = [&](const std::string& label, const std::string& agent,
                           const std::string& task, int64_t seed, slurm::RunState state,
                           const std::string& detail, const db::RunKey& key,
                           const db::RunState* stored) {
       const auto cp = checkpoints.find(key);
+      const auto pr = progress.find(key);
       add(label, agent, task, seed, state, detail, cp == checkpoints.end() ? nullptr : &cp->second,
-          stored ? stored->run.warning : "");
+          stored ? stored->run.warning : "", pr == progress.end() ? nullptr : &pr->second);
     };
     if (!job_id_.empty()) {
       if (job_id_.find_first_not_of("0123456789") != std::string::npos) {
@@ -171,6 +256,7 @@ class StatusCommand final : public Command {
       auto states = db::CollectRunStates(have_db ? db_path : "", mine, warn);
       if (!states) return ReportError(states.error());
       checkpoints = LatestCheckpoints(*states, warn);
+      progress = UnfinishedProgress(*states, warn);
       for (const auto& c :
            slurm::ClassifyRuns(*plan, record->indices, *states, &*tasks, now, stale_after_s_)) {
         const auto& r = (*plan)[static_cast<size_t>(c.index)];
@@ -192,6 +278,7 @@ class StatusCommand final : public Command {
       auto states = db::CollectRunStates(have_db ? db_path : "", shards, warn);
       if (!states) return ReportError(states.error());
       checkpoints = LatestCheckpoints(*states, warn);
+      progress = UnfinishedProgress(*states, warn);
       for (const auto& [key, state] : *states) {
         const auto c = slurm::ClassifyStoredRun(&state, now, stale_after_s_);
         const auto& s = state.run.spec;

@@ -653,6 +653,22 @@ TEST_F(Reliability, AJournalOrDatabaseWriteThatFailsLeavesTheRunResumable) {
     auto status = Eh({"status", "--db", db_});
     EXPECT_TRUE(Contains(status.out, "pending 1")) << status.out;
     EXPECT_TRUE(Contains(status.out, "interrupted: ")) << status.out;
+    // With the training steps its stored episodes reached, of its budget.
+    auto as_json = Eh({"status", "--db", db_, "--format", "json"});
+    ASSERT_EQ(as_json.exit_code, 0) << as_json.err;
+    const auto progress = json::parse(as_json.out)["runs"][0]["progress"];
+    const auto stored = Query(db_,
+                              "SELECT COALESCE(MAX(env_steps), 0) AS s FROM episodes "
+                              "WHERE phase = 'train'")[0]["s"];
+    if (stored.get<int64_t>() == 0) {
+      EXPECT_TRUE(progress.is_null()) << progress.dump();
+    } else {
+      EXPECT_EQ(progress["env_steps"], stored) << progress.dump();
+      EXPECT_EQ(progress["budget_steps"], 4000) << progress.dump();
+      EXPECT_TRUE(
+          Contains(status.out, std::to_string(stored.get<int64_t>()) + "/4000 steps stored"))
+          << status.out;
+    }
   }
   auto last = Eh(RunArgs(db_, 1, 4000, 1));
   ASSERT_EQ(last.exit_code, 0) << last.err;
