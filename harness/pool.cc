@@ -17,6 +17,7 @@
 #include "common/process.h"
 #include "harness/exit_codes.h"
 #include "harness/stop_signal.h"
+#include "harness/table.h"
 #include "results_db/database.h"
 #include "results_db/episode_journal.h"
 
@@ -52,19 +53,15 @@ std::string Describe(db::Database& db, int64_t run_id) {
                      Printable(r->spec.task), r->spec.seed);
 }
 
-std::string FormatDuration(double s) {
-  if (!std::isfinite(s) || s < 0) return "--";
-  const auto t = static_cast<long>(s + 0.5);
-  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t % 3600) / 60);
-  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
-  return fmt::format("{}s", t);
-}
-
 // Progress in training env steps, read from the database (children write, the parent reads).
 class Progress {
  public:
-  Progress(db::Database& db, const std::vector<int64_t>& ids, bool bar)
-      : db_(db), ids_(ids.begin(), ids.end()), bar_(bar), start_(Clock::now()) {
+  Progress(db::Database& db, const std::vector<int64_t>& ids, bool bar, double line_every_s)
+      : db_(db),
+        ids_(ids.begin(), ids.end()),
+        bar_(bar),
+        start_(Clock::now()),
+        line_every_(line_every_s) {
     for (int64_t id : ids) {
       if (auto r = db_.GetRun(id)) {
         budget_[id] = r->spec.budget_steps;
@@ -75,12 +72,23 @@ class Progress {
   }
 
   void Update(int runs_finished, int runs_total) {
-    if (!bar_) return;
+    // Without a terminal, a plain line every line_every_ instead of the redrawn bar.
+    if (!bar_ && (line_every_ <= 0 ||
+                  std::chrono::duration<double>(Clock::now() - last_line_).count() < line_every_)) {
+      return;
+    }
     const int64_t done = Done();
     const double frac = total_ > 0 ? static_cast<double>(done) / static_cast<double>(total_) : 1;
     const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
     const double rate = static_cast<double>(done - initial_) / std::max(elapsed, 1e-9);
     const double eta = rate > 0 ? static_cast<double>(total_ - done) / rate : NAN;
+    if (!bar_) {
+      last_line_ = Clock::now();
+      fmt::print(stderr,
+                 "evalharness: {:.0f}% of the training steps, runs {}/{}, {:.0f} steps/s, ETA {}\n",
+                 frac * 100, runs_finished, runs_total, rate, FormatDuration(eta));
+      return;
+    }
     constexpr int kWidth = 30;
     const int filled = static_cast<int>(frac * kWidth);
     fmt::print(stderr, "\r[{}{}] {:3.0f}%  runs {}/{}  {:.0f} steps/s  ETA {}   ",
@@ -113,6 +121,8 @@ class Progress {
   Clock::time_point start_;
   int64_t total_ = 0;
   int64_t initial_ = 0;
+  double line_every_;
+  Clock::time_point last_line_ = Clock::now();  ///< the first line comes line_every_ after start
 };
 
 }  // namespace
@@ -126,7 +136,7 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
   const StopSignalScope stop(/*second_ends=*/false);
 
   PoolSummary summary;
-  Progress progress(*db, run_ids, options.progress_bar);
+  Progress progress(*db, run_ids, options.progress_bar, options.progress_every_s);
   std::deque<std::pair<int64_t, Clock::time_point>> queue;
   for (int64_t id : run_ids) queue.emplace_back(id, Clock::now());
   std::map<pid_t, std::pair<int64_t, Child>> active;  // by pid: run id and its worker

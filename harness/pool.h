@@ -16,6 +16,9 @@ struct PoolOptions {
   std::string db_path;
   int workers = 1;
   bool progress_bar = false;  ///< a redrawn bar with ETA (terminal) instead of plain lines
+  /// Without the bar: seconds between plain progress lines (0 = none), so a batch log shows
+  /// that the command is alive and how far it is.
+  double progress_every_s = 30;
   double stale_after_s = 30;
   ExecuteOptions execute;  ///< passed on to every run-cell child (its checkpoint settings)
 };

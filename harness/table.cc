@@ -1,6 +1,9 @@
 #include "harness/table.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 
 #include "common/csv.h"
 #include "common/names.h"
@@ -55,6 +58,14 @@ nlohmann::json ToJsonRows(const TextTable& t) {
     rows.push_back(o);
   }
   return rows;
+}
+
+std::string FormatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "--";
+  const auto t = static_cast<long>(s + 0.5);
+  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t % 3600) / 60);
+  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
 }
 
 }  // namespace eh::harness

@@ -34,6 +34,9 @@ struct TextTable {
 /// Space-aligned columns for a terminal.
 std::string FormatAligned(const TextTable& t);
 
+/// "3h05m", "12m04s", "45s" (a rounded duration for a person); "--" when not finite or negative.
+std::string FormatDuration(double seconds);
+
 /// RFC 4180 CSV (fields with commas, quotes or newlines are quoted).
 std::string FormatCsv(const TextTable& t);
 

@@ -75,6 +75,10 @@ class RunCommand final : public Command {
     app_->add_flag("--no-difficulty-ramping", no_ramping_,
                    "Arcade games: turn the published difficulty ramp off");
     app_->add_option("--workers", workers_, "Worker processes")->check(CLI::Range(1, 256));
+    app_->add_option("--progress-every", progress_every_s_,
+                     "Without a terminal: seconds between progress lines on stderr (0 = none; "
+                     "default 30)")
+        ->check(CLI::NonNegativeNumber);
     app_->add_flag("--dry-run", dry_run_, "Print the plan; write nothing");
     AddEnumOption(app_, "--format", &format_, kOutputFormatNames,
                   OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}),
@@ -176,6 +180,7 @@ class RunCommand final : public Command {
     pool.db_path = common_.db_path;
     pool.workers = workers_;
     pool.progress_bar = isatty(STDERR_FILENO) != 0;
+    pool.progress_every_s = progress_every_s_;
     pool.execute = execute_;
     auto summary = RunPool(ids, pool);
     if (!summary) return ReportError(summary.error());
@@ -300,6 +305,7 @@ class RunCommand final : public Command {
   CLI::Option* threads_opt_ = nullptr;
   std::string agent_config_;
   int workers_ = 2;
+  double progress_every_s_ = 30;  // --progress-every
   bool dry_run_ = false;
   bool no_report_ = false;
   bool no_ramping_ = false;

@@ -35,14 +35,6 @@ std::string FormatBytes(int64_t bytes) {
   return fmt::format("{} B", bytes);
 }
 
-// "3h 20m", "12m", "45s": a rough duration for an estimate.
-std::string FormatDuration(double seconds) {
-  const auto s = static_cast<int64_t>(seconds + 0.5);
-  if (s >= 3600) return fmt::format("{}h {}m", s / 3600, (s % 3600) / 60);
-  if (s >= 60) return fmt::format("{}m", s / 60);
-  return fmt::format("{}s", s);
-}
-
 // How far an unfinished run is: the training steps its stored episodes reached, of its budget,
 // and the time those episodes took (training and evaluation alike), which the estimate of the
 // rest extrapolates at the same pace.
@@ -58,7 +50,7 @@ struct Progress {
            static_cast<double>(steps);
   }
 
-  // "12000/100000 steps (12%), about 3h 20m left".
+  // "12000/100000 steps (12%), about 3h20m left".
   std::string Text() const {
     std::string out = fmt::format(
         "{}/{} steps ({:.0f}%)", steps, budget,

@@ -267,6 +267,20 @@ TEST_F(CliTest, CommandPastItsTimeoutIsKilledWithItsWorkers) {
   EXPECT_EQ(errno, ESRCH);
 }
 
+TEST_F(CliTest, WithoutATerminalRunPrintsAProgressLineAtItsInterval) {
+  // The e2e runner's stderr is a pipe: no bar. A line every 0.2 s over a run of about two
+  // seconds; at the default 30 s, none in so short a run.
+  auto args = RunArgs(db_, Budget{2, 4000, 0, 1, 1});
+  args.insert(args.end(), {"--progress-every", "0.2"});
+  auto r = Eh(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "% of the training steps, runs ")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "steps/s, ETA ")) << r.err;
+  auto quiet = Eh(RunArgs(dir_ + "/quiet.db", Budget{1, 1000, 0, 1, 1}));
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
+  EXPECT_FALSE(Contains(quiet.err, "% of the training steps")) << quiet.err;
+}
+
 TEST_F(CliTest, AMisspeltMallocChoiceIsWarnedAboutAndTheCommandStillWorks) {
   // /usr/bin/env puts the variable in front of the binary, as a user's shell would.
   auto r = e2e::RunCommand("/usr/bin/env", {"EVALHARNESS_MALLOC=glib", kBinary, "--version"}, dir_,
