@@ -515,11 +515,11 @@ agents::Checkpointing* CheckpointingOf(agents::Agent& agent) {
 // True if it resumed. A checkpoint that cannot be restored (missing, truncated, damaged, of
 // another run) is dropped with a warning stored in the run, and `*agent` is remade by `remake`
 // (a failed restore may have left it half loaded); an agent that cannot restore at all
-// (kUnavailable) starts over without a warning.
+// (kUnavailable) starts over without a warning here. `*warned` says whether it stored one.
 Result<bool> ResumeFromCheckpoint(
     RunState& st, const std::vector<db::EpisodeRecord>& stored,
     std::unique_ptr<agents::Agent>* agent,
-    const std::function<Result<std::unique_ptr<agents::Agent>>()>& remake) {
+    const std::function<Result<std::unique_ptr<agents::Agent>>()>& remake, bool* warned) {
   agents::Checkpointing* checkpointing = CheckpointingOf(**agent);
   if (!checkpointing) return false;
   auto latest = st.db.LatestCheckpoint(st.run_id);
@@ -546,6 +546,7 @@ Result<bool> ResumeFromCheckpoint(
     EH_TRY(st.db.AddRunWarning(
         st.run_id, fmt::format("checkpoint at {} steps not restored ({}); the run started over",
                                cp.env_steps, restored.error().message)));
+    *warned = true;
   }
   EH_TRY(st.db.DropCheckpoints(st.run_id));
   (void)db::RemoveOwned(st.db_path, path);  // a leftover only costs disk
@@ -553,6 +554,15 @@ Result<bool> ResumeFromCheckpoint(
   if (!fresh) return tl::unexpected(fresh.error());
   *agent = std::move(*fresh);
   return false;
+}
+
+// Train env steps of the stored episodes: the last stored train episode's count.
+int64_t TrainStepsOf(const std::vector<db::EpisodeRecord>& stored) {
+  int64_t train_steps = 0;
+  for (const auto& e : stored) {
+    if (e.phase == db::Phase::kTrain) train_steps = std::max(train_steps, e.env_steps);
+  }
+  return train_steps;
 }
 
 // The stored episodes the run continues after, with the run's journal opened. An agent that
@@ -566,7 +576,8 @@ Result<Result<std::vector<db::EpisodeRecord>>> PrepareStore(
   auto stored = st.db.Episodes(st.run_id);
   EH_TRY(stored);
   if (!stored->empty() && !(*agent)->ResumableAtEpisodeBoundary()) {
-    auto resumed = ResumeFromCheckpoint(st, *stored, agent, remake);
+    bool warned = false;
+    auto resumed = ResumeFromCheckpoint(st, *stored, agent, remake, &warned);
     if (!resumed && resumed.error().code != ErrorCode::kDatabase) {
       return Inner(tl::unexpected(resumed.error()));
     }
@@ -575,6 +586,15 @@ Result<Result<std::vector<db::EpisodeRecord>>> PrepareStore(
       stored = st.db.Episodes(st.run_id);
       EH_TRY(stored);
     } else {
+      // Starting over replaces what the last attempt stored: said with the run, so a report
+      // reader knows why its episodes were played twice.
+      if (!warned) {
+        EH_TRY(st.db.AddRunWarning(
+            st.run_id, fmt::format("restarted from its first episode, replacing {} stored "
+                                   "episode(s) ({} training steps): the agent resumes only from "
+                                   "a checkpoint and had none to restore",
+                                   stored->size(), TrainStepsOf(*stored))));
+      }
       EH_TRY(st.db.DiscardEpisodes(st.run_id));
       stored->clear();
     }
@@ -586,15 +606,6 @@ Result<Result<std::vector<db::EpisodeRecord>>> PrepareStore(
     st.journal.emplace(std::move(*opened));
   }
   return Inner(std::move(*stored));
-}
-
-// Train env steps of the stored episodes: the last stored train episode's count.
-int64_t TrainStepsOf(const std::vector<db::EpisodeRecord>& stored) {
-  int64_t train_steps = 0;
-  for (const auto& e : stored) {
-    if (e.phase == db::Phase::kTrain) train_steps = std::max(train_steps, e.env_steps);
-  }
-  return train_steps;
 }
 
 // What plays the run's episodes. `checkpointing` is the agent, where it asked for checkpoints.

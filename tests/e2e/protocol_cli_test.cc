@@ -3,6 +3,7 @@
 // its own run with the reason while the other runs complete.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -140,6 +141,32 @@ TEST_F(ProtocolCliTest, RegisteredPythonAgentRunsAndReportsLikeABuiltIn) {
   auto validated = Eh({"validate", "--category", "C8"});
   ASSERT_EQ(validated.exit_code, 0) << validated.err;
   EXPECT_TRUE(Contains(validated.out, "none: random, py-random")) << validated.out;
+}
+
+TEST_F(ProtocolCliTest, AnAgentThatCannotResumeStartsOverAndSaysWhatItReplaced) {
+  // An agent that keeps no checkpoint and does not say it is resumable at an episode boundary
+  // (the misbehaving agent in a mode that acts well: zeros): a worker killed at its third
+  // journal append leaves two stored episodes, which the rerun replaces from the first episode,
+  // saying so with the run.
+  Register("stateful", Misbehaving("zeros"));
+  std::vector<std::string> args = RunArgs({"--agents", "stateful"});
+  const auto steps = std::find(args.begin(), args.end(), "--steps");
+  ASSERT_NE(steps, args.end());
+  *(steps + 1) = "4000";
+  auto killed = Eh(args, kTimeout, {"EVALHARNESS_FAULT=journal-append:3"});
+  EXPECT_NE(killed.exit_code, 0) << killed.err;
+  const auto stored = Query("SELECT COUNT(*) AS n FROM episodes")[0]["n"].get<int64_t>();
+  ASSERT_EQ(stored, 2);
+  auto again = Eh(args);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const auto runs = Query("SELECT status, warning FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["status"], "done");
+  EXPECT_TRUE(Contains(runs[0]["warning"],
+                       "restarted from its first episode, replacing 2 stored "
+                       "episode(s) (2000 training steps)"))
+      << runs[0]["warning"];
+  EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'")[0]["n"], 4);
 }
 
 TEST_F(ProtocolCliTest, OneOffTorchSacAgent) {

@@ -3,6 +3,7 @@
 
     misbehaving_agent.py MODE    MODE: crash | segv | hang | garbage | huge_claim | wrong_shape |
                                        nan | out_of_range | exception | bad_version
+                                       (any other: acts well, zeros, and is not resumable)
 """
 
 import os
