@@ -89,9 +89,11 @@ TEST_F(ProtocolCliTest, RegisterListRemove) {
   auto list = Eh({"agents", "list", "--format", "json"});
   ASSERT_EQ(list.exit_code, 0) << list.err;
   auto rows = json::parse(list.out);
-  // The built-ins first (random; sac, baseline and its ablations where libtorch is built in).
-  const auto builtins = json::parse(Eh({"list", "agents", "--format", "json"}).out).size();
-  ASSERT_EQ(rows.size(), builtins + 1) << list.out;
+  // The built-ins first (random; sac, baseline and its ablations where libtorch is built in),
+  // then the registered one: the same agents as `list agents` shows.
+  const auto listed = json::parse(Eh({"list", "agents", "--format", "json"}).out);
+  ASSERT_EQ(rows.size(), listed.size()) << list.out;
+  EXPECT_EQ(listed.back()["name"], "py-random");
   EXPECT_EQ(rows[0]["name"], "random");
   const auto& py = rows.back();
   EXPECT_EQ(py["name"], "py-random");
@@ -101,7 +103,7 @@ TEST_F(ProtocolCliTest, RegisterListRemove) {
   EXPECT_EQ(typo.exit_code, 2);
   EXPECT_TRUE(Contains(typo.err, "py-random")) << typo.err;  // did you mean
   ASSERT_EQ(Eh({"agents", "remove", "py-random"}).exit_code, 0);
-  EXPECT_EQ(json::parse(Eh({"agents", "list", "--format", "json"}).out).size(), builtins);
+  EXPECT_EQ(json::parse(Eh({"agents", "list", "--format", "json"}).out).size(), listed.size() - 1);
 }
 
 TEST_F(ProtocolCliTest, RegisteredPythonAgentRunsAndReportsLikeABuiltIn) {
