@@ -50,6 +50,15 @@ Result<nlohmann::json> ParseJsonText(std::string_view text) {
       if (dash != std::string::npos) why = why.substr(0, syntax) + ": " + why.substr(dash + 3);
     }
     return Fail(ErrorCode::kInvalidArgument, "not valid JSON: " + why);
+  } catch (const nlohmann::json::exception& e) {
+    // The parser's other refusals carry no position: a number too large for a double
+    // ("[json.exception.out_of_range.406] number overflow parsing '1e444445'").
+    std::string why = e.what();
+    const auto id_end = why.find("] ");
+    if (why.rfind("[json.exception.", 0) == 0 && id_end != std::string::npos) {
+      why = why.substr(id_end + 2);
+    }
+    return Fail(ErrorCode::kInvalidArgument, "not valid JSON: " + why);
   }
 }
 

@@ -27,6 +27,12 @@ TEST(JsonText, ParsesAndSaysWhereTextStopsBeingJson) {
   EXPECT_NE(cut.error().message.find("line 1, column 17: unexpected end of input"),
             std::string::npos)
       << cut.error().message;
+  // A number no double holds: refused with the parser's words (found by fuzz_import), never
+  // thrown past the function.
+  auto huge = ParseJsonText("[1e444445]");
+  ASSERT_FALSE(huge);
+  EXPECT_EQ(huge.error().message, "not valid JSON: number overflow parsing '1e444445'")
+      << huge.error().message;
   // Too deep: the bracket that opens the 65th level, before anything is parsed.
   auto deep = ParseJsonText(std::string(100, '[') + std::string(100, ']'));
   ASSERT_FALSE(deep);
