@@ -38,6 +38,8 @@ FaultPlan FaultPlan::Parse(const std::string& text) {
     plan.point_ = FaultPoint::kJournalAppend;
   } else if (name == "db-store") {
     plan.point_ = FaultPoint::kDatabaseStore;
+  } else if (name == "loss-log-append") {
+    plan.point_ = FaultPoint::kLossLogAppend;
   } else {
     return plan;
   }

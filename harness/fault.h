@@ -16,6 +16,7 @@ enum class FaultPoint {
   kEvalStep,         ///< an environment step of an evaluation episode
   kJournalAppend,    ///< an episode appended to the run's journal
   kDatabaseStore,    ///< journaled episodes stored in the database
+  kLossLogAppend,    ///< a training episode's losses appended to the run's loss log
 };
 
 /// Which point to stop at, and at which hit of it (counting from 1, in this process).
@@ -26,7 +27,8 @@ class FaultPlan {
 
   /// Parses "POINT:N" (a kill at the Nth hit) or "POINT:N:ENOSPC" / "POINT:N:EIO" (that write
   /// fails with that error instead), POINT one of checkpoint-write, eval-step, journal-append,
-  /// db-store (an error at eval-step means nothing); anything else (or "") is no fault.
+  /// db-store, loss-log-append (an error at eval-step means nothing); anything else (or "") is
+  /// no fault.
   static FaultPlan Parse(const std::string& text);
 
   /// The plan in $EVALHARNESS_FAULT.

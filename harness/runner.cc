@@ -630,7 +630,9 @@ void LogLosses(RunState& st, const Players& p, const db::EpisodeRecord& rec) {
       '\n';
   // Folder and file are made without following links: a planted one must not be appended to.
   std::string why;
-  if (auto made = db::MakeOwnedFolder(st.db_path, fs::path(path).parent_path()); !made) {
+  if (const int err = st.faults.WriteFault(FaultPoint::kLossLogAppend)) {
+    why = FaultPlan::Injected(err);
+  } else if (auto made = db::MakeOwnedFolder(st.db_path, fs::path(path).parent_path()); !made) {
     why = made.error().message;
   } else if (const int fd = db::OpenForAppendNoFollow(path); fd < 0) {
     why = std::strerror(errno);

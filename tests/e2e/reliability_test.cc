@@ -460,6 +460,28 @@ TEST_F(LearnerResume, ACheckpointThatCannotBeWrittenCostsAWarningNotTheRun) {
   ExpectAsIfNeverInterrupted();
 }
 
+TEST_F(LearnerResume, ALossLogThatCannotBeWrittenCostsAWarningNotTheRun) {
+  // The loss log's third append fails as a full disk makes it fail: the run finishes with the
+  // returns of an uninterrupted run, and its warning says which file and why, once.
+  auto r = Eh(LearnerArgs(db_), std::chrono::seconds(300),
+              {"EVALHARNESS_FAULT=loss-log-append:3:ENOSPC"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto runs = Query(db_, "SELECT id, status, warning FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["status"], "done");
+  const std::string warning = runs[0]["warning"];
+  EXPECT_TRUE(Contains(warning, "the loss log ")) << warning;
+  EXPECT_TRUE(Contains(warning, "No space left on device (injected by EVALHARNESS_FAULT)"))
+      << warning;
+  // The other appends went through: the log has its lines but the one that failed.
+  std::ifstream log(db_ + ".losses/run-" + std::to_string(runs[0]["id"].get<int64_t>()) + ".jsonl");
+  ASSERT_TRUE(log);
+  int lines = 0;
+  for (std::string line; std::getline(log, line);) ++lines;
+  EXPECT_GE(lines, 2);
+  ExpectAsIfNeverInterrupted();
+}
+
 // ---------------------------------------------------------------------------------------------
 // Concurrency.
 

@@ -48,6 +48,9 @@ TEST(FaultPlan, NamesAPointAHitAndOptionallyTheErrorAWriteFailsWith) {
   EXPECT_TRUE(full.Hit(FaultPoint::kJournalAppend));
   EXPECT_EQ(full.error(), ENOSPC);
   EXPECT_EQ(FaultPlan::Parse("db-store:3:EIO").error(), EIO);
+  FaultPlan log = FaultPlan::Parse("loss-log-append:1:ENOSPC");
+  EXPECT_FALSE(log.Hit(FaultPoint::kJournalAppend));
+  EXPECT_TRUE(log.Hit(FaultPoint::kLossLogAppend));
   // Anything malformed is no fault at all.
   for (const char* bad : {"", "db-store", "db-store:0", "db-store:1:EPERM", "nowhere:1",
                           "db-store:x", "db-store:1:"}) {
