@@ -556,15 +556,6 @@ Result<bool> ResumeFromCheckpoint(
   return false;
 }
 
-// Train env steps of the stored episodes: the last stored train episode's count.
-int64_t TrainStepsOf(const std::vector<db::EpisodeRecord>& stored) {
-  int64_t train_steps = 0;
-  for (const auto& e : stored) {
-    if (e.phase == db::Phase::kTrain) train_steps = std::max(train_steps, e.env_steps);
-  }
-  return train_steps;
-}
-
 // The stored episodes the run continues after, with the run's journal opened. An agent that
 // is not resumable at an episode boundary continues after its newest checkpoint (the episodes
 // stored after it are deleted); without one it starts over: its learned state died with the
@@ -837,6 +828,18 @@ Result<RunOutcome> Interrupted(RunState& st, const Error& e) {
 
 }  // namespace
 
+int64_t TrainStepsOf(const std::vector<db::EpisodeRecord>& stored) {
+  int64_t train_steps = 0;
+  for (const auto& e : stored) {
+    if (e.phase == db::Phase::kTrain) train_steps = std::max(train_steps, e.env_steps);
+  }
+  return train_steps;
+}
+
+std::string RunKeyOf(const db::RunRecord& run) {
+  return fmt::format("{}:{}", run.config_hash, run.spec.seed);
+}
+
 Result<RestoredRun> RestoreRunFromCheckpoint(const std::string& db_path, int64_t run_id) {
   EH_ASSIGN_OR_RETURN(db::Database db, db::Database::Open(db_path, db::OpenMode::kReadOnly));
   EH_ASSIGN_OR_RETURN(const db::RunRecord run, db.GetRun(run_id));
@@ -852,7 +855,7 @@ Result<RestoredRun> RestoreRunFromCheckpoint(const std::string& db_path, int64_t
   }
   EH_ASSIGN_OR_RETURN(const agents::AgentInfo info, ResolveRunAgent(out.config));
   EH_ASSIGN_OR_RETURN(RunEnvironments envs, MakeEnvironments(out.config));
-  const std::string run_key = fmt::format("{}:{}", run.config_hash, run.spec.seed);
+  const std::string run_key = RunKeyOf(run);
   EH_ASSIGN_OR_RETURN(out.agent,
                       info.make(AgentContextOf(out.config, *envs.train, run_id, run_key)));
   auto* checkpointing = CheckpointingOf(*out.agent);
@@ -889,7 +892,7 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
 
   HeartbeatThread heartbeat(db_path, run_id);
   RunState st(*db, db_path, run_id, failure, options);
-  st.run_key = fmt::format("{}:{}", run->config_hash, run->spec.seed);
+  st.run_key = RunKeyOf(*run);
   // A dead owner's last episodes may be in its journal only: they are stored before resuming.
   if (auto folded = db::FoldJournal(*db, db_path, run_id); !folded) {
     if (folded.error().code != ErrorCode::kDatabase) return tl::unexpected(folded.error());

@@ -161,6 +161,12 @@ struct RestoredRun {
 /// with --keep-checkpoints), kInvalidArgument when the agent cannot restore one.
 Result<RestoredRun> RestoreRunFromCheckpoint(const std::string& db_path, int64_t run_id);
 
+/// Training env steps the stored episodes reached: the last stored training episode's count.
+int64_t TrainStepsOf(const std::vector<db::EpisodeRecord>& stored);
+
+/// The run's key for its agent and checkpoints (AgentContext::run_key): "<settings hash>:<seed>".
+std::string RunKeyOf(const db::RunRecord& run);
+
 /// Rebuilds a run's config from its database row (settings JSON + seed).
 Result<RunConfig> ConfigOfRun(const db::RunRecord& run);
 

@@ -13,6 +13,7 @@
 
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/runner.h"
 #include "harness/slurm.h"
 #include "harness/table.h"
 #include "results_db/database.h"
@@ -60,22 +61,36 @@ struct Progress {
   }
 };
 
-// The progress of every stored run that is not done, each read from its own file (opened once,
-// as LatestCheckpoints does). A file that cannot be read is reported; its runs show none.
-std::map<db::RunKey, Progress> UnfinishedProgress(const std::map<db::RunKey, db::RunState>& states,
-                                                  const Warn& warn) {
+// What the stored rows add to each run's state: its newest checkpoint, if it has one, and, for a
+// run that is not done, its progress.
+struct StoredDetails {
+  std::map<db::RunKey, db::CheckpointRecord> checkpoints;
+  std::map<db::RunKey, Progress> progress;
+};
+
+// Each run's StoredDetails, read from the file its state came from (the database or the run's
+// shard). Each file is opened once and closed before the next, so a folder of thousands of
+// shards never holds thousands of descriptors. A file that cannot be read is reported and its
+// runs show neither: their states still stand.
+StoredDetails ReadStoredDetails(const std::map<db::RunKey, db::RunState>& states,
+                                const Warn& warn) {
   std::map<std::string, std::vector<std::pair<db::RunKey, const db::RunState*>>> by_file;
-  for (const auto& [key, state] : states) {
-    if (state.run.status != db::RunStatus::kDone) by_file[state.where].emplace_back(key, &state);
-  }
-  std::map<db::RunKey, Progress> out;
+  for (const auto& [key, state] : states) by_file[state.where].emplace_back(key, &state);
+  StoredDetails out;
   for (const auto& [path, runs] : by_file) {
     auto db = db::Database::Open(path, db::OpenMode::kReadOnly, 5000);
     if (!db) {
-      warn(fmt::format("no progress read from '{}': {}", path, db.error().message));
+      warn(fmt::format("no checkpoints or progress read from '{}': {}", path, db.error().message));
       continue;
     }
     for (const auto& [key, state] : runs) {
+      auto latest = db->LatestCheckpoint(state->run.id);
+      if (!latest) {
+        warn(fmt::format("no checkpoints read from '{}': {}", path, latest.error().message));
+        break;
+      }
+      if (*latest) out.checkpoints.emplace(key, std::move(**latest));
+      if (state->run.status == db::RunStatus::kDone) continue;
       auto episodes = db->Episodes(state->run.id);
       if (!episodes) {
         warn(fmt::format("no progress read from '{}': {}", path, episodes.error().message));
@@ -83,38 +98,9 @@ std::map<db::RunKey, Progress> UnfinishedProgress(const std::map<db::RunKey, db:
       }
       Progress p;
       p.budget = state->run.spec.budget_steps;
-      for (const auto& e : *episodes) {
-        if (e.phase == db::Phase::kTrain) p.steps = std::max(p.steps, e.env_steps);
-        p.wall_s += e.wall_s;
-      }
-      out.emplace(key, p);
-    }
-  }
-  return out;
-}
-
-// The newest checkpoint of every stored run that has one, each read from the file its state came
-// from (the database or the run's shard). Each file is opened once and closed before the next,
-// so a folder of thousands of shards never holds thousands of descriptors. A file that cannot be
-// read is reported and its runs show no checkpoint: their states still stand.
-std::map<db::RunKey, db::CheckpointRecord> LatestCheckpoints(
-    const std::map<db::RunKey, db::RunState>& states, const Warn& warn) {
-  std::map<std::string, std::vector<std::pair<db::RunKey, int64_t>>> by_file;
-  for (const auto& [key, state] : states) by_file[state.where].emplace_back(key, state.run.id);
-  std::map<db::RunKey, db::CheckpointRecord> out;
-  for (const auto& [path, runs] : by_file) {
-    auto db = db::Database::Open(path, db::OpenMode::kReadOnly, 5000);
-    if (!db) {
-      warn(fmt::format("no checkpoints read from '{}': {}", path, db.error().message));
-      continue;
-    }
-    for (const auto& [key, id] : runs) {
-      auto latest = db->LatestCheckpoint(id);
-      if (!latest) {
-        warn(fmt::format("no checkpoints read from '{}': {}", path, latest.error().message));
-        break;
-      }
-      if (*latest) out.emplace(key, std::move(**latest));
+      p.steps = TrainStepsOf(*episodes);
+      for (const auto& e : *episodes) p.wall_s += e.wall_s;
+      out.progress.emplace(key, p);
     }
   }
   return out;
@@ -207,16 +193,16 @@ class StatusCommand final : public Command {
                       {"warning", warning}});
     };
     // The stored row's checkpoint and warning for `add`, where the run is stored.
-    std::map<db::RunKey, db::CheckpointRecord> checkpoints;
-    std::map<db::RunKey, Progress> progress;
+    StoredDetails details;
     auto add_stored = [&](const std::string& label, const std::string& agent,
                           const std::string& task, int64_t seed, slurm::RunState state,
                           const std::string& detail, const db::RunKey& key,
                           const db::RunState* stored) {
-      const auto cp = checkpoints.find(key);
-      const auto pr = progress.find(key);
-      add(label, agent, task, seed, state, detail, cp == checkpoints.end() ? nullptr : &cp->second,
-          stored ? stored->run.warning : "", pr == progress.end() ? nullptr : &pr->second);
+      const auto cp = details.checkpoints.find(key);
+      const auto pr = details.progress.find(key);
+      add(label, agent, task, seed, state, detail,
+          cp == details.checkpoints.end() ? nullptr : &cp->second,
+          stored ? stored->run.warning : "", pr == details.progress.end() ? nullptr : &pr->second);
     };
     if (!job_id_.empty()) {
       if (job_id_.find_first_not_of("0123456789") != std::string::npos) {
@@ -247,8 +233,7 @@ class StatusCommand final : public Command {
       }
       auto states = db::CollectRunStates(have_db ? db_path : "", mine, warn);
       if (!states) return ReportError(states.error());
-      checkpoints = LatestCheckpoints(*states, warn);
-      progress = UnfinishedProgress(*states, warn);
+      details = ReadStoredDetails(*states, warn);
       for (const auto& c :
            slurm::ClassifyRuns(*plan, record->indices, *states, &*tasks, now, stale_after_s_)) {
         const auto& r = (*plan)[static_cast<size_t>(c.index)];
@@ -269,8 +254,7 @@ class StatusCommand final : public Command {
       }
       auto states = db::CollectRunStates(have_db ? db_path : "", shards, warn);
       if (!states) return ReportError(states.error());
-      checkpoints = LatestCheckpoints(*states, warn);
-      progress = UnfinishedProgress(*states, warn);
+      details = ReadStoredDetails(*states, warn);
       for (const auto& [key, state] : *states) {
         const auto c = slurm::ClassifyStoredRun(&state, now, stale_after_s_);
         const auto& s = state.run.spec;
