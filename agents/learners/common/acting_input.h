@@ -43,6 +43,17 @@ void ApplyLayout(const InputLayout& layout, Shapes* shapes) {
   }
 }
 
+/// Component `k` of a continuous action in the learners' units, [-1, 1], mapped to the spec's box.
+inline double FromUnitAction(const suites::ActionSpec& spec, size_t k, double unit) {
+  return spec.low[k] + (unit + 1.0) * 0.5 * (spec.high[k] - spec.low[k]);
+}
+
+/// Component `k` of an environment action mapped from the spec's box to [-1, 1] (what the
+/// replay stores).
+inline float ToUnitAction(const suites::ActionSpec& spec, size_t k, double value) {
+  return static_cast<float>(2.0 * (value - spec.low[k]) / (spec.high[k] - spec.low[k]) - 1.0);
+}
+
 /// Checks each observation against the environment's spec and turns it into the tensor a
 /// network acts on: pixels (uint8) through the augmentation's evaluation view (the centre crop
 /// for crop, identity otherwise), or the state vector as float. Owns the buffers the tensors

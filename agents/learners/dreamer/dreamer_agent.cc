@@ -132,22 +132,19 @@ class DreamerAgent final : public Agent,
       }
       const auto t = static_cast<int64_t>(frames.size());
       const int64_t side = shapes_.size;
+      const auto stored_dim = static_cast<int64_t>(action_buf_.size());
       auto obs = torch::empty({t, 1, shapes_.channels, side, side}, torch::kUInt8);
-      auto act = torch::zeros({t, 1, shapes_.action_dim});
+      // As the replay stores them; the first frame's (none led to it) stays zero.
+      std::vector<float> stored(static_cast<size_t>(t * stored_dim), 0.0F);
       for (int64_t i = 0; i < t; ++i) {
         const auto k = static_cast<size_t>(i);
         EH_TRY(input_.Check(frames[k]));
         obs[i].copy_(input_.Tensor(frames[k], augmenter_));
-        if (i == 0) continue;
-        EH_TRY(StoredAction(actions[k], action_buf_.data()));
-        if (shapes_.discrete) {
-          act[i][0][static_cast<int64_t>(action_buf_[0])] = 1.0F;
-        } else {
-          for (int64_t a = 0; a < shapes_.action_dim; ++a) {
-            act[i][0][a] = action_buf_[static_cast<size_t>(a)];
-          }
-        }
+        if (i > 0) EH_TRY(StoredAction(actions[k], stored.data() + i * stored_dim));
       }
+      auto act = ModelActions(torch::from_blob(stored.data(), {t, 1, stored_dim}, torch::kFloat));
+      // The first frame's action is zeros for discrete actions too (the reset's, as dreamer.py's).
+      act[0].zero_();
       for (const auto& [name, images] : learner_.Views(obs, act)) {
         ModelView row{name,
                       static_cast<int>(images.size(1)),
@@ -182,10 +179,21 @@ class DreamerAgent final : public Agent,
       return {};
     }
     for (size_t k = 0; k < static_cast<size_t>(shapes_.action_dim); ++k) {
-      const double lo = spec_.action.low[k], hi = spec_.action.high[k];
-      out[k] = static_cast<float>(2.0 * (a.continuous[k] - lo) / (hi - lo) - 1.0);
+      out[k] = ToUnitAction(spec_.action, k, a.continuous[k]);
     }
     return {};
+  }
+
+  // Stored actions [T, B, stored] (indices for discrete actions) as the model reads them, on its
+  // device: one-hot for discrete actions, the [-1, 1] components otherwise. A copy, so the
+  // stored buffer may change after.
+  torch::Tensor ModelActions(const torch::Tensor& stored) const {
+    if (shapes_.discrete) {
+      return torch::one_hot(stored.squeeze(-1).to(torch::kLong), shapes_.action_dim)
+          .to(torch::kFloat)
+          .to(device_);
+    }
+    return stored.clone().to(device_);
   }
 
   void ResetLatent() {
@@ -215,8 +223,7 @@ class DreamerAgent final : public Agent,
     const float* p = a.data_ptr<float>();
     action->continuous.resize(static_cast<size_t>(shapes_.action_dim));
     for (size_t k = 0; k < action->continuous.size(); ++k) {
-      const double lo = spec_.action.low[k], hi = spec_.action.high[k];
-      action->continuous[k] = lo + (static_cast<double>(p[k]) + 1.0) * 0.5 * (hi - lo);
+      action->continuous[k] = FromUnitAction(spec_.action, k, p[k]);
     }
   }
 
@@ -263,14 +270,9 @@ class DreamerAgent final : public Agent,
                 .permute({1, 0, 2, 3, 4})
                 .contiguous()
                 .to(device_);
-    auto actions =
-        torch::from_blob(batch_.seq_action.data(),
-                         {len, n, static_cast<int64_t>(action_buf_.size())}, torch::kFloat);
-    b.action = shapes_.discrete
-                   ? torch::one_hot(actions.squeeze(-1).to(torch::kLong), shapes_.action_dim)
-                         .to(torch::kFloat)
-                         .to(device_)
-                   : actions.clone().to(device_);
+    b.action = ModelActions(torch::from_blob(batch_.seq_action.data(),
+                                             {len, n, static_cast<int64_t>(action_buf_.size())},
+                                             torch::kFloat));
     b.reward =
         torch::from_blob(batch_.seq_reward.data(), {len, n}, torch::kFloat).clone().to(device_);
     b.discount =

@@ -74,11 +74,8 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
         episode_started_ = true;
       }
       if (auto st = input_.Check(t.next_observation); !st) return st;
-      for (int i = 0; i < spec_.action.dim; ++i) {
-        const auto k = static_cast<size_t>(i);
-        const double lo = spec_.action.low[k];
-        const double hi = spec_.action.high[k];
-        action_buf_[k] = static_cast<float>(2.0 * (t.action.continuous[k] - lo) / (hi - lo) - 1.0);
+      for (size_t k = 0; k < action_buf_.size(); ++k) {
+        action_buf_[k] = ToUnitAction(spec_.action, k, t.action.continuous[k]);
       }
       replay_.Append(action_buf_.data(), static_cast<float>(t.reward),
                      static_cast<float>(t.discount), t.next_observation);
@@ -130,9 +127,7 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
 
   void Scale(int i, double unit, suites::Action* action) const {
     const auto k = static_cast<size_t>(i);
-    const double lo = spec_.action.low[k];
-    const double hi = spec_.action.high[k];
-    action->continuous[k] = lo + (unit + 1.0) * 0.5 * (hi - lo);
+    action->continuous[k] = FromUnitAction(spec_.action, k, unit);
   }
 
   // One batch into batch_: a transition per row, and for the rollout learners the horizon
