@@ -11,6 +11,7 @@
 #include "agents/common/replay.h"
 #include "agents/common/state_file.h"
 #include "agents/learners/common/acting_input.h"
+#include "agents/learners/common/agent_state.h"
 #include "agents/learners/common/torch_setup.h"
 #include "agents/learners/der/der_learner.h"
 
@@ -105,33 +106,22 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   // Everything the next episode depends on: the step count (warm-up and β's schedule), the
   // replay buffer and its priorities, the agent's own generator and the learner's state.
   Result<bool> Checkpoint(const std::string& path) override {
-    Status saved = GuardTorch("der", "checkpoint", [&]() -> Status {
-      EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
-      PutAgentCounters(out, Counters());
-      replay_.Save(out);
-      sampler_.Save(out);
-      out.PutString("learner", learner_.SaveState());
-      EH_TRY(out.Finish());
-      return {};
-    });
-    EH_TRY(saved);
-    return true;
+    return SaveAgentState("der", path, identity_, State());
   }
 
   Status Restore(const std::string& path) override {
-    return GuardTorch("der", "restore", [&]() -> Status {
-      EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
-      EH_TRY(GetAgentCounters(in, Counters()));
-      EH_TRY(replay_.Load(in));
-      EH_TRY(sampler_.Load(in));
-      EH_ASSIGN_OR_RETURN(const std::string_view learner, in.Get("learner"));
-      learner_.LoadState(std::string(learner));
-      return in.Finish();
-    });
+    return LoadAgentState("der", path, identity_, State());
   }
 
  private:
-  AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
+  // The sampler's priorities are the family's own section, after the replay.
+  AgentState<der::Learner> State() {
+    return {{&steps_, &episode_started_, &rng_},
+            &replay_,
+            &learner_,
+            [this](StateWriter& out) { sampler_.Save(out); },
+            [this](StateReader& in) { return sampler_.Load(in); }};
+  }
 
   // β rises linearly from priority_weight at the first update to 1 at the end of the budget
   // (or stays priority_weight without annealing).

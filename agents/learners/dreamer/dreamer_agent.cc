@@ -13,6 +13,7 @@
 #include "agents/common/replay.h"
 #include "agents/common/state_file.h"
 #include "agents/learners/common/acting_input.h"
+#include "agents/learners/common/agent_state.h"
 #include "agents/learners/common/torch_setup.h"
 #include "agents/learners/dreamer/dreamer_learner.h"
 
@@ -92,31 +93,11 @@ class DreamerAgent final : public Agent,
   // buffer, the agent's generator and the learner. The recurrent acting state is reset at every
   // episode start, and checkpoints are taken between episodes.
   Result<bool> Checkpoint(const std::string& path) override {
-    Status saved = GuardTorch(name_, "checkpoint", [&]() -> Status {
-      EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
-      PutAgentCounters(out, Counters());
-      out.PutValue("rounds", rounds_);
-      out.PutValue("last_train", last_train_);
-      replay_.Save(out);
-      out.PutString("learner", learner_.SaveState());
-      EH_TRY(out.Finish());
-      return {};
-    });
-    EH_TRY(saved);
-    return true;
+    return SaveAgentState(name_, path, identity_, State());
   }
 
   Status Restore(const std::string& path) override {
-    return GuardTorch(name_, "restore", [&]() -> Status {
-      EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
-      EH_TRY(GetAgentCounters(in, Counters()));
-      EH_TRY(in.GetValue("rounds", &rounds_));
-      EH_TRY(in.GetValue("last_train", &last_train_));
-      EH_TRY(replay_.Load(in));
-      EH_ASSIGN_OR_RETURN(const std::string_view learner, in.Get("learner"));
-      learner_.LoadState(std::string(learner));
-      return in.Finish();
-    });
+    return LoadAgentState(name_, path, identity_, State());
   }
 
   // The frames through the acting view (the centre crop under crop), the actions as the replay
@@ -165,7 +146,20 @@ class DreamerAgent final : public Agent,
   }
 
  private:
-  AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
+  // The training-round counters are the family's own sections, after the replay.
+  AgentState<dreamer::Learner> State() {
+    return {{&steps_, &episode_started_, &rng_},
+            &replay_,
+            &learner_,
+            [this](StateWriter& out) {
+              out.PutValue("rounds", rounds_);
+              out.PutValue("last_train", last_train_);
+            },
+            [this](StateReader& in) -> Status {
+              EH_TRY(in.GetValue("rounds", &rounds_));
+              return in.GetValue("last_train", &last_train_);
+            }};
+  }
 
   // `a` as the replay stores it: the action's index for discrete actions, else each component
   // scaled to [-1, 1] from the spec's box.

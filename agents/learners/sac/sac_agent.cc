@@ -13,6 +13,7 @@
 #include "agents/common/replay.h"
 #include "agents/common/state_file.h"
 #include "agents/learners/common/acting_input.h"
+#include "agents/learners/common/agent_state.h"
 #include "agents/learners/common/torch_setup.h"
 #include "agents/learners/sac/sac_learner.h"
 
@@ -99,31 +100,17 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   // Everything the next episode depends on: the step count (warm-up), the replay buffer, the
   // agent's own generator and the learner's state. The per-batch scratch is not state.
   Result<bool> Checkpoint(const std::string& path) override {
-    Status saved = GuardTorch("sac", "checkpoint", [&]() -> Status {
-      EH_ASSIGN_OR_RETURN(StateWriter out, StateWriter::Create(path, identity_));
-      PutAgentCounters(out, Counters());
-      replay_.Save(out);
-      out.PutString("learner", learner_.SaveState());
-      EH_TRY(out.Finish());
-      return {};
-    });
-    EH_TRY(saved);
-    return true;
+    return SaveAgentState("sac", path, identity_, State());
   }
 
   Status Restore(const std::string& path) override {
-    return GuardTorch("sac", "restore", [&]() -> Status {
-      EH_ASSIGN_OR_RETURN(StateReader in, StateReader::Open(path, identity_));
-      EH_TRY(GetAgentCounters(in, Counters()));
-      EH_TRY(replay_.Load(in));
-      EH_ASSIGN_OR_RETURN(const std::string_view learner, in.Get("learner"));
-      learner_.LoadState(std::string(learner));
-      return in.Finish();
-    });
+    return LoadAgentState("sac", path, identity_, State());
   }
 
  private:
-  AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
+  AgentState<sac::Learner> State() {
+    return {{&steps_, &episode_started_, &rng_}, &replay_, &learner_};
+  }
 
   void Scale(int i, double unit, suites::Action* action) const {
     const auto k = static_cast<size_t>(i);
