@@ -38,7 +38,7 @@ AgentInfo Learner(std::string name, std::string family, std::string version,
 // A DER-family learner's entry: its flavour's defaults and presets.
 AgentInfo DerLearner(DerFlavour flavour, std::string family, std::string version,
                      std::string description, bool in_default_set) {
-  return Learner(
+  AgentInfo a = Learner(
       kDerFlavourNames.ToString(flavour), std::move(family), std::move(version),
       std::move(description), ActionType::kDiscrete,
       [flavour](const std::string& preset) { return der::PresetConfig(flavour, preset); },
@@ -47,6 +47,8 @@ AgentInfo DerLearner(DerFlavour flavour, std::string family, std::string version
         return der::ApplyConfig(config, &h);
       },
       in_default_set);
+  a.pixels_only_because = PixelsOnlyBecause(flavour);
+  return a;
 }
 
 std::vector<AgentInfo> MakeTable() {
@@ -72,6 +74,7 @@ std::vector<AgentInfo> MakeTable() {
         },
         f.in_default_set);
     a.wants_mask = f.wants_mask;
+    a.pixels_only_because = f.pixels_only_because;
     if (f.flavour == SacFlavour::kDrq) {
       // Before the continuous DrQ, `drq` named today's drq-discrete: a database's unfinished
       // runs stored under that name on discrete tasks still resume with the learner they began
@@ -128,6 +131,7 @@ std::vector<AgentInfo> MakeTable() {
     a.action_types = {ActionType::kContinuous, ActionType::kDiscrete};
     a.frame_size = dreamer::kImageSize;
     a.frame_stack = dreamer::kFrameStack;
+    a.pixels_only_because = dreamer::kPixelsOnlyBecause;
     t.push_back(std::move(a));
   }
   return t;

@@ -20,8 +20,12 @@ struct AgentInfo {
   std::function<Result<std::unique_ptr<Agent>>(const AgentContext&)> make;
   /// Agent settings a budget preset asks for (e.g. a smaller batch for "quick"); empty = none.
   std::function<nlohmann::json(const std::string& preset)> preset_config = nullptr;
-  /// Whether `run` without --agents includes it (ablations run only when named).
+  /// Whether `run` plans it by default in a cell without its own agent table (a user cell):
+  /// the plain agents and the Baseline; the others run when named or with `--agents all`.
   bool in_default_set = true;
+  /// Why it learns from pixels only ("" when state vectors work too): under
+  /// `--observation state` it is refused when named and left out of the sets.
+  std::string pixels_only_because;
   /// Checks agent settings (the preset's merged with --agent-config) without making the agent,
   /// so a typo fails at planning, not in a worker; empty = any settings are accepted.
   std::function<Status(const nlohmann::json& config)> check_config = nullptr;

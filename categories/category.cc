@@ -104,6 +104,27 @@ Result<CategoryInstance> ParseInstance(const nlohmann::json& j, const std::strin
   return in;
 }
 
+// A cell's "agents" object: family name -> agent name, in family-name order.
+Result<std::vector<CellAgent>> ParseCellAgents(const nlohmann::json& j, const std::string& here) {
+  if (!j.is_object()) {
+    return Fail(ErrorCode::kInvalidArgument,
+                here + ": 'agents' must be an object of family name -> agent name");
+  }
+  std::vector<CellAgent> out;
+  for (const auto& [family, agent] : j.items()) {
+    if (!agent.is_string()) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("{}: agents['{}'] must be an agent's name", here, Printable(family)));
+    }
+    CellAgent a{family, agent.get<std::string>()};
+    auto ok = CheckName("agent family", a.family, NameKind::kLabel);
+    if (ok) ok = CheckName("agent name", a.agent, NameKind::kIdentifier);
+    if (!ok) return Fail(ErrorCode::kInvalidArgument, here + ": " + ok.error().message);
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
 Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, size_t index,
                            const TaskTable& table) {
   std::string here = fmt::format("{}: categories[{}]", origin, index);
@@ -116,6 +137,7 @@ Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, s
     return Fail(ErrorCode::kInvalidArgument, here + ": " + named.error().message);
   }
   c.origin = origin;
+  c.definition = j.dump();
   here += " (" + c.id + ")";
   if (j.contains("description") && j.at("description").is_string()) {
     c.description = j.at("description").get<std::string>();
@@ -176,6 +198,11 @@ Result<Category> ParseCell(const nlohmann::json& j, const std::string& origin, s
       }
       c.instances.push_back(std::move(*in));
     }
+  }
+  if (j.contains("agents")) {
+    auto agents = ParseCellAgents(j.at("agents"), here);
+    EH_TRY(agents);
+    c.agents = std::move(*agents);
   }
   return c;
 }

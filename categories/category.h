@@ -30,13 +30,21 @@ struct CategoryInstance {
   bool SelectsTags(const TaskInfo& task) const;
 };
 
+/// The agent that stands for one method family in a cell (the paper's method table), which
+/// `run --category` plans by default.
+struct CellAgent {
+  std::string family;  ///< the family as agents name theirs ("Baseline-v0", "Contrastive", ...)
+  std::string agent;   ///< a registered agent's name
+};
+
 /// One cell. Every list is a set of allowed values; an empty list allows anything. A run belongs
 /// to the cell iff its task and pipeline satisfy every list (and, when the cell lists
 /// instances, one instance selects its task).
 struct Category {
   std::string id;
   std::string description;
-  std::string origin;  ///< "builtin" or the file it was read from
+  std::string origin;      ///< "builtin" or the file it was read from
+  std::string definition;  ///< its JSON object as read (what a database stores of it)
   std::vector<std::string> suites;
   std::vector<ActionType> action_types;
   std::vector<RewardDensity> reward_densities;
@@ -47,6 +55,9 @@ struct Category {
   std::vector<Augmentation> augmentations;
   /// Per-suite instantiations; empty = the predicates above select tasks on their own.
   std::vector<CategoryInstance> instances;
+  /// Each family's agent in this cell, by family name; empty = the cell names none, and `run`
+  /// plans the agents marked for cells without a table (AgentInfo::in_default_set).
+  std::vector<CellAgent> agents;
 
   /// Whether `task` passes the task-level predicates (suite, action type, density, group, names).
   /// With instances: the instance of the task's suite must select it; a registered task of a

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <optional>
 
 #include "agents/registry.h"
 #include "categories/tasks.h"
@@ -231,19 +232,39 @@ Result<ExternalAgents> ResolveExternalAgents(const PlanRequest& req) {
   return out;
 }
 
-// The plan's agents: the requested ones, each of which must fit every task; by default the
-// built-ins of the default set and every external agent.
-Result<std::vector<const agents::AgentInfo*>> ChooseAgents(
-    const PlanRequest& req, const std::vector<const categories::TaskInfo*>& tasks,
-    const ExternalAgents& external) {
-  std::vector<const agents::AgentInfo*> agent_list;
-  if (req.agents.empty()) {
-    for (const auto& a : agents::AllAgents()) {
-      if (a.in_default_set) agent_list.push_back(&a);
-    }
-    for (const auto& a : external.infos) agent_list.push_back(&a);
-    return agent_list;
+// Why `a` cannot act in `tasks` ("" when it can in at least one): a set leaves such an agent
+// out with this reason.
+std::string CannotAct(const agents::AgentInfo& a,
+                      const std::vector<const categories::TaskInfo*>& tasks) {
+  for (const auto* t : tasks) {
+    if (a.Supports(t->action_type)) return "";
   }
+  return tasks.empty() ? "no task"
+                       : fmt::format("cannot act in the cell's {} actions",
+                                     categories::ToString(tasks.front()->action_type));
+}
+
+// The agent set the request names: "paper" when it names none.
+Result<std::optional<AgentSet>> RequestedSet(const std::vector<std::string>& names) {
+  if (names.empty()) return std::optional<AgentSet>(AgentSet::kPaper);
+  for (const auto& n : names) {
+    if (auto set = kAgentSetNames.Find(n)) {
+      if (names.size() > 1) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    fmt::format("--agents: '{}' names an agent set; give it alone", n));
+      }
+      return std::optional<AgentSet>(*set);
+    }
+  }
+  return std::optional<AgentSet>();
+}
+
+// The named agents, each of which must fit every task (and read state vectors under
+// --observation state).
+Result<std::vector<PlannedAgent>> NamedAgents(const PlanRequest& req,
+                                              const std::vector<const categories::TaskInfo*>& tasks,
+                                              const ExternalAgents& external) {
+  std::vector<PlannedAgent> out;
   for (const auto& name : req.agents) {
     auto a = external.Find(name);
     EH_TRY(a);
@@ -254,6 +275,101 @@ Result<std::vector<const agents::AgentInfo*>> ChooseAgents(
                                 categories::ToString(t->action_type)));
       }
     }
+    if (req.observation == suites::ObservationMode::kState && !(*a)->pixels_only_because.empty()) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("agent '{}' learns from pixels only ({}); drop --observation state",
+                              name, (*a)->pixels_only_because));
+    }
+    out.push_back({(*a)->name, (*a)->family, "named", ""});
+  }
+  return out;
+}
+
+}  // namespace
+
+Status CheckExternalAgentName(std::string_view what, const std::string& name) {
+  EH_TRY(CheckName(what, name, NameKind::kIdentifier));
+  if (kAgentSetNames.Find(name)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{} '{}' names an agent set (`--agents {}`); choose another name", what,
+                            name, name));
+  }
+  return {};
+}
+
+std::vector<PlannedAgent> AgentSetOf(AgentSet set, const categories::Category& cell,
+                                     const std::vector<const categories::TaskInfo*>& tasks,
+                                     suites::ObservationMode observation,
+                                     const std::vector<const agents::AgentInfo*>& external) {
+  std::vector<PlannedAgent> out;
+  // Adds `a` once; a second family naming an agent already in the set adds nothing. Only the
+  // cell's own agents are listed when they cannot act in its tasks: the rest of a set is
+  // whatever fits.
+  const auto add = [&](const agents::AgentInfo& a, std::string family, std::string role) {
+    for (const auto& p : out) {
+      if (p.agent == a.name) return;
+    }
+    std::string left_out = CannotAct(a, tasks);
+    if (!left_out.empty() && role != "paper") return;
+    if (left_out.empty() && observation == suites::ObservationMode::kState &&
+        !a.pixels_only_because.empty()) {
+      left_out = "learns from pixels only (" + a.pixels_only_because + ")";
+    }
+    out.push_back({a.name, std::move(family), std::move(role), std::move(left_out)});
+  };
+  const auto find = [&](const std::string& name) -> Result<const agents::AgentInfo*> {
+    for (const auto* e : external) {
+      if (e->name == name) return e;
+    }
+    return agents::LookupAgent(name);
+  };
+  if (set == AgentSet::kAll) {
+    for (const auto& a : agents::AllAgents()) add(a, a.family, "all");
+  } else if (!cell.agents.empty()) {
+    if (auto random = agents::LookupAgent("random")) add(**random, (*random)->family, "floor");
+    for (const auto& ca : cell.agents) {
+      auto a = find(ca.agent);
+      if (a) {
+        add(**a, ca.family, "paper");
+      } else {
+        // Listed, not dropped: a build without libtorch, or a cell naming an agent not yet
+        // registered, says which family goes unrepresented.
+        out.push_back({ca.agent, ca.family, "paper", "not registered: " + a.error().message});
+      }
+    }
+  } else {
+    for (const auto& a : agents::AllAgents()) {
+      if (a.in_default_set) add(a, a.family, "default");
+    }
+  }
+  for (const auto* e : external) add(*e, e->family, set == AgentSet::kAll ? "all" : "registered");
+  return out;
+}
+
+namespace {
+
+// The plan's agents: the named ones, each of which must fit every task, or those of the agent
+// set the request names (AgentSetOf); `planned` gets how each came in.
+Result<std::vector<const agents::AgentInfo*>> ChooseAgents(
+    const PlanRequest& req, const categories::Category& cell,
+    const std::vector<const categories::TaskInfo*>& tasks, const ExternalAgents& external,
+    std::vector<PlannedAgent>* planned) {
+  auto set = RequestedSet(req.agents);
+  EH_TRY(set);
+  if (*set) {
+    std::vector<const agents::AgentInfo*> ext;
+    for (const auto& e : external.infos) ext.push_back(&e);
+    *planned = AgentSetOf(**set, cell, tasks, req.observation, ext);
+  } else {
+    auto named = NamedAgents(req, tasks, external);
+    EH_TRY(named);
+    *planned = std::move(*named);
+  }
+  std::vector<const agents::AgentInfo*> agent_list;
+  for (const auto& p : *planned) {
+    if (!p.left_out.empty()) continue;
+    auto a = external.Find(p.agent);
+    EH_TRY(a);
     agent_list.push_back(*a);
   }
   return agent_list;
@@ -426,7 +542,7 @@ Result<Plan> MakePlan(const categories::CategorySet& cells, const PlanRequest& r
   EH_TRY(tasks);
   auto external = ResolveExternalAgents(req);
   EH_TRY(external);
-  auto agent_list = ChooseAgents(req, *tasks, *external);
+  auto agent_list = ChooseAgents(req, **cell, *tasks, *external, &plan.agents);
   EH_TRY(agent_list);
   const PlanContext ctx{req, *preset, *budget, *pipeline, catalogue, *external};
   EH_TRY(AddTasks(ctx, *tasks, *agent_list, &plan));

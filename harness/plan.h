@@ -3,10 +3,12 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "agents/external/external_agent.h"
 #include "categories/category.h"
+#include "common/enum_names.h"
 #include "common/status.h"
 #include "harness/run_config.h"
 #include "suites/external/task_registrations.h"
@@ -38,8 +40,10 @@ Result<Preset> LookupPreset(const std::string& name);
 /// What the user asked `run` for; unset optionals come from the preset.
 struct PlanRequest {
   std::string category;
-  std::vector<std::string> agents;  ///< empty = every agent fitting the cell's action types
-  std::vector<std::string> tasks;   ///< empty = every task of the cell
+  /// Agent names, or one of the sets: "paper" (the default when empty: the cell's agent per
+  /// family, random and the registered external agents) or "all" (every fitting agent).
+  std::vector<std::string> agents;
+  std::vector<std::string> tasks;  ///< empty = every task of the cell
   /// Which suite's instantiation of the cell to run ("" = the first listed suite with a task
   /// runnable here: arcade for C1–C3). A plan never mixes suites.
   std::string suite;
@@ -95,6 +99,27 @@ struct UnrunnableGroup {
 /// `skipped` grouped by general reason, groups in order of their first task.
 std::vector<UnrunnableGroup> GroupByReason(const std::vector<SkippedTask>& skipped);
 
+/// The agent sets `run --agents` names instead of agents (kAgentSetNames' entries).
+enum class AgentSet { kPaper, kAll };
+
+/// The agent sets' names; no agent may be registered under one.
+inline constexpr auto kAgentSetNames =
+    MakeEnumNames<AgentSet>("agent set", {{AgentSet::kPaper, "paper"}, {AgentSet::kAll, "all"}});
+
+/// Checks a name given to an external agent: an identifier (CheckName) that is not an agent
+/// set's name, so `--agents all` keeps meaning the set.
+Status CheckExternalAgentName(std::string_view what, const std::string& name);
+
+/// How an agent came into a plan, or why one the cell names was left out.
+struct PlannedAgent {
+  std::string agent;
+  std::string family;  ///< the family it stands for (the cell's table's, else its own)
+  /// "paper" (the cell's table), "floor" (random), "registered" (an external agent),
+  /// "default" (a cell without a table), "all" or "named" (--agents)
+  std::string role;
+  std::string left_out;  ///< why it has no runs ("" = it has runs)
+};
+
 /// The runs to execute.
 struct Plan {
   std::string category;
@@ -102,7 +127,21 @@ struct Plan {
   Preset preset;
   std::vector<RunConfig> runs;
   std::vector<SkippedTask> skipped;
+  /// The agents asked for, in plan order, each with its family and role; those with no runs
+  /// say why (not registered, pixels only under --observation state, no fitting action type).
+  std::vector<PlannedAgent> agents;
 };
+
+/// The agents `set` stands for in `cell` over `tasks` (`external`: the registered agents,
+/// which both sets include): kPaper is random plus the cell's agent per family
+/// (Category::agents; a cell without a table plans the agents marked in_default_set), kAll every
+/// agent; of these, only those that can act in `tasks`. An agent of the cell's table that
+/// cannot act in them or is not registered, and any agent that reads only pixels under state
+/// observations, stays in the list with its reason in `left_out`.
+std::vector<PlannedAgent> AgentSetOf(AgentSet set, const categories::Category& cell,
+                                     const std::vector<const categories::TaskInfo*>& tasks,
+                                     suites::ObservationMode observation,
+                                     const std::vector<const agents::AgentInfo*>& external);
 
 /// Resolves names (with suggestions), checks fit (agents vs action types, tasks vs cell) and
 /// lists every agent × runnable task × seed. Tasks of the cell that cannot run here are listed

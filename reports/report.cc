@@ -785,6 +785,32 @@ std::string BudgetsWarning(const CategoryRow& row) {
                      fmt::join(parts, "; "));
 }
 
+// The cell's warning when its scored rows cover only some of its tasks of `suite` ("" when they
+// cover all): a cell's aggregates then describe those tasks, not the cell.
+std::string CoverageWarning(const CategoryRow& row, const categories::Category& cell,
+                            const categories::TaskTable& table) {
+  std::set<std::string> covered;
+  for (const auto& a : row.agents) {
+    if (a.n_runs == 0) continue;
+    const auto t = TaskSet(a);
+    covered.insert(t.begin(), t.end());
+  }
+  std::vector<std::string> missing;
+  const auto of_suite = cell.TasksOfSuite(row.suite, table);
+  for (const auto* t : of_suite) {
+    if (!covered.count(t->name)) missing.push_back(t->name);
+  }
+  if (covered.empty() || missing.empty()) return "";
+  constexpr size_t kNamed = 5;  // an Atari cell misses dozens: name a few
+  const size_t named = std::min(missing.size(), kNamed);
+  return fmt::format(
+      "the runs cover {} of the cell's {} {} tasks (none on {}{}): its aggregates describe "
+      "those tasks, not the whole cell",
+      of_suite.size() - missing.size(), of_suite.size(), row.suite,
+      fmt::join(missing.begin(), missing.begin() + static_cast<std::ptrdiff_t>(named), ", "),
+      missing.size() > named ? fmt::format(" and {} more", missing.size() - named) : "");
+}
+
 // One report cell (`cell` restricted to `suite`): every agent's row, the warnings, and the
 // comparisons between its agents.
 CategoryRow BuildCell(const categories::Category& cell, const std::string& suite,
@@ -812,6 +838,8 @@ CategoryRow BuildCell(const categories::Category& cell, const std::string& suite
   if (!row.within_task_variation) row.warnings.push_back(NoVariationWarning(tasks_resampled));
   SayWarnings(&row, pending);
   if (auto w = BudgetsWarning(row); !w.empty()) row.warnings.push_back(w);
+  const auto& table = options.tasks ? *options.tasks : categories::BuiltinTaskTable();
+  if (auto w = CoverageWarning(row, cell, table); !w.empty()) row.warnings.push_back(w);
   CompareAgents(&row, options);
   return row;
 }

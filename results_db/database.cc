@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/names.h"
 #include "results_db/database_internal.h"
 #include "results_db/schema.h"
 
@@ -316,6 +317,58 @@ Status Database::DropCheckpoints(int64_t run_id) {
     return {};
   } catch (const std::exception& e) {
     return tl::unexpected(DbError(fmt::format("dropping the checkpoints of run {}", run_id), e));
+  }
+}
+
+Status Database::StoreCells(const std::vector<StoredCell>& cells) {
+  try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement find(*db_, "SELECT origin, definition FROM cells WHERE id = ?");
+    SQLite::Statement put(*db_,
+                          "INSERT OR REPLACE INTO cells (id, origin, definition, stored_at) "
+                          "VALUES (?,?,?,?)");
+    for (const auto& c : cells) {
+      find.bind(1, c.id);
+      if (find.executeStep()) {
+        const std::string origin = find.getColumn(0).getString();
+        const std::string definition = find.getColumn(1).getString();
+        find.reset();
+        if (definition == c.definition) continue;
+        if (c.origin != "builtin" || origin != "builtin") {
+          return Fail(ErrorCode::kInvalidArgument,
+                      fmt::format("category '{}' is stored in this database with another "
+                                  "definition (from {}) than {}'s; give the cell another id, or "
+                                  "use another database",
+                                  Printable(c.id), Printable(origin), Printable(c.origin)));
+        }
+      } else {
+        find.reset();
+      }
+      put.bind(1, c.id);
+      put.bind(2, c.origin);
+      put.bind(3, c.definition);
+      put.bind(4, NowSeconds());
+      put.exec();
+      put.reset();
+    }
+    tx.commit();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("storing cell definitions", e));
+  }
+}
+
+Result<std::vector<StoredCell>> Database::StoredCells() {
+  try {
+    SQLite::Statement q(*db_, "SELECT id, origin, definition FROM cells ORDER BY id");
+    std::vector<StoredCell> out;
+    while (q.executeStep()) {
+      out.push_back(
+          {q.getColumn(0).getString(), q.getColumn(1).getString(), q.getColumn(2).getString()});
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError("reading cell definitions", e));
   }
 }
 

@@ -131,6 +131,14 @@ class Database {
   /// Adds `warning` to the run's warnings ("; "-joined with earlier ones).
   Status AddRunWarning(int64_t run_id, const std::string& warning);
 
+  /// Stores cell definitions. A built-in cell's row is replaced by this binary's definition; a
+  /// user cell already stored with another definition is kInvalidArgument naming both origins
+  /// (one id, two meanings, would mix their runs), and nothing is written.
+  Status StoreCells(const std::vector<StoredCell>& cells);
+
+  /// Every stored cell, by id.
+  Result<std::vector<StoredCell>> StoredCells();
+
   /// All measured tags, ordered by task and key.
   Result<std::vector<MeasuredTag>> MeasuredTags();
 

@@ -151,6 +151,13 @@ struct MeasuredTag {
   std::string settings_json = "{}";
 };
 
+/// A cell's definition as stored with the runs made or imported under it.
+struct StoredCell {
+  std::string id;
+  std::string origin;      ///< "builtin" or the categories file it was read from
+  std::string definition;  ///< the cell's JSON object, as in a categories file
+};
+
 /// One `evalharness import` of a results file: where the rows came from.
 struct ImportRecord {
   int64_t id = 0;

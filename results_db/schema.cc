@@ -113,6 +113,17 @@ ALTER TABLE checkpoints ADD COLUMN bytes INTEGER NOT NULL DEFAULT 0;
 ALTER TABLE checkpoints ADD COLUMN write_s REAL NOT NULL DEFAULT 0;
 ALTER TABLE runs ADD COLUMN warning TEXT NOT NULL DEFAULT '';
 )sql"},
+      // Cells remembered: the definition of every cell a run was planned or imported under
+      // (the built-ins too), so later reports, status and the Python client know a user cell
+      // without its file, and read membership from the database alone.
+      {6, R"sql(
+CREATE TABLE cells (
+  id         TEXT PRIMARY KEY,
+  origin     TEXT NOT NULL,
+  definition TEXT NOT NULL,
+  stored_at  REAL NOT NULL
+) WITHOUT ROWID;
+)sql"},
   };
   return kMigrations;
 }

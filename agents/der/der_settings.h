@@ -35,6 +35,13 @@ inline constexpr auto kDerFlavourNames =
                                             {DerFlavour::kSpr, "spr-discrete"},
                                             {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});
 
+/// Why `flavour` learns from pixels only ("" when state vectors work too).
+constexpr const char* PixelsOnlyBecause(DerFlavour flavour) {
+  return flavour == DerFlavour::kCurl
+             ? "its contrastive loss compares two augmentations of an image"
+             : "";
+}
+
 /// Whether `flavour` learns SPR's self-predictions (SPR and SPR**).
 constexpr bool UsesSpr(DerFlavour flavour) {
   return flavour == DerFlavour::kSpr || flavour == DerFlavour::kSprNoAug;

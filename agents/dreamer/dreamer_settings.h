@@ -34,6 +34,9 @@ namespace eh::agents::dreamer {
 inline constexpr int kImageSize = 64;
 inline constexpr int kFrameStack = 1;  ///< see kImageSize
 
+/// Why the world models learn from pixels only.
+inline constexpr const char kPixelsOnlyBecause[] = "its world model reconstructs images";
+
 /// Hyperparameters; defaults are danijar/dreamer's (dreamer.py define_config; docs/agents.md).
 struct Hyper {
   int cnn_depth = 32;  ///< channels of the first conv (then 2x, 4x, 8x); the decoder mirrors it

@@ -11,6 +11,7 @@
 #include "common/names.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/plan.h"
 #include "harness/table.h"
 
 namespace eh::harness {
@@ -59,7 +60,7 @@ class AgentsCommand final : public Command {
 
  private:
   int Register(std::vector<agents::ExternalAgentSpec>& agents) {
-    if (auto named = CheckName("agent name", spec_.name, NameKind::kIdentifier); !named) {
+    if (auto named = CheckExternalAgentName("agent name", spec_.name); !named) {
       return ReportError(named.error());
     }
     if (auto family = CheckName("family", spec_.family, NameKind::kLabel); !family) {

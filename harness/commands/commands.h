@@ -11,6 +11,7 @@
 
 #include "categories/category.h"
 #include "common/enum_names.h"
+#include "results_db/database.h"
 #include "suites/external/task_registrations.h"
 
 namespace eh::harness {
@@ -30,8 +31,15 @@ struct TaskContext {
   categories::CategorySet cells;  ///< C1–C8 plus the categories file's cells
 };
 
-/// Loads the registered tasks, then the cells over them.
+/// Loads the registered tasks, then the cells over them: the built-ins, the categories file's,
+/// and those stored in the database (--db, if it exists) that neither defines, so a user cell's
+/// runs are reported under it without its file. A stored cell that no longer parses (a task it
+/// names was removed) is left out with a warning on stderr.
 Result<TaskContext> LoadTaskContext(const CommonOptions& common);
+
+/// Stores every cell of `cells` in `db` (db::Database::StoreCells), as `run` and `import` do
+/// before writing runs under them.
+Status RememberCells(db::Database& db, const categories::CategorySet& cells);
 
 /// A subcommand: its constructor adds its options to the app, Execute runs it after parsing.
 class Command {

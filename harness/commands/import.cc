@@ -40,6 +40,7 @@ class ImportCommand final : public Command {
     const categories::CategorySet* cells = &context->cells;
     auto db = db::Database::Open(common_.db_path);
     if (!db) return ReportError(db.error());
+    if (auto st = RememberCells(*db, *cells); !st) return ReportError(st.error());
     const std::string source = source_.empty() ? file_ : source_;
     auto summary = reports::ImportFile(*db, file_, source, format_, tasks);
     if (!summary) return ReportError(summary.error());

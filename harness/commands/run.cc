@@ -36,7 +36,9 @@ class RunCommand final : public Command {
     app_ = app.add_subcommand("run", "Train and evaluate agents on a category's tasks");
     app_->add_option("--category", req_.category, "The cell to run (C1..C8 or user-defined)")
         ->required();
-    app_->add_option("--agents", req_.agents, "Agents (comma-separated; default: all that fit)")
+    app_->add_option("--agents", req_.agents,
+                     "Agents (comma-separated), or a set: paper (the default: the cell's agent per "
+                     "family, random and registered agents) | all (every agent that fits)")
         ->delimiter(',');
     app_->add_option("--tasks", req_.tasks, "Tasks of the cell (comma-separated; default: all)")
         ->delimiter(',');
@@ -162,11 +164,20 @@ class RunCommand final : public Command {
     for (const auto& s : plan->skipped) {
       fmt::print(stderr, "evalharness: skipping {}: {}\n", s.task, s.reason);
     }
+    for (const auto& a : plan->agents) {
+      // A cell's own agent left out is a family the comparison will miss.
+      if (a.left_out.empty()) continue;
+      fmt::print(stderr, "evalharness: {}: leaving out {} ({}): {}\n", plan->category,
+                 Printable(a.agent), Printable(a.family), a.left_out);
+    }
     if (dry_run_) return PrintPlan(*plan);
     if (slurm) return SubmitToSlurm(*plan);
 
     auto db = db::Database::Open(common_.db_path);
     if (!db) return ReportError(db.error());
+    // The cells go in first: a user cell whose id is stored with another meaning stops the run
+    // before any of its runs is written.
+    if (auto st = RememberCells(*db, *cells); !st) return ReportError(st.error());
     std::vector<int64_t> ids;
     for (const auto& run : plan->runs) {
       auto id = RegisterRun(*db, run, tasks.table());
@@ -216,7 +227,7 @@ class RunCommand final : public Command {
       req_.external_agents.push_back(spec);
     }
     if (!agent_command_.empty()) {
-      EH_TRY(CheckName("--agent-name", agent_name_, NameKind::kIdentifier));
+      EH_TRY(CheckExternalAgentName("--agent-name", agent_name_));
       agents::ExternalAgentSpec spec;
       spec.name = agent_name_;
       spec.command = agent_command_;
@@ -237,11 +248,16 @@ class RunCommand final : public Command {
     for (const auto& r : plan.runs) runs.push_back(ToJson(r));
     nlohmann::json skipped = nlohmann::json::array();
     for (const auto& s : plan.skipped) skipped.push_back({{"task", s.task}, {"reason", s.reason}});
-    return {{"category", plan.category},
-            {"suite", plan.suite},
-            {"preset", plan.preset.name},
-            {"runs", runs},
-            {"skipped", skipped}};
+    nlohmann::json agents = nlohmann::json::array();
+    for (const auto& a : plan.agents) {
+      agents.push_back(
+          {{"agent", a.agent},
+           {"family", a.family},
+           {"role", a.role},
+           {"left_out", a.left_out.empty() ? nlohmann::json() : nlohmann::json(a.left_out)}});
+    }
+    return {{"category", plan.category}, {"suite", plan.suite}, {"preset", plan.preset.name},
+            {"agents", agents},          {"runs", runs},        {"skipped", skipped}};
   }
 
   int SubmitToSlurm(const Plan& plan) {
@@ -271,8 +287,15 @@ class RunCommand final : public Command {
       return kExitOk;
     }
     TextTable t;
-    t.header = {"index",        "agent", "task",       "seed",         "distractor",
-                "augmentation", "steps", "eval_every", "eval_episodes"};
+    t.header = {"index",      "agent",        "family", "task",       "seed",
+                "distractor", "augmentation", "steps",  "eval_every", "eval_episodes"};
+    // The family each agent stands for in this plan (the cell's table's, else its own).
+    const auto family = [&](const std::string& agent) {
+      for (const auto& a : plan.agents) {
+        if (a.agent == agent) return Printable(a.family);
+      }
+      return std::string();
+    };
     // The render setting only means something for tasks MuJoCo draws: no column for a plan of
     // arcade games, "—" for such rows in a mixed plan.
     const bool any_mujoco = std::any_of(plan.runs.begin(), plan.runs.end(), [](const RunConfig& r) {
@@ -281,7 +304,7 @@ class RunCommand final : public Command {
     if (any_mujoco) t.header.emplace_back("render");
     for (size_t i = 0; i < plan.runs.size(); ++i) {
       const auto& r = plan.runs[i];
-      t.rows.push_back({std::to_string(i), r.agent, r.task, std::to_string(r.seed),
+      t.rows.push_back({std::to_string(i), r.agent, family(r.agent), r.task, std::to_string(r.seed),
                         categories::ToString(r.pipeline.distractor),
                         categories::ToString(r.pipeline.augmentation),
                         std::to_string(r.budget_steps), std::to_string(r.eval_every),

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <filesystem>
 
 #include "common/names.h"
 #include "harness/commands/commands.h"
@@ -18,7 +19,30 @@ Result<TaskContext> LoadTaskContext(const CommonOptions& common) {
   EH_TRY(tasks);
   auto cells = categories::LoadCategories(common.categories_file, tasks->table());
   EH_TRY(cells);
+  std::error_code ec;
+  if (!common.db_path.empty() && std::filesystem::is_regular_file(common.db_path, ec)) {
+    // Read-only, and quietly without: a database this command cannot read is its own error.
+    if (auto db = db::Database::Open(common.db_path, db::OpenMode::kReadOnly)) {
+      if (auto stored = db->StoredCells()) {
+        for (const auto& s : *stored) {
+          if (cells->Find(s.id)) continue;  // the file's or the built-in definition wins
+          auto one = categories::CategorySet::Parse(
+              R"({"categories": [)" + s.definition + "]}",
+              fmt::format("{} (stored from {})", common.db_path, s.origin), tasks->table());
+          if (one && cells->Merge(*one)) continue;
+          fmt::print(stderr, "evalharness: warning: stored category '{}' left out: {}\n",
+                     Printable(s.id), one ? "its id is taken" : one.error().message);
+        }
+      }
+    }
+  }
   return TaskContext{std::move(*tasks), std::move(*cells)};
+}
+
+Status RememberCells(db::Database& db, const categories::CategorySet& cells) {
+  std::vector<db::StoredCell> stored;
+  for (const auto& c : cells.all()) stored.push_back({c.id, c.origin, c.definition});
+  return db.StoreCells(stored);
 }
 
 namespace {

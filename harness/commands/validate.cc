@@ -9,6 +9,7 @@
 #include "agents/registry.h"
 #include "categories/category.h"
 #include "categories/tasks.h"
+#include "common/names.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
 #include "harness/plan.h"
@@ -35,6 +36,8 @@ struct CellCheck {
   size_t tasks = 0;
   int runnable = 0;
   std::vector<std::string> agents;
+  /// What `run --category` plans by default: the cell's agent per family (AgentSetOf).
+  std::vector<PlannedAgent> paper;
   /// The fitting agents by method family, families in the registry's order of first appearance.
   std::vector<std::pair<std::string, std::vector<std::string>>> families;
   std::optional<std::string> report_only;  // why `run` refuses the cell, if it does
@@ -84,8 +87,19 @@ CellCheck Check(const categories::Category& c, const suites::TaskCatalogue& cata
     f->second.push_back(name);
   };
   for (const auto& a : agents::AllAgents()) add(a.name, a.family, a.action_types);
-  for (const auto& a : registered) add(a.name, a.family, a.action_types);
+  std::vector<agents::AgentInfo> external;
+  for (const auto& a : registered) {
+    add(a.name, a.family, a.action_types);
+    agents::AgentInfo info;
+    info.name = a.name;
+    info.family = a.family;
+    info.action_types = a.action_types;
+    external.push_back(std::move(info));
+  }
   if (out.agents.empty()) out.errors.push_back("no registered agent fits every task's action type");
+  std::vector<const agents::AgentInfo*> ext;
+  for (const auto& e : external) ext.push_back(&e);
+  out.paper = AgentSetOf(AgentSet::kPaper, c, tasks, suites::ObservationMode::kPixels, ext);
   return out;
 }
 
@@ -97,15 +111,26 @@ void PrintText(const CellCheck& c, bool verbose) {
     for (const auto& e : c.errors) fmt::print("{}: ERROR: {}\n", c.id, e);
     return;
   }
-  // The agents grouped by family ("Contrastive: curl, baseline-contrastive; ..."): the family is
-  // what a cell's comparison is about, and each agent is still named once.
+  fmt::print("{}: ok: {} task(s), {} runnable here{}\n", c.id, c.tasks, c.runnable,
+             c.report_only ? " (report-only: " + *c.report_only + ")" : "");
+  // Which agent stands for which family by default, then any of the cell's agents that cannot
+  // run, then every fitting agent grouped by family ("Contrastive: curl,
+  // baseline-contrastive; ..."): the family is what a cell's comparison is about.
+  std::vector<std::string> paper;
+  for (const auto& a : c.paper) {
+    if (a.left_out.empty()) paper.push_back(fmt::format("{} ({})", a.agent, Printable(a.family)));
+  }
+  fmt::print("  {} default agents (paper): {}\n", c.id, fmt::join(paper, ", "));
+  for (const auto& a : c.paper) {
+    if (!a.left_out.empty()) {
+      fmt::print("  {} left out: {} ({}): {}\n", c.id, a.agent, Printable(a.family), a.left_out);
+    }
+  }
   std::vector<std::string> families;
   for (const auto& [family, names] : c.families) {
     families.push_back(fmt::format("{}: {}", family, fmt::join(names, ", ")));
   }
-  fmt::print("{}: ok: {} task(s), {} runnable here; agents by family: {}{}\n", c.id, c.tasks,
-             c.runnable, fmt::join(families, "; "),
-             c.report_only ? " (report-only: " + *c.report_only + ")" : "");
+  fmt::print("  {} every fitting agent (--agents all): {}\n", c.id, fmt::join(families, "; "));
   for (const auto& s : c.suites) {
     if (s.runnable.empty()) continue;
     fmt::print("  {} ({}): {} runnable\n", c.id, s.suite, Tasks(s.runnable.size()));
@@ -145,8 +170,16 @@ json ToJson(const CellCheck& c) {
   for (const auto& [family, names] : c.families) {
     families.push_back({{"family", family}, {"agents", names}});
   }
+  json paper = json::array();
+  for (const auto& a : c.paper) {
+    paper.push_back({{"agent", a.agent},
+                     {"family", a.family},
+                     {"role", a.role},
+                     {"left_out", a.left_out.empty() ? json() : json(a.left_out)}});
+  }
   return {{"id", c.id},
           {"ok", c.errors.empty()},
+          {"paper_agents", paper},
           {"tasks", c.tasks},
           {"runnable", c.runnable},
           {"agents", c.agents},

@@ -471,8 +471,10 @@ TEST_F(CliTest, ValidateAndSuggestions) {
   auto c1_text = Eh({"validate", "--category", "C1"});
   EXPECT_EQ(c1_text.exit_code, 0) << c1_text.err;
   EXPECT_EQ(Occurrences(c1_text.out, atari), 1u) << c1_text.out;
-  // Three lines: the cell, its runnable instance and its Atari instance.
-  EXPECT_EQ(Occurrences(c1_text.out, "\n"), 3u) << c1_text.out;
+  // Five lines: the cell, its default agents, every fitting agent, its runnable instance and its
+  // Atari instance; plus one per agent of its table left out (all learners without libtorch).
+  EXPECT_EQ(Occurrences(c1_text.out, "\n"), 5u + Occurrences(c1_text.out, "\n  C1 left out: "))
+      << c1_text.out;
   const auto arcade_line = c1_text.out.find("\n  C1 (arcade): 4 tasks runnable\n");
   const auto ale_line = c1_text.out.find("\n  C1 (ale): 7 tasks not runnable here — " + atari);
   EXPECT_NE(arcade_line, std::string::npos) << c1_text.out;
@@ -512,7 +514,14 @@ TEST_F(CliTest, ValidateAndSuggestions) {
         << c1_text.out;
   }
   EXPECT_EQ(grouped, cell["agents"].size()) << cell.dump(2);
-  EXPECT_TRUE(Contains(c1_text.out, "agents by family: none: random")) << c1_text.out;
+  EXPECT_TRUE(Contains(c1_text.out, "C1 default agents (paper): random (none)")) << c1_text.out;
+  EXPECT_TRUE(Contains(c1_text.out, "C1 every fitting agent (--agents all): none: random"))
+      << c1_text.out;
+  // The default set names each family's agent of the paper's table (or why it is left out).
+  ASSERT_EQ(cell["paper_agents"].size(), 6u) << cell.dump(2);
+  EXPECT_EQ(cell["paper_agents"][0]["role"], "floor");
+  EXPECT_EQ(cell["paper_agents"][2]["family"], "Baseline-v0");
+  EXPECT_EQ(cell["paper_agents"][2]["agent"], "der");
   ASSERT_EQ(cell["suites"].size(), 2u) << cell.dump(2);
   EXPECT_EQ(cell["suites"][0]["suite"], "arcade");
   EXPECT_EQ(cell["suites"][0]["runnable"].size(), 4u);
@@ -965,12 +974,20 @@ TEST_F(CliTest, UserCategoriesFile) {
   EXPECT_EQ(report["categories"][0]["agents"][0]["metrics"]["mean"]["point"],
             report["categories"][1]["agents"][0]["metrics"]["mean"]["point"]);
   EXPECT_EQ(report["categories"][1]["description"], "cartpole only");
-  // Without the file, only the built-in cell.
-  auto builtin = Eh({"report", "--db", db_, "--format", "json"});
-  ASSERT_EQ(builtin.exit_code, 0) << builtin.err;
-  const auto builtin_report = json::parse(builtin.out);
-  ASSERT_EQ(builtin_report["categories"].size(), 1u);
-  EXPECT_EQ(builtin_report["categories"][0]["id"], "C8");
+  // Without the file the cell is still known: the run stored its definition with the runs, so
+  // report, status and validate find it in the database.
+  auto remembered = Eh({"report", "--db", db_, "--format", "json", "--category", "MINE"});
+  ASSERT_EQ(remembered.exit_code, 0) << remembered.err;
+  const auto remembered_report = json::parse(remembered.out);
+  ASSERT_EQ(remembered_report["categories"].size(), 1u);
+  EXPECT_EQ(remembered_report["categories"][0]["id"], "MINE");
+  EXPECT_EQ(remembered_report["categories"][0]["description"], "cartpole only");
+  auto validated = Eh({"validate", "--db", db_, "--category", "MINE"});
+  EXPECT_EQ(validated.exit_code, 0) << validated.err;
+  // Another database, another story: only the built-in cells.
+  auto elsewhere = Eh({"validate", "--db", dir_ + "/other.db", "--category", "MINE"});
+  EXPECT_EQ(elsewhere.exit_code, 2);
+  EXPECT_TRUE(Contains(elsewhere.err, "unknown category 'MINE'")) << elsewhere.err;
 
   // The example cell shipped in docs/ (docs/agents.md's pixel-learning run) stays valid.
   auto example =

@@ -34,13 +34,13 @@ TEST(ExternalPlan, RegisteredAgentsJoinTheDefaultSelectionWithTheirSettings) {
   r.external_agents = {PySac()};
   auto plan = MakePlan(Cells(), r);
   ASSERT_TRUE(plan) << plan.error().message;
-  // The built-ins of the default set that act in continuous tasks (random; sac and baseline
-  // where libtorch is built in), then py-sac.
-  size_t builtin = 0;
-  for (const auto& a : agents::AllAgents()) {
-    builtin += a.in_default_set && a.Supports(categories::ActionType::kContinuous);
-  }
+  // random and C8's agents of the paper's table (those registered: with libtorch), then
+  // py-sac.
+  size_t builtin = 1;
+  const auto cells = Cells();
+  for (const auto& a : (*cells.Find("C8"))->agents) builtin += !!agents::LookupAgent(a.agent);
   ASSERT_EQ(plan->runs.size(), builtin + 1);
+  EXPECT_EQ(plan->agents.back().role, "registered");
   EXPECT_EQ(plan->runs[0].agent, "random");
   EXPECT_TRUE(plan->runs[0].external_agent.is_null());
   EXPECT_FALSE(SettingsJson(plan->runs[0]).contains("external_agent"));

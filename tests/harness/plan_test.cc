@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include "agents/registry.h"
 
 namespace eh::harness {
@@ -15,13 +17,11 @@ TEST(Plan, QuickC8RunsEveryAgentTaskAndSeed) {
   r.preset = "quick";
   auto plan = MakePlan(Cells(), r);
   ASSERT_TRUE(plan) << plan.error().message;
-  // Learning agents for continuous actions (sac, baseline with libtorch) get the preset's
-  // smaller learner budget; the discrete ones (der, baseline-discrete) cannot act in C8.
+  // C8's agents (the paper's table: sac, baseline, dbc, curl, dreamer where libtorch is built
+  // in) learn, and get the preset's smaller learner budget; random its own.
   size_t learners = 0;
-  for (const auto& a : agents::AllAgents()) {
-    learners +=
-        a.in_default_set && a.preset_config && a.Supports(categories::ActionType::kContinuous);
-  }
+  const auto cells = Cells();
+  for (const auto& a : (*cells.Find("C8"))->agents) learners += !!agents::LookupAgent(a.agent);
   ASSERT_EQ(plan->runs.size(), 5u * 3u + learners * 5u * 1u);
   EXPECT_TRUE(plan->skipped.empty());
   int random_runs = 0;
@@ -44,7 +44,10 @@ TEST(Plan, QuickC8RunsEveryAgentTaskAndSeed) {
     EXPECT_EQ(run.budget_steps, 1000);
     EXPECT_EQ(run.eval_episodes, 3);
     EXPECT_EQ(run.seed, 0u);
-    EXPECT_EQ(run.agent_config["batch_size"], 16);
+    // The SAC family's quick batch (dreamer's is its own).
+    if (run.agent != "dreamer") {
+      EXPECT_EQ(run.agent_config["batch_size"], 16) << run.agent;
+    }
   }
   EXPECT_EQ(one->runs[0].task, "dmc/cartpole-swingup");
 }
@@ -133,10 +136,14 @@ TEST(Plan, DiscreteLearnersJoinTheArcadeCellsOnly) {
     EXPECT_NE(run.agent, "sac");  // continuous only
     if (run.agent == "random") continue;
     EXPECT_EQ(run.budget_steps, 1000);
-    EXPECT_EQ(run.agent_config["init_steps"], 200);
+    if (run.agent != "dreamer") {
+      EXPECT_EQ(run.agent_config["init_steps"], 200) << run.agent;
+    }
   }
+  // C1's agents: random, then the paper's table in family order.
   EXPECT_EQ(names,
-            (std::vector<std::string>{"random", "random", "random", "der", "baseline-discrete"}));
+            (std::vector<std::string>{"random", "random", "random", "baseline-discrete", "der",
+                                      "curl-discrete", "spr-no-aug-discrete", "dreamer"}));
   r.agents = {"der"};
   r.category = "C8";
   r.tasks = {"dmc/cartpole-swingup"};
@@ -144,6 +151,166 @@ TEST(Plan, DiscreteLearnersJoinTheArcadeCellsOnly) {
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().message.find("cannot act in dmc/cartpole-swingup"), std::string::npos)
       << refused.error().message;
+}
+
+// The agent that stands for each family in each built-in cell: the paper's method table
+// (Baseline-v0 is RAD, i.e. sac under the cell's augmentation, in C5 and C6; DrQ in C2; the
+// Atari columns map to the discrete learners).
+TEST(Plan, EachCellsDefaultAgentsAreThePapersMethodTable) {
+  const std::map<std::string, std::map<std::string, std::string>> paper = {
+      {"C1",
+       {{"Baseline", "baseline-discrete"},
+        {"Baseline-v0", "der"},
+        {"Contrastive", "curl-discrete"},
+        {"Non-contrastive", "spr-no-aug-discrete"},
+        {"Reconstruction", "dreamer"}}},
+      {"C2",
+       {{"Baseline", "baseline-discrete"},
+        {"Baseline-v0", "drq-discrete"},
+        {"Contrastive", "curl-discrete"},
+        {"Non-contrastive", "spr-no-aug-discrete"}}},
+      {"C3",
+       {{"Baseline", "baseline-discrete"},
+        {"Baseline-v0", "der"},
+        {"Contrastive", "curl-discrete"},
+        {"Non-contrastive", "spr-discrete"},
+        {"Reconstruction", "dreamer"}}},
+      {"C4",
+       {{"Baseline", "baseline"},
+        {"Baseline-v0", "sac"},
+        {"State metric", "dbc"},
+        {"Contrastive", "curl"},
+        {"Non-contrastive", "spr-no-aug"},
+        {"Reconstruction", "tia"}}},
+      {"C5", {{"Baseline", "baseline"}, {"Baseline-v0", "sac"}, {"Contrastive", "curl"}}},
+      {"C6", {{"Baseline", "baseline"}, {"Baseline-v0", "sac"}}},
+      {"C7",
+       {{"Baseline", "baseline"},
+        {"Baseline-v0", "sac"},
+        {"Contrastive", "curl"},
+        {"Reconstruction", "tia"}}},
+      {"C8",
+       {{"Baseline", "baseline"},
+        {"Baseline-v0", "sac"},
+        {"State metric", "dbc"},
+        {"Contrastive", "curl"},
+        {"Reconstruction", "dreamer"}}},
+  };
+  const auto cells = Cells();
+  for (const auto& [id, table] : paper) {
+    const auto* cell = *cells.Find(id);
+    std::map<std::string, std::string> got;
+    for (const auto& a : cell->agents) got[a.family] = a.agent;
+    EXPECT_EQ(got, table) << id;
+    const auto set =
+        AgentSetOf(AgentSet::kPaper, *cell, cell->Tasks(), suites::ObservationMode::kPixels, {});
+    ASSERT_FALSE(set.empty());
+    EXPECT_EQ(set[0].agent, "random");
+    EXPECT_EQ(set[0].role, "floor");
+    for (size_t i = 1; i < set.size(); ++i) {
+      EXPECT_EQ(set[i].role, "paper");
+      EXPECT_EQ(table.at(set[i].family), set[i].agent) << id;
+      // A registered agent of the table runs; without libtorch each learner is listed, not
+      // dropped, with why.
+      const bool registered = static_cast<bool>(agents::LookupAgent(set[i].agent));
+      EXPECT_EQ(set[i].left_out.empty(), registered) << id << " " << set[i].agent;
+      if (registered) {
+        // Each stands for its own family: the table and the registry agree.
+        EXPECT_EQ((*agents::LookupAgent(set[i].agent))->family, set[i].family) << set[i].agent;
+      } else {
+        EXPECT_NE(set[i].left_out.find("not registered"), std::string::npos);
+      }
+    }
+    EXPECT_EQ(set.size(), table.size() + 1) << id;
+  }
+}
+
+TEST(Plan, AgentSetsAllAndPaperAndTheirMisuse) {
+  if (!agents::HasTorchAgents()) GTEST_SKIP() << "built without libtorch";
+  PlanRequest r;
+  r.category = "C8";
+  r.preset = "quick";
+  r.seeds = 1;
+  r.tasks = {"dmc/cartpole-swingup"};
+  r.agents = {"all"};
+  auto all = MakePlan(Cells(), r);
+  ASSERT_TRUE(all) << all.error().message;
+  size_t continuous = 0;
+  for (const auto& a : agents::AllAgents()) {
+    continuous += a.Supports(categories::ActionType::kContinuous);
+  }
+  EXPECT_EQ(all->runs.size(), continuous);
+  r.agents = {"paper"};
+  auto paper = MakePlan(Cells(), r);
+  r.agents = {};
+  auto by_default = MakePlan(Cells(), r);
+  ASSERT_TRUE(paper && by_default);
+  EXPECT_EQ(paper->runs.size(), by_default->runs.size());
+  EXPECT_EQ(paper->runs.size(), 6u);  // random, baseline, sac, curl, dreamer, dbc
+  r.agents = {"paper", "sac"};
+  auto mixed = MakePlan(Cells(), r);
+  ASSERT_FALSE(mixed);
+  EXPECT_NE(mixed.error().message.find("'paper' names an agent set; give it alone"),
+            std::string::npos)
+      << mixed.error().message;
+  // Under state observations the pixel-only agents leave the set, saying why; named, they are
+  // refused at planning, not in a worker.
+  r.agents = {};
+  r.observation = suites::ObservationMode::kState;
+  auto state = MakePlan(Cells(), r);
+  ASSERT_TRUE(state) << state.error().message;
+  std::map<std::string, std::string> left_out;
+  for (const auto& a : state->agents) left_out[a.agent] = a.left_out;
+  EXPECT_NE(left_out["curl"].find("learns from pixels only"), std::string::npos);
+  EXPECT_NE(left_out["dreamer"].find("reconstructs images"), std::string::npos);
+  EXPECT_EQ(left_out["dbc"], "");
+  for (const auto& run : state->runs) {
+    EXPECT_TRUE(run.agent != "curl" && run.agent != "dreamer") << run.agent;
+  }
+  r.agents = {"dreamer"};
+  auto named = MakePlan(Cells(), r);
+  ASSERT_FALSE(named);
+  EXPECT_NE(named.error().message.find("agent 'dreamer' learns from pixels only"),
+            std::string::npos)
+      << named.error().message;
+  EXPECT_FALSE(CheckExternalAgentName("agent name", "all"));
+  EXPECT_TRUE(CheckExternalAgentName("agent name", "mine"));
+}
+
+TEST(Plan, AUserCellNamesItsOwnAgentsOrGetsThePlainOnes) {
+  auto user = categories::CategorySet::Parse(
+      R"({"categories": [
+           {"id": "MINE", "where": {"tasks": ["dmc/cartpole-swingup"]},
+            "agents": {"Baseline-v0": "sca", "Mine": "random"}},
+           {"id": "PLAIN", "where": {"tasks": ["dmc/cartpole-swingup"]}}]})",
+      "cells.json");
+  ASSERT_TRUE(user) << user.error().message;
+  auto cells = Cells();
+  ASSERT_TRUE(cells.Merge(*user));
+  const auto* mine = *cells.Find("MINE");
+  const auto set =
+      AgentSetOf(AgentSet::kPaper, *mine, mine->Tasks(), suites::ObservationMode::kPixels, {});
+  ASSERT_EQ(set.size(), 2u);
+  // random once (the floor; its second family adds nothing), the misspelt agent listed with a
+  // suggestion.
+  EXPECT_EQ(set[0].agent, "random");
+  EXPECT_EQ(set[1].agent, "sca");
+  EXPECT_NE(set[1].left_out.find("not registered"), std::string::npos);
+  if (agents::HasTorchAgents()) {
+    EXPECT_NE(set[1].left_out.find("did you mean 'sac'"), std::string::npos) << set[1].left_out;
+  }
+  const auto* plain = *cells.Find("PLAIN");
+  for (const auto& a :
+       AgentSetOf(AgentSet::kPaper, *plain, plain->Tasks(), suites::ObservationMode::kPixels, {})) {
+    EXPECT_EQ(a.role, "default");
+    EXPECT_TRUE((*agents::LookupAgent(a.agent))->in_default_set);
+  }
+  auto bad = categories::CategorySet::Parse(
+      R"({"categories": [{"id": "X", "agents": {"Baseline-v0": 3}}]})", "bad.json");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("agents['Baseline-v0'] must be an agent's name"),
+            std::string::npos)
+      << bad.error().message;
 }
 
 TEST(Plan, AtariCellsRunTheirArcadeInstanceByDefault) {

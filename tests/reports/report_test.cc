@@ -121,6 +121,15 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
   EXPECT_NE(ToMarkdown(*report).find("| random | dmc | 2000 | 1 | 2 | 0.300"), std::string::npos);
   EXPECT_NE(ToCsv(*report).find("C8,random,dmc,1,2,1,1,mean,0.3,"), std::string::npos);
 
+  // Runs on one of C8's five tasks: the cell says its aggregates describe that task only.
+  const auto& w = report->categories[1].warnings;
+  EXPECT_EQ(std::count(w.begin(), w.end(),
+                       "the runs cover 1 of the cell's 5 dmc tasks (none on dmc/cheetah-run, "
+                       "dmc/walker-walk, dmc/reacher-easy, dmc/finger-spin): its aggregates "
+                       "describe those tasks, not the whole cell"),
+            1)
+      << j["categories"][1]["warnings"].dump(1);
+
   o.categories = {"C8"};
   auto only = BuildReport(*db, *cells, o);
   ASSERT_TRUE(only);

@@ -55,8 +55,34 @@ TEST(Database, CreatesTheCurrentSchema) {
   ASSERT_TRUE(tables);
   std::vector<std::string> names;
   for (const auto& r : tables->rows) names.push_back(std::get<std::string>(r[0]));
-  EXPECT_EQ(names, (std::vector<std::string>{"agents", "checkpoints", "episodes", "imports",
-                                             "measured_tags", "meta", "runs", "tasks"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"agents", "cells", "checkpoints", "episodes",
+                                             "imports", "measured_tags", "meta", "runs", "tasks"}));
+}
+
+TEST(Database, StoresCellsAndRefusesASecondMeaningOfAUserCell) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db) << db.error().message;
+  ASSERT_TRUE(db->StoreCells({{"C1", "builtin", R"({"id":"C1"})"},
+                              {"MINE", "a.json", R"({"id":"MINE","where":{"suite":"dmc"}})"}}));
+  // The same definitions again change nothing (the first origin stays); a built-in's new
+  // definition (a newer binary's) replaces its row.
+  ASSERT_TRUE(db->StoreCells({{"MINE", "b.json", R"({"id":"MINE","where":{"suite":"dmc"}})"},
+                              {"C1", "builtin", R"({"id":"C1","description":"new"})"}}));
+  auto stored = db->StoredCells();
+  ASSERT_TRUE(stored);
+  ASSERT_EQ(stored->size(), 2u);
+  EXPECT_EQ((*stored)[0].definition, R"({"id":"C1","description":"new"})");
+  EXPECT_EQ((*stored)[1].origin, "a.json");
+  // A user cell stored under another definition: refused, naming both origins, nothing written.
+  auto clash = db->StoreCells({{"OTHER", "c.json", R"({"id":"OTHER"})"},
+                               {"MINE", "c.json", R"({"id":"MINE","where":{"suite":"ale"}})"}});
+  ASSERT_FALSE(clash);
+  EXPECT_EQ(clash.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(clash.error().message.find("'MINE' is stored in this database with another "
+                                       "definition (from a.json) than c.json's"),
+            std::string::npos)
+      << clash.error().message;
+  EXPECT_EQ(db->StoredCells()->size(), 2u);
 }
 
 // A checkpoint row as the runner records it.

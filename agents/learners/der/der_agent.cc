@@ -274,9 +274,8 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   auto layout = LayoutInput("der", o, augmenter, &ro);
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
-  if (flavour == DerFlavour::kCurl && !shapes.pixels) {
-    return LearnsFromPixelsOnly(name,
-                                "its contrastive loss compares two augmentations of an image");
+  if (const char* why = PixelsOnlyBecause(flavour); *why != '\0' && !shapes.pixels) {
+    return LearnsFromPixelsOnly(name, why);
   }
   // DER's two 5×5 stride-5 convolutions need 25 pixels a side; the Nature stack (8/4, 4/2, 3/1)
   // needs 36.

@@ -320,7 +320,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DreamerFlavour flav
   EH_ASSIGN_OR_RETURN(const torch::Device device, PrepareTorch(name, ctx));
   const auto& env = ctx.env;
   const auto& o = env.observation;
-  if (!o.has_pixels) return LearnsFromPixelsOnly(name, "its world model reconstructs images");
+  if (!o.has_pixels) return LearnsFromPixelsOnly(name, dreamer::kPixelsOnlyBecause);
   AugmentSpec aug_spec;
   aug_spec.kind = ctx.augmentation;
   aug_spec.crop_size = dreamer::kImageSize;

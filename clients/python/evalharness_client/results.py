@@ -178,20 +178,34 @@ def _parse_categories(doc, origin):
     return cells
 
 
-def load_categories(categories_file=None):
-    """The built-in cells C1–C8, plus those of a user categories file, as parsed dicts."""
-    builtin = os.path.join(os.path.dirname(os.path.abspath(__file__)), "categories.json")
-    with open(builtin, encoding="utf-8") as f:
-        cells = _parse_categories(json.load(f), "builtin")
+def load_categories(con, categories_file=None):
+    """The cells stored in the database behind ``con`` (the built-ins C1–C8 and every user cell
+    a run was made or imported under, as the binary stored them), plus those of a categories
+    file, as parsed dicts; a cell the file defines replaces the stored one of its id, as in the
+    binary."""
+    try:
+        # Built-ins first, as the binary lists them (C1 ... C8), then the user cells by id.
+        stored = con.execute("SELECT id, origin, definition FROM cells "
+                             "ORDER BY origin != 'builtin', id").fetchall()
+    except sqlite3.OperationalError as e:
+        raise ValueError(
+            "the database holds no cell definitions (it was last written by an evalharness "
+            "older than schema 6); a run or an import into it with this version stores them"
+        ) from e
+    user = []
     if categories_file is not None:
         with open(categories_file, encoding="utf-8") as f:
             user = _parse_categories(json.load(f), os.fspath(categories_file))
-        for c in user:
-            if any(b["id"] == c["id"] for b in cells):
+    cells = []
+    for cell_id, origin, definition in stored:
+        if any(c["id"] == cell_id for c in user):
+            if origin == "builtin":
                 raise ValueError("%s: category id '%s' is already defined (builtin)"
-                                 % (categories_file, c["id"]))
-        cells += user
-    return cells
+                                 % (categories_file, cell_id))
+            continue
+        cells += _parse_categories({"categories": [json.loads(definition)]},
+                                   "stored cell from %s" % origin)
+    return cells + user
 
 
 def _allows(allowed, value):
@@ -417,10 +431,11 @@ def _read_runs(con, categories):
 
 def read_runs(db, categories_file=None):
     """One row per run of the database at ``db``: its agent, variant label, task, pipeline and
-    cells (category ids, of the built-ins and ``categories_file``), status and settings."""
+    cells (category ids: the cells stored in the database, and ``categories_file``'s), status
+    and settings."""
     con = _snapshot(db)
     try:
-        return _read_runs(con, load_categories(categories_file))
+        return _read_runs(con, load_categories(con, categories_file))
     finally:
         con.close()
 
@@ -438,7 +453,7 @@ def read_evaluations(db, categories_file=None):
     its eval episodes), plus one row with no step for each run that has no evaluation."""
     con = _snapshot(db)
     try:
-        runs = _read_runs(con, load_categories(categories_file))
+        runs = _read_runs(con, load_categories(con, categories_file))
         rows = con.execute("SELECT run_id, eval_step, return FROM episodes WHERE phase = 'eval' "
                            "ORDER BY run_id, idx").fetchall()
     finally:
@@ -481,7 +496,7 @@ def read_episodes(db, phase=None, categories_file=None):
         raise ValueError("phase must be 'train', 'eval' or None, not %r" % (phase,))
     con = _snapshot(db)
     try:
-        runs = _read_runs(con, load_categories(categories_file))
+        runs = _read_runs(con, load_categories(con, categories_file))
         q = ("SELECT run_id, phase, idx, eval_step, env_steps, return, length, wall_s "
              "FROM episodes")
         args = ()

@@ -40,15 +40,11 @@ class PackageTest(unittest.TestCase):
             # The installed metadata came from the same constant (setuptools' attr:).
             self.assertEqual(importlib.metadata.version("evalharness-client"), expected)
 
-    def test_ships_the_builtin_categories_unchanged(self):
-        # The results module decides cell membership from this copy of the file the binary
-        # embeds; a change to one without the other would shift runs between cells.
-        shipped = os.path.join(os.path.dirname(evalharness_client.__file__), "categories.json")
-        source = os.path.join(support.SOURCE_DIR, "categories", "data", "categories.json")
-        with open(shipped, "rb") as a, open(source, "rb") as b:
-            self.assertEqual(a.read(), b.read(),
-                             "copy categories/data/categories.json to "
-                             "clients/python/evalharness_client/")
+    def test_ships_no_copy_of_the_cells(self):
+        # Cell definitions come from the database the binary wrote (results.load_categories):
+        # a copy here could drift from the binary's.
+        package = os.path.dirname(evalharness_client.__file__)
+        self.assertFalse(os.path.exists(os.path.join(package, "categories.json")))
 
 
 class AgainstTheBinaryTest(unittest.TestCase):

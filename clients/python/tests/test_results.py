@@ -249,6 +249,51 @@ class ResultsTest(unittest.TestCase):
             results.read_runs(self.db, categories_file=os.path.join(
                 support.SOURCE_DIR, "categories", "data", "categories.json"))
 
+    def test_a_user_cell_is_read_from_the_database_without_its_file(self):
+        # The binary stores each cell a run was made under; the client reads cells from the
+        # database alone, as a report without --categories-file does.
+        ws = support.Workspace("eh-pyclient-cells-")
+        try:
+            path = ws.path("mine.json")
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump({"categories": [{"id": "MINE", "where": {
+                    "suite": "dmc", "tasks": ["dmc/cartpole-swingup"], "distractor": "none",
+                    "augmentation": "none"}}]}, f)
+            db = ws.path("eh.db")
+            ws.eh("--categories-file", path, "run", "--category", "MINE", "--agents", "random",
+                  "--seeds", "1", "--steps", "1000", "--eval-every", "0", "--eval-episodes",
+                  "1", "--observation", "state", "--workers", "1", "--no-report", "--db", db)
+            runs = results.read_runs(db)
+            self.assertEqual(runs["cells"][0], ("C8", "MINE"))
+            r = ws.eh("--db", db, "report", "--category", "MINE", "--format", "json", "--reps",
+                      "200", "--comparison-reps", "100")
+            report = json.loads(r.stdout)
+            scores = results.score_dict(results.read_evaluations(db), "MINE")
+            task = report["categories"][0]["agents"][0]["tasks"][0]
+            self.assertEqual(scores["random"][:, 0].tolist(), task["scores"])
+            # One id, two meanings: the binary refuses to run a second definition into it.
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump({"categories": [{"id": "MINE", "where": {"tasks": [
+                    "dmc/cheetah-run"]}}]}, f)
+            again = ws.eh("--categories-file", path, "run", "--category", "MINE", "--agents",
+                          "random", "--seeds", "1", "--steps", "1000", "--no-report", "--db", db,
+                          check=False)
+            self.assertEqual(again.returncode, 2)
+            self.assertIn("stored in this database with another definition", again.stderr)
+        finally:
+            ws.close()
+
+    def test_the_stored_builtin_cells_are_the_binarys(self):
+        con = results._snapshot(self.db)
+        try:
+            stored = results.load_categories(con)
+        finally:
+            con.close()
+        with open(os.path.join(support.SOURCE_DIR, "categories", "data", "categories.json"),
+                  encoding="utf-8") as f:
+            source = results._parse_categories(json.load(f), "builtin")
+        self.assertEqual(stored, source)
+
     def test_score_dict_refuses_what_it_cannot_answer(self):
         with self.assertRaisesRegex(ValueError, "no run"):
             results.score_dict(self.evaluations, "C4")
