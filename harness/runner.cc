@@ -442,8 +442,28 @@ Status StorePending(RunState& st) {
   return {};
 }
 
+// Leaves the run pending for its next owner, its error saying why it stopped (after
+// db::kInterruptedPrefix).
+Status LeavePending(RunState& st, const std::string& why) {
+  return st.db.FinishRun(st.run_id, db::RunStatus::kPending,
+                         fmt::format("{}{}", db::kInterruptedPrefix, why));
+}
+
 // Marks the run failed with `e`, after storing the episodes it finished.
 Result<RunOutcome> FailRun(RunState& st, const Error& e) {
+  const std::atomic<int>* stop = st.options.stop_signal;
+  if (stop && stop->load() != 0) {
+    // A failure while this worker is being stopped is the stop's doing: a preempted Slurm job's
+    // SIGTERM reaches every process of the step, so an external agent or environment dies of
+    // it mid-episode. That episode is lost; the run stays resumable, never failed.
+    EH_TRY(StorePending(st));
+    st.journal.reset();
+    EH_TRY(db::RemoveJournal(st.db_path, st.run_id));
+    EH_TRY(LeavePending(st, fmt::format("stopped by signal {} mid-episode ({}: {}); rerun to "
+                                        "resume",
+                                        stop->load(), ErrorCodeName(e.code), e.message)));
+    return RunOutcome::kInterrupted;
+  }
   *st.failure = fmt::format("{}: {}", ErrorCodeName(e.code), e.message);
   EH_TRY(StorePending(st));
   EH_TRY(st.db.FinishRun(st.run_id, db::RunStatus::kFailed, *st.failure));
@@ -807,13 +827,6 @@ Status TidyCheckpoints(RunState& st) {
   (void)db::RemoveOwned(st.db_path, run_folder);
   (void)::rmdir(fs::path(run_folder).parent_path().c_str());
   return {};
-}
-
-// Leaves the run pending for its next owner, its error saying why it stopped (after
-// db::kInterruptedPrefix).
-Status LeavePending(RunState& st, const std::string& why) {
-  return st.db.FinishRun(st.run_id, db::RunStatus::kPending,
-                         fmt::format("{}{}", db::kInterruptedPrefix, why));
 }
 
 // The run could not go on for a reason outside it (its journal or the database could not be

@@ -171,6 +171,38 @@ TEST_F(ProtocolCliTest, AnAgentThatCannotResumeStartsOverAndSaysWhatItReplaced) 
   EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'")[0]["n"], 4);
 }
 
+TEST_F(ProtocolCliTest, APreemptedExternalAgentLeavesItsRunResumable) {
+  // Slurm's SIGTERM reaches every process of a preempted step: the pool, its worker and the
+  // agent, which dies of it mid-episode. The run is interrupted (exit 130, pending, the
+  // episode in flight lost), not failed, and the same command finishes it; the agent keeps no
+  // checkpoint, so it starts over, saying what it replaced.
+  Register("preempted", Misbehaving("preempted"));
+  std::vector<std::string> args = RunArgs({"--agents", "preempted"});
+  const auto steps = std::find(args.begin(), args.end(), "--steps");
+  ASSERT_NE(steps, args.end());
+  *(steps + 1) = "3000";
+  auto stopped = Eh(args);
+  EXPECT_EQ(stopped.exit_code, 130) << stopped.err;
+  EXPECT_FALSE(Contains(stopped.err, "FAILED")) << stopped.err;
+  auto runs = Query("SELECT status, error FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["status"], "pending");
+  EXPECT_TRUE(Contains(runs[0]["error"], "stopped by signal 15 mid-episode")) << runs[0]["error"];
+  // Its first episode (125 acts at cartpole's action repeat 8) was stored; the second was in
+  // flight.
+  EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM episodes")[0]["n"], 1);
+  // The agent is preempted once (it leaves a file saying so in the test's folder).
+  auto again = Eh(args);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  runs = Query("SELECT status, warning FROM runs");
+  EXPECT_EQ(runs[0]["status"], "done");
+  EXPECT_TRUE(Contains(runs[0]["warning"],
+                       "restarted from its first episode, replacing 1 "
+                       "stored episode(s)"))
+      << runs[0]["warning"];
+  EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'")[0]["n"], 3);
+}
+
 TEST_F(ProtocolCliTest, OneOffTorchSacAgent) {
   auto r = Eh(RunArgs({"--agent-command", Example("torch_sac.py") + " --warmup 40 --batch 8",
                        "--agent-name", "torch-sac"}));

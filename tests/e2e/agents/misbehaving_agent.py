@@ -2,7 +2,10 @@
 """A protocol agent that fails in one chosen way at its first act, for the failure-mode tests.
 
     misbehaving_agent.py MODE    MODE: crash | segv | hang | garbage | huge_claim | wrong_shape |
-                                       nan | out_of_range | exception | bad_version
+                                       nan | out_of_range | exception | bad_version |
+                                       preempted (at its 200th act, SIGTERM to every evalharness
+                                       process above it, then to itself: a preempted Slurm step;
+                                       once: a file in the folder argv[2] remembers it)
                                        (any other: acts well, zeros, and is not resumable)
 """
 
@@ -25,8 +28,17 @@ class Misbehaving:
         self.dim = hello["action_spec"]["shape"][0]
         self.high = np.asarray(hello["action_spec"]["high"])
         self.sock = None
+        self.acts = 0
 
     def act(self, obs, mode):
+        self.acts += 1
+        marker = os.path.join(sys.argv[2], "preempted") if len(sys.argv) > 2 else None
+        if MODE == "preempted" and self.acts == 200 and marker and not os.path.exists(marker):
+            open(marker, "w").close()
+            for pid in _evalharness_ancestors():
+                os.kill(pid, signal.SIGTERM)
+            os.kill(os.getpid(), signal.SIGTERM)  # the default action: it dies of it
+            time.sleep(3600)
         if MODE == "crash":
             print("misbehaving agent: about to crash", file=sys.stderr, flush=True)
             os._exit(3)
@@ -57,6 +69,19 @@ class Misbehaving:
         if MODE == "exception":
             raise ValueError("the policy network exploded")
         return np.zeros(self.dim)
+
+
+def _evalharness_ancestors():
+    """The evalharness processes above this one (its worker and the pool), as /proc says."""
+    out, pid = [], os.getppid()
+    while pid > 1:
+        with open("/proc/%d/comm" % pid, encoding="utf-8") as f:
+            comm = f.read().strip()
+        if comm == "evalharness":
+            out.append(pid)
+        with open("/proc/%d/stat" % pid, encoding="utf-8") as f:
+            pid = int(f.read().rsplit(")", 1)[1].split()[1])
+    return out
 
 
 def main():
