@@ -16,7 +16,7 @@
 namespace eh {
 
 Status WriteFileAtomically(const std::string& path, const std::string& text, mode_t mode,
-                           FolderPolicy folder) {
+                           FolderPolicy folder, int fail_with) {
   auto fail = [&](const std::string& what, int err) {
     return Fail(ErrorCode::kWrite,
                 fmt::format("cannot write {}: {} ({})", path, what, std::strerror(err)));
@@ -41,8 +41,10 @@ Status WriteFileAtomically(const std::string& path, const std::string& text, mod
   const int fd = mkostemp(tmp.data(), O_CLOEXEC);
   if (fd < 0) return fail("cannot create a temporary file beside it", errno);
   size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+  // An injected failure stops at half the text, then fails as a real one does.
+  const size_t end = fail_with != 0 ? text.size() / 2 : text.size();
+  while (done < end) {
+    const ssize_t n = write(fd, text.data() + done, end - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       const int err = n < 0 ? errno : ENOSPC;
@@ -51,6 +53,11 @@ Status WriteFileAtomically(const std::string& path, const std::string& text, mod
       return fail("writing " + tmp, err);
     }
     done += static_cast<size_t>(n);
+  }
+  if (fail_with != 0) {
+    close(fd);
+    unlink(tmp.c_str());
+    return fail("writing " + tmp, fail_with);
   }
   // fchmod as well: the umask may have narrowed `mode` at open (scripts need their x bits).
   // fsync before the rename, so a crash leaves the old file or the whole new one, never half.

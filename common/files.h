@@ -17,9 +17,11 @@ enum class FolderPolicy { kCreate, kMustExist };
 /// O_EXCL under a random name, fsync, then rename), so a reader never sees half a file, a
 /// failed write leaves the old one, and a link planted beside it cannot redirect the write (a
 /// link at `path` itself is replaced, its target untouched). The file gets permissions
-/// `mode`. Failures (full disk, read-only or missing folder) are kWrite.
+/// `mode`. Failures (full disk, read-only or missing folder) are kWrite. `fail_with` (an errno,
+/// 0 = none) makes the write fail after half of `text` reached the temporary file, as a disk
+/// filling up would: the fault-injection tests' hook (harness/fault.h).
 Status WriteFileAtomically(const std::string& path, const std::string& text, mode_t mode = 0644,
-                           FolderPolicy folder = FolderPolicy::kCreate);
+                           FolderPolicy folder = FolderPolicy::kCreate, int fail_with = 0);
 
 /// The whole file; kNotFound if it cannot be opened.
 Result<std::string> ReadWholeFile(const std::string& path);

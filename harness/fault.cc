@@ -40,6 +40,10 @@ FaultPlan FaultPlan::Parse(const std::string& text) {
     plan.point_ = FaultPoint::kDatabaseStore;
   } else if (name == "loss-log-append") {
     plan.point_ = FaultPoint::kLossLogAppend;
+  } else if (name == "report-write") {
+    plan.point_ = FaultPoint::kReportWrite;
+  } else if (name == "merge-store") {
+    plan.point_ = FaultPoint::kMergeStore;
   } else {
     return plan;
   }

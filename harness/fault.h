@@ -17,6 +17,8 @@ enum class FaultPoint {
   kJournalAppend,    ///< an episode appended to the run's journal
   kDatabaseStore,    ///< journaled episodes stored in the database
   kLossLogAppend,    ///< a training episode's losses appended to the run's loss log
+  kReportWrite,      ///< `report --out`'s file written (half of it, then the error)
+  kMergeStore,       ///< a shard's runs merged into the target database (in its transaction)
 };
 
 /// Which point to stop at, and at which hit of it (counting from 1, in this process).
@@ -27,8 +29,8 @@ class FaultPlan {
 
   /// Parses "POINT:N" (a kill at the Nth hit) or "POINT:N:ENOSPC" / "POINT:N:EIO" (that write
   /// fails with that error instead), POINT one of checkpoint-write, eval-step, journal-append,
-  /// db-store, loss-log-append (an error at eval-step means nothing); anything else (or "") is
-  /// no fault.
+  /// db-store, loss-log-append, report-write, merge-store (an error at eval-step means
+  /// nothing); anything else (or "") is no fault.
   static FaultPlan Parse(const std::string& text);
 
   /// The plan in $EVALHARNESS_FAULT.

@@ -153,11 +153,13 @@ class Database {
   /// checkpoint rows too); a run done here is left as it is, so merging the same runs twice
   /// changes nothing. Task and agent rows are added where missing, imports rows unless an
   /// identical one is stored. Runs that are not done are kInvalidArgument (the caller decides
-  /// what to skip).
+  /// what to skip). `fail_with` (an errno, 0 = none) fails the merge after half of the runs
+  /// are written, inside the transaction, as a disk filling up would: the fault-injection
+  /// tests' hook (harness/fault.h); nothing of it is committed.
   Result<MergeCounts> MergeRuns(const std::vector<TaskRecord>& tasks,
                                 const std::vector<AgentRecord>& agents,
                                 const std::vector<ImportRecord>& imports,
-                                const std::vector<MergedRun>& runs);
+                                const std::vector<MergedRun>& runs, int fail_with = 0);
 
   /// Every import, in id order.
   Result<std::vector<ImportRecord>> Imports();

@@ -4,6 +4,7 @@
 #include <SQLiteCpp/SQLiteCpp.h>
 #include <fmt/format.h>
 
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -273,7 +274,7 @@ Result<int64_t> Database::ImportRuns(const ImportRecord& import,
 Result<MergeCounts> Database::MergeRuns(const std::vector<TaskRecord>& tasks,
                                         const std::vector<AgentRecord>& agents,
                                         const std::vector<ImportRecord>& imports,
-                                        const std::vector<MergedRun>& runs) {
+                                        const std::vector<MergedRun>& runs, int fail_with) {
   EH_TRY(CheckAllDone(runs));
   try {
     MergeCounts counts;
@@ -283,7 +284,15 @@ Result<MergeCounts> Database::MergeRuns(const std::vector<TaskRecord>& tasks,
     counts.imports += MergeImports(*db_, imports);
     RunMergeStatements statements(*db_);
     const double now = NowSeconds();
-    for (const auto& m : runs) EH_TRY(MergeRun(*db_, statements, m, now, counts));
+    // An injected failure comes before run size/2 (before the commit when there are none).
+    for (size_t i = 0; i <= runs.size(); ++i) {
+      if (fail_with != 0 && i == runs.size() / 2) {
+        return Fail(ErrorCode::kDatabase,
+                    fmt::format("merging runs: {} (injected by EVALHARNESS_FAULT)",
+                                std::strerror(fail_with)));
+      }
+      if (i < runs.size()) EH_TRY(MergeRun(*db_, statements, runs[i], now, counts));
+    }
     tx.commit();
     return counts;
   } catch (const std::exception& e) {

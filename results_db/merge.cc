@@ -128,7 +128,8 @@ Result<std::vector<std::string>> ListShards(const std::string& dir) {
 }
 
 Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string>& shard_paths,
-                                 const std::function<void(const std::string&)>& warn) {
+                                 const std::function<void(const std::string&)>& warn,
+                                 const std::function<int()>& fault) {
   MergeSummary summary;
   for (const auto& path : shard_paths) {
     auto shard = ReadShard(path);
@@ -152,7 +153,8 @@ Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string
       warn(fmt::format("shard '{}': run {} / {} seed {} is {} ({}); not merged", path, r.spec.agent,
                        r.spec.task, r.spec.seed, ToString(r.status), why));
     }
-    auto counts = target.MergeRuns(shard->tasks, shard->agents, shard->imports, shard->done);
+    auto counts = target.MergeRuns(shard->tasks, shard->agents, shard->imports, shard->done,
+                                   fault ? fault() : 0);
     if (!counts) return tl::unexpected(WithContext(counts.error(), "merging '" + path + "'"));
     summary.counts.added += counts->added;
     summary.counts.replaced += counts->replaced;

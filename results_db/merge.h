@@ -61,9 +61,12 @@ struct MergeSummary {
 /// Folds every shard's done runs, with their episodes and checkpoint rows, into `target` (one
 /// transaction per shard, see Database::MergeRuns). A shard that cannot be read is skipped; runs
 /// not done (a task killed mid-run, a failed run) are skipped; `warn` gets one line for each.
-/// Errors writing `target` are returned.
+/// Errors writing `target` are returned: shards merged before stay merged, and a rerun merges
+/// the rest. `fault`, if given, is asked once per shard for an errno to fail its merge with (the
+/// fault-injection tests' hook; 0 = none).
 Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string>& shard_paths,
-                                 const std::function<void(const std::string&)>& warn);
+                                 const std::function<void(const std::string&)>& warn,
+                                 const std::function<int()>& fault = nullptr);
 
 /// A `:memory:` database holding every shard's done runs (MergeShards into it), for reading a
 /// folder of shards as if it were merged. `warn` as in MergeShards.

@@ -9,6 +9,7 @@
 
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/fault.h"
 #include "results_db/database.h"
 
 namespace eh::harness {
@@ -49,9 +50,11 @@ class MergeCommand final : public Command {
     }
     auto target = db::Database::Open(into_);
     if (!target) return ReportError(target.error());
-    auto summary = db::MergeShards(*target, others, [](const std::string& w) {
-      fmt::print(stderr, "evalharness: warning: {}\n", w);
-    });
+    FaultPlan faults = FaultPlan::FromEnvironment();
+    auto summary = db::MergeShards(
+        *target, others,
+        [](const std::string& w) { fmt::print(stderr, "evalharness: warning: {}\n", w); },
+        [&faults] { return faults.WriteFault(FaultPoint::kMergeStore); });
     if (!summary) return ReportError(summary.error());
     const auto& c = summary->counts;
     fmt::print(stderr,

@@ -10,6 +10,7 @@
 #include "common/files.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
+#include "harness/fault.h"
 #include "harness/table.h"
 #include "reports/html.h"
 #include "reports/import.h"
@@ -93,8 +94,10 @@ class ReportCommand final : public Command {
       fmt::print("{}", text);
       return kExitOk;
     }
-    // Written beside the target and renamed, so a crash never leaves half a report.
-    if (auto st = WriteFileAtomically(out_, text, 0644, FolderPolicy::kMustExist); !st)
+    // Written beside the target and renamed, so a crash never leaves half a report, nor a
+    // full disk a half-written temporary file.
+    const int fault = FaultPlan::FromEnvironment().WriteFault(FaultPoint::kReportWrite);
+    if (auto st = WriteFileAtomically(out_, text, 0644, FolderPolicy::kMustExist, fault); !st)
       return ReportError(st.error());
     return kExitOk;
   }

@@ -61,6 +61,23 @@ TEST_F(AtomicWrite, LinksPlantedAtTheOldTemporaryNameOrAtTheTargetNeverRedirectI
   EXPECT_EQ(Text(out), "ours");
 }
 
+TEST_F(AtomicWrite, AWriteThatFailsPartWayLeavesTheOldFileAndNoTemporary) {
+  // The fault-injection hook fails the write after half the text, as a full disk would.
+  const std::string out = dir_ + "/report.md";
+  std::ofstream(out) << "the old report";
+  auto st =
+      WriteFileAtomically(out, std::string(4096, 'x'), 0644, FolderPolicy::kMustExist, ENOSPC);
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, ErrorCode::kWrite);
+  EXPECT_NE(st.error().message.find("cannot write " + out), std::string::npos);
+  EXPECT_NE(st.error().message.find("No space left on device"), std::string::npos)
+      << st.error().message;
+  EXPECT_EQ(Text(out), "the old report");
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+  }
+}
+
 TEST_F(AtomicWrite, AMissingFolderIsAnErrorWhenItMustExist) {
   auto st = WriteFileAtomically(dir_ + "/typo/report.md", "x", 0644, FolderPolicy::kMustExist);
   ASSERT_FALSE(st);

@@ -290,6 +290,49 @@ std::vector<std::string> LearnerArgs(const std::string& db) {
 /// Episodes LearnerArgs stores: six training and 2 × 2 evaluation episodes.
 constexpr int64_t kLearnerEpisodes = 10;
 
+TEST_F(Reliability, AReportOrAMergeThatCannotBeWrittenLeavesWhatWasThere) {
+  // Two runs of an exported plan, each into its own shard, as a cluster's array tasks do.
+  const std::string plan = dir_ + "/plan.json", shards = dir_ + "/shards";
+  auto args = RunArgs(db_, 2, 1000, 1);
+  args.insert(args.end(), {"--dry-run", "--format", "json", "--out", plan});
+  ASSERT_EQ(Eh(args).exit_code, 0);
+  for (const char* i : {"0", "1"}) {
+    auto r = Eh({"run-cell", "--plan", plan, "--index", i, "--shard-dir", shards});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  // The second shard's merge fails half way, inside its transaction: the first stays merged,
+  // nothing of the second is stored, and the same merge later adds exactly it.
+  const std::string merged = dir_ + "/merged.db";
+  auto failed =
+      Eh({"merge", shards, "--into", merged}, {}, {"EVALHARNESS_FAULT=merge-store:2:EIO"});
+  EXPECT_EQ(failed.exit_code, 4) << failed.err;
+  EXPECT_TRUE(Contains(failed.err, "Input/output error")) << failed.err;
+  EXPECT_TRUE(Contains(failed.err, "merging '")) << failed.err;
+  EXPECT_EQ(Count(merged, "SELECT COUNT(*) AS n FROM runs"), 1);
+  const int64_t first = Count(merged, "SELECT COUNT(*) AS n FROM episodes");
+  EXPECT_GT(first, 0);
+  auto again = Eh({"merge", shards, "--into", merged});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_TRUE(Contains(again.err, "1 run(s) added, 0 replaced an unfinished copy, 1 already"))
+      << again.err;
+  EXPECT_EQ(Count(merged, "SELECT COUNT(*) AS n FROM episodes"), 2 * first);
+
+  // A report whose file cannot be written: the error names it and why, the previous report
+  // stays as it was, and no temporary file is left beside it.
+  const std::string out = dir_ + "/report.md";
+  ASSERT_EQ(Eh({"report", "--db", merged, "--out", out}).exit_code, 0);
+  const std::string before = FileBytes(out);
+  auto full = Eh({"report", "--db", merged, "--out", out, "--format", "json"}, {},
+                 {"EVALHARNESS_FAULT=report-write:1:ENOSPC"});
+  EXPECT_EQ(full.exit_code, 7) << full.err;
+  EXPECT_TRUE(Contains(full.err, "cannot write " + out)) << full.err;
+  EXPECT_TRUE(Contains(full.err, "No space left on device")) << full.err;
+  EXPECT_EQ(FileBytes(out), before);
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_FALSE(Contains(e.path().string(), ".tmp.")) << e.path();
+  }
+}
+
 class LearnerResume : public Reliability {
  protected:
   void SetUp() override {

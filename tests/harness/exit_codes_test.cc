@@ -51,6 +51,10 @@ TEST(FaultPlan, NamesAPointAHitAndOptionallyTheErrorAWriteFailsWith) {
   FaultPlan log = FaultPlan::Parse("loss-log-append:1:ENOSPC");
   EXPECT_FALSE(log.Hit(FaultPoint::kJournalAppend));
   EXPECT_TRUE(log.Hit(FaultPoint::kLossLogAppend));
+  EXPECT_EQ(FaultPlan::Parse("report-write:1:ENOSPC").WriteFault(FaultPoint::kReportWrite), ENOSPC);
+  FaultPlan merge = FaultPlan::Parse("merge-store:2:EIO");
+  EXPECT_EQ(merge.WriteFault(FaultPoint::kMergeStore), 0);
+  EXPECT_EQ(merge.WriteFault(FaultPoint::kMergeStore), EIO);
   // Anything malformed is no fault at all.
   for (const char* bad : {"", "db-store", "db-store:0", "db-store:1:EPERM", "nowhere:1",
                           "db-store:x", "db-store:1:"}) {
