@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <set>
+
 #include "reports/plots.h"
 
 namespace eh::reports {
@@ -168,6 +170,24 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
       EH_TRY(Figure(&h, ProbabilityMatrixSvg(c), key + " probability of improvement"));
     }
     EH_TRY(Figure(&h, LearningCurvesSvg(c), key + " learning curves"));
+    // Task by task (with one or two tasks the aggregates are one number; the results are here).
+    h += "<h3>Per task</h3><table><tr><th>task</th><th>agent</th><th>runs</th>"
+         "<th>mean return [95% CI]</th><th>score [95% CI]</th></tr>\n";
+    std::set<std::string> tasks;
+    for (const auto& a : c.agents) {
+      for (const auto& t : a.tasks) tasks.insert(t.task);
+    }
+    for (const auto& task : tasks) {
+      for (const auto& a : c.agents) {
+        for (const auto& t : a.tasks) {
+          if (t.task != task) continue;
+          h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                           Escape(task), Escape(a.agent), t.scores.size(),
+                           FormatInterval(t.mean_return, 1), FormatInterval(t.mean, 3));
+        }
+      }
+    }
+    h += "</table>\n";
   }
   if (!report.normalisation.empty()) {
     h += "<h2>Normalisation</h2><table><tr><th>task</th><th>random</th><th>reference</th>"

@@ -692,7 +692,11 @@ AgentRow CountRuns(const std::string& agent, const Acc& a, const std::string& su
   for (const auto& [task, scores] : a.scores) {
     const auto imp = a.imported.find(task);
     const int n_imp = imp == a.imported.end() ? 0 : imp->second;
-    ar.tasks.push_back({task, scores, n_imp});
+    TaskScores ts;
+    ts.task = task;
+    ts.scores = scores;
+    ts.n_imported = n_imp;
+    ar.tasks.push_back(std::move(ts));
     ar.n_imported += n_imp;
     matrix->push_back(scores);
     ar.n_runs += static_cast<int>(scores.size());
@@ -753,6 +757,36 @@ void AddStatistics(AgentRow& ar, const Acc& a, const ScoresByTask& matrix, const
   for (int k = 0; k < 4 && fixed; ++k) ar.metrics.at(k).has_ci = false;
   for (auto& p : ar.profile) p.fraction.has_ci = !fixed;
   ar.curve = LearningCurve(a, key, options);
+  // Each task alone: its runs resampled (a task cannot be resampled against itself).
+  BootstrapOptions t = c;
+  t.task_bootstrap = false;
+  for (auto& task : ar.tasks) {
+    t.seed = SeedFor(options.bootstrap.seed, key + "/task/" + task.task);
+    task.mean = BootstrapAggregates({task.scores}, t).mean;
+    task.mean.has_ci = task.scores.size() > 1;
+  }
+}
+
+// Fills every task row's mean return from its mean score and the task's normalisation.
+void AddReturns(Report* report) {
+  std::map<std::string, categories::Normalisation> norm;
+  for (const auto& n : report->normalisation) norm[n.task] = n.norm;
+  for (auto& c : report->categories) {
+    for (auto& a : c.agents) {
+      for (auto& t : a.tasks) {
+        const auto it = norm.find(t.task);
+        if (it == norm.end()) {
+          t.mean_return = {std::nan(""), std::nan(""), std::nan(""), false};
+          continue;
+        }
+        const double lo = it->second.random, span = it->second.reference - it->second.random;
+        t.mean_return = t.mean;
+        t.mean_return.point = lo + span * t.mean.point;
+        t.mean_return.lo = lo + span * (span >= 0 ? t.mean.lo : t.mean.hi);
+        t.mean_return.hi = lo + span * (span >= 0 ? t.mean.hi : t.mean.lo);
+      }
+    }
+  }
 }
 
 // The cell's warning when no agent has within-task variation: what its intervals still mean.
@@ -863,6 +897,7 @@ Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cell
           BuildCell(cell, it->first.second, it->second, inputs->family_of, options));
     }
   }
+  AddReturns(&report);
   CrossCategory(&report);
   return report;
 }

@@ -22,6 +22,10 @@ struct TaskScores {
   std::string task;
   std::vector<double> scores;  ///< normalised final eval score of each scored run
   int n_imported = 0;          ///< how many of them are imported runs
+  /// The mean of `scores` with a percentile interval over its runs (comparison replications;
+  /// no interval with one run), and the same in raw returns (the task's normalisation undone).
+  Interval mean;
+  Interval mean_return;
 };
 
 /// One point of a learning curve: the aggregate over tasks at one evaluation block. Runs are

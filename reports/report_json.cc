@@ -66,7 +66,11 @@ nlohmann::json AgentJson(const AgentRow& a) {
   }
   json tasks = json::array();
   for (const auto& t : a.tasks) {
-    tasks.push_back({{"task", t.task}, {"scores", t.scores}, {"n_imported", t.n_imported}});
+    tasks.push_back({{"task", t.task},
+                     {"scores", t.scores},
+                     {"n_imported", t.n_imported},
+                     {"mean", IntervalJson(t.mean)},
+                     {"mean_return", IntervalJson(t.mean_return)}});
   }
   json profile = json::array();
   for (const auto& p : a.profile) {

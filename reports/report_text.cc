@@ -2,7 +2,9 @@
 // the HTML report share.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -125,18 +127,46 @@ std::string RankingMarkdown(const CategoryRow& c) {
   return out;
 }
 
+// A cell's task × agent table: each task's raw mean return and normalised score with their
+// intervals over its runs, and the runs (with one or two tasks, the aggregates are one number
+// and this is where the results are).
+std::string PerTaskMarkdown(const CategoryRow& c) {
+  std::string out =
+      "\n**Per task** (mean over runs, 95% percentile interval over runs):\n\n"
+      "| task | agent | runs | return [95% CI] | score [95% CI] |\n|---|---|---|---|---|\n";
+  std::set<std::string> tasks;
+  for (const auto& a : c.agents) {
+    for (const auto& t : a.tasks) tasks.insert(t.task);
+  }
+  for (const auto& task : tasks) {
+    for (const auto& a : c.agents) {
+      for (const auto& t : a.tasks) {
+        if (t.task != task) continue;
+        out += fmt::format("| {} | {} | {} | {} | {} |\n", MdCell(task), MdCell(a.agent),
+                           t.scores.size(), FormatInterval(t.mean_return, 1),
+                           FormatInterval(t.mean, 3));
+      }
+    }
+  }
+  return out;
+}
+
 // One cell's section: heading, agents, ranking and method families.
 std::string CellMarkdown(const CategoryRow& c) {
   std::string out = fmt::format("## {} ({}) — {}\n\n", c.id, c.suite, c.description);
   out += AgentsMarkdown(c);
   if (c.ranking.entries.size() >= 2) out += RankingMarkdown(c);
   if (!c.families.empty()) {
-    out += "\n**Method families** (best algorithm of each, by IQM): ";
+    // A blank line first: the warnings' quote block would otherwise swallow the paragraph.
+    out += "\n\n**Method families** (best algorithm of each, by IQM): ";
     std::vector<std::string> parts;
     for (const auto& f : c.families) {
       parts.push_back(fmt::format("{}: {} {}", f.family, f.agent, FormatInterval(f.iqm, 3)));
     }
     out += fmt::format("{}\n", fmt::join(parts, "; "));
+  }
+  if (std::any_of(c.agents.begin(), c.agents.end(), [](const AgentRow& a) { return a.n_runs; })) {
+    out += PerTaskMarkdown(c);
   }
   out += "\n";
   return out;
@@ -180,10 +210,20 @@ std::string ToMarkdown(const Report& report) {
   return out;
 }
 
+namespace {
+
+// "point,lo,hi", the bounds empty where there is no interval to give (as for a missing value).
+std::string CsvInterval(const Interval& iv) {
+  return iv.has_ci ? fmt::format("{:.6g},{:.6g},{:.6g}", iv.point, iv.lo, iv.hi)
+                   : fmt::format("{:.6g},,", iv.point);
+}
+
+}  // namespace
+
 std::string ToCsv(const Report& report) {
   std::string out =
       "category,agent,suites,n_tasks,n_runs,n_failed,n_unfinished,metric,point,ci_lo,ci_hi,"
-      "family,n_imported,interval,budget_steps\n";
+      "family,n_imported,interval,budget_steps,task\n";
   const std::string method = ToString(report.bootstrap.method);
   for (const auto& c : report.categories) {
     for (const auto& a : c.agents) {
@@ -195,14 +235,24 @@ std::string ToCsv(const Report& report) {
             fmt::format("{},{},{},{},{},{},{},{},", CsvField(c.id), CsvField(a.agent),
                         CsvField(fmt::format("{}", fmt::join(a.suites, "+"))), a.n_tasks, a.n_runs,
                         a.n_failed, a.n_unfinished, name);
-        const std::string suffix =
-            fmt::format(",{},{},{},{}\n", CsvField(a.family), a.n_imported, method, a.budget_steps);
+        const std::string suffix = fmt::format(",{},{},{},{},\n", CsvField(a.family), a.n_imported,
+                                               method, a.budget_steps);
         if (a.n_runs == 0) {
           out += prefix + ",," + suffix;
-        } else if (!iv.has_ci) {  // no interval to give: empty bounds, as for a missing value
-          out += prefix + fmt::format("{:.6g},,", iv.point) + suffix;
         } else {
-          out += prefix + fmt::format("{:.6g},{:.6g},{:.6g}", iv.point, iv.lo, iv.hi) + suffix;
+          out += prefix + CsvInterval(iv) + suffix;
+        }
+      }
+      // Per task: the mean score and mean return over the task's runs, the task last.
+      for (const auto& t : a.tasks) {
+        for (const auto& [metric, iv] :
+             {std::pair<const char*, const Interval*>{"task_mean", &t.mean},
+              {"task_mean_return", &t.mean_return}}) {
+          out +=
+              fmt::format("{},{},{},1,{},,,{},{},{},{},{},{},{}\n", CsvField(c.id),
+                          CsvField(a.agent), CsvField(fmt::format("{}", fmt::join(a.suites, "+"))),
+                          t.scores.size(), metric, CsvInterval(*iv), CsvField(a.family),
+                          t.n_imported, method, a.budget_steps, CsvField(t.task));
         }
       }
     }

@@ -121,6 +121,28 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
   EXPECT_NE(ToMarkdown(*report).find("| random | dmc | 2000 | 1 | 2 | 0.300"), std::string::npos);
   EXPECT_NE(ToCsv(*report).find("C8,random,dmc,1,2,1,1,mean,0.3,"), std::string::npos);
 
+  // Per task: the mean score over the task's runs and the same in raw returns, with intervals
+  // over its runs, in every format.
+  ASSERT_EQ(c8.tasks.size(), 1u);
+  EXPECT_NEAR(c8.tasks[0].mean.point, 0.3, 1e-12);
+  EXPECT_NEAR(c8.tasks[0].mean_return.point, 300.0, 1e-9);
+  EXPECT_TRUE(c8.tasks[0].mean_return.has_ci);
+  EXPECT_NEAR(c8.tasks[0].mean_return.lo, 200.0, 1e-9);
+  EXPECT_NEAR(c8.tasks[0].mean_return.hi, 400.0, 1e-9);
+  const std::string md = ToMarkdown(*report);
+  EXPECT_NE(md.find("| dmc/cartpole-swingup | random | 2 | 300.0 [200.0, 400.0] | 0.300 [0.200, "
+                    "0.400] |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(
+      ToCsv(*report).find("C8,random,dmc,1,2,,,task_mean_return,300,200,400,,0,percentile,2000,dmc/"
+                          "cartpole-swingup\n"),
+      std::string::npos)
+      << ToCsv(*report);
+  EXPECT_NEAR(a["tasks"][0]["mean_return"]["point"].get<double>(), 300.0, 1e-9);
+  // The warnings' quote block is closed before the next paragraph.
+  EXPECT_NE(md.find("\n\n**Method families**"), std::string::npos) << md;
+
   // Runs on one of C8's five tasks: the cell says its aggregates describe that task only.
   const auto& w = report->categories[1].warnings;
   EXPECT_EQ(std::count(w.begin(), w.end(),
