@@ -60,6 +60,7 @@ std::vector<AgentInfo> MakeTable() {
   random.description = "uniform-random actions; the normalisation floor";
   random.action_types = {ActionType::kContinuous, ActionType::kDiscrete};
   random.make = MakeRandomAgent;
+  random.takes_settings = false;
   t.push_back(std::move(random));
   if (!HasTorchAgents()) return t;
   // The SAC family, one entry per row of its flavour table; each checks settings against its

@@ -26,6 +26,9 @@ struct AgentInfo {
   /// Why it learns from pixels only ("" when state vectors work too): under
   /// `--observation state` it is refused when named and left out of the sets.
   std::string pixels_only_because;
+  /// Whether it has settings: `--agent-config` reaches only the agents that do (random has none,
+  /// so `--agents dreamer,random --agent-config ...` sets dreamer's and leaves random as it is).
+  bool takes_settings = true;
   /// Checks agent settings (the preset's merged with --agent-config) without making the agent,
   /// so a typo fails at planning, not in a worker; empty = any settings are accepted.
   std::function<Status(const nlohmann::json& config)> check_config = nullptr;

@@ -469,7 +469,7 @@ Status AddRuns(const PlanContext& ctx, const categories::TaskInfo& t, const agen
     c.threads = req.threads;
     c.device = req.device;
     if (a.preset_config) c.agent_config = a.preset_config(preset.name);
-    c.agent_config.merge_patch(req.agent_config);
+    if (a.takes_settings) c.agent_config.merge_patch(req.agent_config);
     if (a.check_config) {
       if (auto st = a.check_config(c.agent_config); !st) {
         return Fail(ErrorCode::kInvalidArgument,

@@ -61,7 +61,8 @@ class RunCommand final : public Command {
     app_->add_option("--device", req_.device,
                      "Compute device of libtorch agents: cpu | cuda | cuda:N (recorded)");
     app_->add_option("--agent-config", agent_config_,
-                     "Agent settings as a JSON object, over the preset's (recorded)");
+                     "Agent settings as a JSON object, over the preset's (recorded); agents "
+                     "without settings (random) are left as they are");
     AddEnumOption(app_, "--observation", &req_.observation, suites::kObservationModeNames,
                   suites::kObservationModeNames.Names(),
                   "pixels | state (low-dimensional state, for sanity checks)");

@@ -277,6 +277,22 @@ TEST(Plan, AgentSetsAllAndPaperAndTheirMisuse) {
   EXPECT_TRUE(CheckExternalAgentName("agent name", "mine"));
 }
 
+TEST(Plan, AgentConfigReachesOnlyTheAgentsThatHaveSettings) {
+  // random has none: it is planned as without --agent-config (same settings, same run key),
+  // instead of failing its runs on settings meant for the learner beside it.
+  PlanRequest r;
+  r.category = "C8";
+  r.tasks = {"dmc/cartpole-swingup"};
+  r.seeds = 1;
+  r.agents = {"random"};
+  auto plain = MakePlan(Cells(), r);
+  r.agent_config = {{"batch_size", 16}};
+  auto with = MakePlan(Cells(), r);
+  ASSERT_TRUE(plain && with) << (plain ? with.error().message : plain.error().message);
+  EXPECT_TRUE(with->runs[0].agent_config.empty()) << with->runs[0].agent_config.dump();
+  EXPECT_EQ(SettingsJson(with->runs[0]).dump(), SettingsJson(plain->runs[0]).dump());
+}
+
 TEST(Plan, AUserCellNamesItsOwnAgentsOrGetsThePlainOnes) {
   auto user = categories::CategorySet::Parse(
       R"({"categories": [
