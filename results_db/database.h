@@ -84,6 +84,12 @@ class Database {
   /// Deletes a run's stored episodes, for a restart from scratch (agents that cannot resume).
   Status DiscardEpisodes(int64_t run_id);
 
+  /// The run's external-agent files as stored (a JSON object of path -> hash; "{}" for none).
+  Result<std::string> RunAgentFiles(int64_t run_id);
+
+  /// Stores the run's external-agent files (see RunAgentFiles).
+  Status SetRunAgentFiles(int64_t run_id, const std::string& files_json);
+
   /// Stores finished episodes and refreshes the owner's heartbeat, in one transaction; the
   /// batch is refused whole if CheckStorable refuses one of them.
   /// Idempotent: an episode already stored under (run, phase, index) is left as it is.

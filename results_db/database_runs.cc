@@ -133,6 +133,31 @@ Status Database::DiscardEpisodes(int64_t run_id) {
   }
 }
 
+Result<std::string> Database::RunAgentFiles(int64_t run_id) {
+  try {
+    SQLite::Statement q(*db_, "SELECT agent_files FROM runs WHERE id = ?");
+    q.bind(1, static_cast<int64_t>(run_id));
+    if (!q.executeStep()) {
+      return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", run_id));
+    }
+    return q.getColumn(0).getString();
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("reading the agent files of run {}", run_id), e));
+  }
+}
+
+Status Database::SetRunAgentFiles(int64_t run_id, const std::string& files_json) {
+  try {
+    SQLite::Statement q(*db_, "UPDATE runs SET agent_files = ? WHERE id = ?");
+    q.bind(1, files_json);
+    q.bind(2, static_cast<int64_t>(run_id));
+    q.exec();
+    return {};
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("storing the agent files of run {}", run_id), e));
+  }
+}
+
 Status Database::TruncateEpisodes(int64_t run_id, int64_t train_episodes, int64_t eval_episodes) {
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);

@@ -124,6 +124,11 @@ CREATE TABLE cells (
   stored_at  REAL NOT NULL
 ) WITHOUT ROWID;
 )sql"},
+      // An external agent's files (path -> content hash) as they were when its run was
+      // planned, so a changed script is noticed before its stale results are reused.
+      {7, R"sql(
+ALTER TABLE runs ADD COLUMN agent_files TEXT NOT NULL DEFAULT '{}';
+)sql"},
   };
   return kMigrations;
 }

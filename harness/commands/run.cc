@@ -7,8 +7,11 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <thread>
 
+#include "agents/external/fingerprint.h"
 #include "agents/external/registrations.h"
 #include "categories/category.h"
 #include "common/files.h"
@@ -24,6 +27,7 @@
 #include "harness/table.h"
 #include "reports/report.h"
 #include "results_db/database.h"
+#include "results_db/episode_journal.h"
 #include "results_db/layout.h"
 #include "suites/registry.h"
 
@@ -88,6 +92,8 @@ class RunCommand final : public Command {
                   "Plan format for --dry-run: table | json");
     app_->add_option("--out", out_, "With --dry-run: write the plan to this file");
     app_->add_flag("--no-report", no_report_, "Do not print the cell's table at the end");
+    app_->add_flag("--rerun", rerun_,
+                   "Run again the stored runs of external agents whose files changed since");
     app_->add_option("--agent-command", agent_command_,
                      "One-off external agent: shell command speaking docs/protocol.md");
     app_->add_option("--agent-name", agent_name_, "Name of the --agent-command agent")
@@ -185,6 +191,7 @@ class RunCommand final : public Command {
       if (!id) return ReportError(id.error());
       ids.push_back(*id);
     }
+    if (auto st = CheckAgentFiles(*db, plan->runs, ids); !st) return ReportError(st.error());
     fmt::print(
         stderr, "evalharness: category {} (suite {}): {} run(s) in {} (preset {}, {} worker(s))\n",
         plan->category, plan->suite, ids.size(), common_.db_path, plan->preset.name, workers_);
@@ -241,6 +248,63 @@ class RunCommand final : public Command {
       for (auto& s : req_.external_agents) s.timeout_s = *agent_timeout_;
     }
     return {};
+  }
+
+  // An external agent's runs remember its files (agents::AgentFiles) as they were when the runs
+  // were planned. A stored run whose agent's files changed since would be reused with results
+  // of the old code: refused, naming the files, unless --rerun runs those runs again.
+  Status CheckAgentFiles(db::Database& db, const std::vector<RunConfig>& runs,
+                         const std::vector<int64_t>& ids) {
+    std::error_code ec;
+    const std::string cwd = std::filesystem::current_path(ec).string();
+    std::map<std::string, nlohmann::json> files_of;                      // agent -> its files now
+    std::map<std::string, std::pair<int, std::set<std::string>>> stale;  // agent -> runs, files
+    int rerun = 0;
+    for (size_t i = 0; i < runs.size(); ++i) {
+      const RunConfig& r = runs[i];
+      if (r.external_agent.is_null()) continue;
+      if (!files_of.count(r.agent)) {
+        EH_ASSIGN_OR_RETURN(const agents::ExternalAgentSpec spec,
+                            agents::SpecFromSettings(r.agent, r.agent_version, r.external_agent));
+        EH_ASSIGN_OR_RETURN(files_of[r.agent], agents::AgentFiles(spec, cwd));
+      }
+      const nlohmann::json& now = files_of[r.agent];
+      EH_ASSIGN_OR_RETURN(const std::string stored_text, db.RunAgentFiles(ids[i]));
+      const auto stored = nlohmann::json::parse(stored_text, nullptr, false);
+      if (stored == now) continue;
+      EH_ASSIGN_OR_RETURN(const db::RunRecord run, db.GetRun(ids[i]));
+      EH_ASSIGN_OR_RETURN(const auto episodes, db.Episodes(ids[i]));
+      const bool fresh = run.status == db::RunStatus::kPending && episodes.empty();
+      if (!fresh && stored.is_object() && !stored.empty()) {
+        if (!rerun_ || run.status == db::RunStatus::kRunning) {
+          auto& [n, changed] = stale[r.agent];
+          ++n;
+          for (const auto& f : agents::ChangedFiles(stored, now)) changed.insert(f);
+          continue;
+        }
+        EH_TRY(db.DiscardEpisodes(ids[i]));
+        EH_TRY(db::RemoveJournal(common_.db_path, ids[i]));
+        EH_TRY(db.FinishRun(ids[i], db::RunStatus::kPending, ""));
+        ++rerun;
+      }
+      EH_TRY(db.SetRunAgentFiles(ids[i], now.dump()));
+    }
+    if (rerun > 0) {
+      fmt::print(stderr, "evalharness: --rerun: {} stored run(s) of changed agents run again\n",
+                 rerun);
+    }
+    if (stale.empty()) return {};
+    std::vector<std::string> parts;
+    for (const auto& [agent, what] : stale) {
+      parts.push_back(fmt::format("'{}' ({} stored run(s); changed: {})", agent, what.first,
+                                  fmt::join(what.second, ", ")));
+    }
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("agent files changed since their runs were stored: {}; their results "
+                            "would be the old code's. Register the agent again with a new "
+                            "--version (old and new results then stay apart), or pass --rerun "
+                            "to run those runs again",
+                            fmt::join(parts, "; ")));
   }
 
   // The exportable plan (`--dry-run --format json`), which `run-cell --plan` reads.
@@ -332,6 +396,7 @@ class RunCommand final : public Command {
   double progress_every_s_ = 30;  // --progress-every
   bool dry_run_ = false;
   bool no_report_ = false;
+  bool rerun_ = false;  // --rerun
   bool no_ramping_ = false;
   OutputFormat format_ = OutputFormat::kTable;
   std::string out_;

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -14,6 +16,7 @@
 namespace {
 
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 constexpr const char* kPlugin = EVALHARNESS_EXAMPLE_PLUGIN;
 const std::string kSource = EVALHARNESS_SOURCE_DIR;
@@ -201,6 +204,41 @@ TEST_F(ProtocolCliTest, APreemptedExternalAgentLeavesItsRunResumable) {
                        "stored episode(s)"))
       << runs[0]["warning"];
   EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM episodes WHERE phase = 'train'")[0]["n"], 3);
+}
+
+TEST_F(ProtocolCliTest, AChangedAgentScriptIsNotAnsweredWithItsOldResults) {
+  // The runs remember the files the agent's command names (here its script, copied into the
+  // test's folder). After the script changes, the same command refuses to reuse the stored
+  // runs, naming the file; --rerun runs them again; a new --version keeps both apart.
+  const std::string script = dir_ + "/mine.py";
+  fs::copy_file(kSource + "/clients/python/examples/random_agent.py", script);
+  Register("mine", kPython + " " + script);
+  const auto args = RunArgs({"--agents", "mine"});
+  ASSERT_EQ(Eh(args).exit_code, 0);
+  auto same = Eh(args);
+  ASSERT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_TRUE(Contains(same.err, "1 already done")) << same.err;
+  std::ofstream(script, std::ios::app) << "\n# tuned\n";
+  auto stale = Eh(args);
+  EXPECT_EQ(stale.exit_code, 2) << stale.err;
+  EXPECT_TRUE(Contains(stale.err,
+                       "agent files changed since their runs were stored: 'mine' (1 "
+                       "stored run(s); changed: " +
+                           script + ")"))
+      << stale.err;
+  EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM runs")[0]["n"], 1);
+  auto args_rerun = args;
+  args_rerun.push_back("--rerun");
+  auto rerun = Eh(args_rerun);
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.err;
+  EXPECT_TRUE(Contains(rerun.err, "--rerun: 1 stored run(s) of changed agents run again"))
+      << rerun.err;
+  EXPECT_TRUE(Contains(rerun.err, "1 completed")) << rerun.err;
+  EXPECT_EQ(Query("SELECT COUNT(*) AS n FROM runs WHERE status = 'done'")[0]["n"], 1);
+  // Now the stored run is the new script's: the same command reuses it.
+  auto after = Eh(args);
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  EXPECT_TRUE(Contains(after.err, "1 already done")) << after.err;
 }
 
 TEST_F(ProtocolCliTest, OneOffTorchSacAgent) {

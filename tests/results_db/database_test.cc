@@ -445,7 +445,11 @@ TEST_F(FileDatabase, MigratesAVersion4CheckpointToEnvStepsWithUnknownEpisodeCoun
   EXPECT_EQ(Columns(*db, "checkpoints"),
             (std::vector<std::string>{"run_id", "env_steps", "path", "created_at", "train_episodes",
                                       "eval_episodes", "bytes", "write_s"}));
-  EXPECT_EQ(Columns(*db, "runs").back(), "warning");
+  // Versions 5 and 7 added runs columns: warning, then agent_files.
+  const auto runs_columns = Columns(*db, "runs");
+  ASSERT_GE(runs_columns.size(), 2u);
+  EXPECT_EQ(runs_columns[runs_columns.size() - 2], "warning");
+  EXPECT_EQ(runs_columns.back(), "agent_files");
   // A migrated file has the columns a new one has.
   auto fresh = Database::Open(":memory:");
   ASSERT_TRUE(fresh);

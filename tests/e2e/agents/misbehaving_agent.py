@@ -5,7 +5,7 @@
                                        nan | out_of_range | exception | bad_version |
                                        preempted (at its 200th act, SIGTERM to every evalharness
                                        process above it, then to itself: a preempted Slurm step;
-                                       once: a file in the folder argv[2] remembers it)
+                                       once: .preempted-once in the folder argv[2] remembers it)
                                        (any other: acts well, zeros, and is not resumable)
 """
 
@@ -32,7 +32,7 @@ class Misbehaving:
 
     def act(self, obs, mode):
         self.acts += 1
-        marker = os.path.join(sys.argv[2], "preempted") if len(sys.argv) > 2 else None
+        marker = os.path.join(sys.argv[2], ".preempted-once") if len(sys.argv) > 2 else None
         if MODE == "preempted" and self.acts == 200 and marker and not os.path.exists(marker):
             open(marker, "w").close()
             for pid in _evalharness_ancestors():
