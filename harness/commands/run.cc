@@ -211,9 +211,10 @@ class RunCommand final : public Command {
       return kExitInterrupted;
     }
     if (!no_report_) {
+      // `report --category C`'s defaults (replications, seed), so the closing table is the
+      // report's to the digit, not a preview of it.
       reports::ReportOptions ro;
       ro.categories = {plan->category};
-      ro.bootstrap.replications = 10000;
       ro.tasks = &tasks.table();
       auto report = reports::BuildReport(*db, *cells, ro);
       if (!report) return ReportError(report.error());

@@ -958,6 +958,10 @@ TEST_F(CliTest, UserCategoriesFile) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_TRUE(Contains(run.out, "## MINE")) << run.out;
   ExpectCompleteRuns(db_, Budget{1, 1000, 0, 1, 1});
+  // run's closing table is the report's, computed alike.
+  auto same = Eh({"report", "--db", db_, "--category", "MINE"});
+  ASSERT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_EQ(run.out, same.out);
 
   // A run belongs to every cell its properties satisfy: C8 and MINE.
   auto rep = Eh({"--categories-file", mine, "--db", db_, "report", "--format", "json"});
