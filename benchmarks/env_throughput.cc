@@ -45,25 +45,8 @@ constexpr int kWarmupSteps = 5;
 // minutes on a shared 2-core box, and a few hundred frames per run keep the medians steady.
 constexpr double kMinTime = 0.3;
 
-// One control-suite task: registry name and a factory for its definition (model, timestep,
-// action repeat, initial state).
-struct TaskEntry {
-  const char* name;
-  std::unique_ptr<suites::dmc::DmcTaskDefinition> (*make)();
-};
-
-const std::vector<TaskEntry>& Tasks() {
-  static const std::vector<TaskEntry> tasks = {
-      {suites::dmc::kCartpoleSwingupName, &suites::dmc::MakeCartpoleSwingup},
-      {suites::dmc::kCheetahRunName, &suites::dmc::MakeCheetahRun},
-      {suites::dmc::kHopperHopName, &suites::dmc::MakeHopperHop},
-      {suites::dmc::kWalkerWalkName, &suites::dmc::MakeWalkerWalk},
-      {suites::dmc::kReacherEasyName, &suites::dmc::MakeReacherEasy},
-      {suites::dmc::kFingerSpinName, &suites::dmc::MakeFingerSpin},
-      {suites::dmc::kBallInCupCatchName, &suites::dmc::MakeBallInCupCatch},
-  };
-  return tasks;
-}
+// The control-suite tasks, as the registry lists them.
+const std::vector<suites::ControlTask>& Tasks() { return suites::ControlTasks(); }
 
 // The render settings every task is measured with, with and without the natural-video
 // distractor ("dmc" over video is what the paper preset's C4-C7 cells render).
@@ -149,7 +132,7 @@ struct BareSim {
   std::mt19937_64 rng;
   uint64_t seed = 0;
 
-  static Result<BareSim> Make(const TaskEntry& entry) {
+  static Result<BareSim> Make(const suites::ControlTask& entry) {
     BareSim sim;
     sim.task = entry.make();
     auto model =
@@ -192,12 +175,12 @@ struct BareSim {
 };
 
 // Physics steps per control step of `entry`, for counting the environment's items.
-int Substeps(const TaskEntry& entry) {
+int Substeps(const suites::ControlTask& entry) {
   auto sim = BareSim::Make(entry);
   return sim ? sim->substeps : 1;
 }
 
-void RunBarePhysics(benchmark::State& state, const TaskEntry& entry, bool with_step1) {
+void RunBarePhysics(benchmark::State& state, const suites::ControlTask& entry, bool with_step1) {
   auto sim = BareSim::Make(entry);
   if (!sim) return FailBenchmark(state, sim.error());
   int t = 0;
@@ -239,8 +222,8 @@ struct BareGl {
 // and the clip's next frame is copied into every pixel at the far plane, one clip frame per
 // control step as the environment advances: the least any natural-video pipeline must do, so
 // env-with-video against it is the whole pipeline's overhead (mask, copies, frame stack).
-void RunBarePixels(benchmark::State& state, const TaskEntry& entry, const std::string& setting,
-                   bool video) {
+void RunBarePixels(benchmark::State& state, const suites::ControlTask& entry,
+                   const std::string& setting, bool video) {
   auto sim = BareSim::Make(entry);
   if (!sim) return FailBenchmark(state, sim.error());
   auto settings = suites::render::LookupGlSettings(setting);
@@ -337,7 +320,7 @@ void Register(const std::string& name, std::function<void(benchmark::State&)> fn
 
 void RegisterAll(int64_t fixed_iterations) {
   // State-only physics, cartpole: the environment against bare mj_step loops.
-  const TaskEntry& cartpole = Tasks().front();
+  const suites::ControlTask& cartpole = Tasks().front();
   const int cartpole_substeps = Substeps(cartpole);
   Register(
       "EnvStatePhysics/cartpole-swingup",
@@ -358,7 +341,7 @@ void RegisterAll(int64_t fixed_iterations) {
       [cartpole](benchmark::State& s) { RunBarePhysics(s, cartpole, /*with_step1=*/true); },
       fixed_iterations);
 
-  for (const TaskEntry& entry : Tasks()) {
+  for (const suites::ControlTask& entry : Tasks()) {
     for (const std::string& setting : Settings()) {
       Register(
           EnvPixelsName(entry.name, setting),
@@ -438,7 +421,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
                 source);
     std::printf("%-20s %-7s %10s %10s %7s %10s %10s %7s %9s\n", "task", "setting", "env f/s",
                 "bare f/s", "ratio", "video env", "video bare", "v ratio", "vs env %");
-    for (const TaskEntry& entry : Tasks()) {
+    for (const suites::ControlTask& entry : Tasks()) {
       for (const std::string& setting : Settings()) {
         const double env = Rate(EnvPixelsName(entry.name, setting));
         const double bare = Rate(BarePixelsName(entry.name, setting));

@@ -409,9 +409,9 @@ RunStep RunOk() { return RunStep(tl::in_place); }
 // journal at once (one write(2) each) and to the database in one transaction every
 // kStoreEvery: a transaction costs more than a short episode. A database in memory has no
 // journal and gets a transaction per episode.
-struct RunState {
-  RunState(db::Database& database, const std::string& path, int64_t id, std::string* failed,
-           const ExecuteOptions& execute)
+struct RunInProgress {
+  RunInProgress(db::Database& database, const std::string& path, int64_t id, std::string* failed,
+                const ExecuteOptions& execute)
       : db(database), db_path(path), run_id(id), failure(failed), options(execute) {}
 
   db::Database& db;
@@ -429,7 +429,7 @@ struct RunState {
 };
 
 // Stores the pending episodes in one transaction.
-Status StorePending(RunState& st) {
+Status StorePending(RunInProgress& st) {
   if (st.pending.empty()) return {};
   if (const int err = st.faults.WriteFault(FaultPoint::kDatabaseStore)) {
     return Fail(ErrorCode::kDatabase,
@@ -444,13 +444,13 @@ Status StorePending(RunState& st) {
 
 // Leaves the run pending for its next owner, its error saying why it stopped (after
 // db::kInterruptedPrefix).
-Status LeavePending(RunState& st, const std::string& why) {
+Status LeavePending(RunInProgress& st, const std::string& why) {
   return st.db.FinishRun(st.run_id, db::RunStatus::kPending,
                          fmt::format("{}{}", db::kInterruptedPrefix, why));
 }
 
 // Marks the run failed with `e`, after storing the episodes it finished.
-Result<RunOutcome> FailRun(RunState& st, const Error& e) {
+Result<RunOutcome> FailRun(RunInProgress& st, const Error& e) {
   const std::atomic<int>* stop = st.options.stop_signal;
   if (stop && stop->load() != 0) {
     // A failure while this worker is being stopped is the stop's doing: a preempted Slurm job's
@@ -537,7 +537,7 @@ agents::Checkpointing* CheckpointingOf(agents::Agent& agent) {
 // (a failed restore may have left it half loaded); an agent that cannot restore at all
 // (kUnavailable) starts over without a warning here. `*warned` says whether it stored one.
 Result<bool> ResumeFromCheckpoint(
-    RunState& st, const std::vector<db::EpisodeRecord>& stored,
+    RunInProgress& st, const std::vector<db::EpisodeRecord>& stored,
     std::unique_ptr<agents::Agent>* agent,
     const std::function<Result<std::unique_ptr<agents::Agent>>()>& remake, bool* warned) {
   agents::Checkpointing* checkpointing = CheckpointingOf(**agent);
@@ -581,7 +581,7 @@ Result<bool> ResumeFromCheckpoint(
 // stored after it are deleted); without one it starts over: its learned state died with the
 // last process. The outer error is the database's; the inner one the run's (a failed remake).
 Result<Result<std::vector<db::EpisodeRecord>>> PrepareStore(
-    RunState& st, std::unique_ptr<agents::Agent>* agent,
+    RunInProgress& st, std::unique_ptr<agents::Agent>* agent,
     const std::function<Result<std::unique_ptr<agents::Agent>>()>& remake) {
   using Inner = Result<std::vector<db::EpisodeRecord>>;
   auto stored = st.db.Episodes(st.run_id);
@@ -630,7 +630,7 @@ struct Players {
 
 // Appends the losses `p.stats` reports for the training episode `rec` to the run's loss log.
 // A log that cannot be written costs the curve, not the run: the first failure is a warning.
-void LogLosses(RunState& st, const Players& p, const db::EpisodeRecord& rec) {
+void LogLosses(RunInProgress& st, const Players& p, const db::EpisodeRecord& rec) {
   if (!p.stats) return;
   nlohmann::json losses = p.stats->TakeTrainingStats();
   const std::string path = db::LossLogPath(st.db_path, st.run_id);
@@ -660,7 +660,7 @@ void LogLosses(RunState& st, const Players& p, const db::EpisodeRecord& rec) {
 
 // Plays scheduled episode `ep` into `*rec` (counting train steps in `*train_steps`), journals
 // it and stores the pending episodes when they are due.
-RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
+RunStep PlayScheduled(RunInProgress& st, const RunConfig& config, const Players& p,
                       const ScheduledEpisode& ep, int64_t* train_steps, db::EpisodeRecord* rec) {
   const bool train = ep.phase == db::Phase::kTrain;
   const auto idx = static_cast<uint64_t>(ep.index);
@@ -702,7 +702,7 @@ RunStep PlayScheduled(RunState& st, const RunConfig& config, const Players& p,
 }
 
 // Stores the pending episodes and asks the agent for a checkpoint at the schedule's position.
-RunStep CheckpointHere(RunState& st, const Players& p, const Schedule& schedule,
+RunStep CheckpointHere(RunInProgress& st, const Players& p, const Schedule& schedule,
                        int64_t train_steps) {
   EH_TRY(StorePending(st));
   const CheckpointPoint at{train_steps, schedule.train_episodes(), schedule.eval_episodes()};
@@ -724,8 +724,8 @@ RunStep CheckpointHere(RunState& st, const Players& p, const Schedule& schedule,
 // checkpoint after each evaluation block this process played and after a training episode
 // that ends checkpoint_every or more env steps after the last one, when no evaluation follows
 // (a checkpoint at a step implies its episodes are in the database).
-RunStep PlayRemaining(RunState& st, const RunConfig& config, const Players& p, Schedule& schedule,
-                      int64_t train_steps,
+RunStep PlayRemaining(RunInProgress& st, const RunConfig& config, const Players& p,
+                      Schedule& schedule, int64_t train_steps,
                       const std::function<void(const db::EpisodeRecord&)>& on_episode) {
   // eval_step of the evaluation block whose episodes this process played (-1: none pending);
   // a plain integer, as std::optional trips GCC 12's -Wmaybe-uninitialized here.
@@ -779,7 +779,7 @@ RunStep PlayRemaining(RunState& st, const RunConfig& config, const Players& p, S
 using Played = Result<std::optional<RunOutcome>>;
 
 // Fails the run with `e` (FailRun) as PlayRun returns it.
-Played Failed(RunState& st, const Error& e) {
+Played Failed(RunInProgress& st, const Error& e) {
   auto outcome = FailRun(st, e);
   EH_TRY(outcome);
   return *outcome;
@@ -787,7 +787,7 @@ Played Failed(RunState& st, const Error& e) {
 
 // Makes the run's agent and environments, restores the agent where the run continues from a
 // checkpoint, walks the schedule over the stored episodes once and plays the rest.
-Played PlayRun(RunState& st, RunConfig& config,
+Played PlayRun(RunInProgress& st, RunConfig& config,
                const std::function<void(const db::EpisodeRecord&)>& on_episode) {
   auto info = ResolveRunAgent(config);
   if (!info) return Failed(st, info.error());
@@ -815,7 +815,7 @@ Played PlayRun(RunState& st, RunConfig& config,
 
 // A done run's checkpoints: deleted (rows and folder) unless they are to be kept, since nothing
 // resumes a done run and a learner's checkpoint holds its replay buffer.
-Status TidyCheckpoints(RunState& st) {
+Status TidyCheckpoints(RunInProgress& st) {
   if (st.options.keep_checkpoints) return {};
   auto cps = st.db.Checkpoints(st.run_id);
   EH_TRY(cps);
@@ -833,7 +833,7 @@ Status TidyCheckpoints(RunState& st) {
 // written: a full disk, an I/O error). Nothing is lost (what was played is in the journal or
 // the database) and the run is left resumable: its row goes back to pending, saying why, when
 // the database can still take that; the error is returned for the process's exit code.
-Result<RunOutcome> Interrupted(RunState& st, const Error& e) {
+Result<RunOutcome> Interrupted(RunInProgress& st, const Error& e) {
   st.journal.reset();  // closed, kept: the next owner folds it in
   (void)LeavePending(st, fmt::format("{}: {}", ErrorCodeName(e.code), e.message));
   return tl::unexpected(e);
@@ -904,7 +904,7 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   if (*claim == db::ClaimOutcome::kBusy) return RunOutcome::kBusy;
 
   HeartbeatThread heartbeat(db_path, run_id);
-  RunState st(*db, db_path, run_id, failure, options);
+  RunInProgress st(*db, db_path, run_id, failure, options);
   st.run_key = RunKeyOf(*run);
   // A dead owner's last episodes may be in its journal only: they are stored before resuming.
   if (auto folded = db::FoldJournal(*db, db_path, run_id); !folded) {

@@ -385,28 +385,28 @@ db::RunKey KeyOfConfig(const RunConfig& config) {
   return db::RunKey{db::ConfigHash(spec.config_json), spec.seed};
 }
 
-const char* ToString(RunState s) { return kRunStateNames.ToString(s); }
+const char* ToString(RunStanding s) { return kRunStandingNames.ToString(s); }
 
-ClassifiedRun ClassifyStoredRun(const db::RunState* stored, double now, double stale_after_s) {
+ClassifiedRun ClassifyStoredRun(const db::SightedRun* stored, double now, double stale_after_s) {
   ClassifiedRun c;
   const db::RunRecord* run = stored ? &stored->run : nullptr;
   if (!run) {
-    c.state = RunState::kPending;
+    c.state = RunStanding::kPending;
     c.detail = "not started";
   } else if (run->status == db::RunStatus::kDone) {
-    c.state = RunState::kDone;
+    c.state = RunStanding::kDone;
     c.detail = stored->where;
   } else if (run->status == db::RunStatus::kFailed) {
-    c.state = RunState::kFailed;
+    c.state = RunStanding::kFailed;
     c.detail = run->error;
   } else if (run->status == db::RunStatus::kRunning && now - run->heartbeat <= stale_after_s &&
              OwnerAlive(run->host, run->pid)) {
     // OwnerAlive answers for this host only (a killed task here is seen at once); on other
     // hosts the heartbeat decides.
-    c.state = RunState::kRunning;
+    c.state = RunStanding::kRunning;
     c.detail = fmt::format("on {} pid {}", run->host, run->pid);
   } else {
-    c.state = RunState::kPending;
+    c.state = RunStanding::kPending;
     // A pending run with an error was stopped part way and left resumable ("interrupted: ..."
     // by a signal or a failed write); one still marked running has lost its owner.
     if (run->status == db::RunStatus::kRunning) {
@@ -420,7 +420,7 @@ ClassifiedRun ClassifyStoredRun(const db::RunState* stored, double now, double s
 
 std::vector<ClassifiedRun> ClassifyRuns(const std::vector<RunConfig>& plan,
                                         const std::vector<int64_t>& indices,
-                                        const std::map<db::RunKey, db::RunState>& states,
+                                        const std::map<db::RunKey, db::SightedRun>& states,
                                         const std::map<int64_t, TaskState>* tasks, double now,
                                         double stale_after_s) {
   std::vector<ClassifiedRun> out;
@@ -428,7 +428,7 @@ std::vector<ClassifiedRun> ClassifyRuns(const std::vector<RunConfig>& plan,
     ClassifiedRun c;
     c.index = i;
     if (i < 0 || static_cast<size_t>(i) >= plan.size()) {
-      c.state = RunState::kFailed;
+      c.state = RunStanding::kFailed;
       c.detail = fmt::format("index {} is outside the plan's {} runs", i, plan.size());
       out.push_back(c);
       continue;
@@ -436,18 +436,18 @@ std::vector<ClassifiedRun> ClassifyRuns(const std::vector<RunConfig>& plan,
     const auto it = states.find(KeyOfConfig(plan[static_cast<size_t>(i)]));
     const db::RunRecord* run = it == states.end() ? nullptr : &it->second.run;
     if (run && run->status == db::RunStatus::kDone) {
-      c.state = RunState::kDone;
+      c.state = RunStanding::kDone;
       c.detail = it->second.where;
     } else if (tasks) {
       const auto t = tasks->find(i);
       if (t != tasks->end() && t->second.phase == TaskPhase::kPending) {
-        c.state = RunState::kPending;
+        c.state = RunStanding::kPending;
         c.detail = t->second.state;
       } else if (t != tasks->end() && t->second.phase == TaskPhase::kRunning) {
-        c.state = RunState::kRunning;
+        c.state = RunStanding::kRunning;
         c.detail = t->second.state;
       } else {
-        c.state = RunState::kFailed;
+        c.state = RunStanding::kFailed;
         const std::string slurm_state =
             t == tasks->end() ? "ended (no longer listed by Slurm)" : "ended " + t->second.state;
         c.detail = run && run->status == db::RunStatus::kFailed

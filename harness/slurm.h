@@ -143,39 +143,40 @@ Result<std::vector<RunConfig>> LoadPlanFile(const std::string& path);
 db::RunKey KeyOfConfig(const RunConfig& config);
 
 /// Where one planned run stands (a run, not a category × suite cell).
-enum class RunState { kDone, kRunning, kFailed, kPending };
+enum class RunStanding { kDone, kRunning, kFailed, kPending };
 
 /// The text forms of run states, as `status` prints them.
-inline constexpr auto kRunStateNames = MakeEnumNames<RunState>("run state",
-                                                               {{RunState::kDone, "done"},
-                                                                {RunState::kRunning, "running"},
-                                                                {RunState::kFailed, "failed"},
-                                                                {RunState::kPending, "pending"}},
-                                                               "pending");
+inline constexpr auto kRunStandingNames =
+    MakeEnumNames<RunStanding>("run state",
+                               {{RunStanding::kDone, "done"},
+                                {RunStanding::kRunning, "running"},
+                                {RunStanding::kFailed, "failed"},
+                                {RunStanding::kPending, "pending"}},
+                               "pending");
 
 /// Text form of a run state ("done", "running", "failed", "pending").
-const char* ToString(RunState s);
+const char* ToString(RunStanding s);
 
 /// One planned run's state and why.
 struct ClassifiedRun {
   int64_t index = 0;
-  RunState state = RunState::kPending;
+  RunStanding state = RunStanding::kPending;
   std::string detail;  ///< where it is done, the failure, Slurm's state, "interrupted", ...
 };
 
 /// The state of one stored run (null: not stored anywhere) from its row alone: a running row
 /// whose heartbeat is older than `stale_after_s` at `now`, or whose owner on this host is dead,
 /// is pending (interrupted; a rerun resumes it).
-ClassifiedRun ClassifyStoredRun(const db::RunState* stored, double now, double stale_after_s);
+ClassifiedRun ClassifyStoredRun(const db::SightedRun* stored, double now, double stale_after_s);
 
-/// Classifies plan entries `indices` from the stored runs (`states`, see db::CollectRunStates)
+/// Classifies plan entries `indices` from the stored runs (`states`, see db::CollectSightedRuns)
 /// and, when `tasks` is given, Slurm's view of the array they were submitted as. A done copy
 /// anywhere is done. With Slurm: a pending or running task is that; an ended task (or one Slurm
 /// forgot) whose run is not done failed. Without: a running row whose heartbeat is older than
 /// `stale_after_s` at `now` is pending (interrupted; a rerun resumes it).
 std::vector<ClassifiedRun> ClassifyRuns(const std::vector<RunConfig>& plan,
                                         const std::vector<int64_t>& indices,
-                                        const std::map<db::RunKey, db::RunState>& states,
+                                        const std::map<db::RunKey, db::SightedRun>& states,
                                         const std::map<int64_t, TaskState>* tasks, double now,
                                         double stale_after_s);
 

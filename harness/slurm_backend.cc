@@ -86,7 +86,7 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
   const std::string db_path =
       !options.db_path.empty() && fs::is_regular_file(options.db_path, exists_ec) ? options.db_path
                                                                                   : "";
-  auto states = db::CollectRunStates(db_path, usable, note);
+  auto states = db::CollectSightedRuns(db_path, usable, note);
   EH_TRY(states);
 
   SubmitOutcome out;
@@ -96,9 +96,9 @@ Result<SubmitOutcome> SubmitPlan(const std::vector<RunConfig>& runs, const std::
     const auto it = states->find(slurm::KeyOfConfig(runs[i]));
     const auto c = slurm::ClassifyStoredRun(it == states->end() ? nullptr : &it->second, now,
                                             options.stale_after_s);
-    if (c.state == slurm::RunState::kDone) {
+    if (c.state == slurm::RunStanding::kDone) {
       ++out.already_done;
-    } else if (c.state == slurm::RunState::kRunning) {
+    } else if (c.state == slurm::RunStanding::kRunning) {
       ++out.running_elsewhere;
       note(fmt::format("{} is being written by a live task ({}, in '{}'); not resubmitted",
                        Describe(runs[i], static_cast<int64_t>(i)), c.detail, it->second.where));
@@ -152,7 +152,7 @@ Result<FollowSummary> FollowArray(const slurm::JobRecord& record,
       const std::string path = slurm::ShardPath(record.shard_dir, runs[static_cast<size_t>(i)]);
       if (fs::exists(path, ec)) shards.push_back(path);
     }
-    auto states = db::CollectRunStates("", shards, quiet);
+    auto states = db::CollectSightedRuns("", shards, quiet);
     EH_TRY(states);
     const auto classified = slurm::ClassifyRuns(runs, record.indices, *states, &*tasks,
                                                 db::NowSeconds(), stale_after_s);
@@ -180,7 +180,7 @@ Result<FollowSummary> FollowArray(const slurm::JobRecord& record,
       s.done = n[0];
       s.failed = n[2];
       for (const auto& c : classified) {
-        if (c.state != slurm::RunState::kFailed) continue;
+        if (c.state != slurm::RunStanding::kFailed) continue;
         s.failures.push_back(
             fmt::format("{}: {}; log {}", Describe(runs[static_cast<size_t>(c.index)], c.index),
                         c.detail, slurm::TaskLogPath(record.log_dir, record.job_id, c.index)));

@@ -176,17 +176,17 @@ Result<Database> MergeIntoMemory(const std::vector<std::string>& shard_paths,
   return db;
 }
 
-Result<std::map<RunKey, RunState>> CollectRunStates(
+Result<std::map<RunKey, SightedRun>> CollectSightedRuns(
     const std::string& db_path, const std::vector<std::string>& shard_paths,
     const std::function<void(const std::string&)>& warn) {
-  std::map<RunKey, RunState> states;
+  std::map<RunKey, SightedRun> states;
   auto consider = [&](RunRecord run, const std::string& where) {
     const RunKey key = KeyOf(run);
     auto it = states.find(key);
     if (it == states.end()) {
-      states.emplace(key, RunState{std::move(run), where});
+      states.emplace(key, SightedRun{std::move(run), where});
     } else if (Rank(run.status) > Rank(it->second.run.status)) {
-      it->second = RunState{std::move(run), where};
+      it->second = SightedRun{std::move(run), where};
     }
   };
   std::error_code ec;

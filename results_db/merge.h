@@ -73,8 +73,8 @@ Result<MergeSummary> MergeShards(Database& target, const std::vector<std::string
 Result<Database> MergeIntoMemory(const std::vector<std::string>& shard_paths,
                                  const std::function<void(const std::string&)>& warn);
 
-/// The state of one run seen across a database and its shards.
-struct RunState {
+/// One run as seen across a database and its shards: the copy that decides where it stands.
+struct SightedRun {
   RunRecord run;      ///< the row that decided the state (done beats running beats the rest)
   std::string where;  ///< the file it was read from
 };
@@ -82,7 +82,7 @@ struct RunState {
 /// Every run in `db_path` (if the file exists; "" for none) and in the shard files, one entry
 /// per natural key: a done copy anywhere wins, then a running one, then failed, then pending.
 /// Unreadable shards are reported through `warn` and ignored.
-Result<std::map<RunKey, RunState>> CollectRunStates(
+Result<std::map<RunKey, SightedRun>> CollectSightedRuns(
     const std::string& db_path, const std::vector<std::string>& shard_paths,
     const std::function<void(const std::string&)>& warn);
 

@@ -24,8 +24,8 @@
 namespace eh::suites {
 namespace {
 
-/// One row of the explicit task table.
-struct TaskEntry {
+/// One row of the explicit task table: a control-suite task or an arcade game.
+struct CatalogueRow {
   std::string name;
   /// Builds a fresh task definition; empty for tasks registered but not implemented yet.
   std::function<std::unique_ptr<dmc::DmcTaskDefinition>()> make;
@@ -34,21 +34,19 @@ struct TaskEntry {
 };
 
 // The table lives in a function so there is no global; the list is tiny and rarely consulted.
-std::vector<TaskEntry> TaskTable() {
-  return {
-      {dmc::kCartpoleSwingupName, dmc::MakeCartpoleSwingup},
-      {dmc::kCheetahRunName, dmc::MakeCheetahRun},
-      {dmc::kHopperHopName, dmc::MakeHopperHop},
-      {dmc::kWalkerWalkName, dmc::MakeWalkerWalk},
-      {dmc::kReacherEasyName, dmc::MakeReacherEasy},
-      {dmc::kFingerSpinName, dmc::MakeFingerSpin},
-      {dmc::kBallInCupCatchName, dmc::MakeBallInCupCatch},
-      {arcade::kAsterixName, nullptr, arcade::MakeAsterix},
-      {arcade::kBreakoutName, nullptr, arcade::MakeBreakout},
-      {arcade::kFreewayName, nullptr, arcade::MakeFreeway},
-      {arcade::kSeaquestName, nullptr, arcade::MakeSeaquest},
-      {arcade::kSpaceInvadersName, nullptr, arcade::MakeSpaceInvaders},
-  };
+std::vector<CatalogueRow> Catalogue() {
+  std::vector<CatalogueRow> rows;
+  for (const auto& t : ControlTasks()) rows.push_back({t.name, t.make});
+  for (const auto& [name, make] :
+       std::vector<std::pair<const char*, std::unique_ptr<arcade::Game> (*)(bool)>>{
+           {arcade::kAsterixName, arcade::MakeAsterix},
+           {arcade::kBreakoutName, arcade::MakeBreakout},
+           {arcade::kFreewayName, arcade::MakeFreeway},
+           {arcade::kSeaquestName, arcade::MakeSeaquest},
+           {arcade::kSpaceInvadersName, arcade::MakeSpaceInvaders}}) {
+    rows.push_back({name, nullptr, make});
+  }
+  return rows;
 }
 
 bool StartsWith(const std::string& s, const std::string& prefix) {
@@ -56,14 +54,14 @@ bool StartsWith(const std::string& s, const std::string& prefix) {
 }
 
 // Finds the row for `task`, or the error saying why there is no runnable row.
-Result<TaskEntry> FindTask(const std::string& task) {
+Result<CatalogueRow> FindTask(const std::string& task) {
   if (StartsWith(task, "ale/")) {
     return Fail(ErrorCode::kUnavailable, "task '" + task +
                                              "' cannot run here: Atari: no emulator in this "
                                              "build; results can be imported");
   }
   std::vector<std::string> names;
-  for (auto& entry : TaskTable()) {
+  for (auto& entry : Catalogue()) {
     if (entry.name != task) {
       names.push_back(entry.name);
       continue;
@@ -79,9 +77,22 @@ Result<TaskEntry> FindTask(const std::string& task) {
 
 }  // namespace
 
+const std::vector<ControlTask>& ControlTasks() {
+  static const std::vector<ControlTask> tasks = {
+      {dmc::kCartpoleSwingupName, &dmc::MakeCartpoleSwingup},
+      {dmc::kCheetahRunName, &dmc::MakeCheetahRun},
+      {dmc::kHopperHopName, &dmc::MakeHopperHop},
+      {dmc::kWalkerWalkName, &dmc::MakeWalkerWalk},
+      {dmc::kReacherEasyName, &dmc::MakeReacherEasy},
+      {dmc::kFingerSpinName, &dmc::MakeFingerSpin},
+      {dmc::kBallInCupCatchName, &dmc::MakeBallInCupCatch},
+  };
+  return tasks;
+}
+
 std::vector<std::string> ImplementedTasks() {
   std::vector<std::string> names;
-  for (const auto& entry : TaskTable()) {
+  for (const auto& entry : Catalogue()) {
     if (entry.make || entry.make_game) names.push_back(entry.name);
   }
   return names;

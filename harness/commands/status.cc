@@ -72,9 +72,9 @@ struct StoredDetails {
 // shard). Each file is opened once and closed before the next, so a folder of thousands of
 // shards never holds thousands of descriptors. A file that cannot be read is reported and its
 // runs show neither: their states still stand.
-StoredDetails ReadStoredDetails(const std::map<db::RunKey, db::RunState>& states,
+StoredDetails ReadStoredDetails(const std::map<db::RunKey, db::SightedRun>& states,
                                 const Warn& warn) {
-  std::map<std::string, std::vector<std::pair<db::RunKey, const db::RunState*>>> by_file;
+  std::map<std::string, std::vector<std::pair<db::RunKey, const db::SightedRun*>>> by_file;
   for (const auto& [key, state] : states) by_file[state.where].emplace_back(key, &state);
   StoredDetails out;
   for (const auto& [path, runs] : by_file) {
@@ -149,7 +149,7 @@ class StatusCommand final : public Command {
     // `checkpoint` and `warning` come from the run's stored row (none for a run stored nowhere);
     // the table puts them after the detail, the JSON in fields of their own.
     auto add = [&](const std::string& label, const std::string& agent, const std::string& task,
-                   int64_t seed, slurm::RunState state, const std::string& detail,
+                   int64_t seed, slurm::RunStanding state, const std::string& detail,
                    const db::CheckpointRecord* checkpoint, const std::string& warning,
                    const Progress* progress) {
       ++counts[static_cast<int>(state)];
@@ -159,8 +159,8 @@ class StatusCommand final : public Command {
       };
       // A running run's steps of its budget and the time left; a waiting one's steps so far.
       nlohmann::json pj = nullptr;
-      if (progress && (state == slurm::RunState::kRunning || progress->steps > 0)) {
-        if (state == slurm::RunState::kRunning) {
+      if (progress && (state == slurm::RunStanding::kRunning || progress->steps > 0)) {
+        if (state == slurm::RunStanding::kRunning) {
           also(progress->Text());
         } else {
           also(fmt::format("{}/{} steps stored", progress->steps, progress->budget));
@@ -195,9 +195,9 @@ class StatusCommand final : public Command {
     // The stored row's checkpoint and warning for `add`, where the run is stored.
     StoredDetails details;
     auto add_stored = [&](const std::string& label, const std::string& agent,
-                          const std::string& task, int64_t seed, slurm::RunState state,
+                          const std::string& task, int64_t seed, slurm::RunStanding state,
                           const std::string& detail, const db::RunKey& key,
-                          const db::RunState* stored) {
+                          const db::SightedRun* stored) {
       const auto cp = details.checkpoints.find(key);
       const auto pr = details.progress.find(key);
       add(label, agent, task, seed, state, detail,
@@ -231,14 +231,14 @@ class StatusCommand final : public Command {
         const std::string path = slurm::ShardPath(shard_dir_, (*plan)[static_cast<size_t>(i)]);
         if (fs::exists(path, ec)) mine.push_back(path);
       }
-      auto states = db::CollectRunStates(have_db ? db_path : "", mine, warn);
+      auto states = db::CollectSightedRuns(have_db ? db_path : "", mine, warn);
       if (!states) return ReportError(states.error());
       details = ReadStoredDetails(*states, warn);
       for (const auto& c :
            slurm::ClassifyRuns(*plan, record->indices, *states, &*tasks, now, stale_after_s_)) {
         const auto& r = (*plan)[static_cast<size_t>(c.index)];
         std::string detail = c.detail;
-        if (c.state == slurm::RunState::kFailed) {
+        if (c.state == slurm::RunStanding::kFailed) {
           detail += "; log " + slurm::TaskLogPath(record->log_dir, job_id_, c.index);
         }
         const db::RunKey key = slurm::KeyOfConfig(r);
@@ -252,7 +252,7 @@ class StatusCommand final : public Command {
                                  fmt::format("no results database at '{}' and no shard folder '{}'",
                                              db_path, shard_dir_)});
       }
-      auto states = db::CollectRunStates(have_db ? db_path : "", shards, warn);
+      auto states = db::CollectSightedRuns(have_db ? db_path : "", shards, warn);
       if (!states) return ReportError(states.error());
       details = ReadStoredDetails(*states, warn);
       for (const auto& [key, state] : *states) {

@@ -115,13 +115,13 @@ TEST(EnumNames, OtherLibrariesRoundTrip) {
                                                            {RunStatus::kFailed, "failed"}});
   for (const auto& [s, name] : db::kRunStatusNames.entries()) EXPECT_EQ(db::ToString(s), name);
 
-  using harness::slurm::RunState;
-  ExpectRoundTrip(harness::slurm::kRunStateNames,
-                  Expected<RunState>{{RunState::kDone, "done"},
-                                     {RunState::kRunning, "running"},
-                                     {RunState::kFailed, "failed"},
-                                     {RunState::kPending, "pending"}});
-  for (const auto& [s, name] : harness::slurm::kRunStateNames.entries()) {
+  using harness::slurm::RunStanding;
+  ExpectRoundTrip(harness::slurm::kRunStandingNames,
+                  Expected<RunStanding>{{RunStanding::kDone, "done"},
+                                        {RunStanding::kRunning, "running"},
+                                        {RunStanding::kFailed, "failed"},
+                                        {RunStanding::kPending, "pending"}});
+  for (const auto& [s, name] : harness::slurm::kRunStandingNames.entries()) {
     EXPECT_EQ(harness::slurm::ToString(s), name);
   }
 

@@ -210,9 +210,9 @@ std::vector<RunConfig> TwoRuns() {
   return plan ? plan->runs : std::vector<RunConfig>{};
 }
 
-db::RunState Stored(const RunConfig& c, db::RunStatus status, double heartbeat,
-                    const std::string& where) {
-  db::RunState s;
+db::SightedRun Stored(const RunConfig& c, db::RunStatus status, double heartbeat,
+                      const std::string& where) {
+  db::SightedRun s;
   s.run.spec = ToRunSpec(c);
   s.run.config_hash = db::ConfigHash(s.run.spec.config_json);
   s.run.status = status;
@@ -226,41 +226,41 @@ TEST(Slurm, RunStatesFromStoredRunsAndSlurmsView) {
   const auto runs = TwoRuns();
   ASSERT_EQ(runs.size(), 2u);
   const double now = 1000;
-  std::map<db::RunKey, db::RunState> states;
+  std::map<db::RunKey, db::SightedRun> states;
   states[KeyOfConfig(runs[0])] = Stored(runs[0], db::RunStatus::kDone, 10, "a.db");
   // Without Slurm: seed 1 not stored is pending; running with a fresh heartbeat is running, with
   // an old one interrupted (pending); failed is failed.
   auto classified = ClassifyRuns(runs, {0, 1}, states, nullptr, now, 30);
   ASSERT_EQ(classified.size(), 2u);
-  EXPECT_EQ(classified[0].state, RunState::kDone);
+  EXPECT_EQ(classified[0].state, RunStanding::kDone);
   EXPECT_EQ(classified[0].detail, "a.db");
-  EXPECT_EQ(classified[1].state, RunState::kPending);
+  EXPECT_EQ(classified[1].state, RunStanding::kPending);
   states[KeyOfConfig(runs[1])] = Stored(runs[1], db::RunStatus::kRunning, 990, "b.db");
-  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunState::kRunning);
+  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunStanding::kRunning);
   states[KeyOfConfig(runs[1])] = Stored(runs[1], db::RunStatus::kRunning, 900, "b.db");
-  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunState::kPending);
+  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunStanding::kPending);
   states[KeyOfConfig(runs[1])] = Stored(runs[1], db::RunStatus::kFailed, 900, "b.db");
-  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunState::kFailed);
+  EXPECT_EQ(ClassifyRuns(runs, {1}, states, nullptr, now, 30)[0].state, RunStanding::kFailed);
   // With Slurm: the task's phase decides until it ends; an ended task whose run is not done
   // failed, with the run's error; a done run is done whatever Slurm says.
   std::map<int64_t, TaskState> tasks;
   tasks[0] = {0, "RUNNING", TaskPhase::kRunning};
   tasks[1] = {1, "PENDING", TaskPhase::kPending};
   classified = ClassifyRuns(runs, {0, 1}, states, &tasks, now, 30);
-  EXPECT_EQ(classified[0].state, RunState::kDone);
-  EXPECT_EQ(classified[1].state, RunState::kPending);
+  EXPECT_EQ(classified[0].state, RunStanding::kDone);
+  EXPECT_EQ(classified[1].state, RunStanding::kPending);
   tasks[1] = {1, "TIMEOUT", TaskPhase::kEnded};
   classified = ClassifyRuns(runs, {1}, states, &tasks, now, 30);
-  EXPECT_EQ(classified[0].state, RunState::kFailed);
+  EXPECT_EQ(classified[0].state, RunStanding::kFailed);
   EXPECT_NE(classified[0].detail.find("TIMEOUT"), std::string::npos) << classified[0].detail;
   EXPECT_NE(classified[0].detail.find("agent exploded"), std::string::npos) << classified[0].detail;
   tasks.erase(1);
   states.erase(KeyOfConfig(runs[1]));
   classified = ClassifyRuns(runs, {1, 5}, states, &tasks, now, 30);
-  EXPECT_EQ(classified[0].state, RunState::kFailed);
+  EXPECT_EQ(classified[0].state, RunStanding::kFailed);
   EXPECT_NE(classified[0].detail.find("no longer listed"), std::string::npos)
       << classified[0].detail;
-  EXPECT_EQ(classified[1].state, RunState::kFailed);  // index 5 is not in the plan
+  EXPECT_EQ(classified[1].state, RunStanding::kFailed);  // index 5 is not in the plan
   // The shard of a run is named by its natural key, whatever its index.
   EXPECT_EQ(ShardPath("/s", runs[1]), "/s/run-" + KeyOfConfig(runs[1]).config_hash + "-s1.db");
   EXPECT_NE(ShardPath("/s", runs[0]), ShardPath("/s", runs[1]));
@@ -307,12 +307,12 @@ TEST_F(SlurmScriptTest, ResubmissionSkipsRunsDoneInTheDatabaseOrAShardAndMovesCo
   EXPECT_TRUE(fs::exists(out->record.plan_path));
   EXPECT_TRUE(fs::is_directory(s.shard_dir + "/logs"));
   // The shard-only run counts as done for status too; the merged one from the database.
-  auto states = db::CollectRunStates(s.db_path, *db::ListShards(s.shard_dir), [](auto&) {});
+  auto states = db::CollectSightedRuns(s.db_path, *db::ListShards(s.shard_dir), [](auto&) {});
   ASSERT_TRUE(states);
   const auto classified = ClassifyRuns(runs, {0, 1}, *states, nullptr, db::NowSeconds(), 30);
-  EXPECT_EQ(classified[0].state, RunState::kDone);
+  EXPECT_EQ(classified[0].state, RunStanding::kDone);
   EXPECT_EQ(classified[0].detail, s.db_path);
-  EXPECT_EQ(classified[1].state, RunState::kDone);
+  EXPECT_EQ(classified[1].state, RunStanding::kDone);
   EXPECT_EQ(classified[1].detail, ShardPath(s.shard_dir, runs[1]));
 }
 

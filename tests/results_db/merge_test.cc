@@ -327,7 +327,7 @@ TEST_F(MergeTest, RunStatesPreferADoneCopyAnywhere) {
   auto listed = ListShards(dir_);
   ASSERT_TRUE(listed);
   EXPECT_EQ(*listed, (std::vector<std::string>{running, done, failed, garbage}));
-  auto states = CollectRunStates("", *listed, Collect());
+  auto states = CollectSightedRuns("", *listed, Collect());
   ASSERT_TRUE(states) << states.error().message;
   ASSERT_EQ(states->size(), 2u);
   const RunKey k0{ConfigHash(Spec(0).config_json), 0};
