@@ -33,6 +33,10 @@ struct AgentContext {
   /// The run's settings hash and seed ("<hash>:<seed>", "" outside a database): checkpoints carry
   /// it, so a checkpoint written for another run or other settings is refused on restore.
   std::string run_key;
+  /// Where an agent in another process writes its stdout and stderr: the run's log beside the
+  /// database (results_db/layout's AgentLogPath), appended to by every attempt; "" = nowhere
+  /// kept (outside a database).
+  std::string log_path;
 };
 
 /// One training transition; references are valid only during the Observe call.

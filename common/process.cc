@@ -70,12 +70,13 @@ std::string ReadFrom(int fd, off_t start) {
   return s;
 }
 
-std::string ReadTail(const UniqueFd& fd, size_t max_bytes) {
+std::string ReadTail(const UniqueFd& fd, size_t max_bytes, off_t base = 0) {
   if (fd.get() < 0) return "";
   struct stat st {};
-  if (fstat(fd.get(), &st) != 0 || st.st_size <= 0) return "";
-  const auto size = static_cast<size_t>(st.st_size);
-  std::string s = ReadFrom(fd.get(), max_bytes < size ? static_cast<off_t>(size - max_bytes) : 0);
+  if (fstat(fd.get(), &st) != 0 || st.st_size <= base) return "";
+  const auto size = static_cast<size_t>(st.st_size - base);
+  std::string s =
+      ReadFrom(fd.get(), base + (max_bytes < size ? static_cast<off_t>(size - max_bytes) : 0));
   if (s.size() > max_bytes) s.erase(0, s.size() - max_bytes);
   return s;
 }
@@ -143,7 +144,8 @@ Child::Child(Child&& o) noexcept
       status_(o.status_),
       socket_(std::move(o.socket_)),
       stdout_(std::move(o.stdout_)),
-      stderr_(std::move(o.stderr_)) {
+      stderr_(std::move(o.stderr_)),
+      stdout_base_(o.stdout_base_) {
   o.pid_ = -1;
 }
 
@@ -156,6 +158,7 @@ Child& Child::operator=(Child&& o) noexcept {
     socket_ = std::move(o.socket_);
     stdout_ = std::move(o.stdout_);
     stderr_ = std::move(o.stderr_);
+    stdout_base_ = o.stdout_base_;
     o.pid_ = -1;
   }
   return *this;
@@ -170,7 +173,9 @@ void Child::Release() {
   pid_ = -1;
 }
 
-std::string Child::Stdout(size_t max_bytes) const { return ReadTail(stdout_, max_bytes); }
+std::string Child::Stdout(size_t max_bytes) const {
+  return ReadTail(stdout_, max_bytes, stdout_base_);
+}
 
 std::string Child::Stderr(size_t max_bytes) const { return ReadTail(stderr_, max_bytes); }
 
@@ -204,7 +209,9 @@ int64_t Trim(const UniqueFd& fd, size_t max_bytes, size_t keep) {
 }  // namespace
 
 int64_t Child::TrimCapturedOutput(size_t max_bytes, size_t keep_bytes) {
-  return Trim(stdout_, max_bytes, keep_bytes) + Trim(stderr_, max_bytes, keep_bytes);
+  const int64_t cut = Trim(stdout_, max_bytes, keep_bytes);
+  if (cut > 0) stdout_base_ = 0;  // the earlier children's part went with the rest
+  return cut + Trim(stderr_, max_bytes, keep_bytes);
 }
 
 int64_t Child::CapturedBytes() const { return FileBytes(stdout_) + FileBytes(stderr_); }
@@ -297,7 +304,19 @@ Result<Child> Spawn(const ChildSpec& spec) {
     if (fd.get() < 0) return Fail(ErrorCode::kInternal, Errno("open /dev/null"));
     EH_ASSIGN_OR_RETURN(null_in, Above(std::move(fd), min_fd));
   }
-  if (spec.stdout_to == ChildOutput::kCapture) {
+  if (spec.stdout_to == ChildOutput::kCapture && !spec.capture_path.empty()) {
+    // O_APPEND as CaptureFile's; O_NOFOLLOW: a link planted at the log's name is not written
+    // through.
+    UniqueFd fd(open(spec.capture_path.c_str(),
+                     O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644));
+    if (fd.get() < 0) {
+      return Fail(ErrorCode::kWrite,
+                  fmt::format("cannot open {}: {}", spec.capture_path, std::strerror(errno)));
+    }
+    struct stat st {};
+    child.stdout_base_ = fstat(fd.get(), &st) == 0 ? st.st_size : 0;
+    EH_ASSIGN_OR_RETURN(child.stdout_, Above(std::move(fd), min_fd));
+  } else if (spec.stdout_to == ChildOutput::kCapture) {
     EH_ASSIGN_OR_RETURN(child.stdout_, CaptureFile(min_fd));
   }
   if (spec.stderr_to == ChildOutput::kCapture) {

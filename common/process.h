@@ -86,6 +86,10 @@ struct ChildSpec {
   ChildOutput stdout_to = ChildOutput::kInherit;
   /// The child's stderr.
   ChildOutput stderr_to = ChildOutput::kInherit;
+  /// With stdout_to kCapture: capture into this file (created 0644 or appended to; a symbolic
+  /// link at it is refused) instead of an unlinked temporary one, so what the child wrote stays
+  /// for the user to read. Stdout() reads back only what this child wrote.
+  std::string capture_path;
   /// When >= 3: a private Unix stream socket pair whose child end sits on this descriptor, so the
   /// two processes talk without a listening socket anyone else could reach.
   int socket_fd = -1;
@@ -178,6 +182,7 @@ class Child {
   UniqueFd socket_;
   UniqueFd stdout_;
   UniqueFd stderr_;
+  off_t stdout_base_ = 0;  ///< bytes the capture_path file held before this child
 };
 
 /// Starts `spec` and returns once the program runs (exec succeeded). Setting up (temporary files,

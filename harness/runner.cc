@@ -793,7 +793,20 @@ Played PlayRun(RunInProgress& st, RunConfig& config,
   if (!info) return Failed(st, info.error());
   auto envs = MakeEnvironments(config);
   if (!envs) return Failed(st, envs.error());
-  const agents::AgentContext context = AgentContextOf(config, *envs->train, st.run_id, st.run_key);
+  agents::AgentContext context = AgentContextOf(config, *envs->train, st.run_id, st.run_key);
+  if (!config.external_agent.is_null()) {
+    // What an agent in another process writes goes to the run's log, kept beside the database
+    // (made without following links); without its folder the run goes on, with a warning.
+    const std::string log = db::AgentLogPath(st.db_path, st.run_id);
+    if (auto made =
+            log.empty() ? Status{} : db::MakeOwnedFolder(st.db_path, fs::path(log).parent_path());
+        !made) {
+      (void)st.db.AddRunWarning(st.run_id,
+                                "the agent's log could not be kept: " + made.error().message);
+    } else {
+      context.log_path = log;
+    }
+  }
   const auto make = [&info, &context] { return info->make(context); };
   auto agent = make();
   if (!agent) return Failed(st, agent.error());

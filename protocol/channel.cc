@@ -40,8 +40,25 @@ std::string Errno(const char* what) { return fmt::format("{}: {}", what, std::st
 
 Result<std::unique_ptr<Channel>> Channel::Spawn(const std::string& command,
                                                 const std::vector<std::string>& extra_env,
-                                                const Limits& limits) {
+                                                const Limits& limits, const std::string& log_path) {
   if (command.empty()) return Fail(ErrorCode::kInvalidArgument, "empty command");
+  if (!log_path.empty()) {
+    // Each start is headed, so a log that several attempts appended to says where each began.
+    // O_NOFOLLOW, as the child's own opening: a link planted at the name is not written through.
+    UniqueFd log(
+        open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644));
+    const time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+    struct tm utc {};
+    gmtime_r(&now, &utc);
+    char when[32];
+    std::strftime(when, sizeof(when), "%Y-%m-%dT%H:%M:%SZ", &utc);
+    const std::string head = fmt::format("== evalharness {}: started {} ==\n", when, command);
+    if (log.get() < 0 ||
+        write(log.get(), head.data(), head.size()) != static_cast<ssize_t>(head.size())) {
+      return Fail(ErrorCode::kWrite,
+                  fmt::format("cannot write {}: {}", log_path, std::strerror(errno)));
+    }
+  }
   ChildSpec spec;
   spec.argv = {"/bin/sh", "-c", command};
   spec.env_remove = {kFdVariable};
@@ -54,6 +71,7 @@ Result<std::unique_ptr<Channel>> Channel::Spawn(const std::string& command,
   spec.stdin_from = ChildInput::kNull;
   spec.stdout_to = ChildOutput::kCapture;
   spec.stderr_to = ChildOutput::kToStdout;
+  spec.capture_path = log_path;
   spec.socket_fd = kChildFd;
   // Larger socket buffers let a whole pixel observation go out in one write.
   spec.socket_buffer_bytes = 1 << 20;

@@ -35,11 +35,13 @@ struct Span {
 class Channel {
  public:
   /// Starts `/bin/sh -c command` in its own process group with the socket on fd 3
-  /// ($EVALHARNESS_PROTOCOL_FD=3), stdin from /dev/null and stdout+stderr to a temporary file.
-  /// `extra_env` entries ("K=V") are added to the inherited environment.
+  /// ($EVALHARNESS_PROTOCOL_FD=3), stdin from /dev/null and stdout+stderr to a temporary file,
+  /// or appended to `log_path` (a line naming the command first) where one is given: a log
+  /// that stays. `extra_env` entries ("K=V") are added to the inherited environment.
   static Result<std::unique_ptr<Channel>> Spawn(const std::string& command,
                                                 const std::vector<std::string>& extra_env = {},
-                                                const Limits& limits = {});
+                                                const Limits& limits = {},
+                                                const std::string& log_path = "");
 
   Channel(const Channel&) = delete;
   Channel& operator=(const Channel&) = delete;

@@ -18,8 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 
 // The suffixes of the folders a database owns beside itself.
-constexpr std::array<const char*, 4> kOwnedSuffixes = {".journal", ".checkpoints", ".losses",
-                                                       ".shards"};
+constexpr std::array<const char*, 5> kOwnedSuffixes = {".journal", ".checkpoints", ".losses",
+                                                       ".logs", ".shards"};
 
 // The database's path, absolute and normal, as the folders beside it are named from it.
 fs::path AbsoluteDbPath(const std::string& db_path) {
@@ -89,6 +89,11 @@ std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t e
 std::string LossLogPath(const std::string& db_path, int64_t run_id) {
   if (InMemoryDatabase(db_path)) return "";
   return fmt::format("{}.losses/run-{}.jsonl", AbsoluteDbPath(db_path).string(), run_id);
+}
+
+std::string AgentLogPath(const std::string& db_path, int64_t run_id) {
+  if (InMemoryDatabase(db_path)) return "";
+  return fmt::format("{}.logs/run-{}.log", AbsoluteDbPath(db_path).string(), run_id);
 }
 
 std::string DefaultShardDir(const std::string& db_path) { return db_path + ".shards"; }

@@ -32,6 +32,10 @@ std::string CheckpointPath(const std::string& db_path, int64_t run_id, int64_t e
 /// line per episode.
 std::string LossLogPath(const std::string& db_path, int64_t run_id);
 
+/// Run `run_id`'s external-agent log: `<db>.logs/run-<id>.log` (absolute); "" in memory. What
+/// the agent's process wrote to stdout and stderr, each start headed by a line.
+std::string AgentLogPath(const std::string& db_path, int64_t run_id);
+
 /// The default folder of a database's Slurm shards: `<db>.shards`.
 std::string DefaultShardDir(const std::string& db_path);
 

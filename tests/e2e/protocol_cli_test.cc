@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -239,6 +240,29 @@ TEST_F(ProtocolCliTest, AChangedAgentScriptIsNotAnsweredWithItsOldResults) {
   auto after = Eh(args);
   ASSERT_EQ(after.exit_code, 0) << after.err;
   EXPECT_TRUE(Contains(after.err, "1 already done")) << after.err;
+}
+
+TEST_F(ProtocolCliTest, WhatAnAgentWritesIsKeptInItsRunsLog) {
+  // An agent that greets on stderr, then acts as the random example: what it wrote is kept in
+  // its run's log beside the database, after a line naming the command it was started with.
+  const std::string script = dir_ + "/chatty.py";
+  std::ofstream(script) << "import sys\n"
+                           "print('chatty agent: hello on stderr', file=sys.stderr, flush=True)\n"
+                           "sys.argv = [sys.argv[0]]\n"
+                           "exec(open("
+                        << json(kSource + "/clients/python/examples/random_agent.py").dump()
+                        << ").read())\n";
+  Register("chatty", kPython + " " + script);
+  auto r = Eh(RunArgs({"--agents", "chatty"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto id = Query("SELECT id FROM runs")[0]["id"].get<int64_t>();
+  const std::string log = db_ + ".logs/run-" + std::to_string(id) + ".log";
+  std::ifstream in(log);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_TRUE(Contains(text.str(), "== evalharness ")) << text.str();
+  EXPECT_TRUE(Contains(text.str(), ": started " + kPython + " " + script + " ==")) << text.str();
+  EXPECT_TRUE(Contains(text.str(), "chatty agent: hello on stderr")) << text.str();
 }
 
 TEST_F(ProtocolCliTest, OneOffTorchSacAgent) {
