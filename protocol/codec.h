@@ -16,10 +16,13 @@ namespace eh::protocol {
 inline constexpr int kProtocolVersion = 1;
 
 /// The minor version (1.1 added the runner's `checkpoint` requests; 1.2 the `restore` request,
-/// sent only to agents whose hello reply asks for it, and the hello's "run_key"): backward
-/// compatible, sent in the harness's hello as "protocol_minor" and never required of the other
-/// side.
-inline constexpr int kProtocolMinorVersion = 2;
+/// sent only to agents whose hello reply asks for it, and the hello's "run_key"; 1.3 the agent's
+/// `log` messages of scalars, which may come before any reply): backward compatible, sent in the
+/// harness's hello as "protocol_minor" and never required of the other side.
+inline constexpr int kProtocolMinorVersion = 3;
+
+/// The most scalars one `log` message may carry.
+inline constexpr size_t kMaxLogScalars = 64;
 
 /// The four bytes every frame starts with ("EHP" + the frame format version 1).
 inline constexpr uint8_t kMagic[4] = {'E', 'H', 'P', '1'};

@@ -265,6 +265,60 @@ TEST_F(ProtocolCliTest, WhatAnAgentWritesIsKeptInItsRunsLog) {
   EXPECT_TRUE(Contains(text.str(), "chatty agent: hello on stderr")) << text.str();
 }
 
+TEST_F(ProtocolCliTest, AnAgentsLoggedScalarsReachTheRunsLossLog) {
+  // Protocol 1.3: an agent logs a scalar at each act of its training episodes; the run's loss
+  // log gets each training episode's mean and the count, as built-in learners' losses.
+  const std::string script = dir_ + "/logger.py";
+  std::ofstream(script) << "import numpy as np\n"
+                           "from evalharness_client import log_scalars, serve_agent\n"
+                           "class A:\n"
+                           "    def __init__(self, hello):\n"
+                           "        self.dim = hello['action_spec']['shape'][0]\n"
+                           "        self.n = 0\n"
+                           "    def act(self, obs, mode):\n"
+                           "        if mode == 'explore':\n"
+                           "            self.n += 1\n"
+                           "            log_scalars({'acts': self.n, 'one': 1})\n"
+                           "        return np.zeros(self.dim)\n"
+                           "serve_agent(A)\n";
+  auto r = Eh({"run",
+               "--category",
+               "C8",
+               "--tasks",
+               "dmc/cartpole-swingup",
+               "--seeds",
+               "1",
+               "--steps",
+               "2000",
+               "--eval-every",
+               "0",
+               "--eval-episodes",
+               "1",
+               "--render",
+               "fast",
+               "--workers",
+               "1",
+               "--no-report",
+               "--db",
+               db_,
+               "--agent-command",
+               kPython + " " + script,
+               "--agent-name",
+               "logger"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto id = Query("SELECT id FROM runs")[0]["id"].get<int64_t>();
+  std::ifstream in(db_ + ".losses/run-" + std::to_string(id) + ".jsonl");
+  std::vector<json> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+  // Two training episodes of 125 acts (cartpole's action repeat 8): means 63 and 188.
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0]["losses"]["logs"], 125);
+  EXPECT_DOUBLE_EQ(lines[0]["losses"]["acts"].get<double>(), 63.0);
+  EXPECT_DOUBLE_EQ(lines[1]["losses"]["acts"].get<double>(), 188.0);
+  EXPECT_DOUBLE_EQ(lines[1]["losses"]["one"].get<double>(), 1.0);
+  EXPECT_EQ(lines[1]["env_steps"], 2000);
+}
+
 TEST_F(ProtocolCliTest, OneOffTorchSacAgent) {
   auto r = Eh(RunArgs({"--agent-command", Example("torch_sac.py") + " --warmup 40 --batch 8",
                        "--agent-name", "torch-sac"}));
@@ -319,7 +373,8 @@ TEST_F(ProtocolCliTest, EveryFailureModeFailsItsRunAndTheOthersComplete) {
                                    {"garbage", "not a protocol frame"},
                                    {"wrong_shape", "wrong shape"},
                                    {"nan", "not finite"},
-                                   {"out_of_range", "outside"}};
+                                   {"out_of_range", "outside"},
+                                   {"bad_log", "logged scalar 'q' is not a finite number"}};
   std::string names = "py-random";
   Register("py-random", Example("random_agent.py"));
   for (const auto& c : cases) {

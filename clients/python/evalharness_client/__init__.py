@@ -12,10 +12,10 @@ need numpy only.
 
 from .protocol import (PROTOCOL_MINOR_VERSION, PROTOCOL_VERSION, PROTOCOL_VERSION_INFO, Connection,
                        Observation, ProtocolError, connect, recv, send)
-from .agent import serve_agent
+from .agent import log_scalars, serve_agent
 from .environment import serve_environment
 
-# The package's version is the protocol version it speaks ("1.2"), so an installed client says
+# The package's version is the protocol version it speaks ("1.3"), so an installed client says
 # which harnesses it can talk to.
 __version__ = "%d.%d" % PROTOCOL_VERSION_INFO
 
@@ -29,6 +29,7 @@ __all__ = [
     "connect",
     "recv",
     "send",
+    "log_scalars",
     "serve_agent",
     "serve_environment",
 ]

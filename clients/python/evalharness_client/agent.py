@@ -9,6 +9,20 @@ from .protocol import (PROTOCOL_VERSION, connect, decode_observation, observatio
                        send)
 
 
+_connection = {"sock": None}  # the running serve_agent's socket, for log_scalars
+
+
+def log_scalars(scalars):
+    """Logs ``{name: number}`` (at most 64 finite numbers) from inside a running agent's
+    ``act``, ``observe`` or episode hooks (protocol 1.3): the harness writes each training
+    episode's means to the run's loss log beside the built-in learners' losses
+    (``<db>.losses/run-<id>.jsonl``). Outside ``serve_agent`` it does nothing."""
+    sock = _connection["sock"]
+    if sock is None:
+        return
+    send(sock, {"type": "log", "scalars": {str(k): float(v) for k, v in scalars.items()}})
+
+
 def _encode_action(action, discrete):
     if discrete:
         return {"type": "action", "action": int(action)}, b""
@@ -29,6 +43,7 @@ def serve_agent(make_agent):
     declines (the run starts over, without a warning), raising makes the harness start the run
     over with a fresh agent and a warning."""
     sock = connect()
+    _connection["sock"] = sock
     try:
         hello, _ = recv(sock)
     except EOFError:

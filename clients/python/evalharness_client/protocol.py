@@ -7,10 +7,10 @@ import struct
 
 import numpy as np
 
-# The protocol version this client speaks, (major, minor): 1.2 (checkpoints since 1.1, restores
-# since 1.2). It is also the package's version: pyproject.toml reads it with setuptools'
+# The protocol version this client speaks, (major, minor): 1.3 (checkpoints since 1.1, restores
+# since 1.2, logged scalars since 1.3). It is also the package's version: pyproject.toml reads it with setuptools'
 # `attr:`, which evaluates a literal statically (no numpy needed to build), so keep it one.
-PROTOCOL_VERSION_INFO = (1, 2)
+PROTOCOL_VERSION_INFO = (1, 3)
 # Only the major number is exchanged and checked in the hello; the minor is informational.
 PROTOCOL_VERSION = PROTOCOL_VERSION_INFO[0]
 PROTOCOL_MINOR_VERSION = PROTOCOL_VERSION_INFO[1]

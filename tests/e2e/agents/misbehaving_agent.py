@@ -2,7 +2,7 @@
 """A protocol agent that fails in one chosen way at its first act, for the failure-mode tests.
 
     misbehaving_agent.py MODE    MODE: crash | segv | hang | garbage | huge_claim | wrong_shape |
-                                       nan | out_of_range | exception | bad_version |
+                                       nan | out_of_range | exception | bad_version | bad_log |
                                        preempted (at its 200th act, SIGTERM to every evalharness
                                        process above it, then to itself: a preempted Slurm step;
                                        once: .preempted-once in the folder argv[2] remembers it)
@@ -66,6 +66,9 @@ class Misbehaving:
             return a
         if MODE == "out_of_range":
             return self.high + 1.0
+        if MODE == "bad_log":
+            from evalharness_client import log_scalars
+            log_scalars({"q": float("nan")})
         if MODE == "exception":
             raise ValueError("the policy network exploded")
         return np.zeros(self.dim)
