@@ -123,7 +123,8 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
     h += "<table><tr><th>agent</th><th>family</th><th>steps</th><th>tasks</th><th>runs</th>"
          "<th>failed</th>"
          "<th>mean</th><th>median</th><th>IQM</th><th>optimality gap</th><th>imported</th></tr>\n";
-    for (const auto& a : c.agents) {
+    for (const AgentRow* row : InRankingOrder(c)) {
+      const AgentRow& a = *row;
       auto iv = [&](const Interval& i) { return a.n_runs ? Iv(i) : std::string("—"); };
       h += fmt::format(
           "<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"

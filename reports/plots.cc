@@ -23,13 +23,22 @@ struct Rgb {
   double r, g, b;
 };
 
-// Tableau 10: distinguishable, colour-blind-tolerant series colours.
-Rgb SeriesColour(size_t i) {
+// One colour per agent across every plot and report, derived from its row label (FNV-1a over
+// the label, into Tableau 20: distinguishable, colour-blind-tolerant), so "sac" is the same
+// colour in every cell. Two labels may share a colour (20 of them): the legend still names both.
+Rgb AgentColour(const std::string& label) {
   static const Rgb kPalette[] = {
-      {0.122, 0.467, 0.706}, {1.000, 0.498, 0.055}, {0.173, 0.627, 0.173}, {0.839, 0.153, 0.157},
-      {0.580, 0.404, 0.741}, {0.549, 0.337, 0.294}, {0.890, 0.467, 0.761}, {0.498, 0.498, 0.498},
-      {0.737, 0.741, 0.133}, {0.090, 0.745, 0.812}};
-  return kPalette[i % 10];
+      {0.122, 0.467, 0.706}, {0.682, 0.780, 0.910}, {1.000, 0.498, 0.055}, {1.000, 0.733, 0.471},
+      {0.173, 0.627, 0.173}, {0.596, 0.875, 0.541}, {0.839, 0.153, 0.157}, {1.000, 0.596, 0.588},
+      {0.580, 0.404, 0.741}, {0.773, 0.690, 0.835}, {0.549, 0.337, 0.294}, {0.769, 0.612, 0.580},
+      {0.890, 0.467, 0.761}, {0.969, 0.714, 0.824}, {0.498, 0.498, 0.498}, {0.780, 0.780, 0.780},
+      {0.737, 0.741, 0.133}, {0.859, 0.859, 0.553}, {0.090, 0.745, 0.812}, {0.620, 0.855, 0.898}};
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char ch : label) {
+    h ^= ch;
+    h *= 1099511628211ULL;
+  }
+  return kPalette[h % (sizeof(kPalette) / sizeof(kPalette[0]))];
 }
 
 // Diverging blue–white–red for values in [0, 1] (0.5 is white).
@@ -198,7 +207,7 @@ void DrawFrame(SvgCanvas& c, const Axes& a, bool x_ticks, bool y_ticks, const st
 
 void Legend(SvgCanvas& c, const std::vector<std::string>& names, double x, double y) {
   for (size_t i = 0; i < names.size(); ++i) {
-    c.Colour(SeriesColour(i));
+    c.Colour(AgentColour(names[i]));
     cairo_rectangle(c.cr(), x, y + 16.0 * static_cast<double>(i) - 9, 12, 10);
     cairo_fill(c.cr());
     c.Colour({0.1, 0.1, 0.1});
@@ -250,11 +259,11 @@ Result<std::string> IntervalEstimatesSvg(const CategoryRow& cell) {
       const Interval& iv = agents[i]->metrics.at(k);
       const double y = top + row_h * (static_cast<double>(i) + 0.5);
       if (iv.has_ci) {  // no bar where there is no interval: only the point is known
-        c.Colour(SeriesColour(i), 0.35);
+        c.Colour(AgentColour(agents[i]->agent), 0.35);
         cairo_rectangle(c.cr(), ax.X(iv.lo), y - 6, std::max(1.0, ax.X(iv.hi) - ax.X(iv.lo)), 12);
         cairo_fill(c.cr());
       }
-      c.Colour(SeriesColour(i));
+      c.Colour(AgentColour(agents[i]->agent));
       cairo_set_line_width(c.cr(), 2.0);
       cairo_move_to(c.cr(), ax.X(iv.point), y - 7);
       cairo_line_to(c.cr(), ax.X(iv.point), y + 7);
@@ -282,7 +291,7 @@ Result<std::string> PerformanceProfilesSvg(const CategoryRow& cell) {
     const bool band =
         std::all_of(p.begin(), p.end(), [](const ProfilePoint& q) { return q.fraction.has_ci; });
     if (band) {
-      c.Colour(SeriesColour(i), 0.2);
+      c.Colour(AgentColour(agents[i]->agent), 0.2);
       cairo_move_to(c.cr(), ax.X(p[0].tau), ax.Y(p[0].fraction.hi));
       for (const auto& q : p) cairo_line_to(c.cr(), ax.X(q.tau), ax.Y(q.fraction.hi));
       for (auto it = p.rbegin(); it != p.rend(); ++it) {
@@ -291,7 +300,7 @@ Result<std::string> PerformanceProfilesSvg(const CategoryRow& cell) {
       cairo_close_path(c.cr());
       cairo_fill(c.cr());
     }
-    c.Colour(SeriesColour(i));
+    c.Colour(AgentColour(agents[i]->agent));
     cairo_set_line_width(c.cr(), 2.0);
     cairo_move_to(c.cr(), ax.X(p[0].tau), ax.Y(p[0].fraction.point));
     for (const auto& q : p) cairo_line_to(c.cr(), ax.X(q.tau), ax.Y(q.fraction.point));
@@ -387,7 +396,7 @@ Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
     const bool band =
         std::all_of(p.begin(), p.end(), [](const CurvePoint& q) { return q.iqm.has_ci; });
     if (p.size() > 1 && band) {
-      c.Colour(SeriesColour(i), 0.2);
+      c.Colour(AgentColour(agents[i]->agent), 0.2);
       cairo_move_to(c.cr(), sx(p[0]), ax.Y(p[0].iqm.hi));
       for (const auto& q : p) cairo_line_to(c.cr(), sx(q), ax.Y(q.iqm.hi));
       for (auto it = p.rbegin(); it != p.rend(); ++it)
@@ -395,7 +404,7 @@ Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
       cairo_close_path(c.cr());
       cairo_fill(c.cr());
     }
-    c.Colour(SeriesColour(i));
+    c.Colour(AgentColour(agents[i]->agent));
     cairo_set_line_width(c.cr(), 2.0);
     cairo_move_to(c.cr(), sx(p[0]), ax.Y(p[0].iqm.point));
     for (const auto& q : p) cairo_line_to(c.cr(), sx(q), ax.Y(q.iqm.point));

@@ -880,6 +880,19 @@ CategoryRow BuildCell(const categories::Category& cell, const std::string& suite
 
 }  // namespace
 
+std::vector<const AgentRow*> InRankingOrder(const CategoryRow& cell) {
+  std::vector<const AgentRow*> out;
+  for (const auto& e : cell.ranking.entries) {
+    for (const auto& a : cell.agents) {
+      if (a.agent == e.agent) out.push_back(&a);
+    }
+  }
+  for (const auto& a : cell.agents) {
+    if (std::find(out.begin(), out.end(), &a) == out.end()) out.push_back(&a);
+  }
+  return out;
+}
+
 Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cells,
                            const ReportOptions& options) {
   auto inputs = ReadInputs(db, cells, options);

@@ -172,6 +172,10 @@ struct ReportOptions {
   const categories::TaskTable* tasks = nullptr;
 };
 
+/// The cell's rows in ranking order (best IQM first), then the rows without a score in their
+/// own order: how the Markdown and HTML tables list them.
+std::vector<const AgentRow*> InRankingOrder(const CategoryRow& cell);
+
 /// Reads runs and their evaluations and aggregates them per cell (category × suite) and agent.
 /// A run's score is the mean normalised return of its last evaluation point's episodes.
 Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cells,

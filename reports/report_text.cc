@@ -75,7 +75,8 @@ std::string AgentsMarkdown(const CategoryRow& c) {
       "| agent | suite | steps | tasks | runs | mean [95% CI] | median | IQM | optimality gap | "
       "family | imported |\n";
   out += "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& a : c.agents) {
+  for (const AgentRow* row : InRankingOrder(c)) {
+    const AgentRow& a = *row;
     auto iv = [&](const Interval& i) { return a.n_runs ? FormatInterval(i, 3) : std::string("—"); };
     out += fmt::format(
         "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", MdCell(a.agent),

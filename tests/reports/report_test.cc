@@ -230,6 +230,14 @@ TEST(Report, ComparesAgentsRanksThemAndSeesTheWinnerChange) {
   EXPECT_DOUBLE_EQ(report->correlations[0].tau.point, -1.0);
   EXPECT_EQ(report->correlations[0].winner_a, "bad");
   EXPECT_EQ(report->correlations[0].winner_b, "good");
+  // The tables list rows in ranking order ("bad" sorts first by name, "good" ranks first in C8).
+  const auto ordered = InRankingOrder(c8);
+  ASSERT_EQ(ordered.size(), 2u);
+  EXPECT_EQ(ordered[0]->agent, "good");
+  EXPECT_EQ(c8.agents[0].agent, "bad");
+  const std::string table = ToMarkdown(*report);
+  const auto c8_at = table.find("## C8");
+  EXPECT_LT(table.find("| good |", c8_at), table.find("| bad |", c8_at));
   // Failed runs are counted and warned about, never dropped silently.
   const auto& good8 = c8.agents[1];
   EXPECT_EQ(good8.agent, "good");

@@ -1,5 +1,6 @@
 """The agent side of the protocol: a loop that answers the harness's requests."""
 
+import math
 import sys
 import traceback
 
@@ -20,7 +21,11 @@ def log_scalars(scalars):
     sock = _connection["sock"]
     if sock is None:
         return
-    send(sock, {"type": "log", "scalars": {str(k): float(v) for k, v in scalars.items()}})
+    values = {str(k): float(v) for k, v in scalars.items()}
+    for k, v in values.items():
+        if not math.isfinite(v):
+            raise ValueError("log_scalars: %r is not a finite number (%r)" % (k, v))
+    send(sock, {"type": "log", "scalars": values})
 
 
 def _encode_action(action, discrete):

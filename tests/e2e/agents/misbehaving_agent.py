@@ -67,8 +67,8 @@ class Misbehaving:
         if MODE == "out_of_range":
             return self.high + 1.0
         if MODE == "bad_log":
-            from evalharness_client import log_scalars
-            log_scalars({"q": float("nan")})
+            # Past log_scalars' own check, as another client might send it.
+            send(self.sock, {"type": "log", "scalars": {"q": "high"}})
         if MODE == "exception":
             raise ValueError("the policy network exploded")
         return np.zeros(self.dim)
