@@ -106,6 +106,109 @@ StoredDetails ReadStoredDetails(const std::map<db::RunKey, db::SightedRun>& stat
   return out;
 }
 
+// The runs status lists, as a table and as JSON: each added run counts towards its state.
+class StatusListing {
+ public:
+  // One run. `checkpoint`, `warning` and `progress` come from the run's stored row (none for a
+  // run stored nowhere); the table puts them after the detail, the JSON in fields of their own.
+  void Add(const std::string& label, const std::string& agent, const std::string& task,
+           int64_t seed, slurm::RunStanding state, const std::string& detail,
+           const db::CheckpointRecord* checkpoint, const std::string& warning,
+           const Progress* progress) {
+    ++counts_[state];
+    std::string shown = detail;
+    auto also = [&shown](const std::string& more) { shown += (shown.empty() ? "" : "; ") + more; };
+    // A running run's steps of its budget and the time left; a waiting one's steps so far.
+    nlohmann::json pj = nullptr;
+    if (progress && (state == slurm::RunStanding::kRunning || progress->steps > 0)) {
+      if (state == slurm::RunStanding::kRunning) {
+        also(progress->Text());
+      } else {
+        also(fmt::format("{}/{} steps stored", progress->steps, progress->budget));
+      }
+      const auto eta = progress->EtaSeconds();
+      pj = {{"env_steps", progress->steps},
+            {"budget_steps", progress->budget},
+            {"eta_s", eta ? nlohmann::json(*eta) : nlohmann::json()}};
+    }
+    nlohmann::json cp = nullptr;
+    if (checkpoint) {
+      also(fmt::format("checkpoint at {} steps ({})", checkpoint->env_steps,
+                       FormatBytes(checkpoint->bytes)));
+      cp = {{"env_steps", checkpoint->env_steps},
+            {"path", checkpoint->path},
+            {"bytes", checkpoint->bytes},
+            {"write_s", checkpoint->write_s}};
+    }
+    if (!warning.empty()) also("warning: " + warning);
+    if (state != slurm::RunStanding::kDone) {
+      unfinished_.rows.push_back(
+          {label, agent, task, std::to_string(seed), slurm::ToString(state), shown});
+    }
+    rows_.push_back({{"run", label},
+                     {"agent", agent},
+                     {"task", task},
+                     {"seed", seed},
+                     {"state", slurm::ToString(state)},
+                     {"detail", detail},
+                     {"checkpoint", cp},
+                     {"progress", pj},
+                     {"warning", warning}});
+  }
+
+  // Add with what `details` read for `key` from the run's stored row, where it is stored.
+  void AddStored(const std::string& label, const std::string& agent, const std::string& task,
+                 int64_t seed, slurm::RunStanding state, const std::string& detail,
+                 const db::RunKey& key, const db::SightedRun* stored,
+                 const StoredDetails& details) {
+    const auto cp = details.checkpoints.find(key);
+    const auto pr = details.progress.find(key);
+    Add(label, agent, task, seed, state, detail,
+        cp == details.checkpoints.end() ? nullptr : &cp->second, stored ? stored->run.warning : "",
+        pr == details.progress.end() ? nullptr : &pr->second);
+  }
+
+  // The counts per state, then (table) the unfinished runs or (JSON) every run.
+  void Print(OutputFormat format) const {
+    const auto count = [this](slurm::RunStanding s) {
+      const auto it = counts_.find(s);
+      return it == counts_.end() ? 0 : it->second;
+    };
+    int total = 0;
+    for (const auto& [state, n] : counts_) total += n;
+    using S = slurm::RunStanding;
+    if (format == OutputFormat::kJson) {
+      nlohmann::json doc = nlohmann::json::object();
+      for (const auto& [state, name] : slurm::kRunStandingNames.entries()) {
+        doc[std::string(name)] = count(state);
+      }
+      doc["total"] = total;
+      doc["runs"] = rows_;
+      fmt::print("{}\n", doc.dump(2));
+      return;
+    }
+    fmt::print("done {}  running {}  failed {}  pending {}  (of {})\n", count(S::kDone),
+               count(S::kRunning), count(S::kFailed), count(S::kPending), total);
+    if (!unfinished_.rows.empty()) fmt::print("{}", FormatAligned(unfinished_));
+  }
+
+ private:
+  std::map<slurm::RunStanding, int> counts_;
+  TextTable unfinished_{{"run", "agent", "task", "seed", "state", "detail"}, {}};
+  nlohmann::json rows_ = nlohmann::json::array();
+};
+
+// Where status looks: the database and/or a folder of shards.
+struct Sources {
+  std::string db_path;  // "" when --db names a folder of shards
+  std::string shard_dir;
+  bool have_db = false;
+  bool have_shards = false;
+  std::vector<std::string> shards;  // the folder's shard files
+};
+
+void PrintWarning(const std::string& w) { fmt::print(stderr, "evalharness: warning: {}\n", w); }
+
 class StatusCommand final : public Command {
  public:
   StatusCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
@@ -123,165 +226,103 @@ class StatusCommand final : public Command {
   }
 
   int Execute() override {
-    std::error_code ec;
-    std::string db_path = common_.db_path;
-    if (fs::is_directory(db_path, ec)) {
-      // --db naming a folder of shards: there is no merged database.
-      if (shard_dir_.empty()) shard_dir_ = db_path;
-      db_path.clear();
-    } else if (shard_dir_.empty()) {
-      shard_dir_ = db::DefaultShardDir(db_path);
-    }
-    const bool have_db = !db_path.empty() && fs::exists(db_path, ec);
-    const bool have_shards = fs::is_directory(shard_dir_, ec);
-    std::vector<std::string> shards;
-    if (have_shards) {
-      auto listed = db::ListShards(shard_dir_);
-      if (!listed) return ReportError(listed.error());
-      shards = std::move(*listed);
-    }
-    auto warn = [](const std::string& w) { fmt::print(stderr, "evalharness: warning: {}\n", w); };
-    const double now = db::NowSeconds();
-    TextTable table;
-    table.header = {"run", "agent", "task", "seed", "state", "detail"};
-    int counts[4] = {0, 0, 0, 0};
-    nlohmann::json rows = nlohmann::json::array();
-    // `checkpoint` and `warning` come from the run's stored row (none for a run stored nowhere);
-    // the table puts them after the detail, the JSON in fields of their own.
-    auto add = [&](const std::string& label, const std::string& agent, const std::string& task,
-                   int64_t seed, slurm::RunStanding state, const std::string& detail,
-                   const db::CheckpointRecord* checkpoint, const std::string& warning,
-                   const Progress* progress) {
-      ++counts[static_cast<int>(state)];
-      std::string shown = detail;
-      auto also = [&shown](const std::string& more) {
-        shown += (shown.empty() ? "" : "; ") + more;
-      };
-      // A running run's steps of its budget and the time left; a waiting one's steps so far.
-      nlohmann::json pj = nullptr;
-      if (progress && (state == slurm::RunStanding::kRunning || progress->steps > 0)) {
-        if (state == slurm::RunStanding::kRunning) {
-          also(progress->Text());
-        } else {
-          also(fmt::format("{}/{} steps stored", progress->steps, progress->budget));
-        }
-        const auto eta = progress->EtaSeconds();
-        pj = {{"env_steps", progress->steps},
-              {"budget_steps", progress->budget},
-              {"eta_s", eta ? nlohmann::json(*eta) : nlohmann::json()}};
-      }
-      nlohmann::json cp = nullptr;
-      if (checkpoint) {
-        also(fmt::format("checkpoint at {} steps ({})", checkpoint->env_steps,
-                         FormatBytes(checkpoint->bytes)));
-        cp = {{"env_steps", checkpoint->env_steps},
-              {"path", checkpoint->path},
-              {"bytes", checkpoint->bytes},
-              {"write_s", checkpoint->write_s}};
-      }
-      if (!warning.empty()) also("warning: " + warning);
-      table.rows.push_back(
-          {label, agent, task, std::to_string(seed), slurm::ToString(state), shown});
-      rows.push_back({{"run", label},
-                      {"agent", agent},
-                      {"task", task},
-                      {"seed", seed},
-                      {"state", slurm::ToString(state)},
-                      {"detail", detail},
-                      {"checkpoint", cp},
-                      {"progress", pj},
-                      {"warning", warning}});
-    };
-    // The stored row's checkpoint and warning for `add`, where the run is stored.
-    StoredDetails details;
-    auto add_stored = [&](const std::string& label, const std::string& agent,
-                          const std::string& task, int64_t seed, slurm::RunStanding state,
-                          const std::string& detail, const db::RunKey& key,
-                          const db::SightedRun* stored) {
-      const auto cp = details.checkpoints.find(key);
-      const auto pr = details.progress.find(key);
-      add(label, agent, task, seed, state, detail,
-          cp == details.checkpoints.end() ? nullptr : &cp->second,
-          stored ? stored->run.warning : "", pr == details.progress.end() ? nullptr : &pr->second);
-    };
-    if (!job_id_.empty()) {
-      if (job_id_.find_first_not_of("0123456789") != std::string::npos) {
-        return ReportError(Error{ErrorCode::kInvalidArgument,
-                                 fmt::format("--slurm takes the array's job id as `run --backend "
-                                             "slurm` printed it (digits only), not '{}'",
-                                             job_id_)});
-      }
-      if (!have_shards) {
-        return ReportError(Error{ErrorCode::kNotFound,
-                                 fmt::format("no shard folder '{}' (give the --db or --shard-dir "
-                                             "the job was submitted with)",
-                                             shard_dir_)});
-      }
-      auto record = slurm::ReadJobRecord(shard_dir_, job_id_);
-      if (!record) return ReportError(record.error());
-      auto plan = slurm::LoadPlanFile(record->plan_path);
-      if (!plan) return ReportError(plan.error());
-      // Slurm first, then the shards: a task that ends in between is then seen done, not failed.
-      auto tasks = slurm::QueryArray(job_id_);
-      if (!tasks) return ReportError(tasks.error());
-      // Only the shards of this array's runs: the folder may hold many from other arrays.
-      std::vector<std::string> mine;
-      for (const int64_t i : record->indices) {
-        if (i < 0 || static_cast<size_t>(i) >= plan->size()) continue;
-        const std::string path = slurm::ShardPath(shard_dir_, (*plan)[static_cast<size_t>(i)]);
-        if (fs::exists(path, ec)) mine.push_back(path);
-      }
-      auto states = db::CollectSightedRuns(have_db ? db_path : "", mine, warn);
-      if (!states) return ReportError(states.error());
-      details = ReadStoredDetails(*states, warn);
-      for (const auto& c :
-           slurm::ClassifyRuns(*plan, record->indices, *states, &*tasks, now, stale_after_s_)) {
-        const auto& r = (*plan)[static_cast<size_t>(c.index)];
-        std::string detail = c.detail;
-        if (c.state == slurm::RunStanding::kFailed) {
-          detail += "; log " + slurm::TaskLogPath(record->log_dir, job_id_, c.index);
-        }
-        const db::RunKey key = slurm::KeyOfConfig(r);
-        const auto stored = states->find(key);
-        add_stored(std::to_string(c.index), r.agent, r.task, static_cast<int64_t>(r.seed), c.state,
-                   detail, key, stored == states->end() ? nullptr : &stored->second);
-      }
-    } else {
-      if (!have_db && !have_shards) {
-        return ReportError(Error{ErrorCode::kNotFound,
-                                 fmt::format("no results database at '{}' and no shard folder '{}'",
-                                             db_path, shard_dir_)});
-      }
-      auto states = db::CollectSightedRuns(have_db ? db_path : "", shards, warn);
-      if (!states) return ReportError(states.error());
-      details = ReadStoredDetails(*states, warn);
-      for (const auto& [key, state] : *states) {
-        const auto c = slurm::ClassifyStoredRun(&state, now, stale_after_s_);
-        const auto& s = state.run.spec;
-        add_stored(key.config_hash + "-s" + std::to_string(key.seed), s.agent, s.task, s.seed,
-                   c.state, c.detail, key, &state);
-      }
-    }
-    const int total = counts[0] + counts[1] + counts[2] + counts[3];
-    if (format_ == OutputFormat::kJson) {
-      const nlohmann::json doc = {{"done", counts[0]},   {"running", counts[1]},
-                                  {"failed", counts[2]}, {"pending", counts[3]},
-                                  {"total", total},      {"runs", rows}};
-      fmt::print("{}\n", doc.dump(2));
-      return kExitOk;
-    }
-    fmt::print("done {}  running {}  failed {}  pending {}  (of {})\n", counts[0], counts[1],
-               counts[2], counts[3], total);
-    TextTable unfinished;
-    unfinished.header = table.header;
-    for (const auto& row : table.rows) {
-      if (row[4] != "done") unfinished.rows.push_back(row);
-    }
-    if (!unfinished.rows.empty()) fmt::print("{}", FormatAligned(unfinished));
+    auto sources = FindSources();
+    if (!sources) return ReportError(sources.error());
+    StatusListing listing;
+    const Status listed =
+        job_id_.empty() ? ListStored(*sources, &listing) : ListSlurmJob(*sources, &listing);
+    if (!listed) return ReportError(listed.error());
+    listing.Print(format_);
     return kExitOk;
   }
 
  private:
+  // The database and the shard folder (--db may name a folder of shards: no merged database).
+  Result<Sources> FindSources() {
+    std::error_code ec;
+    Sources s;
+    s.db_path = common_.db_path;
+    s.shard_dir = shard_dir_;
+    if (fs::is_directory(s.db_path, ec)) {
+      if (s.shard_dir.empty()) s.shard_dir = s.db_path;
+      s.db_path.clear();
+    } else if (s.shard_dir.empty()) {
+      s.shard_dir = db::DefaultShardDir(s.db_path);
+    }
+    s.have_db = !s.db_path.empty() && fs::exists(s.db_path, ec);
+    s.have_shards = fs::is_directory(s.shard_dir, ec);
+    if (s.have_shards) {
+      EH_ASSIGN_OR_RETURN(s.shards, db::ListShards(s.shard_dir));
+    }
+    return s;
+  }
+
+  // Every run stored in the database or a shard, classified from its row.
+  Status ListStored(const Sources& s, StatusListing* listing) {
+    if (!s.have_db && !s.have_shards) {
+      return Fail(ErrorCode::kNotFound,
+                  fmt::format("no results database at '{}' and no shard folder '{}'", s.db_path,
+                              s.shard_dir));
+    }
+    EH_ASSIGN_OR_RETURN(const auto states,
+                        db::CollectSightedRuns(s.have_db ? s.db_path : "", s.shards, PrintWarning));
+    const StoredDetails details = ReadStoredDetails(states, PrintWarning);
+    const double now = db::NowSeconds();
+    for (const auto& [key, state] : states) {
+      const auto c = slurm::ClassifyStoredRun(&state, now, stale_after_s_);
+      const auto& spec = state.run.spec;
+      listing->AddStored(key.config_hash + "-s" + std::to_string(key.seed), spec.agent, spec.task,
+                         spec.seed, c.state, c.detail, key, &state, details);
+    }
+    return {};
+  }
+
+  // The runs of one submitted job array, with Slurm's view of each task.
+  Status ListSlurmJob(const Sources& s, StatusListing* listing) {
+    if (job_id_.find_first_not_of("0123456789") != std::string::npos) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  fmt::format("--slurm takes the array's job id as `run --backend slurm` printed "
+                              "it (digits only), not '{}'",
+                              job_id_));
+    }
+    if (!s.have_shards) {
+      return Fail(ErrorCode::kNotFound,
+                  fmt::format("no shard folder '{}' (give the --db or --shard-dir the job was "
+                              "submitted with)",
+                              s.shard_dir));
+    }
+    EH_ASSIGN_OR_RETURN(const auto record, slurm::ReadJobRecord(s.shard_dir, job_id_));
+    EH_ASSIGN_OR_RETURN(const auto plan, slurm::LoadPlanFile(record.plan_path));
+    const double now = db::NowSeconds();
+    // Slurm first, then the shards: a task that ends in between is then seen done, not failed.
+    EH_ASSIGN_OR_RETURN(const auto tasks, slurm::QueryArray(job_id_));
+    // Only the shards of this array's runs: the folder may hold many from other arrays.
+    std::vector<std::string> mine;
+    std::error_code ec;
+    for (const int64_t i : record.indices) {
+      if (i < 0 || static_cast<size_t>(i) >= plan.size()) continue;
+      const std::string path = slurm::ShardPath(s.shard_dir, plan[static_cast<size_t>(i)]);
+      if (fs::exists(path, ec)) mine.push_back(path);
+    }
+    EH_ASSIGN_OR_RETURN(const auto states,
+                        db::CollectSightedRuns(s.have_db ? s.db_path : "", mine, PrintWarning));
+    const StoredDetails details = ReadStoredDetails(states, PrintWarning);
+    for (const auto& c :
+         slurm::ClassifyRuns(plan, record.indices, states, &tasks, now, stale_after_s_)) {
+      const auto& r = plan[static_cast<size_t>(c.index)];
+      std::string detail = c.detail;
+      if (c.state == slurm::RunStanding::kFailed) {
+        detail += "; log " + slurm::TaskLogPath(record.log_dir, job_id_, c.index);
+      }
+      const db::RunKey key = slurm::KeyOfConfig(r);
+      const auto stored = states.find(key);
+      listing->AddStored(std::to_string(c.index), r.agent, r.task, static_cast<int64_t>(r.seed),
+                         c.state, detail, key, stored == states.end() ? nullptr : &stored->second,
+                         details);
+    }
+    return {};
+  }
+
   const CommonOptions& common_;
   std::string shard_dir_;
   std::string job_id_;
