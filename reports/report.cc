@@ -126,8 +126,9 @@ struct Acc {
   VariantDims dims;                                   // the variant's settings
   std::set<std::pair<std::string, int64_t>> seeds;    // (task and pipeline, seed) of every run
   std::map<std::string, std::vector<double>> scores;  // task -> final scores
-  std::map<std::string, int> imported;                // task -> imported runs among them
-  std::map<int64_t, CurveAcc> curve;                  // nominal step -> scores there
+  std::map<std::string, std::vector<std::pair<int64_t, int64_t>>> runs;  // task -> (id, seed)
+  std::map<std::string, int> imported;  // task -> imported runs among them
+  std::map<int64_t, CurveAcc> curve;    // nominal step -> scores there
   std::set<std::string> sources;
   std::set<int64_t> budgets;
   int failed = 0, unfinished = 0, invalid = 0;
@@ -485,6 +486,7 @@ void ScoreRun(Acc& a, const db::RunRecord& run, const std::map<int64_t, double>&
     return;
   }
   a.scores[run.spec.task].push_back(final_score);
+  a.runs[run.spec.task].emplace_back(run.id, run.spec.seed);
   // One point per block: a later evaluation mapped to the same block replaces an earlier.
   std::map<int64_t, std::pair<double, bool>> blocks;
   for (const auto& [step, s] : evals) {
@@ -695,6 +697,10 @@ AgentRow CountRuns(const std::string& agent, const Acc& a, const std::string& su
     TaskScores ts;
     ts.task = task;
     ts.scores = scores;
+    for (const auto& [id, seed] : a.runs.at(task)) {
+      ts.run_ids.push_back(id);
+      ts.seeds.push_back(seed);
+    }
     ts.n_imported = n_imp;
     ar.tasks.push_back(std::move(ts));
     ar.n_imported += n_imp;

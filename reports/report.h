@@ -20,8 +20,10 @@ namespace eh::reports {
 /// One task's contribution to an agent's row.
 struct TaskScores {
   std::string task;
-  std::vector<double> scores;  ///< normalised final eval score of each scored run
-  int n_imported = 0;          ///< how many of them are imported runs
+  std::vector<double> scores;    ///< normalised final eval score of each scored run
+  std::vector<int64_t> run_ids;  ///< the database id of each scored run, in `scores`' order
+  std::vector<int64_t> seeds;    ///< the seed of each scored run, in `scores`' order
+  int n_imported = 0;            ///< how many of them are imported runs
   /// The mean of `scores` with a percentile interval over its runs (comparison replications;
   /// no interval with one run), and the same in raw returns (the task's normalisation undone).
   Interval mean;
@@ -171,6 +173,10 @@ struct ReportOptions {
   /// was planned, so a report still places runs of a registration removed since.
   const categories::TaskTable* tasks = nullptr;
 };
+
+/// The task × run matrix as CSV (`report --format csv --per-run`): one row per scored run of
+/// every cell's rows, with its database id, seed, final score and final mean return.
+std::string ToPerRunCsv(const Report& report);
 
 /// The cell's rows in ranking order (best IQM first), then the rows without a score in their
 /// own order: how the Markdown and HTML tables list them.

@@ -43,6 +43,9 @@ class ReportCommand final : public Command {
                                      OutputFormat::kCsv, OutputFormat::kHtml}),
                   "md | json | csv | html (self-contained, with plots)");
     app_->add_option("--out", out_, "Write the report here instead of standard output");
+    app_->add_flag("--per-run", per_run_,
+                   "With --format csv: the task x run matrix (one row per scored run: id, "
+                   "seed, score, return) instead of the aggregates");
     app_->add_option("--reps", options_.bootstrap.replications, "Bootstrap replications")
         ->check(CLI::Range(100, 10000000));
     app_->add_option("--bootstrap-seed", options_.bootstrap.seed, "Bootstrap seed");
@@ -76,6 +79,10 @@ class ReportCommand final : public Command {
       if (!o) return ReportError(o.error());
       options_.overrides = std::move(*o);
     }
+    if (per_run_ && format_ != OutputFormat::kCsv) {
+      return ReportError(
+          Error{ErrorCode::kInvalidArgument, "--per-run is a CSV view: give --format csv too"});
+    }
     auto report = reports::BuildReport(*db, *cells, options_);
     if (!report) return ReportError(report.error());
     std::string text;
@@ -86,7 +93,7 @@ class ReportCommand final : public Command {
     } else if (format_ == OutputFormat::kJson) {
       text = reports::ToJson(*report).dump(2) + "\n";
     } else if (format_ == OutputFormat::kCsv) {
-      text = reports::ToCsv(*report);
+      text = per_run_ ? reports::ToPerRunCsv(*report) : reports::ToCsv(*report);
     } else {
       text = reports::ToMarkdown(*report);
     }
@@ -123,6 +130,7 @@ class ReportCommand final : public Command {
   reports::ReportOptions options_;
   OutputFormat format_ = OutputFormat::kMarkdown;
   std::string out_;
+  bool per_run_ = false;  // --per-run
   std::string interval_ = "percentile";
   std::string normalisation_file_;
 };

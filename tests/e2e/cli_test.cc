@@ -958,6 +958,14 @@ TEST_F(CliTest, UserCategoriesFile) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_TRUE(Contains(run.out, "## MINE")) << run.out;
   ExpectCompleteRuns(db_, Budget{1, 1000, 0, 1, 1});
+  // The task × run matrix is a CSV view.
+  auto per_run = Eh({"report", "--db", db_, "--category", "MINE", "--format", "csv", "--per-run"});
+  ASSERT_EQ(per_run.exit_code, 0) << per_run.err;
+  EXPECT_EQ(Occurrences(per_run.out, "\nMINE,dmc,random,none,dmc/cartpole-swingup,1,0,"), 1u)
+      << per_run.out;
+  auto not_csv = Eh({"report", "--db", db_, "--per-run"});
+  EXPECT_EQ(not_csv.exit_code, 2);
+  EXPECT_TRUE(Contains(not_csv.err, "--per-run is a CSV view")) << not_csv.err;
   // run's closing table is the report's, computed alike.
   auto same = Eh({"report", "--db", db_, "--category", "MINE"});
   ASSERT_EQ(same.exit_code, 0) << same.err;

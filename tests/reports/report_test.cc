@@ -140,6 +140,14 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
       std::string::npos)
       << ToCsv(*report);
   EXPECT_NEAR(a["tasks"][0]["mean_return"]["point"].get<double>(), 300.0, 1e-9);
+  // The task × run matrix: each scored run of the row, its id and seed, score and return.
+  const std::string per_run = ToPerRunCsv(*report);
+  EXPECT_NE(per_run.find("category,suite,agent,family,task,run_id,seed,score,return\n"),
+            std::string::npos);
+  EXPECT_NE(per_run.find("C8,dmc,random,,dmc/cartpole-swingup,1,0,0.2,200\n"), std::string::npos)
+      << per_run;
+  EXPECT_NE(per_run.find("C8,dmc,random,,dmc/cartpole-swingup,2,1,0.4,400\n"), std::string::npos)
+      << per_run;
   // The warnings' quote block is closed before the next paragraph.
   EXPECT_NE(md.find("\n\n**Method families**"), std::string::npos) << md;
 
