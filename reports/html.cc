@@ -189,6 +189,9 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
       }
     }
     h += "</table>\n";
+    for (const auto& task : tasks) {
+      EH_TRY(Figure(&h, TaskCurvesSvg(c, task), key + " " + task + " learning curves"));
+    }
   }
   if (!report.normalisation.empty()) {
     h += "<h2>Normalisation</h2><table><tr><th>task</th><th>random</th><th>reference</th>"

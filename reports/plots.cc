@@ -420,6 +420,51 @@ Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
   return c.Finish();
 }
 
+Result<std::string> TaskCurvesSvg(const CategoryRow& cell, const std::string& task) {
+  const auto agents = Scored(cell);
+  const double smax = static_cast<double>(CurveStepRange(cell).first);
+  double ymax = 1.0, ymin = 0.0;
+  std::vector<std::vector<TaskScores::CurveStep>> curves;
+  std::vector<std::string> names;
+  for (const auto* a : agents) {
+    std::vector<TaskScores::CurveStep> shown;
+    for (const auto& t : a->tasks) {
+      if (t.task != task) continue;
+      for (const auto& p : t.curve) {
+        if (static_cast<double>(p.step) > smax) continue;
+        shown.push_back(p);
+        ymax = std::max(ymax, p.mean);
+        ymin = std::min(ymin, p.mean);
+      }
+    }
+    curves.push_back(std::move(shown));
+    names.push_back(a->agent);
+  }
+  SvgCanvas c(620, 340);
+  c.Text(CellTitle(cell) + ", " + task + ": learning curves (mean score over the task's runs)", 10,
+         16, 0, 12, true);
+  Axes ax{60, 34, 400, 256, 0, smax, ymin, ymax};
+  DrawFrame(c, ax, true, true, "training environment steps", "mean normalised score");
+  for (size_t i = 0; i < agents.size(); ++i) {
+    const auto& p = curves[i];
+    if (p.empty()) continue;
+    const auto sx = [&](const TaskScores::CurveStep& q) {
+      return ax.X(static_cast<double>(q.step));
+    };
+    c.Colour(AgentColour(agents[i]->agent));
+    cairo_set_line_width(c.cr(), 2.0);
+    cairo_move_to(c.cr(), sx(p[0]), ax.Y(p[0].mean));
+    for (const auto& q : p) cairo_line_to(c.cr(), sx(q), ax.Y(q.mean));
+    cairo_stroke(c.cr());
+    for (const auto& q : p) {
+      cairo_arc(c.cr(), sx(q), ax.Y(q.mean), 3, 0, 2 * M_PI);
+      cairo_fill(c.cr());
+    }
+  }
+  Legend(c, names, 475, 50);
+  return c.Finish();
+}
+
 Result<std::string> FamilyHeatmapSvg(const Report& report) {
   std::set<std::string> family_set;
   for (const auto& c : report.categories) {

@@ -22,6 +22,10 @@ Result<std::string> ProbabilityMatrixSvg(const CategoryRow& cell);
 /// Learning curves of one cell: IQM with CI band against training steps, per agent.
 Result<std::string> LearningCurvesSvg(const CategoryRow& cell);
 
+/// One task's learning curves in a cell: each row's mean score over the task's runs at every
+/// evaluation block (TaskScores::curve), on the cell's step axis.
+Result<std::string> TaskCurvesSvg(const CategoryRow& cell, const std::string& task);
+
 /// The learning-curve axis's last step and the cell's last curve point: the axis ends at the
 /// harness runs' last evaluation when the cell has any (imported points past it are not drawn,
 /// and the figure says how far they go), else at the imported curves' end.

@@ -701,6 +701,14 @@ AgentRow CountRuns(const std::string& agent, const Acc& a, const std::string& su
       ts.run_ids.push_back(id);
       ts.seeds.push_back(seed);
     }
+    for (const auto& [step, point] : a.curve) {
+      const auto it = point.by_task.find(task);
+      if (it == point.by_task.end() || it->second.empty()) continue;
+      double sum = 0;
+      for (double x : it->second) sum += x;
+      ts.curve.push_back({step, sum / static_cast<double>(it->second.size()),
+                          static_cast<int>(it->second.size())});
+    }
     ts.n_imported = n_imp;
     ar.tasks.push_back(std::move(ts));
     ar.n_imported += n_imp;

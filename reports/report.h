@@ -24,6 +24,14 @@ struct TaskScores {
   std::vector<int64_t> run_ids;  ///< the database id of each scored run, in `scores`' order
   std::vector<int64_t> seeds;    ///< the seed of each scored run, in `scores`' order
   int n_imported = 0;            ///< how many of them are imported runs
+  /// The task's learning curve: at each evaluation block (nominal step), the mean score of the
+  /// task's runs that reached it, and how many did.
+  struct CurveStep {
+    int64_t step = 0;
+    double mean = 0.0;
+    int n_runs = 0;
+  };
+  std::vector<CurveStep> curve;
   /// The mean of `scores` with a percentile interval over its runs (comparison replications;
   /// no interval with one run), and the same in raw returns (the task's normalisation undone).
   Interval mean;

@@ -201,7 +201,17 @@ TEST_F(ReportE2e, HtmlReportRendersEveryFigureInChromium) {
        at = page.find("class=\"figure\"", at + 1)) {
     ++figures;
   }
-  EXPECT_EQ(figures, 1u + 2u * 4u);  // heat-map + 4 per cell
+  // The heat-map, 4 per cell, and one learning-curve figure per task of each cell.
+  size_t cell_tasks = 0;
+  for (const auto& cell : report["categories"]) {
+    std::set<std::string> tasks;
+    for (const auto& a : cell["agents"]) {
+      for (const auto& t : a["tasks"]) tasks.insert(t["task"].get<std::string>());
+    }
+    cell_tasks += tasks.size();
+  }
+  EXPECT_GT(cell_tasks, 2u);
+  EXPECT_EQ(figures, 1u + 2u * 4u + cell_tasks);
   EXPECT_FALSE(Contains(page, "src=\"http"));
 
   const std::string chromium = FindChromium();

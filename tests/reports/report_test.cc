@@ -140,6 +140,16 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
       std::string::npos)
       << ToCsv(*report);
   EXPECT_NEAR(a["tasks"][0]["mean_return"]["point"].get<double>(), 300.0, 1e-9);
+  // The task's own learning curve: the mean over its runs at each block (1000: both runs'
+  // early evaluations of 1000, score 1; 2000: their final ones), drawn per task in the HTML.
+  ASSERT_EQ(c8.tasks[0].curve.size(), 2u);
+  EXPECT_EQ(c8.tasks[0].curve[0].step, 1000);
+  EXPECT_NEAR(c8.tasks[0].curve[0].mean, 1.0, 1e-12);
+  EXPECT_EQ(c8.tasks[0].curve[0].n_runs, 2);
+  EXPECT_NEAR(c8.tasks[0].curve[1].mean, 0.3, 1e-12);
+  auto html = ToHtml(*report);
+  ASSERT_TRUE(html) << html.error().message;
+  EXPECT_NE(html->find("alt=\"C8/dmc dmc/cartpole-swingup learning curves\""), std::string::npos);
   // The task × run matrix: each scored run of the row, its id and seed, score and return.
   const std::string per_run = ToPerRunCsv(*report);
   EXPECT_NE(per_run.find("category,suite,agent,family,task,run_id,seed,score,return\n"),
