@@ -66,7 +66,12 @@ nlohmann::json AgentJson(const AgentRow& a) {
   }
   json tasks = json::array();
   for (const auto& t : a.tasks) {
+    json curve = json::array();
+    for (const auto& p : t.curve) {
+      curve.push_back({{"step", p.step}, {"mean", p.mean}, {"n_runs", p.n_runs}});
+    }
     tasks.push_back({{"task", t.task},
+                     {"curve", curve},
                      {"scores", t.scores},
                      {"n_imported", t.n_imported},
                      {"mean", IntervalJson(t.mean)},

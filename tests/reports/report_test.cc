@@ -147,6 +147,7 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
   EXPECT_NEAR(c8.tasks[0].curve[0].mean, 1.0, 1e-12);
   EXPECT_EQ(c8.tasks[0].curve[0].n_runs, 2);
   EXPECT_NEAR(c8.tasks[0].curve[1].mean, 0.3, 1e-12);
+  EXPECT_EQ(a["tasks"][0]["curve"][1]["n_runs"], 2);
   auto html = ToHtml(*report);
   ASSERT_TRUE(html) << html.error().message;
   EXPECT_NE(html->find("alt=\"C8/dmc dmc/cartpole-swingup learning curves\""), std::string::npos);
