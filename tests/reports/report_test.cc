@@ -282,8 +282,8 @@ TEST(Report, ComparesAgentsRanksThemAndSeesTheWinnerChange) {
        at = html->find("class=\"figure\"", at + 1)) {
     ++figures;
   }
-  // The heat-map, 4 per cell, and a learning-curve figure per task (C4's 6, C8's 5... here
-  // FillTwoCells' five in each).
+  // The heat-map, 4 per cell, and a learning-curve figure per task (FillTwoCells puts five
+  // tasks in each cell).
   EXPECT_EQ(figures, 1u + 2u * 4u + 2u * 5u);
   // Self-contained: nothing to fetch.
   EXPECT_EQ(html->find("http://"), std::string::npos);
