@@ -205,6 +205,20 @@ void DrawFrame(SvgCanvas& c, const Axes& a, bool x_ticks, bool y_ticks, const st
   }
 }
 
+// Fills the band path just built, lightly, and outlines it with a thin dashed line in the
+// same colour: where bands of several agents overlap, each band's edges stay readable.
+void FillBand(SvgCanvas& c, const Rgb& colour) {
+  cairo_close_path(c.cr());
+  c.Colour(colour, 0.15);
+  cairo_fill_preserve(c.cr());
+  c.Colour(colour, 0.7);
+  const double dash[] = {3.0, 2.0};
+  cairo_set_dash(c.cr(), dash, 2, 0);
+  cairo_set_line_width(c.cr(), 0.8);
+  cairo_stroke(c.cr());
+  cairo_set_dash(c.cr(), nullptr, 0, 0);
+}
+
 void Legend(SvgCanvas& c, const std::vector<std::string>& names, double x, double y) {
   for (size_t i = 0; i < names.size(); ++i) {
     c.Colour(AgentColour(names[i]));
@@ -297,8 +311,7 @@ Result<std::string> PerformanceProfilesSvg(const CategoryRow& cell) {
       for (auto it = p.rbegin(); it != p.rend(); ++it) {
         cairo_line_to(c.cr(), ax.X(it->tau), ax.Y(it->fraction.lo));
       }
-      cairo_close_path(c.cr());
-      cairo_fill(c.cr());
+      FillBand(c, AgentColour(agents[i]->agent));
     }
     c.Colour(AgentColour(agents[i]->agent));
     cairo_set_line_width(c.cr(), 2.0);
@@ -401,8 +414,7 @@ Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
       for (const auto& q : p) cairo_line_to(c.cr(), sx(q), ax.Y(q.iqm.hi));
       for (auto it = p.rbegin(); it != p.rend(); ++it)
         cairo_line_to(c.cr(), sx(*it), ax.Y(it->iqm.lo));
-      cairo_close_path(c.cr());
-      cairo_fill(c.cr());
+      FillBand(c, AgentColour(agents[i]->agent));
     }
     c.Colour(AgentColour(agents[i]->agent));
     cairo_set_line_width(c.cr(), 2.0);
