@@ -1,11 +1,13 @@
 // `evalharness agents register|list|remove`: stored registrations of agents that live outside
 // this binary (protocol commands in any language, or C++ plugins), used by `run` like built-ins.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
 
+#include "agents/external/fingerprint.h"
 #include "agents/external/registrations.h"
 #include "agents/registry.h"
 #include "common/names.h"
@@ -88,6 +90,11 @@ class AgentsCommand final : public Command {
       spec_.action_types = info->action_types;
       if (spec_.family == "external") spec_.family = info->family;
     }
+    // The files its command names, as they are now: `agents list` says which changed since.
+    std::error_code ec;
+    auto files = agents::AgentFiles(spec_, std::filesystem::current_path(ec).string());
+    if (!files) return ReportError(files.error());
+    spec_.files = std::move(*files);
     auto same = [&](const agents::ExternalAgentSpec& a) { return a.name == spec_.name; };
     const auto it = std::find_if(agents.begin(), agents.end(), same);
     if (it != agents.end() && !force_) {
@@ -103,8 +110,10 @@ class AgentsCommand final : public Command {
     if (auto st = agents::SaveRegistrations(common_.agents_file, agents); !st) {
       return ReportError(st.error());
     }
-    fmt::print(stderr, "evalharness: registered agent '{}' in {}\n", spec_.name,
-               common_.agents_file);
+    fmt::print(stderr,
+               "evalharness: registered agent '{}' in {} ({} file(s) of its command "
+               "fingerprinted)\n",
+               spec_.name, common_.agents_file, spec_.files.size());
     return kExitOk;
   }
 
@@ -126,15 +135,27 @@ class AgentsCommand final : public Command {
     return kExitOk;
   }
 
+  // The registration's files against the files now: "2 unchanged", "changed since
+  // registration: a.py", or why they cannot be read.
+  static std::string FilesState(const agents::ExternalAgentSpec& a, const std::string& cwd) {
+    auto now = agents::AgentFiles(a, cwd);
+    if (!now) return now.error().message;
+    const auto changed = agents::ChangedFiles(a.files, *now);
+    if (changed.empty()) return fmt::format("{} unchanged", now->size());
+    return fmt::format("changed since registration: {}", fmt::join(changed, ", "));
+  }
+
   int List(const std::vector<agents::ExternalAgentSpec>& agents) {
     TextTable t;
-    t.header = {"name", "kind", "family", "version", "actions", "how"};
+    t.header = {"name", "kind", "family", "version", "actions", "how", "files"};
     for (const auto& a : agents::AllAgents()) {
-      t.rows.push_back({a.name, "built-in", a.family, a.version, Join(a.action_types), ""});
+      t.rows.push_back({a.name, "built-in", a.family, a.version, Join(a.action_types), "", ""});
     }
+    std::error_code ec;
+    const std::string cwd = std::filesystem::current_path(ec).string();
     for (const auto& a : agents) {
       t.rows.push_back({a.name, a.kind, a.family, a.version, Join(a.action_types),
-                        a.kind == "plugin" ? a.plugin : a.command});
+                        a.kind == "plugin" ? a.plugin : a.command, FilesState(a, cwd)});
     }
     if (format_ == OutputFormat::kJson) {
       fmt::print("{}\n", ToJsonRows(t).dump(2));

@@ -219,7 +219,15 @@ TEST_F(ProtocolCliTest, AChangedAgentScriptIsNotAnsweredWithItsOldResults) {
   auto same = Eh(args);
   ASSERT_EQ(same.exit_code, 0) << same.err;
   EXPECT_TRUE(Contains(same.err, "1 already done")) << same.err;
+  auto listed = Eh({"agents", "list", "--format", "json"});
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  // The script and the interpreter (/usr/bin/python3 is a file the command names too).
+  EXPECT_EQ(json::parse(listed.out).back()["files"], "2 unchanged") << listed.out;
   std::ofstream(script, std::ios::app) << "\n# tuned\n";
+  // `agents list` says so too, against what registration fingerprinted.
+  listed = Eh({"agents", "list", "--format", "json"});
+  EXPECT_EQ(json::parse(listed.out).back()["files"], "changed since registration: " + script)
+      << listed.out;
   auto stale = Eh(args);
   EXPECT_EQ(stale.exit_code, 2) << stale.err;
   EXPECT_TRUE(Contains(stale.err,
