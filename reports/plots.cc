@@ -299,21 +299,20 @@ Result<std::string> PerformanceProfilesSvg(const CategoryRow& cell) {
   const double tmax = cell.taus.empty() ? 1.0 : cell.taus.back();
   Axes ax{60, 34, 400, 256, 0, tmax, 0, 1};
   DrawFrame(c, ax, true, true, "normalised score τ", "fraction of runs > τ");
-  for (size_t i = 0; i < agents.size(); ++i) {
-    const auto& p = agents[i]->profile;
+  for (const auto* a : agents) {
+    const auto& p = a->profile;
     if (p.empty()) continue;
     const bool band =
         std::all_of(p.begin(), p.end(), [](const ProfilePoint& q) { return q.fraction.has_ci; });
     if (band) {
-      c.Colour(AgentColour(agents[i]->agent), 0.2);
       cairo_move_to(c.cr(), ax.X(p[0].tau), ax.Y(p[0].fraction.hi));
       for (const auto& q : p) cairo_line_to(c.cr(), ax.X(q.tau), ax.Y(q.fraction.hi));
       for (auto it = p.rbegin(); it != p.rend(); ++it) {
         cairo_line_to(c.cr(), ax.X(it->tau), ax.Y(it->fraction.lo));
       }
-      FillBand(c, AgentColour(agents[i]->agent));
+      FillBand(c, AgentColour(a->agent));
     }
-    c.Colour(AgentColour(agents[i]->agent));
+    c.Colour(AgentColour(a->agent));
     cairo_set_line_width(c.cr(), 2.0);
     cairo_move_to(c.cr(), ax.X(p[0].tau), ax.Y(p[0].fraction.point));
     for (const auto& q : p) cairo_line_to(c.cr(), ax.X(q.tau), ax.Y(q.fraction.point));
@@ -409,7 +408,6 @@ Result<std::string> LearningCurvesSvg(const CategoryRow& cell) {
     const bool band =
         std::all_of(p.begin(), p.end(), [](const CurvePoint& q) { return q.iqm.has_ci; });
     if (p.size() > 1 && band) {
-      c.Colour(AgentColour(agents[i]->agent), 0.2);
       cairo_move_to(c.cr(), sx(p[0]), ax.Y(p[0].iqm.hi));
       for (const auto& q : p) cairo_line_to(c.cr(), sx(q), ax.Y(q.iqm.hi));
       for (auto it = p.rbegin(); it != p.rend(); ++it)
