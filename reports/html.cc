@@ -175,18 +175,11 @@ figure{margin:8px 0}img.figure{max-width:100%;border:1px solid #eee}.imp{color:#
     h += "<h3>Per task</h3><table><tr><th>task</th><th>agent</th><th>runs</th>"
          "<th>mean return [95% CI]</th><th>score [95% CI]</th></tr>\n";
     std::set<std::string> tasks;
-    for (const auto& a : c.agents) {
-      for (const auto& t : a.tasks) tasks.insert(t.task);
-    }
-    for (const auto& task : tasks) {
-      for (const auto& a : c.agents) {
-        for (const auto& t : a.tasks) {
-          if (t.task != task) continue;
-          h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                           Escape(task), Escape(a.agent), t.scores.size(),
-                           FormatInterval(t.mean_return, 1), FormatInterval(t.mean, 3));
-        }
-      }
+    for (const auto& [row, t] : PerTaskLines(c)) {
+      tasks.insert(t->task);
+      h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                       Escape(t->task), Escape(row->agent), t->scores.size(),
+                       FormatInterval(t->mean_return, 1), FormatInterval(t->mean, 3));
     }
     h += "</table>\n";
     for (const auto& task : tasks) {

@@ -894,6 +894,22 @@ CategoryRow BuildCell(const categories::Category& cell, const std::string& suite
 
 }  // namespace
 
+std::vector<TaskLine> PerTaskLines(const CategoryRow& cell) {
+  std::set<std::string> tasks;
+  for (const auto& a : cell.agents) {
+    for (const auto& t : a.tasks) tasks.insert(t.task);
+  }
+  std::vector<TaskLine> out;
+  for (const auto& task : tasks) {
+    for (const auto& a : cell.agents) {
+      for (const auto& t : a.tasks) {
+        if (t.task == task) out.push_back({&a, &t});
+      }
+    }
+  }
+  return out;
+}
+
 std::vector<const AgentRow*> InRankingOrder(const CategoryRow& cell) {
   std::vector<const AgentRow*> out;
   for (const auto& e : cell.ranking.entries) {

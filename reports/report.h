@@ -186,6 +186,15 @@ struct ReportOptions {
 /// every cell's rows, with its database id, seed, final score and final mean return.
 std::string ToPerRunCsv(const Report& report);
 
+/// One line of a cell's per-task table: a row's scores on one task.
+struct TaskLine {
+  const AgentRow* row;
+  const TaskScores* task;
+};
+
+/// The cell's per-task table: tasks in name order, each task's rows in the cell's order.
+std::vector<TaskLine> PerTaskLines(const CategoryRow& cell);
+
 /// The cell's rows in ranking order (best IQM first), then the rows without a score in their
 /// own order: how the Markdown and HTML tables list them.
 std::vector<const AgentRow*> InRankingOrder(const CategoryRow& cell);

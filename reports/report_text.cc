@@ -137,19 +137,10 @@ std::string PerTaskMarkdown(const CategoryRow& c) {
   std::string out =
       "\n**Per task** (mean over runs, 95% percentile interval over runs):\n\n"
       "| task | agent | runs | return [95% CI] | score [95% CI] |\n|---|---|---|---|---|\n";
-  std::set<std::string> tasks;
-  for (const auto& a : c.agents) {
-    for (const auto& t : a.tasks) tasks.insert(t.task);
-  }
-  for (const auto& task : tasks) {
-    for (const auto& a : c.agents) {
-      for (const auto& t : a.tasks) {
-        if (t.task != task) continue;
-        out += fmt::format("| {} | {} | {} | {} | {} |\n", MdCell(task), MdCell(a.agent),
-                           t.scores.size(), FormatInterval(t.mean_return, 1),
-                           FormatInterval(t.mean, 3));
-      }
-    }
+  for (const auto& [row, t] : PerTaskLines(c)) {
+    out += fmt::format("| {} | {} | {} | {} | {} |\n", MdCell(t->task), MdCell(row->agent),
+                       t->scores.size(), FormatInterval(t->mean_return, 1),
+                       FormatInterval(t->mean, 3));
   }
   return out;
 }
