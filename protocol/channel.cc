@@ -137,6 +137,15 @@ std::string Channel::KillAndDescribeFailure(const std::string& who, const std::s
   return msg;
 }
 
+tl::unexpected<Error> StickyFailure::Break(Channel& channel, ErrorCode code, const std::string& who,
+                                           const std::string& reason) {
+  if (!failed_) {
+    failed_ = true;
+    error_ = Error{code, channel.KillAndDescribeFailure(who, reason)};
+  }
+  return tl::unexpected(error_);
+}
+
 std::string Channel::OutputTail(size_t max_bytes) const {
   std::string s = child_.Stdout(max_bytes);
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();

@@ -31,6 +31,26 @@ struct Span {
   size_t size = 0;
 };
 
+class Channel;
+
+/// A peer's first failure, kept: once it has failed, every later call on it answers the same
+/// error (its child was killed with it).
+class StickyFailure {
+ public:
+  /// Whether the peer has failed.
+  bool failed() const { return failed_; }
+  /// The kept error (see Break).
+  tl::unexpected<Error> error() const { return tl::unexpected(error_); }
+  /// The kept error; the first call kills `channel`'s child and keeps `code` with Channel's
+  /// description of `who` failing with `reason` (its exit and the tail of its output).
+  tl::unexpected<Error> Break(Channel& channel, ErrorCode code, const std::string& who,
+                              const std::string& reason);
+
+ private:
+  bool failed_ = false;
+  Error error_;
+};
+
 /// A running child speaking the protocol over its end of a socket pair.
 class Channel {
  public:
