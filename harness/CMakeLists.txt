@@ -1,6 +1,6 @@
 # The runner, the worker pool and the CLI commands; `evalharness` is main.cc over eh_harness.
 add_library(eh_harness STATIC
-  contact_sheet.cc exit_codes.cc fault.cc model_sheet.cc plan.cc pool.cc run_config.cc runner.cc seeds.cc slurm.cc slurm_backend.cc stop_signal.cc table.cc
+  contact_sheet.cc exit_codes.cc fault.cc model_sheet.cc plan.cc pool.cc run_config.cc runner.cc checkpoint_files.cc schedule.cc run_records.cc seeds.cc slurm.cc slurm_backend.cc stop_signal.cc table.cc
   tag_measure.cc versions.cc
   commands/list.cc commands/validate.cc commands/run.cc commands/run_cell.cc
   commands/report.cc commands/query.cc commands/render.cc commands/model.cc commands/tags.cc
