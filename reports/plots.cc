@@ -9,6 +9,8 @@
 #include <memory>
 #include <set>
 
+#include "common/fnv.h"
+
 namespace eh::reports {
 namespace {
 
@@ -33,12 +35,7 @@ Rgb AgentColour(const std::string& label) {
       {0.580, 0.404, 0.741}, {0.773, 0.690, 0.835}, {0.549, 0.337, 0.294}, {0.769, 0.612, 0.580},
       {0.890, 0.467, 0.761}, {0.969, 0.714, 0.824}, {0.498, 0.498, 0.498}, {0.780, 0.780, 0.780},
       {0.737, 0.741, 0.133}, {0.859, 0.859, 0.553}, {0.090, 0.745, 0.812}, {0.620, 0.855, 0.898}};
-  uint64_t h = 1469598103934665603ULL;
-  for (unsigned char ch : label) {
-    h ^= ch;
-    h *= 1099511628211ULL;
-  }
-  return kPalette[h % (sizeof(kPalette) / sizeof(kPalette[0]))];
+  return kPalette[Fnv1a(label) % (sizeof(kPalette) / sizeof(kPalette[0]))];
 }
 
 // Diverging blue–white–red for values in [0, 1] (0.5 is white).

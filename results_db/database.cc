@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/fnv.h"
 #include "common/names.h"
 #include "results_db/database_internal.h"
 #include "results_db/schema.h"
@@ -142,12 +143,7 @@ const char* ToString(Phase p) { return kPhaseNames.ToString(p); }
 int CurrentSchemaVersion() { return Migrations().back().version; }
 
 std::string ConfigHash(const std::string& canonical_json) {
-  uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : canonical_json) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return fmt::format("{:016x}", h);
+  return fmt::format("{:016x}", Fnv1a(canonical_json));
 }
 
 double NowSeconds() {
