@@ -30,23 +30,9 @@ FaultPlan FaultPlan::Parse(const std::string& text) {
   } else if (*end != '\0') {
     return plan;
   }
-  if (name == "checkpoint-write") {
-    plan.point_ = FaultPoint::kCheckpointWrite;
-  } else if (name == "eval-step") {
-    plan.point_ = FaultPoint::kEvalStep;
-  } else if (name == "journal-append") {
-    plan.point_ = FaultPoint::kJournalAppend;
-  } else if (name == "db-store") {
-    plan.point_ = FaultPoint::kDatabaseStore;
-  } else if (name == "loss-log-append") {
-    plan.point_ = FaultPoint::kLossLogAppend;
-  } else if (name == "report-write") {
-    plan.point_ = FaultPoint::kReportWrite;
-  } else if (name == "merge-store") {
-    plan.point_ = FaultPoint::kMergeStore;
-  } else {
-    return plan;
-  }
+  const auto point = kFaultPointNames.Find(name);
+  if (!point) return plan;
+  plan.point_ = *point;
   plan.armed_ = true;
   plan.at_ = at;
   plan.errno_ = err;

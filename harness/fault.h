@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <string>
 
+#include "common/enum_names.h"
+
 namespace eh::harness {
 
 /// The places a FaultPlan can stop a run.
@@ -20,6 +22,16 @@ enum class FaultPoint {
   kReportWrite,      ///< `report --out`'s file written (half of it, then the error)
   kMergeStore,       ///< a shard's runs merged into the target database (in its transaction)
 };
+
+/// The points' names in $EVALHARNESS_FAULT.
+inline constexpr auto kFaultPointNames =
+    MakeEnumNames<FaultPoint>("fault point", {{FaultPoint::kCheckpointWrite, "checkpoint-write"},
+                                              {FaultPoint::kEvalStep, "eval-step"},
+                                              {FaultPoint::kJournalAppend, "journal-append"},
+                                              {FaultPoint::kDatabaseStore, "db-store"},
+                                              {FaultPoint::kLossLogAppend, "loss-log-append"},
+                                              {FaultPoint::kReportWrite, "report-write"},
+                                              {FaultPoint::kMergeStore, "merge-store"}});
 
 /// Which point to stop at, and at which hit of it (counting from 1, in this process).
 class FaultPlan {
