@@ -781,7 +781,8 @@ void AddStatistics(AgentRow& ar, const Acc& a, const ScoresByTask& matrix, const
   }
 }
 
-// Fills every task row's mean return from its mean score and the task's normalisation.
+// Fills every task row's returns (each run's and the mean's, with its interval) from its
+// scores and the task's normalisation.
 void AddReturns(Report* report) {
   std::map<std::string, categories::Normalisation> norm;
   for (const auto& n : report->normalisation) norm[n.task] = n.norm;
@@ -789,15 +790,14 @@ void AddReturns(Report* report) {
     for (auto& a : c.agents) {
       for (auto& t : a.tasks) {
         const auto it = norm.find(t.task);
-        if (it == norm.end()) {
-          t.mean_return = {std::nan(""), std::nan(""), std::nan(""), false};
-          continue;
-        }
-        const double lo = it->second.random, span = it->second.reference - it->second.random;
-        t.mean_return = t.mean;
-        t.mean_return.point = lo + span * t.mean.point;
-        t.mean_return.lo = lo + span * (span >= 0 ? t.mean.lo : t.mean.hi);
-        t.mean_return.hi = lo + span * (span >= 0 ? t.mean.hi : t.mean.lo);
+        const double nan = std::nan("");
+        const double lo = it == norm.end() ? nan : it->second.random;
+        const double span = it == norm.end() ? nan : it->second.reference - it->second.random;
+        const auto ret = [&](double score) { return lo + span * score; };
+        t.returns.clear();
+        for (double score : t.scores) t.returns.push_back(ret(score));
+        t.mean_return = {ret(t.mean.point), ret(span >= 0 ? t.mean.lo : t.mean.hi),
+                         ret(span >= 0 ? t.mean.hi : t.mean.lo), t.mean.has_ci && it != norm.end()};
       }
     }
   }

@@ -23,7 +23,10 @@ struct TaskScores {
   std::vector<double> scores;    ///< normalised final eval score of each scored run
   std::vector<int64_t> run_ids;  ///< the database id of each scored run, in `scores`' order
   std::vector<int64_t> seeds;    ///< the seed of each scored run, in `scores`' order
-  int n_imported = 0;            ///< how many of them are imported runs
+  /// Each scored run's final mean return (the task's normalisation undone; NaN where the report
+  /// has none for the task), in `scores`' order.
+  std::vector<double> returns;
+  int n_imported = 0;  ///< how many of them are imported runs
   /// The task's learning curve: at each evaluation block (nominal step), the mean score of the
   /// task's runs that reached it, and how many did.
   struct CurveStep {

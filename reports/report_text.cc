@@ -3,8 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cmath>
-#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -216,20 +214,13 @@ std::string CsvInterval(const Interval& iv) {
 
 std::string ToPerRunCsv(const Report& report) {
   std::string out = "category,suite,agent,family,task,run_id,seed,score,return\n";
-  std::map<std::string, categories::Normalisation> norm;
-  for (const auto& n : report.normalisation) norm[n.task] = n.norm;
   for (const auto& c : report.categories) {
     for (const auto& a : c.agents) {
       for (const auto& t : a.tasks) {
-        const auto it = norm.find(t.task);
         for (size_t i = 0; i < t.scores.size(); ++i) {
-          const double ret =
-              it == norm.end()
-                  ? std::nan("")
-                  : it->second.random + t.scores[i] * (it->second.reference - it->second.random);
           out += fmt::format("{},{},{},{},{},{},{},{:.6g},{:.6g}\n", CsvField(c.id),
                              CsvField(c.suite), CsvField(a.agent), CsvField(a.family),
-                             CsvField(t.task), t.run_ids[i], t.seeds[i], t.scores[i], ret);
+                             CsvField(t.task), t.run_ids[i], t.seeds[i], t.scores[i], t.returns[i]);
         }
       }
     }
