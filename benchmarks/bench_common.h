@@ -5,8 +5,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <chrono>
 #include <ctime>
 #include <string>
+#include <vector>
 
 #include "agents/precision.h"
 #include "common/allocator.h"
@@ -18,6 +21,34 @@ inline double ProcessCpuMs() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) / 1e6;
+}
+
+/// Wall and CPU time of one timed call, in milliseconds: medians (and the wall-time minimum).
+struct CallTimes {
+  double median_ms = 0;
+  double min_ms = 0;
+  double median_cpu_ms = 0;
+};
+
+/// Times `calls` calls of `call` after `warmup` untimed ones; each call's times are divided by
+/// `per_call` (a call that makes two updates reports one update's cost).
+template <class Call>
+CallTimes TimeCalls(int warmup, int calls, Call&& call, double per_call = 1) {
+  std::vector<double> ms, cpu_ms;
+  for (int i = 0; i < warmup + calls; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ProcessCpuMs();
+    call();
+    const double c1 = ProcessCpuMs();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (i >= warmup) {
+      ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count() / per_call);
+      cpu_ms.push_back((c1 - c0) / per_call);
+    }
+  }
+  std::sort(ms.begin(), ms.end());
+  std::sort(cpu_ms.begin(), cpu_ms.end());
+  return {ms[ms.size() / 2], ms.front(), cpu_ms[cpu_ms.size() / 2]};
 }
 
 /// Applies evalharness's glibc malloc settings (common/allocator.h), as its main does, unless the

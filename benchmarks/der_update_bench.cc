@@ -91,29 +91,16 @@ int main(int argc, char** argv) {
       b.next1_obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
       b.reward1 = torch::rand({batch});
     }
-    std::vector<double> ms, cpu_ms;
-    for (int i = 0; i < warmup + updates; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = eh::bench::ProcessCpuMs();
-      learner.Update(b);
-      const double c1 = eh::bench::ProcessCpuMs();
-      const auto t1 = std::chrono::steady_clock::now();
-      if (i >= warmup) {
-        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-        cpu_ms.push_back(c1 - c0);
-      }
-    }
-    std::sort(ms.begin(), ms.end());
-    std::sort(cpu_ms.begin(), cpu_ms.end());
+    const auto t = eh::bench::TimeCalls(warmup, updates, [&] { learner.Update(b); });
     // Per agent step, a flavour pays its updates_per_step updates.
     fmt::print(
         "{{\"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, \"precision\": \"{}\", "
         "\"median_ms\": {:.2f}, "
         "\"median_cpu_ms\": {:.2f}, \"updates_per_step\": {}, \"cpu_ms_per_agent_step\": {:.2f}, "
         "\"updates\": {}, \"malloc\": \"{}\"}}\n",
-        flavour, threads, batch, eh::agents::kPrecisionNames.ToString(precision), ms[ms.size() / 2],
-        cpu_ms[cpu_ms.size() / 2], h.updates_per_step,
-        cpu_ms[cpu_ms.size() / 2] * h.updates_per_step, updates, malloc_setting);
+        flavour, threads, batch, eh::agents::kPrecisionNames.ToString(precision), t.median_ms,
+        t.median_cpu_ms, h.updates_per_step, t.median_cpu_ms * h.updates_per_step, updates,
+        malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_der_update: libtorch: {}\n", e.what_without_backtrace());
     return 1;

@@ -87,31 +87,18 @@ int main(int argc, char** argv) {
     b.action = torch::rand({length, batch, 1}) * 2 - 1;
     b.reward = torch::rand({length, batch});
     b.discount = torch::ones({length, batch});
-    std::vector<double> ms, cpu_ms;
-    for (int i = 0; i < warmup + updates; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = eh::bench::ProcessCpuMs();
-      learner.Update(b);
-      const double c1 = eh::bench::ProcessCpuMs();
-      const auto t1 = std::chrono::steady_clock::now();
-      if (i >= warmup) {
-        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-        cpu_ms.push_back(c1 - c0);
-      }
-    }
-    std::sort(ms.begin(), ms.end());
-    std::sort(cpu_ms.begin(), cpu_ms.end());
+    const auto t = eh::bench::TimeCalls(warmup, updates, [&] { learner.Update(b); });
     // Per environment step, a run pays train_steps updates every train_every steps.
     const double per_env_step =
-        cpu_ms[cpu_ms.size() / 2] * h.train_steps / static_cast<double>(h.train_every);
+        t.median_cpu_ms * h.train_steps / static_cast<double>(h.train_every);
     fmt::print(
         "{{\"flavour\": \"{}\", \"config\": {}, \"threads\": {}, \"batch\": {}, \"length\": {}, "
         "\"precision\": \"{}\", \"median_ms\": {:.1f}, \"median_cpu_ms\": {:.1f}, "
         "\"cpu_ms_per_env_step\": {:.1f}, \"parameters\": {}, \"updates\": {}, "
         "\"malloc\": \"{}\"}}\n",
         flavour, extra.dump(), threads, batch, length,
-        eh::agents::kPrecisionNames.ToString(precision), ms[ms.size() / 2],
-        cpu_ms[cpu_ms.size() / 2], per_env_step, learner.ParameterCount(), updates, malloc_setting);
+        eh::agents::kPrecisionNames.ToString(precision), t.median_ms, t.median_cpu_ms, per_env_step,
+        learner.ParameterCount(), updates, malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_dreamer_update: libtorch: {}\n", e.what_without_backtrace());
     return 1;

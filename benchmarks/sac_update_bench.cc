@@ -97,28 +97,20 @@ int main(int argc, char** argv) {
     if (variant.contrastive) b.obs_pos = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     // An update pair is one critic-only and one critic+actor+α+target step (both run every
     // other step), so a pair's half is the mean cost of one update.
-    std::vector<double> ms, cpu_ms;
-    for (int i = 0; i < warmup + pairs; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = eh::bench::ProcessCpuMs();
-      learner.Update(b);
-      learner.Update(b);
-      const double c1 = eh::bench::ProcessCpuMs();
-      const auto t1 = std::chrono::steady_clock::now();
-      if (i >= warmup) {
-        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count() / 2);
-        cpu_ms.push_back((c1 - c0) / 2);
-      }
-    }
-    std::sort(ms.begin(), ms.end());
-    std::sort(cpu_ms.begin(), cpu_ms.end());
+    const auto t = eh::bench::TimeCalls(
+        warmup, pairs,
+        [&] {
+          learner.Update(b);
+          learner.Update(b);
+        },
+        2);
     fmt::print(
         "{{\"impl\": \"libtorch-cpp\", \"flavour\": \"{}\", \"threads\": {}, \"batch\": {}, "
         "\"precision\": \"{}\", \"median_ms\": {:.2f}, \"min_ms\": {:.2f}, \"median_cpu_ms\": "
         "{:.2f}, "
         "\"pairs\": {}, \"malloc\": \"{}\"}}\n",
-        flavour, threads, batch, eh::agents::kPrecisionNames.ToString(precision), ms[ms.size() / 2],
-        ms.front(), cpu_ms[cpu_ms.size() / 2], pairs, malloc_setting);
+        flavour, threads, batch, eh::agents::kPrecisionNames.ToString(precision), t.median_ms,
+        t.min_ms, t.median_cpu_ms, pairs, malloc_setting);
   } catch (const c10::Error& e) {
     fmt::print(stderr, "bench_sac_update: libtorch: {}\n", e.what_without_backtrace());
     return 1;

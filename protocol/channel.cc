@@ -146,6 +146,19 @@ tl::unexpected<Error> StickyFailure::Break(Channel& channel, ErrorCode code, con
   return tl::unexpected(error_);
 }
 
+nlohmann::json HelloHeader(const std::string& role) {
+  return {{"type", "hello"},
+          {"protocol", kProtocolVersion},
+          {"protocol_minor", kProtocolMinorVersion},
+          {"role", role}};
+}
+
+void EndSession(Channel& channel, const StickyFailure& failure, double grace_s) {
+  // A close that cannot be sent in a second means the child is stuck; Close then kills it.
+  if (!failure.failed()) (void)channel.Send({{"type", "close"}}, nullptr, 0, 1.0);
+  channel.Close(grace_s);
+}
+
 std::string Channel::OutputTail(size_t max_bytes) const {
   std::string s = child_.Stdout(max_bytes);
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();

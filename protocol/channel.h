@@ -51,6 +51,14 @@ class StickyFailure {
   Error error_;
 };
 
+/// The fields every hello begins with: its type, the protocol version this side speaks and the
+/// role asked of the peer ("agent" or "environment"); each role adds its own fields.
+nlohmann::json HelloHeader(const std::string& role);
+
+/// Ends a session with a peer: a `close` message unless it has failed (its child is gone
+/// already), then the channel's Close, which waits `grace_s` before killing the child.
+void EndSession(Channel& channel, const StickyFailure& failure, double grace_s = 2.0);
+
 /// A running child speaking the protocol over its end of a socket pair.
 class Channel {
  public:

@@ -12,6 +12,7 @@
 #include "agents/registry.h"
 #include "common/names.h"
 #include "harness/commands/commands.h"
+#include "harness/commands/registrations_cli.h"
 #include "harness/exit_codes.h"
 #include "harness/plan.h"
 #include "harness/table.h"
@@ -44,19 +45,14 @@ class AgentsCommand final : public Command {
     reg_->add_option("--timeout", spec_.timeout_s, "Per-message reply timeout in seconds")
         ->check(CLI::PositiveNumber);
     reg_->add_flag("--force", force_, "Replace an existing registration of that name");
-    list_ = app_->add_subcommand("list", "Built-in and registered agents");
-    AddEnumOption(list_, "--format", &format_, kOutputFormatNames,
-                  OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}), "table | json");
-    remove_ = app_->add_subcommand("remove", "Remove a registration");
-    remove_->add_option("name", remove_name_, "Registered agent name")->required();
-    for (auto* s : {reg_, list_, remove_}) s->fallthrough();  // global options after them too
+    cli_.Add(app_, reg_, "Built-in and registered agents", "agent");
   }
 
   int Execute() override {
     auto agents = agents::LoadRegistrations(common_.agents_file);
     if (!agents) return ReportError(agents.error());
     if (reg_->parsed()) return Register(*agents);
-    if (remove_->parsed()) return Remove(*agents);
+    if (cli_.removing()) return Remove(*agents);
     return List(*agents);
   }
 
@@ -118,19 +114,14 @@ class AgentsCommand final : public Command {
   }
 
   int Remove(std::vector<agents::ExternalAgentSpec>& agents) {
-    const auto it = std::find_if(agents.begin(), agents.end(),
-                                 [&](const auto& a) { return a.name == remove_name_; });
-    if (it == agents.end()) {
-      std::vector<std::string> names;
-      for (const auto& a : agents) names.push_back(a.name);
-      return ReportError({ErrorCode::kInvalidArgument,
-                          UnknownNameMessage("registered agent", remove_name_, names)});
+    if (auto st = cli_.Erase(&agents, "registered agent", [](const auto& a) { return a.name; });
+        !st) {
+      return ReportError(st.error());
     }
-    agents.erase(it);
     if (auto st = agents::SaveRegistrations(common_.agents_file, agents); !st) {
       return ReportError(st.error());
     }
-    fmt::print(stderr, "evalharness: removed agent '{}' from {}\n", remove_name_,
+    fmt::print(stderr, "evalharness: removed agent '{}' from {}\n", cli_.remove_name(),
                common_.agents_file);
     return kExitOk;
   }
@@ -157,23 +148,16 @@ class AgentsCommand final : public Command {
       t.rows.push_back({a.name, a.kind, a.family, a.version, Join(a.action_types),
                         a.kind == "plugin" ? a.plugin : a.command, FilesState(a, cwd)});
     }
-    if (format_ == OutputFormat::kJson) {
-      fmt::print("{}\n", ToJsonRows(t).dump(2));
-    } else {
-      fmt::print("{}", FormatAligned(t));
-    }
+    cli_.Print(t);
     return kExitOk;
   }
 
   const CommonOptions& common_;
   CLI::App* reg_ = nullptr;
-  CLI::App* list_ = nullptr;
-  CLI::App* remove_ = nullptr;
+  RegistrationsCli cli_;
   agents::ExternalAgentSpec spec_;
   std::string actions_;
   bool force_ = false;
-  OutputFormat format_ = OutputFormat::kTable;
-  std::string remove_name_;
 };
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "common/names.h"
 #include "harness/commands/commands.h"
+#include "harness/commands/registrations_cli.h"
 #include "harness/exit_codes.h"
 #include "harness/table.h"
 
@@ -105,19 +106,14 @@ class TasksCommand final : public Command {
     reg_->add_option("--timeout", reg_entry_.timeout_s, "Per-message reply timeout in seconds")
         ->check(CLI::PositiveNumber);
     reg_->add_flag("--force", force_, "Replace an existing registration of that name");
-    list_ = app_->add_subcommand("list", "Registered tasks (`list tasks` shows every task)");
-    AddEnumOption(list_, "--format", &format_, kOutputFormatNames,
-                  OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}), "table | json");
-    remove_ = app_->add_subcommand("remove", "Remove a registration");
-    remove_->add_option("name", remove_name_, "Registered task name")->required();
-    for (auto* s : {reg_, list_, remove_}) s->fallthrough();  // global options after them too
+    cli_.Add(app_, reg_, "Registered tasks (`list tasks` shows every task)", "task");
   }
 
   int Execute() override {
     auto registered = suites::LoadTaskRegistrations(common_.tasks_file);
     if (!registered) return ReportError(registered.error());
     if (reg_->parsed()) return Register(*registered);
-    if (remove_->parsed()) return Remove(*registered);
+    if (cli_.removing()) return Remove(*registered);
     return List(*registered);
   }
 
@@ -206,20 +202,16 @@ class TasksCommand final : public Command {
   }
 
   int Remove(std::vector<suites::TaskRegistration>& registered) {
-    const auto it = std::find_if(registered.begin(), registered.end(),
-                                 [&](const auto& r) { return r.info.name == remove_name_; });
-    if (it == registered.end()) {
-      std::vector<std::string> names;
-      for (const auto& r : registered) names.push_back(r.info.name);
-      return ReportError({ErrorCode::kInvalidArgument,
-                          UnknownNameMessage("registered task", remove_name_, names)});
+    if (auto st = cli_.Erase(&registered, "registered task",
+                             [](const auto& r) { return r.info.name; });
+        !st) {
+      return ReportError(st.error());
     }
-    registered.erase(it);
     if (auto st = suites::SaveTaskRegistrations(common_.tasks_file, registered); !st) {
       return ReportError(st.error());
     }
     fmt::print(stderr, "evalharness: removed task '{}' from {} (its stored runs stay reportable)\n",
-               remove_name_, common_.tasks_file);
+               cli_.remove_name(), common_.tasks_file);
     return kExitOk;
   }
 
@@ -239,26 +231,19 @@ class TasksCommand final : public Command {
                        info->normalisation.reference),
            "distractor " + Join(r.distractors) + "; centring " + Join(r.centrings), r.command});
     }
-    if (format_ == OutputFormat::kJson) {
-      fmt::print("{}\n", ToJsonRows(t).dump(2));
-    } else {
-      fmt::print("{}", FormatAligned(t));
-    }
+    cli_.Print(t);
     return kExitOk;
   }
 
   const CommonOptions& common_;
   CLI::App* reg_ = nullptr;
-  CLI::App* list_ = nullptr;
-  CLI::App* remove_ = nullptr;
+  RegistrationsCli cli_;
   std::vector<CLI::Option*> tag_options_;
   suites::TaskRegistration reg_entry_;
   std::string name_, suite_, actions_, density_, source_;
   std::vector<std::string> groups_, distractors_, centrings_;
   std::optional<double> random_, reference_;
   bool force_ = false;
-  OutputFormat format_ = OutputFormat::kTable;
-  std::string remove_name_;
 };
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include "agents/common/augment.h"
 #include "agents/common/replay.h"
+#include "agents/learners/common/input_shape.h"
 #include "common/status.h"
 #include "suites/environment.h"
 
@@ -30,10 +31,9 @@ struct InputLayout {
 Result<InputLayout> LayoutInput(const std::string& agent, const suites::ObservationSpec& spec,
                                 const Augmenter& augmenter, ReplayOptions* replay);
 
-/// Copies `layout` into a learner's shape struct (sac::Shapes and der::Shapes share these
-/// fields); the image fields only for pixels, so a state-mode struct keeps its defaults.
-template <typename Shapes>
-void ApplyLayout(const InputLayout& layout, Shapes* shapes) {
+/// Copies `layout` into a learner's input sizes; the image fields only for pixels, so a
+/// state-mode struct keeps its defaults.
+inline void ApplyLayout(const InputLayout& layout, InputShape* shapes) {
   shapes->pixels = layout.pixels;
   shapes->state_dim = layout.state_dim;
   if (layout.pixels) {

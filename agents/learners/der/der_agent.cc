@@ -12,18 +12,19 @@
 #include "agents/common/state_file.h"
 #include "agents/learners/common/acting_input.h"
 #include "agents/learners/common/agent_state.h"
+#include "agents/learners/common/learner_agent.h"
 #include "agents/learners/common/torch_setup.h"
 #include "agents/learners/der/der_learner.h"
 
 namespace eh::agents {
 namespace {
 
-class DerAgent final : public Agent, public Checkpointing, public TrainingStats {
+class DerAgent final : public LearnerAgent<der::Learner> {
  public:
   DerAgent(const AgentContext& ctx, DerFlavour flavour, const der::Hyper& h,
            const der::Shapes& shapes, torch::Device device, ReplayBuffer replay,
            const Augmenter& augmenter, int64_t budget_agent_steps)
-      : identity_{kDerFlavourNames.ToString(flavour), ctx.run_key},
+      : LearnerAgent("der", kDerFlavourNames.ToString(flavour), ctx),
         spec_(ctx.env),
         h_(h),
         shapes_(shapes),
@@ -37,15 +38,13 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
         replay_(std::move(replay)),
         augmenter_(augmenter),
         input_("der", ctx.env.observation, shapes.pixels, shapes.state_dim, augmenter),
-        rng_(ctx.seed),
         budget_(budget_agent_steps) {
     const auto& o = spec_.observation;
     if (shapes_.pixels) raw_shape_ = ImageShape{1, o.channels, o.height, o.width};
   }
 
   Status BeginEpisode(uint64_t, Mode mode) override {
-    // Learning state spans episodes; the agent's randomness comes from its own seeded streams.
-    if (mode == Mode::kExplore) episode_started_ = false;
+    StartEpisode(mode);
     return {};
   }
 
@@ -96,30 +95,12 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
     });
   }
 
-  Status EndEpisode() override { return {}; }
-
-  nlohmann::json TakeTrainingStats() override { return loss_means_.Take(); }
-  bool ResumableAtEpisodeBoundary() const override { return false; }
-
-  bool WantsCheckpoints() const override { return true; }
-
-  // Everything the next episode depends on: the step count (warm-up and β's schedule), the
-  // replay buffer and its priorities, the agent's own generator and the learner's state.
-  Result<bool> Checkpoint(const std::string& path) override {
-    return SaveAgentState("der", path, identity_, State());
-  }
-
-  Status Restore(const std::string& path) override {
-    return LoadAgentState("der", path, identity_, State());
-  }
-
  private:
-  // The sampler's priorities are the family's own section, after the replay.
-  AgentState<der::Learner> State() {
-    return {{&steps_, &episode_started_, &rng_},
-            &replay_,
-            &learner_,
-            [this](StateWriter& out) { sampler_.Save(out); },
+  // Everything the next episode depends on: the step count (warm-up and β's schedule), the
+  // replay buffer and its priorities (the family's own section, after the replay), the agent's
+  // own generator and the learner's state.
+  AgentState<der::Learner> State() override {
+    return {Counters(), &replay_, &learner_, [this](StateWriter& out) { sampler_.Save(out); },
             [this](StateReader& in) { return sampler_.Load(in); }};
   }
 
@@ -224,7 +205,6 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
     return {};
   }
 
-  CheckpointIdentity identity_;
   suites::EnvSpec spec_;
   der::Hyper h_;
   der::Shapes shapes_;
@@ -238,14 +218,10 @@ class DerAgent final : public Agent, public Checkpointing, public TrainingStats 
   ReplayBuffer replay_;
   Augmenter augmenter_;
   ActingInput input_;
-  std::mt19937_64 rng_;
   int64_t budget_;
   ImageShape raw_shape_;
-  int64_t steps_ = 0;
-  bool episode_started_ = false;
   std::vector<int64_t> ids_;
   std::vector<float> weights_;
-  LossMeans loss_means_;  ///< the losses since the last TakeTrainingStats
   ReplayBatch batch_, batch1_;
   std::vector<uint8_t> obs_aug_, next_aug_, next1_aug_, view_q_, view_k_, seq_aug_;
 };

@@ -12,18 +12,14 @@
 #include <vector>
 
 #include "agents/der/der_settings.h"
+#include "agents/learners/common/input_shape.h"
 #include "agents/learners/common/torch_state.h"
 #include "common/status.h"
 
 namespace eh::agents::der {
 
-/// The learner's input sizes: pixels [channels, height, width] (after augmentation) or state.
-struct Shapes {
-  bool pixels = true;
-  int channels = 9;
-  int height = 84;
-  int width = 84;
-  int state_dim = 0;
+/// The learner's input sizes and its number of actions.
+struct Shapes : InputShape {
   int num_actions = 2;
 };
 

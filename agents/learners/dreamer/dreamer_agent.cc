@@ -14,22 +14,20 @@
 #include "agents/common/state_file.h"
 #include "agents/learners/common/acting_input.h"
 #include "agents/learners/common/agent_state.h"
+#include "agents/learners/common/learner_agent.h"
 #include "agents/learners/common/torch_setup.h"
 #include "agents/learners/dreamer/dreamer_learner.h"
 
 namespace eh::agents {
 namespace {
 
-class DreamerAgent final : public Agent,
-                           public Checkpointing,
-                           public TrainingStats,
-                           public ModelViews {
+class DreamerAgent final : public LearnerAgent<dreamer::Learner>, public ModelViews {
  public:
   DreamerAgent(const AgentContext& ctx, DreamerFlavour flavour, const dreamer::Hyper& h,
                const dreamer::Shapes& shapes, torch::Device device, ReplayBuffer replay,
                const Augmenter& augmenter)
-      : name_(kDreamerFlavourNames.ToString(flavour)),
-        identity_{name_, ctx.run_key},
+      : LearnerAgent(kDreamerFlavourNames.ToString(flavour), kDreamerFlavourNames.ToString(flavour),
+                     ctx),
         spec_(ctx.env),
         h_(h),
         shapes_(shapes),
@@ -38,8 +36,7 @@ class DreamerAgent final : public Agent,
         learner_(shapes, flavour, h, device, ctx.seed),
         replay_(std::move(replay)),
         augmenter_(augmenter),
-        input_(name_, ctx.env.observation, true, 0, augmenter),
-        rng_(ctx.seed) {
+        input_(label_, ctx.env.observation, true, 0, augmenter) {
     const auto& o = spec_.observation;
     raw_frame_ = ImageShape{1, o.channels, o.height, o.width};
     action_buf_.resize(static_cast<size_t>(shapes_.discrete ? 1 : shapes_.action_dim));
@@ -50,12 +47,12 @@ class DreamerAgent final : public Agent,
     // The recurrent state starts from zeros in every episode (dreamer.py resets it with the
     // environment); learning state spans episodes.
     ResetLatent();
-    if (mode == Mode::kExplore) episode_started_ = false;
+    StartEpisode(mode);
     return {};
   }
 
   Status Act(const suites::Observation& obs, Mode mode, suites::Action* action) override {
-    return GuardTorch(name_, "act", [&]() -> Status {
+    return GuardTorch(label_, "act", [&]() -> Status {
       EH_TRY(input_.Check(obs));
       const bool explore = mode == Mode::kExplore;
       if (explore && steps_ * repeat_ < h_.prefill) return RandomAction(action);
@@ -68,7 +65,7 @@ class DreamerAgent final : public Agent,
   }
 
   Status Observe(const Transition& t) override {
-    return GuardTorch(name_, "observe", [&]() -> Status {
+    return GuardTorch(label_, "observe", [&]() -> Status {
       if (!episode_started_) {
         EH_TRY(input_.Check(t.observation));
         replay_.BeginEpisode(t.observation);
@@ -84,32 +81,16 @@ class DreamerAgent final : public Agent,
     });
   }
 
-  Status EndEpisode() override { return {}; }
-  bool ResumableAtEpisodeBoundary() const override { return false; }
-  nlohmann::json TakeTrainingStats() override { return loss_means_.Take(); }
-  bool WantsCheckpoints() const override { return true; }
-
-  // Everything the next episode depends on: the step and training-round counters, the replay
-  // buffer, the agent's generator and the learner. The recurrent acting state is reset at every
-  // episode start, and checkpoints are taken between episodes.
-  Result<bool> Checkpoint(const std::string& path) override {
-    return SaveAgentState(name_, path, identity_, State());
-  }
-
-  Status Restore(const std::string& path) override {
-    return LoadAgentState(name_, path, identity_, State());
-  }
-
   // The frames through the acting view (the centre crop under crop), the actions as the replay
   // stores them (one-hot for discrete ones), and the learner's decoded rows.
   Result<std::vector<ModelView>> Views(const std::vector<suites::Observation>& frames,
                                        const std::vector<suites::Action>& actions) override {
     std::vector<ModelView> rows;
-    Status made = GuardTorch(name_, "views", [&]() -> Status {
+    Status made = GuardTorch(label_, "views", [&]() -> Status {
       if (frames.empty() || actions.size() != frames.size()) {
         return Fail(ErrorCode::kInvalidArgument,
                     fmt::format("{}: views need one action per frame ({} frames, {} actions)",
-                                name_, frames.size(), actions.size()));
+                                label_, frames.size(), actions.size()));
       }
       const auto t = static_cast<int64_t>(frames.size());
       const int64_t side = shapes_.size;
@@ -146,11 +127,12 @@ class DreamerAgent final : public Agent,
   }
 
  private:
-  // The training-round counters are the family's own sections, after the replay.
-  AgentState<dreamer::Learner> State() {
-    return {{&steps_, &episode_started_, &rng_},
-            &replay_,
-            &learner_,
+  // Everything the next episode depends on: the step counters, the replay buffer, the agent's
+  // generator and the learner; the training-round counters are the family's own sections, after
+  // the replay. The recurrent acting state is reset at every episode start, and checkpoints are
+  // taken between episodes.
+  AgentState<dreamer::Learner> State() override {
+    return {Counters(), &replay_, &learner_,
             [this](StateWriter& out) {
               out.PutValue("rounds", rounds_);
               out.PutValue("last_train", last_train_);
@@ -166,8 +148,8 @@ class DreamerAgent final : public Agent,
   Status StoredAction(const suites::Action& a, float* out) const {
     if (shapes_.discrete) {
       if (a.discrete < 0 || a.discrete >= shapes_.action_dim) {
-        return Fail(ErrorCode::kAgent, fmt::format("{}: action {} outside 0..{}", name_, a.discrete,
-                                                   shapes_.action_dim - 1));
+        return Fail(ErrorCode::kAgent, fmt::format("{}: action {} outside 0..{}", label_,
+                                                   a.discrete, shapes_.action_dim - 1));
       }
       out[0] = static_cast<float>(a.discrete);
       return {};
@@ -288,8 +270,6 @@ class DreamerAgent final : public Agent,
                            {"disen_reward", l.disen_reward}});
   }
 
-  std::string name_;
-  CheckpointIdentity identity_;
   suites::EnvSpec spec_;
   dreamer::Hyper h_;
   dreamer::Shapes shapes_;
@@ -299,18 +279,14 @@ class DreamerAgent final : public Agent,
   ReplayBuffer replay_;
   Augmenter augmenter_;
   ActingInput input_;
-  std::mt19937_64 rng_;
   ImageShape raw_frame_;
-  int64_t steps_ = 0;       ///< agent steps of training
   int64_t rounds_ = 0;      ///< training rounds done
   int64_t last_train_ = 0;  ///< environment steps at the last round
-  bool episode_started_ = false;
   dreamer::LatentState latent_;
   torch::Tensor prev_action_;
   ReplayBatch batch_;
   std::vector<uint8_t> seq_major_, aug_;
   std::vector<float> action_buf_;
-  LossMeans loss_means_;
 };
 
 Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DreamerFlavour flavour) {

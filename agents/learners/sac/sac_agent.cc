@@ -14,18 +14,19 @@
 #include "agents/common/state_file.h"
 #include "agents/learners/common/acting_input.h"
 #include "agents/learners/common/agent_state.h"
+#include "agents/learners/common/learner_agent.h"
 #include "agents/learners/common/torch_setup.h"
 #include "agents/learners/sac/sac_learner.h"
 
 namespace eh::agents {
 namespace {
 
-class SacAgent final : public Agent, public Checkpointing, public TrainingStats {
+class SacAgent final : public LearnerAgent<sac::Learner> {
  public:
   SacAgent(const AgentContext& ctx, SacFlavour flavour, const sac::Hyper& h,
            const sac::Shapes& shapes, const sac::Variant& variant, torch::Device device,
            ReplayBuffer replay, const Augmenter& augmenter)
-      : identity_{kSacFlavourNames.ToString(flavour), ctx.run_key},
+      : LearnerAgent("sac", kSacFlavourNames.ToString(flavour), ctx),
         spec_(ctx.env),
         h_(h),
         shapes_(shapes),
@@ -38,16 +39,14 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
         learner_(shapes, variant, h, device, ctx.seed),
         replay_(std::move(replay)),
         augmenter_(augmenter),
-        input_("sac", ctx.env.observation, shapes.pixels, shapes.state_dim, augmenter),
-        rng_(ctx.seed) {
+        input_("sac", ctx.env.observation, shapes.pixels, shapes.state_dim, augmenter) {
     const auto& o = spec_.observation;
     if (shapes_.pixels) raw_shape_ = ImageShape{1, o.channels, o.height, o.width};
     action_buf_.resize(static_cast<size_t>(spec_.action.dim));
   }
 
   Status BeginEpisode(uint64_t, Mode mode) override {
-    // Learning state spans episodes; the agent's randomness comes from its own seeded stream.
-    if (mode == Mode::kExplore) episode_started_ = false;
+    StartEpisode(mode);
     return {};
   }
 
@@ -90,27 +89,10 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
     });
   }
 
-  Status EndEpisode() override { return {}; }
-  bool ResumableAtEpisodeBoundary() const override { return false; }
-
-  nlohmann::json TakeTrainingStats() override { return loss_means_.Take(); }
-
-  bool WantsCheckpoints() const override { return true; }
-
+ private:
   // Everything the next episode depends on: the step count (warm-up), the replay buffer, the
   // agent's own generator and the learner's state. The per-batch scratch is not state.
-  Result<bool> Checkpoint(const std::string& path) override {
-    return SaveAgentState("sac", path, identity_, State());
-  }
-
-  Status Restore(const std::string& path) override {
-    return LoadAgentState("sac", path, identity_, State());
-  }
-
- private:
-  AgentState<sac::Learner> State() {
-    return {{&steps_, &episode_started_, &rng_}, &replay_, &learner_};
-  }
+  AgentState<sac::Learner> State() override { return {Counters(), &replay_, &learner_}; }
 
   void Scale(int i, double unit, suites::Action* action) const {
     const auto k = static_cast<size_t>(i);
@@ -265,7 +247,6 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
                            {"value", l.value}});
   }
 
-  CheckpointIdentity identity_;
   suites::EnvSpec spec_;
   sac::Hyper h_;
   sac::Shapes shapes_;
@@ -279,16 +260,12 @@ class SacAgent final : public Agent, public Checkpointing, public TrainingStats 
   ReplayBuffer replay_;
   Augmenter augmenter_;
   ActingInput input_;
-  std::mt19937_64 rng_;
   ImageShape raw_shape_;
-  int64_t steps_ = 0;
-  bool episode_started_ = false;
   ReplayBatch batch_;
   std::vector<uint8_t> obs_aug_, next_aug_, pos_aug_, seq_aug_;
   std::vector<uint8_t> obs_view2_, next_view2_;        ///< DrQ's second views of s and s'
   std::vector<uint8_t> joint_, joint_aug_, mask_aug_;  ///< next_obs and its mask, augmented as one
   std::vector<float> action_buf_;
-  LossMeans loss_means_;  ///< the losses since the last TakeTrainingStats
 };
 
 Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour) {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "agents/learners/common/input_shape.h"
 #include "agents/learners/common/torch_state.h"
 #include "agents/learners/sac/sac_agent.h"
 #include "agents/sac/sac_flavours.h"
@@ -17,13 +18,8 @@
 
 namespace eh::agents::sac {
 
-/// The learner's input sizes: pixels [channels, height, width] (after augmentation) or state.
-struct Shapes {
-  bool pixels = true;
-  int channels = 9;
-  int height = 84;
-  int width = 84;
-  int state_dim = 0;
+/// The learner's input sizes and its action's dimension.
+struct Shapes : InputShape {
   int action_dim = 1;
 };
 

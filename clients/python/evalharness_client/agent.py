@@ -1,13 +1,11 @@
 """The agent side of the protocol: a loop that answers the harness's requests."""
 
 import math
-import sys
-import traceback
 
 import numpy as np
 
-from .protocol import (PROTOCOL_VERSION, connect, decode_observation, observation_layout, recv,
-                       send)
+from .protocol import (PROTOCOL_VERSION, decode_observation, messages, observation_layout, send,
+                       serve)
 
 
 _connection = {"sock": None}  # the running serve_agent's socket, for log_scalars
@@ -47,75 +45,57 @@ def serve_agent(make_agent):
     of a resumed run, to load what ``save`` wrote at (the renamed) ``path``; returning ``False``
     declines (the run starts over, without a warning), raising makes the harness start the run
     over with a fresh agent and a warning."""
-    sock = connect()
+    serve(lambda conn, hello: _session(conn, hello, make_agent))
+
+
+def _session(sock, hello, make_agent):
     _connection["sock"] = sock
-    try:
-        hello, _ = recv(sock)
-    except EOFError:
-        return
-    try:
-        if hello.get("type") != "hello" or hello.get("protocol") != PROTOCOL_VERSION:
-            raise RuntimeError("expected a protocol %d hello, got %r" % (PROTOCOL_VERSION, hello))
-        shape, state_dim = observation_layout(hello["observation_spec"])
-        discrete = hello["action_spec"]["type"] == "discrete"
-        agent = make_agent(hello)
-        # An agent with save(path) asks for the runner's checkpoint requests (protocol 1.1),
-        # one with restore(path) for its restore requests (1.2).
-        send(sock, {"type": "hello", "protocol": PROTOCOL_VERSION,
-                    "resumable": bool(getattr(agent, "resumable", False)),
-                    "checkpoint": callable(getattr(agent, "save", None)),
-                    "restore": callable(getattr(agent, "restore", None))})
-        last_obs = None
-        last_action = None
-        while True:
-            try:
-                header, payload = recv(sock)
-            except EOFError:
-                return
-            kind = header["type"]
-            if kind == "act":
-                if header.get("obs") == "previous":
-                    obs = last_obs
-                else:
-                    obs = decode_observation(payload, shape, state_dim)
-                last_action = agent.act(obs, header["mode"])
-                h, p = _encode_action(last_action, discrete)
-                send(sock, h, p)
-                last_obs = obs
-            elif kind == "observe":
-                next_obs = decode_observation(payload, shape, state_dim)
-                if hasattr(agent, "observe"):
-                    action = header["action"]
-                    agent.observe(last_obs, action if discrete else np.asarray(action),
-                                  header["reward"], header["discount"], header["last"], next_obs)
-                last_obs = next_obs
-            elif kind == "episode_start":
-                last_obs = None
-                if hasattr(agent, "begin_episode"):
-                    agent.begin_episode(header["seed"], header["mode"])
-                send(sock, {"type": "ok"})
-            elif kind == "episode_end":
-                if hasattr(agent, "end_episode"):
-                    agent.end_episode()
-                send(sock, {"type": "ok"})
-            elif kind == "checkpoint":
-                # save(path) may return False to decline this one (answered "unsupported").
-                saved = agent.save(header["path"]) if hasattr(agent, "save") else False
-                send(sock, {"type": "ok" if saved is not False else "unsupported"})
-            elif kind == "restore":
-                # restore(path) may return False to decline (answered "unsupported"); an
-                # exception is answered "error" like any other.
-                restored = agent.restore(header["path"]) if hasattr(agent, "restore") else False
-                send(sock, {"type": "ok" if restored is not False else "unsupported"})
-            elif kind == "close":
-                return
+    shape, state_dim = observation_layout(hello["observation_spec"])
+    discrete = hello["action_spec"]["type"] == "discrete"
+    agent = make_agent(hello)
+    # An agent with save(path) asks for the runner's checkpoint requests (protocol 1.1),
+    # one with restore(path) for its restore requests (1.2).
+    send(sock, {"type": "hello", "protocol": PROTOCOL_VERSION,
+                "resumable": bool(getattr(agent, "resumable", False)),
+                "checkpoint": callable(getattr(agent, "save", None)),
+                "restore": callable(getattr(agent, "restore", None))})
+    last_obs = None
+    last_action = None
+    for header, payload in messages(sock):
+        kind = header["type"]
+        if kind == "act":
+            if header.get("obs") == "previous":
+                obs = last_obs
             else:
-                raise RuntimeError("unknown message type %r" % kind)
-    except Exception as e:  # the harness stores the message; the traceback goes to stderr
-        traceback.print_exc(file=sys.stderr)
-        sys.stderr.flush()
-        try:
-            send(sock, {"type": "error", "message": "%s: %s" % (type(e).__name__, e)})
-        except OSError:
-            pass
-        sys.exit(1)
+                obs = decode_observation(payload, shape, state_dim)
+            last_action = agent.act(obs, header["mode"])
+            h, p = _encode_action(last_action, discrete)
+            send(sock, h, p)
+            last_obs = obs
+        elif kind == "observe":
+            next_obs = decode_observation(payload, shape, state_dim)
+            if hasattr(agent, "observe"):
+                action = header["action"]
+                agent.observe(last_obs, action if discrete else np.asarray(action),
+                              header["reward"], header["discount"], header["last"], next_obs)
+            last_obs = next_obs
+        elif kind == "episode_start":
+            last_obs = None
+            if hasattr(agent, "begin_episode"):
+                agent.begin_episode(header["seed"], header["mode"])
+            send(sock, {"type": "ok"})
+        elif kind == "episode_end":
+            if hasattr(agent, "end_episode"):
+                agent.end_episode()
+            send(sock, {"type": "ok"})
+        elif kind == "checkpoint":
+            # save(path) may return False to decline this one (answered "unsupported").
+            saved = agent.save(header["path"]) if hasattr(agent, "save") else False
+            send(sock, {"type": "ok" if saved is not False else "unsupported"})
+        elif kind == "restore":
+            # restore(path) may return False to decline (answered "unsupported"); an
+            # exception is answered "error" like any other.
+            restored = agent.restore(header["path"]) if hasattr(agent, "restore") else False
+            send(sock, {"type": "ok" if restored is not False else "unsupported"})
+        else:
+            raise RuntimeError("unknown message type %r" % kind)

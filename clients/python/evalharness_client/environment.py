@@ -1,11 +1,8 @@
 """The environment side of the protocol: the harness asks for resets and steps."""
 
-import sys
-import traceback
-
 import numpy as np
 
-from .protocol import PROTOCOL_VERSION, connect, encode_observation, recv, send
+from .protocol import PROTOCOL_VERSION, encode_observation, messages, send, serve
 
 
 def _timestep(step_type, reward, discount, truncated, env_steps):
@@ -21,43 +18,24 @@ def serve_environment(make_env):
     * ``reset(seed) -> Observation``;
     * ``step(action) -> (Observation, reward, discount, last, truncated, env_steps)``.
     """
-    sock = connect()
-    try:
-        hello, _ = recv(sock)
-    except EOFError:
-        return
-    try:
-        if hello.get("type") != "hello" or hello.get("protocol") != PROTOCOL_VERSION:
-            raise RuntimeError("expected a protocol %d hello, got %r" % (PROTOCOL_VERSION, hello))
-        env = make_env(hello)
-        send(sock, {"type": "hello", "protocol": PROTOCOL_VERSION, "spec": env.spec})
-        discrete = env.spec["action_spec"]["type"] == "discrete"
-        while True:
-            try:
-                header, payload = recv(sock)
-            except EOFError:
-                return
-            kind = header["type"]
-            if kind == "reset":
-                obs = env.reset(int(header["seed"]))
-                send(sock, _timestep("first", 0.0, 1.0, False, 0), encode_observation(obs))
-            elif kind == "step":
-                if discrete:
-                    action = int(header["action"])
-                else:
-                    action = np.frombuffer(payload, "<f8").copy()
-                obs, reward, discount, last, truncated, env_steps = env.step(action)
-                send(sock, _timestep("last" if last else "mid", reward, discount, truncated,
-                                     env_steps), encode_observation(obs))
-            elif kind == "close":
-                return
+    serve(lambda conn, hello: _session(conn, make_env(hello)))
+
+
+def _session(sock, env):
+    send(sock, {"type": "hello", "protocol": PROTOCOL_VERSION, "spec": env.spec})
+    discrete = env.spec["action_spec"]["type"] == "discrete"
+    for header, payload in messages(sock):
+        kind = header["type"]
+        if kind == "reset":
+            obs = env.reset(int(header["seed"]))
+            send(sock, _timestep("first", 0.0, 1.0, False, 0), encode_observation(obs))
+        elif kind == "step":
+            if discrete:
+                action = int(header["action"])
             else:
-                raise RuntimeError("unknown message type %r" % kind)
-    except Exception as e:
-        traceback.print_exc(file=sys.stderr)
-        sys.stderr.flush()
-        try:
-            send(sock, {"type": "error", "message": "%s: %s" % (type(e).__name__, e)})
-        except OSError:
-            pass
-        sys.exit(1)
+                action = np.frombuffer(payload, "<f8").copy()
+            obs, reward, discount, last, truncated, env_steps = env.step(action)
+            send(sock, _timestep("last" if last else "mid", reward, discount, truncated,
+                                 env_steps), encode_observation(obs))
+        else:
+            raise RuntimeError("unknown message type %r" % kind)

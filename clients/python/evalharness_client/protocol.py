@@ -4,6 +4,8 @@ import json
 import os
 import socket
 import struct
+import sys
+import traceback
 
 import numpy as np
 
@@ -103,6 +105,45 @@ def recv(conn):
 def send(conn, header, payload=b""):
     """Writes one frame to a Connection."""
     conn.send(header, payload)
+
+
+def serve(session):
+    """Runs one protocol session on the harness's socket, for either role: reads the harness's
+    hello (refusing another protocol version), then calls ``session(conn, hello)``. Returns when
+    the harness closes the connection. Any exception is answered with an ``error`` message (the
+    harness stores it; the traceback goes to stderr) and the process exits 1."""
+    conn = connect()
+    try:
+        hello, _ = recv(conn)
+    except EOFError:
+        return
+    try:
+        if hello.get("type") != "hello" or hello.get("protocol") != PROTOCOL_VERSION:
+            raise RuntimeError("expected a protocol %d hello, got %r" % (PROTOCOL_VERSION, hello))
+        session(conn, hello)
+    except EOFError:
+        return
+    except Exception as e:  # noqa: BLE001 -- every failure goes to the harness
+        traceback.print_exc(file=sys.stderr)
+        sys.stderr.flush()
+        try:
+            send(conn, {"type": "error", "message": "%s: %s" % (type(e).__name__, e)})
+        except OSError:
+            pass
+        sys.exit(1)
+
+
+def messages(conn):
+    """The harness's requests, (header, payload) each, until it sends ``close`` or closes the
+    connection."""
+    while True:
+        try:
+            header, payload = recv(conn)
+        except EOFError:
+            return
+        if header["type"] == "close":
+            return
+        yield header, payload
 
 
 def observation_layout(spec):

@@ -93,22 +93,13 @@ def main():
         recv(sock)
         send(sock, {"type": "hello", "protocol": PROTOCOL_VERSION + 41})
         time.sleep(3600)
-    # serve_agent, with access to the socket for the garbage mode
+    # serve_agent, with access to the socket for the garbage mode: the session's connection,
+    # which serve_agent keeps for log_scalars, is open by the time make() is called.
     from evalharness_client import agent as agent_module
-
-    sock_holder = {}
-    real_connect = agent_module.connect
-
-    def connect_and_keep():
-        s = real_connect()
-        sock_holder["s"] = s
-        return s
-
-    agent_module.connect = connect_and_keep
 
     def make(hello):
         a = Misbehaving(hello)
-        a.sock = sock_holder["s"]
+        a.sock = agent_module._connection["sock"]
         return a
 
     agent_module.serve_agent(make)
