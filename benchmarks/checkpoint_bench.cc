@@ -57,6 +57,56 @@ eh::Result<std::unique_ptr<agents::Agent>> Make(const std::string& name,
   return agents::MakeSacAgent(ctx, *flavour);
 }
 
+// The context of a pixel run of `agent` (der: discrete, else cartpole's continuous action)
+// that stores `steps` agent steps and never updates.
+agents::AgentContext Context(const std::string& agent, int64_t steps) {
+  const bool discrete = agent == "der";
+  agents::AgentContext ctx;
+  ctx.env.task = discrete ? "bench/discrete" : "dmc/cartpole-swingup";
+  ctx.env.observation.has_pixels = true;
+  ctx.env.observation.frame_stack = 3;
+  ctx.env.observation.channels = 9;
+  ctx.env.observation.height = ctx.env.observation.width = 84;
+  ctx.env.action_repeat = discrete ? 4 : 8;
+  ctx.env.max_env_steps = discrete ? 108000 : 1000;
+  if (discrete) {
+    ctx.env.action.type = eh::categories::ActionType::kDiscrete;
+    ctx.env.action.num_actions = 4;
+  } else {
+    ctx.env.action.type = eh::categories::ActionType::kContinuous;
+    ctx.env.action.dim = 1;
+    ctx.env.action.low = {-1};
+    ctx.env.action.high = {1};
+  }
+  ctx.augmentation = eh::categories::Augmentation::kNone;
+  ctx.budget_steps = steps * ctx.env.action_repeat;
+  ctx.run_key = "bench:0";
+  // No update: the bench measures the state a run has, not training.
+  ctx.config = {{"init_steps", steps + 10}};
+  return ctx;
+}
+
+// Plays `steps` agent steps of random frames into `a`'s replay, in episodes of the task's length.
+eh::Status Fill(agents::Agent& a, const agents::AgentContext& ctx, int64_t steps) {
+  std::mt19937_64 rng(1);
+  eh::suites::Observation obs, next;
+  obs.pixels.resize(9 * 84 * 84);
+  next.pixels.resize(obs.pixels.size());
+  eh::suites::Action act;
+  const int64_t per_episode = std::max(1, ctx.env.max_env_steps / ctx.env.action_repeat);
+  for (int64_t t = 0; t < steps; ++t) {
+    if (t % per_episode == 0)
+      (void)a.BeginEpisode(static_cast<uint64_t>(t), agents::Mode::kExplore);
+    for (auto& p : next.pixels) p = static_cast<uint8_t>(rng());
+    (void)a.Act(obs, agents::Mode::kExplore, &act);
+    const bool last = (t + 1) % per_episode == 0;
+    auto st = a.Observe(agents::Transition{obs, act, 0.5, 1.0, last, next});
+    if (!st) return st;
+    std::swap(obs, next);
+  }
+  return {};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -81,29 +131,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const bool discrete = agent == "der";
-  agents::AgentContext ctx;
-  ctx.env.task = discrete ? "bench/discrete" : "dmc/cartpole-swingup";
-  ctx.env.observation.has_pixels = true;
-  ctx.env.observation.frame_stack = 3;
-  ctx.env.observation.channels = 9;
-  ctx.env.observation.height = ctx.env.observation.width = 84;
-  ctx.env.action_repeat = discrete ? 4 : 8;
-  ctx.env.max_env_steps = discrete ? 108000 : 1000;
-  if (discrete) {
-    ctx.env.action.type = eh::categories::ActionType::kDiscrete;
-    ctx.env.action.num_actions = 4;
-  } else {
-    ctx.env.action.type = eh::categories::ActionType::kContinuous;
-    ctx.env.action.dim = 1;
-    ctx.env.action.low = {-1};
-    ctx.env.action.high = {1};
-  }
-  ctx.augmentation = eh::categories::Augmentation::kNone;
-  ctx.budget_steps = steps * ctx.env.action_repeat;
-  ctx.run_key = "bench:0";
-  // No update: the bench measures the state a run has, not training.
-  ctx.config = {{"init_steps", steps + 10}};
+  const agents::AgentContext ctx = Context(agent, steps);
   auto made = Make(agent, ctx);
   if (!made) {
     fmt::print(stderr, "bench_checkpoint: {}\n", made.error().message);
@@ -111,24 +139,9 @@ int main(int argc, char** argv) {
   }
   agents::Agent& a = **made;
   auto* cp = dynamic_cast<agents::Checkpointing*>(&a);
-  std::mt19937_64 rng(1);
-  eh::suites::Observation obs, next;
-  obs.pixels.resize(9 * 84 * 84);
-  next.pixels.resize(obs.pixels.size());
-  eh::suites::Action act;
-  const int64_t per_episode = std::max(1, ctx.env.max_env_steps / ctx.env.action_repeat);
-  for (int64_t t = 0; t < steps; ++t) {
-    if (t % per_episode == 0)
-      (void)a.BeginEpisode(static_cast<uint64_t>(t), agents::Mode::kExplore);
-    for (auto& p : next.pixels) p = static_cast<uint8_t>(rng());
-    (void)a.Act(obs, agents::Mode::kExplore, &act);
-    const bool last = (t + 1) % per_episode == 0;
-    auto st = a.Observe(agents::Transition{obs, act, 0.5, 1.0, last, next});
-    if (!st) {
-      fmt::print(stderr, "bench_checkpoint: {}\n", st.error().message);
-      return 1;
-    }
-    std::swap(obs, next);
+  if (auto st = Fill(a, ctx, steps); !st) {
+    fmt::print(stderr, "bench_checkpoint: {}\n", st.error().message);
+    return 1;
   }
   const std::string path = dir + "/bench-checkpoint";
   std::vector<double> save_s, raw_s, restore_s;

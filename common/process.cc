@@ -285,6 +285,148 @@ Completed Child::Finish(Clock::time_point deadline) {
   return c;
 }
 
+namespace {
+
+// The child's output file: the log at capture_path (appended to; `base` is how much it held
+// before), or an unlinked capture file.
+Result<UniqueFd> OpenStdout(const ChildSpec& spec, int min_fd, off_t* base) {
+  if (spec.capture_path.empty()) return CaptureFile(min_fd);
+  // O_APPEND as CaptureFile's; O_NOFOLLOW: a link planted at the log's name is not written
+  // through.
+  UniqueFd fd(
+      open(spec.capture_path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644));
+  if (fd.get() < 0) {
+    return Fail(ErrorCode::kWrite,
+                fmt::format("cannot open {}: {}", spec.capture_path, std::strerror(errno)));
+  }
+  struct stat st {};
+  *base = fstat(fd.get(), &st) == 0 ? st.st_size : 0;
+  return Above(std::move(fd), min_fd);
+}
+
+// The two ends of the child's private socket: the parent's and the child's.
+struct SocketPair {
+  UniqueFd ours;
+  UniqueFd theirs;
+};
+
+Result<SocketPair> OpenSocketPair(const ChildSpec& spec, int min_fd) {
+  int sv[2];
+  if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) {
+    return Fail(ErrorCode::kInternal, Errno("socketpair"));
+  }
+  SocketPair pair{UniqueFd(sv[0]), UniqueFd(sv[1])};
+  if (spec.socket_buffer_bytes > 0) {
+    for (const int fd : sv) {
+      setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &spec.socket_buffer_bytes,
+                 sizeof(spec.socket_buffer_bytes));
+      setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &spec.socket_buffer_bytes,
+                 sizeof(spec.socket_buffer_bytes));
+    }
+  }
+  EH_ASSIGN_OR_RETURN(pair.theirs, Above(std::move(pair.theirs), min_fd));
+  return pair;
+}
+
+// Everything exec needs, built before fork: after it, the child may make async-signal-safe
+// calls only. Not copyable: argv and envp point into the strings.
+struct ExecImage {
+  explicit ExecImage(const ChildSpec& spec)
+      : argv_s(spec.argv),
+        programs(spec.search_path ? SearchPath(spec.argv[0])
+                                  : std::vector<std::string>{spec.argv[0]}) {
+    for (auto& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    for (char** e = environ; e && *e; ++e) {
+      const bool removed =
+          std::any_of(spec.env_remove.begin(), spec.env_remove.end(), [&](const std::string& name) {
+            return std::strncmp(*e, name.c_str(), name.size()) == 0 && (*e)[name.size()] == '=';
+          });
+      if (!removed) env_s.emplace_back(*e);
+    }
+    env_s.insert(env_s.end(), spec.env_add.begin(), spec.env_add.end());
+    for (auto& e : env_s) envp.push_back(e.data());
+    envp.push_back(nullptr);
+  }
+  ExecImage(const ExecImage&) = delete;
+  ExecImage& operator=(const ExecImage&) = delete;
+
+  std::vector<std::string> argv_s;
+  std::vector<std::string> programs;  ///< where to look for argv[0], in order
+  std::vector<std::string> env_s;
+  std::vector<char*> argv;
+  std::vector<char*> envp;
+};
+
+// The descriptors the child's stdin, stdout, stderr and socket become (-1: left as they are).
+struct ChildFds {
+  int in = -1;
+  int out = -1;
+  int err = -1;
+  int socket = -1;
+};
+
+// In the child between fork and exec: resets signals and the mask as the spec asks, joins its
+// own group, moves the descriptors into place and execs, reporting a failed chdir or exec on
+// `report_fd`. Async-signal-safe calls only.
+[[noreturn]] void BecomeChild(const ChildSpec& spec, const ChildFds& fds, const ExecImage& image,
+                              const sigset_t& parent_mask, int report_fd) {
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  sigset_t none;
+  sigemptyset(&none);
+  if (spec.signals == ChildSignals::kAllDefault) {
+    for (int sig = 1; sig < NSIG; ++sig) sigaction(sig, &dfl, nullptr);
+  } else if (spec.signals == ChildSignals::kStopDefault) {
+    sigaction(SIGINT, &dfl, nullptr);
+    sigaction(SIGTERM, &dfl, nullptr);
+  }
+  if (spec.own_process_group) setpgid(0, 0);
+  if (spec.die_with_parent) prctl(PR_SET_PDEATHSIG, SIGKILL);
+  sigprocmask(SIG_SETMASK, spec.signals == ChildSignals::kAllDefault ? &none : &parent_mask,
+              nullptr);
+  if (!spec.cwd.empty() && chdir(spec.cwd.c_str()) != 0) {
+    ReportAndExit(report_fd, kChdirStep, errno);
+  }
+  if (fds.in >= 0) dup2(fds.in, STDIN_FILENO);
+  if (fds.out >= 0) dup2(fds.out, STDOUT_FILENO);
+  if (fds.err >= 0) dup2(fds.err, STDERR_FILENO);
+  if (fds.socket >= 0) dup2(fds.socket, spec.socket_fd);
+  // execvp's rule: a permission problem anywhere on the path beats "not found".
+  int err = ENOENT;
+  bool denied = false;
+  for (const auto& program : image.programs) {
+    execve(program.c_str(), image.argv.data(), image.envp.data());
+    err = errno;
+    if (err == EACCES) {
+      denied = true;
+    } else if (err != ENOENT && err != ENOTDIR && err != ESTALE && err != ENODEV &&
+               err != ETIMEDOUT) {
+      break;
+    }
+  }
+  ReportAndExit(report_fd, kExecStep, denied && err != EACCES ? EACCES : err);
+}
+
+// Reads the child's start report: nothing (exec closed the pipe: the program runs) or its failed
+// step, as the error Spawn returns.
+Status StartOutcome(int report_fd, const ChildSpec& spec) {
+  StartFailure failure{};
+  ssize_t n;
+  do {
+    n = read(report_fd, &failure, sizeof(failure));
+  } while (n < 0 && errno == EINTR);
+  if (n != static_cast<ssize_t>(sizeof(failure))) return {};
+  const ErrorCode code = failure.err == ENOENT ? ErrorCode::kNotFound : ErrorCode::kUnavailable;
+  if (failure.step == kChdirStep) {
+    return Fail(code, fmt::format("chdir '{}': {}", spec.cwd, std::strerror(failure.err)));
+  }
+  return Fail(code, std::strerror(failure.err));
+}
+
+}  // namespace
+
 Result<Child> Spawn(const ChildSpec& spec) {
   if (spec.argv.empty()) return Fail(ErrorCode::kInternal, "Spawn without a program");
   if (spec.stdout_to == ChildOutput::kToStdout) {
@@ -304,68 +446,24 @@ Result<Child> Spawn(const ChildSpec& spec) {
     if (fd.get() < 0) return Fail(ErrorCode::kInternal, Errno("open /dev/null"));
     EH_ASSIGN_OR_RETURN(null_in, Above(std::move(fd), min_fd));
   }
-  if (spec.stdout_to == ChildOutput::kCapture && !spec.capture_path.empty()) {
-    // O_APPEND as CaptureFile's; O_NOFOLLOW: a link planted at the log's name is not written
-    // through.
-    UniqueFd fd(open(spec.capture_path.c_str(),
-                     O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644));
-    if (fd.get() < 0) {
-      return Fail(ErrorCode::kWrite,
-                  fmt::format("cannot open {}: {}", spec.capture_path, std::strerror(errno)));
-    }
-    struct stat st {};
-    child.stdout_base_ = fstat(fd.get(), &st) == 0 ? st.st_size : 0;
-    EH_ASSIGN_OR_RETURN(child.stdout_, Above(std::move(fd), min_fd));
-  } else if (spec.stdout_to == ChildOutput::kCapture) {
-    EH_ASSIGN_OR_RETURN(child.stdout_, CaptureFile(min_fd));
+  if (spec.stdout_to == ChildOutput::kCapture) {
+    EH_ASSIGN_OR_RETURN(child.stdout_, OpenStdout(spec, min_fd, &child.stdout_base_));
   }
   if (spec.stderr_to == ChildOutput::kCapture) {
     EH_ASSIGN_OR_RETURN(child.stderr_, CaptureFile(min_fd));
   }
   UniqueFd theirs;
   if (spec.socket_fd >= 0) {
-    int sv[2];
-    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) {
-      return Fail(ErrorCode::kInternal, Errno("socketpair"));
-    }
-    child.socket_ = UniqueFd(sv[0]);
-    theirs = UniqueFd(sv[1]);
-    if (spec.socket_buffer_bytes > 0) {
-      for (const int fd : sv) {
-        setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &spec.socket_buffer_bytes,
-                   sizeof(spec.socket_buffer_bytes));
-        setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &spec.socket_buffer_bytes,
-                   sizeof(spec.socket_buffer_bytes));
-      }
-    }
-    EH_ASSIGN_OR_RETURN(theirs, Above(std::move(theirs), min_fd));
+    EH_ASSIGN_OR_RETURN(SocketPair pair, OpenSocketPair(spec, min_fd));
+    child.socket_ = std::move(pair.ours);
+    theirs = std::move(pair.theirs);
   }
-  const int stdout_fd = child.stdout_.get();
-  const int stderr_fd = spec.stderr_to == ChildOutput::kToStdout ? stdout_fd : child.stderr_.get();
-
-  std::vector<std::string> argv_s = spec.argv;
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s;
-  for (char** e = environ; e && *e; ++e) {
-    const bool removed =
-        std::any_of(spec.env_remove.begin(), spec.env_remove.end(), [&](const std::string& name) {
-          return std::strncmp(*e, name.c_str(), name.size()) == 0 && (*e)[name.size()] == '=';
-        });
-    if (!removed) env_s.emplace_back(*e);
-  }
-  env_s.insert(env_s.end(), spec.env_add.begin(), spec.env_add.end());
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  const std::vector<std::string> programs =
-      spec.search_path ? SearchPath(spec.argv[0]) : std::vector<std::string>{spec.argv[0]};
-  struct sigaction dfl {};
-  dfl.sa_handler = SIG_DFL;
-  sigemptyset(&dfl.sa_mask);
-  sigset_t none;
-  sigemptyset(&none);
+  ChildFds fds;
+  fds.in = null_in.get();
+  fds.out = child.stdout_.get();
+  fds.err = spec.stderr_to == ChildOutput::kToStdout ? fds.out : child.stderr_.get();
+  fds.socket = theirs.get();
+  const ExecImage image(spec);
 
   // The child reports a failed chdir or exec through this pipe; exec closes it (close-on-exec),
   // which tells the parent the program runs.
@@ -382,39 +480,7 @@ Result<Child> Spawn(const ChildSpec& spec) {
   sigset_t old_mask;
   pthread_sigmask(SIG_SETMASK, &all, &old_mask);
   const pid_t pid = fork();
-  if (pid == 0) {
-    if (spec.signals == ChildSignals::kAllDefault) {
-      for (int sig = 1; sig < NSIG; ++sig) sigaction(sig, &dfl, nullptr);
-    } else if (spec.signals == ChildSignals::kStopDefault) {
-      sigaction(SIGINT, &dfl, nullptr);
-      sigaction(SIGTERM, &dfl, nullptr);
-    }
-    if (spec.own_process_group) setpgid(0, 0);
-    if (spec.die_with_parent) prctl(PR_SET_PDEATHSIG, SIGKILL);
-    sigprocmask(SIG_SETMASK, spec.signals == ChildSignals::kAllDefault ? &none : &old_mask,
-                nullptr);
-    if (!spec.cwd.empty() && chdir(spec.cwd.c_str()) != 0) {
-      ReportAndExit(report_w.get(), kChdirStep, errno);
-    }
-    if (null_in.get() >= 0) dup2(null_in.get(), STDIN_FILENO);
-    if (stdout_fd >= 0) dup2(stdout_fd, STDOUT_FILENO);
-    if (stderr_fd >= 0) dup2(stderr_fd, STDERR_FILENO);
-    if (theirs.get() >= 0) dup2(theirs.get(), spec.socket_fd);
-    // execvp's rule: a permission problem anywhere on the path beats "not found".
-    int err = ENOENT;
-    bool denied = false;
-    for (const auto& program : programs) {
-      execve(program.c_str(), argv.data(), envp.data());
-      err = errno;
-      if (err == EACCES) {
-        denied = true;
-      } else if (err != ENOENT && err != ENOTDIR && err != ESTALE && err != ENODEV &&
-                 err != ETIMEDOUT) {
-        break;
-      }
-    }
-    ReportAndExit(report_w.get(), kExecStep, denied && err != EACCES ? EACCES : err);
-  }
+  if (pid == 0) BecomeChild(spec, fds, image, old_mask, report_w.get());
   const int fork_errno = errno;
   pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
   if (pid < 0) return Fail(ErrorCode::kInternal, fmt::format("fork: {}", strerror(fork_errno)));
@@ -423,19 +489,10 @@ Result<Child> Spawn(const ChildSpec& spec) {
   // harmlessly once the child has exec'ed).
   if (spec.own_process_group) setpgid(pid, pid);
   report_w.reset();
-  StartFailure failure{};
-  ssize_t n;
-  do {
-    n = read(report_r.get(), &failure, sizeof(failure));
-  } while (n < 0 && errno == EINTR);
-  if (n == static_cast<ssize_t>(sizeof(failure))) {
+  if (auto started = StartOutcome(report_r.get(), spec); !started) {
     child.Reap();
     child.pid_ = -1;
-    const ErrorCode code = failure.err == ENOENT ? ErrorCode::kNotFound : ErrorCode::kUnavailable;
-    if (failure.step == kChdirStep) {
-      return Fail(code, fmt::format("chdir '{}': {}", spec.cwd, std::strerror(failure.err)));
-    }
-    return Fail(code, std::strerror(failure.err));
+    return tl::unexpected(started.error());
   }
   return child;
 }

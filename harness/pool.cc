@@ -125,52 +125,113 @@ class Progress {
   Clock::time_point last_line_ = Clock::now();  ///< the first line comes line_every_ after start
 };
 
-}  // namespace
+// The pool's state while it runs: the runs waiting (each with the time it may start), the
+// workers running, and what has happened so far.
+class Pool {
+ public:
+  Pool(db::Database& db, const std::vector<int64_t>& run_ids, const PoolOptions& options)
+      : db_(db),
+        options_(options),
+        exe_(SelfExe()),
+        total_(static_cast<int>(run_ids.size())),
+        progress_(db, run_ids, options.progress_bar, options.progress_every_s) {
+    for (int64_t id : run_ids) queue_.emplace_back(id, Clock::now());
+  }
 
-Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptions& options) {
-  auto db = db::Database::Open(options.db_path);
-  EH_TRY(db);
-  const std::string exe = SelfExe();
-  // Ctrl-C stops the workers (SIGTERM: each ends at an episode boundary, a learner after a
-  // checkpoint) and returns with `interrupted` set; the pool keeps waiting for them.
-  const StopSignalScope stop(/*second_ends=*/false);
+  Result<PoolSummary> Run() {
+    auto last_draw = Clock::now() - std::chrono::seconds(1);
+    while (!queue_.empty() || !active_.empty()) {
+      if (StopSignalScope::signal().load() != 0 && !summary_.interrupted) StopAll();
+      EH_TRY(StartWorkers());
+      if (ReapOne()) continue;
+      if (Clock::now() - last_draw > std::chrono::milliseconds(500)) {
+        progress_.Update(Finished(), total_);
+        last_draw = Clock::now();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    progress_.Update(Finished(), total_);
+    progress_.Finish();
+    return summary_;
+  }
 
-  PoolSummary summary;
-  Progress progress(*db, run_ids, options.progress_bar, options.progress_every_s);
-  std::deque<std::pair<int64_t, Clock::time_point>> queue;
-  for (int64_t id : run_ids) queue.emplace_back(id, Clock::now());
-  std::map<pid_t, std::pair<int64_t, Child>> active;  // by pid: run id and its worker
-  const int total = static_cast<int>(run_ids.size());
-  auto finished = [&] { return summary.completed + summary.already_done + summary.failed; };
-  auto last_draw = Clock::now() - std::chrono::seconds(1);
+ private:
+  int Finished() const { return summary_.completed + summary_.already_done + summary_.failed; }
+
+  // A stop request: no new workers, and SIGTERM to the running ones (each ends at an episode
+  // boundary, a learner after a checkpoint); the pool keeps waiting for them.
+  void StopAll() {
+    summary_.interrupted = true;
+    queue_.clear();
+    for (auto& [pid, worker] : active_) worker.second.Kill(SIGTERM);
+  }
+
+  // Starts workers up to the limit; runs waiting on another owner wait their turn. Only a
+  // failed fork is an error.
+  Status StartWorkers() {
+    while (!summary_.interrupted && static_cast<int>(active_.size()) < options_.workers &&
+           !queue_.empty() && queue_.front().second <= Clock::now()) {
+      const int64_t id = queue_.front().first;
+      queue_.pop_front();
+      if (auto r = db_.GetRun(id); r && r->status == db::RunStatus::kDone) {
+        ++summary_.already_done;
+        continue;
+      }
+      auto child = SpawnRun(exe_, options_.db_path, id, options_.execute);
+      if (!child && child.error().code == ErrorCode::kInternal) {
+        return Fail(ErrorCode::kInternal, "fork failed");
+      }
+      if (!child) {
+        // The program could not be started: what a worker that exits 127 before running means.
+        OnWorkerEnd(id, ExitStatus{127, 0});
+        continue;
+      }
+      const pid_t pid = child->pid();
+      active_.emplace(pid, std::make_pair(id, std::move(*child)));
+    }
+    return {};
+  }
+
+  // Reaps one worker that has ended, if any: true when one had.
+  bool ReapOne() {
+    for (auto it = active_.begin(); it != active_.end(); ++it) {
+      if (const auto status = it->second.second.Poll()) {
+        const int64_t id = it->second.first;
+        active_.erase(it);
+        OnWorkerEnd(id, *status);
+        return true;
+      }
+    }
+    return false;
+  }
 
   // What a worker's end means for its run.
-  auto on_worker_end = [&](int64_t id, const ExitStatus& status) {
+  void OnWorkerEnd(int64_t id, const ExitStatus& status) {
     const bool exited = status.exited();
     const int code = exited ? status.code : -1;
     if (exited && code == kExitBusy) {
-      queue.emplace_back(id, Clock::now() + std::chrono::seconds(2));
+      queue_.emplace_back(id, Clock::now() + std::chrono::seconds(2));
       return;
     }
     if (exited && code == kExitOk) {
-      ++summary.completed;
-      if (!options.progress_bar) {
-        fmt::print(stderr, "[{}/{}] {} done\n", finished(), total, Describe(*db, id));
+      ++summary_.completed;
+      if (!options_.progress_bar) {
+        fmt::print(stderr, "[{}/{}] {} done\n", Finished(), total_, Describe(db_, id));
       }
       return;
     }
     // A worker that died (stopped, killed, crashed) may leave its last episodes in the run's
     // journal only: they are stored now, so `status` and `report` count them before a resume.
     // The file stays: only a run's owner removes it (another process may own the run now).
-    (void)db::FoldJournal(*db, options.db_path, id);
-    if (summary.interrupted || (exited && code == kExitInterrupted)) {
+    (void)db::FoldJournal(db_, options_.db_path, id);
+    if (summary_.interrupted || (exited && code == kExitInterrupted)) {
       // Stopped on request: the worker left the run resumable (pending, or 'running' with a
       // dead owner if it was killed), and it resumes next time.
       return;
     }
-    ++summary.failed;
+    ++summary_.failed;
     std::string reason;
-    auto r = db->GetRun(id);
+    auto r = db_.GetRun(id);
     if (r && (r->status == db::RunStatus::kFailed || db::WasInterrupted(*r))) {
       // Failed by the worker itself, or interrupted by a write that failed (a full disk): the
       // worker left the row saying so, resumable; it is not marked failed over it.
@@ -178,61 +239,33 @@ Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptio
     } else {
       reason = exited ? fmt::format("worker exited with code {}", code)
                       : fmt::format("worker killed by signal {}", status.signal);
-      (void)db->FinishRun(id, db::RunStatus::kFailed, reason);
+      (void)db_.FinishRun(id, db::RunStatus::kFailed, reason);
     }
-    summary.failures.push_back(fmt::format("{}: {}", Describe(*db, id), reason));
-    if (!options.progress_bar) {
-      fmt::print(stderr, "[{}/{}] {} FAILED: {}\n", finished(), total, Describe(*db, id), reason);
+    summary_.failures.push_back(fmt::format("{}: {}", Describe(db_, id), reason));
+    if (!options_.progress_bar) {
+      fmt::print(stderr, "[{}/{}] {} FAILED: {}\n", Finished(), total_, Describe(db_, id), reason);
     }
-  };
-
-  while (!queue.empty() || !active.empty()) {
-    if (StopSignalScope::signal().load() != 0 && !summary.interrupted) {
-      summary.interrupted = true;
-      queue.clear();
-      for (auto& [pid, worker] : active) worker.second.Kill(SIGTERM);
-    }
-    // Start children up to the worker limit; runs waiting on another owner wait their turn.
-    while (!summary.interrupted && static_cast<int>(active.size()) < options.workers &&
-           !queue.empty() && queue.front().second <= Clock::now()) {
-      const int64_t id = queue.front().first;
-      queue.pop_front();
-      if (auto r = db->GetRun(id); r && r->status == db::RunStatus::kDone) {
-        ++summary.already_done;
-        continue;
-      }
-      auto child = SpawnRun(exe, options.db_path, id, options.execute);
-      if (!child && child.error().code == ErrorCode::kInternal) {
-        return Fail(ErrorCode::kInternal, "fork failed");
-      }
-      if (!child) {
-        // The program could not be started: what a worker that exits 127 before running means.
-        on_worker_end(id, ExitStatus{127, 0});
-        continue;
-      }
-      const pid_t pid = child->pid();
-      active.emplace(pid, std::make_pair(id, std::move(*child)));
-    }
-    bool reaped = false;
-    for (auto it = active.begin(); it != active.end(); ++it) {
-      if (const auto status = it->second.second.Poll()) {
-        const int64_t id = it->second.first;
-        active.erase(it);
-        on_worker_end(id, *status);
-        reaped = true;
-        break;
-      }
-    }
-    if (reaped) continue;
-    if (Clock::now() - last_draw > std::chrono::milliseconds(500)) {
-      progress.Update(finished(), total);
-      last_draw = Clock::now();
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  progress.Update(finished(), total);
-  progress.Finish();
-  return summary;
+
+  db::Database& db_;
+  const PoolOptions& options_;
+  const std::string exe_;
+  const int total_;
+  PoolSummary summary_;
+  Progress progress_;
+  std::deque<std::pair<int64_t, Clock::time_point>> queue_;
+  std::map<pid_t, std::pair<int64_t, Child>> active_;  ///< by pid: run id and its worker
+};
+
+}  // namespace
+
+Result<PoolSummary> RunPool(const std::vector<int64_t>& run_ids, const PoolOptions& options) {
+  auto db = db::Database::Open(options.db_path);
+  EH_TRY(db);
+  // Ctrl-C stops the workers and returns with `interrupted` set (Pool::StopAll).
+  const StopSignalScope stop(/*second_ends=*/false);
+  Pool pool(*db, run_ids, options);
+  return pool.Run();
 }
 
 }  // namespace eh::harness

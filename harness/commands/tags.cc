@@ -43,41 +43,70 @@ class TagsCommand final : public Command {
   int Execute() override {
     auto catalogue = suites::TaskCatalogue::Load(common_.tasks_file);
     if (!catalogue) return ReportError(catalogue.error());
-    const categories::TaskTable& known = catalogue->table();
-    std::vector<const categories::TaskInfo*> tasks;
-    for (const auto& name : tasks_) {
-      auto t = known.Find(name);
-      if (!t) return ReportError(t.error());
-      tasks.push_back(*t);
-    }
-    if (tasks.empty()) {
-      // Every task that runs here: the compiled ones and every registered environment.
-      for (const auto& name : suites::ImplementedTasks()) tasks.push_back(*known.Find(name));
-      for (const auto& r : catalogue->registrations()) tasks.push_back(*known.Find(r.info.name));
-    }
+    auto tasks = SelectTasks(*catalogue);
+    if (!tasks) return ReportError(tasks.error());
     std::vector<db::MeasuredTag> measured;
     if (measure_) {
-      auto db = db::Database::Open(common_.db_path);
-      if (!db) return ReportError(db.error());
-      for (const auto* t : tasks) {
-        auto m = MeasureRewardDensity(*catalogue, t->name, episodes_, seed_);
-        if (!m) return ReportError(m.error());
-        if (t->suite == "dmc") {  // robot and background pixels exist in the control suite only
-          auto p = MeasurePixelTags(t->name, 1, pixel_steps_, seed_);
-          if (!p) return ReportError(p.error());
-          m->insert(m->end(), p->begin(), p->end());
-        }
-        if (t->suite == "arcade" && planner_episodes_ > 0) {
-          auto p = MeasurePlannerReturn(t->name, planner_episodes_, seed_, planner_);
-          if (!p) return ReportError(p.error());
-          m->insert(m->end(), p->begin(), p->end());
-        }
-        if (auto st = db->StoreMeasuredTags(*m); !st) return ReportError(st.error());
-        measured.insert(measured.end(), m->begin(), m->end());
-      }
+      auto m = Measure(*catalogue, *tasks);
+      if (!m) return ReportError(m.error());
+      measured = std::move(*m);
     } else if (auto db = db::Database::Open(common_.db_path, db::OpenMode::kReadOnly)) {
       if (auto m = db->MeasuredTags()) measured = *m;
     }
+    fmt::print("{}", FormatAligned(DensityTable(*tasks, measured)));
+    if (auto pixels = PixelTable(*tasks, measured); !pixels.rows.empty()) {
+      fmt::print("\n{}", FormatAligned(pixels));
+    }
+    if (auto games = GameTable(*tasks, measured); !games.rows.empty()) {
+      fmt::print("\n{}", FormatAligned(games));
+    }
+    return kExitOk;
+  }
+
+ private:
+  using Tasks = std::vector<const categories::TaskInfo*>;
+
+  // The tasks --task names, or every task that runs here: the compiled ones and every
+  // registered environment.
+  Result<Tasks> SelectTasks(const suites::TaskCatalogue& catalogue) const {
+    const categories::TaskTable& known = catalogue.table();
+    Tasks tasks;
+    for (const auto& name : tasks_) {
+      EH_ASSIGN_OR_RETURN(const categories::TaskInfo* t, known.Find(name));
+      tasks.push_back(t);
+    }
+    if (tasks.empty()) {
+      for (const auto& name : suites::ImplementedTasks()) tasks.push_back(*known.Find(name));
+      for (const auto& r : catalogue.registrations()) tasks.push_back(*known.Find(r.info.name));
+    }
+    return tasks;
+  }
+
+  // Rolls out every task and stores what it measured, task by task (a failure keeps the
+  // tasks measured before it).
+  Result<std::vector<db::MeasuredTag>> Measure(const suites::TaskCatalogue& catalogue,
+                                               const Tasks& tasks) const {
+    EH_ASSIGN_OR_RETURN(auto db, db::Database::Open(common_.db_path));
+    std::vector<db::MeasuredTag> measured;
+    for (const auto* t : tasks) {
+      EH_ASSIGN_OR_RETURN(auto m, MeasureRewardDensity(catalogue, t->name, episodes_, seed_));
+      if (t->suite == "dmc") {  // robot and background pixels exist in the control suite only
+        EH_ASSIGN_OR_RETURN(auto p, MeasurePixelTags(t->name, 1, pixel_steps_, seed_));
+        m.insert(m.end(), p.begin(), p.end());
+      }
+      if (t->suite == "arcade" && planner_episodes_ > 0) {
+        EH_ASSIGN_OR_RETURN(auto p,
+                            MeasurePlannerReturn(t->name, planner_episodes_, seed_, planner_));
+        m.insert(m.end(), p.begin(), p.end());
+      }
+      EH_TRY(db.StoreMeasuredTags(m));
+      measured.insert(measured.end(), m.begin(), m.end());
+    }
+    return measured;
+  }
+
+  // Declared reward density beside the measured fraction of rewarded steps.
+  static TextTable DensityTable(const Tasks& tasks, const std::vector<db::MeasuredTag>& measured) {
     TextTable table;
     table.header = {"task",
                     "declared_reward_density",
@@ -100,8 +129,11 @@ class TagsCommand final : public Command {
       table.rows.push_back(
           {t->name, categories::ToString(t->reward_density), fraction, mean, episodes, check});
     }
-    fmt::print("{}", FormatAligned(table));
-    // Pixel tags: how much of the frame the distractor takes, where the robot sits per setting.
+    return table;
+  }
+
+  // Pixel tags: how much of the frame the distractor takes, where the robot sits per setting.
+  static TextTable PixelTable(const Tasks& tasks, const std::vector<db::MeasuredTag>& measured) {
     TextTable pixels;
     pixels.header = {"task", "distractor_fraction"};
     for (const std::string& c : categories::kCentringNames.Names()) {
@@ -127,8 +159,11 @@ class TagsCommand final : public Command {
       }
       if (any) pixels.rows.push_back(row);
     }
-    if (!pixels.rows.empty()) fmt::print("\n{}", FormatAligned(pixels));
-    // Games: the measured random score beside the one the normalisation uses.
+    return pixels;
+  }
+
+  // Games: the measured random score beside the one the normalisation uses.
+  static TextTable GameTable(const Tasks& tasks, const std::vector<db::MeasuredTag>& measured) {
     TextTable games;
     games.header = {"task",           "random_return",           "normalisation_random",
                     "planner_return", "normalisation_reference", "rewarded_episode_fraction"};
@@ -145,11 +180,9 @@ class TagsCommand final : public Command {
                               fmt::format("{:.2f}", t->normalisation.reference), fraction});
       }
     }
-    if (!games.rows.empty()) fmt::print("\n{}", FormatAligned(games));
-    return kExitOk;
+    return games;
   }
 
- private:
   const CommonOptions& common_;
   bool measure_ = false;
   std::vector<std::string> tasks_;

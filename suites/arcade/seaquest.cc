@@ -143,22 +143,8 @@ int Seaquest::Surface() {
   return reward;
 }
 
-StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
-  StepOutcome out;
-  if (s_.over) {
-    out.terminal = true;
-    return out;
-  }
-  if (s_.enemy_spawn_timer == 0) {
-    SpawnEnemy(rng);
-    s_.enemy_spawn_timer = s_.enemy_spawn_interval;
-  }
-  if (s_.diver_spawn_timer == 0) {
-    SpawnDiver(rng);
-    s_.diver_spawn_timer = kDiverSpawnInterval;
-  }
-
-  // The player: fire (when the gun has cooled down) or move one cell.
+// The player: fire (when the gun has cooled down) or move one cell.
+void Seaquest::MovePlayer(GameAction action) {
   if (action == GameAction::kFire && s_.shot_timer == 0) {
     s_.shots.push_back({s_.row, s_.col, s_.facing_right});
     s_.shot_timer = kShotCooldown;
@@ -173,8 +159,10 @@ StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
   } else if (action == GameAction::kDown) {
     s_.row = std::min(kLowestRow, s_.row + 1);
   }
+}
 
-  // Player bullets move every frame and hit a fish before a sub.
+// Player bullets move every frame and hit a fish before a sub.
+void Seaquest::MoveShots(StepOutcome* out) {
   for (size_t k = s_.shots.size(); k-- > 0;) {
     Bullet& b = s_.shots[k];
     b.col += b.right ? 1 : -1;
@@ -184,7 +172,7 @@ StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
       for (size_t j = 0; j < enemies->size(); ++j) {
         if ((*enemies)[j].row == b.row && (*enemies)[j].col == b.col) {
           enemies->erase(enemies->begin() + static_cast<std::ptrdiff_t>(j));
-          out.reward += 1;
+          out->reward += 1;
           gone = true;
           break;
         }
@@ -192,8 +180,10 @@ StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
     }
     if (gone) s_.shots.erase(s_.shots.begin() + static_cast<std::ptrdiff_t>(k));
   }
+}
 
-  // Divers are picked up on contact while there is room on board.
+// Divers are picked up on contact while there is room on board.
+void Seaquest::MoveDivers() {
   for (size_t k = s_.swimmers.size(); k-- > 0;) {
     Swimmer& d = s_.swimmers[k];
     const bool room = s_.divers < kSeaquestMaxDivers;
@@ -215,10 +205,10 @@ StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
     }
     if (gone) s_.swimmers.erase(s_.swimmers.begin() + static_cast<std::ptrdiff_t>(k));
   }
+}
 
-  MoveEnemies(&s_.subs, /*fire=*/true, &out);
-
-  // Enemy bullets move every frame; contact before or after the move sinks the sub.
+// Enemy bullets move every frame; contact before or after the move sinks the sub.
+void Seaquest::MoveEnemyShots() {
   for (size_t k = s_.enemy_shots.size(); k-- > 0;) {
     Bullet& b = s_.enemy_shots[k];
     if (AtSub(b.row, b.col)) s_.over = true;
@@ -229,14 +219,10 @@ StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
       s_.over = true;
     }
   }
+}
 
-  MoveEnemies(&s_.fish, /*fire=*/false, &out);
-
-  if (s_.enemy_spawn_timer > 0) --s_.enemy_spawn_timer;
-  if (s_.diver_spawn_timer > 0) --s_.diver_spawn_timer;
-  if (s_.shot_timer > 0) --s_.shot_timer;
-
-  // Oxygen: used below the surface; refilled by surfacing with at least one diver on board.
+// Oxygen: used below the surface; refilled by surfacing with at least one diver on board.
+void Seaquest::Breathe(StepOutcome* out) {
   if (s_.oxygen < 0) s_.over = true;
   if (s_.row > 0) {
     --s_.oxygen;
@@ -245,9 +231,37 @@ StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
     if (s_.divers == 0) {
       s_.over = true;
     } else {
-      out.reward += Surface();
+      out->reward += Surface();
     }
   }
+}
+
+StepOutcome Seaquest::Act(GameAction action, Rng* rng) {
+  StepOutcome out;
+  if (s_.over) {
+    out.terminal = true;
+    return out;
+  }
+  if (s_.enemy_spawn_timer == 0) {
+    SpawnEnemy(rng);
+    s_.enemy_spawn_timer = s_.enemy_spawn_interval;
+  }
+  if (s_.diver_spawn_timer == 0) {
+    SpawnDiver(rng);
+    s_.diver_spawn_timer = kDiverSpawnInterval;
+  }
+
+  MovePlayer(action);
+  MoveShots(&out);
+  MoveDivers();
+  MoveEnemies(&s_.subs, /*fire=*/true, &out);
+  MoveEnemyShots();
+  MoveEnemies(&s_.fish, /*fire=*/false, &out);
+  if (s_.enemy_spawn_timer > 0) --s_.enemy_spawn_timer;
+  if (s_.diver_spawn_timer > 0) --s_.diver_spawn_timer;
+  if (s_.shot_timer > 0) --s_.shot_timer;
+
+  Breathe(&out);
   out.terminal = s_.over;
   return out;
 }

@@ -81,6 +81,12 @@ class Seaquest final : public Game {
   bool TakeShotAt(int row, int col);
   // Moves enemies of one kind, ending the game on contact; subs also fire.
   void MoveEnemies(std::vector<Swimmer>* enemies, bool fire, StepOutcome* out);
+  // The steps of one frame, in Act's order.
+  void MovePlayer(GameAction action);  ///< fire, or move one cell
+  void MoveShots(StepOutcome* out);    ///< the player's bullets, and what they hit
+  void MoveDivers();                   ///< divers swim, or are picked up
+  void MoveEnemyShots();               ///< the enemy subs' bullets, and a hit on the sub
+  void Breathe(StepOutcome* out);      ///< oxygen, and surfacing
 
   GameInfo info_;
   bool ramping_;

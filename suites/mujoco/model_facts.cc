@@ -139,6 +139,170 @@ json Rollout(const mjModel& m) {
   return out;
 }
 
+// The facts of every body but the world: parent, mass, inertia and centre of mass.
+json BodyFacts(const mjModel& m, const mjData* d) {
+  json bodies = json::object();
+  Keys body_keys(m, mjOBJ_BODY);
+  for (int b = 1; b < m.nbody; ++b) {
+    bodies[body_keys(b, m.body_parentid[b])] = {
+        {"parent",
+         b > 0 && m.body_parentid[b] > 0 ? Name(m, mjOBJ_BODY, m.body_parentid[b]) : "world"},
+        {"mass", m.body_mass[b]},
+        {"inertia", Vec(m.body_inertia + 3 * b, 3)},
+        {"com", Vec(d->xipos + 3 * b, 3)}};
+  }
+  return bodies;
+}
+
+// The facts of every joint: type, frame at the initial pose, range and limit softness, dynamics.
+json JointFacts(const mjModel& m, const mjData* d) {
+  json joints = json::object();
+  Keys joint_keys(m, mjOBJ_JOINT);
+  for (int j = 0; j < m.njnt; ++j) {
+    const int dof = m.jnt_dofadr[j];
+    joints[joint_keys(j, m.jnt_bodyid[j])] = {
+        {"type", JointTypeName(m.jnt_type[j])},
+        {"body", Name(m, mjOBJ_BODY, m.jnt_bodyid[j])},
+        {"anchor", Vec(d->xanchor + 3 * j, 3)},
+        {"axis", Vec(d->xaxis + 3 * j, 3)},
+        {"limited", m.jnt_limited[j]},
+        {"range", m.jnt_limited[j] ? Vec(m.jnt_range + 2 * j, 2) : json::array()},
+        {"solreflimit", Vec(m.jnt_solref + mjNREF * j, mjNREF)},
+        {"solimplimit", Vec(m.jnt_solimp + mjNIMP * j, mjNIMP)},
+        {"stiffness", m.jnt_stiffness[j]},
+        {"springref", m.qpos_spring[m.jnt_qposadr[j]]},
+        {"damping", m.dof_damping[dof]},
+        {"armature", m.dof_armature[dof]},
+        {"frictionloss", m.dof_frictionloss[dof]},
+        {"margin", m.jnt_margin[j]}};
+  }
+  return joints;
+}
+
+// The facts of every geom: type, size, pose, contact settings, material and drawn colour.
+json GeomFacts(const mjModel& m, const mjData* d) {
+  json geoms = json::object();
+  Keys geom_keys(m, mjOBJ_GEOM);
+  for (int g = 0; g < m.ngeom; ++g) {
+    const int type = m.geom_type[g];
+    json geom = {{"type", GeomTypeName(type)},
+                 {"body", m.geom_bodyid[g] > 0 ? Name(m, mjOBJ_BODY, m.geom_bodyid[g]) : "world"},
+                 {"size", Vec(m.geom_size + 3 * g, SizeCount(type))},
+                 {"pos", Vec(d->geom_xpos + 3 * g, 3)},
+                 {"contype", m.geom_contype[g]},
+                 {"conaffinity", m.geom_conaffinity[g]},
+                 {"condim", m.geom_condim[g]},
+                 {"group", m.geom_group[g]},
+                 {"friction", Vec(m.geom_friction + 3 * g, 3)},
+                 {"solref", Vec(m.geom_solref + mjNREF * g, mjNREF)},
+                 {"solimp", Vec(m.geom_solimp + mjNIMP * g, mjNIMP)},
+                 {"margin", m.geom_margin[g]},
+                 {"material", m.geom_matid[g] >= 0 ? Name(m, mjOBJ_MATERIAL, m.geom_matid[g]) : ""},
+                 {"rgba", DrawnRgba(m, g)}};
+    if (type != mjGEOM_SPHERE) geom["zaxis"] = Axis(d->geom_xmat + 9 * g, 2);
+    if (type == mjGEOM_BOX || type == mjGEOM_ELLIPSOID) {
+      geom["xaxis"] = Axis(d->geom_xmat + 9 * g, 0);
+    }
+    geoms[geom_keys(g, m.geom_bodyid[g])] = std::move(geom);
+  }
+  return geoms;
+}
+
+// The facts of every site: body, type, size, position, material.
+json SiteFacts(const mjModel& m, const mjData* d) {
+  json sites = json::object();
+  Keys site_keys(m, mjOBJ_SITE);
+  for (int s = 0; s < m.nsite; ++s) {
+    sites[site_keys(s, m.site_bodyid[s])] = {
+        {"body", m.site_bodyid[s] > 0 ? Name(m, mjOBJ_BODY, m.site_bodyid[s]) : "world"},
+        {"type", GeomTypeName(m.site_type[s])},
+        {"size", Vec(m.site_size + 3 * s, SizeCount(m.site_type[s]))},
+        {"pos", Vec(d->site_xpos + 3 * s, 3)},
+        {"material", m.site_matid[s] >= 0 ? Name(m, mjOBJ_MATERIAL, m.site_matid[s]) : ""}};
+  }
+  return sites;
+}
+
+// The facts of every camera: body, mode and pose at the initial state, field of view.
+json CameraFacts(const mjModel& m, const mjData* d) {
+  json cameras = json::object();
+  Keys camera_keys(m, mjOBJ_CAMERA);
+  for (int c = 0; c < m.ncam; ++c) {
+    cameras[camera_keys(c, m.cam_bodyid[c])] = {
+        {"index", c},
+        {"body", m.cam_bodyid[c] > 0 ? Name(m, mjOBJ_BODY, m.cam_bodyid[c]) : "world"},
+        {"mode", CameraModeName(m.cam_mode[c])},
+        {"pos", Vec(d->cam_xpos + 3 * c, 3)},
+        {"xmat", Vec(d->cam_xmat + 9 * c, 9)},
+        {"fovy", m.cam_fovy[c]}};
+  }
+  return cameras;
+}
+
+// The facts of every light: body, mode, pose, shadow and colours.
+json LightFacts(const mjModel& m, const mjData* d) {
+  json lights = json::object();
+  Keys light_keys(m, mjOBJ_LIGHT);
+  for (int l = 0; l < m.nlight; ++l) {
+    lights[light_keys(l, m.light_bodyid[l])] = {
+        {"body", m.light_bodyid[l] > 0 ? Name(m, mjOBJ_BODY, m.light_bodyid[l]) : "world"},
+        {"mode", CameraModeName(m.light_mode[l])},
+        {"pos", Vec(d->light_xpos + 3 * l, 3)},
+        {"dir", Vec(d->light_xdir + 3 * l, 3)},
+        {"directional", m.light_directional[l]},
+        {"castshadow", m.light_castshadow[l]},
+        {"diffuse", Vecf(m.light_diffuse + 3 * l, 3)},
+        {"specular", Vecf(m.light_specular + 3 * l, 3)},
+        {"ambient", Vecf(m.light_ambient + 3 * l, 3)}};
+  }
+  return lights;
+}
+
+// The facts of every actuator: its joint, gear, ranges and gain/bias settings.
+json ActuatorFacts(const mjModel& m) {
+  json actuators = json::object();
+  Keys actuator_keys(m, mjOBJ_ACTUATOR);
+  for (int a = 0; a < m.nu; ++a) {
+    const bool joint = m.actuator_trntype[a] == mjTRN_JOINT;
+    actuators[actuator_keys(a, -1)] = {
+        {"joint", joint ? Name(m, mjOBJ_JOINT, m.actuator_trnid[2 * a]) : ""},
+        {"gear", m.actuator_gear[6 * a]},
+        {"ctrllimited", m.actuator_ctrllimited[a]},
+        {"ctrlrange", Vec(m.actuator_ctrlrange + 2 * a, 2)},
+        {"forcelimited", m.actuator_forcelimited[a]},
+        {"dyntype", m.actuator_dyntype[a]},
+        {"gaintype", m.actuator_gaintype[a]},
+        {"biastype", m.actuator_biastype[a]},
+        {"gainprm", Vec(m.actuator_gainprm + mjNGAIN * a, 3)},
+        {"biasprm", Vec(m.actuator_biasprm + mjNBIAS * a, 3)}};
+  }
+  return actuators;
+}
+
+// The facts of every material: colour, lighting coefficients and whether it has a texture.
+json MaterialFacts(const mjModel& m) {
+  json materials = json::object();
+  for (int i = 0; i < m.nmat; ++i) {
+    materials[Name(m, mjOBJ_MATERIAL, i)] = {
+        {"rgba", Vecf(m.mat_rgba + 4 * i, 4)}, {"emission", m.mat_emission[i]},
+        {"specular", m.mat_specular[i]},       {"shininess", m.mat_shininess[i]},
+        {"reflectance", m.mat_reflectance[i]}, {"texrepeat", Vecf(m.mat_texrepeat + 2 * i, 2)},
+        {"texuniform", m.mat_texuniform[i]},   {"texture", m.mat_texid[i] >= 0 ? "yes" : "no"}};
+  }
+
+  return materials;
+}
+
+// The facts of every texture: type and size.
+json TextureFacts(const mjModel& m) {
+  json textures = json::array();
+  for (int i = 0; i < m.ntex; ++i) {
+    textures.push_back(
+        {{"type", m.tex_type[i]}, {"width", m.tex_width[i]}, {"height", m.tex_height[i]}});
+  }
+  return textures;
+}
+
 }  // namespace
 
 json ModelFacts(const mjModel& m) {
@@ -174,132 +338,16 @@ json ModelFacts(const mjModel& m) {
                  {"fovy", m.vis.global.fovy},
                  {"shadowsize", m.vis.quality.shadowsize}};
 
-  json& bodies = f["bodies"] = json::object();
-  Keys body_keys(m, mjOBJ_BODY);
-  for (int b = 1; b < m.nbody; ++b) {
-    bodies[body_keys(b, m.body_parentid[b])] = {
-        {"parent",
-         b > 0 && m.body_parentid[b] > 0 ? Name(m, mjOBJ_BODY, m.body_parentid[b]) : "world"},
-        {"mass", m.body_mass[b]},
-        {"inertia", Vec(m.body_inertia + 3 * b, 3)},
-        {"com", Vec(d->xipos + 3 * b, 3)}};
-  }
-
-  json& joints = f["joints"] = json::object();
-  Keys joint_keys(m, mjOBJ_JOINT);
-  for (int j = 0; j < m.njnt; ++j) {
-    const int dof = m.jnt_dofadr[j];
-    joints[joint_keys(j, m.jnt_bodyid[j])] = {
-        {"type", JointTypeName(m.jnt_type[j])},
-        {"body", Name(m, mjOBJ_BODY, m.jnt_bodyid[j])},
-        {"anchor", Vec(d->xanchor + 3 * j, 3)},
-        {"axis", Vec(d->xaxis + 3 * j, 3)},
-        {"limited", m.jnt_limited[j]},
-        {"range", m.jnt_limited[j] ? Vec(m.jnt_range + 2 * j, 2) : json::array()},
-        {"solreflimit", Vec(m.jnt_solref + mjNREF * j, mjNREF)},
-        {"solimplimit", Vec(m.jnt_solimp + mjNIMP * j, mjNIMP)},
-        {"stiffness", m.jnt_stiffness[j]},
-        {"springref", m.qpos_spring[m.jnt_qposadr[j]]},
-        {"damping", m.dof_damping[dof]},
-        {"armature", m.dof_armature[dof]},
-        {"frictionloss", m.dof_frictionloss[dof]},
-        {"margin", m.jnt_margin[j]}};
-  }
-
-  json& geoms = f["geoms"] = json::object();
-  Keys geom_keys(m, mjOBJ_GEOM);
-  for (int g = 0; g < m.ngeom; ++g) {
-    const int type = m.geom_type[g];
-    json geom = {{"type", GeomTypeName(type)},
-                 {"body", m.geom_bodyid[g] > 0 ? Name(m, mjOBJ_BODY, m.geom_bodyid[g]) : "world"},
-                 {"size", Vec(m.geom_size + 3 * g, SizeCount(type))},
-                 {"pos", Vec(d->geom_xpos + 3 * g, 3)},
-                 {"contype", m.geom_contype[g]},
-                 {"conaffinity", m.geom_conaffinity[g]},
-                 {"condim", m.geom_condim[g]},
-                 {"group", m.geom_group[g]},
-                 {"friction", Vec(m.geom_friction + 3 * g, 3)},
-                 {"solref", Vec(m.geom_solref + mjNREF * g, mjNREF)},
-                 {"solimp", Vec(m.geom_solimp + mjNIMP * g, mjNIMP)},
-                 {"margin", m.geom_margin[g]},
-                 {"material", m.geom_matid[g] >= 0 ? Name(m, mjOBJ_MATERIAL, m.geom_matid[g]) : ""},
-                 {"rgba", DrawnRgba(m, g)}};
-    if (type != mjGEOM_SPHERE) geom["zaxis"] = Axis(d->geom_xmat + 9 * g, 2);
-    if (type == mjGEOM_BOX || type == mjGEOM_ELLIPSOID) {
-      geom["xaxis"] = Axis(d->geom_xmat + 9 * g, 0);
-    }
-    geoms[geom_keys(g, m.geom_bodyid[g])] = std::move(geom);
-  }
-
-  json& sites = f["sites"] = json::object();
-  Keys site_keys(m, mjOBJ_SITE);
-  for (int s = 0; s < m.nsite; ++s) {
-    sites[site_keys(s, m.site_bodyid[s])] = {
-        {"body", m.site_bodyid[s] > 0 ? Name(m, mjOBJ_BODY, m.site_bodyid[s]) : "world"},
-        {"type", GeomTypeName(m.site_type[s])},
-        {"size", Vec(m.site_size + 3 * s, SizeCount(m.site_type[s]))},
-        {"pos", Vec(d->site_xpos + 3 * s, 3)},
-        {"material", m.site_matid[s] >= 0 ? Name(m, mjOBJ_MATERIAL, m.site_matid[s]) : ""}};
-  }
-
-  json& cameras = f["cameras"] = json::object();
-  Keys camera_keys(m, mjOBJ_CAMERA);
-  for (int c = 0; c < m.ncam; ++c) {
-    cameras[camera_keys(c, m.cam_bodyid[c])] = {
-        {"index", c},
-        {"body", m.cam_bodyid[c] > 0 ? Name(m, mjOBJ_BODY, m.cam_bodyid[c]) : "world"},
-        {"mode", CameraModeName(m.cam_mode[c])},
-        {"pos", Vec(d->cam_xpos + 3 * c, 3)},
-        {"xmat", Vec(d->cam_xmat + 9 * c, 9)},
-        {"fovy", m.cam_fovy[c]}};
-  }
-
-  json& lights = f["lights"] = json::object();
-  Keys light_keys(m, mjOBJ_LIGHT);
-  for (int l = 0; l < m.nlight; ++l) {
-    lights[light_keys(l, m.light_bodyid[l])] = {
-        {"body", m.light_bodyid[l] > 0 ? Name(m, mjOBJ_BODY, m.light_bodyid[l]) : "world"},
-        {"mode", CameraModeName(m.light_mode[l])},
-        {"pos", Vec(d->light_xpos + 3 * l, 3)},
-        {"dir", Vec(d->light_xdir + 3 * l, 3)},
-        {"directional", m.light_directional[l]},
-        {"castshadow", m.light_castshadow[l]},
-        {"diffuse", Vecf(m.light_diffuse + 3 * l, 3)},
-        {"specular", Vecf(m.light_specular + 3 * l, 3)},
-        {"ambient", Vecf(m.light_ambient + 3 * l, 3)}};
-  }
-
-  json& actuators = f["actuators"] = json::object();
-  Keys actuator_keys(m, mjOBJ_ACTUATOR);
-  for (int a = 0; a < m.nu; ++a) {
-    const bool joint = m.actuator_trntype[a] == mjTRN_JOINT;
-    actuators[actuator_keys(a, -1)] = {
-        {"joint", joint ? Name(m, mjOBJ_JOINT, m.actuator_trnid[2 * a]) : ""},
-        {"gear", m.actuator_gear[6 * a]},
-        {"ctrllimited", m.actuator_ctrllimited[a]},
-        {"ctrlrange", Vec(m.actuator_ctrlrange + 2 * a, 2)},
-        {"forcelimited", m.actuator_forcelimited[a]},
-        {"dyntype", m.actuator_dyntype[a]},
-        {"gaintype", m.actuator_gaintype[a]},
-        {"biastype", m.actuator_biastype[a]},
-        {"gainprm", Vec(m.actuator_gainprm + mjNGAIN * a, 3)},
-        {"biasprm", Vec(m.actuator_biasprm + mjNBIAS * a, 3)}};
-  }
-
-  json& materials = f["materials"] = json::object();
-  for (int i = 0; i < m.nmat; ++i) {
-    materials[Name(m, mjOBJ_MATERIAL, i)] = {
-        {"rgba", Vecf(m.mat_rgba + 4 * i, 4)}, {"emission", m.mat_emission[i]},
-        {"specular", m.mat_specular[i]},       {"shininess", m.mat_shininess[i]},
-        {"reflectance", m.mat_reflectance[i]}, {"texrepeat", Vecf(m.mat_texrepeat + 2 * i, 2)},
-        {"texuniform", m.mat_texuniform[i]},   {"texture", m.mat_texid[i] >= 0 ? "yes" : "no"}};
-  }
+  f["bodies"] = BodyFacts(m, d);
+  f["joints"] = JointFacts(m, d);
+  f["geoms"] = GeomFacts(m, d);
+  f["sites"] = SiteFacts(m, d);
+  f["cameras"] = CameraFacts(m, d);
+  f["lights"] = LightFacts(m, d);
+  f["actuators"] = ActuatorFacts(m);
+  f["materials"] = MaterialFacts(m);
   f["rollout"] = Rollout(m);
-  json& textures = f["textures"] = json::array();
-  for (int i = 0; i < m.ntex; ++i) {
-    textures.push_back(
-        {{"type", m.tex_type[i]}, {"width", m.tex_width[i]}, {"height", m.tex_height[i]}});
-  }
+  f["textures"] = TextureFacts(m);
   return f;
 }
 
