@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "tests/support/temp_folder.h"
+
 namespace eh {
 namespace {
 
@@ -16,16 +18,8 @@ namespace fs = std::filesystem;
 class AtomicWrite : public ::testing::Test {
  protected:
   void SetUp() override {
-    char tmpl[] = "/tmp/eh_files_test_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    victim_ = dir_ + "/victim";
     std::ofstream(victim_) << "theirs";
     chmod(victim_.c_str(), 0600);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
   }
   static std::string Text(const std::string& path) {
     std::ifstream in(path);
@@ -33,7 +27,9 @@ class AtomicWrite : public ::testing::Test {
     s << in.rdbuf();
     return s.str();
   }
-  std::string dir_, victim_;
+  const eh::testing::TempFolder folder_{"eh_files_test_"};
+  const std::string dir_ = folder_.path().string();
+  const std::string victim_ = dir_ + "/victim";
 };
 
 TEST_F(AtomicWrite, WritesTheFileWithItsModeAndLeavesNoTemporary) {

@@ -13,12 +13,14 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "cli_runner.h"
 #include "db_reader.h"
+#include "tests/support/temp_folder.h"
 
 namespace e2e {
 
@@ -42,20 +44,16 @@ class CliFixture : public ::testing::Test {
         under_tmpdir_(under_tmpdir),
         db_name_(std::move(db_name)) {}
 
-  /// Creates the test's directory with mkdtemp and names the database in it.
+  /// Creates the test's directory (a TempFolder) and names the database in it.
   void SetUp() override {
     const char* base = under_tmpdir_ ? std::getenv("TMPDIR") : nullptr;
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/" + prefix_ + "-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
+    folder_.emplace(prefix_ + "-", std::string(base && *base ? base : "/tmp"));
+    dir_ = folder_->path().string();
     db_ = dir_ + "/" + db_name_;
   }
 
   /// Removes the test's directory and everything in it.
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
+  void TearDown() override { folder_.reset(); }
 
   /// Arguments appended to every command (a test's own registration files, say); none here.
   virtual std::vector<std::string> CommonArgs() const { return {}; }
@@ -97,6 +95,7 @@ class CliFixture : public ::testing::Test {
   std::string db_;   ///< the database path in it
 
  private:
+  std::optional<eh::testing::TempFolder> folder_;
   std::string prefix_;
   std::chrono::milliseconds timeout_;
   bool under_tmpdir_;

@@ -1,4 +1,4 @@
-add_executable(harness_tests schedule_test.cc runner_test.cc plan_test.cc tags_test.cc
+add_executable(harness_tests schedule_test.cc runner_test.cc plan_test.cc tag_measure_test.cc
                              exit_codes_test.cc
                              contact_sheet_test.cc external_plan_test.cc slurm_test.cc)
 target_link_libraries(harness_tests PRIVATE eh_harness GTest::gtest_main)

@@ -2,10 +2,12 @@
 
 #include <cairo.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdint>
 #include <cstring>
+#include <string>
+
+#include "tests/support/temp_folder.h"
 
 namespace eh::harness {
 namespace {
@@ -43,9 +45,8 @@ TEST(ContactSheet, RendersARealEpisodeToPng) {
     }
   }
   EXPECT_GT(differing, 20);
-  char dir[] = "/tmp/eh_sheet_XXXXXX";
-  ASSERT_NE(mkdtemp(dir), nullptr);
-  const std::string path = std::string(dir) + "/sheet.png";
+  const eh::testing::TempFolder dir("eh_sheet_");
+  const std::string path = (dir.path() / "sheet.png").string();
   ASSERT_TRUE(WritePng(*sheet, path));
   // Read back with cairo's own PNG decoder (libpng), pixel for pixel.
   cairo_surface_t* back = cairo_image_surface_create_from_png(path.c_str());
@@ -67,9 +68,7 @@ TEST(ContactSheet, RendersARealEpisodeToPng) {
   }
   cairo_surface_destroy(back);
   EXPECT_EQ(mismatched, 0);
-  unlink(path.c_str());
-  rmdir(dir);
-  EXPECT_FALSE(WritePng(*sheet, std::string(dir) + "/missing-dir/sheet.png"));
+  EXPECT_FALSE(WritePng(*sheet, (dir.path() / "missing-dir" / "sheet.png").string()));
   req.task = "dmc/cartpole-swingpu";
   EXPECT_FALSE(RenderContactSheet(req));
 }

@@ -14,6 +14,7 @@
 #include "harness/plan.h"
 #include "results_db/episode_journal.h"
 #include "suites/registry.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::harness {
 namespace {
@@ -78,13 +79,6 @@ TEST(PlayEpisode, RejectsMalformedActions) {
 
 class RunnerOnFile : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/eh_runner_test_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override { (void)!system(("rm -rf " + dir_).c_str()); }
-
   RunConfig Config() {
     PlanRequest r;
     r.category = "C8";
@@ -110,7 +104,8 @@ class RunnerOnFile : public ::testing::Test {
     return *db->Episodes(*id);
   }
 
-  std::string dir_;
+  const eh::testing::TempFolder folder_{"eh_runner_test_"};
+  const std::string dir_ = folder_.path().string();
 };
 
 TEST_F(RunnerOnFile, StoresTheWholeScheduleAndFinishes) {

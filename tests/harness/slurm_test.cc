@@ -4,7 +4,6 @@
 #include "harness/slurm.h"
 
 #include <gtest/gtest.h>
-#include <stdlib.h>
 #include <sys/stat.h>
 
 #include <filesystem>
@@ -17,6 +16,7 @@
 #include "harness/runner.h"
 #include "harness/slurm_backend.h"
 #include "results_db/merge.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::harness::slurm {
 namespace {
@@ -29,14 +29,7 @@ const std::string kHostile = "we ird'\"$(touch PWNED)`touch PWNED2`$HOME*;x\nlin
 
 class SlurmScriptTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/evalharness-slurm-test-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    root_ = tmpl;
-    dir_ = root_ + "/" + kHostile;
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(root_); }
+  void SetUp() override { fs::create_directories(dir_); }
 
   // A stand-in for evalharness that writes each argument it gets followed by a NUL.
   std::string ArgPrinter() {
@@ -46,8 +39,9 @@ class SlurmScriptTest : public ::testing::Test {
     return path;
   }
 
-  std::string root_;
-  std::string dir_;
+  const eh::testing::TempFolder folder_{"evalharness-slurm-test-"};
+  const std::string root_ = folder_.path().string();
+  const std::string dir_ = root_ + "/" + kHostile;
 };
 
 std::vector<std::string> SplitNul(const std::string& s) {

@@ -15,6 +15,7 @@
 
 #include "results_db/query_json.h"
 #include "results_db/schema.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::db {
 namespace {
@@ -313,17 +314,9 @@ TEST(Database, MissingRunsAreNotFound) {
 
 class FileDatabase : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/eh_db_test_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    path_ = dir_ + "/results.db";
-  }
-  void TearDown() override {
-    for (const char* suffix : {"", "-wal", "-shm"}) unlink((path_ + suffix).c_str());
-    rmdir(dir_.c_str());
-  }
-  std::string dir_, path_;
+  const eh::testing::TempFolder folder_{"eh_db_test_"};
+  const std::string dir_ = folder_.path().string();
+  const std::string path_ = dir_ + "/results.db";
 };
 
 TEST_F(FileDatabase, ReadOnlyConnectionsCannotWrite) {
@@ -606,9 +599,8 @@ TEST(DatabaseImport, ADuplicateRunAbortsTheWholeImport) {
 }
 
 TEST(DatabaseImport, AVersion2FileMigratesAdditively) {
-  char tmpl[] = "/tmp/eh_db_v2_XXXXXX";
-  ASSERT_NE(mkdtemp(tmpl), nullptr);
-  const std::string path = std::string(tmpl) + "/v2.db";
+  const eh::testing::TempFolder dir("eh_db_v2_");
+  const std::string path = (dir.path() / "v2.db").string();
   {
     // A file as a v2 build left it: migrations 1 and 2 only, with one run.
     SQLite::Database raw(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
@@ -633,7 +625,6 @@ TEST(DatabaseImport, AVersion2FileMigratesAdditively) {
   EXPECT_EQ(db->ListRuns()->size(), 1u);
   EXPECT_TRUE(db->Imports()->empty());
   ASSERT_TRUE(db->ImportRuns({0, "paper", "a.csv", "csv", 0, 0}, {Imported(0, 1.0, 2)}));
-  std::system(("rm -rf " + std::string(tmpl)).c_str());
 }
 
 TEST(QueryJson, TextThatIsNotUtf8IsPrintedWithReplacementCharacters) {

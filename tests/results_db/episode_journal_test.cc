@@ -11,6 +11,7 @@
 #include <string>
 
 #include "results_db/database.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::db {
 namespace {
@@ -19,14 +20,6 @@ namespace fs = std::filesystem;
 
 class Journal : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/eh_journal_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    db_path_ = dir_ + "/x.db";
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   static EpisodeRecord Episode(const std::string& phase, int64_t idx, double ret) {
     EpisodeRecord e;
     e.phase = *kPhaseNames.Find(phase);
@@ -48,7 +41,9 @@ class Journal : public ::testing::Test {
     return *db.EnsureRun(spec);
   }
 
-  std::string dir_, db_path_;
+  const eh::testing::TempFolder folder_{"eh_journal_"};
+  const std::string dir_ = folder_.path().string();
+  const std::string db_path_ = dir_ + "/x.db";
 };
 
 TEST_F(Journal, RecordsComeBackBitForBitInOrder) {

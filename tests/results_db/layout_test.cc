@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "results_db/database.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::db {
 namespace {
@@ -16,17 +17,8 @@ namespace fs = std::filesystem;
 class Layout : public ::testing::Test {
  protected:
   void SetUp() override {
-    char tmpl[] = "/tmp/eh_layout_test_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    db_ = dir_ + "/r.db";
-    victim_ = dir_ + "/victim";
     fs::create_directory(victim_);
     std::ofstream(victim_ + "/keep") << "not the harness's";
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
   }
   // Whether the victim folder still holds exactly its one file, untouched.
   bool VictimIntact() const {
@@ -40,7 +32,10 @@ class Layout : public ::testing::Test {
     std::getline(in, text);
     return n == 1 && text == "not the harness's";
   }
-  std::string dir_, db_, victim_;
+  const eh::testing::TempFolder folder_{"eh_layout_test_"};
+  const std::string dir_ = folder_.path().string();
+  const std::string db_ = dir_ + "/r.db";
+  const std::string victim_ = dir_ + "/victim";
 };
 
 TEST_F(Layout, EveryPathIsNamedFromTheDatabaseAndTheRun) {

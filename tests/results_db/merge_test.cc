@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "results_db/database.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::db {
 namespace {
@@ -73,17 +74,10 @@ int64_t Count(Database& db, const std::string& sql) {
 
 class MergeTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/evalharness-merge-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // Writes a shard file holding one run and closes it (as a finished task does).
   std::string Shard(const std::string& name, int64_t seed,
                     const std::vector<EpisodeRecord>& episodes, RunStatus status) {
-    const std::string path = dir_ + "/" + name;
+    std::string path = dir_ + "/" + name;
     auto db = Database::Open(path);
     EXPECT_TRUE(db) << db.error().message;
     if (db) StoreRun(*db, seed, episodes, status);
@@ -94,7 +88,8 @@ class MergeTest : public ::testing::Test {
     return [this](const std::string& w) { warnings_.push_back(w); };
   }
 
-  std::string dir_;
+  const eh::testing::TempFolder folder_{"evalharness-merge-"};
+  const std::string dir_ = folder_.path().string();
   std::vector<std::string> warnings_;
 };
 

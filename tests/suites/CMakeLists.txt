@@ -1,5 +1,7 @@
 # Unit and behaviour tests of the environments library (tolerance, loading, rendering, the seven
-# control-suite tasks).
+# control-suite tasks). Their helpers (mujoco_guard.*, dmc_test_support.h,
+# arcade/arcade_test_support.h) serve these tests only and stay here; tests/support/ holds those
+# of more than one folder.
 add_executable(suites_tests
   pixel_stats_test.cc
   tolerance_test.cc

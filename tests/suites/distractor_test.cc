@@ -14,11 +14,10 @@
 #include "suites/dmc/cartpole.h"
 #include "suites/dmc/dmc_task.h"
 #include "suites/registry.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::suites::distractor {
 namespace {
-
-namespace fs = std::filesystem;
 
 constexpr int kSize = 48;
 // Small caps keep decoding (four opencv-doc clips) to a few tens of milliseconds per library.
@@ -59,21 +58,6 @@ Action Act(double u) {
 const uint8_t* Newest(const TimeStep& ts, int frame_stack) {
   return ts.observation.pixels.data() + static_cast<size_t>(frame_stack - 1) * 3 * kSize * kSize;
 }
-
-// A temporary folder removed when the test ends.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "eh_videos_XXXXXX").string();
-    path = mkdtemp(pattern.data());
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-};
 
 TEST(VideoLibrary, DecodesTheOpencvDocClips) {
   auto library = VideoLibrary::Load(Videos(), kSize, 32);
@@ -116,17 +100,17 @@ TEST(VideoLibrary, MissingEmptyAndUndecodableFoldersAreInvalid) {
   EXPECT_NE(missing.error().message.find("'/nonexistent/videos' does not exist"), std::string::npos)
       << missing.error().message;
 
-  TempDir dir;
-  std::ofstream(dir.path / "notes.txt") << "not a clip";
-  auto empty = VideoLibrary::Load(DistractorOptions{dir.path.string(), false, 10}, 32, 32);
+  const eh::testing::TempFolder dir("eh_videos_");
+  std::ofstream(dir.path() / "notes.txt") << "not a clip";
+  auto empty = VideoLibrary::Load(DistractorOptions{dir.path().string(), false, 10}, 32, 32);
   ASSERT_FALSE(empty);
   EXPECT_EQ(empty.error().code, ErrorCode::kInvalidArgument);
   EXPECT_NE(empty.error().message.find("holds no clip"), std::string::npos)
       << empty.error().message;
-  EXPECT_NE(empty.error().message.find(dir.path.string()), std::string::npos);
+  EXPECT_NE(empty.error().message.find(dir.path().string()), std::string::npos);
 
-  std::ofstream(dir.path / "broken.avi") << "this is not a video";
-  const DistractorOptions broken{dir.path.string(), false, 10};
+  std::ofstream(dir.path() / "broken.avi") << "this is not a video";
+  const DistractorOptions broken{dir.path().string(), false, 10};
   auto undecodable = VideoLibrary::Load(broken, 32, 32);
   ASSERT_FALSE(undecodable);
   EXPECT_NE(undecodable.error().message.find("no clip OpenCV can decode"), std::string::npos)

@@ -1,6 +1,5 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +8,7 @@
 #include "agents/learners/der/der_agent.h"
 #include "agents/learners/der/der_learner.h"
 #include "agents/registry.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::agents::der {
 namespace {
@@ -342,9 +342,7 @@ TEST_F(DerLearnerTest, StateAgentIsSeededAndLearnsABandit) {
 // restores the file and plays the same episodes (noise, priorities, β's step count and the
 // online and target networks all came back), and both go on alike.
 TEST_F(DerLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("eh_der_ckpt_" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
+  const eh::testing::TempFolder dir("eh_der_ckpt_");
   for (auto flavour : kAllFlavours) {
     SCOPED_TRACE(kDerFlavourNames.ToString(flavour));
     // CURL learns from pixels only; its momentum networks come back too.
@@ -360,7 +358,7 @@ TEST_F(DerLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
     auto* ca = dynamic_cast<Checkpointing*>(a->get());
     ASSERT_NE(ca, nullptr);
     Play(**a, spec, 4);  // past init_steps and a target copy
-    const std::string path = (dir / kDerFlavourNames.ToString(flavour)).string();
+    const std::string path = (dir.path() / kDerFlavourNames.ToString(flavour)).string();
     ASSERT_TRUE(ca->Checkpoint(path));
     const auto continued = Play(**a, spec, 4);
     auto b = MakeDerAgent(ctx, flavour);
@@ -374,14 +372,11 @@ TEST_F(DerLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {
     ASSERT_FALSE(wrong);
     EXPECT_EQ(wrong.error().code, ErrorCode::kNotFound);
   }
-  std::filesystem::remove_all(dir);
 }
 
 TEST_F(DerLearnerTest, Bf16PixelAgentResumesExactlyFromACheckpoint) {
   if (auto why = PrecisionUnsupportedBecause(Precision::kBf16); !why.empty()) GTEST_SKIP() << why;
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("eh_der_bf16_ckpt_" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
+  const eh::testing::TempFolder dir("eh_der_bf16_ckpt_");
   const auto spec = WithPixels(StateSpec(), 25);
   auto ctx = SmallContext(spec, 17);
   ctx.config["precision"] = "bf16";
@@ -390,14 +385,13 @@ TEST_F(DerLearnerTest, Bf16PixelAgentResumesExactlyFromACheckpoint) {
   ASSERT_TRUE(a) << a.error().message;
   auto* ca = dynamic_cast<Checkpointing*>(a->get());
   Play(**a, spec, 4);
-  const std::string path = (dir / "der").string();
+  const std::string path = (dir.path() / "der").string();
   ASSERT_TRUE(ca->Checkpoint(path));
   const auto continued = Play(**a, spec, 4);
   auto b = MakeDerAgent(ctx, DerFlavour::kDer);
   ASSERT_TRUE(b);
   ASSERT_TRUE(dynamic_cast<Checkpointing*>(b->get())->Restore(path));
   EXPECT_EQ(Play(**b, spec, 4), continued);
-  std::filesystem::remove_all(dir);
 }
 
 TEST_F(DerLearnerTest, PixelAgentTrainsUnderShiftAndIntensity) {

@@ -1,9 +1,9 @@
 // ParseJsonText: a user's JSON file parsed, or where and why it is not JSON.
+#include "common/json_depth.h"
+
 #include <gtest/gtest.h>
 
 #include <string>
-
-#include "common/json_depth.h"
 
 namespace eh {
 namespace {

@@ -1,3 +1,7 @@
+// common/enum_names.h: every enum's {value, name} table, in every library that owns one
+// (categories, results_db, suites, agents, reports, harness). The tables live beside their enums,
+// so this binary links eh_harness, the one library that reaches all of them, and is kept apart
+// from common_tests, which links eh_common alone.
 #include "common/enum_names.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,6 @@
 // shapes, which parameters each loss moves, seeding and exact resume of the agents.
 #include <ATen/CPUGeneratorImpl.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -11,6 +10,7 @@
 #include "agents/learners/dreamer/dreamer_agent.h"
 #include "agents/learners/dreamer/dreamer_learner.h"
 #include "agents/registry.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::agents::dreamer {
 namespace {
@@ -465,15 +465,13 @@ TEST(DreamerAgents, EachResumesExactlyFromACheckpoint) {
   for (auto flavour : {DreamerFlavour::kDreamer, DreamerFlavour::kTia}) {
     const std::string name(kDreamerFlavourNames.ToString(flavour));
     const auto spec = PixelSpec(false);
-    const auto dir = std::filesystem::temp_directory_path() /
-                     ("eh_dreamer_ckpt_" + std::to_string(getpid()) + "_" + name);
-    std::filesystem::create_directories(dir);
+    const eh::testing::TempFolder dir("eh_dreamer_ckpt_" + name + "_");
     auto ctx = SmallContext(spec, 21);
     ctx.run_key = "hash:21";
     auto a = MakeDreamerAgent(ctx, flavour);
     ASSERT_TRUE(a) << a.error().message;
     Play(**a, spec, 2);
-    const std::string path = (dir / "ckpt").string();
+    const std::string path = (dir.path() / "ckpt").string();
     auto* ca = dynamic_cast<Checkpointing*>(a->get());
     ASSERT_TRUE(ca->WantsCheckpoints());
     auto saved = ca->Checkpoint(path);
@@ -484,7 +482,6 @@ TEST(DreamerAgents, EachResumesExactlyFromACheckpoint) {
     auto restored = dynamic_cast<Checkpointing*>(b->get())->Restore(path);
     ASSERT_TRUE(restored) << name << ": " << restored.error().message;
     EXPECT_EQ(Play(**b, spec, 2), continued) << name;
-    std::filesystem::remove_all(dir);
   }
 }
 

@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -9,6 +8,7 @@
 #include "agents/learners/sac/sac_agent.h"
 #include "agents/learners/sac/sac_learner.h"
 #include "agents/registry.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::agents::sac {
 namespace {
@@ -987,9 +987,7 @@ TEST(SacRegistry, AllSacFlavoursAreRegistered) {
 void ExpectExactResume(const suites::EnvSpec& spec, SacFlavour flavour,
                        const nlohmann::json& extra = nlohmann::json::object()) {
   const std::string name = kSacFlavourNames.ToString(flavour);
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("eh_sac_ckpt_" + std::to_string(getpid()) + "_" + name);
-  std::filesystem::create_directories(dir);
+  const eh::testing::TempFolder dir("eh_sac_ckpt_" + name + "_");
   auto ctx = SmallContext(spec, 31);
   ctx.config.update(extra);
   ctx.run_key = "hash:31";
@@ -999,7 +997,7 @@ void ExpectExactResume(const suites::EnvSpec& spec, SacFlavour flavour,
   ASSERT_NE(ca, nullptr);
   EXPECT_TRUE(ca->WantsCheckpoints());
   Play(**a, spec, 2);
-  const std::string path = (dir / "step").string();
+  const std::string path = (dir.path() / "step").string();
   auto saved = ca->Checkpoint(path);
   ASSERT_TRUE(saved) << saved.error().message;
   EXPECT_TRUE(*saved);
@@ -1022,7 +1020,6 @@ void ExpectExactResume(const suites::EnvSpec& spec, SacFlavour flavour,
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().message.find("written for run 'hash:31'"), std::string::npos)
       << refused.error().message;
-  std::filesystem::remove_all(dir);
 }
 
 TEST_F(SacLearnerTest, EveryFlavourResumesExactlyFromACheckpoint) {

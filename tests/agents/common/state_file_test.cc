@@ -1,7 +1,6 @@
 #include "agents/common/state_file.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +9,7 @@
 
 #include "agents/common/prioritized.h"
 #include "agents/common/replay.h"
+#include "tests/support/temp_folder.h"
 
 namespace eh::agents {
 namespace {
@@ -18,15 +18,6 @@ namespace fs = std::filesystem;
 
 class StateFileTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("eh_state_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-    path_ = (dir_ / "ckpt").string();
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // A small file: a value, a vector, a string and a generator.
   void WriteSample(const CheckpointIdentity& id) {
     auto w = StateWriter::Create(path_, id);
@@ -42,8 +33,8 @@ class StateFileTest : public ::testing::Test {
     EXPECT_EQ(*bytes, static_cast<int64_t>(fs::file_size(path_)));
   }
 
-  fs::path dir_;
-  std::string path_;
+  const eh::testing::TempFolder dir_{"eh_state_"};
+  const std::string path_ = (dir_.path() / "ckpt").string();
   const CheckpointIdentity id_{"baseline", "abc123:0"};
 };
 

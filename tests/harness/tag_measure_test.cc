@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "harness/tag_measure.h"
+
+#include <gtest/gtest.h>
 
 namespace eh::harness {
 namespace {
