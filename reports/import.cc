@@ -207,6 +207,173 @@ void FinishCurve(db::ImportedRun* run) {
   run->spec.eval_every = every > 0 ? every : run->spec.budget_steps;
 }
 
+// The document's format: `format`, or with "auto" "json" when its first non-blank character
+// opens an array or object and "csv" otherwise; an unknown name is an error.
+Result<std::string> ResolveFormat(const std::string& text, const std::string& format) {
+  std::string fmt_name = format;
+  if (fmt_name == "auto") {
+    const auto first = text.find_first_not_of(" \t\r\n");
+    fmt_name =
+        first != std::string::npos && (text[first] == '[' || text[first] == '{') ? "json" : "csv";
+  }
+  if (fmt_name != "csv" && fmt_name != "json") {
+    return Fail(ErrorCode::kInvalidArgument,
+                UnknownNameMessage("import format", fmt_name, {"csv", "json", "auto"}));
+  }
+  return fmt_name;
+}
+
+// Checks the source's name and the document's bytes before any row is read.
+Status CheckSourceAndText(const std::string& text, const std::string& source) {
+  if (Trim(source).empty()) {
+    return Fail(ErrorCode::kInvalidArgument, "the import source must not be empty");
+  }
+  // Names and sources are stored as text and written into JSON settings: refuse bytes that are
+  // not UTF-8 up front, pointing at the first one, rather than storing text nothing can print.
+  if (auto bad = FirstInvalidUtf8(text)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                fmt::format("{}: not UTF-8 (save the file as UTF-8)", DescribeOffset(text, *bad)));
+  }
+  EH_TRY(CheckName("import source", source, NameKind::kText));
+  return {};
+}
+
+// The row's field `name`, or "" when the row does not have it.
+std::string Field(const RawRow& r, const char* name) {
+  auto it = r.fields.find(name);
+  return it == r.fields.end() ? std::string() : it->second;
+}
+
+// The row's pipeline (augmentation, distractor, centring) into `spec` where given, each bad
+// value's message into `bad`.
+void ParsePipeline(const RawRow& r, db::RunSpec* spec, std::vector<std::string>* bad) {
+  if (!Field(r, "augmentation").empty()) {
+    if (auto a = categories::ParseAugmentation(Field(r, "augmentation")); !a) {
+      bad->push_back(a.error().message);
+    } else {
+      spec->augmentation = categories::ToString(*a);
+    }
+  }
+  if (!Field(r, "distractor").empty()) {
+    if (auto d = categories::ParseDistractor(Field(r, "distractor")); !d) {
+      bad->push_back(d.error().message);
+    } else {
+      spec->distractor = categories::ToString(*d);
+    }
+  }
+  if (!Field(r, "centring").empty()) {
+    if (auto c = categories::ParseCentring(Field(r, "centring")); !c) {
+      bad->push_back(c.error().message);
+    } else {
+      spec->centring = categories::ToString(*c);
+    }
+  }
+}
+
+// The run a row describes, each problem with its fields into `bad` (in column order);
+// `*step` gets a learning-curve row's evaluation step (-1: a final score).
+db::ImportedRun RunOfRow(const RawRow& r, const categories::TaskTable& tasks, int64_t* step,
+                         std::vector<std::string>* bad) {
+  auto field = [&](const char* name) { return Field(r, name); };
+  db::ImportedRun run;
+  run.line = r.line;
+  run.spec.agent = field("agent");
+  // Published names carry '+', '*' and spaces ("SAC+AE", "SPR**"): a label, not an
+  // identifier, but never a control character (a NUL would show as a second "random").
+  if (run.spec.agent.empty()) {
+    bad->push_back("missing agent");
+  } else if (auto named = CheckName("agent", run.spec.agent, NameKind::kLabel); !named) {
+    bad->push_back(named.error().message);
+  }
+  run.spec.task = field("task");
+  if (run.spec.task.empty()) {
+    bad->push_back("missing task");
+  } else if (auto t = tasks.Find(run.spec.task); !t) {
+    bad->push_back(t.error().message);
+  }
+  if (!ParseInt(field("seed"), &run.spec.seed)) {
+    bad->push_back(fmt::format("seed '{}' is not an integer", field("seed")));
+  }
+  if (!ParseDouble(field("score"), &run.score)) {
+    bad->push_back(fmt::format("score '{}' is not a finite number", field("score")));
+  } else if (std::fabs(run.score) > kMaxImportedScore) {
+    // Far beyond any return a task gives; the statistics of such a value overflow.
+    bad->push_back(fmt::format("score '{}' is outside ±{:g}", field("score"), kMaxImportedScore));
+  }
+  if (!field("steps").empty() &&
+      (!ParseInt(field("steps"), &run.spec.budget_steps) || run.spec.budget_steps < 0)) {
+    bad->push_back(fmt::format("steps '{}' is not a non-negative integer", field("steps")));
+  }
+  *step = -1;
+  if (!field("step").empty() && (!ParseInt(field("step"), step) || *step < 0)) {
+    bad->push_back(fmt::format("step '{}' is not a non-negative integer", field("step")));
+  }
+  ParsePipeline(r, &run.spec, bad);
+  run.family = field("family");
+  if (!run.family.empty()) {
+    if (auto named = CheckName("family", run.family, NameKind::kLabel); !named) {
+      bad->push_back(named.error().message);
+    }
+  }
+  return run;
+}
+
+// The rows imported so far, by natural key: where each key was first seen, and which run
+// collects a learning curve's rows.
+struct ImportIndex {
+  std::map<std::string, int64_t> seen;  ///< natural key (with a curve row's step) -> first line
+  /// natural key -> index in `out` of the run whose curve rows it collects; nullopt for a run
+  /// imported as one final score.
+  std::map<std::string, std::optional<size_t>> curve_of;
+};
+
+// Gives a valid row's run its settings and keys it: a duplicate, or a run whose rows mix curve
+// points with a final score, goes into `bad`; true when the row is one more point of a curve
+// already in `out`, where it is added.
+bool KeyRow(db::ImportedRun* run, int64_t step, int64_t line, const std::string& source,
+            ImportIndex* index, std::vector<db::ImportedRun>* out, std::vector<std::string>* bad) {
+  const nlohmann::json settings = {{"agent", run->spec.agent},
+                                   {"task", run->spec.task},
+                                   {"distractor", run->spec.distractor},
+                                   {"centring", run->spec.centring},
+                                   {"augmentation", run->spec.augmentation},
+                                   {"steps", run->spec.budget_steps},
+                                   {"imported_from", source}};
+  run->spec.config_json = settings.dump();
+  const std::string key = run->spec.config_json + "#" + std::to_string(run->spec.seed);
+  // A learning curve is several rows of one run, told apart by their step.
+  const std::string row_key = step < 0 ? key : key + "@" + std::to_string(step);
+  if (auto [it, fresh] = index->seen.emplace(row_key, line); !fresh) {
+    bad->push_back(fmt::format("duplicate of line {} (same agent, task, seed, pipeline, steps{})",
+                               it->second, step < 0 ? "" : ", step"));
+  }
+  const auto earlier = index->curve_of.find(key);
+  if (earlier != index->curve_of.end() && (step >= 0) != earlier->second.has_value()) {
+    bad->push_back("a run's rows either all have a step (a learning curve) or none has");
+  }
+  if (bad->empty() && step >= 0) {
+    if (earlier != index->curve_of.end()) {
+      (*out)[*earlier->second].curve.push_back({step, run->score});
+      return true;
+    }
+    index->curve_of[key] = out->size();
+    run->curve.push_back({step, run->score});
+  } else if (bad->empty()) {
+    index->curve_of[key] = std::nullopt;
+  }
+  return false;
+}
+
+// The error of an import with bad rows: how many, and the first kMaxListedErrors of them.
+std::string BadRowsMessage(const std::vector<std::string>& errors) {
+  std::string msg = fmt::format("{} bad row(s); nothing was imported:", errors.size());
+  for (size_t i = 0; i < std::min(errors.size(), kMaxListedErrors); ++i) msg += "\n  " + errors[i];
+  if (errors.size() > kMaxListedErrors) {
+    msg += fmt::format("\n  ... and {} more", errors.size() - kMaxListedErrors);
+  }
+  return msg;
+}
+
 }  // namespace
 
 const std::vector<std::string>& ImportColumns() { return kColumns; }
@@ -275,133 +442,20 @@ Result<CsvTable> ParseCsv(const std::string& text) {
 Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const std::string& format,
                                                  const std::string& source,
                                                  const categories::TaskTable& tasks) {
-  std::string fmt_name = format;
-  if (fmt_name == "auto") {
-    const auto first = text.find_first_not_of(" \t\r\n");
-    fmt_name =
-        first != std::string::npos && (text[first] == '[' || text[first] == '{') ? "json" : "csv";
-  }
-  if (fmt_name != "csv" && fmt_name != "json") {
-    return Fail(ErrorCode::kInvalidArgument,
-                UnknownNameMessage("import format", fmt_name, {"csv", "json", "auto"}));
-  }
-  if (Trim(source).empty()) {
-    return Fail(ErrorCode::kInvalidArgument, "the import source must not be empty");
-  }
-  // Names and sources are stored as text and written into JSON settings: refuse bytes that are
-  // not UTF-8 up front, pointing at the first one, rather than storing text nothing can print.
-  if (auto bad = FirstInvalidUtf8(text)) {
-    return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("{}: not UTF-8 (save the file as UTF-8)", DescribeOffset(text, *bad)));
-  }
-  EH_TRY(CheckName("import source", source, NameKind::kText));
-  auto raw = fmt_name == "csv" ? RowsFromCsv(text) : RowsFromJson(text);
+  auto fmt_name = ResolveFormat(text, format);
+  EH_TRY(fmt_name);
+  EH_TRY(CheckSourceAndText(text, source));
+  auto raw = *fmt_name == "csv" ? RowsFromCsv(text) : RowsFromJson(text);
   EH_TRY(raw);
 
   std::vector<std::string> errors;
   std::vector<db::ImportedRun> out;
-  std::map<std::string, int64_t> seen;  // natural key (with a curve row's step) -> first line
-  // natural key -> index in `out` of the run whose curve rows it collects; nullopt for a run
-  // imported as one final score.
-  std::map<std::string, std::optional<size_t>> curve_of;
+  ImportIndex index;
   for (auto& r : *raw) {
     std::vector<std::string> bad = r.errors;
-    auto field = [&](const char* name) {
-      auto it = r.fields.find(name);
-      return it == r.fields.end() ? std::string() : it->second;
-    };
-    db::ImportedRun run;
-    run.line = r.line;
-    run.spec.agent = field("agent");
-    // Published names carry '+', '*' and spaces ("SAC+AE", "SPR**"): a label, not an
-    // identifier, but never a control character (a NUL would show as a second "random").
-    if (run.spec.agent.empty()) {
-      bad.push_back("missing agent");
-    } else if (auto named = CheckName("agent", run.spec.agent, NameKind::kLabel); !named) {
-      bad.push_back(named.error().message);
-    }
-    run.spec.task = field("task");
-    if (run.spec.task.empty()) {
-      bad.push_back("missing task");
-    } else if (auto t = tasks.Find(run.spec.task); !t) {
-      bad.push_back(t.error().message);
-    }
-    if (!ParseInt(field("seed"), &run.spec.seed)) {
-      bad.push_back(fmt::format("seed '{}' is not an integer", field("seed")));
-    }
-    if (!ParseDouble(field("score"), &run.score)) {
-      bad.push_back(fmt::format("score '{}' is not a finite number", field("score")));
-    } else if (std::fabs(run.score) > kMaxImportedScore) {
-      // Far beyond any return a task gives; the statistics of such a value overflow.
-      bad.push_back(fmt::format("score '{}' is outside ±{:g}", field("score"), kMaxImportedScore));
-    }
-    if (!field("steps").empty() &&
-        (!ParseInt(field("steps"), &run.spec.budget_steps) || run.spec.budget_steps < 0)) {
-      bad.push_back(fmt::format("steps '{}' is not a non-negative integer", field("steps")));
-    }
     int64_t step = -1;  // a learning-curve row's evaluation step; -1: a final score
-    if (!field("step").empty() && (!ParseInt(field("step"), &step) || step < 0)) {
-      bad.push_back(fmt::format("step '{}' is not a non-negative integer", field("step")));
-    }
-    if (!field("augmentation").empty()) {
-      if (auto a = categories::ParseAugmentation(field("augmentation")); !a) {
-        bad.push_back(a.error().message);
-      } else {
-        run.spec.augmentation = categories::ToString(*a);
-      }
-    }
-    if (!field("distractor").empty()) {
-      if (auto d = categories::ParseDistractor(field("distractor")); !d) {
-        bad.push_back(d.error().message);
-      } else {
-        run.spec.distractor = categories::ToString(*d);
-      }
-    }
-    if (!field("centring").empty()) {
-      if (auto c = categories::ParseCentring(field("centring")); !c) {
-        bad.push_back(c.error().message);
-      } else {
-        run.spec.centring = categories::ToString(*c);
-      }
-    }
-    run.family = field("family");
-    if (!run.family.empty()) {
-      if (auto named = CheckName("family", run.family, NameKind::kLabel); !named) {
-        bad.push_back(named.error().message);
-      }
-    }
-    if (bad.empty()) {
-      const nlohmann::json settings = {{"agent", run.spec.agent},
-                                       {"task", run.spec.task},
-                                       {"distractor", run.spec.distractor},
-                                       {"centring", run.spec.centring},
-                                       {"augmentation", run.spec.augmentation},
-                                       {"steps", run.spec.budget_steps},
-                                       {"imported_from", source}};
-      run.spec.config_json = settings.dump();
-      const std::string key = run.spec.config_json + "#" + std::to_string(run.spec.seed);
-      // A learning curve is several rows of one run, told apart by their step.
-      const std::string row_key = step < 0 ? key : key + "@" + std::to_string(step);
-      if (auto [it, fresh] = seen.emplace(row_key, r.line); !fresh) {
-        bad.push_back(
-            fmt::format("duplicate of line {} (same agent, task, seed, pipeline, steps{})",
-                        it->second, step < 0 ? "" : ", step"));
-      }
-      const auto earlier = curve_of.find(key);
-      if (earlier != curve_of.end() && (step >= 0) != earlier->second.has_value()) {
-        bad.push_back("a run's rows either all have a step (a learning curve) or none has");
-      }
-      if (bad.empty() && step >= 0) {
-        if (earlier != curve_of.end()) {
-          out[*earlier->second].curve.push_back({step, run.score});
-          continue;
-        }
-        curve_of[key] = out.size();
-        run.curve.push_back({step, run.score});
-      } else if (bad.empty()) {
-        curve_of[key] = std::nullopt;
-      }
-    }
+    db::ImportedRun run = RunOfRow(r, tasks, &step, &bad);
+    if (bad.empty() && KeyRow(&run, step, r.line, source, &index, &out, &bad)) continue;
     if (!bad.empty()) {
       errors.push_back(fmt::format("line {}: {}", r.line, fmt::join(bad, "; ")));
       continue;
@@ -413,15 +467,7 @@ Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const 
     out.push_back(std::move(run));
   }
   for (auto& run : out) FinishCurve(&run);
-  if (!errors.empty()) {
-    std::string msg = fmt::format("{} bad row(s); nothing was imported:", errors.size());
-    for (size_t i = 0; i < std::min(errors.size(), kMaxListedErrors); ++i)
-      msg += "\n  " + errors[i];
-    if (errors.size() > kMaxListedErrors) {
-      msg += fmt::format("\n  ... and {} more", errors.size() - kMaxListedErrors);
-    }
-    return Fail(ErrorCode::kInvalidArgument, msg);
-  }
+  if (!errors.empty()) return Fail(ErrorCode::kInvalidArgument, BadRowsMessage(errors));
   if (out.empty()) return Fail(ErrorCode::kInvalidArgument, "no rows to import");
   return out;
 }
