@@ -15,7 +15,7 @@ evalharness_warnings(eh_agents_common)
 # agent, and the loader of the libtorch module: all torch-free, so commands that never train a
 # learner never map libtorch.
 add_library(eh_agents STATIC registry.cc precision.cc random/random_agent.cc module_loader.cc
-                             sac/sac_settings.cc sac/sac_flavours.cc der/der_settings.cc
+                             sac/sac_settings.cc sac/sac_flavours.cc der/der_settings.cc der/der_flavours.cc
                              dreamer/dreamer_settings.cc)
 target_link_libraries(eh_agents PUBLIC eh_suites eh_categories eh_common nlohmann_json::nlohmann_json
                                        fmt::fmt)

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "agents/der/der_settings.h"
+#include "agents/der/der_flavours.h"
 #include "agents/dreamer/dreamer_settings.h"
 #include "agents/module_loader.h"
 #include "agents/random/random_agent.h"
@@ -32,22 +32,6 @@ AgentInfo Learner(std::string name, std::string family, std::string version,
   a.in_default_set = in_default_set;
   a.check_config = std::move(check);
   a.in_torch_module = true;
-  return a;
-}
-
-// A DER-family learner's entry: its flavour's defaults and presets.
-AgentInfo DerLearner(DerFlavour flavour, std::string family, std::string version,
-                     std::string description, bool in_default_set) {
-  AgentInfo a = Learner(
-      kDerFlavourNames.ToString(flavour), std::move(family), std::move(version),
-      std::move(description), ActionType::kDiscrete,
-      [flavour](const std::string& preset) { return der::PresetConfig(flavour, preset); },
-      [flavour](const nlohmann::json& config) {
-        der::Hyper h = der::HyperFor(flavour);
-        return der::ApplyConfig(config, &h);
-      },
-      in_default_set);
-  a.pixels_only_because = PixelsOnlyBecause(flavour);
   return a;
 }
 
@@ -87,37 +71,22 @@ std::vector<AgentInfo> MakeTable() {
     }
     t.push_back(std::move(a));
   }
-  // Version 3 of the discrete learners: rotate is RAD's quarter turns with p = 0.3 (it was a
-  // small-angle rotation of every sample).
-  t.push_back(DerLearner(DerFlavour::kDer, "Baseline-v0", "3",
-                         "data-efficient Rainbow (the paper's DER + Aug under a cell's "
-                         "augmentation); libtorch",
-                         true));
-  t.push_back(DerLearner(
-      DerFlavour::kBaseline, "Baseline", "3",
-      "der + latent transition P(z,a) and reward R(P(z,a)) heads (the paper's Baseline on DER)",
-      true));
-  t.push_back(DerLearner(DerFlavour::kOtr, "Baseline-v0", "1",
-                         "Overtrained Rainbow: epsilon-greedy C51 on the Nature DQN network, no "
-                         "noisy/dueling/double, 8 updates per step (Dopamine's OTRainbow settings)",
-                         false));
-  t.push_back(DerLearner(DerFlavour::kDrq, "Baseline-v0", "1",
-                         "DrQ(epsilon): double dueling DQN on the Nature DQN network, "
-                         "epsilon-greedy, uniform replay, n = 10 (DrQ itself under C2's shift + "
-                         "intensity)",
-                         false));
-  t.push_back(DerLearner(DerFlavour::kCurl, "Contrastive", "1",
-                         "CURL-Rainbow: der + InfoNCE between two augmentations of the frames, "
-                         "bilinear similarity, momentum key encoder (CURL-Rainbow's settings); "
-                         "pixels",
-                         false));
-  t.push_back(DerLearner(DerFlavour::kSpr, "Non-contrastive", "1",
-                         "SPR: noisy dueling double C51 on the SAME-padded Nature network with "
-                         "renormalised latents + K = 5 latent predictions of the target's "
-                         "projections, cosine loss weight 5 (Dopamine's SPR settings)",
-                         false));
-  t.push_back(DerLearner(DerFlavour::kSprNoAug, "Non-contrastive", "1",
-                         "spr-discrete trained on unaugmented batches (the paper's SPR**)", false));
+  // The DER family, one entry per row of its flavour table.
+  for (const auto& f : der::Flavours()) {
+    AgentInfo a = Learner(
+        kDerFlavourNames.ToString(f.flavour), f.family, f.version, f.description,
+        ActionType::kDiscrete,
+        [flavour = f.flavour](const std::string& preset) {
+          return der::PresetConfig(flavour, preset);
+        },
+        [defaults = f.defaults](const nlohmann::json& config) {
+          der::Hyper h = defaults();
+          return der::ApplyConfig(config, &h);
+        },
+        f.in_default_set);
+    a.pixels_only_because = f.pixels_only_because;
+    t.push_back(std::move(a));
+  }
   // The world models, one entry per row of their flavour table; they act in both action types
   // and render the 64x64 single frames their encoder and decoder are built for.
   for (const auto& f : dreamer::Flavours()) {

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "agents/der/der_settings.h"
+#include "agents/der/der_flavours.h"
 #include "agents/learners/der/der_learner.h"
 #include "bench_common.h"
 
@@ -68,7 +68,8 @@ int main(int argc, char** argv) {
     shapes.num_actions = actions;
     der::Hyper h = der::HyperFor(*parsed);
     h.precision = precision;
-    const bool heads = *parsed == eh::agents::DerFlavour::kBaseline;
+    const auto loss = der::InfoOf(*parsed).encoder_loss;
+    const bool heads = loss == der::EncoderLoss::kHeads;
     der::Learner learner(shapes, *parsed, h, torch::kCPU, 0);
     der::Batch b;
     b.obs = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
@@ -77,13 +78,13 @@ int main(int argc, char** argv) {
     b.reward = torch::rand({batch});
     b.discount = torch::full({batch}, 0.9);
     b.weight = torch::ones({batch});
-    if (eh::agents::UsesSpr(*parsed)) {
+    if (eh::agents::der::UsesSpr(*parsed)) {
       // SPR's K observations after each sample, their actions, all in the episode.
       b.seq_obs = torch::randint(0, 256, {h.jumps, batch, 9, 84, 84}, torch::kUInt8);
       b.seq_action = torch::randint(0, actions, {h.jumps, batch}, torch::kLong);
       b.seq_mask = torch::ones({h.jumps, batch});
     }
-    if (*parsed == eh::agents::DerFlavour::kCurl) {
+    if (loss == der::EncoderLoss::kContrastive) {
       b.view_q = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
       b.view_k = torch::randint(0, 256, {batch, 9, 84, 84}, torch::kUInt8);
     }

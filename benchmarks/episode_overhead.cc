@@ -15,8 +15,8 @@
 #include <string>
 
 #include "categories/category.h"
-#include "harness/plan.h"
-#include "harness/runner.h"
+#include "harness/run/plan.h"
+#include "harness/run/runner.h"
 #include "results_db/database.h"
 
 namespace {

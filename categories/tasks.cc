@@ -41,10 +41,16 @@ RewardDensity DensityOfGroup(const std::string& group) {
   return RewardDensity::kDensePlus;
 }
 
-TaskInfo Dmc(const std::string& name, RewardDensity density) {
+// A task of built-in suite `suite` called `name` there: its suite and its full name.
+TaskInfo InBuiltinSuite(BuiltinSuite suite, const std::string& name) {
   TaskInfo t;
-  t.name = "dmc/" + name;
-  t.suite = "dmc";
+  t.suite = kBuiltinSuiteNames.ToString(suite);
+  t.name = t.suite + "/" + name;
+  return t;
+}
+
+TaskInfo Dmc(const std::string& name, RewardDensity density) {
+  TaskInfo t = InBuiltinSuite(BuiltinSuite::kDmc, name);
   t.action_type = ActionType::kContinuous;
   t.reward_density = density;
   t.normalisation = {0.0, 1000.0, "DMC: return / 1000 (1000 steps, per-step reward in [0, 1])"};
@@ -57,9 +63,7 @@ TaskInfo Dmc(const std::string& name, RewardDensity density) {
 // Space Invaders is not among the paper's 26 games, so it has no taxonomy group.
 TaskInfo Arcade(const std::string& name, RewardDensity density, std::vector<std::string> groups,
                 double random, double reference) {
-  TaskInfo t;
-  t.name = "arcade/" + name;
-  t.suite = "arcade";
+  TaskInfo t = InBuiltinSuite(BuiltinSuite::kArcade, name);
   t.action_type = ActionType::kDiscrete;
   t.reward_density = density;
   t.groups = std::move(groups);
@@ -90,9 +94,7 @@ std::vector<TaskInfo> BuildTable() {
     std::getline(row, game, ',');
     std::getline(row, random, ',');
     std::getline(row, human, ',');
-    TaskInfo t;
-    t.name = "ale/" + game;
-    t.suite = "ale";
+    TaskInfo t = InBuiltinSuite(BuiltinSuite::kAle, game);
     t.action_type = ActionType::kDiscrete;
     const std::string group = AtariGroup(game);
     t.groups = {group};
@@ -125,11 +127,6 @@ std::vector<std::string> TaskNames() {
   return names;
 }
 
-const std::vector<std::string>& BuiltinSuites() {
-  static const std::vector<std::string> kSuites = {"dmc", "ale", "arcade"};
-  return kSuites;
-}
-
 Status ValidateRegisteredTask(const TaskInfo& t) {
   const auto slash = t.name.find('/');
   const bool plain = std::all_of(t.name.begin(), t.name.end(), [](char c) {
@@ -149,8 +146,7 @@ Status ValidateRegisteredTask(const TaskInfo& t) {
                 fmt::format("task '{}' is named for suite '{}' but registered in suite '{}'",
                             t.name, prefix, t.suite));
   }
-  const auto& builtin = BuiltinSuites();
-  if (std::find(builtin.begin(), builtin.end(), t.suite) != builtin.end()) {
+  if (kBuiltinSuiteNames.Find(t.suite)) {
     return Fail(ErrorCode::kInvalidArgument,
                 fmt::format("suite '{}' is built in and takes no new tasks; name the task in "
                             "your own suite, e.g. ext/{}",

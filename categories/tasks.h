@@ -18,9 +18,23 @@ Result<const TaskInfo*> LookupTask(const std::string& name);
 /// All task names, for suggestions and listings.
 std::vector<std::string> TaskNames();
 
-/// The suites whose tasks are compiled in ("dmc", "ale", "arcade"): registered tasks may not
-/// add to them (an `ale/` registration only attaches a command to one of the 26 games).
-const std::vector<std::string>& BuiltinSuites();
+/// The suites whose tasks are built in: registered tasks may not add to them (an `ale/`
+/// registration only attaches a command to one of the 26 games).
+enum class BuiltinSuite {
+  kDmc,     ///< the control suite (MuJoCo)
+  kAle,     ///< the Atari 100k games (results imported, or an attached environment)
+  kArcade,  ///< the grid games on MinAtar's rules
+};
+
+/// Each built-in suite's name: a task's `suite` and the prefix of its name.
+inline constexpr auto kBuiltinSuiteNames = MakeEnumNames<BuiltinSuite>(
+    "suite",
+    {{BuiltinSuite::kDmc, "dmc"}, {BuiltinSuite::kAle, "ale"}, {BuiltinSuite::kArcade, "arcade"}});
+
+/// Whether `task` belongs to the built-in suite `suite`.
+inline bool InSuite(const TaskInfo& task, BuiltinSuite suite) {
+  return task.suite == kBuiltinSuiteNames.ToString(suite);
+}
 
 /// Checks a task a user registers: name `suite/task` (letters, digits, '-', '_', '.'; at most
 /// 96 characters), a suite that is not built in, a normalisation with reference != random.

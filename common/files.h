@@ -19,7 +19,7 @@ enum class FolderPolicy { kCreate, kMustExist };
 /// link at `path` itself is replaced, its target untouched). The file gets permissions
 /// `mode`. Failures (full disk, read-only or missing folder) are kWrite. `fail_with` (an errno,
 /// 0 = none) makes the write fail after half of `text` reached the temporary file, as a disk
-/// filling up would: the fault-injection tests' hook (harness/fault.h).
+/// filling up would: the fault-injection tests' hook (harness/run/fault.h).
 Status WriteFileAtomically(const std::string& path, const std::string& text, mode_t mode = 0644,
                            FolderPolicy folder = FolderPolicy::kCreate, int fail_with = 0);
 

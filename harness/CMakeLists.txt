@@ -1,10 +1,16 @@
-# The runner, the worker pool and the CLI commands; `evalharness` is main.cc over eh_harness.
+# The harness in rooms, one library: the run lifecycle (run/), the Slurm backend (slurm/),
+# what inspects tasks and runs (diagnostics/), one file per CLI subcommand (commands/), and what
+# all of them share (exit codes, tables); `evalharness` is main.cc over eh_harness.
 add_library(eh_harness STATIC
-  contact_sheet.cc exit_codes.cc fault.cc model_sheet.cc plan.cc pool.cc run_config.cc runner.cc checkpoint_files.cc schedule.cc run_records.cc seeds.cc slurm.cc slurm_backend.cc stop_signal.cc table.cc
-  tag_measure.cc versions.cc
+  exit_codes.cc table.cc
+  run/plan.cc run/schedule.cc run/runner.cc run/checkpoint_files.cc run/run_records.cc
+  run/pool.cc run/run_config.cc run/seeds.cc run/fault.cc run/stop_signal.cc
+  slurm/slurm.cc slurm/slurm_backend.cc
+  diagnostics/contact_sheet.cc diagnostics/model_sheet.cc diagnostics/tag_measure.cc
+  diagnostics/versions.cc
   commands/list.cc commands/validate.cc commands/run.cc commands/run_cell.cc
   commands/report.cc commands/query.cc commands/render.cc commands/model.cc commands/tags.cc
-  commands/agents.cc commands/tasks.cc commands/merge.cc commands/status.cc)
+  commands/agents.cc commands/tasks.cc commands/merge.cc commands/status.cc commands/import.cc)
 target_compile_definitions(eh_harness PRIVATE
   EVALHARNESS_VERSION="${PROJECT_VERSION}"
   EVALHARNESS_GIT_COMMIT="${EVALHARNESS_GIT_COMMIT}"
@@ -14,7 +20,6 @@ target_link_libraries(eh_harness PUBLIC eh_agents eh_agents_external eh_suites_e
                                  PRIVATE mujoco::mujoco PkgConfig::SQLITE3 Threads::Threads
                                          PkgConfig::CAIRO)
 evalharness_warnings(eh_harness)
-target_sources(eh_harness PRIVATE commands/import.cc)
 
 add_executable(evalharness main.cc)
 target_compile_definitions(evalharness PRIVATE EVALHARNESS_VERSION="${PROJECT_VERSION}")

@@ -64,7 +64,7 @@ bool Wanted(const std::vector<std::string>& filter, const std::string& name) {
 }
 
 // The learning-curve key of the evaluation at `eval_step` in `spec`'s schedule, and whether it
-// is the final one. The schedule (harness/runner.h) opens block k when a train episode ends at
+// is the final one. The schedule (harness/run/runner.h) opens block k when a train episode ends at
 // or past k × eval_every, so the exact step depends on episode lengths and differs between runs;
 // k × eval_every does not. The final evaluation, at or past the budget, is keyed by the budget.
 std::pair<int64_t, bool> NominalStep(const db::RunSpec& spec, int64_t eval_step) {

@@ -161,7 +161,7 @@ class Database {
   /// identical one is stored. Runs that are not done are kInvalidArgument (the caller decides
   /// what to skip). `fail_with` (an errno, 0 = none) fails the merge after half of the runs
   /// are written, inside the transaction, as a disk filling up would: the fault-injection
-  /// tests' hook (harness/fault.h); nothing of it is committed.
+  /// tests' hook (harness/run/fault.h); nothing of it is committed.
   Result<MergeCounts> MergeRuns(const std::vector<TaskRecord>& tasks,
                                 const std::vector<AgentRecord>& agents,
                                 const std::vector<ImportRecord>& imports,

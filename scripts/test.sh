@@ -79,6 +79,21 @@ check_torch_boundary() {
   fi
 }
 phase "check torch boundary" check_torch_boundary
+# The harness's rooms point one way (ARCHITECTURE.md): commands → {run, slurm, diagnostics},
+# slurm → run, diagnostics → run; the run lifecycle includes none of the others.
+check_harness_rooms() {
+  local found
+  found=$( (git -C "$root" grep -nE '#include "harness/(slurm|diagnostics|commands)/' -- 'harness/run/';
+            git -C "$root" grep -nE '#include "harness/commands/' -- 'harness/slurm/' 'harness/diagnostics/';
+            git -C "$root" grep -nE '#include "harness/slurm/' -- 'harness/diagnostics/';
+            git -C "$root" grep -nE '#include "harness/diagnostics/' -- 'harness/slurm/') || true)
+  if [ -n "$found" ]; then
+    echo "test.sh: an include against the harness rooms' direction:" >&2
+    echo "$found" >&2
+    return 1
+  fi
+}
+phase "check harness rooms" check_harness_rooms
 
 # The release build treats warnings as errors (EVALHARNESS_WERROR): GCC's -Wall -Wextra set, as
 # in cmake/EvalharnessWarnings.cmake, stays clean.

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "agents/der/der_flavours.h"
+
 namespace eh::agents::der {
 
 const SettingsTable<Hyper>& Settings() {
@@ -97,75 +99,6 @@ Status ApplyConfig(const nlohmann::json& config, Hyper* h) {
 }
 
 nlohmann::json ToJson(const Hyper& h) { return SettingsToJson(Settings(), h); }
-
-Hyper HyperFor(DerFlavour flavour) {
-  Hyper h;
-  switch (flavour) {
-    case DerFlavour::kDer:
-    case DerFlavour::kBaseline:
-    case DerFlavour::kCurl:
-      // curl_rainbow's main.py defaults are DER's (data-efficient network, n 20, target 2 000,
-      // learning from 1 600 steps, lr 1e-4, Adam ε 1.5e-4, clip 10, σ0 0.1, ω 0.5, β 0.4 → 1).
-      break;
-    case DerFlavour::kOtr:
-      // Dopamine's labs/atari_100k/configs/OTRainbow.gin: C51 on the Nature network without
-      // noisy layers, dueling or double Q; n = 3; learning from 20 000 steps, 8 updates per
-      // step, the target every 500 steps (4 000 updates); ε 1 → 0.01 over 50 000 steps;
-      // prioritised replay with Dopamine's fixed importance exponent 0.5; Rainbow's Adam.
-      h.nature_encoder = 1;
-      h.hidden = 512;
-      h.noisy = 0;
-      h.dueling = 0;
-      h.double_q = 0;
-      h.n_step = 3;
-      h.init_steps = 20000;
-      h.updates_per_step = 8;
-      h.target_update_period = 4000;
-      h.epsilon_decay_steps = 50000;
-      h.lr = 6.25e-5;
-      h.max_grad_norm = 0;
-      h.priority_weight = 0.5;
-      h.priority_anneal = 0;
-      break;
-    case DerFlavour::kDrq:
-      // Dopamine's DrQ_eps.gin: double dueling DQN (no C51, no noisy layers) on the Nature
-      // network; n = 10; learning from 1 600 steps, one update per step, the target every update;
-      // ε 1 → 0.01 over 5 000 steps; uniform replay; DER's Adam.
-      h.nature_encoder = 1;
-      h.hidden = 512;
-      h.noisy = 0;
-      h.distributional = 0;
-      h.n_step = 10;
-      h.target_update_period = 1;
-      h.epsilon_decay_steps = 5000;
-      h.max_grad_norm = 0;
-      h.priority_exponent = 0;
-      h.priority_weight = 0;
-      h.priority_anneal = 0;
-      break;
-    case DerFlavour::kSpr:
-    case DerFlavour::kSprNoAug:
-      // Dopamine's labs/atari_100k/configs/SPR.gin and spr_networks.py: noisy (σ0 0.5) dueling
-      // double C51 on the SAME-padded Nature network with renormalised latents; n = 10; learning
-      // from 2 000 steps, 2 updates per step, the target every step (2 updates); ε 1 → 0 over
-      // 2 001 steps on top of the noise, 0.001 in evaluation; K = 5, SPR weight 5; prioritised
-      // replay with the fixed exponent 0.5; DER's Adam, no clipping.
-      h.nature_encoder = 1;
-      h.noisy_std = 0.5;
-      h.n_step = 10;
-      h.init_steps = 2000;
-      h.updates_per_step = 2;
-      h.target_update_period = 2;
-      h.noisy_epsilon = 1;
-      h.epsilon_train = 0;
-      h.epsilon_decay_steps = 2001;
-      h.max_grad_norm = 0;
-      h.priority_weight = 0.5;
-      h.priority_anneal = 0;
-      break;
-  }
-  return h;
-}
 
 double Epsilon(const Hyper& h, int64_t steps, bool eval) {
   if (h.noisy && !h.noisy_epsilon) return 0;

@@ -35,18 +35,6 @@ inline constexpr auto kDerFlavourNames =
                                             {DerFlavour::kSpr, "spr-discrete"},
                                             {DerFlavour::kSprNoAug, "spr-no-aug-discrete"}});
 
-/// Why `flavour` learns from pixels only ("" when state vectors work too).
-constexpr const char* PixelsOnlyBecause(DerFlavour flavour) {
-  return flavour == DerFlavour::kCurl
-             ? "its contrastive loss compares two augmentations of an image"
-             : "";
-}
-
-/// Whether `flavour` learns SPR's self-predictions (SPR and SPR**).
-constexpr bool UsesSpr(DerFlavour flavour) {
-  return flavour == DerFlavour::kSpr || flavour == DerFlavour::kSprNoAug;
-}
-
 }  // namespace eh::agents
 
 namespace eh::agents::der {
@@ -104,8 +92,9 @@ struct Hyper {
   Precision precision = Precision::kFp32;
 };
 
-/// The defaults of `flavour`: DER's for der and baseline-discrete, OTRainbow's and DrQ(ε)'s
-/// published Atari-100k settings for otr and drq (sources in docs/agents.md).
+/// The defaults of `flavour`, its row's in the flavour table (der_flavours.h): DER's for der and
+/// baseline-discrete, OTRainbow's, DrQ(ε)'s and SPR's published Atari-100k settings for otr,
+/// drq-discrete and the spr flavours (sources in docs/agents.md).
 Hyper HyperFor(DerFlavour flavour);
 
 /// The exploration rate after `steps` agent steps of training (Dopamine's linearly decaying ε:

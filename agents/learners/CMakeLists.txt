@@ -4,7 +4,8 @@
 # (module_entry.cc is its one exported entry point; agents/module_loader.* loads it).
 add_library(eh_agents_torch STATIC common/acting_input.cc common/autocast.cc common/torch_setup.cc
                                    common/torch_state.cc
-                                   sac/sac_learner.cc sac/sac_agent.cc
+                                   sac/sac_learner.cc sac/sac_networks.cc sac/sac_losses.cc
+                                   sac/sac_agent.cc
                                    der/der_learner.cc der/der_agent.cc
                                    dreamer/dreamer_learner.cc dreamer/dreamer_agent.cc)
 target_link_libraries(eh_agents_torch PUBLIC eh_agents eh_agents_common ${TORCH_LIBRARIES})

@@ -14,7 +14,7 @@
 #include "harness/commands/commands.h"
 #include "harness/commands/registrations_cli.h"
 #include "harness/exit_codes.h"
-#include "harness/plan.h"
+#include "harness/run/plan.h"
 #include "harness/table.h"
 
 namespace eh::harness {

@@ -14,7 +14,7 @@
 #include "common/names.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
-#include "harness/plan.h"
+#include "harness/run/plan.h"
 #include "harness/table.h"
 #include "suites/registry.h"
 

@@ -9,7 +9,7 @@
 
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
-#include "harness/fault.h"
+#include "harness/run/fault.h"
 #include "results_db/database.h"
 
 namespace eh::harness {

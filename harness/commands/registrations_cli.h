@@ -3,9 +3,9 @@
 // there). Each command adds its own `register`.
 #pragma once
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -22,8 +22,7 @@ class RegistrationsCli {
  public:
   /// Adds `list` (`list_help`, --format table|json) and `remove NAME` (`what`, e.g. "agent")
   /// under `parent`; `reg` and both take the global options after them too.
-  void Add(CLI::App* parent, CLI::App* reg, const std::string& list_help,
-           const std::string& what) {
+  void Add(CLI::App* parent, CLI::App* reg, const std::string& list_help, const std::string& what) {
     list_ = parent->add_subcommand("list", list_help);
     AddEnumOption(list_, "--format", &format_, kOutputFormatNames,
                   OutputFormatNames({OutputFormat::kTable, OutputFormat::kJson}), "table | json");

@@ -6,9 +6,9 @@
 
 #include "categories/properties.h"
 #include "harness/commands/commands.h"
-#include "harness/contact_sheet.h"
+#include "harness/diagnostics/contact_sheet.h"
+#include "harness/diagnostics/model_sheet.h"
 #include "harness/exit_codes.h"
-#include "harness/model_sheet.h"
 
 namespace eh::harness {
 namespace {

@@ -10,7 +10,7 @@
 #include "common/files.h"
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
-#include "harness/fault.h"
+#include "harness/run/fault.h"
 #include "harness/table.h"
 #include "reports/html.h"
 #include "reports/import.h"

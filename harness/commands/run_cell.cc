@@ -10,12 +10,12 @@
 
 #include "categories/tasks.h"
 #include "harness/commands/commands.h"
+#include "harness/diagnostics/versions.h"
 #include "harness/exit_codes.h"
-#include "harness/run_config.h"
-#include "harness/runner.h"
-#include "harness/slurm.h"
-#include "harness/stop_signal.h"
-#include "harness/versions.h"
+#include "harness/run/run_config.h"
+#include "harness/run/runner.h"
+#include "harness/run/stop_signal.h"
+#include "harness/slurm/slurm.h"
 #include "results_db/database.h"
 
 namespace eh::harness {

@@ -13,8 +13,8 @@
 
 #include "harness/commands/commands.h"
 #include "harness/exit_codes.h"
-#include "harness/runner.h"
-#include "harness/slurm.h"
+#include "harness/run/runner.h"
+#include "harness/slurm/slurm.h"
 #include "harness/table.h"
 #include "results_db/database.h"
 #include "results_db/layout.h"

@@ -3,9 +3,9 @@
 
 #include "categories/tasks.h"
 #include "harness/commands/commands.h"
+#include "harness/diagnostics/tag_measure.h"
 #include "harness/exit_codes.h"
 #include "harness/table.h"
-#include "harness/tag_measure.h"
 #include "results_db/database.h"
 #include "suites/registry.h"
 
@@ -90,11 +90,13 @@ class TagsCommand final : public Command {
     std::vector<db::MeasuredTag> measured;
     for (const auto* t : tasks) {
       EH_ASSIGN_OR_RETURN(auto m, MeasureRewardDensity(catalogue, t->name, episodes_, seed_));
-      if (t->suite == "dmc") {  // robot and background pixels exist in the control suite only
+      if (categories::InSuite(*t,
+                              categories::BuiltinSuite::kDmc)) {  // robot and background pixels
+                                                                  // exist in the control suite only
         EH_ASSIGN_OR_RETURN(auto p, MeasurePixelTags(t->name, 1, pixel_steps_, seed_));
         m.insert(m.end(), p.begin(), p.end());
       }
-      if (t->suite == "arcade" && planner_episodes_ > 0) {
+      if (categories::InSuite(*t, categories::BuiltinSuite::kArcade) && planner_episodes_ > 0) {
         EH_ASSIGN_OR_RETURN(auto p,
                             MeasurePlannerReturn(t->name, planner_episodes_, seed_, planner_));
         m.insert(m.end(), p.begin(), p.end());

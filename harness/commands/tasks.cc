@@ -202,8 +202,8 @@ class TasksCommand final : public Command {
   }
 
   int Remove(std::vector<suites::TaskRegistration>& registered) {
-    if (auto st = cli_.Erase(&registered, "registered task",
-                             [](const auto& r) { return r.info.name; });
+    if (auto st =
+            cli_.Erase(&registered, "registered task", [](const auto& r) { return r.info.name; });
         !st) {
       return ReportError(st.error());
     }

@@ -11,10 +11,10 @@
 #include "categories/tasks.h"
 #include "common/names.h"
 #include "harness/commands/commands.h"
+#include "harness/diagnostics/tag_measure.h"
 #include "harness/exit_codes.h"
-#include "harness/plan.h"
+#include "harness/run/plan.h"
 #include "harness/table.h"
-#include "harness/tag_measure.h"
 #include "results_db/database.h"
 #include "suites/registry.h"
 

@@ -1,6 +1,7 @@
-# eh_agents (agents/): the precision setting and its checks. module_loader_test.cc here (it tests
-# agents/module_loader.cc) is compiled into torch_agents_tests: see learners/CMakeLists.txt.
-add_executable(agents_tests precision_test.cc)
+# eh_agents (agents/): the precision setting and its checks, and the learner families' flavour
+# tables. module_loader_test.cc here (it tests agents/module_loader.cc) is compiled into
+# torch_agents_tests: see learners/CMakeLists.txt.
+add_executable(agents_tests precision_test.cc flavours_test.cc)
 target_link_libraries(agents_tests PRIVATE eh_agents GTest::gtest_main)
 evalharness_warnings(agents_tests)
 gtest_discover_tests(agents_tests)

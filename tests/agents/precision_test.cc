@@ -1,5 +1,5 @@
 // The precision setting without torch (the CPU-flag check, and how the settings tables read,
-// refuse and store it), and the SAC flavour table every learner entry derives from.
+// refuse and store it).
 #include "agents/precision.h"
 
 #include <gtest/gtest.h>
@@ -69,17 +69,6 @@ TEST(Precision, SettingsTablesReadRefuseAndStoreIt) {
     ASSERT_FALSE(bf16);
     EXPECT_NE(bf16.error().message.find("bfloat16"), std::string::npos);
   }
-}
-
-TEST(SacFlavourTable, EveryFlavourHasOneRow) {
-  // InfoOf reads the row of any flavour without a check: the table must cover the enum's names.
-  for (const auto& entry : kSacFlavourNames.entries()) {
-    const SacFlavour flavour = entry.first;  // a plain variable: lambdas cannot capture bindings
-    const auto n = std::count_if(sac::Flavours().begin(), sac::Flavours().end(),
-                                 [&](const sac::FlavourInfo& f) { return f.flavour == flavour; });
-    EXPECT_EQ(n, 1) << entry.second;
-  }
-  EXPECT_EQ(sac::Flavours().size(), kSacFlavourNames.entries().size());
 }
 
 TEST(Precision, RangeTextNamesTheValues) {

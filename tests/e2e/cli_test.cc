@@ -126,7 +126,7 @@ void WriteFile(const std::string& path, const std::string& text) {
   ASSERT_TRUE(f.good()) << "cannot write " << path;
 }
 
-/// The schedule NextEpisode (harness/runner.cc) documents, for 1000-step episodes: train until
+/// The schedule NextEpisode (harness/run/runner.cc) documents, for 1000-step episodes: train until
 /// the budget; an eval block after each train episode that crosses a multiple of eval_every
 /// (unless it ends training) and one after the last; ordered like kEpisodesSql.
 std::vector<ExpectedEpisode> ExpectedSchedule(const Budget& b) {

@@ -1,4 +1,4 @@
-#include "harness/contact_sheet.h"
+#include "harness/diagnostics/contact_sheet.h"
 
 #include <cairo.h>
 #include <gtest/gtest.h>

@@ -13,8 +13,8 @@
 #include "agents/registry.h"
 #include "agents/sac/sac_settings.h"
 #include "common/files.h"
-#include "harness/fault.h"
-#include "harness/plan.h"
+#include "harness/run/fault.h"
+#include "harness/run/plan.h"
 
 namespace eh::harness {
 namespace {

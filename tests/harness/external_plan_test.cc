@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "agents/registry.h"
-#include "harness/plan.h"
-#include "harness/run_config.h"
+#include "harness/run/plan.h"
+#include "harness/run/run_config.h"
 
 namespace eh::harness {
 namespace {

@@ -1,4 +1,4 @@
-#include "harness/runner.h"
+#include "harness/run/runner.h"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -11,7 +11,7 @@
 
 #include "agents/module_loader.h"
 #include "agents/registry.h"
-#include "harness/plan.h"
+#include "harness/run/plan.h"
 #include "results_db/episode_journal.h"
 #include "suites/registry.h"
 #include "tests/support/temp_folder.h"

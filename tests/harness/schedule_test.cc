@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "harness/run_config.h"
-#include "harness/runner.h"
-#include "harness/seeds.h"
+#include "harness/run/run_config.h"
+#include "harness/run/runner.h"
+#include "harness/run/seeds.h"
 
 namespace eh::harness {
 namespace {

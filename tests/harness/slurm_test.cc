@@ -1,7 +1,7 @@
 // The Slurm backend's pieces without a cluster: job scripts run for real under /bin/sh with
 // hostile names, sbatch argument vectors, array index lists, captured squeue output, and how
 // planned runs are classified from stored rows and Slurm's view.
-#include "harness/slurm.h"
+#include "harness/slurm/slurm.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "harness/plan.h"
-#include "harness/runner.h"
-#include "harness/slurm_backend.h"
+#include "harness/run/plan.h"
+#include "harness/run/runner.h"
+#include "harness/slurm/slurm_backend.h"
 #include "results_db/merge.h"
 #include "tests/support/temp_folder.h"
 

@@ -1,4 +1,4 @@
-#include "harness/tag_measure.h"
+#include "harness/diagnostics/tag_measure.h"
 
 #include <gtest/gtest.h>
 

@@ -9,14 +9,10 @@
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "categories/tasks.h"
-#include "suites/dmc/ball_in_cup.h"
-#include "suites/dmc/cartpole.h"
-#include "suites/dmc/cheetah.h"
-#include "suites/dmc/finger.h"
-#include "suites/dmc/hopper.h"
-#include "suites/dmc/reacher.h"
 #include "suites/dmc/walker.h"
 #include "suites/mujoco/model.h"
 #include "suites/mujoco/model_facts.h"
@@ -27,23 +23,25 @@ namespace eh::suites::dmc {
 namespace {
 
 struct Case {
-  const char* task;
-  const char* dm_control_model;  ///< dm_control/suite/<this>.xml
+  std::string task;
+  std::string dm_control_model;  ///< dm_control/suite/<this>.xml: the task's domain
   std::unique_ptr<DmcTaskDefinition> (*make)();
 };
 
 // Names the case in gtest's messages (instead of its bytes).
 void PrintTo(const Case& c, std::ostream* os) { *os << c.task; }
 
-const Case kCases[] = {
-    {kCartpoleSwingupName, "cartpole", MakeCartpoleSwingup},
-    {kCheetahRunName, "cheetah", MakeCheetahRun},
-    {kWalkerWalkName, "walker", MakeWalkerWalk},
-    {kHopperHopName, "hopper", MakeHopperHop},
-    {kFingerSpinName, "finger", MakeFingerSpin},
-    {kReacherEasyName, "reacher", MakeReacherEasy},
-    {kBallInCupCatchName, "ball_in_cup", MakeBallInCupCatch},
-};
+// Every control-suite task of the registry's list, so a new task is checked without a row here:
+// dm_control names a task's model file after its domain, "dmc/<domain>-<task>".
+std::vector<Case> Cases() {
+  std::vector<Case> cases;
+  for (const auto& t : ControlTasks()) {
+    const std::string name = t.name;
+    const size_t from = name.find('/') + 1;
+    cases.push_back({name, name.substr(from, name.find('-', from) - from), t.make});
+  }
+  return cases;
+}
 
 const nlohmann::json& Reference() {
   static const nlohmann::json reference = [] {
@@ -88,7 +86,7 @@ TEST_P(Conformance, TheRestatedTableMatchesADmControlCheckout) {
   EXPECT_TRUE(diffs.empty()) << Listed(diffs);
 }
 
-INSTANTIATE_TEST_SUITE_P(ControlSuite, Conformance, ::testing::ValuesIn(kCases),
+INSTANTIATE_TEST_SUITE_P(ControlSuite, Conformance, ::testing::ValuesIn(Cases()),
                          [](const ::testing::TestParamInfo<Case>& param) {
                            return std::string(param.param.dm_control_model);
                          });

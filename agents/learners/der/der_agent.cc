@@ -28,10 +28,10 @@ class DerAgent final : public LearnerAgent<der::Learner> {
         spec_(ctx.env),
         h_(h),
         shapes_(shapes),
-        heads_(flavour == DerFlavour::kBaseline),
-        curl_(flavour == DerFlavour::kCurl),
-        spr_(UsesSpr(flavour)),
-        augment_(flavour != DerFlavour::kSprNoAug),
+        heads_(der::InfoOf(flavour).encoder_loss == der::EncoderLoss::kHeads),
+        curl_(der::InfoOf(flavour).encoder_loss == der::EncoderLoss::kContrastive),
+        spr_(der::UsesSpr(flavour)),
+        augment_(der::InfoOf(flavour).augments_training),
         device_(device),
         learner_(shapes, flavour, h, device, ctx.seed),
         sampler_(replay.options().capacity, h.priority_exponent),
@@ -250,7 +250,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
   auto layout = LayoutInput("der", o, augmenter, &ro);
   EH_TRY(layout);
   ApplyLayout(*layout, &shapes);
-  if (const char* why = PixelsOnlyBecause(flavour); *why != '\0' && !shapes.pixels) {
+  if (const char* why = der::InfoOf(flavour).pixels_only_because; *why != '\0' && !shapes.pixels) {
     return LearnsFromPixelsOnly(name, why);
   }
   // DER's two 5×5 stride-5 convolutions need 25 pixels a side; the Nature stack (8/4, 4/2, 3/1)

@@ -253,7 +253,7 @@ Learner::Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch
   online = Network(shapes, h, spr);
   target = Network(shapes, h, spr);
   const int64_t f = online->feature_dim;
-  const bool heads = flavour == DerFlavour::kBaseline;
+  const bool heads = InfoOf(flavour).encoder_loss == EncoderLoss::kHeads;
   if (heads) {
     // The same shapes as `baseline`'s heads (sac::Mlp), on the DER latent and a one-hot action.
     transition = sac::Mlp(static_cast<int>(f) + shapes.num_actions, h.transition_hidden,
@@ -288,7 +288,7 @@ Learner::Learner(const Shapes& shapes, DerFlavour flavour, const Hyper& h, torch
     spr_transition->to(device);
     spr_predictor->to(device);
   }
-  if (flavour == DerFlavour::kCurl) {
+  if (InfoOf(flavour).encoder_loss == EncoderLoss::kContrastive) {
     // agent.py: the momentum network starts as a copy of the online one (initialize_momentum_net)
     // and is never trained by gradients.
     curl_head = ContrastiveHead(f, h.hidden, h.curl_latent);

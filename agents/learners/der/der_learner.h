@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "agents/der/der_settings.h"
+#include "agents/der/der_flavours.h"
 #include "agents/learners/common/input_shape.h"
 #include "agents/learners/common/torch_state.h"
 #include "common/status.h"

@@ -10,7 +10,7 @@
 #include "categories/category.h"
 #include "common/enum_names.h"
 #include "common/status.h"
-#include "harness/run_config.h"
+#include "harness/run/run_config.h"
 #include "suites/external/task_registrations.h"
 
 namespace eh::harness {

@@ -10,8 +10,8 @@
 
 #include "common/enum_names.h"
 #include "common/status.h"
-#include "harness/execute_options.h"
-#include "harness/run_config.h"
+#include "harness/run/execute_options.h"
+#include "harness/run/run_config.h"
 #include "results_db/merge.h"
 
 namespace eh::harness::slurm {

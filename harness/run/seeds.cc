@@ -1,4 +1,4 @@
-#include "harness/seeds.h"
+#include "harness/run/seeds.h"
 
 namespace eh::harness {
 namespace {

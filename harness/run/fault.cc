@@ -1,4 +1,4 @@
-#include "harness/fault.h"
+#include "harness/run/fault.h"
 
 #include <signal.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "harness/stop_signal.h"
+#include "harness/run/stop_signal.h"
 
 #include <time.h>
 

@@ -1,4 +1,4 @@
-#include "harness/run_config.h"
+#include "harness/run/run_config.h"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "harness/pool.h"
+#include "harness/run/pool.h"
 
 #include <fmt/format.h>
 #include <signal.h>
@@ -16,7 +16,7 @@
 #include "common/names.h"
 #include "common/process.h"
 #include "harness/exit_codes.h"
-#include "harness/stop_signal.h"
+#include "harness/run/stop_signal.h"
 #include "harness/table.h"
 #include "results_db/database.h"
 #include "results_db/episode_journal.h"

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "common/status.h"
-#include "harness/execute_options.h"
+#include "harness/run/execute_options.h"
 
 namespace eh::harness {
 

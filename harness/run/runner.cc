@@ -1,4 +1,4 @@
-#include "harness/runner.h"
+#include "harness/run/runner.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -20,7 +20,7 @@
 
 #include "agents/external/external_agent.h"
 #include "categories/tasks.h"
-#include "harness/seeds.h"
+#include "harness/run/seeds.h"
 #include "results_db/episode_journal.h"
 #include "suites/external/task_registrations.h"
 #include "suites/registry.h"

@@ -1,4 +1,4 @@
-#include "harness/versions.h"
+#include "harness/diagnostics/versions.h"
 
 #include <mujoco/mujoco.h>
 #include <sqlite3.h>

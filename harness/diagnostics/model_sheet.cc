@@ -1,11 +1,11 @@
-#include "harness/model_sheet.h"
+#include "harness/diagnostics/model_sheet.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 
 #include "agents/agent.h"
-#include "harness/runner.h"
+#include "harness/run/runner.h"
 
 namespace eh::harness {
 namespace {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "common/status.h"
-#include "harness/contact_sheet.h"
+#include "harness/diagnostics/contact_sheet.h"
 
 namespace eh::harness {
 

@@ -1,4 +1,4 @@
-#include "harness/slurm_backend.h"
+#include "harness/slurm/slurm_backend.h"
 
 #include <fmt/format.h>
 #include <sys/stat.h>

@@ -10,8 +10,8 @@
 
 #include "common/enum_names.h"
 #include "common/status.h"
-#include "harness/run_config.h"
-#include "harness/slurm.h"
+#include "harness/run/run_config.h"
+#include "harness/slurm/slurm.h"
 
 namespace eh::harness {
 

@@ -1,4 +1,4 @@
-#include "harness/slurm.h"
+#include "harness/slurm/slurm.h"
 
 #include <fmt/format.h>
 
@@ -12,7 +12,7 @@
 
 #include "common/files.h"
 #include "common/process.h"
-#include "harness/runner.h"
+#include "harness/run/runner.h"
 #include "results_db/database.h"
 
 namespace eh::harness::slurm {

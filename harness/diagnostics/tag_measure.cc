@@ -1,10 +1,10 @@
-#include "harness/tag_measure.h"
+#include "harness/diagnostics/tag_measure.h"
 
 #include <fmt/format.h>
 
 #include <random>
 
-#include "harness/seeds.h"
+#include "harness/run/seeds.h"
 #include "suites/arcade/arcade_env.h"
 #include "suites/arcade/planner.h"
 #include "suites/pixel_stats.h"
