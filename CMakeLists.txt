@@ -67,15 +67,12 @@ if(EVALHARNESS_SANITIZE)
   add_link_options($<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:-no-pie>)
 endif()
 
-add_subdirectory(common)
-add_subdirectory(categories)
-add_subdirectory(results_db)
-add_subdirectory(suites)
-add_subdirectory(protocol)
-add_subdirectory(suites/external)
-add_subdirectory(agents)
-add_subdirectory(reports)
-add_subdirectory(harness)
+# The libraries' folders, each after those it links; tests/ mirrors the same list.
+set(EVALHARNESS_LIBRARY_DIRS common categories results_db suites protocol suites/external agents
+                             reports harness)
+foreach(dir IN LISTS EVALHARNESS_LIBRARY_DIRS)
+  add_subdirectory(${dir})
+endforeach()
 add_subdirectory(examples/plugin)
 
 if(EVALHARNESS_BUILD_TESTS)

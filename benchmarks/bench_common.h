@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <ctime>
 #include <string>
 #include <vector>
@@ -73,6 +74,46 @@ inline bool ParsePrecision(const char* bench, const std::string& value, agents::
   }
   *out = *parsed;
   return true;
+}
+
+/// The flags every update bench takes: --flavour, --threads, --batch, --updates (--pairs for the
+/// sac bench), --warmup and --precision; the defaults are each bench's.
+struct UpdateFlags {
+  std::string flavour;
+  int threads = 1;
+  int batch = 1;
+  int updates = 1;
+  int warmup = 1;
+  agents::Precision precision = agents::Precision::kFp32;
+};
+
+/// Reads `--key value` pairs into `f`, passing keys it does not know to `extra(key, value)`
+/// (false: unknown too); `updates_flag` names the count flag. False for an odd count, an unknown
+/// flag, an unusable precision or a count below 1, the reason for the last two on stderr.
+template <class Extra>
+bool ParseUpdateFlags(const char* bench, int argc, char** argv, const std::string& updates_flag,
+                      UpdateFlags* f, Extra&& extra) {
+  if ((argc - 1) % 2 != 0) return false;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string k = argv[i];
+    const std::string v = argv[i + 1];
+    if (k == "--flavour") {
+      f->flavour = v;
+    } else if (k == "--threads") {
+      f->threads = std::atoi(v.c_str());
+    } else if (k == "--batch") {
+      f->batch = std::atoi(v.c_str());
+    } else if (k == updates_flag) {
+      f->updates = std::atoi(v.c_str());
+    } else if (k == "--warmup") {
+      f->warmup = std::atoi(v.c_str());
+    } else if (k == "--precision") {
+      if (!ParsePrecision(bench, v, &f->precision)) return false;
+    } else if (!extra(k, v)) {
+      return false;
+    }
+  }
+  return f->threads >= 1 && f->batch >= 1 && f->updates >= 1;
 }
 
 }  // namespace eh::bench

@@ -29,38 +29,29 @@ int Usage() {
 
 int main(int argc, char** argv) {
   const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
-  std::string flavour = "der";
-  int threads = 1, batch = 32, updates = 20, warmup = 3, actions = 4;
-  auto precision = eh::agents::Precision::kFp32;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i];
-    const int v = std::atoi(argv[i + 1]);
-    if (k == "--flavour") {
-      flavour = argv[i + 1];
-    } else if (k == "--threads") {
-      threads = v;
-    } else if (k == "--batch") {
-      batch = v;
-    } else if (k == "--updates") {
-      updates = v;
-    } else if (k == "--warmup") {
-      warmup = v;
-    } else if (k == "--actions") {
-      actions = v;
-    } else if (k == "--precision") {
-      if (!eh::bench::ParsePrecision("bench_der_update", argv[i + 1], &precision)) return Usage();
-    } else {
-      return Usage();
-    }
-  }
-  const auto parsed = eh::agents::kDerFlavourNames.Parse(flavour);
+  eh::bench::UpdateFlags flags;
+  flags.flavour = "der";
+  flags.batch = 32;
+  flags.updates = 20;
+  flags.warmup = 3;
+  int actions = 4;
+  const bool parsed_flags =
+      eh::bench::ParseUpdateFlags("bench_der_update", argc, argv, "--updates", &flags,
+                                  [&](const std::string& k, const std::string& v) {
+                                    if (k != "--actions") return false;
+                                    actions = std::atoi(v.c_str());
+                                    return true;
+                                  });
+  if (!parsed_flags || actions < 2) return Usage();
+  const auto parsed = eh::agents::kDerFlavourNames.Parse(flags.flavour);
   if (!parsed) {
     fmt::print(stderr, "bench_der_update: {}\n", parsed.error().message);
     return Usage();
   }
-  if ((argc - 1) % 2 != 0 || threads < 1 || batch < 1 || updates < 1 || actions < 2) {
-    return Usage();
-  }
+  const std::string& flavour = flags.flavour;
+  const int threads = flags.threads, batch = flags.batch, updates = flags.updates,
+            warmup = flags.warmup;
+  const auto precision = flags.precision;
   try {
     torch::set_num_threads(threads);
     namespace der = eh::agents::der;

@@ -30,44 +30,36 @@ int Usage() {
 
 int main(int argc, char** argv) {
   const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
-  std::string flavour = "dreamer";
   namespace dreamer = eh::agents::dreamer;
-  int threads = 1, batch = 50, length = 50, updates = 3, warmup = 1;
-  auto precision = eh::agents::Precision::kFp32;
+  eh::bench::UpdateFlags flags;
+  flags.flavour = "dreamer";
+  flags.batch = 50;
+  flags.updates = 3;
+  flags.warmup = 1;
+  int length = 50;
   std::string config = "{}";  // more settings, as --agent-config gives them
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i];
-    const int v = std::atoi(argv[i + 1]);
-    if (k == "--flavour") {
-      flavour = argv[i + 1];
-    } else if (k == "--threads") {
-      threads = v;
-    } else if (k == "--batch") {
-      batch = v;
-    } else if (k == "--length") {
-      length = v;
-    } else if (k == "--updates") {
-      updates = v;
-    } else if (k == "--warmup") {
-      warmup = v;
-    } else if (k == "--config") {
-      config = argv[i + 1];
-    } else if (k == "--precision") {
-      if (!eh::bench::ParsePrecision("bench_dreamer_update", argv[i + 1], &precision)) {
-        return Usage();
-      }
-    } else {
-      return Usage();
-    }
-  }
-  const auto parsed = eh::agents::kDreamerFlavourNames.Parse(flavour);
+  const bool parsed_flags =
+      eh::bench::ParseUpdateFlags("bench_dreamer_update", argc, argv, "--updates", &flags,
+                                  [&](const std::string& k, const std::string& v) {
+                                    if (k == "--length") {
+                                      length = std::atoi(v.c_str());
+                                    } else if (k == "--config") {
+                                      config = v;
+                                    } else {
+                                      return false;
+                                    }
+                                    return true;
+                                  });
+  if (!parsed_flags || length < 2) return Usage();
+  const auto parsed = eh::agents::kDreamerFlavourNames.Parse(flags.flavour);
   if (!parsed) {
     fmt::print(stderr, "bench_dreamer_update: {}\n", parsed.error().message);
     return Usage();
   }
-  if ((argc - 1) % 2 != 0 || threads < 1 || batch < 1 || length < 2 || updates < 1) {
-    return Usage();
-  }
+  const std::string& flavour = flags.flavour;
+  const int threads = flags.threads, batch = flags.batch, updates = flags.updates,
+            warmup = flags.warmup;
+  const auto precision = flags.precision;
   try {
     torch::set_num_threads(threads);
     dreamer::Shapes shapes;

@@ -30,36 +30,29 @@ int Usage() {
 
 int main(int argc, char** argv) {
   const char* malloc_setting = eh::bench::TuneAllocatorAsEvalharness();
-  std::string flavour = "sac";
-  int threads = 1, batch = 128, pairs = 10, warmup = 2, action_dim = 6;
-  auto precision = eh::agents::Precision::kFp32;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i];
-    const std::string v = argv[i + 1];
-    if (k == "--flavour") {
-      flavour = v;
-    } else if (k == "--threads") {
-      threads = std::atoi(v.c_str());
-    } else if (k == "--batch") {
-      batch = std::atoi(v.c_str());
-    } else if (k == "--pairs") {
-      pairs = std::atoi(v.c_str());
-    } else if (k == "--warmup") {
-      warmup = std::atoi(v.c_str());
-    } else if (k == "--action-dim") {
-      action_dim = std::atoi(v.c_str());
-    } else if (k == "--precision") {
-      if (!eh::bench::ParsePrecision("bench_sac_update", v, &precision)) return Usage();
-    } else {
-      return Usage();
-    }
-  }
-  const auto parsed = eh::agents::kSacFlavourNames.Parse(flavour);
+  eh::bench::UpdateFlags flags;
+  flags.flavour = "sac";
+  flags.batch = 128;
+  flags.updates = 10;
+  flags.warmup = 2;
+  int action_dim = 6;
+  const bool parsed_flags =
+      eh::bench::ParseUpdateFlags("bench_sac_update", argc, argv, "--pairs", &flags,
+                                  [&](const std::string& k, const std::string& v) {
+                                    if (k != "--action-dim") return false;
+                                    action_dim = std::atoi(v.c_str());
+                                    return true;
+                                  });
+  if (!parsed_flags) return Usage();
+  const auto parsed = eh::agents::kSacFlavourNames.Parse(flags.flavour);
   if (!parsed) {
     fmt::print(stderr, "bench_sac_update: {}\n", parsed.error().message);
     return Usage();
   }
-  if ((argc - 1) % 2 != 0 || threads < 1 || batch < 1 || pairs < 1) return Usage();
+  const std::string& flavour = flags.flavour;
+  const int threads = flags.threads, batch = flags.batch, pairs = flags.updates,
+            warmup = flags.warmup;
+  const auto precision = flags.precision;
   try {
     torch::set_num_threads(threads);
     namespace sac = eh::agents::sac;

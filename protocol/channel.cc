@@ -153,6 +153,13 @@ nlohmann::json HelloHeader(const std::string& role) {
           {"role", role}};
 }
 
+std::string ProtocolMismatch(const nlohmann::json& reply) {
+  const auto v = reply.find("protocol");
+  if (v != reply.end() && v->is_number_integer() && v->get<int>() == kProtocolVersion) return "";
+  return fmt::format("speaks protocol version {}, this harness speaks {}",
+                     v == reply.end() ? "(none)" : v->dump(), kProtocolVersion);
+}
+
 void EndSession(Channel& channel, const StickyFailure& failure, double grace_s) {
   // A close that cannot be sent in a second means the child is stuck; Close then kills it.
   if (!failure.failed()) (void)channel.Send({{"type", "close"}}, nullptr, 0, 1.0);

@@ -55,6 +55,10 @@ class StickyFailure {
 /// role asked of the peer ("agent" or "environment"); each role adds its own fields.
 nlohmann::json HelloHeader(const std::string& role);
 
+/// Why a peer's hello reply `reply` is not this harness's protocol ("speaks protocol version …"),
+/// or "" when it speaks it.
+std::string ProtocolMismatch(const nlohmann::json& reply);
+
 /// Ends a session with a peer: a `close` message unless it has failed (its child is gone
 /// already), then the channel's Close, which waits `grace_s` before killing the child.
 void EndSession(Channel& channel, const StickyFailure& failure, double grace_s = 2.0);

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include <exception>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -25,6 +26,21 @@ Status GuardTorch(std::string_view agent, std::string_view what, F&& f) {
                 fmt::format("{} {}: libtorch: {}", agent, what, e.what_without_backtrace()));
   } catch (const std::exception& e) {
     return Fail(ErrorCode::kAgent, fmt::format("{} {}: {}", agent, what, e.what()));
+  }
+}
+
+/// Makes an agent with `make` (returning Result<std::unique_ptr<Agent>>) under the same boundary:
+/// a libtorch or standard exception becomes a kAgent error named for `agent`, as the factories
+/// return it.
+template <class F>
+Result<std::unique_ptr<Agent>> MakeGuarded(std::string_view agent, F&& make) {
+  try {
+    return make();
+  } catch (const c10::Error& e) {
+    return Fail(ErrorCode::kAgent,
+                fmt::format("{}: libtorch: {}", agent, e.what_without_backtrace()));
+  } catch (const std::exception& e) {
+    return Fail(ErrorCode::kAgent, fmt::format("{}: {}", agent, e.what()));
   }
 }
 

@@ -280,13 +280,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DerFlavour flavour)
 }  // namespace
 
 Result<std::unique_ptr<Agent>> MakeDerAgent(const AgentContext& context, DerFlavour flavour) {
-  try {
-    return Make(context, flavour);
-  } catch (const c10::Error& e) {
-    return Fail(ErrorCode::kAgent, std::string("der: libtorch: ") + e.what_without_backtrace());
-  } catch (const std::exception& e) {
-    return Fail(ErrorCode::kAgent, std::string("der: ") + e.what());
-  }
+  return MakeGuarded("der", [&] { return Make(context, flavour); });
 }
 
 }  // namespace eh::agents

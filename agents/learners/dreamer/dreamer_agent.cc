@@ -335,15 +335,8 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, DreamerFlavour flav
 
 Result<std::unique_ptr<Agent>> MakeDreamerAgent(const AgentContext& context,
                                                 DreamerFlavour flavour) {
-  try {
-    return Make(context, flavour);
-  } catch (const c10::Error& e) {
-    return Fail(ErrorCode::kAgent, std::string(kDreamerFlavourNames.ToString(flavour)) +
-                                       ": libtorch: " + e.what_without_backtrace());
-  } catch (const std::exception& e) {
-    return Fail(ErrorCode::kAgent,
-                std::string(kDreamerFlavourNames.ToString(flavour)) + ": " + e.what());
-  }
+  return MakeGuarded(kDreamerFlavourNames.ToString(flavour),
+                     [&] { return Make(context, flavour); });
 }
 
 }  // namespace eh::agents

@@ -333,13 +333,7 @@ Result<std::unique_ptr<Agent>> Make(const AgentContext& ctx, SacFlavour flavour)
 }  // namespace
 
 Result<std::unique_ptr<Agent>> MakeSacAgent(const AgentContext& context, SacFlavour flavour) {
-  try {
-    return Make(context, flavour);
-  } catch (const c10::Error& e) {
-    return Fail(ErrorCode::kAgent, std::string("sac: libtorch: ") + e.what_without_backtrace());
-  } catch (const std::exception& e) {
-    return Fail(ErrorCode::kAgent, std::string("sac: ") + e.what());
-  }
+  return MakeGuarded("sac", [&] { return Make(context, flavour); });
 }
 
 }  // namespace eh::agents
