@@ -9,7 +9,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
+#include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "agents/precision.h"
@@ -86,6 +88,18 @@ struct UpdateFlags {
   int warmup = 1;
   agents::Precision precision = agents::Precision::kFp32;
 };
+
+/// `flags`' flavour parsed with `names` (an EnumNames table), or nothing with the reason on stderr.
+template <class Names>
+auto ParseFlavour(const char* bench, const Names& names, const UpdateFlags& flags)
+    -> std::optional<std::decay_t<decltype(*names.Find(""))>> {
+  auto parsed = names.Parse(flags.flavour);
+  if (!parsed) {
+    fmt::print(stderr, "{}: {}\n", bench, parsed.error().message);
+    return std::nullopt;
+  }
+  return *parsed;
+}
 
 /// Reads `--key value` pairs into `f`, passing keys it does not know to `extra(key, value)`
 /// (false: unknown too); `updates_flag` names the count flag. False for an odd count, an unknown

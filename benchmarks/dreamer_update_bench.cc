@@ -51,15 +51,10 @@ int main(int argc, char** argv) {
                                     return true;
                                   });
   if (!parsed_flags || length < 2) return Usage();
-  const auto parsed = eh::agents::kDreamerFlavourNames.Parse(flags.flavour);
-  if (!parsed) {
-    fmt::print(stderr, "bench_dreamer_update: {}\n", parsed.error().message);
-    return Usage();
-  }
-  const std::string& flavour = flags.flavour;
-  const int threads = flags.threads, batch = flags.batch, updates = flags.updates,
-            warmup = flags.warmup;
-  const auto precision = flags.precision;
+  const auto parsed =
+      eh::bench::ParseFlavour("bench_dreamer_update", eh::agents::kDreamerFlavourNames, flags);
+  if (!parsed) return Usage();
+  const auto& [flavour, threads, batch, updates, warmup, precision] = flags;
   try {
     torch::set_num_threads(threads);
     dreamer::Shapes shapes;

@@ -44,15 +44,10 @@ int main(int argc, char** argv) {
                                     return true;
                                   });
   if (!parsed_flags) return Usage();
-  const auto parsed = eh::agents::kSacFlavourNames.Parse(flags.flavour);
-  if (!parsed) {
-    fmt::print(stderr, "bench_sac_update: {}\n", parsed.error().message);
-    return Usage();
-  }
-  const std::string& flavour = flags.flavour;
-  const int threads = flags.threads, batch = flags.batch, pairs = flags.updates,
-            warmup = flags.warmup;
-  const auto precision = flags.precision;
+  const auto parsed =
+      eh::bench::ParseFlavour("bench_sac_update", eh::agents::kSacFlavourNames, flags);
+  if (!parsed) return Usage();
+  const auto& [flavour, threads, batch, pairs, warmup, precision] = flags;
   try {
     torch::set_num_threads(threads);
     namespace sac = eh::agents::sac;

@@ -12,6 +12,7 @@
 #include "agents/agent.h"
 #include "agents/common/loss_means.h"
 #include "agents/learners/common/agent_state.h"
+#include "common/status.h"
 
 namespace eh::agents {
 
@@ -47,6 +48,17 @@ class LearnerAgent : public Agent, public Checkpointing, public TrainingStats {
   /// spans episodes.
   void StartEpisode(Mode mode) {
     if (mode == Mode::kExplore) episode_started_ = false;
+  }
+
+  /// Counts the stored transition `t` (its last step ends the replay episode) and, once `warmup`
+  /// steps are stored, runs `update` `updates` times, stopping at the first failure.
+  template <class Update>
+  Status CountAndTrain(const Transition& t, int64_t warmup, int updates, Update&& update) {
+    if (t.last) episode_started_ = false;
+    ++steps_;
+    if (steps_ < warmup) return {};
+    for (int u = 0; u < updates; ++u) EH_TRY(update());
+    return {};
   }
 
   std::string label_;

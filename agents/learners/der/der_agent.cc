@@ -85,13 +85,7 @@ class DerAgent final : public LearnerAgent<der::Learner> {
       if (h_.reward_clip > 0) r = std::clamp(r, -h_.reward_clip, h_.reward_clip);
       replay_.Append(&a, static_cast<float>(r), static_cast<float>(t.discount), t.next_observation);
       sampler_.OnAppend(replay_);
-      if (t.last) episode_started_ = false;
-      ++steps_;
-      if (steps_ < h_.init_steps) return {};
-      for (int u = 0; u < h_.updates_per_step; ++u) {
-        if (auto st = UpdateOnce(); !st) return st;
-      }
-      return {};
+      return CountAndTrain(t, h_.init_steps, h_.updates_per_step, [this] { return UpdateOnce(); });
     });
   }
 

@@ -79,13 +79,7 @@ class SacAgent final : public LearnerAgent<sac::Learner> {
       }
       replay_.Append(action_buf_.data(), static_cast<float>(t.reward),
                      static_cast<float>(t.discount), t.next_observation);
-      if (t.last) episode_started_ = false;
-      ++steps_;
-      if (steps_ < h_.init_steps) return {};
-      for (int u = 0; u < h_.updates_per_step; ++u) {
-        if (auto st = UpdateOnce(); !st) return st;
-      }
-      return {};
+      return CountAndTrain(t, h_.init_steps, h_.updates_per_step, [this] { return UpdateOnce(); });
     });
   }
 
