@@ -5,11 +5,12 @@
 #
 #   bash scripts/behaviour_pin.sh build-before/harness/evalharness /tmp/pin-before
 #   bash scripts/behaviour_pin.sh build/harness/evalharness /tmp/pin-after
-#   diff -r /tmp/pin-before /tmp/pin-after
+#   diff -r -x 'pin.db*' /tmp/pin-before /tmp/pin-after
 #
-# Same seeds and thread counts give the same returns, so any difference in episodes.csv is a
-# behaviour change. The reports also carry the build's version line, which differs by commit:
-# the script writes a copy of each report with that line removed (*.stable), and those must match.
+# Same seeds and thread counts give the same returns, so any difference in episodes.csv or in a
+# report is a behaviour change. The runs' logs (run-*.txt) also hold timed progress lines
+# ("...% of the training steps"), which differ from run to run. Each binary needs the modules it
+# was built with beside it (libeh_torch_agents.so, libeh_video.so): another build's are refused.
 set -euo pipefail
 eh=$(realpath "$1")
 out=$2
@@ -53,7 +54,4 @@ for format in md json csv html; do
 done
 "$eh" report --db "$db" --format csv --per-run --out "$out/per-run.csv"
 "$eh" status --db "$db" >"$out/status.txt"
-for f in "$out"/report.* "$out"/per-run.csv; do
-  grep -v -E 'evalharness [0-9]+\.[0-9]+|"version"|commit|generated' "$f" >"$f.stable" || true
-done
 echo "behaviour_pin: wrote $out ($(wc -l <"$out/episodes.csv") episode rows)"
