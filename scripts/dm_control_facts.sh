@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates tests/suites/dm_control_facts.json, the control-suite conformance test's reference:
+# Regenerates tests/suites/dmc/dm_control_facts.json, the control-suite conformance test's reference:
 # the compiled facts of dm_control's own models, as `evalharness model --file X.xml --facts`
 # prints them with this build's MuJoCo.
 #   [DM_CONTROL_REVISION=sha] scripts/dm_control_facts.sh DM_CONTROL_CHECKOUT [EVALHARNESS_BINARY]
@@ -9,7 +9,7 @@ set -euo pipefail
 checkout=${1:?usage: $0 DM_CONTROL_CHECKOUT [EVALHARNESS_BINARY]}
 bin=${2:-build/harness/evalharness}
 root=$(cd "$(dirname "$0")/.." && pwd)
-out="$root/tests/suites/dm_control_facts.json"
+out="$root/tests/suites/dmc/dm_control_facts.json"
 revision=${DM_CONTROL_REVISION:-$(git -C "$checkout" rev-parse --short HEAD 2>/dev/null || echo unknown)}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

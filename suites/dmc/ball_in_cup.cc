@@ -15,7 +15,7 @@ constexpr int kMaxInitAttempts = 1000;
 
 // The ball in cup as MJCF. It follows dm_control's ball_in_cup.xml (google-deepmind/dm_control,
 // dm_control/suite/ball_in_cup.xml) in every compiled quantity, names included, as
-// tests/suites/conformance_test.cc checks.
+// tests/suites/dmc/conformance_test.cc checks.
 //  - MuJoCo's default options (2 ms steps, gravity on): dm_control's model sets none.
 //  - The cup hangs at .6 m on slide joints in x and z with springs (stiffness 20, damping 3)
 //    that pull it back to its rest place; gear-5 motors drive them.

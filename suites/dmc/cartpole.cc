@@ -14,7 +14,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 // The cart-pole as MJCF. It follows dm_control's cartpole.xml (google-deepmind/dm_control,
 // dm_control/suite/cartpole.xml) in every compiled quantity, names included, as
-// tests/suites/conformance_test.cc checks.
+// tests/suites/dmc/conformance_test.cc checks.
 //  - RK4 at 10 ms with contacts off (nothing touches anything); the energy flag is on because
 //    dm_control's model turns it on, which puts it in the compiled options.
 //  - The slider's end stops are softer than MuJoCo's default (solreflimit time constant .08 s

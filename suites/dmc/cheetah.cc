@@ -11,7 +11,7 @@ namespace {
 
 // The half-cheetah follows dm_control's cheetah.xml (google-deepmind/dm_control,
 // dm_control/suite/cheetah.xml) in every compiled quantity, checked by
-// tests/suites/conformance_test.cc: names, masses (settotalmass 14 spread by volume), limb
+// tests/suites/dmc/conformance_test.cc: names, masses (settotalmass 14 spread by volume), limb
 // capsules, joint ranges, springs and damping, gears, the floor strip, cameras, light and
 // statistic. Our notes on why the numbers are what they are:
 //  - The root is planar (slide x, slide z, pitch about y) with no spring, damping or armature,

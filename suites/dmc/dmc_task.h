@@ -19,7 +19,7 @@
 namespace eh::suites::dmc {
 
 /// The dm_control revision whose models the control-suite tasks compile to (every compiled
-/// quantity equal, tests/suites/conformance_test.cc). It is part of every control-suite run's
+/// quantity equal, tests/suites/dmc/conformance_test.cc). It is part of every control-suite run's
 /// settings, so results from models before and after a change are never mixed or resumed.
 inline constexpr const char* kModelRevision = "dm_control 985d094";
 

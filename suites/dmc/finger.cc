@@ -24,7 +24,7 @@ constexpr double kSpinHingeDamping = 0.03;
 
 // The finger and spinner as MJCF. It follows dm_control's finger.xml (google-deepmind/dm_control,
 // dm_control/suite/finger.xml) in every compiled quantity, names included, as
-// tests/suites/conformance_test.cc checks.
+// tests/suites/dmc/conformance_test.cc checks.
 //  - No gravity, elliptic friction cones, 10 ms steps with 200 solver iterations; every contact
 //    is soft (solimp 0 .9 .01) so that a light touch barely pushes.
 //  - The finger's two hinges (about -y, damped 2.5, limited to ±110°) carry a 30- and a 15-gear

@@ -13,7 +13,7 @@ namespace {
 
 // The planar hopper follows dm_control's hopper.xml (google-deepmind/dm_control,
 // dm_control/suite/hopper.xml) in every compiled quantity, checked by
-// tests/suites/conformance_test.cc: names, capsule limbs, joint ranges, gears, touch sites, the
+// tests/suites/dmc/conformance_test.cc: names, capsule limbs, joint ranges, gears, touch sites, the
 // floor strip, cameras, light and statistic. Our notes on the numbers:
 //  - The root is planar (slide x, slide z, pitch about y; no spring, damping or armature), so
 //    qpos[0] is the distance hopped, which the observation leaves out.

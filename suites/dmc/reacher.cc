@@ -17,7 +17,7 @@ constexpr double kTargetSize = 0.05;
 
 // The two-link planar reacher as MJCF. It follows dm_control's reacher.xml
 // (google-deepmind/dm_control, dm_control/suite/reacher.xml) in every compiled quantity, names
-// included, as tests/suites/conformance_test.cc checks.
+// included, as tests/suites/dmc/conformance_test.cc checks.
 //  - Contacts are off, so the walls (planes standing on edge), the base cylinder and the target
 //    only show; the arm passes through them.
 //  - The shoulder turns freely, the wrist is limited to ±160°; both hinges are about z with

@@ -12,7 +12,7 @@ namespace {
 
 // The planar walker follows dm_control's walker.xml (google-deepmind/dm_control,
 // dm_control/suite/walker.xml) in every compiled quantity, checked by
-// tests/suites/conformance_test.cc: names, capsule limbs, joint ranges and limit softness,
+// tests/suites/dmc/conformance_test.cc: names, capsule limbs, joint ranges and limit softness,
 // gears, the floor strip, cameras, light and statistic. Our notes on the numbers:
 //  - The root is planar (slide z, slide x, pitch about y; no damping or armature), in that
 //    order, so qpos[0] is the height offset and qpos[1] the distance walked.

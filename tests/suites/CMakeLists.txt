@@ -1,19 +1,19 @@
-# Unit and behaviour tests of the environments library (tolerance, loading, rendering, the seven
-# control-suite tasks). Their helpers (mujoco_guard.*, dmc_test_support.h,
+# Unit and behaviour tests of the environments library, in the folders of what they test
+# (mujoco/, render/, dmc/, distractor/, camera/, arcade/; the root's files at the top). Their helpers (mujoco_guard.*, dmc_test_support.h,
 # arcade/arcade_test_support.h) serve these tests only and stay here; tests/support/ holds those
 # of more than one folder.
 add_executable(suites_tests
   pixel_stats_test.cc
   tolerance_test.cc
   frame_stack_test.cc
-  mujoco_test.cc
-  render_test.cc
-  dmc_tasks_test.cc
+  mujoco/mujoco_test.cc
+  render/render_test.cc
+  dmc/dmc_tasks_test.cc
   registry_test.cc
-  distractor_test.cc
-  centring_test.cc
-  relevance_mask_test.cc
-  conformance_test.cc
+  distractor/distractor_test.cc
+  camera/centring_test.cc
+  render/relevance_mask_test.cc
+  dmc/conformance_test.cc
   mujoco_guard_main.cc)
 target_link_libraries(suites_tests PRIVATE eh_suites GTest::gtest mujoco::mujoco
   nlohmann_json::nlohmann_json)

@@ -45,7 +45,7 @@ std::vector<Case> Cases() {
 
 const nlohmann::json& Reference() {
   static const nlohmann::json reference = [] {
-    std::ifstream in(EVALHARNESS_SOURCE_DIR "/tests/suites/dm_control_facts.json");
+    std::ifstream in(EVALHARNESS_SOURCE_DIR "/tests/suites/dmc/dm_control_facts.json");
     return nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
   }();
   return reference;
