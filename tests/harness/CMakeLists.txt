@@ -1,6 +1,9 @@
-add_executable(harness_tests schedule_test.cc runner_test.cc plan_test.cc tag_measure_test.cc
-                             exit_codes_test.cc
-                             contact_sheet_test.cc external_plan_test.cc slurm_test.cc)
+# In the folders of the rooms they test (run/, slurm/, diagnostics/), the shared parts at the top.
+add_executable(harness_tests exit_codes_test.cc
+                             run/schedule_test.cc run/runner_test.cc run/plan_test.cc
+                             run/external_plan_test.cc run/fault_test.cc run/torch_module_plan_test.cc
+                             slurm/slurm_test.cc
+                             diagnostics/contact_sheet_test.cc diagnostics/tag_measure_test.cc)
 target_link_libraries(harness_tests PRIVATE eh_harness GTest::gtest_main)
 evalharness_warnings(harness_tests)
 add_dependencies(harness_tests eh_video)
