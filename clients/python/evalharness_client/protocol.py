@@ -121,8 +121,6 @@ def serve(session):
         if hello.get("type") != "hello" or hello.get("protocol") != PROTOCOL_VERSION:
             raise RuntimeError("expected a protocol %d hello, got %r" % (PROTOCOL_VERSION, hello))
         session(conn, hello)
-    except EOFError:
-        return
     except Exception as e:  # noqa: BLE001 -- every failure goes to the harness
         traceback.print_exc(file=sys.stderr)
         sys.stderr.flush()
