@@ -66,6 +66,7 @@ std::string UnknownNameMessage(const std::string& kind, const std::string& raw_n
   if (auto near = NearestName(raw_name, candidates)) {
     return fmt::format("unknown {} '{}' (did you mean '{}'?)", kind, name, *near);
   }
+  if (candidates.empty()) return fmt::format("unknown {} '{}'; there are none", kind, name);
   std::string known;
   for (size_t i = 0; i < candidates.size() && i < 12; ++i) {
     known += (i ? ", " : "") + candidates[i];

@@ -26,6 +26,9 @@ TEST(UnknownNameMessage, SuggestsOrListsKnownNames) {
             "unknown agent 'randm' (did you mean 'random'?)");
   EXPECT_EQ(UnknownNameMessage("agent", "qqqqqqqq", {"random", "sac"}),
             "unknown agent 'qqqqqqqq'; known: random, sac");
+  // Nothing to suggest or list (no agent registered yet): said so, not an empty list.
+  EXPECT_EQ(UnknownNameMessage("registered agent", "nope", {}),
+            "unknown registered agent 'nope'; there are none");
 }
 
 TEST(CheckName, OneRulePerKind) {
