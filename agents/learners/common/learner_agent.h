@@ -20,6 +20,12 @@ namespace eh::agents {
 template <class Learner>
 class LearnerAgent : public Agent, public Checkpointing, public TrainingStats {
  public:
+  /// A training episode's first transition begins a new episode in the replay; learning state
+  /// spans episodes.
+  Status BeginEpisode(uint64_t /*seed*/, Mode mode) override {
+    if (mode == Mode::kExplore) episode_started_ = false;
+    return {};
+  }
   Status EndEpisode() override { return {}; }
   bool ResumableAtEpisodeBoundary() const override { return false; }
   nlohmann::json TakeTrainingStats() override { return loss_means_.Take(); }
@@ -43,12 +49,6 @@ class LearnerAgent : public Agent, public Checkpointing, public TrainingStats {
 
   /// The counters every checkpoint begins with.
   AgentCounters Counters() { return {&steps_, &episode_started_, &rng_}; }
-
-  /// A training episode's first transition begins a new episode in the replay; learning state
-  /// spans episodes.
-  void StartEpisode(Mode mode) {
-    if (mode == Mode::kExplore) episode_started_ = false;
-  }
 
   /// Counts the stored transition `t` (its last step ends the replay episode) and, once `warmup`
   /// steps are stored, runs `update` `updates` times, stopping at the first failure.

@@ -43,11 +43,6 @@ class DerAgent final : public LearnerAgent<der::Learner> {
     if (shapes_.pixels) raw_shape_ = ImageShape{1, o.channels, o.height, o.width};
   }
 
-  Status BeginEpisode(uint64_t, Mode mode) override {
-    StartEpisode(mode);
-    return {};
-  }
-
   Status Act(const suites::Observation& obs, Mode mode, suites::Action* action) override {
     return GuardTorch("der", "act", [&]() -> Status {
       if (auto st = input_.Check(obs); !st) return st;

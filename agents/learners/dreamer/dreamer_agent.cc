@@ -43,12 +43,11 @@ class DreamerAgent final : public LearnerAgent<dreamer::Learner>, public ModelVi
     ResetLatent();
   }
 
-  Status BeginEpisode(uint64_t, Mode mode) override {
+  Status BeginEpisode(uint64_t seed, Mode mode) override {
     // The recurrent state starts from zeros in every episode (dreamer.py resets it with the
     // environment); learning state spans episodes.
     ResetLatent();
-    StartEpisode(mode);
-    return {};
+    return LearnerAgent::BeginEpisode(seed, mode);
   }
 
   Status Act(const suites::Observation& obs, Mode mode, suites::Action* action) override {

@@ -45,11 +45,6 @@ class SacAgent final : public LearnerAgent<sac::Learner> {
     action_buf_.resize(static_cast<size_t>(spec_.action.dim));
   }
 
-  Status BeginEpisode(uint64_t, Mode mode) override {
-    StartEpisode(mode);
-    return {};
-  }
-
   Status Act(const suites::Observation& obs, Mode mode, suites::Action* action) override {
     return GuardTorch("sac", "act", [&]() -> Status {
       action->continuous.resize(static_cast<size_t>(spec_.action.dim));
