@@ -1,6 +1,6 @@
 // `evalharness render --task T --out sheet.png`: a contact sheet of what the agent sees; with
-// --run N instead, what a world-model learner's model makes of it (restored from the run's newest
-// checkpoint).
+// --run N instead, one evaluation episode played by a trained learner (restored from the run's
+// newest checkpoint) and, for a world model, what its model makes of it.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -18,10 +18,12 @@ class RenderCommand final : public Command {
   RenderCommand(CLI::App& app, const CommonOptions& common) : common_(common) {
     app_ = app.add_subcommand("render", "Write a contact sheet of a task's pixel observations");
     auto* task = app_->add_option("--task", req_.task, "Task to render");
-    auto* run = app_->add_option("--run", run_,
-                                 "A world-model learner's run (of --db): its model's views of one "
-                                 "evaluation episode, from the run's newest checkpoint")
-                    ->check(CLI::PositiveNumber);
+    auto* run =
+        app_->add_option("--run", run_,
+                         "A learner's run (of --db): one evaluation episode its policy plays "
+                         "from the run's newest checkpoint, and a world model's (dreamer, "
+                         "tia) views of it")
+            ->check(CLI::PositiveNumber);
     task->excludes(run);
     run->excludes(task);
     app_->add_option("--distractor", distractor_, "none | natural-video");
@@ -75,9 +77,11 @@ class RenderCommand final : public Command {
     auto sheet = RenderModelSheet(r);
     if (!sheet) return ReportError(sheet.error());
     if (auto st = WritePng(sheet->image, out_); !st) return ReportError(st.error());
-    fmt::print("wrote {} ({}x{}): run {} at {} training steps; rows: {}\n", out_,
-               sheet->image.width, sheet->image.height, run_, sheet->env_steps,
-               fmt::join(sheet->rows, ", "));
+    fmt::print(
+        "wrote {} ({}x{}): run {} at {} training steps, return {:.1f} over {} agent steps; "
+        "rows: {}\n",
+        out_, sheet->image.width, sheet->image.height, run_, sheet->env_steps,
+        sheet->episode_return, sheet->agent_steps, fmt::join(sheet->rows, ", "));
     return kExitOk;
   }
 

@@ -29,12 +29,8 @@ RgbFrame FrameOf(const std::vector<uint8_t>& chw, int height, int width) {
 Result<ModelSheet> RenderModelSheet(const ModelSheetRequest& req) {
   if (req.frames < 1) return Fail(ErrorCode::kInvalidArgument, "--frames must be at least 1");
   EH_ASSIGN_OR_RETURN(RestoredRun run, RestoreRunFromCheckpoint(req.db_path, req.run_id));
+  // A world model adds its views; any other learner's sheet is the episode its policy plays.
   auto* views = dynamic_cast<agents::ModelViews*>(run.agent.get());
-  if (!views) {
-    return Fail(ErrorCode::kInvalidArgument,
-                fmt::format("agent {} of run {} has no world model to show (dreamer and tia do)",
-                            run.config.agent, req.run_id));
-  }
   const auto& spec = run.env->spec();
   if (!spec.observation.has_pixels) {
     return Fail(ErrorCode::kInvalidArgument,
@@ -48,15 +44,22 @@ Result<ModelSheet> RenderModelSheet(const ModelSheetRequest& req) {
   EH_TRY(run.agent->BeginEpisode(req.seed, agents::Mode::kEval));
   suites::Action action;
   led_to.emplace_back();
+  ModelSheet sheet;
+  sheet.env_steps = run.env_steps;
   for (int t = 0;; ++t) {
     seen.push_back(ts.observation);
     if (ts.last() || (req.steps > 0 && t >= req.steps)) break;
     EH_TRY(run.agent->Act(ts.observation, agents::Mode::kEval, &action));
     EH_TRY(run.env->Step(action, &ts));
     led_to.push_back(action);
+    sheet.episode_return += ts.reward;
+    sheet.agent_steps = t + 1;
   }
   EH_TRY(run.agent->EndEpisode());
-  EH_ASSIGN_OR_RETURN(const std::vector<agents::ModelView> rows, views->Views(seen, led_to));
+  std::vector<agents::ModelView> rows;
+  if (views) {
+    EH_ASSIGN_OR_RETURN(rows, views->Views(seen, led_to));
+  }
   // Column k shows frame round(k (n − 1) / (frames − 1)).
   const int n = static_cast<int>(seen.size());
   const int columns = std::min(req.frames, n);
@@ -65,8 +68,6 @@ Result<ModelSheet> RenderModelSheet(const ModelSheetRequest& req) {
     picked.push_back(static_cast<size_t>(
         columns == 1 ? 0 : static_cast<int>(1.0 * k * (n - 1) / (columns - 1) + 0.5)));
   }
-  ModelSheet sheet;
-  sheet.env_steps = run.env_steps;
   std::vector<RgbFrame> tiles;
   sheet.rows.emplace_back("observation");
   for (size_t i : picked) tiles.push_back(NewestFrame(seen[i], spec.observation));

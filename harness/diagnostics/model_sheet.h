@@ -1,5 +1,6 @@
-// A world model's contact sheet: what a learner's model makes of one evaluation episode of its
-// run, restored from the run's newest checkpoint (`render --run`), one row per view.
+// A trained learner's contact sheet (`render --run`): one evaluation episode played by its run's
+// policy, restored from the run's newest checkpoint, and for a world model one row per view of
+// what its model makes of those frames.
 #pragma once
 
 #include <cstdint>
@@ -20,16 +21,19 @@ struct ModelSheetRequest {
   int frames = 16;    ///< columns: frames evenly spaced over the steps
 };
 
-/// The sheet: a row of the frames the agent saw, then a row per view of its model.
+/// The sheet: a row of the frames the agent saw, then a row per view of its model (if it has one).
 struct ModelSheet {
   RgbFrame image;
   std::vector<std::string> rows;  ///< top to bottom: "observation", then the views' names
   int64_t env_steps = 0;          ///< training steps of the checkpoint shown
+  double episode_return = 0;      ///< the played episode's return (of the steps played)
+  int agent_steps = 0;            ///< the decisions played
 };
 
 /// Restores the run's agent, plays one evaluation episode with it in the run's environment and
-/// tiles the frames and the model's views of them (agents::ModelViews). kInvalidArgument for an
-/// agent without a world model; kNotFound for a run without a checkpoint.
+/// tiles the frames and, for a world model (agents::ModelViews), its views of them. kNotFound for
+/// a run without a checkpoint; kInvalidArgument for a run on state or an agent that does not
+/// restore checkpoints.
 Result<ModelSheet> RenderModelSheet(const ModelSheetRequest& request);
 
 }  // namespace eh::harness

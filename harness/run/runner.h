@@ -148,7 +148,8 @@ Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config,
                             const categories::TaskTable& tasks = categories::BuiltinTaskTable());
 
 /// A run's agent restored from the run's newest checkpoint, beside an environment made with the
-/// run's settings: what `render --run` shows a world model's views with.
+/// run's settings: what `render --run` plays an evaluation episode (and shows a world model's
+/// views) with.
 struct RestoredRun {
   RunConfig config;
   std::unique_ptr<suites::Environment> env;

@@ -1162,6 +1162,9 @@ TEST_F(CliTest, SacTrainsEvaluatesAndRecordsDeviceAndThreads) {
                                          "1",
                                          "--agent-config",
                                          R"({"batch_size": 8, "init_steps": 150, "hidden": 64})",
+                                         "--checkpoint-every",
+                                         "1000",
+                                         "--keep-checkpoints",
                                          "--db",
                                          db_};
   constexpr auto kLearnerTimeout = std::chrono::seconds(150);
@@ -1179,6 +1182,15 @@ TEST_F(CliTest, SacTrainsEvaluatesAndRecordsDeviceAndThreads) {
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM episodes WHERE phase = 'eval'"), 1);
   // Same seed, same threads, same returns: pinned by SacLearnerTest.SameSeedSameResults and
   // StateAgentIsSeeded... (one training here keeps this test's cost to one run).
+
+  // The kept checkpoint shows what the trained policy does: one evaluation episode, played from
+  // it, as a row of frames (a learner without a world model has no other rows), with its return.
+  auto sheet =
+      Eh({"render", "--run", "1", "--db", db_, "--frames", "4", "--out", dir_ + "/sac.png"});
+  ASSERT_EQ(sheet.exit_code, 0) << sheet.err;
+  EXPECT_TRUE(Contains(sheet.out, "run 1 at 2000 training steps")) << sheet.out;
+  EXPECT_TRUE(Contains(sheet.out, "over 125 agent steps; rows: observation\n")) << sheet.out;
+  EXPECT_TRUE(std::filesystem::exists(dir_ + "/sac.png"));
 
   // A CUDA device on a CPU-only libtorch fails the run with the reason stored.
   auto cuda = Eh({"run",       "--category", "C8",
