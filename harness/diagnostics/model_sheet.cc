@@ -53,9 +53,9 @@ Result<ModelSheet> RenderModelSheet(const ModelSheetRequest& req) {
     EH_TRY(run.env->Step(action, &ts));
     led_to.push_back(action);
     sheet.episode_return += ts.reward;
-    sheet.agent_steps = t + 1;
   }
   EH_TRY(run.agent->EndEpisode());
+  sheet.agent_steps = static_cast<int>(seen.size()) - 1;  // the first frame came from the reset
   std::vector<agents::ModelView> rows;
   if (views) {
     EH_ASSIGN_OR_RETURN(rows, views->Views(seen, led_to));
