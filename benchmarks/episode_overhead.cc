@@ -18,6 +18,7 @@
 #include "harness/run/plan.h"
 #include "harness/run/runner.h"
 #include "results_db/database.h"
+#include "suites/builtin_tasks.h"
 
 namespace {
 
@@ -35,7 +36,8 @@ RunConfig BreakoutRun(int64_t episodes) {
   r.steps = episodes * 10;  // random breakout: about 10 env steps an episode
   r.eval_every = 0;
   r.eval_episodes = 1;
-  auto plan = eh::harness::MakePlan(*eh::categories::CategorySet::Builtin(), r);
+  auto plan = eh::harness::MakePlan(
+      *eh::categories::CategorySet::Builtin(eh::suites::BuiltinTaskTable()), r);
   if (!plan) std::abort();
   return plan->runs.at(0);
 }

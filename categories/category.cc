@@ -302,7 +302,9 @@ std::vector<const TaskInfo*> Category::Tasks(const TaskTable& table) const {
   return out;
 }
 
-Result<CategorySet> CategorySet::Builtin() { return Parse(embedded::kCategoriesJson, "builtin"); }
+Result<CategorySet> CategorySet::Builtin(const TaskTable& table) {
+  return Parse(embedded::kCategoriesJson, "builtin", table);
+}
 
 Result<CategorySet> CategorySet::Parse(const std::string& json_text, const std::string& origin,
                                        const TaskTable& table) {
@@ -399,7 +401,7 @@ std::vector<const Category*> CategorySet::CellsOf(const RunProperties& run) cons
 }
 
 Result<CategorySet> LoadCategories(const std::string& categories_file, const TaskTable& table) {
-  auto set = CategorySet::Builtin();
+  auto set = CategorySet::Builtin(table);
   if (!set) return set;
   if (categories_file.empty()) return set;
   auto user = CategorySet::FromFile(categories_file, table);

@@ -65,11 +65,10 @@ struct Category {
   bool SelectsTask(const TaskInfo& task) const;
 
   /// The suites the cell's tasks come from, in instance order (then table order).
-  std::vector<std::string> Suites(const TaskTable& tasks = BuiltinTaskTable()) const;
+  std::vector<std::string> Suites(const TaskTable& tasks) const;
 
   /// The cell's tasks from one suite, in table order.
-  std::vector<const TaskInfo*> TasksOfSuite(const std::string& suite,
-                                            const TaskTable& tasks = BuiltinTaskTable()) const;
+  std::vector<const TaskInfo*> TasksOfSuite(const std::string& suite, const TaskTable& tasks) const;
 
   /// Whether a run with these properties belongs to the cell (membership is decided here only).
   bool Contains(const RunProperties& run) const;
@@ -80,7 +79,7 @@ struct Category {
   Result<Pipeline> RunPipeline() const;
 
   /// Every task of the table the cell selects, in table order.
-  std::vector<const TaskInfo*> Tasks(const TaskTable& tasks = BuiltinTaskTable()) const;
+  std::vector<const TaskInfo*> Tasks(const TaskTable& tasks) const;
 };
 
 /// The most cells one categories file may define (the paper needs 8; a sweep a few hundred).
@@ -89,17 +88,17 @@ inline constexpr size_t kMaxCells = 10000;
 /// The built-in cells plus any user-defined ones, looked up by id.
 class CategorySet {
  public:
-  /// The cells C1–C8 shipped in categories/data/categories.json (embedded in the binary).
-  static Result<CategorySet> Builtin();
+  /// The cells C1–C8 shipped in categories/data/categories.json (embedded in the binary); the
+  /// task names they list must be in `tasks`.
+  static Result<CategorySet> Builtin(const TaskTable& tasks);
 
   /// Parses a categories JSON document (see docs/categories.md); `origin` names it in errors.
   /// Task names it lists must be in `tasks`.
   static Result<CategorySet> Parse(const std::string& json_text, const std::string& origin,
-                                   const TaskTable& tasks = BuiltinTaskTable());
+                                   const TaskTable& tasks);
 
   /// Reads and parses a user categories file.
-  static Result<CategorySet> FromFile(const std::string& path,
-                                      const TaskTable& tasks = BuiltinTaskTable());
+  static Result<CategorySet> FromFile(const std::string& path, const TaskTable& tasks);
 
   /// Adds `other`'s cells; an id defined twice is kInvalidArgument.
   Status Merge(const CategorySet& other);
@@ -122,7 +121,6 @@ class CategorySet {
 
 /// Builtin cells merged with the file, if one is given ("" = builtin only); the file may name
 /// the tasks of `tasks` (built-in and registered).
-Result<CategorySet> LoadCategories(const std::string& categories_file,
-                                   const TaskTable& tasks = BuiltinTaskTable());
+Result<CategorySet> LoadCategories(const std::string& categories_file, const TaskTable& tasks);
 
 }  // namespace eh::categories

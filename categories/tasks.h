@@ -1,4 +1,4 @@
-// The explicit table of every known task and its tags, runnable here or not.
+// The task table one command knows: built-in tasks (given by `suites`) plus registered ones.
 #pragma once
 
 #include <string>
@@ -7,16 +7,6 @@
 #include "categories/properties.h"
 
 namespace eh::categories {
-
-/// Every registered task (7 control-suite tasks, 26 Atari 100k games, 5 arcade games), in a
-/// fixed order.
-const std::vector<TaskInfo>& AllTasks();
-
-/// The task called `name`, or kInvalidArgument with a "did you mean" suggestion.
-Result<const TaskInfo*> LookupTask(const std::string& name);
-
-/// All task names, for suggestions and listings.
-std::vector<std::string> TaskNames();
 
 /// The suites whose tasks are built in: registered tasks may not add to them (an `ale/`
 /// registration only attaches a command to one of the 26 games).
@@ -40,16 +30,17 @@ inline bool InSuite(const TaskInfo& task, BuiltinSuite suite) {
 /// 96 characters), a suite that is not built in, a normalisation with reference != random.
 Status ValidateRegisteredTask(const TaskInfo& task);
 
-/// The tasks one command knows: the built-in table plus registered tasks. Passed explicitly to
-/// planning, matching and reports (no global list of registrations). Pointers into it stay
-/// valid while the table lives; it is move-only so they cannot silently dangle into a copy.
+/// The tasks one command knows: the built-in tasks plus registered ones. Passed explicitly to
+/// planning, matching and reports (no global list of tasks here: the built-in rows are the
+/// suites' catalogue, `suites::BuiltinTaskTable()`). Pointers into it stay valid while the table
+/// lives; it is move-only so they cannot silently dangle into a copy.
 class TaskTable {
  public:
-  /// The built-in tasks only.
-  static TaskTable Builtin();
+  /// A table of built-in tasks, in the given order (the suites' catalogue builds the one table).
+  static TaskTable OfBuiltins(std::vector<TaskInfo> builtins);
 
-  /// The built-ins followed by `registered` (each validated, none repeating a known name).
-  static Result<TaskTable> WithRegistered(std::vector<TaskInfo> registered);
+  /// This table's tasks followed by `registered` (each validated, none repeating a known name).
+  Result<TaskTable> WithRegistered(std::vector<TaskInfo> registered) const;
 
   /// Moving keeps the tasks' addresses (the vector's buffer moves); copying is not allowed.
   TaskTable(TaskTable&&) = default;
@@ -70,8 +61,5 @@ class TaskTable {
   TaskTable() = default;
   std::vector<TaskInfo> tasks_;
 };
-
-/// The built-in table, built once (the same tasks as AllTasks()).
-const TaskTable& BuiltinTaskTable();
 
 }  // namespace eh::categories

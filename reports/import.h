@@ -31,9 +31,9 @@ Result<CsvTable> ParseCsv(const std::string& text);
 /// Parses and validates an import document ("csv" or "json"; "auto" guesses from the first
 /// non-blank character). Every bad row (a task not in `tasks`, non-numeric score, bad seed or
 /// pipeline value, duplicate key) is listed with its line number in one kInvalidArgument error.
-Result<std::vector<db::ImportedRun>> ParseImport(
-    const std::string& text, const std::string& format, const std::string& source,
-    const categories::TaskTable& tasks = categories::BuiltinTaskTable());
+Result<std::vector<db::ImportedRun>> ParseImport(const std::string& text, const std::string& format,
+                                                 const std::string& source,
+                                                 const categories::TaskTable& tasks);
 
 /// What an import stored.
 struct ImportSummary {
@@ -44,17 +44,16 @@ struct ImportSummary {
 
 /// Reads `path`, parses it with ParseImport (tasks from `tasks`) and stores every row in one
 /// transaction.
-Result<ImportSummary> ImportFile(
-    db::Database& db, const std::string& path, const std::string& source,
-    const std::string& format = "auto",
-    const categories::TaskTable& tasks = categories::BuiltinTaskTable());
+Result<ImportSummary> ImportFile(db::Database& db, const std::string& path,
+                                 const std::string& source, const std::string& format,
+                                 const categories::TaskTable& tasks);
 
 /// Per-task normalisation overrides, keyed by task name.
 using NormalisationOverrides = std::map<std::string, categories::Normalisation>;
 
 /// Reads an overrides CSV with header `task,random,reference,source` (source optional); tasks
 /// not in `tasks`, non-numeric values and reference == random are errors naming the line.
-Result<NormalisationOverrides> LoadNormalisationOverrides(
-    const std::string& path, const categories::TaskTable& tasks = categories::BuiltinTaskTable());
+Result<NormalisationOverrides> LoadNormalisationOverrides(const std::string& path,
+                                                          const categories::TaskTable& tasks);
 
 }  // namespace eh::reports

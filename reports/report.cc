@@ -57,21 +57,21 @@ std::vector<const AgentRow*> InRankingOrder(const CategoryRow& cell) {
   return out;
 }
 
-Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cells,
-                           const ReportOptions& options) {
+Result<Report> BuildReport(db::Database& db, const categories::TaskTable& tasks,
+                           const categories::CategorySet& cells, const ReportOptions& options) {
   auto inputs = internal::ReadInputs(db, cells, options);
   EH_TRY(inputs);
   Report report;
   report.bootstrap = options.bootstrap;
   report.comparison_replications = options.comparison_replications;
   report.imports = inputs->imports;
-  auto acc = internal::CollectScores(db, cells, options, *inputs, &report);
+  auto acc = internal::CollectScores(db, tasks, cells, options, *inputs, &report);
   EH_TRY(acc);
   // One row per (cell, suite), cells in definition order.
   for (const auto& cell : cells.all()) {
-    for (const auto it : internal::RowsOfCell(cell, *acc)) {
-      report.categories.push_back(
-          internal::BuildCell(cell, it->first.second, it->second, inputs->family_of, options));
+    for (const auto it : internal::RowsOfCell(cell, tasks, *acc)) {
+      report.categories.push_back(internal::BuildCell(cell, it->first.second, it->second,
+                                                      inputs->family_of, tasks, options));
     }
   }
   internal::AddReturns(&report);

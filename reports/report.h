@@ -179,10 +179,6 @@ struct ReportOptions {
   BootstrapOptions bootstrap;          ///< aggregates (50 000 replications by default)
   int comparison_replications = 2000;  ///< profiles, P(X > Y), learning curves
   NormalisationOverrides overrides;    ///< per-task normalisation replacing the registry's
-  /// The task table runs are matched and normalised by: built-ins plus registered tasks (null =
-  /// built-ins). A task in neither is read from the database's task row, stored when its run
-  /// was planned, so a report still places runs of a registration removed since.
-  const categories::TaskTable* tasks = nullptr;
 };
 
 /// The task × run matrix as CSV (`report --format csv --per-run`): one row per scored run of
@@ -203,9 +199,12 @@ std::vector<TaskLine> PerTaskLines(const CategoryRow& cell);
 std::vector<const AgentRow*> InRankingOrder(const CategoryRow& cell);
 
 /// Reads runs and their evaluations and aggregates them per cell (category × suite) and agent.
-/// A run's score is the mean normalised return of its last evaluation point's episodes.
-Result<Report> BuildReport(db::Database& db, const categories::CategorySet& cells,
-                           const ReportOptions& options);
+/// A run's score is the mean normalised return of its last evaluation point's episodes. Runs
+/// are matched and normalised by `tasks` (built-ins plus registered tasks); a task in neither is
+/// read from the database's task row, stored when its run was planned, so a report still places
+/// runs of a registration removed since.
+Result<Report> BuildReport(db::Database& db, const categories::TaskTable& tasks,
+                           const categories::CategorySet& cells, const ReportOptions& options);
 
 /// The report as JSON: {"categories":[{"id", "suite", "agents":[{"agent","n_tasks","n_runs",
 /// "metrics":{"mean":{"point","ci":[lo,hi]}, ...}, "profile", "curve"}], "comparisons",

@@ -82,12 +82,14 @@ Result<ReportInputs> ReadInputs(db::Database& db, const categories::CategorySet&
 /// Collects every wanted run into each wanted cell it belongs to, per suite and agent. Runs of
 /// tasks that cannot be placed are skipped with a report warning; the normalisation each task
 /// used goes into the report.
-Result<Collected> CollectScores(db::Database& db, const categories::CategorySet& cells,
-                                const ReportOptions& options, ReportInputs& in, Report* report);
+Result<Collected> CollectScores(db::Database& db, const categories::TaskTable& tasks,
+                                const categories::CategorySet& cells, const ReportOptions& options,
+                                ReportInputs& in, Report* report);
 
 /// The collected rows of `cell`: suites in the cell's instance order, then any other suite a
 /// user-defined cell admits, alphabetically.
 std::vector<Collected::const_iterator> RowsOfCell(const categories::Category& cell,
+                                                  const categories::TaskTable& tasks,
                                                   const Collected& acc);
 
 // Each cell's agent rows (report_rows.cc).
@@ -97,7 +99,7 @@ std::vector<Collected::const_iterator> RowsOfCell(const categories::Category& ce
 CategoryRow BuildCell(const categories::Category& cell, const std::string& suite,
                       const std::map<std::string, Acc>& agents,
                       const std::map<std::string, std::string>& family_of,
-                      const ReportOptions& options);
+                      const categories::TaskTable& tasks, const ReportOptions& options);
 
 /// Fills every task row's returns (each run's and the mean's, with its interval) from its
 /// scores and the task's normalisation.

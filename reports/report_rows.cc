@@ -327,7 +327,7 @@ std::string CoverageWarning(const CategoryRow& row, const categories::Category& 
 CategoryRow BuildCell(const categories::Category& cell, const std::string& suite,
                       const std::map<std::string, Acc>& agents,
                       const std::map<std::string, std::string>& family_of,
-                      const ReportOptions& options) {
+                      const categories::TaskTable& table, const ReportOptions& options) {
   CategoryRow row;
   row.id = cell.id;
   row.description = cell.description;
@@ -349,7 +349,6 @@ CategoryRow BuildCell(const categories::Category& cell, const std::string& suite
   if (!row.within_task_variation) row.warnings.push_back(NoVariationWarning(tasks_resampled));
   SayWarnings(&row, pending);
   if (auto w = BudgetsWarning(row); !w.empty()) row.warnings.push_back(w);
-  const auto& table = options.tasks ? *options.tasks : categories::BuiltinTaskTable();
   if (auto w = CoverageWarning(row, cell, table); !w.empty()) row.warnings.push_back(w);
   CompareAgents(&row, options);
   return row;

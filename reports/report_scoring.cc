@@ -245,10 +245,9 @@ Result<ReportInputs> ReadInputs(db::Database& db, const categories::CategorySet&
 // Collects every wanted run into each wanted cell it belongs to, per suite and agent. Runs of
 // tasks that cannot be placed are skipped with a report warning; the normalisation each task
 // used goes into the report.
-Result<Collected> CollectScores(db::Database& db, const categories::CategorySet& cells,
-                                const ReportOptions& options, ReportInputs& in, Report* report) {
-  const categories::TaskTable& table =
-      options.tasks ? *options.tasks : categories::BuiltinTaskTable();
+Result<Collected> CollectScores(db::Database& db, const categories::TaskTable& table,
+                                const categories::CategorySet& cells, const ReportOptions& options,
+                                ReportInputs& in, Report* report) {
   Collected acc;
   std::set<std::string> skipped_tasks;
   std::map<std::string, NormalisationEntry> norms;
@@ -307,9 +306,10 @@ Result<Collected> CollectScores(db::Database& db, const categories::CategorySet&
 // The collected rows of `cell`: suites in the cell's instance order, then any other suite a
 // user-defined cell admits, alphabetically.
 std::vector<Collected::const_iterator> RowsOfCell(const categories::Category& cell,
+                                                  const categories::TaskTable& tasks,
                                                   const Collected& acc) {
   std::vector<Collected::const_iterator> rows;
-  for (const auto& suite : cell.Suites()) {
+  for (const auto& suite : cell.Suites(tasks)) {
     if (auto it = acc.find({cell.id, suite}); it != acc.end()) rows.push_back(it);
   }
   for (auto it = acc.lower_bound({cell.id, ""}); it != acc.end() && it->first.first == cell.id;

@@ -2,6 +2,7 @@
 # Environment interface. MuJoCo and OSMesa stay PRIVATE so dependants see only the interface;
 # EGL must never be linked here (MuJoCo's GL loader would pick it over OSMesa).
 add_library(eh_suites STATIC
+  builtin_tasks.cc
   registry.cc
   dmc/randomise.cc
   pixel_stats.cc
@@ -34,6 +35,8 @@ add_library(eh_suites STATIC
   arcade/seaquest.cc
   arcade/space_invaders.cc
   arcade/planner.cc)
+embed_text_file(eh_suites kAtariNormalisationCsv
+                ${CMAKE_CURRENT_SOURCE_DIR}/data/atari100k_random_human.csv)
 target_link_libraries(eh_suites
   PUBLIC eh_categories eh_common
   PRIVATE mujoco::mujoco ${CMAKE_DL_LIBS})

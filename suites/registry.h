@@ -14,15 +14,15 @@ namespace dmc {
 class DmcTaskDefinition;
 }
 
-/// One control-suite task of the catalogue: its registry name and a factory for its definition
-/// (model, timestep, action repeat, initial state).
+/// One control-suite task of the catalogue: its name and a factory for its definition (model,
+/// timestep, action repeat, initial state).
 struct ControlTask {
   const char* name;
   std::unique_ptr<dmc::DmcTaskDefinition> (*make)();
 };
 
-/// The control-suite tasks, in table order: the one list the registry, the benchmarks and any
-/// per-task loop read (a new task is its file plus a row here).
+/// The control-suite tasks, in catalogue order (the `BuiltinTasks()` rows with a model), for the
+/// benchmarks and per-task loops.
 const std::vector<ControlTask>& ControlTasks();
 
 /// Names of the tasks this build can run, e.g. {"dmc/cartpole-swingup"}.

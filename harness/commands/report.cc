@@ -65,7 +65,6 @@ class ReportCommand final : public Command {
   int Execute() override {
     auto context = LoadTaskContext(common_);
     if (!context) return ReportError(context.error());
-    options_.tasks = &context->tasks.table();
     const categories::CategorySet* cells = &context->cells;
     auto db = OpenResults();
     if (!db) return ReportError(db.error());
@@ -83,7 +82,7 @@ class ReportCommand final : public Command {
       return ReportError(
           Error{ErrorCode::kInvalidArgument, "--per-run is a CSV view: give --format csv too"});
     }
-    auto report = reports::BuildReport(*db, *cells, options_);
+    auto report = reports::BuildReport(*db, context->tasks.table(), *cells, options_);
     if (!report) return ReportError(report.error());
     std::string text;
     if (format_ == OutputFormat::kHtml) {

@@ -215,8 +215,7 @@ class RunCommand final : public Command {
       // report's to the digit, not a preview of it.
       reports::ReportOptions ro;
       ro.categories = {plan->category};
-      ro.tasks = &tasks.table();
-      auto report = reports::BuildReport(*db, *cells, ro);
+      auto report = reports::BuildReport(*db, tasks.table(), *cells, ro);
       if (!report) return ReportError(report.error());
       fmt::print("{}", reports::ToMarkdown(*report));
     }

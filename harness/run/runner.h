@@ -18,6 +18,7 @@
 #include "harness/run/run_config.h"
 #include "results_db/database.h"
 #include "results_db/layout.h"
+#include "suites/builtin_tasks.h"
 #include "suites/environment.h"
 
 namespace eh::harness {
@@ -145,7 +146,7 @@ Result<agents::AgentInfo> ResolveAgent(const RunConfig& config);
 /// Stores the run's task and agent rows and the run itself (idempotent); returns the run id.
 /// The task's tags and normalisation come from `tasks` (built-ins plus registered tasks).
 Result<int64_t> RegisterRun(db::Database& db, const RunConfig& config,
-                            const categories::TaskTable& tasks = categories::BuiltinTaskTable());
+                            const categories::TaskTable& tasks = suites::BuiltinTaskTable());
 
 /// A run's agent restored from the run's newest checkpoint, beside an environment made with the
 /// run's settings: what `render --run` plays an evaluation episode (and shows a world model's

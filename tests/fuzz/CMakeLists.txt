@@ -7,6 +7,6 @@ function(evalharness_fuzz_target name source)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endfunction()
 
-evalharness_fuzz_target(fuzz_categories fuzz_categories.cc eh_categories)
-evalharness_fuzz_target(fuzz_import fuzz_import.cc eh_reports)
+evalharness_fuzz_target(fuzz_categories fuzz_categories.cc eh_categories eh_suites)
+evalharness_fuzz_target(fuzz_import fuzz_import.cc eh_reports eh_suites)
 evalharness_fuzz_target(fuzz_protocol fuzz_protocol.cc eh_protocol)

@@ -6,13 +6,14 @@
 
 #include "categories/category.h"
 #include "categories/tasks.h"
+#include "suites/builtin_tasks.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  auto set = eh::categories::CategorySet::Parse(text, "fuzz input");
+  auto set = eh::categories::CategorySet::Parse(text, "fuzz input", eh::suites::BuiltinTaskTable());
   if (set) {
     // Whatever was accepted must also be usable: membership of every task in every pipeline.
-    for (const auto& task : eh::categories::AllTasks()) {
+    for (const auto& task : eh::suites::BuiltinTaskTable().all()) {
       eh::categories::RunProperties run;
       run.task = &task;
       (void)set->CellsOf(run);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "reports/import.h"
+#include "suites/builtin_tasks.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
@@ -14,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string format = kFormats[data[0] % 3];
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
   (void)eh::reports::ParseCsv(text);
-  auto rows = eh::reports::ParseImport(text, format, "fuzz");
+  auto rows = eh::reports::ParseImport(text, format, "fuzz", eh::suites::BuiltinTaskTable());
   if (rows) {
     // Accepted rows must be storable: a task and a finite score each.
     for (const auto& r : *rows) {

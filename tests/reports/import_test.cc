@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "common/csv.h"
+#include "suites/builtin_tasks.h"
 
 namespace eh::reports {
 namespace {
@@ -40,7 +41,7 @@ TEST(Import, ParsesCsvRowsWithOptionalColumns) {
       "agent,task,seed,score,steps,augmentation,family\n"
       "DER,ale/Pong,0,-19.3,100000,none,Baseline-v0\n"
       "DrQ,ale/Pong,0,-16.5,100000,shift+intensity,Baseline-v0\n",
-      "auto", "Kaiser et al. 2020");
+      "auto", "Kaiser et al. 2020", suites::BuiltinTaskTable());
   ASSERT_TRUE(rows) << rows.error().message;
   ASSERT_EQ(rows->size(), 2u);
   EXPECT_EQ((*rows)[0].spec.agent, "DER");
@@ -57,7 +58,7 @@ TEST(Import, ParsesJsonRowsAndNamesTheirLines) {
   {"agent": "CURL", "task": "dmc/cheetah-run", "seed": 1, "score": 580.0},
   {"agent": "CURL", "task": "dmc/cheetah-run", "seed": 2, "score": "600", "distractor": "natural-video"}
 ])",
-                        "auto", "paper");
+                        "auto", "paper", suites::BuiltinTaskTable());
   ASSERT_TRUE(ok) << ok.error().message;
   EXPECT_EQ((*ok)[1].spec.distractor, "natural-video");
   EXPECT_EQ((*ok)[1].line, 3);
@@ -65,7 +66,7 @@ TEST(Import, ParsesJsonRowsAndNamesTheirLines) {
   {"agent": "CURL", "task": "dmc/cheetah-run", "seed": 1, "score": 580.0},
   {"agent": "CURL", "task": "dmc/cheetah-rn", "seed": 2, "score": 1}
 ]})",
-                         "json", "paper");
+                         "json", "paper", suites::BuiltinTaskTable());
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("line 3: unknown task 'dmc/cheetah-rn' (did you mean "
                                      "'dmc/cheetah-run'?)"),
@@ -81,7 +82,7 @@ TEST(Import, EveryBadRowIsReportedWithItsLine) {
       "DER,ale/Pong,2,abc\n"  // non-numeric score
       "DER,ale/Pong,0,3\n"    // duplicate of line 2
       "DER,ale/Pong,x,3\n",   // bad seed
-      "csv", "t");
+      "csv", "t", suites::BuiltinTaskTable());
   ASSERT_FALSE(r);
   const auto& m = r.error().message;
   EXPECT_NE(m.find("4 bad row(s); nothing was imported"), std::string::npos) << m;
@@ -91,7 +92,8 @@ TEST(Import, EveryBadRowIsReportedWithItsLine) {
   EXPECT_NE(m.find("line 4: score 'abc' is not a finite number"), std::string::npos) << m;
   EXPECT_NE(m.find("line 5: duplicate of line 2"), std::string::npos) << m;
   EXPECT_NE(m.find("line 6: seed 'x' is not an integer"), std::string::npos) << m;
-  auto header = ParseImport("agent,task,seed,scor\nDER,ale/Pong,0,1\n", "csv", "t");
+  auto header = ParseImport("agent,task,seed,scor\nDER,ale/Pong,0,1\n", "csv", "t",
+                            suites::BuiltinTaskTable());
   ASSERT_FALSE(header);
   EXPECT_NE(header.error().message.find("did you mean 'score'"), std::string::npos);
 }
@@ -99,13 +101,16 @@ TEST(Import, EveryBadRowIsReportedWithItsLine) {
 TEST(Import, BytesThatAreNotUtf8AreRefusedWithTheirPlace) {
   // The input libFuzzer found: a Latin-1 0xE4 in an agent name used to reach the JSON settings
   // and throw there. Now the file is refused, pointing at the byte; valid UTF-8 is kept as is.
-  auto bad = ParseImport("agent,task,seed,score\nd\xe4r,ale/Pong,0,-19.5\n", "csv", "paper");
+  auto bad = ParseImport("agent,task,seed,score\nd\xe4r,ale/Pong,0,-19.5\n", "csv", "paper",
+                         suites::BuiltinTaskTable());
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
   EXPECT_NE(bad.error().message.find("line 2, column 2 (byte 23): not UTF-8"), std::string::npos)
       << bad.error().message;
-  EXPECT_FALSE(ParseImport("agent,task,seed,score\nder,ale/Pong,0,1\n", "csv", "p\xff"));
-  auto good = ParseImport("agent,task,seed,score\nd\xc3\xa4r,ale/Pong,0,-19.5\n", "csv", "paper");
+  EXPECT_FALSE(ParseImport("agent,task,seed,score\nder,ale/Pong,0,1\n", "csv", "p\xff",
+                           suites::BuiltinTaskTable()));
+  auto good = ParseImport("agent,task,seed,score\nd\xc3\xa4r,ale/Pong,0,-19.5\n", "csv", "paper",
+                          suites::BuiltinTaskTable());
   ASSERT_TRUE(good) << good.error().message;
   EXPECT_EQ((*good)[0].spec.agent, "d\xc3\xa4r");
 }
@@ -118,7 +123,7 @@ TEST(Import, HostileNamesAndScoresAreRefusedWithTheirLine) {
       "DER,ale/Pong,3,1.7e308,\n" +                                         // overflows the stats
       "DER,ale/Pong,4,1,a" + std::string{'\xe2', '\x80', '\xae'} + "b\n" +  // a bidi override
       "SAC+AE,ale/Pong,5,-21,State metric\n";                               // a published name
-  auto r = ParseImport(text, "csv", "t");
+  auto r = ParseImport(text, "csv", "t", suites::BuiltinTaskTable());
   ASSERT_FALSE(r);
   const auto& m = r.error().message;
   EXPECT_NE(m.find("4 bad row(s)"), std::string::npos) << m;
@@ -127,8 +132,10 @@ TEST(Import, HostileNamesAndScoresAreRefusedWithTheirLine) {
   EXPECT_NE(m.find("line 5: score '1.7e308' is outside"), std::string::npos) << m;
   EXPECT_NE(m.find("line 6: family 'a\\u202eb' is not valid"), std::string::npos) << m;
   EXPECT_EQ(m.find('\x1b'), std::string::npos);  // the message is safe to print
-  EXPECT_FALSE(ParseImport("agent,task,seed,score\nDER,ale/Pong,0,1\n", "csv", "src\n"));
-  auto deep = ParseImport("[" + std::string(100000, '[') + std::string(100001, ']'), "json", "t");
+  EXPECT_FALSE(ParseImport("agent,task,seed,score\nDER,ale/Pong,0,1\n", "csv", "src\n",
+                           suites::BuiltinTaskTable()));
+  auto deep = ParseImport("[" + std::string(100000, '[') + std::string(100001, ']'), "json", "t",
+                          suites::BuiltinTaskTable());
   ASSERT_FALSE(deep);
   EXPECT_NE(deep.error().message.find("nested more than 64"), std::string::npos);
 }
@@ -141,15 +148,16 @@ TEST(Import, NothingIsHalfImported) {
   ASSERT_GE(fd, 0);
   close(fd);
   std::ofstream(path) << "agent,task,seed,score\nDER,ale/Pong,0,1\nDER,ale/Pong,1,nan\n";
-  EXPECT_FALSE(ImportFile(*db, path, "t"));
+  EXPECT_FALSE(ImportFile(*db, path, "t", "auto", suites::BuiltinTaskTable()));
   EXPECT_TRUE(db->ListRuns()->empty());
   std::ofstream(path) << "agent,task,seed,score\nDER,ale/Pong,0,1\nDER,ale/Pong,1,2\n";
-  auto ok = ImportFile(*db, path, "t");
+  auto ok = ImportFile(*db, path, "t", "auto", suites::BuiltinTaskTable());
   ASSERT_TRUE(ok) << ok.error().message;
   EXPECT_EQ(ok->rows, 2);
   EXPECT_EQ(ok->format, "csv");
   EXPECT_EQ(db->ListRuns()->size(), 2u);
-  auto again = ImportFile(*db, path, "t");  // same source, same rows: already stored
+  auto again = ImportFile(*db, path, "t", "auto",
+                          suites::BuiltinTaskTable());  // same source, same rows: already stored
   ASSERT_FALSE(again);
   EXPECT_NE(again.error().message.find("already stored"), std::string::npos);
   EXPECT_EQ(db->ListRuns()->size(), 2u);
@@ -164,7 +172,7 @@ TEST(Import, LearningCurvesAreSeveralRowsOfOneRun) {
       "drq,dmc/cartpole-swingup,1,0,15,shift\n"
       "drq,dmc/cartpole-swingup,1,16000,180,shift\n"
       "drq,dmc/cartpole-swingup,2,16000,120,shift\n";
-  auto runs = ParseImport(csv, "csv", "drq-paper");
+  auto runs = ParseImport(csv, "csv", "drq-paper", suites::BuiltinTaskTable());
   ASSERT_TRUE(runs) << runs.error().message;
   ASSERT_EQ(runs->size(), 2u);
   const auto& one = (*runs)[0];
@@ -192,18 +200,18 @@ TEST(Import, LearningCurvesAreSeveralRowsOfOneRun) {
   auto dup = ParseImport(
       "agent,task,seed,step,score\ndrq,dmc/cartpole-swingup,1,0,1\ndrq,dmc/"
       "cartpole-swingup,1,0,2\n",
-      "csv", "x");
+      "csv", "x", suites::BuiltinTaskTable());
   ASSERT_FALSE(dup);
   EXPECT_NE(dup.error().message.find("duplicate of line 2"), std::string::npos)
       << dup.error().message;
   auto mixed = ParseImport(
       "agent,task,seed,step,score\ndrq,dmc/cartpole-swingup,1,0,1\ndrq,dmc/cartpole-swingup,1,,2\n",
-      "csv", "x");
+      "csv", "x", suites::BuiltinTaskTable());
   ASSERT_FALSE(mixed);
   EXPECT_NE(mixed.error().message.find("all have a step"), std::string::npos)
       << mixed.error().message;
-  auto negative =
-      ParseImport("agent,task,seed,step,score\ndrq,dmc/cartpole-swingup,1,-5,1\n", "csv", "x");
+  auto negative = ParseImport("agent,task,seed,step,score\ndrq,dmc/cartpole-swingup,1,-5,1\n",
+                              "csv", "x", suites::BuiltinTaskTable());
   ASSERT_FALSE(negative);
   EXPECT_NE(negative.error().message.find("step '-5'"), std::string::npos);
 }
@@ -214,12 +222,12 @@ TEST(Import, NormalisationOverrides) {
   ASSERT_GE(fd, 0);
   close(fd);
   std::ofstream(path) << "task,random,reference,source\ndmc/cheetah-run,0,800,my ceiling\n";
-  auto o = LoadNormalisationOverrides(path);
+  auto o = LoadNormalisationOverrides(path, suites::BuiltinTaskTable());
   ASSERT_TRUE(o) << o.error().message;
   EXPECT_DOUBLE_EQ(o->at("dmc/cheetah-run").Apply(400), 0.5);
   EXPECT_EQ(o->at("dmc/cheetah-run").source, "my ceiling");
   std::ofstream(path) << "task,random,reference\ndmc/cheetah-rn,0,800\ndmc/cheetah-run,5,5\n";
-  auto bad = LoadNormalisationOverrides(path);
+  auto bad = LoadNormalisationOverrides(path, suites::BuiltinTaskTable());
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("line 2"), std::string::npos);
   EXPECT_NE(bad.error().message.find("line 3: reference equals random"), std::string::npos)
@@ -234,11 +242,11 @@ TEST(Import, RegisteredTasksAreImportableAndOverridable) {
   mine.action_type = categories::ActionType::kDiscrete;
   mine.normalisation = {0.0, 10.0, "registration"};
   mine.registered = true;
-  auto table = categories::TaskTable::WithRegistered({mine});
+  auto table = suites::BuiltinTaskTable().WithRegistered({mine});
   ASSERT_TRUE(table) << table.error().message;
   const std::string csv = "agent,task,seed,score\nDER,ext/my-game,0,4.5\n";
   // The built-in table does not know the task; the table with the registration does.
-  EXPECT_FALSE(ParseImport(csv, "csv", "t"));
+  EXPECT_FALSE(ParseImport(csv, "csv", "t", suites::BuiltinTaskTable()));
   auto rows = ParseImport(csv, "csv", "t", *table);
   ASSERT_TRUE(rows) << rows.error().message;
   ASSERT_EQ(rows->size(), 1u);
@@ -249,7 +257,7 @@ TEST(Import, RegisteredTasksAreImportableAndOverridable) {
   ASSERT_GE(fd, 0);
   close(fd);
   std::ofstream(path) << "task,random,reference\next/my-game,1,21\n";
-  EXPECT_FALSE(LoadNormalisationOverrides(path));
+  EXPECT_FALSE(LoadNormalisationOverrides(path, suites::BuiltinTaskTable()));
   auto o = LoadNormalisationOverrides(path, *table);
   ASSERT_TRUE(o) << o.error().message;
   EXPECT_DOUBLE_EQ(o->at("ext/my-game").Apply(11), 0.5);

@@ -7,6 +7,7 @@
 
 #include "categories/tasks.h"
 #include "reports/html.h"
+#include "suites/builtin_tasks.h"
 
 namespace eh::reports {
 namespace {
@@ -90,10 +91,10 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
   AddRun(*db, "random", "dmc/cartpole-swingup", 3, {0}, "running");
   // A natural-video run belongs to C4, not C8.
   AddRun(*db, "random", "dmc/cartpole-swingup", 0, {900}, "done", "natural-video");
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 1000;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_EQ(report->categories.size(), 2u);
   EXPECT_EQ(report->categories[0].id, "C4");
@@ -172,21 +173,21 @@ TEST(Report, ScoresFinalEvaluationsPerCategoryAndAgent) {
       << j["categories"][1]["warnings"].dump(1);
 
   o.categories = {"C8"};
-  auto only = BuildReport(*db, *cells, o);
+  auto only = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(only);
   ASSERT_EQ(only->categories.size(), 1u);
   o.categories = {"C88"};
-  EXPECT_FALSE(BuildReport(*db, *cells, o));
+  EXPECT_FALSE(BuildReport(*db, suites::BuiltinTaskTable(), *cells, o));
 }
 
 TEST(Report, AtariScoresAreHumanNormalised) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);
   AddRun(*db, "der", "ale/Pong", 0, {14.6});
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 200;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report);
   ASSERT_EQ(report->categories.size(), 1u);
   EXPECT_EQ(report->categories[0].id, "C3");
@@ -216,11 +217,11 @@ TEST(Report, ComparesAgentsRanksThemAndSeesTheWinnerChange) {
   ASSERT_TRUE(db);
   FillTwoCells(*db);
   AddRun(*db, "good", "dmc/cheetah-run", 9, {0}, "failed");
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 2000;
   o.comparison_replications = 300;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_EQ(report->categories.size(), 2u);
   const auto& c4 = report->categories[0];
@@ -298,14 +299,14 @@ TEST(Report, ImportedRunsAreMarkedAndDifferentTaskSetsWarned) {
     AddRun(*db, "mine", "ale/Boxing", seed, {10.0});
   }
   auto rows = ParseImport("agent,task,seed,score,family\nDER,ale/Pong,0,-19,Baseline-v0\n", "csv",
-                          "Kaiser et al.");
+                          "Kaiser et al.", suites::BuiltinTaskTable());
   ASSERT_TRUE(rows) << rows.error().message;
   ASSERT_TRUE(db->ImportRuns({0, "Kaiser et al.", "t.csv", "csv", 1, 0}, *rows));
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 500;
   o.comparison_replications = 200;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_EQ(report->categories.size(), 1u);
   const auto& c3 = report->categories[0];
@@ -334,14 +335,14 @@ TEST(Report, CsvQuotesNamesWithCommasAndQuotes) {
   ASSERT_TRUE(db);
   auto rows = ParseImport(
       "agent,task,seed,score,family\n\"DER, \"\"Aug\"\"\",ale/Pong,0,-19,\"Base, v0\"\n", "csv",
-      "paper");
+      "paper", suites::BuiltinTaskTable());
   ASSERT_TRUE(rows) << rows.error().message;
   ASSERT_TRUE(db->ImportRuns({0, "paper", "t.csv", "csv", 1, 0}, *rows));
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 200;
   o.comparison_replications = 100;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   auto table = ParseCsv(ToCsv(*report));
   ASSERT_TRUE(table) << table.error().message;
@@ -357,12 +358,12 @@ TEST(Report, NormalisationOverridesAreAppliedAndRecorded) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);
   AddRun(*db, "a", "dmc/cheetah-run", 0, {400});
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 200;
   o.comparison_replications = 100;
   o.overrides["dmc/cheetah-run"] = {0.0, 800.0, "test ceiling"};
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report);
   EXPECT_DOUBLE_EQ(report->categories[0].agents[0].metrics.mean.point, 0.5);
   ASSERT_EQ(report->normalisation.size(), 1u);
@@ -375,13 +376,13 @@ TEST(Report, TwoSuitesInstancesOfACellAreTwoRowsNeverPooled) {
   ASSERT_TRUE(db);
   // An imported Atari Breakout result and a native arcade Breakout run, both in C3.
   AddRun(*db, "der", "ale/Breakout", 0, {30.5});  // human 30.5: score 1
-  const auto* arcade = *categories::LookupTask("arcade/breakout");
+  const auto* arcade = *suites::BuiltinTaskTable().Find("arcade/breakout");
   AddRun(*db, "der", "arcade/breakout", 0, {arcade->normalisation.random});  // score 0
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.categories = {"C3"};
   o.bootstrap.replications = 200;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_EQ(report->categories.size(), 2u);
   EXPECT_EQ(report->categories[0].suite, "arcade");  // the cell's instance order
@@ -408,11 +409,11 @@ TEST(Report, LearningCurvesMatchRunsByEvaluationBlock) {
   const std::string task = "dmc/cartpole-swingup";
   AddRunWithEvals(*db, "a", task, 0, 20000, 10000, {{10003, 200}, {20003, 400}});
   AddRunWithEvals(*db, "a", task, 1, 20000, 10000, {{10011, 300}, {20011, 500}});
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 200;
   o.comparison_replications = 100;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_EQ(report->categories.size(), 1u);
   const auto& curve = report->categories[0].agents.at(0).curve;
@@ -449,11 +450,11 @@ TEST(Report, OneRunPerTaskClaimsNoCertainty) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);
   FillOneRunPerTask(*db);
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 500;
   o.comparison_replications = 200;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_EQ(report->categories.size(), 2u);
   const auto& c8 = report->categories[1];
@@ -508,7 +509,7 @@ TEST(Report, OneRunPerTaskClaimsNoCertainty) {
 
   // With --task-bootstrap the intervals come from resampling tasks, as usual.
   o.bootstrap.task_bootstrap = true;
-  auto tasks = BuildReport(*db, *cells, o);
+  auto tasks = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(tasks) << tasks.error().message;
   const auto& t8 = tasks->categories[1];
   EXPECT_FALSE(t8.within_task_variation);
@@ -533,11 +534,11 @@ TEST(Report, OneRunAgentBesideSeededOnesHasNoInterval) {
     AddRun(*db, "published", task, 0, {500});
     for (int seed = 0; seed < 3; ++seed) AddRun(*db, "mine", task, seed, {400.0 + 100 * seed});
   }
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 300;
   o.comparison_replications = 100;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   const auto& c8 = report->categories.at(0);
   EXPECT_TRUE(c8.within_task_variation);
@@ -558,14 +559,14 @@ TEST(Report, BootstrapBlockSaysWhichIntervalsUseWhichMethod) {
   ASSERT_TRUE(db);
   AddRun(*db, "a", "dmc/cheetah-run", 0, {400});
   AddRun(*db, "a", "dmc/cheetah-run", 1, {500});
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 300;
   o.bootstrap.seed = 5;
   o.bootstrap.method = IntervalMethod::kBca;
   o.bootstrap.task_bootstrap = true;
   o.comparison_replications = 120;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   const auto b = ToJson(*report)["bootstrap"];
   EXPECT_EQ(b["method"], "stratified bootstrap with task resampling");
@@ -597,7 +598,7 @@ TEST(Report, BootstrapBlockSaysWhichIntervalsUseWhichMethod) {
 
   o.bootstrap.method = IntervalMethod::kPercentile;
   o.bootstrap.task_bootstrap = false;
-  auto plain = BuildReport(*db, *cells, o);
+  auto plain = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(plain);
   const auto p = ToJson(*plain)["bootstrap"];
   EXPECT_EQ(p["method"], "stratified bootstrap");
@@ -616,7 +617,7 @@ TEST(Report, ProfileIntervalsHonourTaskBootstrap) {
       AddRun(*db, "a", tasks[t], seed, {50.0 + 300.0 * static_cast<double>(t) + 10.0 * seed});
     }
   }
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 200;
   o.comparison_replications = 400;
@@ -626,13 +627,13 @@ TEST(Report, ProfileIntervalsHonourTaskBootstrap) {
       w += p.fraction.hi - p.fraction.lo;
     return w;
   };
-  auto runs = BuildReport(*db, *cells, o);
+  auto runs = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(runs);
   o.bootstrap.task_bootstrap = true;
-  auto with_tasks = BuildReport(*db, *cells, o);
+  auto with_tasks = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(with_tasks);
   EXPECT_GT(width(*with_tasks), 2.0 * width(*runs));
-  auto again = BuildReport(*db, *cells, o);
+  auto again = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(again);
   const auto& p1 = with_tasks->categories[0].agents[0].profile;
   const auto& p2 = again->categories[0].agents[0].profile;
@@ -653,16 +654,16 @@ TEST(Report, WarningsHoldingForEveryAgentAreSaidOncePerCell) {
       csv += fmt::format("{},{},0,{}\n", names.back(), game, 3 + 2 * i);
     }
   }
-  auto rows = ParseImport(csv, "csv", "Table 3");
+  auto rows = ParseImport(csv, "csv", "Table 3", suites::BuiltinTaskTable());
   ASSERT_TRUE(rows) << rows.error().message;
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);
   ASSERT_TRUE(db->ImportRuns({0, "Table 3", "t.csv", "csv", 24, 0}, *rows));
-  auto cells = categories::CategorySet::Builtin();
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
   ReportOptions o;
   o.bootstrap.replications = 200;
   o.comparison_replications = 100;
-  auto report = BuildReport(*db, *cells, o);
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_EQ(report->categories.size(), 1u);
   const std::string md = ToMarkdown(*report);

@@ -10,6 +10,7 @@
 #include "categories/category.h"
 #include "reports/plots.h"
 #include "reports/report.h"
+#include "suites/builtin_tasks.h"
 
 namespace eh::reports {
 namespace {
@@ -91,8 +92,8 @@ Result<Report> Build(db::Database& db, std::vector<std::string> group_by = {}) {
   o.bootstrap.replications = 200;
   o.comparison_replications = 100;
   o.group_by = std::move(group_by);
-  static const auto cells = categories::CategorySet::Builtin();
-  return BuildReport(db, *cells, o);
+  static const auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
+  return BuildReport(db, suites::BuiltinTaskTable(), *cells, o);
 }
 
 const CategoryRow& C8(const Report& r) {
@@ -281,8 +282,8 @@ TEST(ReportAt, ScoresEveryRunAtItsLastEvaluationAtOrBelowTheStep) {
   o.bootstrap.replications = 200;
   o.comparison_replications = 100;
   o.at_steps = 3000;
-  auto cells = categories::CategorySet::Builtin();
-  auto report = BuildReport(*db, *cells, o);
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_TRUE(report) << report.error().message;
   const auto& c = C8(*report);
   for (const auto& a : c.agents) {
@@ -356,8 +357,8 @@ TEST(ReportAt, AnAgentWithNoRunSuggestsTheNearest) {
   Add(*db, R().Agent("random"));
   ReportOptions o;
   o.agents = {"randm"};
-  auto cells = categories::CategorySet::Builtin();
-  auto report = BuildReport(*db, *cells, o);
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
+  auto report = BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
   ASSERT_FALSE(report);
   EXPECT_NE(report.error().message.find("did you mean 'random'"), std::string::npos)
       << report.error().message;

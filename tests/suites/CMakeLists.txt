@@ -10,6 +10,7 @@ add_executable(suites_tests
   render/render_test.cc
   dmc/dmc_tasks_test.cc
   registry_test.cc
+  builtin_tasks_test.cc
   distractor/distractor_test.cc
   camera/centring_test.cc
   render/relevance_mask_test.cc

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "categories/tasks.h"
+#include "suites/builtin_tasks.h"
 
 namespace eh::suites {
 namespace {
@@ -126,23 +127,6 @@ TEST(Registry, MakeEnvironmentBuildsARunnableTask) {
   }());
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
-}
-
-// A task's tags live in the categories' table and its factory here: the two lists name the same
-// control-suite tasks and games, so a task added to one and not the other fails here.
-TEST(Registry, ImplementedTasksAreTheTagTablesControlSuiteAndArcadeRows) {
-  std::vector<std::string> tagged;
-  for (const auto& t : categories::AllTasks()) {
-    if (categories::InSuite(t, categories::BuiltinSuite::kDmc) ||
-        categories::InSuite(t, categories::BuiltinSuite::kArcade)) {
-      tagged.push_back(t.name);
-    }
-  }
-  std::vector<std::string> implemented = ImplementedTasks();
-  std::sort(tagged.begin(), tagged.end());
-  std::sort(implemented.begin(), implemented.end());
-  EXPECT_EQ(implemented, tagged);
-  EXPECT_EQ(implemented.size(), 12u);  // 7 control-suite tasks, 5 games
 }
 
 }  // namespace

@@ -5,11 +5,14 @@
 #include "agents/registry.h"
 #include "harness/run/plan.h"
 #include "harness/run/run_config.h"
+#include "suites/builtin_tasks.h"
 
 namespace eh::harness {
 namespace {
 
-categories::CategorySet Cells() { return *categories::CategorySet::Builtin(); }
+categories::CategorySet Cells() {
+  return *categories::CategorySet::Builtin(suites::BuiltinTaskTable());
+}
 
 agents::ExternalAgentSpec PySac(const std::string& command = "python3 sac.py") {
   agents::ExternalAgentSpec s;

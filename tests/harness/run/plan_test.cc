@@ -5,11 +5,14 @@
 #include <map>
 
 #include "agents/registry.h"
+#include "suites/builtin_tasks.h"
 
 namespace eh::harness {
 namespace {
 
-categories::CategorySet Cells() { return *categories::CategorySet::Builtin(); }
+categories::CategorySet Cells() {
+  return *categories::CategorySet::Builtin(suites::BuiltinTaskTable());
+}
 
 TEST(Plan, QuickC8RunsEveryAgentTaskAndSeed) {
   PlanRequest r;
@@ -202,8 +205,8 @@ TEST(Plan, EachCellsDefaultAgentsAreThePapersMethodTable) {
     std::map<std::string, std::string> got;
     for (const auto& a : cell->agents) got[a.family] = a.agent;
     EXPECT_EQ(got, table) << id;
-    const auto set =
-        AgentSetOf(AgentSet::kPaper, *cell, cell->Tasks(), suites::ObservationMode::kPixels, {});
+    const auto set = AgentSetOf(AgentSet::kPaper, *cell, cell->Tasks(suites::BuiltinTaskTable()),
+                                suites::ObservationMode::kPixels, {});
     ASSERT_FALSE(set.empty());
     EXPECT_EQ(set[0].agent, "random");
     EXPECT_EQ(set[0].role, "floor");
@@ -299,13 +302,13 @@ TEST(Plan, AUserCellNamesItsOwnAgentsOrGetsThePlainOnes) {
            {"id": "MINE", "where": {"tasks": ["dmc/cartpole-swingup"]},
             "agents": {"Baseline-v0": "sca", "Mine": "random"}},
            {"id": "PLAIN", "where": {"tasks": ["dmc/cartpole-swingup"]}}]})",
-      "cells.json");
+      "cells.json", suites::BuiltinTaskTable());
   ASSERT_TRUE(user) << user.error().message;
   auto cells = Cells();
   ASSERT_TRUE(cells.Merge(*user));
   const auto* mine = *cells.Find("MINE");
-  const auto set =
-      AgentSetOf(AgentSet::kPaper, *mine, mine->Tasks(), suites::ObservationMode::kPixels, {});
+  const auto set = AgentSetOf(AgentSet::kPaper, *mine, mine->Tasks(suites::BuiltinTaskTable()),
+                              suites::ObservationMode::kPixels, {});
   ASSERT_EQ(set.size(), 2u);
   // random once (the floor; its second family adds nothing), the misspelt agent listed with a
   // suggestion.
@@ -317,12 +320,14 @@ TEST(Plan, AUserCellNamesItsOwnAgentsOrGetsThePlainOnes) {
   }
   const auto* plain = *cells.Find("PLAIN");
   for (const auto& a :
-       AgentSetOf(AgentSet::kPaper, *plain, plain->Tasks(), suites::ObservationMode::kPixels, {})) {
+       AgentSetOf(AgentSet::kPaper, *plain, plain->Tasks(suites::BuiltinTaskTable()),
+                  suites::ObservationMode::kPixels, {})) {
     EXPECT_EQ(a.role, "default");
     EXPECT_TRUE((*agents::LookupAgent(a.agent))->in_default_set);
   }
   auto bad = categories::CategorySet::Parse(
-      R"({"categories": [{"id": "X", "agents": {"Baseline-v0": 3}}]})", "bad.json");
+      R"({"categories": [{"id": "X", "agents": {"Baseline-v0": 3}}]})", "bad.json",
+      suites::BuiltinTaskTable());
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("agents['Baseline-v0'] must be an agent's name"),
             std::string::npos)

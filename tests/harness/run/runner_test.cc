@@ -13,6 +13,7 @@
 #include "agents/registry.h"
 #include "harness/run/plan.h"
 #include "results_db/episode_journal.h"
+#include "suites/builtin_tasks.h"
 #include "suites/registry.h"
 #include "tests/support/temp_folder.h"
 
@@ -87,7 +88,7 @@ class RunnerOnFile : public ::testing::Test {
     r.steps = 3000;
     r.eval_every = 1000;
     r.eval_episodes = 2;
-    return (*MakePlan(*categories::CategorySet::Builtin(), r)).runs.at(0);
+    return (*MakePlan(*categories::CategorySet::Builtin(suites::BuiltinTaskTable()), r)).runs.at(0);
   }
 
   std::vector<db::EpisodeRecord> RunToEnd(const std::string& path, int64_t* id_out) {

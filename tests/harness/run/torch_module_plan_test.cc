@@ -7,6 +7,7 @@
 #include "agents/module_loader.h"
 #include "agents/registry.h"
 #include "harness/run/plan.h"
+#include "suites/builtin_tasks.h"
 
 namespace eh::harness {
 namespace {
@@ -38,19 +39,19 @@ TEST(TorchModule, SettingsTyposFailThePlanWithASuggestion) {
   r.agents = {"sac"};
   r.tasks = {"dmc/cartpole-swingup"};
   r.agent_config = {{"bach_size", 8}};
-  auto plan = MakePlan(*categories::CategorySet::Builtin(), r);
+  auto plan = MakePlan(*categories::CategorySet::Builtin(suites::BuiltinTaskTable()), r);
   ASSERT_FALSE(plan);
   EXPECT_EQ(plan.error().code, ErrorCode::kInvalidArgument);
   EXPECT_NE(plan.error().message.find("batch_size"), std::string::npos) << plan.error().message;
   r.agent_config = {{"tau", 2.0}};
-  plan = MakePlan(*categories::CategorySet::Builtin(), r);
+  plan = MakePlan(*categories::CategorySet::Builtin(suites::BuiltinTaskTable()), r);
   ASSERT_FALSE(plan);
   EXPECT_NE(plan.error().message.find("out of range (0, 1]"), std::string::npos)
       << plan.error().message;
   r.agent_config = {{"batch_size", 8.5}};
-  EXPECT_FALSE(MakePlan(*categories::CategorySet::Builtin(), r));
+  EXPECT_FALSE(MakePlan(*categories::CategorySet::Builtin(suites::BuiltinTaskTable()), r));
   r.agent_config = {{"batch_size", 8}};
-  EXPECT_TRUE(MakePlan(*categories::CategorySet::Builtin(), r));
+  EXPECT_TRUE(MakePlan(*categories::CategorySet::Builtin(suites::BuiltinTaskTable()), r));
   EXPECT_FALSE(agents::LibtorchMapped());
 }
 

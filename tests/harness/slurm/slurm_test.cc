@@ -16,6 +16,7 @@
 #include "harness/run/runner.h"
 #include "harness/slurm/slurm_backend.h"
 #include "results_db/merge.h"
+#include "suites/builtin_tasks.h"
 #include "tests/support/temp_folder.h"
 
 namespace eh::harness::slurm {
@@ -199,7 +200,7 @@ std::vector<RunConfig> TwoRuns() {
   req.agents = {"random"};
   req.tasks = {"dmc/cartpole-swingup"};
   req.seeds = 2;
-  auto plan = MakePlan(*categories::CategorySet::Builtin(), req);
+  auto plan = MakePlan(*categories::CategorySet::Builtin(suites::BuiltinTaskTable()), req);
   EXPECT_TRUE(plan) << plan.error().message;
   return plan ? plan->runs : std::vector<RunConfig>{};
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "categories/tasks.h"
+#include "suites/builtin_tasks.h"
 #include "suites/dmc/walker.h"
 #include "suites/mujoco/model.h"
 #include "suites/mujoco/model_facts.h"
@@ -124,7 +125,7 @@ TEST(ModelFacts, EveryTasksExportedModelCompilesToTheModelItSimulates) {
   // the model `model --task T --facts` describes: cheetah's exported file once weighed 21.18 kg
   // where the simulated model weighs 14 (the writer drops <compiler settotalmass>).
   int checked = 0;
-  for (const auto& task : categories::BuiltinTaskTable().all()) {
+  for (const auto& task : suites::BuiltinTaskTable().all()) {
     if (task.suite != "dmc") continue;
     auto mjcf = TaskModelMjcf(task.name, categories::Centring::kCentred, 84, 84);
     ASSERT_TRUE(mjcf) << task.name << ": " << mjcf.error().message;
