@@ -71,12 +71,10 @@ constexpr const char* kBallInCupBody = R"(
 
 class BallInCupCatch final : public DmcTaskDefinition {
  public:
-  std::string name() const override { return kBallInCupCatchName; }
+  BallInCupCatch()
+      : DmcTaskDefinition({kBallInCupCatchName, /*control_timestep=*/0.02, /*time_limit=*/20.0,
+                           /*default_action_repeat=*/4, /*state_dim=*/8}) {}
   std::string ModelXml() const override { return WithCommonLook("ball_in_cup", kBallInCupBody); }
-  double control_timestep() const override { return 0.02; }
-  double time_limit() const override { return 20.0; }
-  int default_action_repeat() const override { return 4; }
-  int state_dim() const override { return 8; }
 
   Status Bind(const mjModel& m) override {
     const int ball_x = mj_name2id(&m, mjOBJ_JOINT, "ball_x");

@@ -61,12 +61,10 @@ constexpr ToleranceParams kSmallVelocity{0.0, 0.0, 5.0, Sigmoid::kGaussian, 0.1}
 
 class CartpoleSwingup final : public DmcTaskDefinition {
  public:
-  std::string name() const override { return kCartpoleSwingupName; }
+  CartpoleSwingup()
+      : DmcTaskDefinition({kCartpoleSwingupName, /*control_timestep=*/0.01, /*time_limit=*/10.0,
+                           /*default_action_repeat=*/8, /*state_dim=*/5}) {}
   std::string ModelXml() const override { return WithCommonLook("cartpole", kCartpoleBody); }
-  double control_timestep() const override { return 0.01; }
-  double time_limit() const override { return 10.0; }
-  int default_action_repeat() const override { return 8; }
-  int state_dim() const override { return 5; }
 
   Status Bind(const mjModel& m) override {
     const int slider = mj_name2id(&m, mjOBJ_JOINT, "slider");

@@ -103,12 +103,10 @@ constexpr int kSettleSteps = 200;
 
 class CheetahRun final : public DmcTaskDefinition {
  public:
-  std::string name() const override { return kCheetahRunName; }
+  CheetahRun()
+      : DmcTaskDefinition({kCheetahRunName, /*control_timestep=*/0.01, /*time_limit=*/10.0,
+                           /*default_action_repeat=*/4, /*state_dim=*/17}) {}
   std::string ModelXml() const override { return WithCommonLook("cheetah", kCheetahBody); }
-  double control_timestep() const override { return 0.01; }
-  double time_limit() const override { return 10.0; }
-  int default_action_repeat() const override { return 4; }
-  int state_dim() const override { return 17; }
 
   Status Bind(const mjModel& m) override {
     const int sensor = mj_name2id(&m, mjOBJ_SENSOR, "torso_subtreelinvel");

@@ -7,6 +7,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/status.h"
@@ -23,29 +24,40 @@ namespace eh::suites::dmc {
 /// settings, so results from models before and after a change are never mixed or resumed.
 inline constexpr const char* kModelRevision = "dm_control 985d094";
 
+/// The fixed numbers of one control-suite task, given by its definition once.
+struct DmcTaskFacts {
+  std::string name;           ///< registry name, e.g. "dmc/cartpole-swingup"
+  double control_timestep;    ///< seconds per control step (one agent action is held this long)
+  double time_limit;          ///< seconds per episode (time_limit / control_timestep steps)
+  int default_action_repeat;  ///< the pixel benchmarks' action repeat for this task
+  int state_dim;              ///< length of the low-dimensional state observation
+};
+
 /// What one control-suite task adds to the shared loop: its model, initial state, observation and
 /// reward. Bound to one model instance (it caches ids), so each environment owns its own.
 class DmcTaskDefinition {
  public:
+  /// A definition with the task's fixed numbers.
+  explicit DmcTaskDefinition(DmcTaskFacts facts) : facts_(std::move(facts)) {}
   virtual ~DmcTaskDefinition() = default;
 
   /// Registry name, e.g. "dmc/cartpole-swingup".
-  virtual std::string name() const = 0;
+  const std::string& name() const { return facts_.name; }
+
+  /// Seconds per control step (one agent action is held this long).
+  double control_timestep() const { return facts_.control_timestep; }
+
+  /// Seconds per episode; episode length is time_limit / control_timestep control steps.
+  double time_limit() const { return facts_.time_limit; }
+
+  /// The pixel benchmarks' action repeat for this task.
+  int default_action_repeat() const { return facts_.default_action_repeat; }
+
+  /// Length of the low-dimensional state observation.
+  int state_dim() const { return facts_.state_dim; }
 
   /// The task's complete MJCF document.
   virtual std::string ModelXml() const = 0;
-
-  /// Seconds per control step (one agent action is held this long).
-  virtual double control_timestep() const = 0;
-
-  /// Seconds per episode; episode length is time_limit / control_timestep control steps.
-  virtual double time_limit() const = 0;
-
-  /// The pixel benchmarks' action repeat for this task.
-  virtual int default_action_repeat() const = 0;
-
-  /// Length of the low-dimensional state observation.
-  virtual int state_dim() const = 0;
 
   /// Looks up the joints and bodies the task reads; kSimulation if `model` lacks one.
   virtual Status Bind(const mjModel& model) = 0;
@@ -60,6 +72,9 @@ class DmcTaskDefinition {
 
   /// Reward of the current state and control.
   virtual double Reward(const mjModel& model, const mjData& data) const = 0;
+
+ private:
+  DmcTaskFacts facts_;
 };
 
 /// A control-suite Environment: owns its model copy (so it may toggle the actuation flag during

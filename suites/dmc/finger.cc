@@ -101,12 +101,10 @@ constexpr const char* kFingerBody = R"(
 
 class FingerSpin final : public DmcTaskDefinition {
  public:
-  std::string name() const override { return kFingerSpinName; }
+  FingerSpin()
+      : DmcTaskDefinition({kFingerSpinName, /*control_timestep=*/0.02, /*time_limit=*/20.0,
+                           /*default_action_repeat=*/2, /*state_dim=*/9}) {}
   std::string ModelXml() const override { return WithCommonLook("finger", kFingerBody); }
-  double control_timestep() const override { return 0.02; }
-  double time_limit() const override { return 20.0; }
-  int default_action_repeat() const override { return 2; }
-  int state_dim() const override { return 9; }
 
   Status Bind(const mjModel& m) override {
     const int proximal = mj_name2id(&m, mjOBJ_JOINT, "proximal");

@@ -92,12 +92,10 @@ constexpr ToleranceParams kHopping{kHopSpeed, kInfinity, kHopSpeed / 2, Sigmoid:
 
 class HopperHop final : public DmcTaskDefinition {
  public:
-  std::string name() const override { return kHopperHopName; }
+  HopperHop()
+      : DmcTaskDefinition({kHopperHopName, /*control_timestep=*/0.02, /*time_limit=*/20.0,
+                           /*default_action_repeat=*/4, /*state_dim=*/15}) {}
   std::string ModelXml() const override { return WithCommonLook("hopper", kHopperBody); }
-  double control_timestep() const override { return 0.02; }
-  double time_limit() const override { return 20.0; }
-  int default_action_repeat() const override { return 4; }
-  int state_dim() const override { return 15; }
 
   Status Bind(const mjModel& m) override {
     torso_ = mj_name2id(&m, mjOBJ_BODY, "torso");

@@ -71,12 +71,10 @@ constexpr const char* kReacherBody = R"(
 
 class ReacherEasy final : public DmcTaskDefinition {
  public:
-  std::string name() const override { return kReacherEasyName; }
+  ReacherEasy()
+      : DmcTaskDefinition({kReacherEasyName, /*control_timestep=*/0.02, /*time_limit=*/20.0,
+                           /*default_action_repeat=*/4, /*state_dim=*/6}) {}
   std::string ModelXml() const override { return WithCommonLook("reacher", kReacherBody); }
-  double control_timestep() const override { return 0.02; }
-  double time_limit() const override { return 20.0; }
-  int default_action_repeat() const override { return 4; }
-  int state_dim() const override { return 6; }
 
   Status Bind(const mjModel& m) override {
     finger_geom_ = mj_name2id(&m, mjOBJ_GEOM, "finger");

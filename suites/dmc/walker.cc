@@ -103,12 +103,11 @@ constexpr int kObservedBodies = 7;
 
 class WalkerWalk final : public DmcTaskDefinition {
  public:
-  std::string name() const override { return kWalkerWalkName; }
+  WalkerWalk()
+      : DmcTaskDefinition({kWalkerWalkName, /*control_timestep=*/0.025, /*time_limit=*/25.0,
+                           /*default_action_repeat=*/2,
+                           /*state_dim=*/2 * kObservedBodies + 1 + 9}) {}
   std::string ModelXml() const override { return WithCommonLook("walker", kWalkerBody); }
-  double control_timestep() const override { return 0.025; }
-  double time_limit() const override { return 25.0; }
-  int default_action_repeat() const override { return 2; }
-  int state_dim() const override { return 2 * kObservedBodies + 1 + 9; }
 
   Status Bind(const mjModel& m) override {
     torso_ = mj_name2id(&m, mjOBJ_BODY, "torso");
