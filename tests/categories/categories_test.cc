@@ -211,7 +211,7 @@ TEST(Categories, HostileFilesAreRefusedQuicklyWithAReason) {
   EXPECT_NE(too_many.error().message.find("at most 10000"), std::string::npos);
   // Ids are names: a terminal escape in one never reaches a table or a terminal.
   auto escape = CategorySet::Parse(R"({"categories":[{"id":"C1\u001b]0;owned\u0007"}]})", "f",
-                                  suites::BuiltinTaskTable());
+                                   suites::BuiltinTaskTable());
   ASSERT_FALSE(escape);
   EXPECT_NE(escape.error().message.find("\\x1b"), std::string::npos) << escape.error().message;
   EXPECT_EQ(escape.error().message.find('\x1b'), std::string::npos);
