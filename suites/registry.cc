@@ -1,6 +1,5 @@
 #include "suites/registry.h"
 
-#include <functional>
 
 #include "common/names.h"
 #include "suites/arcade/arcade_env.h"
