@@ -1,6 +1,5 @@
 #include "suites/registry.h"
 
-
 #include "common/names.h"
 #include "suites/arcade/arcade_env.h"
 #include "suites/builtin_tasks.h"
