@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "categories/tasks.h"
-#include "suites/builtin_tasks.h"
 
 namespace eh::suites {
 namespace {
