@@ -16,21 +16,17 @@ bool StartsWith(const std::string& s, const std::string& prefix) {
 }
 
 // The catalogue row for `task` if it is one this build can run, or the error saying why not.
+// The Atari games are the only rows without a factory, so every other row found can run.
 Result<const BuiltinTask*> FindTask(const std::string& task) {
-  std::vector<std::string> names;
-  for (const auto& row : BuiltinTasks()) {
-    if (row.info.name == task) {
-      if (categories::InSuite(row.info, categories::BuiltinSuite::kAle)) break;
-      return &row;
-    }
-    if (row.make_control || row.make_game) names.push_back(row.info.name);
-  }
   if (StartsWith(task, "ale/")) {
     return Fail(ErrorCode::kUnavailable, "task '" + task +
                                              "' cannot run here: Atari: no emulator in this "
                                              "build; results can be imported");
   }
-  return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("task", task, names));
+  for (const auto& row : BuiltinTasks()) {
+    if (row.info.name == task) return &row;
+  }
+  return Fail(ErrorCode::kInvalidArgument, UnknownNameMessage("task", task, ImplementedTasks()));
 }
 
 }  // namespace
