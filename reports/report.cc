@@ -59,6 +59,12 @@ std::vector<const AgentRow*> InRankingOrder(const CategoryRow& cell) {
 
 Result<Report> BuildReport(db::Database& db, const categories::TaskTable& tasks,
                            const categories::CategorySet& cells, const ReportOptions& options) {
+  if (options.include_unfinished && !options.at_steps) {
+    // An unfinished run's final score is not known yet; its score at a step it has passed is.
+    return Fail(ErrorCode::kInvalidArgument,
+                "--include-unfinished scores unfinished runs at a step they have passed: give "
+                "--at too");
+  }
   auto inputs = internal::ReadInputs(db, cells, options);
   EH_TRY(inputs);
   Report report;

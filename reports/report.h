@@ -176,6 +176,9 @@ struct ReportOptions {
   /// Score every run at its last evaluation at or below this many env steps (the 100k and 500k
   /// views of papers), its curve cut there too; unset: at its final evaluation.
   std::optional<int64_t> at_steps;
+  /// With at_steps: also score pending and running runs there, from the evaluations their newest
+  /// checkpoint seals (a resume plays the later ones again), once those reach at_steps.
+  bool include_unfinished = false;
   BootstrapOptions bootstrap;          ///< aggregates (50 000 replications by default)
   int comparison_replications = 2000;  ///< profiles, P(X > Y), learning curves
   NormalisationOverrides overrides;    ///< per-task normalisation replacing the registry's

@@ -104,38 +104,73 @@ void ScoreRun(Acc& a, const db::RunRecord& run, const std::map<int64_t, double>&
   }
 }
 
+// What AddRun did with a run that it did not simply score: left out as too short for --at, or
+// scored while unfinished (--include-unfinished).
+enum class Added { kScored, kTooShort, kUnfinishedScored };
+
+// The evaluation episodes of `run` that its newest checkpoint seals: a resume truncates the
+// episodes after the checkpoint and plays them again, so only those before it are final.
+// None when the run has no checkpoint that counts its episodes.
+Result<std::vector<db::EpisodeRecord>> SealedEvaluations(db::Database& db,
+                                                         const db::RunRecord& run) {
+  auto cp = db.LatestCheckpoint(run.id);
+  EH_TRY(cp);
+  std::vector<db::EpisodeRecord> sealed;
+  if (!*cp || (*cp)->eval_episodes < 0) return sealed;
+  auto episodes = db.Episodes(run.id);
+  EH_TRY(episodes);
+  for (auto& e : *episodes) {
+    if (e.phase == db::Phase::kEval && e.index < (*cp)->eval_episodes) sealed.push_back(e);
+  }
+  return sealed;
+}
+
+// Whether an unfinished run's sealed evaluations (`evals`) already reach the evaluation block of
+// `at` or a later one: then no evaluation still to come is at or below `at`, so its score there
+// is final.
+bool ReachesBlock(const db::RunSpec& spec, const std::map<int64_t, double>& evals, int64_t at) {
+  for (const auto& [step, score] : evals) {
+    if (NominalStep(spec, step).first >= at) return true;
+  }
+  return false;
+}
+
 // Counts or scores one run in its agent's accumulator of one cell. The run's evaluations are
 // read on first need only, into `evals`, which the run's other cells reuse.
-// With `at` (report --at), the run is scored at its last evaluation at or below that many env
-// steps, and `*too_short` says whether it has none there.
-Status AddRun(db::Database& db, const db::RunRecord& run, const categories::Normalisation& norm,
-              std::optional<int64_t> at, std::optional<std::map<int64_t, double>>& evals, Acc& a,
-              bool* too_short) {
+// With --at, the run is scored at its last evaluation at or below that many env steps, or left
+// out as too short when it has none there; with --include-unfinished too, a pending or running
+// run is scored there from its sealed evaluations once they reach that step.
+Result<Added> AddRun(db::Database& db, const db::RunRecord& run,
+                     const categories::Normalisation& norm, const ReportOptions& options,
+                     std::optional<std::map<int64_t, double>>& evals, Acc& a) {
+  const std::optional<int64_t> at = options.at_steps;
   a.budgets.insert(at ? std::min(*at, run.spec.budget_steps) : run.spec.budget_steps);
   if (run.status == db::RunStatus::kFailed) {
     ++a.failed;
-    return {};
+    return Added::kScored;
   }
-  if (run.status != db::RunStatus::kDone) {
+  const bool done = run.status == db::RunStatus::kDone;
+  if (!done && !(at && options.include_unfinished)) {
     ++a.unfinished;
-    return {};
+    return Added::kScored;
   }
   if (!evals) {
-    auto episodes = db.Episodes(run.id);
+    auto episodes = done ? db.Episodes(run.id) : SealedEvaluations(db, run);
     EH_TRY(episodes);
     evals = EvalScores(*episodes, norm);
   }
+  if (!done && !ReachesBlock(run.spec, *evals, *at)) {
+    ++a.unfinished;
+    return Added::kScored;
+  }
   if (!at) {
     ScoreRun(a, run, *evals);
-    return {};
+    return Added::kScored;
   }
   std::map<int64_t, double> upto(evals->begin(), evals->upper_bound(*at));
-  if (upto.empty() && !evals->empty()) {
-    *too_short = true;
-    return {};
-  }
+  if (upto.empty() && !evals->empty()) return Added::kTooShort;
   ScoreRun(a, run, upto);
-  return {};
+  return done ? Added::kScored : Added::kUnfinishedScored;
 }
 
 // The runs of the agents `options` asks for, in visiting order; an --agents name with no run is
@@ -261,8 +296,9 @@ Result<Collected> CollectScores(db::Database& db, const categories::TaskTable& t
         "one task's seed more than once",
         fmt::join(variants->group_by(), ", ")));
   }
-  std::vector<std::string> repeated;  // runs left out as a second run of a row's (task, seed)
-  std::set<int64_t> short_runs;       // runs with no evaluation at or below --at
+  std::vector<std::string> repeated;    // runs left out as a second run of a row's (task, seed)
+  std::set<int64_t> short_runs;         // runs with no evaluation at or below --at
+  std::set<int64_t> unfinished_scored;  // unfinished runs scored at --at (--include-unfinished)
   for (const auto* run_ptr : *wanted) {
     const db::RunRecord& run = *run_ptr;
     auto props = PropertiesOf(run, table, in.stored);
@@ -293,12 +329,19 @@ Result<Collected> CollectScores(db::Database& db, const categories::TaskTable& t
         continue;
       }
       norms[run.spec.task] = {run.spec.task, norm, over != options.overrides.end()};
-      bool too_short = false;
-      EH_TRY(AddRun(db, run, norm, options.at_steps, evals, a, &too_short));
-      if (too_short) short_runs.insert(run.id);
+      auto added = AddRun(db, run, norm, options, evals, a);
+      EH_TRY(added);
+      if (*added == Added::kTooShort) short_runs.insert(run.id);
+      if (*added == Added::kUnfinishedScored) unfinished_scored.insert(run.id);
     }
   }
   WarnLeftOut(short_runs, std::move(repeated), skipped_tasks, options, report);
+  if (!unfinished_scored.empty()) {
+    report->warnings.push_back(fmt::format(
+        "{} unfinished run(s) scored at {} env steps from the evaluations their newest checkpoint "
+        "seals (--include-unfinished): run {}",
+        unfinished_scored.size(), *options.at_steps, fmt::join(unfinished_scored, ", run ")));
+  }
   for (auto& [task, n] : norms) report->normalisation.push_back(n);
   return acc;
 }

@@ -34,10 +34,14 @@ class ReportCommand final : public Command {
                      "source, render, observation or an agent_config key such as precision); "
                      "by default every variant of an agent is its own row")
         ->delimiter(',');
-    app_->add_option("--at", options_.at_steps,
-                     "Score every run at its last evaluation at or below this many env steps "
-                     "(default: its final evaluation)")
-        ->check(CLI::PositiveNumber);
+    auto* at = app_->add_option("--at", options_.at_steps,
+                                "Score every run at its last evaluation at or below this many env "
+                                "steps (default: its final evaluation)")
+                   ->check(CLI::PositiveNumber);
+    app_->add_flag("--include-unfinished", options_.include_unfinished,
+                   "With --at: also score pending and running runs whose evaluations, as their "
+                   "newest checkpoint seals them, have reached that step")
+        ->needs(at);
     AddEnumOption(app_, "--format", &format_, kOutputFormatNames,
                   OutputFormatNames({OutputFormat::kMarkdown, OutputFormat::kJson,
                                      OutputFormat::kCsv, OutputFormat::kHtml}),

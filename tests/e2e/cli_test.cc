@@ -670,6 +670,12 @@ TEST_F(CliTest, FullRunStoresScheduleAndReports) {
   EXPECT_EQ(md.exit_code, 0) << md.err;
   EXPECT_TRUE(Contains(md.out, "## C8")) << md.out;
   EXPECT_TRUE(Contains(md.out, "| random |")) << md.out;
+  // Unfinished runs can be scored only at a step they have passed: the flag needs --at.
+  auto no_at = Eh({"report", "--db", db_, "--include-unfinished"});
+  EXPECT_EQ(no_at.exit_code, 2) << no_at.err;
+  EXPECT_TRUE(Contains(no_at.err, "--at")) << no_at.err;
+  auto at = Eh({"report", "--db", db_, "--at", "1000", "--include-unfinished"});
+  EXPECT_EQ(at.exit_code, 0) << at.err;
 
   // Rerunning the same command finds everything done and plays nothing.
   const auto before = Returns(db_);

@@ -307,6 +307,95 @@ TEST(ReportAt, ScoresEveryRunAtItsLastEvaluationAtOrBelowTheStep) {
   EXPECT_TRUE(said);
 }
 
+TEST(ReportAt, IncludeUnfinishedScoresARunFromTheEvaluationsItsCheckpointSeals) {
+  // A run still going (100k budget): evaluated at 1k, 2k and 3k, its newest checkpoint written
+  // after the 2k evaluation. A resume would play the 3k evaluation again, so only 1k and 2k are
+  // final; a run with no checkpoint has nothing final.
+  auto db = db::Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  Add(*db, R().Agent("done").Budget(3000).Ret(500));
+  auto spec_of = [](const std::string& agent) {
+    db::RunSpec s;
+    s.agent = agent;
+    s.agent_version = "1";
+    s.task = "dmc/cartpole-swingup";
+    s.budget_steps = 100000;
+    s.eval_every = 1000;
+    s.eval_episodes = 1;
+    s.config_json = nlohmann::json{{"agent", agent}, {"budget_steps", 100000}}.dump();
+    return s;
+  };
+  const int64_t going = *db->EnsureRun(spec_of("going"));
+  ASSERT_TRUE(
+      db->AppendEpisodes(going, {{going, db::Phase::kEval, 0, 1000, 1000, 100, 1000, 0.1},
+                                 {going, db::Phase::kEval, 1, 2000, 2000, 200, 1000, 0.1},
+                                 {going, db::Phase::kEval, 2, 3000, 3000, 300, 1000, 0.1}}));
+  db::CheckpointRecord cp;
+  cp.run_id = going;
+  cp.env_steps = 2000;
+  cp.path = "unused";
+  cp.train_episodes = 2;
+  cp.eval_episodes = 2;
+  ASSERT_TRUE(db->RecordCheckpoint(cp));
+  const int64_t bare = *db->EnsureRun(spec_of("bare"));  // no checkpoint
+  ASSERT_TRUE(db->AppendEpisodes(bare, {{bare, db::Phase::kEval, 0, 2000, 2000, 700, 1000, 0.1}}));
+
+  auto report_at = [&](int64_t at, bool include) {
+    ReportOptions o;
+    o.bootstrap.replications = 200;
+    o.comparison_replications = 100;
+    o.at_steps = at;
+    o.include_unfinished = include;
+    auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
+    return BuildReport(*db, suites::BuiltinTaskTable(), *cells, o);
+  };
+  auto row = [](const Report& r, const std::string& agent) -> const AgentRow& {
+    for (const auto& a : C8(r).agents) {
+      if (a.agent == agent) return a;
+    }
+    ADD_FAILURE() << "no row " << agent;
+    return C8(r).agents.at(0);
+  };
+  auto said = [](const Report& r, const std::string& text) {
+    for (const auto& w : r.warnings) {
+      if (w.find(text) != std::string::npos) return true;
+    }
+    return false;
+  };
+
+  // At 2k the sealed 2k evaluation is final: scored there, and the report says so.
+  auto at2k = report_at(2000, true);
+  ASSERT_TRUE(at2k) << at2k.error().message;
+  ASSERT_EQ(row(*at2k, "going").n_runs, 1);
+  EXPECT_NEAR(row(*at2k, "going").tasks.at(0).scores.at(0), 0.2, 1e-9);
+  EXPECT_EQ(row(*at2k, "going").n_unfinished, 0);
+  EXPECT_EQ(row(*at2k, "bare").n_runs, 0);
+  EXPECT_EQ(row(*at2k, "bare").n_unfinished, 1);
+  EXPECT_TRUE(said(*at2k, fmt::format("(--include-unfinished): run {}", going)));
+  EXPECT_FALSE(said(*at2k, fmt::format("run {}, run {}", going, bare)));
+
+  // At 3k the 3k evaluation is not sealed: the score there is not known, so none is given
+  // (not the 2k one, which a later 3k evaluation would replace).
+  auto at3k = report_at(3000, true);
+  ASSERT_TRUE(at3k) << at3k.error().message;
+  EXPECT_EQ(row(*at3k, "going").n_runs, 0);
+  EXPECT_EQ(row(*at3k, "going").n_unfinished, 1);
+  EXPECT_EQ(row(*at3k, "done").n_runs, 1);
+
+  // Without the flag an unfinished run is never scored; without --at the flag is refused.
+  auto plain = report_at(2000, false);
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_EQ(row(*plain, "going").n_runs, 0);
+  EXPECT_EQ(row(*plain, "going").n_unfinished, 1);
+  ReportOptions no_at;
+  no_at.include_unfinished = true;
+  auto cells = categories::CategorySet::Builtin(suites::BuiltinTaskTable());
+  auto refused = BuildReport(*db, suites::BuiltinTaskTable(), *cells, no_at);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(refused.error().message.find("--at"), std::string::npos);
+}
+
 TEST(ReportText, NamesCannotBreakTheMarkdownTableOrRunInASpreadsheet) {
   auto db = db::Database::Open(":memory:");
   ASSERT_TRUE(db);
