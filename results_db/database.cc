@@ -251,11 +251,17 @@ Status Database::StoreMeasuredTags(const std::vector<MeasuredTag>& tags) {
   }
 }
 
-Result<std::vector<int64_t>> Database::RecordCheckpoint(const CheckpointRecord& c) {
+Result<std::vector<int64_t>> Database::RecordCheckpoint(const RunLease& lease,
+                                                        const CheckpointRecord& c) {
+  if (lease.run_id != c.run_id) {
+    return Fail(ErrorCode::kInternal,
+                fmt::format("a checkpoint of run {} under run {}'s lease", c.run_id, lease.run_id));
+  }
   try {
     // One transaction: a reader (or a crash) sees the old newest checkpoint or the new one,
     // never none.
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     SQLite::Statement ins(*db_, fmt::format("INSERT OR REPLACE INTO checkpoints ({}) "
                                             "VALUES (?,?,?,?,?,?,?,?)",
                                             internal::kCheckpointColumns));
@@ -305,11 +311,15 @@ Result<std::optional<CheckpointRecord>> Database::LatestCheckpoint(int64_t run_i
   }
 }
 
-Status Database::DropCheckpoints(int64_t run_id) {
+Status Database::DropCheckpoints(const RunLease& lease) {
+  const int64_t run_id = lease.run_id;
   try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     SQLite::Statement q(*db_, "DELETE FROM checkpoints WHERE run_id = ?");
     q.bind(1, static_cast<int64_t>(run_id));
     q.exec();
+    tx.commit();
     return {};
   } catch (const std::exception& e) {
     return tl::unexpected(DbError(fmt::format("dropping the checkpoints of run {}", run_id), e));

@@ -38,6 +38,8 @@ Status CheckStorable(int64_t run_id, const EpisodeRecord& e);
 /// A connection to the results database. Not shared between threads or processes: each worker
 /// opens its own. Every write is a short IMMEDIATE transaction under a busy timeout, so
 /// concurrent commands wait for each other instead of failing with "database is locked".
+/// The writes a run's owner makes take its RunLease and are refused (kBusy) once the run has been
+/// claimed again; each has an overload by run id, which writes unfenced, for everyone else.
 class Database {
  public:
   /// Opens (creating if needed) and migrates to the current schema; ":memory:" for tests.
@@ -77,12 +79,14 @@ class Database {
   /// Tries to take ownership of a run. A running run is taken over when its owner is dead
   /// (`alive` says no) or its heartbeat is older than `stale_after_s`; a failed or pending
   /// run is simply taken. Stored episodes are kept, so the caller may continue after them.
-  Result<ClaimOutcome> ClaimRun(int64_t run_id, const std::string& host, int64_t pid,
-                                double stale_after_s, const OwnerAlive& alive,
-                                const std::string& versions_json, int64_t threads);
+  /// A claim counts one more attempt; the new count is the lease the owner writes under.
+  Result<Claim> ClaimRun(int64_t run_id, const std::string& host, int64_t pid, double stale_after_s,
+                         const OwnerAlive& alive, const std::string& versions_json,
+                         int64_t threads);
 
   /// Deletes a run's stored episodes, for a restart from scratch (agents that cannot resume).
-  Status DiscardEpisodes(int64_t run_id);
+  Status DiscardEpisodes(const RunLease& lease);
+  Status DiscardEpisodes(int64_t run_id) { return DiscardEpisodes(RunLease{run_id, {}}); }
 
   /// The run's external-agent files as stored (a JSON object of path -> hash; "{}" for none).
   Result<std::string> RunAgentFiles(int64_t run_id);
@@ -93,13 +97,23 @@ class Database {
   /// Stores finished episodes and refreshes the owner's heartbeat, in one transaction; the
   /// batch is refused whole if CheckStorable refuses one of them.
   /// Idempotent: an episode already stored under (run, phase, index) is left as it is.
-  Status AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes);
+  Status AppendEpisodes(const RunLease& lease, const std::vector<EpisodeRecord>& episodes);
+  Status AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes) {
+    return AppendEpisodes(RunLease{run_id, {}}, episodes);
+  }
 
   /// Refreshes the heartbeat of a run this process owns.
-  Status Heartbeat(int64_t run_id);
+  Status Heartbeat(const RunLease& lease);
 
   /// Marks a run done or failed (error text kept for failed runs).
-  Status FinishRun(int64_t run_id, RunStatus status, const std::string& error);
+  Status FinishRun(const RunLease& lease, RunStatus status, const std::string& error);
+  Status FinishRun(int64_t run_id, RunStatus status, const std::string& error) {
+    return FinishRun(RunLease{run_id, {}}, status, error);
+  }
+
+  /// Whether `lease` still holds: kBusy once another process has claimed its run since (for
+  /// an owner about to write files beside the database, such as a checkpoint).
+  Status CheckLease(const RunLease& lease);
 
   /// Episodes of one run ordered by phase and index.
   Result<std::vector<EpisodeRecord>> Episodes(int64_t run_id);
@@ -117,7 +131,11 @@ class Database {
   /// same transaction (only the newest complete checkpoint of a run is kept). Returns the
   /// dropped rows' env-steps counts: the caller deletes their files, named from the layout
   /// (results_db/layout.h), never from the rows' paths.
-  Result<std::vector<int64_t>> RecordCheckpoint(const CheckpointRecord& checkpoint);
+  Result<std::vector<int64_t>> RecordCheckpoint(const RunLease& lease,
+                                                const CheckpointRecord& checkpoint);
+  Result<std::vector<int64_t>> RecordCheckpoint(const CheckpointRecord& checkpoint) {
+    return RecordCheckpoint(RunLease{checkpoint.run_id, {}}, checkpoint);
+  }
 
   /// The run's recorded checkpoints, in env_steps order (at most one once RecordCheckpoint has
   /// run; older databases may hold several).
@@ -129,13 +147,20 @@ class Database {
   /// Resuming from a checkpoint: deletes the run's training episodes with index >=
   /// `train_episodes` and its evaluation episodes with index >= `eval_episodes`, in one
   /// transaction (episodes played after the checkpoint are played again, never stored twice).
-  Status TruncateEpisodes(int64_t run_id, int64_t train_episodes, int64_t eval_episodes);
+  Status TruncateEpisodes(const RunLease& lease, int64_t train_episodes, int64_t eval_episodes);
+  Status TruncateEpisodes(int64_t run_id, int64_t train_episodes, int64_t eval_episodes) {
+    return TruncateEpisodes(RunLease{run_id, {}}, train_episodes, eval_episodes);
+  }
 
   /// Drops the run's checkpoint rows (e.g. one that could not be restored); the files stay.
-  Status DropCheckpoints(int64_t run_id);
+  Status DropCheckpoints(const RunLease& lease);
+  Status DropCheckpoints(int64_t run_id) { return DropCheckpoints(RunLease{run_id, {}}); }
 
   /// Adds `warning` to the run's warnings ("; "-joined with earlier ones).
-  Status AddRunWarning(int64_t run_id, const std::string& warning);
+  Status AddRunWarning(const RunLease& lease, const std::string& warning);
+  Status AddRunWarning(int64_t run_id, const std::string& warning) {
+    return AddRunWarning(RunLease{run_id, {}}, warning);
+  }
 
   /// Stores cell definitions. A built-in cell's row is replaced by this binary's definition; a
   /// user cell already stored with another definition is kInvalidArgument naming both origins

@@ -28,6 +28,11 @@ inline constexpr const char* kRunColumns =
 /// Reads a row selected with kRunColumns.
 RunRecord ReadRun(SQLite::Statement& q);
 
+/// Refuses (kBusy) a write under `lease` when its run has been claimed since the lease's claim;
+/// an unfenced lease always passes. Called inside the write's transaction, so no claim can come
+/// between the check and the write.
+Status CheckLeaseHeld(SQLite::Database& db, const RunLease& lease);
+
 /// The columns of a whole checkpoints row, in the order ReadCheckpoint reads them and
 /// BindCheckpoint binds them.
 inline constexpr const char* kCheckpointColumns =

@@ -22,6 +22,26 @@ using internal::ReadRun;
 
 }  // namespace
 
+namespace internal {
+
+Status CheckLeaseHeld(SQLite::Database& db, const RunLease& lease) {
+  if (!lease.attempt) return {};
+  SQLite::Statement q(db, "SELECT attempts FROM runs WHERE id = ?");
+  q.bind(1, static_cast<int64_t>(lease.run_id));
+  if (!q.executeStep()) {
+    return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", lease.run_id));
+  }
+  const int64_t attempts = q.getColumn(0).getInt64();
+  if (attempts == *lease.attempt) return {};
+  return Fail(ErrorCode::kBusy,
+              fmt::format("run {} was claimed again (attempt {}) after this process's claim "
+                          "(attempt {}): another process owns it now, so this one writes nothing "
+                          "more to it",
+                          lease.run_id, attempts, *lease.attempt));
+}
+
+}  // namespace internal
+
 Result<int64_t> Database::EnsureRun(const RunSpec& s) {
   const std::string hash = ConfigHash(s.config_json);
   try {
@@ -74,12 +94,13 @@ Result<std::vector<RunRecord>> Database::ListRuns() {
   }
 }
 
-Result<ClaimOutcome> Database::ClaimRun(int64_t run_id, const std::string& host, int64_t pid,
-                                        double stale_after_s, const OwnerAlive& alive,
-                                        const std::string& versions_json, int64_t threads) {
+Result<Claim> Database::ClaimRun(int64_t run_id, const std::string& host, int64_t pid,
+                                 double stale_after_s, const OwnerAlive& alive,
+                                 const std::string& versions_json, int64_t threads) {
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
-    SQLite::Statement sel(*db_, "SELECT status, host, pid, heartbeat FROM runs WHERE id = ?");
+    SQLite::Statement sel(*db_,
+                          "SELECT status, host, pid, heartbeat, attempts FROM runs WHERE id = ?");
     sel.bind(1, static_cast<int64_t>(run_id));
     if (!sel.executeStep()) {
       return Fail(ErrorCode::kNotFound, fmt::format("no run with id {}", run_id));
@@ -88,13 +109,14 @@ Result<ClaimOutcome> Database::ClaimRun(int64_t run_id, const std::string& host,
     const std::string owner_host = sel.getColumn(1).getString();
     const int64_t owner_pid = sel.getColumn(2).getInt64();
     const double heartbeat = sel.getColumn(3).getDouble();
+    const int64_t attempts = sel.getColumn(4).getInt64();
     sel.reset();
-    if (status == RunStatus::kDone) return ClaimOutcome::kDone;
+    if (status == RunStatus::kDone) return Claim{ClaimOutcome::kDone, {}};
     const double now = NowSeconds();
     if (status == RunStatus::kRunning) {
       const bool stale = now - heartbeat > stale_after_s;
       const bool is_me = owner_host == host && owner_pid == pid;
-      if (!is_me && !stale && alive(owner_host, owner_pid)) return ClaimOutcome::kBusy;
+      if (!is_me && !stale && alive(owner_host, owner_pid)) return Claim{ClaimOutcome::kBusy, {}};
     }
     SQLite::Statement up(*db_,
                          "UPDATE runs SET status = 'running', error = '', host = ?, pid = ?, "
@@ -110,15 +132,17 @@ Result<ClaimOutcome> Database::ClaimRun(int64_t run_id, const std::string& host,
     up.bind(7, static_cast<int64_t>(run_id));
     up.exec();
     tx.commit();
-    return ClaimOutcome::kClaimed;
+    return Claim{ClaimOutcome::kClaimed, RunLease{run_id, attempts + 1}};
   } catch (const std::exception& e) {
     return tl::unexpected(DbError(fmt::format("claiming run {}", run_id), e));
   }
 }
 
-Status Database::DiscardEpisodes(int64_t run_id) {
+Status Database::DiscardEpisodes(const RunLease& lease) {
+  const int64_t run_id = lease.run_id;
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     SQLite::Statement del(*db_, "DELETE FROM episodes WHERE run_id = ?");
     del.bind(1, static_cast<int64_t>(run_id));
     del.exec();
@@ -158,9 +182,12 @@ Status Database::SetRunAgentFiles(int64_t run_id, const std::string& files_json)
   }
 }
 
-Status Database::TruncateEpisodes(int64_t run_id, int64_t train_episodes, int64_t eval_episodes) {
+Status Database::TruncateEpisodes(const RunLease& lease, int64_t train_episodes,
+                                  int64_t eval_episodes) {
+  const int64_t run_id = lease.run_id;
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     SQLite::Statement del(*db_,
                           "DELETE FROM episodes WHERE run_id = ? AND ((phase = ? AND idx >= ?) OR "
                           "(phase = ? AND idx >= ?))");
@@ -177,9 +204,11 @@ Status Database::TruncateEpisodes(int64_t run_id, int64_t train_episodes, int64_
   }
 }
 
-Status Database::AddRunWarning(int64_t run_id, const std::string& warning) {
+Status Database::AddRunWarning(const RunLease& lease, const std::string& warning) {
+  const int64_t run_id = lease.run_id;
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     SQLite::Statement up(*db_,
                          "UPDATE runs SET warning = CASE WHEN warning = '' THEN ?1 "
                          "ELSE warning || '; ' || ?1 END WHERE id = ?2");
@@ -202,7 +231,8 @@ Status CheckStorable(int64_t run_id, const EpisodeRecord& e) {
   return {};
 }
 
-Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>& episodes) {
+Status Database::AppendEpisodes(const RunLease& lease, const std::vector<EpisodeRecord>& episodes) {
+  const int64_t run_id = lease.run_id;
   for (const auto& e : episodes) {
     if (auto st = CheckStorable(run_id, e); !st) {
       return Fail(st.error().code, st.error().message + "; nothing of this batch was stored");
@@ -210,6 +240,7 @@ Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>
   }
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     if (!insert_episode_) {
       insert_episode_ = std::make_unique<SQLite::Statement>(
           *db_,
@@ -241,21 +272,27 @@ Status Database::AppendEpisodes(int64_t run_id, const std::vector<EpisodeRecord>
   }
 }
 
-Status Database::Heartbeat(int64_t run_id) {
+Status Database::Heartbeat(const RunLease& lease) {
+  const int64_t run_id = lease.run_id;
   try {
+    SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     SQLite::Statement hb(*db_, "UPDATE runs SET heartbeat = ? WHERE id = ?");
     hb.bind(1, NowSeconds());
     hb.bind(2, static_cast<int64_t>(run_id));
     hb.exec();
+    tx.commit();
     return {};
   } catch (const std::exception& e) {
     return tl::unexpected(DbError(fmt::format("heartbeat of run {}", run_id), e));
   }
 }
 
-Status Database::FinishRun(int64_t run_id, RunStatus status, const std::string& error) {
+Status Database::FinishRun(const RunLease& lease, RunStatus status, const std::string& error) {
+  const int64_t run_id = lease.run_id;
   try {
     SQLite::Transaction tx(*db_, SQLite::TransactionBehavior::IMMEDIATE);
+    EH_TRY(internal::CheckLeaseHeld(*db_, lease));
     SQLite::Statement up(*db_,
                          "UPDATE runs SET status = ?, error = ?, ended_at = ?, heartbeat = ? "
                          "WHERE id = ?");
@@ -270,6 +307,14 @@ Status Database::FinishRun(int64_t run_id, RunStatus status, const std::string& 
     return {};
   } catch (const std::exception& e) {
     return tl::unexpected(DbError(fmt::format("finishing run {}", run_id), e));
+  }
+}
+
+Status Database::CheckLease(const RunLease& lease) {
+  try {
+    return internal::CheckLeaseHeld(*db_, lease);
+  } catch (const std::exception& e) {
+    return tl::unexpected(DbError(fmt::format("checking the claim on run {}", lease.run_id), e));
   }
 }
 

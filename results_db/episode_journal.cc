@@ -168,13 +168,13 @@ Result<std::vector<EpisodeRecord>> ReadJournal(const std::string& path, int64_t 
   return out;
 }
 
-Result<int64_t> FoldJournal(Database& db, const std::string& db_path, int64_t run_id) {
-  const std::string path = JournalPath(db_path, run_id);
+Result<int64_t> FoldJournal(Database& db, const std::string& db_path, const RunLease& lease) {
+  const std::string path = JournalPath(db_path, lease.run_id);
   if (path.empty()) return 0;
-  auto records = ReadJournal(path, run_id);
+  auto records = ReadJournal(path, lease.run_id);
   EH_TRY(records);
   if (!records->empty()) {
-    EH_TRY(db.AppendEpisodes(run_id, *records));
+    EH_TRY(db.AppendEpisodes(lease, *records));
   }
   return static_cast<int64_t>(records->size());
 }

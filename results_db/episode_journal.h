@@ -55,9 +55,10 @@ class EpisodeJournal {
 /// byte offset: the file is damaged, and nothing of it is trusted.
 Result<std::vector<EpisodeRecord>> ReadJournal(const std::string& path, int64_t run_id);
 
-/// Stores every record of run `run_id`'s journal in `db` in one transaction (episodes already
-/// stored are left as they are, so folding twice is harmless) and returns how many it read.
-Result<int64_t> FoldJournal(Database& db, const std::string& db_path, int64_t run_id);
+/// Stores every record of the lease's run's journal in `db` in one transaction, under the lease
+/// (episodes already stored are left as they are, so folding twice is harmless), and returns
+/// how many it read.
+Result<int64_t> FoldJournal(Database& db, const std::string& db_path, const RunLease& lease);
 
 /// Deletes run `run_id`'s journal (its episodes are stored, or were discarded); a missing file
 /// is not an error, a file that cannot be removed is kWrite.

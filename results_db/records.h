@@ -186,6 +186,23 @@ enum class ClaimOutcome {
   kBusy,     ///< a live process owns it
 };
 
+/// Whose write to a run this is. A run's owner writes under its claim's lease: `attempt` is the
+/// run's `attempts` count as its ClaimRun set it, and every write made under it is refused
+/// (kBusy) once another process has claimed the run since. An owner that stalled past the
+/// stale-heartbeat limit and was taken over therefore cannot write beside its successor. A
+/// process that does not own the run (the pool marking a dead worker's run failed, planning,
+/// tests) writes unfenced: no attempt.
+struct RunLease {
+  int64_t run_id = 0;
+  std::optional<int64_t> attempt;  ///< the claim's fencing token; none: unfenced
+};
+
+/// What ClaimRun did, and on kClaimed the lease the new owner writes under.
+struct Claim {
+  ClaimOutcome outcome = ClaimOutcome::kBusy;
+  RunLease lease;
+};
+
 /// A run read from another database (a shard), with its episodes and checkpoint rows, for
 /// Database::MergeRuns.
 struct MergedRun {

@@ -62,8 +62,9 @@ void CutInHalf(const fs::path& path) {
 
 }  // namespace
 
-Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_id,
+Status SaveCheckpoint(db::Database& db, const std::string& db_path, const db::RunLease& lease,
                       const CheckpointPoint& at, agents::Checkpointing& agent, FaultPlan* faults) {
+  const int64_t run_id = lease.run_id;
   const std::string path = db::CheckpointPath(db_path, run_id, at.env_steps);
   if (path.empty()) return {};  // an in-memory database has no folder to put them next to
   const fs::path final_path(path);
@@ -98,6 +99,12 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
     CutInHalf(partial);
     FaultPlan::Kill();
   }
+  // Checked again just before the file takes its place: a process that stalled while it wrote
+  // and was taken over meanwhile must not replace its successor's checkpoint of the same step.
+  if (auto held = db.CheckLease(lease); !held) {
+    (void)db::RemoveOwned(db_path, partial);
+    return tl::unexpected(held.error());
+  }
   std::error_code ec;
   if (fs::is_directory(fs::symlink_status(final_path, ec))) {
     EH_TRY(db::RemoveOwned(db_path, path));  // rename needs it gone
@@ -113,7 +120,7 @@ Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_
   record.eval_episodes = at.eval_episodes;
   record.bytes = BytesOnDisk(final_path);
   record.write_s = write_s;
-  auto dropped = db.RecordCheckpoint(record);
+  auto dropped = db.RecordCheckpoint(lease, record);
   EH_TRY(dropped);
   // The older checkpoints' files are named from the layout, not from their rows (a row is
   // informative only); failing to delete one only costs disk.

@@ -16,6 +16,7 @@
 #include "common/names.h"
 #include "common/process.h"
 #include "harness/exit_codes.h"
+#include "harness/run/runner.h"
 #include "harness/run/stop_signal.h"
 #include "harness/table.h"
 #include "results_db/database.h"
@@ -183,7 +184,7 @@ class Pool {
       }
       if (!child) {
         // The program could not be started: what a worker that exits 127 before running means.
-        OnWorkerEnd(id, ExitStatus{127, 0});
+        OnWorkerEnd(id, -1, ExitStatus{127, 0});
         continue;
       }
       const pid_t pid = child->pid();
@@ -197,8 +198,9 @@ class Pool {
     for (auto it = active_.begin(); it != active_.end(); ++it) {
       if (const auto status = it->second.second.Poll()) {
         const int64_t id = it->second.first;
+        const pid_t pid = it->first;
         active_.erase(it);
-        OnWorkerEnd(id, *status);
+        OnWorkerEnd(id, pid, *status);
         return true;
       }
     }
@@ -206,7 +208,7 @@ class Pool {
   }
 
   // What a worker's end means for its run.
-  void OnWorkerEnd(int64_t id, const ExitStatus& status) {
+  void OnWorkerEnd(int64_t id, pid_t worker, const ExitStatus& status) {
     const bool exited = status.exited();
     const int code = exited ? status.code : -1;
     if (exited && code == kExitBusy) {
@@ -223,15 +225,23 @@ class Pool {
     // A worker that died (stopped, killed, crashed) may leave its last episodes in the run's
     // journal only: they are stored now, so `status` and `report` count them before a resume.
     // The file stays: only a run's owner removes it (another process may own the run now).
-    (void)db::FoldJournal(db_, options_.db_path, id);
+    (void)db::FoldJournal(db_, options_.db_path, db::RunLease{id, {}});
     if (summary_.interrupted || (exited && code == kExitInterrupted)) {
       // Stopped on request: the worker left the run resumable (pending, or 'running' with a
       // dead owner if it was killed), and it resumes next time.
       return;
     }
+    auto r = db_.GetRun(id);
+    if (r && r->status == db::RunStatus::kRunning &&
+        (r->host != HostName() || r->pid != static_cast<int64_t>(worker))) {
+      // Another process claimed the run after this worker stalled past the heartbeat limit: it
+      // is that process's now, and marking it failed would end a run that goes on. It waits
+      // for that owner as a busy run does.
+      queue_.emplace_back(id, Clock::now() + std::chrono::seconds(2));
+      return;
+    }
     ++summary_.failed;
     std::string reason;
-    auto r = db_.GetRun(id);
     if (r && (r->status == db::RunStatus::kFailed || db::WasInterrupted(*r))) {
       // Failed by the worker itself, or interrupted by a write that failed (a full disk): the
       // worker left the row saying so, resumable; it is not marked failed over it.

@@ -65,13 +65,15 @@ Status CheckAction(const suites::ActionSpec& spec, const suites::Action& a) {
 // long episode does not look like a dead owner to a process on another host.
 class HeartbeatThread {
  public:
-  HeartbeatThread(const std::string& db_path, int64_t run_id) {
-    thread_ = std::thread([this, db_path, run_id] {
+  HeartbeatThread(const std::string& db_path, const db::RunLease& lease) {
+    thread_ = std::thread([this, db_path, lease] {
       auto db = db::Database::Open(db_path);
       std::unique_lock<std::mutex> lock(mu_);
       while (!stop_) {
         if (cv_.wait_for(lock, std::chrono::seconds(5), [this] { return stop_; })) break;
-        if (db) (void)db->Heartbeat(run_id);  // a missed beat only risks an early takeover
+        // A missed beat only risks an early takeover; a refused one means it happened, and
+        // the main thread's next write stops the run.
+        if (db) (void)db->Heartbeat(lease);
       }
     });
   }
@@ -147,12 +149,18 @@ RunStep RunOk() { return RunStep(tl::in_place); }
 // kStoreEvery: a transaction costs more than a short episode. A database in memory has no
 // journal and gets a transaction per episode.
 struct RunInProgress {
-  RunInProgress(db::Database& database, const std::string& path, int64_t id, std::string* failed,
-                const ExecuteOptions& execute)
-      : db(database), db_path(path), run_id(id), failure(failed), options(execute) {}
+  RunInProgress(db::Database& database, const std::string& path, const db::RunLease& claimed,
+                std::string* failed, const ExecuteOptions& execute)
+      : db(database),
+        db_path(path),
+        lease(claimed),
+        run_id(claimed.run_id),
+        failure(failed),
+        options(execute) {}
 
   db::Database& db;
   const std::string& db_path;
+  db::RunLease lease;  ///< every write to the run goes under it (db::RunLease)
   int64_t run_id;
   std::string* failure;
   const ExecuteOptions& options;
@@ -173,7 +181,7 @@ Status StorePending(RunInProgress& st) {
                 fmt::format("storing {} episode(s) of run {}: {}", st.pending.size(), st.run_id,
                             FaultPlan::Injected(err)));
   }
-  if (auto s = st.db.AppendEpisodes(st.run_id, st.pending); !s) return s;
+  if (auto s = st.db.AppendEpisodes(st.lease, st.pending); !s) return s;
   st.pending.clear();
   st.last_store = Clock::now();
   return {};
@@ -182,7 +190,7 @@ Status StorePending(RunInProgress& st) {
 // Leaves the run pending for its next owner, its error saying why it stopped (after
 // db::kInterruptedPrefix).
 Status LeavePending(RunInProgress& st, const std::string& why) {
-  return st.db.FinishRun(st.run_id, db::RunStatus::kPending,
+  return st.db.FinishRun(st.lease, db::RunStatus::kPending,
                          fmt::format("{}{}", db::kInterruptedPrefix, why));
 }
 
@@ -203,7 +211,7 @@ Result<RunOutcome> FailRun(RunInProgress& st, const Error& e) {
   }
   *st.failure = fmt::format("{}: {}", ErrorCodeName(e.code), e.message);
   EH_TRY(StorePending(st));
-  EH_TRY(st.db.FinishRun(st.run_id, db::RunStatus::kFailed, *st.failure));
+  EH_TRY(st.db.FinishRun(st.lease, db::RunStatus::kFailed, *st.failure));
   st.journal.reset();
   (void)db::RemoveJournal(st.db_path, st.run_id);  // its episodes are stored
   return RunOutcome::kFailed;
@@ -296,16 +304,16 @@ Result<bool> ResumeFromCheckpoint(
     restored = checkpointing->Restore(path);
   }
   if (restored) {
-    EH_TRY(st.db.TruncateEpisodes(st.run_id, cp.train_episodes, cp.eval_episodes));
+    EH_TRY(st.db.TruncateEpisodes(st.lease, cp.train_episodes, cp.eval_episodes));
     return true;
   }
   if (restored.error().code != ErrorCode::kUnavailable) {
     EH_TRY(st.db.AddRunWarning(
-        st.run_id, fmt::format("checkpoint at {} steps not restored ({}); the run started over",
-                               cp.env_steps, restored.error().message)));
+        st.lease, fmt::format("checkpoint at {} steps not restored ({}); the run started over",
+                              cp.env_steps, restored.error().message)));
     *warned = true;
   }
-  EH_TRY(st.db.DropCheckpoints(st.run_id));
+  EH_TRY(st.db.DropCheckpoints(st.lease));
   (void)db::RemoveOwned(st.db_path, path);  // a leftover only costs disk
   auto fresh = remake();
   if (!fresh) return tl::unexpected(fresh.error());
@@ -338,12 +346,12 @@ Result<Result<std::vector<db::EpisodeRecord>>> PrepareStore(
       // reader knows why its episodes were played twice.
       if (!warned) {
         EH_TRY(st.db.AddRunWarning(
-            st.run_id, fmt::format("restarted from its first episode, replacing {} stored "
-                                   "episode(s) ({} training steps): the agent resumes only from "
-                                   "a checkpoint and had none to restore",
-                                   stored->size(), TrainStepsOf(*stored))));
+            st.lease, fmt::format("restarted from its first episode, replacing {} stored "
+                                  "episode(s) ({} training steps): the agent resumes only from "
+                                  "a checkpoint and had none to restore",
+                                  stored->size(), TrainStepsOf(*stored))));
       }
-      EH_TRY(st.db.DiscardEpisodes(st.run_id));
+      EH_TRY(st.db.DiscardEpisodes(st.lease));
       stored->clear();
     }
     EH_TRY(db::RemoveJournal(st.db_path, st.run_id));
@@ -391,7 +399,7 @@ void LogLosses(RunInProgress& st, const Players& p, const db::EpisodeRecord& rec
   }
   if (!why.empty() && !st.loss_log_failed) {
     st.loss_log_failed = true;
-    (void)st.db.AddRunWarning(st.run_id, "the loss log " + path + " could not be written: " + why);
+    (void)st.db.AddRunWarning(st.lease, "the loss log " + path + " could not be written: " + why);
   }
 }
 
@@ -443,7 +451,9 @@ RunStep CheckpointHere(RunInProgress& st, const Players& p, const Schedule& sche
                        int64_t train_steps) {
   EH_TRY(StorePending(st));
   const CheckpointPoint at{train_steps, schedule.train_episodes(), schedule.eval_episodes()};
-  if (auto s = SaveCheckpoint(st.db, st.db_path, st.run_id, at, *p.checkpointing, &st.faults); !s) {
+  if (auto s = SaveCheckpoint(st.db, st.db_path, st.lease, at, *p.checkpointing, &st.faults); !s) {
+    // A lease lost (kBusy) is not the run's failure: the run is another process's now.
+    if (s.error().code == ErrorCode::kBusy) return tl::unexpected(s.error());
     if (s.error().code != ErrorCode::kWrite) return RunFault(s.error());
     // A checkpoint that cannot be written (a full disk, most often) costs protection, not the
     // run: the previous checkpoint still covers it, and the next one is tried as scheduled.
@@ -452,7 +462,7 @@ RunStep CheckpointHere(RunInProgress& st, const Players& p, const Schedule& sche
         "previous checkpoint's protection",
         at.env_steps, s.error().message);
     fmt::print(stderr, "evalharness: run {}: warning: {}\n", st.run_id, warning);
-    EH_TRY(st.db.AddRunWarning(st.run_id, warning));
+    EH_TRY(st.db.AddRunWarning(st.lease, warning));
   }
   return RunOk();
 }
@@ -538,7 +548,7 @@ Played PlayRun(RunInProgress& st, RunConfig& config,
     if (auto made =
             log.empty() ? Status{} : db::MakeOwnedFolder(st.db_path, fs::path(log).parent_path());
         !made) {
-      (void)st.db.AddRunWarning(st.run_id,
+      (void)st.db.AddRunWarning(st.lease,
                                 "the agent's log could not be kept: " + made.error().message);
     } else {
       context.log_path = log;
@@ -570,7 +580,7 @@ Status TidyCheckpoints(RunInProgress& st) {
   auto cps = st.db.Checkpoints(st.run_id);
   EH_TRY(cps);
   if (cps->empty()) return {};
-  EH_TRY(st.db.DropCheckpoints(st.run_id));
+  EH_TRY(st.db.DropCheckpoints(st.lease));
   // The run's whole folder goes (its files are named from the layout, never from the rows),
   // then `<db>.checkpoints` itself once no run has one (rmdir refuses a folder not empty).
   const std::string run_folder = db::RunCheckpointFolder(st.db_path, st.run_id);
@@ -583,9 +593,13 @@ Status TidyCheckpoints(RunInProgress& st) {
 // written: a full disk, an I/O error). Nothing is lost (what was played is in the journal or
 // the database) and the run is left resumable: its row goes back to pending, saying why, when
 // the database can still take that; the error is returned for the process's exit code.
+// A refused write (kBusy: the run was claimed again while this process stalled) leaves
+// everything to the new owner: the row, the journal, the checkpoints are its own now.
 Result<RunOutcome> Interrupted(RunInProgress& st, const Error& e) {
   st.journal.reset();  // closed, kept: the next owner folds it in
-  (void)LeavePending(st, fmt::format("{}: {}", ErrorCodeName(e.code), e.message));
+  if (e.code != ErrorCode::kBusy) {
+    (void)LeavePending(st, fmt::format("{}: {}", ErrorCodeName(e.code), e.message));
+  }
   return tl::unexpected(e);
 }
 
@@ -646,23 +660,27 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
   auto claim = db->ClaimRun(run_id, me.host, me.pid, options.stale_after_s, OwnerAlive,
                             me.versions_json, config->threads);
   EH_TRY(claim);
-  if (*claim == db::ClaimOutcome::kDone) {
+  if (claim->outcome == db::ClaimOutcome::kDone) {
     // Its owner stored every episode before marking it done; a journal left is a leftover.
     (void)db::RemoveJournal(db_path, run_id);
     return RunOutcome::kAlreadyDone;
   }
-  if (*claim == db::ClaimOutcome::kBusy) return RunOutcome::kBusy;
+  if (claim->outcome == db::ClaimOutcome::kBusy) return RunOutcome::kBusy;
+  const db::RunLease& lease = claim->lease;
 
-  HeartbeatThread heartbeat(db_path, run_id);
-  RunInProgress st(*db, db_path, run_id, failure, options);
+  HeartbeatThread heartbeat(db_path, lease);
+  RunInProgress st(*db, db_path, lease, failure, options);
   st.run_key = RunKeyOf(*run);
   // A dead owner's last episodes may be in its journal only: they are stored before resuming.
-  if (auto folded = db::FoldJournal(*db, db_path, run_id); !folded) {
+  if (auto folded = db::FoldJournal(*db, db_path, lease); !folded) {
     if (folded.error().code != ErrorCode::kDatabase) return tl::unexpected(folded.error());
     *failure = fmt::format("{}: {}", ErrorCodeName(folded.error().code), folded.error().message);
-    EH_TRY(db->FinishRun(run_id, db::RunStatus::kFailed, *failure));
+    EH_TRY(db->FinishRun(lease, db::RunStatus::kFailed, *failure));
     return RunOutcome::kFailed;  // the damaged journal stays for the user to inspect
   }
+  // Folded, the file goes: this owner journals into a new one, so a stalled earlier owner that
+  // wakes and appends to the file it holds open writes into the old, unlinked one.
+  EH_TRY(db::RemoveJournal(db_path, run_id));
   try {
     auto played = PlayRun(st, *config, on_episode);
     if (!played) return Interrupted(st, played.error());
@@ -680,7 +698,7 @@ Result<RunOutcome> ExecuteRun(const std::string& db_path, int64_t run_id, const 
                                         st.stopped_by)));
     return RunOutcome::kInterrupted;
   }
-  EH_TRY(db->FinishRun(run_id, db::RunStatus::kDone, ""));
+  EH_TRY(db->FinishRun(lease, db::RunStatus::kDone, ""));
   EH_TRY(TidyCheckpoints(st));
   st.journal.reset();
   EH_TRY(db::RemoveJournal(db_path, run_id));

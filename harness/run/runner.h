@@ -108,8 +108,9 @@ struct CheckpointPoint {
 /// Asks `agent` for a checkpoint at db::CheckpointPath + ".partial", then renames it into place,
 /// syncs the folder, records it as the run's newest and deletes the run's older checkpoints
 /// (only the newest complete one is kept). An agent that declines ("unsupported") records
-/// nothing. `faults` (optional) may stop the process halfway through the write.
-Status SaveCheckpoint(db::Database& db, const std::string& db_path, int64_t run_id,
+/// nothing. `faults` (optional) may stop the process halfway through the write. Under a lease
+/// that no longer holds it writes nothing into place and returns kBusy.
+Status SaveCheckpoint(db::Database& db, const std::string& db_path, const db::RunLease& lease,
                       const CheckpointPoint& at, agents::Checkpointing& agent,
                       FaultPlan* faults = nullptr);
 

@@ -1,6 +1,8 @@
 // End-to-end tests of the evalharness command line: each case runs the real binary in its own
 // temporary directory with its own database and checks the values it stores and prints.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sqlite3.h>
 #include <stdlib.h>
 #include <sys/stat.h>
 
@@ -815,6 +817,61 @@ TEST_F(CliTest, ConcurrentIdenticalRunsShareOneDatabase) {
   ExpectCompleteRuns(db_, b);
   // Each run was claimed once: the second command waited instead of playing it again.
   EXPECT_EQ(Count(db_, "SELECT COUNT(*) AS n FROM runs WHERE attempts = 1"), 3);
+}
+
+/// Whether a writer could start a transaction on `db` now (no process holds its write lock).
+bool WriteLockFree(const std::string& db) {
+  sqlite3* raw = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &raw, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
+    sqlite3_close(raw);
+    return false;
+  }
+  const bool free =
+      sqlite3_exec(raw, "BEGIN IMMEDIATE; ROLLBACK;", nullptr, nullptr, nullptr) == SQLITE_OK;
+  sqlite3_close(raw);
+  return free;
+}
+
+TEST_F(CliTest, AStalledOwnerThatWasTakenOverStopsWithoutWriting) {
+  const Budget b{1, 12000, 0, 1, 1};
+  const std::string plan = dir_ + "/plan.json";
+  auto planning = RunArgs(db_, b);
+  planning.insert(planning.end(), {"--dry-run", "--format", "json", "--out", plan});
+  ASSERT_EQ(Eh(planning).exit_code, 0);
+  std::vector<std::string> cell = {"run-cell", "--db", db_, "--plan", plan, "--index", "0"};
+  e2e::Child owner(kBinary, cell, dir_);
+  ASSERT_TRUE(WaitForProgress(owner, db_, [](int64_t train, int64_t) { return train >= 2; }))
+      << "the run finished or stalled before it could be stopped";
+  // Stopped between writes: one stopped inside a transaction would stall every writer, as any
+  // SQLite writer would.
+  bool stopped_between_writes = false;
+  for (int tries = 0; tries < 100 && !stopped_between_writes; ++tries) {
+    ASSERT_EQ(kill(owner.pid(), SIGSTOP), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stopped_between_writes = WriteLockFree(db_);
+    if (!stopped_between_writes) ASSERT_EQ(kill(owner.pid(), SIGCONT), 0);
+  }
+  ASSERT_TRUE(stopped_between_writes);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // its heartbeat goes stale
+  cell.insert(cell.end(), {"--stale-after", "1", "--quiet"});
+  const auto taker = Eh(cell, std::chrono::seconds(120));
+  ASSERT_EQ(kill(owner.pid(), SIGCONT), 0);
+  const auto stalled = owner.Wait(kTimeout);
+  EXPECT_EQ(taker.exit_code, 0) << taker.err;
+  // The woken owner's first write is refused: it stops with the busy code and writes nothing.
+  EXPECT_EQ(stalled.exit_code, 5) << stalled.err;
+  EXPECT_TRUE(Contains(stalled.err, "claimed again")) << stalled.err;
+  const auto runs = Query(db_, "SELECT status, error, attempts FROM runs");
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["status"], "done");
+  EXPECT_EQ(runs[0]["error"], "");
+  EXPECT_EQ(runs[0]["attempts"], 2);
+  // The episodes are those of one uninterrupted run.
+  const std::string ref = dir_ + "/ref.db";
+  auto clean = Eh(RunArgs(ref, b));
+  ASSERT_EQ(clean.exit_code, 0) << clean.err;
+  EXPECT_EQ(Returns(db_), Returns(ref));
+  EXPECT_EQ(Returns(ref).size(), 13u);  // 12 training episodes and the final evaluation
 }
 
 // ---------------------------------------------------------------------------------------------

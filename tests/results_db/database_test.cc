@@ -195,10 +195,10 @@ TEST(Database, RunWarningsAreJoinedAndKeptAcrossAttempts) {
   EXPECT_EQ(db->GetRun(id)->warning, "");
   ASSERT_TRUE(db->AddRunWarning(id, "checkpoint unreadable; started over"));
   EXPECT_EQ(db->GetRun(id)->warning, "checkpoint unreadable; started over");
-  ASSERT_EQ(*db->ClaimRun(id, "h", 1, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  ASSERT_EQ(db->ClaimRun(id, "h", 1, 30, kAlive, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   ASSERT_TRUE(db->AddRunWarning(id, "second"));
   ASSERT_TRUE(db->FinishRun(id, RunStatus::kFailed, "boom"));
-  ASSERT_EQ(*db->ClaimRun(id, "h", 2, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  ASSERT_EQ(db->ClaimRun(id, "h", 2, 30, kAlive, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   auto run = db->GetRun(id);
   ASSERT_TRUE(run) << run.error().message;
   EXPECT_EQ(run->error, "");  // the claim clears the error, not the warnings
@@ -278,29 +278,90 @@ TEST(Database, ClaimingFollowsOwnershipRules) {
   auto db = Database::Open(":memory:");
   ASSERT_TRUE(db);
   const int64_t id = *db->EnsureRun(Spec(0));
-  EXPECT_EQ(*db->ClaimRun(id, "h", 100, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  EXPECT_EQ(db->ClaimRun(id, "h", 100, 30, kAlive, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   // A live owner with a fresh heartbeat keeps the run.
-  EXPECT_EQ(*db->ClaimRun(id, "h", 200, 30, kAlive, "{}", 1), ClaimOutcome::kBusy);
+  EXPECT_EQ(db->ClaimRun(id, "h", 200, 30, kAlive, "{}", 1)->outcome, ClaimOutcome::kBusy);
   // The same process may reclaim its own run.
-  EXPECT_EQ(*db->ClaimRun(id, "h", 100, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  EXPECT_EQ(db->ClaimRun(id, "h", 100, 30, kAlive, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   // A dead owner (kill -9) is taken over at once.
-  EXPECT_EQ(*db->ClaimRun(id, "h", 200, 30, kDead, "{}", 1), ClaimOutcome::kClaimed);
+  EXPECT_EQ(db->ClaimRun(id, "h", 200, 30, kDead, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   // A stale heartbeat is taken over even if the owner looks alive (another host).
   ASSERT_TRUE(db->Query("SELECT 1"));
-  EXPECT_EQ(*db->ClaimRun(id, "other", 300, -1, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  EXPECT_EQ(db->ClaimRun(id, "other", 300, -1, kAlive, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   auto run = db->GetRun(id);
   EXPECT_EQ(run->host, "other");
   EXPECT_EQ(run->pid, 300);
   EXPECT_EQ(run->attempts, 4);
   ASSERT_TRUE(db->FinishRun(id, RunStatus::kDone, ""));
-  EXPECT_EQ(*db->ClaimRun(id, "h", 400, 30, kDead, "{}", 1), ClaimOutcome::kDone);
+  EXPECT_EQ(db->ClaimRun(id, "h", 400, 30, kDead, "{}", 1)->outcome, ClaimOutcome::kDone);
   // Failed runs are retried by the next claim, and the error is cleared.
   const int64_t id2 = *db->EnsureRun(Spec(1));
   ASSERT_TRUE(db->FinishRun(id2, RunStatus::kFailed, "agent: boom"));
   EXPECT_EQ(db->GetRun(id2)->error, "agent: boom");
-  EXPECT_EQ(*db->ClaimRun(id2, "h", 1, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  EXPECT_EQ(db->ClaimRun(id2, "h", 1, 30, kAlive, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   EXPECT_EQ(db->GetRun(id2)->error, "");
   EXPECT_EQ(db->GetRun(id2)->status, RunStatus::kRunning);
+}
+
+TEST(Database, AnOwnersWritesAreRefusedOnceItsRunIsClaimedAgain) {
+  auto db = Database::Open(":memory:");
+  ASSERT_TRUE(db);
+  const int64_t id = *db->EnsureRun(Spec(0));
+  const auto first = *db->ClaimRun(id, "h", 100, 30, kAlive, "{}", 1);
+  ASSERT_EQ(first.outcome, ClaimOutcome::kClaimed);
+  EXPECT_EQ(first.lease.run_id, id);
+  EXPECT_EQ(first.lease.attempt, 1);
+  const EpisodeRecord e0{id, Phase::kTrain, 0, -1, 1000, 1.0, 1000, 0.1};
+  ASSERT_TRUE(db->AppendEpisodes(first.lease, {e0}));
+  ASSERT_TRUE(db->Heartbeat(first.lease));
+  CheckpointRecord cp;
+  cp.run_id = id;
+  cp.env_steps = 1000;
+  cp.path = "p";
+  cp.train_episodes = 1;
+  cp.eval_episodes = 0;
+  ASSERT_TRUE(db->RecordCheckpoint(first.lease, cp));
+  // Its heartbeat went stale (the owner was stopped): another process takes the run over.
+  const auto second = *db->ClaimRun(id, "other", 300, -1, kAlive, "{}", 1);
+  ASSERT_EQ(second.outcome, ClaimOutcome::kClaimed);
+  EXPECT_EQ(second.lease.attempt, 2);
+  const auto before = *db->GetRun(id);
+  // Every write the first owner makes from now on is refused, and changes nothing.
+  const EpisodeRecord e1{id, Phase::kTrain, 1, -1, 2000, 2.0, 1000, 0.1};
+  const auto busy = [](const Status& st) {
+    return !st && st.error().code == ErrorCode::kBusy &&
+           st.error().message.find(
+               "claimed again (attempt 2) after this process's claim "
+               "(attempt 1)") != std::string::npos;
+  };
+  EXPECT_TRUE(busy(db->AppendEpisodes(first.lease, {e1})));
+  EXPECT_TRUE(busy(db->Heartbeat(first.lease)));
+  EXPECT_TRUE(busy(db->FinishRun(first.lease, RunStatus::kPending, "interrupted")));
+  EXPECT_TRUE(busy(db->AddRunWarning(first.lease, "late")));
+  EXPECT_TRUE(busy(db->TruncateEpisodes(first.lease, 0, 0)));
+  EXPECT_TRUE(busy(db->DiscardEpisodes(first.lease)));
+  EXPECT_TRUE(busy(db->DropCheckpoints(first.lease)));
+  EXPECT_TRUE(busy(db->CheckLease(first.lease)));
+  cp.env_steps = 2000;
+  auto late_cp = db->RecordCheckpoint(first.lease, cp);
+  ASSERT_FALSE(late_cp);
+  EXPECT_EQ(late_cp.error().code, ErrorCode::kBusy);
+  const auto after = *db->GetRun(id);
+  EXPECT_EQ(after.status, RunStatus::kRunning);
+  EXPECT_EQ(after.host, "other");
+  EXPECT_EQ(after.error, "");
+  EXPECT_EQ(after.warning, before.warning);
+  EXPECT_EQ(after.heartbeat, before.heartbeat);
+  ASSERT_EQ(db->Episodes(id)->size(), 1u);
+  EXPECT_EQ(db->Episodes(id)->at(0).episode_return, 1.0);
+  ASSERT_EQ(db->Checkpoints(id)->size(), 1u);
+  EXPECT_EQ(db->Checkpoints(id)->at(0).env_steps, 1000);
+  // The new owner's writes go through; unfenced writes (by run id) always do.
+  EXPECT_TRUE(db->CheckLease(second.lease));
+  EXPECT_TRUE(db->AppendEpisodes(second.lease, {e1}));
+  EXPECT_TRUE(db->FinishRun(second.lease, RunStatus::kDone, ""));
+  EXPECT_TRUE(db->AddRunWarning(id, "by id"));
+  EXPECT_EQ(db->Episodes(id)->size(), 2u);
 }
 
 TEST(Database, MissingRunsAreNotFound) {

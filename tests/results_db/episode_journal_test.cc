@@ -84,7 +84,7 @@ TEST_F(Journal, AMissingFileIsEmptyAndAnInMemoryDatabaseHasNone) {
   EXPECT_EQ(JournalPath("file::memory:?cache=shared", 1), "");
   auto db = Database::Open(":memory:");
   ASSERT_TRUE(db);
-  auto folded = FoldJournal(*db, ":memory:", 1);
+  auto folded = FoldJournal(*db, ":memory:", RunLease{1, {}});
   ASSERT_TRUE(folded);
   EXPECT_EQ(*folded, 0);
   EXPECT_TRUE(RemoveJournal(":memory:", 1));
@@ -149,7 +149,7 @@ TEST_F(Journal, FoldingStoresEachEpisodeOnceAndKeepsWhatWasStored) {
     ASSERT_TRUE(j->Append(Episode("eval", 0, 7.0)));
   }
   for (int pass = 0; pass < 2; ++pass) {  // folding twice changes nothing
-    auto folded = FoldJournal(*db, db_path_, id);
+    auto folded = FoldJournal(*db, db_path_, RunLease{id, {}});
     ASSERT_TRUE(folded) << folded.error().message;
     EXPECT_EQ(*folded, 3);
     auto stored = db->Episodes(id);

@@ -54,7 +54,7 @@ void StoreRun(Database& db, int64_t seed, const std::vector<EpisodeRecord>& epis
   ASSERT_TRUE(db.UpsertAgent({"random", "1", "none", "{}"}));
   auto id = db.EnsureRun(Spec(seed));
   ASSERT_TRUE(id) << id.error().message;
-  ASSERT_EQ(*db.ClaimRun(*id, "node7", 1234, 30, kAlive, "{}", 1), ClaimOutcome::kClaimed);
+  ASSERT_EQ(db.ClaimRun(*id, "node7", 1234, 30, kAlive, "{}", 1)->outcome, ClaimOutcome::kClaimed);
   ASSERT_TRUE(db.AppendEpisodes(*id, episodes));
   if (status != RunStatus::kRunning) {
     ASSERT_TRUE(db.FinishRun(*id, status, "boom"));

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 
 #include "agents/module_loader.h"
@@ -150,7 +151,7 @@ TEST_F(RunnerOnFile, AnInterruptedRunContinuesToTheSameEpisodes) {
   ASSERT_TRUE(db);
   const int64_t crashed = *RegisterRun(*db, Config());
   const auto dead = [](const std::string&, int64_t) { return true; };
-  ASSERT_EQ(*db->ClaimRun(crashed, HostName(), 999999, 30, dead, "{}", 1),
+  ASSERT_EQ(db->ClaimRun(crashed, HostName(), 999999, 30, dead, "{}", 1)->outcome,
             db::ClaimOutcome::kClaimed);
   std::vector<db::EpisodeRecord> prefix;
   for (const auto& e : full) {
@@ -202,7 +203,7 @@ TEST_F(RunnerOnFile, ACheckpointRowNamingAnotherFolderNeverGetsItDeleted) {
   ASSERT_TRUE(db->RecordCheckpoint({id, 1000, victim, 1, 2}));
   // A newer checkpoint drops the old row: its file is named from the layout, not the row.
   FileCheckpointer agent;
-  ASSERT_TRUE(SaveCheckpoint(*db, path, id, {2000, 2, 4}, agent));
+  ASSERT_TRUE(SaveCheckpoint(*db, path, db::RunLease{id, {}}, {2000, 2, 4}, agent));
   EXPECT_TRUE(std::filesystem::exists(victim + "/keep"));
   EXPECT_TRUE(std::filesystem::exists(db::CheckpointPath(path, id, 2000)));
   ASSERT_TRUE(db->RecordCheckpoint({id, 2500, victim, 2, 4}));
@@ -223,7 +224,7 @@ TEST_F(RunnerOnFile, ACheckpointFolderPlantedAsALinkIsRefusedNotWrittenThrough) 
   ASSERT_TRUE(db);
   const int64_t id = *RegisterRun(*db, Config());
   FileCheckpointer agent;
-  auto saved = SaveCheckpoint(*db, path, id, {1000, 1, 2}, agent);
+  auto saved = SaveCheckpoint(*db, path, db::RunLease{id, {}}, {1000, 1, 2}, agent);
   ASSERT_FALSE(saved);
   EXPECT_EQ(saved.error().code, ErrorCode::kWrite);
   EXPECT_NE(saved.error().message.find("symbolic link"), std::string::npos)
@@ -276,7 +277,7 @@ TEST_F(RunnerOnFile, AKilledOwnersJournaledEpisodesAreStoredNotReplayed) {
   ASSERT_TRUE(db);
   const int64_t killed = *RegisterRun(*db, Config());
   const auto dead = [](const std::string&, int64_t) { return true; };
-  ASSERT_EQ(*db->ClaimRun(killed, HostName(), 999999, 30, dead, "{}", 1),
+  ASSERT_EQ(db->ClaimRun(killed, HostName(), 999999, 30, dead, "{}", 1)->outcome,
             db::ClaimOutcome::kClaimed);
   // In the order they were played: train 0, its evaluation (eval 0, 1), train 1, eval 2.
   auto played_as = [&](db::Phase phase, int64_t index) {
@@ -339,12 +340,52 @@ TEST_F(RunnerOnFile, ALiveOwnerKeepsItsRun) {
   auto db = db::Database::Open(path);
   const int64_t id = *RegisterRun(*db, Config());
   // This test process is alive: as another "owner" pid it must not be taken over.
-  ASSERT_EQ(*db->ClaimRun(id, HostName(), getppid(), 30, OwnerAlive, "{}", 1),
+  ASSERT_EQ(db->ClaimRun(id, HostName(), getppid(), 30, OwnerAlive, "{}", 1)->outcome,
             db::ClaimOutcome::kClaimed);
   std::string failure;
   auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure);
   ASSERT_TRUE(out);
   EXPECT_EQ(*out, RunOutcome::kBusy);
+}
+
+TEST_F(RunnerOnFile, AnOwnerTakenOverMidRunWritesNothingMore) {
+  // An owner that stalled past the heartbeat limit (SIGSTOP, a swapped-out node) is taken over;
+  // when it goes on, its next write is refused and it stops, leaving the run to the new owner.
+  const std::string path = dir_ + "/taken.db";
+  auto db = db::Database::Open(path);
+  ASSERT_TRUE(db);
+  const int64_t id = *RegisterRun(*db, Config());
+  auto other = db::Database::Open(path);
+  ASSERT_TRUE(other);
+  const auto alive = [](const std::string&, int64_t) { return true; };
+  std::optional<db::Claim> taken;
+  size_t stored_at_takeover = 0;
+  std::string failure;
+  auto out = ExecuteRun(path, id, {HostName(), getpid(), "{}"}, ExecuteOptions{}, &failure,
+                        [&](const db::EpisodeRecord&) {
+                          if (taken) return;
+                          stored_at_takeover = other->Episodes(id)->size();
+                          // A stale limit below zero takes over a live owner, as a stalled
+                          // heartbeat would let it.
+                          taken = *other->ClaimRun(id, "other-host", 4242, -1, alive, "{}", 1);
+                        });
+  ASSERT_TRUE(taken);
+  ASSERT_EQ(taken->outcome, db::ClaimOutcome::kClaimed);
+  ASSERT_FALSE(out);
+  EXPECT_EQ(out.error().code, ErrorCode::kBusy);
+  EXPECT_NE(out.error().message.find("claimed again"), std::string::npos) << out.error().message;
+  // The new owner's row is as its claim left it: not put back to pending, not failed.
+  const auto run = *db->GetRun(id);
+  EXPECT_EQ(run.status, db::RunStatus::kRunning);
+  EXPECT_EQ(run.host, "other-host");
+  EXPECT_EQ(run.pid, 4242);
+  EXPECT_EQ(run.error, "");
+  EXPECT_EQ(run.attempts, *taken->lease.attempt);
+  EXPECT_EQ(db->Episodes(id)->size(), stored_at_takeover);
+  // Its journal is kept for the new owner to fold; the new owner's own writes go through.
+  EXPECT_TRUE(std::filesystem::exists(db::JournalPath(path, id)));
+  EXPECT_TRUE(other->Heartbeat(taken->lease));
+  EXPECT_TRUE(other->FinishRun(taken->lease, db::RunStatus::kPending, ""));
 }
 
 }  // namespace
