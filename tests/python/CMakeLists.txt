@@ -7,3 +7,8 @@ add_test(NAME PythonClient.InstallsOfflineAndReadsResults
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_client_tests.sh $<TARGET_FILE:evalharness>)
 set_tests_properties(PythonClient.InstallsOfflineAndReadsResults PROPERTIES
                      LABELS "e2e;python" TIMEOUT 120)
+
+# scripts/reproduction_bar.py (standard library only) on hand-built tables.
+add_test(NAME ReproductionBar.CountsOnHandBuiltTables
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reproduction_bar_test.py)
+set_tests_properties(ReproductionBar.CountsOnHandBuiltTables PROPERTIES LABELS "python" TIMEOUT 60)
