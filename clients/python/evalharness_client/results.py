@@ -10,7 +10,10 @@ What the report does is restated here and must stay in step with it:
 - normalisation (reports/report.cc, categories/properties.h): each episode's return becomes
   ``(return - random) / (reference - random)`` with the pair stored in the database's ``tasks``
   table, and an evaluation point's score is the mean of its episodes' normalised returns;
-- a run's score is its last evaluation point (largest ``eval_step``); only ``done`` runs count;
+- a run's score is its last evaluation point (largest ``eval_step``); only ``done`` runs count,
+  unless ``include_unfinished`` (``report --include-unfinished``, reports/report_scoring.cc)
+  scores a pending or running run at ``at`` from the evaluations its newest checkpoint seals,
+  once they reach the evaluation block of ``at``;
 - cells (categories/category.cc): a run belongs to every category whose predicates its task's
   tags and its pipeline satisfy; a report cell is a category restricted to one suite;
 - rows (reports/variants.cc): one row per variant of an agent, labelled by what sets it apart
@@ -448,14 +451,28 @@ def _nominal_step(budget, eval_every, eval_step):
     return eval_step // eval_every * eval_every, False
 
 
+def _sealed_counts(con):
+    """run id -> evaluation episodes its newest checkpoint (largest env_steps, then newest)
+    counts: a resume deletes and replays those after it, so only the ones before are final."""
+    if "eval_episodes" not in _columns(con, "checkpoints"):
+        return {}  # a database from before checkpoints counted their episodes
+    sealed = {}
+    for run_id, count in con.execute("SELECT run_id, eval_episodes FROM checkpoints "
+                                     "ORDER BY run_id, env_steps, created_at"):
+        sealed[run_id] = count  # the last row of a run is its newest
+    return {r: c for r, c in sealed.items() if c >= 0}
+
+
 def read_evaluations(db, categories_file=None):
     """One row per evaluation point of each run (mean raw ``return`` and normalised ``score`` of
-    its eval episodes), plus one row with no step for each run that has no evaluation."""
+    its eval episodes, and whether the run's newest checkpoint ``sealed`` them), plus one row
+    with no step for each run that has no evaluation."""
     con = _snapshot(db)
     try:
         runs = _read_runs(con, load_categories(con, categories_file))
-        rows = con.execute("SELECT run_id, eval_step, return FROM episodes WHERE phase = 'eval' "
-                           "ORDER BY run_id, idx").fetchall()
+        rows = con.execute("SELECT run_id, eval_step, return, idx FROM episodes "
+                           "WHERE phase = 'eval' ORDER BY run_id, idx").fetchall()
+        sealed_counts = _sealed_counts(con)
     finally:
         con.close()
     norm = {r: (lo, hi) for r, lo, hi in
@@ -463,27 +480,29 @@ def read_evaluations(db, categories_file=None):
     # Summed one episode at a time in index order, normalised first, exactly as the report's
     # EvalScores does, so a run's score here is the report's to the last bit.
     acc = {}
-    for run_id, eval_step, ret in rows:
+    for run_id, eval_step, ret, idx in rows:
         step = -1 if eval_step is None else eval_step
         lo, hi = norm.get(run_id, (math.nan, math.nan))
-        a = acc.setdefault(run_id, {}).setdefault(step, [0.0, 0.0, 0])
+        a = acc.setdefault(run_id, {}).setdefault(step, [0.0, 0.0, 0, idx])
         a[0] += (ret - lo) / (hi - lo)
         a[1] += ret
         a[2] += 1
+        a[3] = max(a[3], idx)
     out = []
     for r in runs[_KEY_COLUMNS].itertuples(index=False):
         points = acc.get(r.run_id)
         if not points:
-            out.append(r + (pd.NA, pd.NA, False, False, 0, math.nan, math.nan))
+            out.append(r + (pd.NA, pd.NA, False, False, 0, math.nan, math.nan, False))
             continue
         last = max(points)
+        sealed_count = sealed_counts.get(r.run_id, -1)
         for step in sorted(points):
-            score_sum, return_sum, n = points[step]
+            score_sum, return_sum, n, last_idx = points[step]
             nominal, at_budget = _nominal_step(r.budget_steps, r.eval_every, step)
             out.append(r + (step, nominal, at_budget, step == last, n, return_sum / n,
-                            score_sum / n))
+                            score_sum / n, last_idx < sealed_count))
     frame = pd.DataFrame(out, columns=_KEY_COLUMNS + [
-        "eval_step", "step", "at_budget", "last", "episodes", "return", "score"])
+        "eval_step", "step", "at_budget", "last", "episodes", "return", "score", "sealed"])
     frame["eval_step"] = frame["eval_step"].astype("Int64")
     frame["step"] = frame["step"].astype("Int64")
     return frame
@@ -537,11 +556,13 @@ def _cell_rows(evaluations, cell):
     return inside
 
 
-def score_dict(evaluations, cell, at="final", tasks=None):
+def score_dict(evaluations, cell, at="final", tasks=None, include_unfinished=False):
     """The normalised scores of cell ``cell`` ("C8" or "C1/arcade") as rliable takes them:
     ``{label: ndarray [runs, tasks]}``, each run scored at ``at`` as ``evalharness report``
     (``"final"``: its last evaluation; an int: its last at or below that many env steps, as
-    ``--at``).
+    ``--at``). ``include_unfinished`` (with an int ``at``, as ``--include-unfinished``) also
+    scores pending and running runs there, from their sealed evaluations once those reach the
+    evaluation block of ``at``.
 
     Columns are ``tasks`` (default: every task of the cell, sorted by name, the report's order);
     rows are the runs in (seed, config_hash, run id) order, the order of the report's
@@ -550,17 +571,28 @@ def score_dict(evaluations, cell, at="final", tasks=None):
     if not (at == "final" or (isinstance(at, (int, np.integer)) and not isinstance(at, bool)
                               and at >= 0)):
         raise ValueError("at must be 'final' or a number of env steps, not %r" % (at,))
+    if include_unfinished and at == "final":
+        raise ValueError("include_unfinished scores unfinished runs at a step they have passed: "
+                         "give at= too")
     needed = {"run_id", "label", "task", "suite", "seed", "distractor", "centring",
               "augmentation", "status", "cells", "config_hash", "eval_step", "score"}
+    if include_unfinished:
+        needed |= {"step", "sealed"}
     missing = needed - set(evaluations.columns)
     if missing:
         raise KeyError("evaluations lack column(s) %s: pass a read_evaluations frame"
                        % ", ".join(sorted(missing)))
     inside = _cell_rows(evaluations, cell)
     points = {}
-    for run_id, step, score in zip(inside["run_id"], inside["eval_step"], inside["score"]):
-        if step is not pd.NA:
-            points.setdefault(run_id, []).append((int(step), float(score)))
+    sealed = {}  # run id -> its sealed points (eval_step, score, nominal step)
+    has_sealed = "sealed" in inside.columns and "step" in inside.columns
+    for row in inside.itertuples(index=False):
+        if row.eval_step is pd.NA:
+            continue
+        points.setdefault(row.run_id, []).append((int(row.eval_step), float(row.score)))
+        if has_sealed and row.sealed:
+            sealed.setdefault(row.run_id, []).append(
+                (int(row.eval_step), float(row.score), int(row.step)))
     runs = inside.drop_duplicates("run_id")
     runs = runs.sort_values(["seed", "config_hash", "run_id"])
     seen = set()
@@ -571,9 +603,15 @@ def score_dict(evaluations, cell, at="final", tasks=None):
         if key in seen:
             continue
         seen.add(key)
-        if r.status != "done":
+        if r.status == "done":
+            evals = sorted(points.get(r.run_id, []))
+        elif include_unfinished and r.status in ("pending", "running"):
+            kept = sealed.get(r.run_id, [])
+            if not any(nominal >= at for _, _, nominal in kept):
+                continue  # a score at `at` not known yet: counted unfinished by the report
+            evals = sorted((step, score) for step, score, _ in kept)
+        else:
             continue
-        evals = sorted(points.get(r.run_id, []))
         if at != "final":
             evals = [p for p in evals if p[0] <= at]
         if not evals or not math.isfinite(evals[-1][1]):

@@ -162,15 +162,17 @@ class ResultsTest(unittest.TestCase):
 
     # -- score_dict against the report -------------------------------------------------------
 
-    def assert_scores_match(self, report, at):
+    def assert_scores_match(self, report, at, evaluations=None, include_unfinished=False):
+        evaluations = self.evaluations if evaluations is None else evaluations
         checked = 0
         for cell in report["categories"]:
             key = "%s/%s" % (cell["id"], cell["suite"])
             for agent in cell["agents"]:
                 if not agent["tasks"]:
                     continue  # no scored run (the failed agent): no matrix
-                one = self.evaluations[self.evaluations["label"] == agent["agent"]]
-                scores = results.score_dict(one, key, at=at)
+                one = evaluations[evaluations["label"] == agent["agent"]]
+                scores = results.score_dict(one, key, at=at,
+                                            include_unfinished=include_unfinished)
                 self.assertEqual(list(scores), [agent["agent"]])
                 m = scores[agent["agent"]]
                 self.assertEqual(m.shape, (agent["runs_per_task"][0], len(agent["tasks"])))
@@ -196,6 +198,43 @@ class ResultsTest(unittest.TestCase):
         c8 = results.score_dict(self.evaluations, "C8", at=AT)
         self.assertEqual(list(c8), ["random (imported: curves)"])
         np.testing.assert_array_equal(c8["random (imported: curves)"], [[0.1, 0.01]])
+
+    def test_score_dict_of_unfinished_runs_is_report_include_unfinished(self):
+        # Two runs of the database put back to 'running', as if still going: one with a
+        # checkpoint that seals all its evaluations (scored at 600), one whose checkpoint seals
+        # only its first (its score at 600 is not known yet: not scored).
+        going = self.ws.path("going.db")
+        src, dst = sqlite3.connect(self.db), sqlite3.connect(going)
+        src.backup(dst)
+        src.close()
+        # Of two variants (state and pixels), so each row still fills its [runs, tasks] matrix.
+        whole, first_only = (dst.execute(
+            "SELECT MIN(id) FROM runs WHERE budget_steps = 600 AND config_json LIKE ?",
+            ('%%"%s":true%%' % mode,)).fetchone()[0] for mode in ("state", "pixels"))
+        self.assertNotEqual(whole, first_only)
+        n_evals = dst.execute("SELECT COUNT(*) FROM episodes WHERE run_id = ? AND phase = 'eval'",
+                              (whole,)).fetchone()[0]
+        self.assertGreater(n_evals, 2)  # an evaluation block and the final evaluation
+        for run_id, sealed in ((whole, n_evals), (first_only, 2)):
+            dst.execute("UPDATE runs SET status = 'running' WHERE id = ?", (run_id,))
+            dst.execute("INSERT INTO checkpoints (run_id, env_steps, path, created_at, "
+                        "train_episodes, eval_episodes) VALUES (?, 600, 'p', 0, 0, ?)",
+                        (run_id, sealed))
+        dst.commit()
+        dst.close()
+        report = json.loads(self.ws.eh(
+            "--db", going, "report", "--format", "json", "--reps", "200", "--comparison-reps",
+            "100", "--at", "600", "--include-unfinished").stdout)
+        said = [w for w in report["warnings"] if "--include-unfinished" in w]
+        self.assertEqual(len(said), 1, report["warnings"])
+        self.assertTrue(said[0].endswith("run %d" % whole), said[0])
+        evaluations = results.read_evaluations(going)
+        marked = evaluations[evaluations["run_id"] == first_only]
+        self.assertEqual(marked["sealed"].tolist(), [True, False])
+        self.assertGreaterEqual(
+            self.assert_scores_match(report, 600, evaluations, include_unfinished=True), 3)
+        with self.assertRaises(ValueError):
+            results.score_dict(evaluations, "C1/arcade", include_unfinished=True)
 
     def test_score_dict_of_a_whole_cell(self):
         c8 = results.score_dict(self.evaluations, "C8")
