@@ -128,6 +128,15 @@ class Progress {
 
 // The pool's state while it runs: the runs waiting (each with the time it may start), the
 // workers running, and what has happened so far.
+// A worker process the pool started: its run, the run's claim count when it started (a higher
+// count later means a claim since: the worker's own, or another process's), and its pid (-1
+// for one that could not be started).
+struct Worker {
+  int64_t run_id = 0;
+  int64_t attempts_at_start = 0;
+  pid_t pid = -1;
+};
+
 class Pool {
  public:
   Pool(db::Database& db, const std::vector<int64_t>& run_ids, const PoolOptions& options)
@@ -174,21 +183,23 @@ class Pool {
            !queue_.empty() && queue_.front().second <= Clock::now()) {
       const int64_t id = queue_.front().first;
       queue_.pop_front();
-      if (auto r = db_.GetRun(id); r && r->status == db::RunStatus::kDone) {
+      auto r = db_.GetRun(id);
+      if (r && r->status == db::RunStatus::kDone) {
         ++summary_.already_done;
         continue;
       }
+      const int64_t attempts = r ? r->attempts : 0;
       auto child = SpawnRun(exe_, options_.db_path, id, options_.execute);
       if (!child && child.error().code == ErrorCode::kInternal) {
         return Fail(ErrorCode::kInternal, "fork failed");
       }
       if (!child) {
         // The program could not be started: what a worker that exits 127 before running means.
-        OnWorkerEnd(id, -1, ExitStatus{127, 0});
+        OnWorkerEnd(Worker{id, attempts, -1}, ExitStatus{127, 0});
         continue;
       }
       const pid_t pid = child->pid();
-      active_.emplace(pid, std::make_pair(id, std::move(*child)));
+      active_.emplace(pid, std::make_pair(Worker{id, attempts, pid}, std::move(*child)));
     }
     return {};
   }
@@ -197,10 +208,9 @@ class Pool {
   bool ReapOne() {
     for (auto it = active_.begin(); it != active_.end(); ++it) {
       if (const auto status = it->second.second.Poll()) {
-        const int64_t id = it->second.first;
-        const pid_t pid = it->first;
+        const Worker ended = it->second.first;
         active_.erase(it);
-        OnWorkerEnd(id, pid, *status);
+        OnWorkerEnd(ended, *status);
         return true;
       }
     }
@@ -208,7 +218,8 @@ class Pool {
   }
 
   // What a worker's end means for its run.
-  void OnWorkerEnd(int64_t id, pid_t worker, const ExitStatus& status) {
+  void OnWorkerEnd(const Worker& worker, const ExitStatus& status) {
+    const int64_t id = worker.run_id;
     const bool exited = status.exited();
     const int code = exited ? status.code : -1;
     if (exited && code == kExitBusy) {
@@ -232,11 +243,18 @@ class Pool {
       return;
     }
     auto r = db_.GetRun(id);
-    if (r && r->status == db::RunStatus::kRunning &&
-        (r->host != HostName() || r->pid != static_cast<int64_t>(worker))) {
-      // Another process claimed the run after this worker stalled past the heartbeat limit: it
-      // is that process's now, and marking it failed would end a run that goes on. It waits
-      // for that owner as a busy run does.
+    const bool own_row = r && r->host == HostName() && r->pid == static_cast<int64_t>(worker.pid);
+    if (r && r->status == db::RunStatus::kDone) {
+      // Finished: by this worker before it died, or by the process that took the run over.
+      ++(own_row ? summary_.completed : summary_.already_done);
+      return;
+    }
+    if (r && r->status == db::RunStatus::kRunning && r->attempts > worker.attempts_at_start &&
+        !own_row) {
+      // Another process claimed the run since this worker started (after it stalled past the
+      // heartbeat limit, say): it is that process's now, and marking it failed would end a run
+      // that goes on. It waits for that owner as a busy run does. A row left running by an
+      // owner that died before this worker started is not a new claim: that worker failed.
       queue_.emplace_back(id, Clock::now() + std::chrono::seconds(2));
       return;
     }
@@ -264,7 +282,7 @@ class Pool {
   PoolSummary summary_;
   Progress progress_;
   std::deque<std::pair<int64_t, Clock::time_point>> queue_;
-  std::map<pid_t, std::pair<int64_t, Child>> active_;  ///< by pid: run id and its worker
+  std::map<pid_t, std::pair<Worker, Child>> active_;  ///< by pid: what it runs, and the worker
 };
 
 }  // namespace

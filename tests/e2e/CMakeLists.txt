@@ -24,7 +24,7 @@ evalharness_warnings(e2e_tests)
 set(E2E_TRAINING "CliTest.SacTrains*:CliTest.FamilyLearners*:CliTest.WorldModels*:CliTest.DerTrains*:ReportE2e.HtmlReport*")
 set(E2E_PIPELINE "CliTest.NaturalVideoCell*:CliTest.AtariCell*:CliTest.SameCommandInFreshDatabases*:CliTest.UserCategoriesFile")
 set(E2E_TIMED "Reliability.*:CliTest.Concurrent*")
-set(E2E_SIGNALS "Reliability.AKilledWorker*:Reliability.RandomKills*:LearnerResume.*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*:CliTest.AStalledOwner*")
+set(E2E_SIGNALS "Reliability.AKilledWorker*:Reliability.RandomKills*:LearnerResume.*:CliTest.CommandPastItsTimeout*:CliTest.KilledRun*:CliTest.Sigterm*:CliTest.AStalled*")
 gtest_discover_tests(e2e_tests TEST_FILTER "${E2E_TRAINING}"
                      PROPERTIES LABELS e2e-slow TIMEOUT 400)
 gtest_discover_tests(e2e_tests TEST_FILTER "SlurmTest.*"

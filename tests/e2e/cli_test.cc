@@ -849,7 +849,9 @@ TEST_F(CliTest, AStalledOwnerThatWasTakenOverStopsWithoutWriting) {
     ASSERT_EQ(kill(owner.pid(), SIGSTOP), 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     stopped_between_writes = WriteLockFree(db_);
-    if (!stopped_between_writes) ASSERT_EQ(kill(owner.pid(), SIGCONT), 0);
+    if (!stopped_between_writes) {
+      ASSERT_EQ(kill(owner.pid(), SIGCONT), 0);
+    }
   }
   ASSERT_TRUE(stopped_between_writes);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // its heartbeat goes stale
@@ -872,6 +874,44 @@ TEST_F(CliTest, AStalledOwnerThatWasTakenOverStopsWithoutWriting) {
   ASSERT_EQ(clean.exit_code, 0) << clean.err;
   EXPECT_EQ(Returns(db_), Returns(ref));
   EXPECT_EQ(Returns(ref).size(), 13u);  // 12 training episodes and the final evaluation
+}
+
+TEST_F(CliTest, AStalledWorkerTakenOverIsNotFailedByItsRun) {
+  // `run`'s worker stalls, another process takes the run over and finishes it, then the stalled
+  // worker is killed: the run stays done, and `run` counts it done, not failed.
+  const Budget b{1, 12000, 0, 1, 1};
+  e2e::Child command(kBinary, RunArgs(db_, b), dir_);
+  ASSERT_TRUE(WaitForProgress(command, db_, [](int64_t train, int64_t) { return train >= 2; }))
+      << "the run finished or stalled before its worker could be stopped";
+  const auto owner = Query(db_, "SELECT id, pid FROM runs");
+  ASSERT_EQ(owner.size(), 1u);
+  const pid_t worker = owner[0]["pid"].get<pid_t>();
+  bool stopped_between_writes = false;
+  for (int tries = 0; tries < 100 && !stopped_between_writes; ++tries) {
+    ASSERT_EQ(kill(worker, SIGSTOP), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stopped_between_writes = WriteLockFree(db_);
+    if (!stopped_between_writes) {
+      ASSERT_EQ(kill(worker, SIGCONT), 0);
+    }
+  }
+  ASSERT_TRUE(stopped_between_writes);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // its heartbeat goes stale
+  const auto taker = Eh(
+      {"run-cell", "--db", db_, "--run-id", owner[0]["id"].dump(), "--stale-after", "1", "--quiet"},
+      std::chrono::seconds(120));
+  EXPECT_EQ(taker.exit_code, 0) << taker.err;
+  ASSERT_EQ(kill(worker, SIGKILL), 0);
+  const auto r = command.Wait(kTimeout);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "0 completed, 1 already done, 0 failed")) << r.err;
+  const auto runs = Query(db_, "SELECT status, error FROM runs");
+  EXPECT_EQ(runs[0]["status"], "done");
+  EXPECT_EQ(runs[0]["error"], "");
+  const std::string ref = dir_ + "/ref.db";
+  auto clean = Eh(RunArgs(ref, b));
+  ASSERT_EQ(clean.exit_code, 0) << clean.err;
+  EXPECT_EQ(Returns(db_), Returns(ref));
 }
 
 // ---------------------------------------------------------------------------------------------
