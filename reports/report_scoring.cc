@@ -104,9 +104,9 @@ void ScoreRun(Acc& a, const db::RunRecord& run, const std::map<int64_t, double>&
   }
 }
 
-// What AddRun did with a run that it did not simply score: left out as too short for --at, or
-// scored while unfinished (--include-unfinished).
-enum class Added { kScored, kTooShort, kUnfinishedScored };
+// What AddRun did with a run: counted (scored, or counted failed or unfinished), left out as too
+// short for --at, or scored while unfinished (--include-unfinished).
+enum class Added { kCounted, kTooShort, kUnfinishedScored };
 
 // The evaluation episodes of `run` that its newest checkpoint seals: a resume truncates the
 // episodes after the checkpoint and plays them again, so only those before it are final.
@@ -147,12 +147,12 @@ Result<Added> AddRun(db::Database& db, const db::RunRecord& run,
   a.budgets.insert(at ? std::min(*at, run.spec.budget_steps) : run.spec.budget_steps);
   if (run.status == db::RunStatus::kFailed) {
     ++a.failed;
-    return Added::kScored;
+    return Added::kCounted;
   }
   const bool done = run.status == db::RunStatus::kDone;
   if (!done && !(at && options.include_unfinished)) {
     ++a.unfinished;
-    return Added::kScored;
+    return Added::kCounted;
   }
   if (!evals) {
     auto episodes = done ? db.Episodes(run.id) : SealedEvaluations(db, run);
@@ -161,16 +161,16 @@ Result<Added> AddRun(db::Database& db, const db::RunRecord& run,
   }
   if (!done && !ReachesBlock(run.spec, *evals, *at)) {
     ++a.unfinished;
-    return Added::kScored;
+    return Added::kCounted;
   }
   if (!at) {
     ScoreRun(a, run, *evals);
-    return Added::kScored;
+    return Added::kCounted;
   }
   std::map<int64_t, double> upto(evals->begin(), evals->upper_bound(*at));
   if (upto.empty() && !evals->empty()) return Added::kTooShort;
   ScoreRun(a, run, upto);
-  return done ? Added::kScored : Added::kUnfinishedScored;
+  return done ? Added::kCounted : Added::kUnfinishedScored;
 }
 
 // The runs of the agents `options` asks for, in visiting order; an --agents name with no run is

@@ -126,8 +126,6 @@ class Progress {
   Clock::time_point last_line_ = Clock::now();  ///< the first line comes line_every_ after start
 };
 
-// The pool's state while it runs: the runs waiting (each with the time it may start), the
-// workers running, and what has happened so far.
 // A worker process the pool started: its run, the run's claim count when it started (a higher
 // count later means a claim since: the worker's own, or another process's), and its pid (-1
 // for one that could not be started).
@@ -137,6 +135,8 @@ struct Worker {
   pid_t pid = -1;
 };
 
+// The pool's state while it runs: the runs waiting (each with the time it may start), the
+// workers running, and what has happened so far.
 class Pool {
  public:
   Pool(db::Database& db, const std::vector<int64_t>& run_ids, const PoolOptions& options)
